@@ -1,0 +1,96 @@
+cmake_minimum_required(VERSION 3.25)
+project(hypotrack VERSION 0.1.0 LANGUAGES CXX)
+
+# Options default to on only when hypotrack is the top-level project (vk-bootstrap style).
+option(HYPOTRACK_BUILD_TESTS "Build the test suite" ${PROJECT_IS_TOP_LEVEL})
+option(HYPOTRACK_BUILD_BENCH "Build the Google Benchmark executables" ${PROJECT_IS_TOP_LEVEL})
+option(HYPOTRACK_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+set(HYPOTRACK_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
+    "The shared real-data folder (optional; tests that need it skip without it)")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "" FORCE)
+endif()
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+endif()
+
+include(GNUInstallDirs)
+
+find_package(glm REQUIRED)
+find_package(embree 3 REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio calib3d video)
+find_package(TBB REQUIRED)
+find_package(Vulkan REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(Threads REQUIRED)
+find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
+
+# Warnings as an INTERFACE target so consumers of hypotrack::core are not forced to use them.
+add_library(hypotrack_warnings INTERFACE)
+target_compile_options(hypotrack_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
+  -Wnon-virtual-dtor -Wcast-align -Wunused -Woverloaded-virtual -Wnull-dereference)
+
+add_library(hypotrack_sanitizers INTERFACE)
+if(HYPOTRACK_SANITIZE)
+  target_compile_options(hypotrack_sanitizers INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  target_link_options(hypotrack_sanitizers INTERFACE -fsanitize=address,undefined)
+endif()
+
+include(cmake/Shaders.cmake)
+
+# ---- the library: every .cpp under src/ except the CLI --------------------------------
+file(GLOB_RECURSE HYPOTRACK_CORE_SOURCES CONFIGURE_DEPENDS src/*.cpp)
+list(FILTER HYPOTRACK_CORE_SOURCES EXCLUDE REGEX "/src/cli/")
+add_library(hypotrack_core ${HYPOTRACK_CORE_SOURCES})
+add_library(hypotrack::core ALIAS hypotrack_core)
+set_target_properties(hypotrack_core PROPERTIES EXPORT_NAME core OUTPUT_NAME hypotrack POSITION_INDEPENDENT_CODE ON)
+target_include_directories(hypotrack_core
+  PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+  PRIVATE ${PROJECT_SOURCE_DIR}/src ${HYPOTRACK_SHADER_INCLUDE_DIR})
+target_link_libraries(hypotrack_core
+  PUBLIC glm::glm ${OpenCV_LIBS}
+  PRIVATE embree TBB::tbb Vulkan::Vulkan nlohmann_json::nlohmann_json yaml-cpp fmt::fmt Threads::Threads
+          $<BUILD_INTERFACE:hypotrack_warnings> $<BUILD_INTERFACE:hypotrack_sanitizers>)
+target_include_directories(hypotrack_core PUBLIC ${OpenCV_INCLUDE_DIRS})
+target_compile_definitions(hypotrack_core PRIVATE HYPOTRACK_VERSION="${PROJECT_VERSION}")
+add_dependencies(hypotrack_core hypotrack_shaders)
+
+# ---- the command line ---------------------------------------------------------------------
+file(GLOB HYPOTRACK_CLI_SOURCES CONFIGURE_DEPENDS src/cli/*.cpp)
+add_executable(hypotrack ${HYPOTRACK_CLI_SOURCES})
+target_include_directories(hypotrack PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(hypotrack PRIVATE hypotrack::core CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt
+  TBB::tbb hypotrack_warnings hypotrack_sanitizers)
+target_compile_definitions(hypotrack PRIVATE HYPOTRACK_VERSION="${PROJECT_VERSION}"
+  HYPOTRACK_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+
+# ---- install with a package config so find_package(hypotrack) works -----------------------
+install(TARGETS hypotrack_core EXPORT hypotrackTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS hypotrack RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/hypotrack DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY data/ DESTINATION ${CMAKE_INSTALL_DATADIR}/hypotrack)
+install(EXPORT hypotrackTargets NAMESPACE hypotrack:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hypotrack)
+include(CMakePackageConfigHelpers)
+configure_package_config_file(cmake/hypotrackConfig.cmake.in
+  ${PROJECT_BINARY_DIR}/hypotrackConfig.cmake INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hypotrack)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/hypotrackConfigVersion.cmake COMPATIBILITY SameMajorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/hypotrackConfig.cmake ${PROJECT_BINARY_DIR}/hypotrackConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hypotrack)
+
+if(HYPOTRACK_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(HYPOTRACK_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

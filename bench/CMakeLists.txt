@@ -1,0 +1,10 @@
+# Google Benchmark executables: one per bench/*_bench.cpp.
+find_package(benchmark REQUIRED)
+file(GLOB HYPOTRACK_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cpp)
+foreach(src ${HYPOTRACK_BENCH_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(${name} PRIVATE hypotrack::core benchmark::benchmark hypotrack_warnings)
+  target_compile_definitions(${name} PRIVATE HYPOTRACK_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+endforeach()

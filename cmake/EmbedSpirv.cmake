@@ -1,0 +1,16 @@
+# Writes SPV (a SPIR-V binary) as `inline constexpr uint32_t NAME_spv[]` into HDR.
+file(READ ${SPV} _hex HEX)
+string(LENGTH "${_hex}" _len)
+set(_words "")
+set(_i 0)
+while(_i LESS _len)
+  # SPIR-V words are little-endian: reverse the four bytes of each word.
+  string(SUBSTRING "${_hex}" ${_i} 8 _w)
+  string(SUBSTRING "${_w}" 0 2 _b0)
+  string(SUBSTRING "${_w}" 2 2 _b1)
+  string(SUBSTRING "${_w}" 4 2 _b2)
+  string(SUBSTRING "${_w}" 6 2 _b3)
+  string(APPEND _words "0x${_b3}${_b2}${_b1}${_b0},")
+  math(EXPR _i "${_i} + 8")
+endwhile()
+file(WRITE ${HDR} "// Generated from ${NAME}.comp by cmake/EmbedSpirv.cmake; do not edit.\n#pragma once\n#include <cstdint>\nnamespace hypotrack::shaders {\ninline constexpr uint32_t ${NAME}_spv[] = {${_words}};\n}\n")

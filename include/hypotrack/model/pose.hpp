@@ -1,0 +1,37 @@
+#pragma once
+// Pose spaces: named degrees of freedom with limits over a skeleton's channel vector.
+#include <span>
+#include <string>
+#include <vector>
+
+#include "hypotrack/model/skeleton.hpp"
+
+namespace hypotrack {
+
+struct Dof {
+  std::string name;       // "<joint>.<channel>", e.g. "LeftKnee.Xrotation"
+  int channel = -1;       // index into a motion frame
+  double lower = -1e30;   // limits, in channel units (degrees or file units)
+  double upper = 1e30;
+};
+
+// A pose space maps a parameter vector onto a full frame of channel values: channels not
+// driven by a DOF keep the value of `base` (a reference frame).
+struct PoseSpace {
+  std::vector<Dof> dofs;
+  std::vector<double> base;   // skeleton.channel_count values
+
+  int size() const { return static_cast<int>(dofs.size()); }
+  void to_frame(std::span<const double> params, std::span<double> frame) const;
+  void from_frame(std::span<const double> frame, std::span<double> params) const;
+  // Roberts' quadratic ramp: Σ over DOFs of (distance outside [lower, upper])², 0 inside.
+  double limit_penalty(std::span<const double> params) const;
+};
+
+// Every channel of the skeleton as a DOF (rotation limits ±180°, translations unbounded).
+PoseSpace full_pose_space(const Skeleton& skeleton, std::span<const double> base);
+// Roberts §3.1: 3 root translations and 19 rotations (3 torso, 4 per limb: 3 at the shoulder
+// or hip, 1 at the elbow or knee); other channels fixed at base. Needs a built-in family.
+PoseSpace roberts22_pose_space(const Skeleton& skeleton, std::span<const double> base);
+
+}  // namespace hypotrack

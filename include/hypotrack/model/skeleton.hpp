@@ -1,0 +1,60 @@
+#pragma once
+// The articulated skeleton as read from motion capture (BVH semantics), and forward kinematics.
+#include <glm/glm.hpp>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace hypotrack {
+
+enum class Channel : unsigned char { Xposition, Yposition, Zposition, Xrotation, Yrotation, Zrotation };
+
+std::string_view channel_name(Channel c);                 // "Xrotation", ...
+std::optional<Channel> parse_channel(std::string_view s); // nullopt for an unknown name
+constexpr bool is_rotation(Channel c) { return c >= Channel::Xrotation; }
+
+struct Joint {
+  std::string name;
+  int parent = -1;                     // index into Skeleton::joints; -1 for the root
+  glm::dvec3 offset{0.0};              // OFFSET, in file units and axes
+  std::vector<Channel> channels;       // in file order; rotations compose in this order, degrees
+  int first_channel = 0;               // index of channels[0] within one motion frame
+  std::optional<glm::dvec3> end_site;  // End Site OFFSET, when the joint has one
+};
+
+// How file coordinates map to hypotrack's world: metres, right-handed, Y up.
+// world = rotation · (scale · file) for positions; rotations are conjugated by `rotation`.
+struct UnitFrame {
+  double scale = 1.0;          // file units → metres
+  glm::dmat3 rotation{1.0};    // file axes → Y-up axes (identity for Y-up files)
+};
+
+struct Skeleton {
+  std::vector<Joint> joints;   // file order: every parent precedes its children
+  int channel_count = 0;       // values per motion frame
+  UnitFrame units;             // detected on import (see detect_unit_frame), overridable
+
+  int find(std::string_view name) const;   // joint index, or -1
+  std::vector<int> children(int joint) const;
+};
+
+// Guesses the unit scale and up axis of a skeleton from its rest pose (documented in
+// docs/conventions.md): the up axis is the one legs point against, the scale makes the
+// rest-pose stature about human-sized.
+UnitFrame detect_unit_frame(const Skeleton& skeleton);
+
+// Joint transform relative to its parent for one frame of channel values: translation by the
+// position channels where present (else OFFSET), then the rotation channels in listed order.
+glm::dmat4 local_transform(const Joint& joint, std::span<const double> frame);
+
+// World transforms of every joint in file units and axes (`world.size() == joints.size()`).
+void forward_kinematics(const Skeleton& skeleton, std::span<const double> frame, std::span<glm::dmat4> world);
+
+// The same in hypotrack's world (metres, Y up): rigid transforms, the unit scale applied to
+// translations only.
+void forward_kinematics_metric(const Skeleton& skeleton, std::span<const double> frame,
+                               std::span<glm::dmat4> world);
+
+}  // namespace hypotrack

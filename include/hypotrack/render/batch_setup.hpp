@@ -1,0 +1,42 @@
+#pragma once
+// Host-side preparation shared by every backend, so that all of them ray-cast exactly the same
+// float data: per (hypothesis, view, part) the camera → part transform and screen bounds, and
+// per (hypothesis, view) the region of interest.
+#include <cstdint>
+#include <vector>
+
+#include "hypotrack/render/renderer.hpp"
+
+namespace hypotrack {
+
+// Mirrored in shaders/ (std430); keep the static_asserts in batch_setup.cpp in step.
+struct PrimitiveParams {
+  std::uint32_t kind;          // PrimitiveKind
+  std::uint32_t l_divisions;
+  std::uint32_t theta_divisions;
+  std::uint32_t label_base;    // make_label(part, 0)
+  float radius0[2];
+  float taper;
+  float length;
+};
+
+struct PartInstance {
+  float camera_to_part[12];    // row-major 3×4 rigid transform: p_part = M · (p_cam, 1)
+  std::int32_t x0, y0, x1, y1; // conservative screen bounds [x0, x1) × [y0, y1), clipped; empty if x1 <= x0
+};
+
+struct PreparedBatch {
+  int hypotheses = 0, views = 0, parts = 0;
+  std::vector<PrimitiveParams> primitives;   // [p]
+  std::vector<PartInstance> instances;       // [(h·V + v)·P + p]
+  std::vector<Roi> rois;                     // [h·V + v]: union of the part bounds
+
+  const PartInstance& instance(int h, int v, int p) const {
+    return instances[(static_cast<std::size_t>(h) * views + v) * parts + p];
+  }
+};
+
+// Validates the request and fills `out` (storage reused across calls).
+void prepare_batch(const BatchRequest& request, PreparedBatch& out);
+
+}  // namespace hypotrack

@@ -1,0 +1,18 @@
+#pragma once
+// Output files appear whole or not at all: everything is written to a temporary file beside
+// the target and renamed into place only when writing succeeded (BRIEF §7).
+#include <filesystem>
+#include <functional>
+#include <iosfwd>
+#include <opencv2/core/mat.hpp>
+
+namespace hypotrack {
+
+// Calls write(stream) on a temporary file, then renames it to `target`. Throws Error on failure
+// and removes the temporary file.
+void write_file_atomic(const std::filesystem::path& target, const std::function<void(std::ostream&)>& write);
+
+// cv::imwrite through a temporary file (the format follows target's extension).
+void write_image_atomic(const std::filesystem::path& target, const cv::Mat& image);
+
+}  // namespace hypotrack

@@ -1,0 +1,25 @@
+#pragma once
+// Each src/cli/cmd_*.cpp registers its subcommand with a static CommandRegistrar, so commands
+// are added without touching main.cpp. Commands throw hypotrack::Error for bad input; main
+// prints the one-line reason and exits non-zero.
+#include <CLI/CLI.hpp>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <string>
+
+namespace hypotrack::cli {
+
+using CommandSetup = std::function<void(CLI::App& app)>;
+
+struct CommandRegistrar {
+  // `order` fixes the position in --help.
+  CommandRegistrar(int order, CommandSetup setup);
+};
+
+// Prints `json` (one object on stdout) when `as_json`, else `text`.
+void emit(bool as_json, const nlohmann::json& json, const std::string& text);
+
+// The sample data folder (data/ of the source tree, or the installed share/hypotrack).
+std::string data_dir();
+
+}  // namespace hypotrack::cli

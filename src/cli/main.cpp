@@ -1,0 +1,63 @@
+// hypotrack: the command line. Subcommands live in cmd_*.cpp and register themselves.
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <utility>
+#include <vector>
+
+#include "cli/command.hpp"
+#include "hypotrack/util/error.hpp"
+
+namespace hypotrack::cli {
+namespace {
+
+std::vector<std::pair<int, CommandSetup>>& registry() {
+  static std::vector<std::pair<int, CommandSetup>> commands;
+  return commands;
+}
+
+}  // namespace
+
+CommandRegistrar::CommandRegistrar(int order, CommandSetup setup) { registry().emplace_back(order, std::move(setup)); }
+
+void emit(bool as_json, const nlohmann::json& json, const std::string& text) {
+  if (as_json) {
+    std::cout << json.dump() << '\n';
+  } else {
+    std::cout << text;
+    if (!text.empty() && text.back() != '\n') std::cout << '\n';
+  }
+}
+
+std::string data_dir() {
+  if (const char* env = std::getenv("HYPOTRACK_DATA")) return env;
+  if (std::filesystem::exists(HYPOTRACK_DATA_DIR)) return HYPOTRACK_DATA_DIR;
+  return "/usr/local/share/hypotrack";
+}
+
+}  // namespace hypotrack::cli
+
+int main(int argc, char** argv) {
+  using namespace hypotrack::cli;
+  CLI::App app{"hypotrack: model-based 3D human body tracking with batched GPU likelihoods"};
+  app.set_version_flag("--version", std::string("hypotrack ") + HYPOTRACK_VERSION);
+  app.require_subcommand(1);
+  auto& commands = registry();
+  std::stable_sort(commands.begin(), commands.end(), [](auto& a, auto& b) { return a.first < b.first; });
+  for (auto& [order, setup] : commands) setup(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == 0) return app.exit(e);
+    std::cerr << "hypotrack: error: " << e.what() << '\n';
+    return 2;
+  } catch (const hypotrack::Error& e) {
+    std::cerr << "hypotrack: error: " << e.what() << '\n';
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "hypotrack: internal error: " << e.what() << '\n';
+    return 3;
+  }
+  return 0;
+}

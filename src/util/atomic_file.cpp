@@ -1,0 +1,62 @@
+#include "hypotrack/util/atomic_file.hpp"
+
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <system_error>
+#include <unistd.h>
+
+#include "hypotrack/util/error.hpp"
+
+namespace hypotrack {
+namespace {
+
+std::filesystem::path temporary_beside(const std::filesystem::path& target) {
+  // Keep the extension last so that cv::imwrite still picks the right encoder.
+  auto name = "." + target.stem().string() + ".tmp" + std::to_string(::getpid()) + target.extension().string();
+  return target.parent_path() / name;
+}
+
+void rename_into_place(const std::filesystem::path& tmp, const std::filesystem::path& target) {
+  std::error_code ec;
+  std::filesystem::rename(tmp, target, ec);
+  if (ec) {
+    std::filesystem::remove(tmp, ec);
+    fail_at(target, 0, "cannot write file: " + ec.message());
+  }
+}
+
+}  // namespace
+
+void write_file_atomic(const std::filesystem::path& target, const std::function<void(std::ostream&)>& write) {
+  const auto tmp = temporary_beside(target);
+  try {
+    std::ofstream out(tmp, std::ios::binary);
+    if (!out) fail_at(target, 0, "cannot open for writing");
+    write(out);
+    out.close();
+    if (!out) fail_at(target, 0, "write failed");
+  } catch (...) {
+    std::error_code ec;
+    std::filesystem::remove(tmp, ec);
+    throw;
+  }
+  rename_into_place(tmp, target);
+}
+
+void write_image_atomic(const std::filesystem::path& target, const cv::Mat& image) {
+  const auto tmp = temporary_beside(target);
+  bool ok = false;
+  try {
+    ok = cv::imwrite(tmp.string(), image);
+  } catch (const cv::Exception& e) {
+    ok = false;
+  }
+  if (!ok) {
+    std::error_code ec;
+    std::filesystem::remove(tmp, ec);
+    fail_at(target, 0, "cannot write image");
+  }
+  rename_into_place(tmp, target);
+}
+
+}  // namespace hypotrack

@@ -1,0 +1,24 @@
+# One GoogleTest executable per tests/<layer>/<name>_test.cpp (beside the code it tests),
+# discovered into CTest case by case.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+add_library(hypotrack_test_support INTERFACE)
+target_include_directories(hypotrack_test_support INTERFACE ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/src)
+target_compile_definitions(hypotrack_test_support INTERFACE
+  HYPOTRACK_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
+  HYPOTRACK_SHARED_DATA="${HYPOTRACK_SHARED_DATA}"
+  HYPOTRACK_CLI="$<TARGET_FILE:hypotrack>")
+
+file(GLOB_RECURSE HYPOTRACK_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+foreach(src ${HYPOTRACK_TEST_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE hypotrack::core hypotrack_test_support GTest::gtest GTest::gtest_main GTest::gmock
+    nlohmann_json::nlohmann_json fmt::fmt TBB::tbb embree Vulkan::Vulkan hypotrack_warnings hypotrack_sanitizers)
+  target_include_directories(${name} PRIVATE ${HYPOTRACK_SHADER_INCLUDE_DIR})
+  add_dependencies(${name} hypotrack)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endforeach()
+
+add_subdirectory(package)
