@@ -61,7 +61,9 @@ target_link_libraries(hypotrack_core
   PRIVATE embree TBB::tbb Vulkan::Vulkan nlohmann_json::nlohmann_json yaml-cpp fmt::fmt Threads::Threads
           $<BUILD_INTERFACE:hypotrack_warnings> $<BUILD_INTERFACE:hypotrack_sanitizers>)
 target_include_directories(hypotrack_core PUBLIC ${OpenCV_INCLUDE_DIRS})
-target_compile_definitions(hypotrack_core PRIVATE HYPOTRACK_VERSION="${PROJECT_VERSION}")
+target_compile_definitions(hypotrack_core PRIVATE HYPOTRACK_VERSION="${PROJECT_VERSION}"
+  HYPOTRACK_SOURCE_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
+  HYPOTRACK_INSTALLED_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/hypotrack")
 add_dependencies(hypotrack_core hypotrack_shaders)
 
 # ---- the command line ---------------------------------------------------------------------
@@ -70,8 +72,7 @@ add_executable(hypotrack ${HYPOTRACK_CLI_SOURCES})
 target_include_directories(hypotrack PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(hypotrack PRIVATE hypotrack::core CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt
   TBB::tbb hypotrack_warnings hypotrack_sanitizers)
-target_compile_definitions(hypotrack PRIVATE HYPOTRACK_VERSION="${PROJECT_VERSION}"
-  HYPOTRACK_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+target_compile_definitions(hypotrack PRIVATE HYPOTRACK_VERSION="${PROJECT_VERSION}")
 
 # ---- install with a package config so find_package(hypotrack) works -----------------------
 install(TARGETS hypotrack_core EXPORT hypotrackTargets

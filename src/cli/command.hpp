@@ -19,7 +19,4 @@ struct CommandRegistrar {
 // Prints `json` (one object on stdout) when `as_json`, else `text`.
 void emit(bool as_json, const nlohmann::json& json, const std::string& text);
 
-// The sample data folder (data/ of the source tree, or the installed share/hypotrack).
-std::string data_dir();
-
 }  // namespace hypotrack::cli

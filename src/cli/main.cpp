@@ -1,7 +1,6 @@
 // hypotrack: the command line. Subcommands live in cmd_*.cpp and register themselves.
 #include <algorithm>
 #include <cstdio>
-#include <filesystem>
 #include <iostream>
 #include <utility>
 #include <vector>
@@ -28,12 +27,6 @@ void emit(bool as_json, const nlohmann::json& json, const std::string& text) {
     std::cout << text;
     if (!text.empty() && text.back() != '\n') std::cout << '\n';
   }
-}
-
-std::string data_dir() {
-  if (const char* env = std::getenv("HYPOTRACK_DATA")) return env;
-  if (std::filesystem::exists(HYPOTRACK_DATA_DIR)) return HYPOTRACK_DATA_DIR;
-  return "/usr/local/share/hypotrack";
 }
 
 }  // namespace hypotrack::cli
