@@ -3,6 +3,7 @@
 // float data: per (hypothesis, view, part) the camera → part transform and screen bounds, and
 // per (hypothesis, view) the region of interest.
 #include <cstdint>
+#include <glm/glm.hpp>
 #include <vector>
 
 #include "hypotrack/render/renderer.hpp"
@@ -20,20 +21,39 @@ struct PrimitiveParams {
   float length;
 };
 
+// How a view turns pixel (u, v) into a camera-space ray (render/primitive_intersect.hpp
+// pixel_ray): x = u·scale_x + offset_x, y = v·scale_y + offset_y, computed in double on the host
+// (scale = 1/f, offset = (0.5 − c)/f) and rounded to float.
+struct ViewParams {
+  float scale_x, offset_x, scale_y, offset_y;
+  std::uint32_t orthographic;
+  std::int32_t width, height;
+  std::uint32_t pad;
+};
+
 struct PartInstance {
   float camera_to_part[12];    // row-major 3×4 rigid transform: p_part = M · (p_cam, 1)
   std::int32_t x0, y0, x1, y1; // conservative screen bounds [x0, x1) × [y0, y1), clipped; empty if x1 <= x0
 };
 
+// Host-only: a part's axis-aligned bounds in camera space (for CPU acceleration structures).
+struct CameraBox {
+  float lo[3], hi[3];
+};
+
 struct PreparedBatch {
   int hypotheses = 0, views = 0, parts = 0;
   std::vector<PrimitiveParams> primitives;   // [p]
+  std::vector<ViewParams> view_params;       // [v]
   std::vector<PartInstance> instances;       // [(h·V + v)·P + p]
   std::vector<Roi> rois;                     // [h·V + v]: union of the part bounds
+  std::vector<CameraBox> boxes;              // [(h·V + v)·P + p], slightly enlarged
+  std::vector<glm::dmat4> part_world;        // [h·P + p] forward kinematics scratch
 
   const PartInstance& instance(int h, int v, int p) const {
     return instances[(static_cast<std::size_t>(h) * views + v) * parts + p];
   }
+  const ViewParams& view(int v) const { return view_params[v]; }
 };
 
 // Validates the request and fills `out` (storage reused across calls).

@@ -1,0 +1,278 @@
+// Host-side batch preparation shared by every backend (docs/rendering.md): validation, forward
+// kinematics, camera → part transforms, screen bounds and regions of interest.
+#include "hypotrack/render/batch_setup.hpp"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <fmt/format.h>
+#include <glm/gtc/matrix_inverse.hpp>
+
+#include "hypotrack/util/error.hpp"
+
+namespace hypotrack {
+
+// The std430 layouts mirrored in shaders/: scalar members only, so std430 offsets equal C++ ones.
+static_assert(sizeof(PrimitiveParams) == 32);
+static_assert(offsetof(PrimitiveParams, kind) == 0 && offsetof(PrimitiveParams, l_divisions) == 4 &&
+              offsetof(PrimitiveParams, theta_divisions) == 8 && offsetof(PrimitiveParams, label_base) == 12 &&
+              offsetof(PrimitiveParams, radius0) == 16 && offsetof(PrimitiveParams, taper) == 24 &&
+              offsetof(PrimitiveParams, length) == 28);
+static_assert(sizeof(PartInstance) == 64);
+static_assert(offsetof(PartInstance, camera_to_part) == 0 && offsetof(PartInstance, x0) == 48 &&
+              offsetof(PartInstance, y0) == 52 && offsetof(PartInstance, x1) == 56 && offsetof(PartInstance, y1) == 60);
+static_assert(sizeof(ViewParams) == 32);
+static_assert(offsetof(ViewParams, scale_x) == 0 && offsetof(ViewParams, offset_x) == 4 &&
+              offsetof(ViewParams, scale_y) == 8 && offsetof(ViewParams, offset_y) == 12 &&
+              offsetof(ViewParams, orthographic) == 16 && offsetof(ViewParams, width) == 20 &&
+              offsetof(ViewParams, height) == 24);
+
+namespace {
+
+// Depth in front of which a bounding-box corner must lie for its projection to bound the part.
+constexpr double kMinCornerDepth = 1e-4;
+
+bool finite_positive(double x) { return std::isfinite(x) && x > 0; }
+
+void validate_body(const BodyModel& body, const Skeleton& skeleton) {
+  if (body.parts.empty()) throw Error("render request: the body model has no parts");
+  if (body.parts.size() > 0xFFFEu) throw Error("render request: more than 65534 body parts cannot be labelled");
+  for (std::size_t p = 0; p < body.parts.size(); ++p) {
+    const Part& part = body.parts[p];
+    const std::string where = fmt::format("render request: part {} '{}'", p, part.name);
+    if (part.bone < 0 || part.bone >= static_cast<int>(skeleton.joints.size()))
+      throw Error(fmt::format("{} refers to joint {}, but the skeleton has {} joints", where, part.bone,
+                              skeleton.joints.size()));
+    const Primitive& prim = part.primitive;
+    if (!finite_positive(prim.radius0.x) || !finite_positive(prim.radius0.y) || !finite_positive(prim.length))
+      throw Error(where + ": primitive radii and length must be finite and positive");
+    if (prim.kind == PrimitiveKind::Cone && !finite_positive(prim.taper))
+      throw Error(where + ": cone taper must be finite and positive");
+    if (prim.kind != PrimitiveKind::Cone && prim.kind != PrimitiveKind::Ellipsoid && prim.kind != PrimitiveKind::Box)
+      throw Error(where + ": unknown primitive kind");
+    if (part.grid.l_divisions < 1 || part.grid.theta_divisions < 1 ||
+        region_count(part) > 0xFFFF)
+      throw Error(where + ": surface grid needs 1..65535 regions with at least one division along l and θ");
+  }
+}
+
+void validate_observation(const ViewObservation& obs, const Camera& camera, std::size_t v) {
+  const std::string where = fmt::format("render request: observation of view {}", v);
+  if (obs.width != camera.width || obs.height != camera.height)
+    throw Error(fmt::format("{} is {}x{} but its camera is {}x{}", where, obs.width, obs.height, camera.width,
+                            camera.height));
+  const std::size_t pixels = static_cast<std::size_t>(obs.width) * static_cast<std::size_t>(obs.height);
+  if (obs.bins.size() != pixels)
+    throw Error(fmt::format("{}: colour-bin image has {} pixels, expected {}", where, obs.bins.size(), pixels));
+  if (obs.foreground.size() != pixels)
+    throw Error(fmt::format("{}: foreground map has {} pixels, expected {}", where, obs.foreground.size(), pixels));
+  if (!obs.edge_distance.empty() && obs.edge_distance.size() != pixels)
+    throw Error(fmt::format("{}: edge distance image has {} pixels, expected {} (or none)", where,
+                            obs.edge_distance.size(), pixels));
+  const auto bad = std::find_if(obs.bins.begin(), obs.bins.end(), [](std::uint16_t b) { return b >= kColourBins; });
+  if (bad != obs.bins.end())
+    throw Error(fmt::format("{}: colour bin {} at pixel {} is out of range (< {})", where, *bad,
+                            bad - obs.bins.begin(), kColourBins));
+}
+
+// Part-frame bounding box of a primitive.
+void primitive_bounds(const Primitive& prim, glm::dvec3& lo, glm::dvec3& hi) {
+  const double grow = prim.kind == PrimitiveKind::Cone ? std::max(1.0, prim.taper) : 1.0;
+  lo = {-prim.radius0.x * grow, -prim.radius0.y * grow, 0.0};
+  hi = {prim.radius0.x * grow, prim.radius0.y * grow, prim.length};
+}
+
+void set_empty(PartInstance& inst) { inst.x0 = inst.y0 = inst.x1 = inst.y1 = 0; }
+
+}  // namespace
+
+void validate_request(const BatchRequest& request) {
+  if (request.skeleton == nullptr) throw Error("render request: no skeleton");
+  if (request.body == nullptr) throw Error("render request: no body model");
+  const Skeleton& skeleton = *request.skeleton;
+  const BodyModel& body = *request.body;
+  if (request.hypotheses <= 0) throw Error("render request: empty batch (no hypotheses)");
+  const std::size_t channels = static_cast<std::size_t>(skeleton.channel_count);
+  if (request.poses.size() != static_cast<std::size_t>(request.hypotheses) * channels)
+    throw Error(fmt::format("render request: {} pose values given, expected {} hypotheses x {} channels = {}",
+                            request.poses.size(), request.hypotheses, channels,
+                            static_cast<std::size_t>(request.hypotheses) * channels));
+  for (std::size_t i = 0; i < request.poses.size(); ++i)
+    if (!std::isfinite(request.poses[i]))
+      throw Error(fmt::format("render request: pose of hypothesis {} has a non-finite value in channel {}",
+                              i / channels, i % channels));
+  validate_body(body, skeleton);
+  if (request.views.empty()) throw Error("render request: no views");
+  for (std::size_t v = 0; v < request.views.size(); ++v)
+    validate(request.views[v], fmt::format("render request: view {}", v));
+  if (!request.observations.empty()) {
+    if (request.observations.size() != request.views.size())
+      throw Error(fmt::format("render request: {} observations for {} views", request.observations.size(),
+                              request.views.size()));
+    for (std::size_t v = 0; v < request.views.size(); ++v)
+      validate_observation(request.observations[v], request.views[v], v);
+  }
+  const int regions = body.atomic_region_count();
+  int group_count = static_cast<int>(body.parts.size());
+  if (request.groups != nullptr) {
+    const RegionGroups& groups = *request.groups;
+    if (static_cast<int>(groups.group_of.size()) != regions)
+      throw Error(fmt::format("render request: group table has {} entries, the body has {} atomic regions",
+                              groups.group_of.size(), regions));
+    if (groups.group_count < 1 || groups.group_count >= kNoGroup)
+      throw Error(fmt::format("render request: group count {} must be between 1 and {}", groups.group_count,
+                              kNoGroup - 1));
+    for (std::size_t r = 0; r < groups.group_of.size(); ++r) {
+      const std::uint16_t g = groups.group_of[r];
+      if (g != kNoGroup && g >= groups.group_count)
+        throw Error(fmt::format("render request: region {} maps to group {}, but there are {} groups", r, g,
+                                groups.group_count));
+    }
+    group_count = groups.group_count;
+  }
+  if (!request.reference.empty()) {
+    const std::size_t expected = static_cast<std::size_t>(group_count) * kColourBins;
+    if (request.reference.size() != expected)
+      throw Error(fmt::format("render request: reference histograms have {} values, expected {} groups x {} bins",
+                              request.reference.size(), group_count, kColourBins));
+    for (std::size_t i = 0; i < expected; ++i)
+      if (!(request.reference[i] >= 0.0f) || !std::isfinite(request.reference[i]))
+        throw Error(fmt::format("render request: reference histogram of group {} has a negative or non-finite "
+                                "value in bin {}",
+                                i / kColourBins, i % kColourBins));
+  }
+}
+
+RegionGroups groups_per_part(const BodyModel& body) {
+  RegionGroups groups;
+  groups.group_count = static_cast<int>(body.parts.size());
+  groups.group_of.resize(static_cast<std::size_t>(body.atomic_region_count()));
+  for (int p = 0; p < groups.group_count; ++p) {
+    const int base = body.region_base(p);
+    std::fill_n(groups.group_of.begin() + base, region_count(body.parts[p]), static_cast<std::uint16_t>(p));
+  }
+  return groups;
+}
+
+void prepare_batch(const BatchRequest& request, PreparedBatch& out) {
+  validate_request(request);
+  const Skeleton& skeleton = *request.skeleton;
+  const BodyModel& body = *request.body;
+  const int H = request.hypotheses;
+  const int V = static_cast<int>(request.views.size());
+  const int P = static_cast<int>(body.parts.size());
+  out.hypotheses = H;
+  out.views = V;
+  out.parts = P;
+
+  out.primitives.resize(P);
+  for (int p = 0; p < P; ++p) {
+    const Part& part = body.parts[p];
+    PrimitiveParams& prim = out.primitives[p];
+    prim.kind = static_cast<std::uint32_t>(part.primitive.kind);
+    prim.l_divisions = static_cast<std::uint32_t>(part.grid.l_divisions);
+    prim.theta_divisions = static_cast<std::uint32_t>(part.grid.theta_divisions);
+    prim.label_base = make_label(p, 0);
+    prim.radius0[0] = static_cast<float>(part.primitive.radius0.x);
+    prim.radius0[1] = static_cast<float>(part.primitive.radius0.y);
+    prim.taper = part.primitive.kind == PrimitiveKind::Cone ? static_cast<float>(part.primitive.taper) : 1.0f;
+    prim.length = static_cast<float>(part.primitive.length);
+  }
+
+  out.view_params.resize(V);
+  for (int v = 0; v < V; ++v) {
+    const Camera& cam = request.views[v];
+    ViewParams& vp = out.view_params[v];
+    vp.scale_x = static_cast<float>(1.0 / cam.fx);
+    vp.offset_x = static_cast<float>((0.5 - cam.cx) / cam.fx);
+    vp.scale_y = static_cast<float>(1.0 / cam.fy);
+    vp.offset_y = static_cast<float>((0.5 - cam.cy) / cam.fy);
+    vp.orthographic = cam.orthographic ? 1u : 0u;
+    vp.width = cam.width;
+    vp.height = cam.height;
+    vp.pad = 0;
+  }
+
+  const std::size_t items = static_cast<std::size_t>(H) * V;
+  out.instances.resize(items * P);
+  out.boxes.resize(items * P);
+  out.rois.resize(items);
+  out.part_world.resize(static_cast<std::size_t>(H) * P);
+
+  const std::size_t channels = static_cast<std::size_t>(skeleton.channel_count);
+  tbb::parallel_for(0, H, [&](int h) {
+    const std::span<glm::dmat4> world(out.part_world.data() + static_cast<std::size_t>(h) * P, P);
+    body.part_transforms(skeleton, request.poses.subspan(h * channels, channels), world);
+    for (int v = 0; v < V; ++v) {
+      const Camera& cam = request.views[v];
+      glm::dmat4 extrinsic(cam.R);
+      extrinsic[3] = glm::dvec4(cam.t, 1.0);
+      Roi& roi = out.rois[static_cast<std::size_t>(h) * V + v];
+      roi = Roi{cam.width, cam.height, 0, 0};
+      for (int p = 0; p < P; ++p) {
+        const std::size_t index = (static_cast<std::size_t>(h) * V + v) * P + p;
+        PartInstance& inst = out.instances[index];
+        CameraBox& box = out.boxes[index];
+        const glm::dmat4 part_to_camera = extrinsic * world[p];
+        const glm::dmat4 camera_to_part = glm::affineInverse(part_to_camera);
+        for (int r = 0; r < 3; ++r)
+          for (int c = 0; c < 4; ++c) inst.camera_to_part[4 * r + c] = static_cast<float>(camera_to_part[c][r]);
+
+        glm::dvec3 lo, hi;
+        primitive_bounds(body.parts[p].primitive, lo, hi);
+        glm::dvec3 cmin(1e300), cmax(-1e300);
+        glm::dvec2 pmin(1e300), pmax(-1e300);
+        bool behind = false;
+        for (int corner = 0; corner < 8; ++corner) {
+          const glm::dvec3 q((corner & 1) ? hi.x : lo.x, (corner & 2) ? hi.y : lo.y, (corner & 4) ? hi.z : lo.z);
+          const glm::dvec3 c = glm::dvec3(part_to_camera * glm::dvec4(q, 1.0));
+          cmin = glm::min(cmin, c);
+          cmax = glm::max(cmax, c);
+          if (cam.orthographic) {
+            const glm::dvec2 px(cam.fx * c.x + cam.cx, cam.fy * c.y + cam.cy);
+            pmin = glm::min(pmin, px);
+            pmax = glm::max(pmax, px);
+          } else if (c.z <= kMinCornerDepth) {
+            behind = true;
+          } else {
+            const glm::dvec2 px(cam.fx * c.x / c.z + cam.cx, cam.fy * c.y / c.z + cam.cy);
+            pmin = glm::min(pmin, px);
+            pmax = glm::max(pmax, px);
+          }
+        }
+        // Float camera-space bounds, enlarged so that rounding never cuts a surface point off.
+        const double margin = 1e-5 * (1.0 + std::max(glm::length(cmin), glm::length(cmax)));
+        for (int i = 0; i < 3; ++i) {
+          box.lo[i] = static_cast<float>(cmin[i] - margin);
+          box.hi[i] = static_cast<float>(cmax[i] + margin);
+        }
+
+        if (cmax.z <= 0.0) {
+          set_empty(inst);   // wholly behind the image plane: no ray reaches it with t > 0
+        } else if (behind) {
+          inst.x0 = 0, inst.y0 = 0, inst.x1 = cam.width, inst.y1 = cam.height;
+        } else {
+          // Pixel u is covered when its centre u + 0.5 lies in [pmin, pmax]; one more pixel of margin.
+          const double x0 = std::floor(pmin.x) - 1.0, y0 = std::floor(pmin.y) - 1.0;
+          const double x1 = std::ceil(pmax.x) + 1.0, y1 = std::ceil(pmax.y) + 1.0;
+          inst.x0 = static_cast<std::int32_t>(std::clamp(x0, 0.0, static_cast<double>(cam.width)));
+          inst.y0 = static_cast<std::int32_t>(std::clamp(y0, 0.0, static_cast<double>(cam.height)));
+          inst.x1 = static_cast<std::int32_t>(std::clamp(x1, 0.0, static_cast<double>(cam.width)));
+          inst.y1 = static_cast<std::int32_t>(std::clamp(y1, 0.0, static_cast<double>(cam.height)));
+          if (inst.x1 <= inst.x0 || inst.y1 <= inst.y0) set_empty(inst);
+        }
+        if (inst.x1 > inst.x0) {
+          roi.x0 = std::min(roi.x0, static_cast<int>(inst.x0));
+          roi.y0 = std::min(roi.y0, static_cast<int>(inst.y0));
+          roi.x1 = std::max(roi.x1, static_cast<int>(inst.x1));
+          roi.y1 = std::max(roi.y1, static_cast<int>(inst.y1));
+        }
+      }
+      if (roi.empty()) roi = Roi{};
+    }
+  });
+}
+
+}  // namespace hypotrack
