@@ -31,7 +31,9 @@ struct BvhFile {
 BvhFile read_bvh(const std::filesystem::path& path);
 BvhFile parse_bvh(std::string_view text, const std::filesystem::path& name_for_errors);
 
-// Writes through a temporary file (no partial output). `precision` significant decimals.
+// Writes through a temporary file (no partial output). Values are written with `precision`
+// decimal places (fixed notation, as BVH files usually are); the frame time exactly. Joints must
+// be in depth-first order (as read_bvh gives them); throws Error otherwise.
 void write_bvh(const std::filesystem::path& path, const BvhFile& bvh, int precision = 6);
 
 }  // namespace hypotrack
