@@ -199,12 +199,15 @@ void prepare_batch(const BatchRequest& request, PreparedBatch& out) {
   out.instances.resize(items * P);
   out.boxes.resize(items * P);
   out.rois.resize(items);
-  out.part_world.resize(static_cast<std::size_t>(H) * P);
+  const std::size_t J = skeleton.joints.size();
+  out.joint_world.resize(static_cast<std::size_t>(H) * J);
 
   const std::size_t channels = static_cast<std::size_t>(skeleton.channel_count);
   tbb::parallel_for(0, H, [&](int h) {
-    const std::span<glm::dmat4> world(out.part_world.data() + static_cast<std::size_t>(h) * P, P);
-    body.part_transforms(skeleton, request.poses.subspan(h * channels, channels), world);
+    // BodyModel::part_transforms without its per-call allocation: joint frames into batch
+    // storage, then part = joint · offset.
+    const std::span<glm::dmat4> joints(out.joint_world.data() + static_cast<std::size_t>(h) * J, J);
+    forward_kinematics_metric(skeleton, request.poses.subspan(h * channels, channels), joints);
     for (int v = 0; v < V; ++v) {
       const Camera& cam = request.views[v];
       glm::dmat4 extrinsic(cam.R);
@@ -215,13 +218,14 @@ void prepare_batch(const BatchRequest& request, PreparedBatch& out) {
         const std::size_t index = (static_cast<std::size_t>(h) * V + v) * P + p;
         PartInstance& inst = out.instances[index];
         CameraBox& box = out.boxes[index];
-        const glm::dmat4 part_to_camera = extrinsic * world[p];
+        const Part& part = body.parts[p];
+        const glm::dmat4 part_to_camera = extrinsic * (joints[static_cast<std::size_t>(part.bone)] * part.offset);
         const glm::dmat4 camera_to_part = glm::affineInverse(part_to_camera);
         for (int r = 0; r < 3; ++r)
           for (int c = 0; c < 4; ++c) inst.camera_to_part[4 * r + c] = static_cast<float>(camera_to_part[c][r]);
 
         glm::dvec3 lo, hi;
-        primitive_bounds(body.parts[p].primitive, lo, hi);
+        primitive_bounds(part.primitive, lo, hi);
         glm::dvec3 cmin(1e300), cmax(-1e300);
         glm::dvec2 pmin(1e300), pmax(-1e300);
         bool behind = false;

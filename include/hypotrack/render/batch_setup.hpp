@@ -48,7 +48,7 @@ struct PreparedBatch {
   std::vector<PartInstance> instances;       // [(h·V + v)·P + p]
   std::vector<Roi> rois;                     // [h·V + v]: union of the part bounds
   std::vector<CameraBox> boxes;              // [(h·V + v)·P + p], slightly enlarged
-  std::vector<glm::dmat4> part_world;        // [h·P + p] forward kinematics scratch
+  std::vector<glm::dmat4> joint_world;       // [h·J + j] forward kinematics scratch
 
   const PartInstance& instance(int h, int v, int p) const {
     return instances[(static_cast<std::size_t>(h) * views + v) * parts + p];

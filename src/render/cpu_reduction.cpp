@@ -1,0 +1,163 @@
+#include "render/cpu_reduction.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace hypotrack::render_detail {
+namespace {
+
+constexpr int kWords = (kColourBins + 63) / 64;  // touched-bin bit words per group
+
+}  // namespace
+
+void ReductionPlan::setup(const BatchRequest& req, const PreparedBatch& prep) {
+  request = &req;
+  prepared = &prep;
+  const BodyModel& body = *req.body;
+  const RegionGroups* table = req.groups;
+  if (table == nullptr) {
+    default_groups_ = groups_per_part(body);
+    table = &default_groups_;
+  }
+  group_of = table->group_of.data();
+  groups = table->group_count;
+  group_of_label_base.resize(body.parts.size());
+  for (std::size_t p = 0; p < body.parts.size(); ++p)
+    group_of_label_base[p] = static_cast<std::uint32_t>(body.region_base(static_cast<int>(p)));
+  const bool observed = !req.observations.empty();
+  accumulate_histograms = observed && (req.outputs.histograms || !req.reference.empty());
+  sqrt_reference.resize(observed ? req.reference.size() : 0);
+  for (std::size_t i = 0; i < sqrt_reference.size(); ++i) sqrt_reference[i] = std::sqrt(double{req.reference[i]});
+}
+
+void ReductionScratch::reserve(int groups) {
+  const std::size_t bins = static_cast<std::size_t>(groups) * kColourBins;
+  if (histograms.size() < bins) histograms.resize(bins, 0);
+  const std::size_t words = static_cast<std::size_t>(groups) * kWords;
+  if (touched.size() < words) touched.resize(words, 0);
+}
+
+void prepare_result(const ReductionPlan& plan, std::string_view backend, std::string device, BatchResult& result) {
+  const BatchRequest& req = *plan.request;
+  const int V = static_cast<int>(req.views.size());
+  const std::size_t items = static_cast<std::size_t>(req.hypotheses) * V;
+  const std::size_t G = static_cast<std::size_t>(plan.groups);
+  result.backend = backend;
+  result.device = std::move(device);
+  result.hypotheses = req.hypotheses;
+  result.views = V;
+  result.groups = plan.groups;
+  result.rois.assign(plan.prepared->rois.begin(), plan.prepared->rois.end());
+  result.silhouettes.resize(items);
+  result.group_pixels.resize(items * G);
+  result.bhattacharyya.resize(items * G);
+  result.histograms.resize(req.outputs.histograms ? items * G * kColourBins : 0);
+  result.image_offsets.resize(items);
+  std::size_t offset = 0;
+  for (std::size_t i = 0; i < items; ++i) {
+    result.image_offsets[i] = offset;
+    const Camera& cam = req.views[i % V];
+    offset += static_cast<std::size_t>(cam.width) * static_cast<std::size_t>(cam.height);
+  }
+  result.labels.resize(req.outputs.labels ? offset : 0);
+  result.depth.resize(req.outputs.depth ? offset : 0);
+  result.stages = StageTimes{};
+}
+
+void reduce_item(const ReductionPlan& plan, int h, int v, const Roi& area, const std::uint32_t* labels,
+                 const float* depth, ReductionScratch& scratch, BatchResult& result) {
+  const BatchRequest& req = *plan.request;
+  const std::size_t item = result.index(h, v);
+  const int G = plan.groups;
+  const int width = req.views[v].width;
+  const ViewObservation* obs = req.observations.empty() ? nullptr : &req.observations[v];
+  const bool edges = obs != nullptr && !obs->edge_distance.empty();
+  const bool histogram = plan.accumulate_histograms;
+  std::uint32_t* group_pixels = result.group_pixels.data() + item * G;
+  std::fill_n(group_pixels, G, 0u);
+  std::uint32_t* hist = scratch.histograms.data();
+  std::uint64_t* touched = scratch.touched.data();
+
+  SilhouetteStats s{};
+  const int aw = area.width(), ah = area.height();
+  for (int y = 0; y < ah; ++y) {
+    const std::uint32_t* row = labels + static_cast<std::size_t>(y) * aw;
+    const std::uint32_t* up = y > 0 ? row - aw : nullptr;
+    const std::uint32_t* down = y + 1 < ah ? row + aw : nullptr;
+    const std::size_t pixel0 = static_cast<std::size_t>(area.y0 + y) * width + area.x0;
+    for (int x = 0; x < aw; ++x) {
+      const std::uint32_t label = row[x];
+      if (label == kBackgroundLabel) continue;
+      ++s.model_pixels;
+      // Everything outside `area` is background, and so is everything off the image.
+      const bool outline = x == 0 || row[x - 1] == 0 || x + 1 == aw || row[x + 1] == 0 || up == nullptr ||
+                           up[x] == 0 || down == nullptr || down[x] == 0;
+      s.outline_pixels += outline ? 1u : 0u;
+      const std::size_t pixel = pixel0 + x;
+      if (obs != nullptr) {
+        const std::uint32_t fg = obs->foreground[pixel];
+        s.fg_sum += fg;
+        s.bg_sum += 255u - fg;
+        if (edges && outline) s.edge_sum += obs->edge_distance[pixel];
+      }
+      const std::uint16_t g = plan.group_of[plan.group_of_label_base[label_part(label)] + label_region(label)];
+      if (g == kNoGroup) continue;
+      ++group_pixels[g];
+      if (histogram) {
+        const unsigned bin = obs->bins[pixel];
+        if (hist[static_cast<std::size_t>(g) * kColourBins + bin]++ == 0)
+          touched[static_cast<std::size_t>(g) * kWords + bin / 64] |= std::uint64_t{1} << (bin % 64);
+      }
+    }
+  }
+  result.silhouettes[item] = s;
+
+  // BC_g = (Σ_b √c_b · √ref_b) / √n in double, bins in ascending order, rounded to float; the
+  // touched-bin words enumerate exactly the non-zero bins in that order.
+  float* bc = result.bhattacharyya.data() + item * G;
+  std::uint32_t* out_hist = req.outputs.histograms ? result.histograms.data() + item * G * kColourBins : nullptr;
+  if (out_hist != nullptr) std::fill_n(out_hist, static_cast<std::size_t>(G) * kColourBins, 0u);
+  const bool with_reference = !plan.sqrt_reference.empty();
+  for (int g = 0; g < G; ++g) {
+    double sum = 0.0;
+    if (histogram) {
+      std::uint32_t* gh = hist + static_cast<std::size_t>(g) * kColourBins;
+      const double* ref = with_reference ? plan.sqrt_reference.data() + static_cast<std::size_t>(g) * kColourBins : nullptr;
+      std::uint64_t* words = touched + static_cast<std::size_t>(g) * kWords;
+      for (int w = 0; w < kWords; ++w) {
+        for (std::uint64_t bits = words[w]; bits != 0; bits &= bits - 1) {
+          const int bin = w * 64 + __builtin_ctzll(bits);
+          const std::uint32_t count = gh[bin];
+          if (ref != nullptr) sum += std::sqrt(static_cast<double>(count)) * ref[bin];
+          if (out_hist != nullptr) out_hist[static_cast<std::size_t>(g) * kColourBins + bin] = count;
+          gh[bin] = 0;
+        }
+        words[w] = 0;
+      }
+    }
+    const std::uint32_t n = group_pixels[g];
+    bc[g] = (with_reference && n > 0) ? static_cast<float>(sum / std::sqrt(static_cast<double>(n))) : 0.0f;
+  }
+
+  if (!result.labels.empty() || !result.depth.empty()) {
+    const Camera& cam = req.views[v];
+    const std::size_t frame = static_cast<std::size_t>(cam.width) * cam.height;
+    const std::size_t offset = result.image_offsets[item];
+    if (!result.labels.empty()) {
+      std::uint32_t* dst = result.labels.data() + offset;
+      std::fill_n(dst, frame, kBackgroundLabel);
+      for (int y = 0; y < ah; ++y)
+        std::copy_n(labels + static_cast<std::size_t>(y) * aw, aw,
+                    dst + static_cast<std::size_t>(area.y0 + y) * cam.width + area.x0);
+    }
+    if (!result.depth.empty()) {
+      float* dst = result.depth.data() + offset;
+      std::fill_n(dst, frame, 0.0f);
+      for (int y = 0; y < ah; ++y)
+        std::copy_n(depth + static_cast<std::size_t>(y) * aw, aw,
+                    dst + static_cast<std::size_t>(area.y0 + y) * cam.width + area.x0);
+    }
+  }
+}
+
+}  // namespace hypotrack::render_detail

@@ -1,0 +1,318 @@
+// Embree backend. Each worker thread owns one Embree scene holding a single user geometry with
+// one primitive per body part; a (hypothesis, view) item re-points the geometry at its part
+// instances and rebuilds the tiny BVH (a new pose only moves the parts' boxes), then casts
+// coherent 4×4 ray packets over the item's region of interest.
+//
+// Why not Embree instances: an instance makes Embree transform the ray into part space with its
+// own inverse and operation order, so labels would differ in the last bit from the Vulkan
+// backend. The user geometry lives in camera space instead and transforms each ray with the
+// shared camera_to_part matrices exactly as primitive_intersect.hpp specifies.
+#include "render/embree/embree_renderer.hpp"
+
+#include <embree3/rtcore.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <atomic>
+#include <bit>
+#include <chrono>
+#include <cmath>
+#include <fmt/format.h>
+#include <limits>
+#include <mutex>
+
+#include "hypotrack/render/batch_setup.hpp"
+#include "hypotrack/render/primitive_intersect.hpp"
+#include "hypotrack/util/error.hpp"
+#include "render/cpu_reduction.hpp"
+
+namespace hypotrack {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+constexpr int kTile = 4;  // 4×4 pixels per rtcIntersect16 packet
+
+// What the user geometry's callbacks read: the current item's parts.
+struct SceneData {
+  const PrimitiveParams* primitives = nullptr;
+  const PartInstance* instances = nullptr;
+  const CameraBox* boxes = nullptr;
+};
+
+void bounds_callback(const RTCBoundsFunctionArguments* args) {
+  const auto* data = static_cast<const SceneData*>(args->geometryUserPtr);
+  const CameraBox& box = data->boxes[args->primID];
+  args->bounds_o->lower_x = box.lo[0];
+  args->bounds_o->lower_y = box.lo[1];
+  args->bounds_o->lower_z = box.lo[2];
+  args->bounds_o->upper_x = box.hi[0];
+  args->bounds_o->upper_y = box.hi[1];
+  args->bounds_o->upper_z = box.hi[2];
+}
+
+// Nearest hit wins; on equal t the lower part index wins (the order-independent form of the
+// part loop "strictly nearer replaces" that the other backends run).
+void intersect_callback(const RTCIntersectFunctionNArguments* args) {
+  const auto* data = static_cast<const SceneData*>(args->geometryUserPtr);
+  const unsigned part = args->primID;
+  const PrimitiveParams& prim = data->primitives[part];
+  const float* m = data->instances[part].camera_to_part;
+  const unsigned N = args->N;
+  RTCRayN* ray = RTCRayHitN_RayN(args->rayhit, N);
+  RTCHitN* hit = RTCRayHitN_HitN(args->rayhit, N);
+  for (unsigned i = 0; i < N; ++i) {
+    if (args->valid[i] != -1) continue;
+    const float o[3] = {RTCRayN_org_x(ray, N, i), RTCRayN_org_y(ray, N, i), RTCRayN_org_z(ray, N, i)};
+    const float d[3] = {RTCRayN_dir_x(ray, N, i), RTCRayN_dir_y(ray, N, i), RTCRayN_dir_z(ray, N, i)};
+    float& tfar = RTCRayN_tfar(ray, N, i);
+    const bool has_hit = RTCHitN_geomID(hit, N, i) != RTC_INVALID_GEOMETRY_ID;
+    const float t_max =
+        has_hit && part < RTCHitN_primID(hit, N, i) ? std::nextafter(tfar, std::numeric_limits<float>::infinity()) : tfar;
+    float po[3], pd[3];
+    ray_to_part(m, o, d, po, pd);
+    PrimitiveHit h;
+    if (!intersect_primitive(prim, po, pd, t_max, h)) continue;
+    tfar = h.t;
+    RTCHitN_u(hit, N, i) = std::bit_cast<float>(h.region);
+    RTCHitN_v(hit, N, i) = 0.0f;
+    RTCHitN_Ng_x(hit, N, i) = 0.0f;
+    RTCHitN_Ng_y(hit, N, i) = 0.0f;
+    RTCHitN_Ng_z(hit, N, i) = -1.0f;
+    RTCHitN_primID(hit, N, i) = part;
+    RTCHitN_geomID(hit, N, i) = args->geomID;
+    RTCHitN_instID(hit, N, i, 0) = args->context->instID[0];
+  }
+}
+
+// One worker's Embree scene and buffers; reused for every item the worker renders.
+struct WorkerScratch {
+  RTCScene scene = nullptr;
+  RTCGeometry geometry = nullptr;
+  unsigned primitive_count = 0;
+  SceneData data;
+  std::vector<std::uint32_t> labels;  // the item's ROI
+  std::vector<float> depth;
+  render_detail::ReductionScratch reduction;
+  double render_s = 0, reduce_s = 0;
+
+  explicit WorkerScratch(RTCDevice device) {
+    scene = rtcNewScene(device);
+    rtcSetSceneFlags(scene, RTC_SCENE_FLAG_DYNAMIC);
+    rtcSetSceneBuildQuality(scene, RTC_BUILD_QUALITY_LOW);
+    geometry = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_USER);
+    rtcSetGeometryUserData(geometry, &data);
+    rtcSetGeometryBoundsFunction(geometry, bounds_callback, nullptr);
+    rtcSetGeometryIntersectFunction(geometry, intersect_callback);
+    rtcSetGeometryBuildQuality(geometry, RTC_BUILD_QUALITY_LOW);
+    rtcAttachGeometry(scene, geometry);
+  }
+  ~WorkerScratch() {
+    if (geometry != nullptr) rtcReleaseGeometry(geometry);
+    if (scene != nullptr) rtcReleaseScene(scene);
+  }
+  WorkerScratch(const WorkerScratch&) = delete;
+  WorkerScratch& operator=(const WorkerScratch&) = delete;
+
+  void bind(const PreparedBatch& prepared, std::size_t item) {
+    const unsigned parts = static_cast<unsigned>(prepared.parts);
+    if (primitive_count != parts) {
+      rtcSetGeometryUserPrimitiveCount(geometry, parts);
+      primitive_count = parts;
+    }
+    data.primitives = prepared.primitives.data();
+    data.instances = prepared.instances.data() + item * parts;
+    data.boxes = prepared.boxes.data() + item * parts;
+    rtcCommitGeometry(geometry);
+    rtcCommitScene(scene);
+  }
+};
+
+// Casts the rays of ROI rows [row0, row1) into the item's label/depth buffers.
+void trace_rows(RTCScene scene, const PreparedBatch& prepared, const ViewParams& view, const Roi& roi, int row0,
+                int row1, std::uint32_t* labels, float* depth) {
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  alignas(64) RTCRayHit16 packet;
+  alignas(64) int valid[16];
+  const int aw = roi.width();
+  for (int ty = row0; ty < row1; ty += kTile) {
+    for (int tx = roi.x0; tx < roi.x1; tx += kTile) {
+      for (int i = 0; i < 16; ++i) {
+        const int u = tx + (i % kTile), v = ty + (i / kTile);
+        valid[i] = (u < roi.x1 && v < row1) ? -1 : 0;
+        float o[3], d[3];
+        pixel_ray(view, u, v, o, d);
+        packet.ray.org_x[i] = o[0];
+        packet.ray.org_y[i] = o[1];
+        packet.ray.org_z[i] = o[2];
+        packet.ray.dir_x[i] = d[0];
+        packet.ray.dir_y[i] = d[1];
+        packet.ray.dir_z[i] = d[2];
+        packet.ray.tnear[i] = 0.0f;
+        packet.ray.tfar[i] = std::numeric_limits<float>::infinity();
+        packet.ray.time[i] = 0.0f;
+        packet.ray.mask[i] = 0xFFFFFFFFu;
+        packet.ray.id[i] = static_cast<unsigned>(i);
+        packet.ray.flags[i] = 0;
+        packet.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
+        packet.hit.primID[i] = RTC_INVALID_GEOMETRY_ID;
+        packet.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
+      }
+      rtcIntersect16(valid, scene, &context, &packet);
+      for (int i = 0; i < 16; ++i) {
+        if (valid[i] == 0) continue;
+        const int u = tx + (i % kTile), v = ty + (i / kTile);
+        const std::size_t at = static_cast<std::size_t>(v - roi.y0) * aw + (u - roi.x0);
+        if (packet.hit.geomID[i] == RTC_INVALID_GEOMETRY_ID) {
+          labels[at] = kBackgroundLabel;
+          depth[at] = 0.0f;
+        } else {
+          labels[at] = prepared.primitives[packet.hit.primID[i]].label_base + std::bit_cast<std::uint32_t>(packet.hit.u[i]);
+          depth[at] = packet.ray.tfar[i];
+        }
+      }
+    }
+  }
+}
+
+int checked_threads(int threads) {
+  if (threads < 0) throw Error(fmt::format("embree renderer: threads must be >= 0, got {}", threads));
+  return threads > 0 ? threads : tbb::task_arena::automatic;
+}
+
+class EmbreeRenderer final : public Renderer {
+public:
+  explicit EmbreeRenderer(const RendererOptions& options) : arena_(checked_threads(options.threads)) {
+    device_ = rtcNewDevice("verbose=0");
+    if (device_ == nullptr)
+      throw Error(fmt::format("embree renderer: cannot create the Embree device (error {})",
+                              static_cast<int>(rtcGetDeviceError(nullptr))));
+    rtcSetDeviceErrorFunction(device_, &EmbreeRenderer::on_error, this);
+    threads_ = arena_.max_concurrency();
+  }
+  ~EmbreeRenderer() override {
+    workers_.clear();
+    rtcReleaseDevice(device_);
+  }
+
+  std::string_view backend() const override { return "embree"; }
+  std::string device() const override {
+    return fmt::format("Embree {} on {} CPU thread{}", RTC_VERSION_STRING, threads_, threads_ == 1 ? "" : "s");
+  }
+
+  void render(const BatchRequest& request, BatchResult& result) override {
+    arena_.execute([&] { render_in_arena(request, result); });
+    std::lock_guard lock(error_mutex_);
+    if (!error_.empty()) {
+      const std::string message = std::move(error_);
+      error_.clear();
+      throw Error(message);
+    }
+  }
+
+private:
+  static void on_error(void* self, RTCError code, const char* message) {
+    auto* renderer = static_cast<EmbreeRenderer*>(self);
+    std::lock_guard lock(renderer->error_mutex_);
+    if (renderer->error_.empty())
+      renderer->error_ = fmt::format("embree renderer: Embree error {}: {}", static_cast<int>(code),
+                                     message != nullptr ? message : "(no message)");
+  }
+
+  WorkerScratch& worker() {
+    auto& slot = workers_.local();
+    if (!slot) slot = std::make_unique<WorkerScratch>(device_);
+    return *slot;
+  }
+
+  void render_item(WorkerScratch& w, int h, int v, bool parallel_rows) {
+    const std::size_t item = static_cast<std::size_t>(h) * prepared_.views + v;
+    const Roi& roi = prepared_.rois[item];
+    const auto t0 = Clock::now();
+    const std::size_t area = roi.area();
+    if (w.labels.size() < area) {
+      w.labels.resize(area);
+      w.depth.resize(area);
+    }
+    if (area > 0) {
+      w.bind(prepared_, item);
+      const ViewParams& view = prepared_.view(v);
+      if (parallel_rows) {
+        const int bands = (roi.height() + kTile - 1) / kTile;
+        tbb::parallel_for(0, bands, [&](int band) {
+          const int y0 = roi.y0 + band * kTile;
+          trace_rows(w.scene, prepared_, view, roi, y0, std::min(y0 + kTile, roi.y1), w.labels.data(), w.depth.data());
+        });
+      } else {
+        trace_rows(w.scene, prepared_, view, roi, roi.y0, roi.y1, w.labels.data(), w.depth.data());
+      }
+    }
+    const auto t1 = Clock::now();
+    render_detail::reduce_item(plan_, h, v, roi, w.labels.data(), w.depth.data(), w.reduction, *result_);
+    w.render_s += std::chrono::duration<double>(t1 - t0).count();
+    w.reduce_s += std::chrono::duration<double>(Clock::now() - t1).count();
+  }
+
+  void render_in_arena(const BatchRequest& request, BatchResult& result) {
+    const auto t0 = Clock::now();
+    prepare_batch(request, prepared_);
+    plan_.setup(request, prepared_);
+    render_detail::prepare_result(plan_, backend(), device(), result);
+    result_ = &result;
+    for (auto& slot : workers_)
+      if (slot) slot->render_s = slot->reduce_s = 0;
+    const auto t1 = Clock::now();
+
+    const int V = prepared_.views;
+    const int items = prepared_.hypotheses * V;
+    if (items >= 2 * threads_) {
+      // Items in parallel; isolation keeps a worker waiting inside Embree from picking up a
+      // second item that would reuse its scratch.
+      tbb::parallel_for(tbb::blocked_range<int>(0, items, 1), [&](const tbb::blocked_range<int>& range) {
+        tbb::this_task_arena::isolate([&] {
+          WorkerScratch& w = worker();
+          for (int i = range.begin(); i < range.end(); ++i) {
+            w.reduction.reserve(plan_.groups);
+            render_item(w, i / V, i % V, false);
+          }
+        });
+      });
+    } else {
+      // Few items (e.g. one pose for `hypotrack render`): rows of each item in parallel.
+      WorkerScratch& w = worker();
+      w.reduction.reserve(plan_.groups);
+      for (int i = 0; i < items; ++i) render_item(w, i / V, i % V, true);
+    }
+    const double wall_ms = std::chrono::duration<double, std::milli>(Clock::now() - t1).count();
+    double render_s = 0, reduce_s = 0;
+    for (auto& slot : workers_)
+      if (slot) render_s += slot->render_s, reduce_s += slot->reduce_s;
+    const double total = render_s + reduce_s;
+    // Wall time of the parallel phase, split in the ratio of the workers' time in each stage.
+    result.stages.upload_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
+    result.stages.render_ms = total > 0 ? wall_ms * render_s / total : wall_ms;
+    result.stages.reduce_ms = total > 0 ? wall_ms * reduce_s / total : 0.0;
+    result_ = nullptr;
+  }
+
+  RTCDevice device_ = nullptr;
+  tbb::task_arena arena_;
+  int threads_ = 1;
+  tbb::enumerable_thread_specific<std::unique_ptr<WorkerScratch>> workers_;
+  PreparedBatch prepared_;
+  render_detail::ReductionPlan plan_;
+  BatchResult* result_ = nullptr;
+  std::mutex error_mutex_;
+  std::string error_;
+};
+
+}  // namespace
+
+std::unique_ptr<Renderer> make_embree_renderer(const RendererOptions& options) {
+  return std::make_unique<EmbreeRenderer>(options);
+}
+
+}  // namespace hypotrack

@@ -1,0 +1,194 @@
+// Embree against the naive reference on real poses, determinism across thread counts, the
+// conservative screen bounds, and bad requests.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "hypotrack/render/batch_setup.hpp"
+#include "hypotrack/util/error.hpp"
+#include "render/render_fixtures.hpp"
+
+namespace hypotrack {
+namespace {
+
+void expect_same(const BatchResult& a, const BatchResult& b) {
+  EXPECT_EQ(a.rois.size(), b.rois.size());
+  for (std::size_t i = 0; i < a.rois.size(); ++i) {
+    EXPECT_EQ(a.rois[i].x0, b.rois[i].x0);
+    EXPECT_EQ(a.rois[i].y1, b.rois[i].y1);
+  }
+  EXPECT_EQ(a.silhouettes, b.silhouettes);
+  EXPECT_EQ(a.group_pixels, b.group_pixels);
+  EXPECT_EQ(a.bhattacharyya, b.bhattacharyya);
+  EXPECT_EQ(a.histograms, b.histograms);
+  EXPECT_EQ(a.image_offsets, b.image_offsets);
+  EXPECT_EQ(a.labels, b.labels);
+  EXPECT_EQ(a.depth, b.depth);
+}
+
+BatchResult render_with(const std::string& backend, const BatchRequest& request, int threads = 0) {
+  RendererOptions options;
+  options.backend = backend;
+  options.threads = threads;
+  BatchResult result;
+  make_renderer(options)->render(request, result);
+  return result;
+}
+
+TEST(RenderBackends, EmbreeEqualsNaiveOnRealPoses) {
+  const test::RealBatch batch(12, 2, 96, 72, 3);
+  BatchRequest request = batch.request();
+  request.outputs = {true, true, true};
+  const BatchResult embree = render_with("embree", request);
+  const BatchResult naive = render_with("naive", request);
+  EXPECT_EQ(embree.backend, "embree");
+  EXPECT_EQ(naive.backend, "naive");
+  expect_same(embree, naive);
+  std::uint64_t pixels = 0;
+  for (const auto& s : embree.silhouettes) pixels += s.model_pixels;
+  EXPECT_GT(pixels, 12u * 2u * 150u);
+}
+
+TEST(RenderBackends, DeterministicForAnyThreadCount) {
+  const test::RealBatch batch(40, 1, 80, 60, 5);
+  BatchRequest request = batch.request();
+  request.outputs = {true, true, false};
+  const BatchResult one = render_with("embree", request, 1);
+  expect_same(one, render_with("embree", request, 2));
+  expect_same(one, render_with("embree", request, 3));
+  // A single item takes the rows-in-parallel path; it must agree with the batched result.
+  BatchRequest single = request;
+  single.hypotheses = 1;
+  single.poses = request.poses.subspan(static_cast<std::size_t>(7) * batch.bvh.skeleton.channel_count,
+                                       static_cast<std::size_t>(batch.bvh.skeleton.channel_count));
+  const BatchResult alone = render_with("embree", single, 2);
+  EXPECT_EQ(alone.silhouettes[0], one.silhouettes[7]);
+  EXPECT_TRUE(std::equal(alone.labels.begin(), alone.labels.end(), one.labels.begin() + one.image_offsets[7]));
+  // A renderer reused for a second, smaller request gives what a fresh one gives.
+  auto renderer = make_renderer(test::options("embree"));
+  BatchResult reused;
+  renderer->render(request, reused);
+  renderer->render(single, reused);
+  expect_same(reused, alone);
+}
+
+TEST(RenderBackends, ScreenBoundsHoldEveryPixelOfTheirPart) {
+  const test::RealBatch batch(6, 3, 120, 90, 9);
+  BatchRequest request = batch.request();
+  request.outputs.labels = true;
+  const BatchResult naive = render_with("naive", request);
+  PreparedBatch prepared;
+  prepare_batch(request, prepared);
+  for (int h = 0; h < prepared.hypotheses; ++h)
+    for (int v = 0; v < prepared.views; ++v) {
+      const Camera& cam = batch.views[v];
+      const std::uint32_t* labels = naive.labels.data() + naive.image_offsets[naive.index(h, v)];
+      for (int y = 0; y < cam.height; ++y)
+        for (int x = 0; x < cam.width; ++x) {
+          const std::uint32_t lab = labels[y * cam.width + x];
+          if (lab == 0) continue;
+          const PartInstance& inst = prepared.instance(h, v, label_part(lab));
+          ASSERT_TRUE(x >= inst.x0 && x < inst.x1 && y >= inst.y0 && y < inst.y1) << "part " << label_part(lab);
+        }
+    }
+}
+
+TEST(RenderBackends, PartFramesMatchTheBodyModel) {
+  const test::RealBatch batch(2, 1, 64, 48, 1);
+  PreparedBatch prepared;
+  prepare_batch(batch.request(), prepared);
+  const Skeleton& sk = batch.bvh.skeleton;
+  std::vector<glm::dmat4> parts(batch.body.parts.size());
+  batch.body.part_transforms(sk, std::span<const double>(batch.poses).subspan(sk.channel_count, sk.channel_count), parts);
+  const Camera& cam = batch.views[0];
+  for (std::size_t p = 0; p < parts.size(); ++p) {
+    // camera_to_part · (camera position of the part origin) = 0.
+    const glm::dvec3 origin_cam = cam.to_camera(glm::dvec3(parts[p][3]));
+    const float* m = prepared.instance(1, 0, static_cast<int>(p)).camera_to_part;
+    for (int r = 0; r < 3; ++r)
+      EXPECT_NEAR(m[4 * r] * origin_cam.x + m[4 * r + 1] * origin_cam.y + m[4 * r + 2] * origin_cam.z + m[4 * r + 3], 0.0,
+                  1e-5);
+  }
+}
+
+class BadRequests : public ::testing::Test {
+protected:
+  void expect_error(const BatchRequest& request, const std::string& needle) {
+    for (const char* backend : {"embree", "naive"}) {
+      try {
+        BatchResult result;
+        make_renderer(test::options(backend))->render(request, result);
+        ADD_FAILURE() << backend << ": no error for " << needle;
+      } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << backend << ": " << e.what();
+      }
+    }
+  }
+  test::RealBatch batch{2, 1, 32, 24, 2};
+};
+
+TEST_F(BadRequests, AreRejectedWithClearReasons) {
+  BatchRequest r = batch.request();
+  r.hypotheses = 0;
+  r.poses = {};
+  expect_error(r, "empty batch");
+
+  r = batch.request();
+  std::vector<double> poses = batch.poses;
+  poses[5] = std::numeric_limits<double>::quiet_NaN();
+  r.poses = poses;
+  expect_error(r, "hypothesis 0 has a non-finite value in channel 5");
+
+  r = batch.request();
+  r.poses = r.poses.subspan(1);
+  expect_error(r, "pose values given");
+
+  r = batch.request();
+  r.views = {};
+  r.observations = {};
+  expect_error(r, "no views");
+
+  r = batch.request();
+  std::vector<ViewObservation> obs = batch.observations;
+  obs[0].width = 31;
+  r.observations = obs;
+  expect_error(r, "is 31x24 but its camera is 32x24");
+
+  r = batch.request();
+  obs = batch.observations;
+  obs[0].foreground = obs[0].foreground.subspan(1);
+  r.observations = obs;
+  expect_error(r, "foreground map has");
+
+  r = batch.request();
+  BodyModel body = batch.body;
+  body.parts[3].bone = 999;
+  r.body = &body;
+  expect_error(r, "refers to joint 999");
+
+  r = batch.request();
+  RegionGroups groups = batch.groups;
+  groups.group_of.pop_back();
+  r.groups = &groups;
+  expect_error(r, "group table has");
+
+  r = batch.request();
+  groups = batch.groups;
+  groups.group_of[3] = 25;
+  r.groups = &groups;
+  expect_error(r, "region 3 maps to group 25");
+
+  r = batch.request();
+  r.reference = std::span<const float>(batch.reference).subspan(0, 10);
+  expect_error(r, "reference histograms have 10 values");
+
+  r = batch.request();
+  r.body = nullptr;
+  expect_error(r, "no body model");
+
+  EXPECT_THROW(make_renderer(test::options("raytracer9000")), Error);
+}
+
+}  // namespace
+}  // namespace hypotrack
