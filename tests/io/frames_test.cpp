@@ -1,0 +1,169 @@
+#include "hypotrack/io/frames.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+#include <unistd.h>
+
+#include "hypotrack/io/calibration.hpp"
+#include "hypotrack/util/error.hpp"
+
+namespace hypotrack {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+Camera distorted_camera() {
+  Camera c = look_at_camera(320, 240, {0.5, 1.2, 3.0}, {0.0, 1.0, 0.0}, 2.0, 0.8);
+  c.name = "lens";
+  c.distortion = {-0.25, 0.08, 0.001, -0.0015, 0.0};
+  return c;
+}
+
+// Brightness-weighted centroid of a small window around `around`.
+cv::Point2d centroid(const cv::Mat& gray, cv::Point2d around, int radius) {
+  double sw = 0, sx = 0, sy = 0;
+  for (int y = static_cast<int>(around.y) - radius; y <= static_cast<int>(around.y) + radius; ++y)
+    for (int x = static_cast<int>(around.x) - radius; x <= static_cast<int>(around.x) + radius; ++x) {
+      const double w = gray.at<float>(y, x);
+      sw += w;
+      sx += w * x;
+      sy += w * y;
+    }
+  return {sx / sw, sy / sw};
+}
+
+TEST(Undistort, DistortedDotLandsAtTheIdealProjection) {
+  const Camera c = distorted_camera();
+  // Points seen near the corners, where the lens moves them most.
+  for (const glm::dvec2 corner : {glm::dvec2(40, 35), glm::dvec2(285, 30), glm::dvec2(30, 205), glm::dvec2(290, 210)}) {
+    SCOPED_TRACE(corner.x);
+    const glm::dvec3 x = c.ray(corner.x, corner.y).origin + 3.0 * c.ray(corner.x, corner.y).direction;
+    const glm::dvec2 d = c.project_distorted(x), ideal = c.project(x);
+    ASSERT_GT(glm::length(d - ideal), 3.0);  // the lens matters here
+    // Render a Gaussian dot at the distorted position (pixel centres at +0.5).
+    cv::Mat frame(c.height, c.width, CV_32F);
+    for (int v = 0; v < c.height; ++v)
+      for (int u = 0; u < c.width; ++u) {
+        const double dx = u + 0.5 - d.x, dy = v + 0.5 - d.y;
+        frame.at<float>(v, u) = static_cast<float>(std::exp(-(dx * dx + dy * dy) / (2 * 1.5 * 1.5)));
+      }
+    const cv::Mat undistorted = undistort_frame(c, frame);
+    const cv::Point2d found = centroid(undistorted, {ideal.x - 0.5, ideal.y - 0.5}, 6);
+    EXPECT_NEAR(found.x + 0.5, ideal.x, 0.15);
+    EXPECT_NEAR(found.y + 0.5, ideal.y, 0.15);
+  }
+}
+
+TEST(Undistort, AgreesWithUndistortPoints) {
+  const Camera c = distorted_camera();
+  std::vector<cv::Point2d> distorted, ideal;
+  std::vector<glm::dvec2> expected;
+  for (double u = 20; u < c.width; u += 70)
+    for (double v = 20; v < c.height; v += 50) {
+      const glm::dvec3 x = c.ray(u, v).origin + 3.0 * c.ray(u, v).direction;
+      const glm::dvec2 d = c.project_distorted(x);
+      distorted.emplace_back(d.x - 0.5, d.y - 0.5);
+      expected.push_back(c.project(x));
+    }
+  cv::undistortPoints(distorted, ideal, opencv_camera_matrix(c), opencv_distortion(c), cv::noArray(), opencv_camera_matrix(c),
+                      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 50, 1e-12));
+  for (std::size_t i = 0; i < ideal.size(); ++i) {
+    EXPECT_NEAR(ideal[i].x + 0.5, expected[i].x, 1e-6);
+    EXPECT_NEAR(ideal[i].y + 0.5, expected[i].y, 1e-6);
+  }
+}
+
+TEST(Undistort, NoDistortionCopiesAndWrongSizeFails) {
+  Camera c = distorted_camera();
+  c.distortion = {};
+  cv::Mat frame(c.height, c.width, CV_8UC3, cv::Scalar(1, 2, 3));
+  const cv::Mat out = Undistorter(c).apply(frame);
+  EXPECT_EQ(cv::norm(out, frame, cv::NORM_INF), 0.0);
+  EXPECT_NE(out.data, frame.data);
+  try {
+    undistort_frame(c, cv::Mat(10, 10, CV_8UC3));
+    ADD_FAILURE();
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("camera 'lens' is 320x240 but the frame is 10x10"));
+  }
+}
+
+class VideoTest : public ::testing::Test {
+protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("hypotrack_frames_test_" + std::to_string(::getpid()));
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string error_of(const fs::path& p, int index) {
+    try {
+      read_video_frame(p, index);
+    } catch (const Error& e) {
+      EXPECT_THAT(e.what(), HasSubstr(p.string()));
+      return e.what();
+    }
+    ADD_FAILURE() << "read " << p << " frame " << index;
+    return {};
+  }
+  fs::path dir_;
+};
+
+TEST_F(VideoTest, ReadsTheRequestedFrame) {
+  // Frame k is uniformly grey at 40·k + 20, easy to tell apart after lossy coding.
+  const fs::path video = dir_ / "ramp.avi";
+  {
+    cv::VideoWriter out(video.string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 10.0, {64, 48});
+    ASSERT_TRUE(out.isOpened());
+    for (int k = 0; k < 5; ++k) out.write(cv::Mat(48, 64, CV_8UC3, cv::Scalar::all(40 * k + 20)));
+  }
+  const VideoInfo info = probe_video(video);
+  EXPECT_EQ(info.width, 64);
+  EXPECT_EQ(info.height, 48);
+  EXPECT_EQ(info.frame_count, 5);
+  for (int k : {0, 3, 4}) {
+    const cv::Mat f = read_video_frame(video, k);
+    ASSERT_EQ(f.type(), CV_8UC3);
+    EXPECT_NEAR(cv::mean(f)[0], 40 * k + 20, 3.0) << k;
+  }
+  EXPECT_THAT(error_of(video, 5), HasSubstr("frame 5 out of range: the file has 5 frames"));
+  EXPECT_THAT(error_of(video, -1), HasSubstr("out of range"));
+  VideoReader reader(video);
+  cv::Mat f;
+  int n = 0;
+  while (reader.read(f)) ++n;
+  EXPECT_EQ(n, 5);
+}
+
+TEST_F(VideoTest, ReadsAnImageAsOneFrame) {
+  const fs::path image = dir_ / "still.png";
+  cv::imwrite(image.string(), cv::Mat(8, 16, CV_8UC3, cv::Scalar(10, 20, 30)));
+  const cv::Mat f = read_video_frame(image, 0);
+  EXPECT_EQ(f.size(), cv::Size(16, 8));
+  EXPECT_EQ(f.at<cv::Vec3b>(3, 3), cv::Vec3b(10, 20, 30));
+  EXPECT_THAT(error_of(image, 1), HasSubstr("frame 1 out of range: the file has 1 frame"));
+}
+
+TEST_F(VideoTest, ClearErrors) {
+  EXPECT_THAT(error_of(dir_ / "missing.mp4", 0), HasSubstr("no such file"));
+  const fs::path text = dir_ / "notes.mp4";
+  std::ofstream(text) << "this is not a video\n";
+  EXPECT_THAT(error_of(text, 0), HasSubstr("cannot open as a video or image"));
+}
+
+TEST(SharedVideo, Pose2SimFramesHaveTheirDocumentedSizes) {
+  const fs::path dir = fs::path(HYPOTRACK_SHARED_DATA) / "video/pose2sim_single";
+  if (!fs::exists(dir / "cam01.mp4")) GTEST_SKIP() << "no shared data at " << dir;
+  EXPECT_EQ(read_video_frame(dir / "cam01.mp4", 2).size(), cv::Size(1080, 1920));
+  EXPECT_EQ(probe_video(dir / "cam02.mp4").width, 1080);  // VP9
+  EXPECT_EQ(probe_video(dir / "cam03.mp4").width, 1088);
+}
+
+}  // namespace
+}  // namespace hypotrack
