@@ -1,11 +1,13 @@
 #include "hypotrack/io/bvh.hpp"
 
 #include <algorithm>
+#include <array>
 #include <charconv>
 #include <cmath>
 #include <fmt/format.h>
 #include <fstream>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 
 #include "hypotrack/util/atomic_file.hpp"
@@ -349,6 +351,74 @@ void write_bvh(const std::filesystem::path& path, const BvhFile& bvh, int precis
     out += '\n';
   }
   write_file_atomic(path, [&](std::ostream& os) { os.write(out.data(), static_cast<std::streamsize>(out.size())); });
+}
+
+BvhFile select_frames(const BvhFile& bvh, int start, int last, int step, const std::filesystem::path& name_for_errors) {
+  const int frames = bvh.motion.frame_count;
+  if (step < 1) fail_at(name_for_errors, 0, fmt::format("frame step {} must be at least 1", step));
+  if (start < 0 || last >= frames || start > last)
+    fail_at(name_for_errors, 0,
+            fmt::format("frame range {}..{} is empty or outside the motion's frames 0..{}", start, last, frames - 1));
+  BvhFile out;
+  out.skeleton = bvh.skeleton;
+  out.motion.channel_count = bvh.motion.channel_count;
+  out.motion.frame_time = bvh.motion.frame_time * step;
+  for (int k = start; k <= last; k += step) {
+    const auto f = bvh.motion.frame(k);
+    out.motion.values.insert(out.motion.values.end(), f.begin(), f.end());
+    ++out.motion.frame_count;
+  }
+  return out;
+}
+
+void scale_lengths(BvhFile& bvh, double factor) {
+  if (!(factor > 0.0) || !std::isfinite(factor)) throw std::invalid_argument("scale_lengths: factor must be positive");
+  auto& s = bvh.skeleton;
+  for (auto& joint : s.joints) {
+    joint.offset *= factor;
+    if (joint.end_site) *joint.end_site *= factor;
+    for (std::size_t i = 0; i < joint.channels.size(); ++i)
+      if (!is_rotation(joint.channels[i]))
+        for (int k = 0; k < bvh.motion.frame_count; ++k) bvh.motion.frame(k)[joint.first_channel + i] *= factor;
+  }
+  s.units.scale /= factor;
+}
+
+void change_axes(BvhFile& bvh, const glm::dmat3& q) {
+  // Where each old axis goes: q · e_a = sign[a] · e_target[a].
+  std::array<int, 3> target{};
+  std::array<double, 3> sign{};
+  for (int a = 0; a < 3; ++a) {
+    int nonzero = 0;
+    for (int b = 0; b < 3; ++b) {
+      const double v = q[a][b];  // column a = image of e_a
+      if (v == 1.0 || v == -1.0) {
+        target[static_cast<std::size_t>(a)] = b;
+        sign[static_cast<std::size_t>(a)] = v;
+        ++nonzero;
+      } else if (v != 0.0) {
+        nonzero = 99;
+      }
+    }
+    if (nonzero != 1) throw std::invalid_argument("change_axes: q must be a signed axis permutation");
+  }
+  if (glm::determinant(q) != 1.0) throw std::invalid_argument("change_axes: q must be a rotation (det +1)");
+  auto& s = bvh.skeleton;
+  for (auto& joint : s.joints) {
+    joint.offset = q * joint.offset;
+    if (joint.end_site) *joint.end_site = q * *joint.end_site;
+    for (std::size_t i = 0; i < joint.channels.size(); ++i) {
+      const int axis = static_cast<int>(joint.channels[i]) % 3;
+      const int base = is_rotation(joint.channels[i]) ? 3 : 0;
+      joint.channels[i] = static_cast<Channel>(base + target[static_cast<std::size_t>(axis)]);
+      if (sign[static_cast<std::size_t>(axis)] < 0)
+        for (int k = 0; k < bvh.motion.frame_count; ++k) {
+          auto& v = bvh.motion.frame(k)[joint.first_channel + i];
+          v = -v;
+        }
+    }
+  }
+  s.units.rotation = s.units.rotation * glm::transpose(q);
 }
 
 }  // namespace hypotrack

@@ -302,5 +302,86 @@ TEST(WriteBvh, WritesNegativeZeroAsZero) {
   EXPECT_THAT(slurp(dir.path() / "z.bvh"), HasSubstr("\n0 0 3 "));
 }
 
+// ---- transforms used by `bvh convert` -----------------------------------------------------
+
+TEST(SelectFrames, RangeAndStep) {
+  const auto bvh = parse_bvh(kSmall, "small.bvh");
+  const auto one = select_frames(bvh, 1, 1, 1, "small.bvh");
+  EXPECT_EQ(one.motion.frame_count, 1);
+  EXPECT_EQ(one.motion.values, std::vector<double>(bvh.motion.values.begin() + 8, bvh.motion.values.end()));
+  const auto stepped = select_frames(bvh, 0, 1, 2, "small.bvh");
+  EXPECT_EQ(stepped.motion.frame_count, 1);
+  EXPECT_DOUBLE_EQ(stepped.motion.frame_time, 2 * 0.0333333);
+  EXPECT_THAT([&] { select_frames(bvh, 0, 2, 1, "small.bvh"); },
+              testing::ThrowsMessage<Error>(StartsWith("small.bvh: frame range 0..2 is empty or outside")));
+  EXPECT_THROW(select_frames(bvh, 1, 0, 1, "small.bvh"), Error);
+  EXPECT_THROW(select_frames(bvh, 0, 1, 0, "small.bvh"), Error);
+}
+
+// FK world positions of every joint and End Site of frame k.
+std::vector<glm::dvec3> points(const BvhFile& bvh, int k, bool metric) {
+  std::vector<glm::dmat4> world(bvh.skeleton.joints.size());
+  if (metric) {
+    forward_kinematics_metric(bvh.skeleton, bvh.motion.frame(k), world);
+  } else {
+    forward_kinematics(bvh.skeleton, bvh.motion.frame(k), world);
+  }
+  std::vector<glm::dvec3> out;
+  for (std::size_t j = 0; j < world.size(); ++j) {
+    out.emplace_back(world[j][3]);
+    const auto& site = bvh.skeleton.joints[j].end_site;
+    if (site) {
+      const glm::dvec3 local = metric ? bvh.skeleton.units.scale * (bvh.skeleton.units.rotation * *site) : *site;
+      out.emplace_back(world[j] * glm::dvec4(local, 1.0));
+    }
+  }
+  return out;
+}
+
+TEST(ChangeAxes, PermutesThePoseExactlyAndKeepsTheMetricMotion) {
+  const auto bvh = parse_bvh(kSmall, "small.bvh");
+  for (int axis = 0; axis < 3; ++axis)
+    for (bool negative : {false, true}) {
+      SCOPED_TRACE(testing::Message() << "axis " << axis << (negative ? " negative" : ""));
+      auto moved = bvh;
+      const glm::dmat3 q = glm::transpose(up_axis_rotation(axis, negative));  // file Y-up → this axis up
+      change_axes(moved, q);
+      EXPECT_EQ(up_axis_name(moved.skeleton.units), std::string(negative ? "-" : "") + "xyz"[axis]);
+      for (int k = 0; k < 2; ++k) {
+        const auto a = points(bvh, k, false), b = points(moved, k, false);
+        const auto am = points(bvh, k, true), bm = points(moved, k, true);
+        ASSERT_EQ(a.size(), b.size());
+        for (std::size_t i = 0; i < a.size(); ++i)
+          for (int c = 0; c < 3; ++c) {
+            EXPECT_NEAR(b[i][c], (q * a[i])[c], 1e-12);
+            EXPECT_NEAR(bm[i][c], am[i][c], 1e-12);
+          }
+      }
+      // Re-detected from the rewritten file, the same up axis.
+      TempDir dir;
+      write_bvh(dir.path() / "m.bvh", moved);
+      EXPECT_EQ(up_axis_name(read_bvh(dir.path() / "m.bvh").skeleton.units), up_axis_name(moved.skeleton.units));
+    }
+  auto copy = bvh;
+  EXPECT_THROW(change_axes(copy, glm::dmat3(glm::dvec3(1, 0, 0), glm::dvec3(0, 0.6, 0.8), glm::dvec3(0, -0.8, 0.6))),
+               std::invalid_argument);
+  EXPECT_THROW(change_axes(copy, glm::dmat3(-1.0)), std::invalid_argument);  // a reflection
+}
+
+TEST(ScaleLengths, ScalesFileLengthsNotTheMetricMotion) {
+  const auto bvh = parse_bvh(kSmall, "small.bvh");
+  auto scaled = bvh;
+  scale_lengths(scaled, 0.5);
+  EXPECT_DOUBLE_EQ(scaled.skeleton.units.scale, 2 * bvh.skeleton.units.scale);
+  const auto a = points(bvh, 1, false), b = points(scaled, 1, false);
+  const auto am = points(bvh, 1, true), bm = points(scaled, 1, true);
+  for (std::size_t i = 0; i < a.size(); ++i)
+    for (int c = 0; c < 3; ++c) {
+      EXPECT_NEAR(b[i][c], 0.5 * a[i][c], 1e-12);
+      EXPECT_NEAR(bm[i][c], am[i][c], 1e-12);
+    }
+  EXPECT_THROW(scale_lengths(scaled, 0.0), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace hypotrack

@@ -36,4 +36,19 @@ BvhFile parse_bvh(std::string_view text, const std::filesystem::path& name_for_e
 // be in depth-first order (as read_bvh gives them); throws Error otherwise.
 void write_bvh(const std::filesystem::path& path, const BvhFile& bvh, int precision = 6);
 
+// Frames start, start + step, ... up to `last` (inclusive); the frame time is multiplied by step.
+// Throws Error naming `name_for_errors` for a range outside the motion or a step below 1.
+BvhFile select_frames(const BvhFile& bvh, int start, int last, int step, const std::filesystem::path& name_for_errors);
+
+// Multiplies every length by `factor` (> 0): OFFSETs, End Sites and position channel values.
+// skeleton.units.scale is divided by it, so the motion in metres is unchanged.
+void scale_lengths(BvhFile& bvh, double factor);
+
+// Re-expresses the file in new axes, new = q · old, for a signed axis permutation q with det +1
+// (such as up_axis_rotation gives). OFFSETs, End Sites and positions are permuted; each channel is
+// renamed to its new axis, its values negated where the axis flips, so the new file's forward
+// kinematics is exactly q · FK · qᵀ. skeleton.units.rotation follows (the metric motion is
+// unchanged). Throws std::invalid_argument for any other matrix.
+void change_axes(BvhFile& bvh, const glm::dmat3& q);
+
 }  // namespace hypotrack
