@@ -60,7 +60,6 @@ target_link_libraries(hypotrack_core
   PUBLIC glm::glm ${OpenCV_LIBS}
   PRIVATE embree TBB::tbb Vulkan::Vulkan nlohmann_json::nlohmann_json yaml-cpp fmt::fmt Threads::Threads
           $<BUILD_INTERFACE:hypotrack_warnings> $<BUILD_INTERFACE:hypotrack_sanitizers>)
-target_include_directories(hypotrack_core PUBLIC ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(hypotrack_core PRIVATE HYPOTRACK_VERSION="${PROJECT_VERSION}"
   HYPOTRACK_SOURCE_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
   HYPOTRACK_INSTALLED_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/hypotrack")
