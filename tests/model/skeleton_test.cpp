@@ -247,6 +247,8 @@ struct SharedCase {
   double hips_lo, hips_hi;    // median pelvis height above the lowest joint, metres
 };
 
+void PrintTo(const SharedCase& c, std::ostream* os) { *os << c.file; }
+
 class SharedFile : public testing::TestWithParam<SharedCase> {
 protected:
   void SetUp() override {
