@@ -8,6 +8,7 @@
 #include <string_view>
 #include <vector>
 
+#include "hypotrack/model/pose.hpp"
 #include "hypotrack/model/skeleton.hpp"
 
 namespace hypotrack {
@@ -55,8 +56,19 @@ constexpr int label_region(std::uint32_t label) { return static_cast<int>(label 
 
 int region_count(const Part& part);  // side cells plus caps
 
+// Where a HumanEva marker sits: the mean of some joints' world positions or, when `part` is
+// set, the point at l · length along that part's +z axis from its origin.
+struct MarkerSource {
+  std::vector<int> joints;
+  int part = -1;
+  double l = 1.0;
+};
+
 struct BodyModel {
+  std::string family;                 // the mapping's family ("cgspeed", ... or a user's own name)
   std::vector<Part> parts;
+  std::vector<MarkerSource> markers;  // in humaneva_marker_names() order; empty if the mapping gives none
+  std::vector<Dof> roberts22;         // the mapping's 22-DOF pose space (pose.hpp); empty if it gives none
 
   int find(std::string_view part_name) const;      // part index, or -1
   int atomic_region_count() const;                 // over all parts
@@ -73,17 +85,30 @@ struct BodyModel {
 std::span<const std::string_view> standard_part_names();
 
 // Builds a body model from a skeleton by a mapping file (YAML or JSON, docs/body_model.md).
+// Errors name the file, the line and the key.
 BodyModel build_body_model(const Skeleton& skeleton, const std::filesystem::path& mapping_file);
+// The same from mapping text; `name_for_errors` stands for the file in messages.
+BodyModel parse_body_mapping(const Skeleton& skeleton, std::string_view text,
+                             const std::filesystem::path& name_for_errors);
 // Builds one from the built-in mapping of the skeleton's family (cgspeed/MotionBuilder, 3dsMax,
 // Second Life, CC_Base), detected from joint names; throws Error for an unknown family.
 BodyModel build_body_model(const Skeleton& skeleton);
 // Which built-in family a skeleton belongs to ("cgspeed", "3dsmax", "secondlife", "ccbase"), or "".
 std::string detect_skeleton_family(const Skeleton& skeleton);
 
+// The built-in mappings, embedded; data/body/<file_name> holds the same text for users to copy.
+struct BuiltinMapping {
+  std::string_view family;
+  std::string_view file_name;
+  std::string_view text;
+};
+std::span<const BuiltinMapping> builtin_mappings();
+
 // The 15 HumanEva virtual markers, in this order: pelvis, left/right hip, left/right knee,
 // left/right ankle, left/right shoulder, left/right elbow, left/right wrist, neck, head top.
 std::span<const std::string_view> humaneva_marker_names();
-// World positions (metres, Y up) of the 15 markers for one frame.
+// World positions (metres, Y up) of the 15 markers for one frame; throws Error when the body
+// has no markers.
 std::vector<glm::dvec3> humaneva_markers(const Skeleton& skeleton, const BodyModel& body,
                                          std::span<const double> frame);
 

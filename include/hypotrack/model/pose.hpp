@@ -1,5 +1,8 @@
 #pragma once
 // Pose spaces: named degrees of freedom with limits over a skeleton's channel vector.
+#include <array>
+#include <glm/glm.hpp>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -8,11 +11,22 @@
 
 namespace hypotrack {
 
+// A hinge (Roberts' one-DOF elbow and knee): the parameter, in degrees, is a rotation about a
+// fixed axis of the joint's own frame, written into all three of the joint's rotation channels.
+// Reading a frame back takes the twist of the joint's rotation about that axis, so a frame whose
+// joint rotation is a pure hinge (the CMU elbows and knees are) round-trips exactly.
+struct Hinge {
+  glm::dvec3 axis{1.0, 0.0, 0.0};   // unit, in the joint's file axes
+  std::array<int, 3> channels{};    // frame indices of the joint's rotation channels, in listed order
+  std::array<int, 3> axes{};        // the axis of each of those channels: 0 = X, 1 = Y, 2 = Z
+};
+
 struct Dof {
-  std::string name;       // "<joint>.<channel>", e.g. "LeftKnee.Xrotation"
-  int channel = -1;       // index into a motion frame
+  std::string name;       // "<joint>.<channel>", e.g. "LeftKnee.Xrotation"; "<joint>.hinge" for a hinge
+  int channel = -1;       // index into a motion frame; -1 for a hinge
   double lower = -1e30;   // limits, in channel units (degrees or file units)
   double upper = 1e30;
+  std::optional<Hinge> hinge;
 };
 
 // A pose space maps a parameter vector onto a full frame of channel values: channels not
@@ -33,5 +47,8 @@ PoseSpace full_pose_space(const Skeleton& skeleton, std::span<const double> base
 // Roberts §3.1: 3 root translations and 19 rotations (3 torso, 4 per limb: 3 at the shoulder
 // or hip, 1 at the elbow or knee); other channels fixed at base. Needs a built-in family.
 PoseSpace roberts22_pose_space(const Skeleton& skeleton, std::span<const double> base);
+// The same from a body model's own mapping (BodyModel::roberts22); throws Error when it has none.
+struct BodyModel;
+PoseSpace roberts22_pose_space(const BodyModel& body, std::span<const double> base);
 
 }  // namespace hypotrack

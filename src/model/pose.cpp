@@ -1,0 +1,125 @@
+#include "hypotrack/model/pose.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <glm/gtc/quaternion.hpp>
+#include <stdexcept>
+
+#include "hypotrack/model/body_model.hpp"
+#include "hypotrack/util/error.hpp"
+
+namespace hypotrack {
+namespace {
+
+constexpr double kFullRotationLimit = 180.0;
+
+void check_size(std::span<const double> values, std::size_t expected, const char* what) {
+  if (values.size() != expected)
+    throw std::invalid_argument(std::string("PoseSpace: ") + what + " has " + std::to_string(values.size()) +
+                                " values, expected " + std::to_string(expected));
+}
+
+glm::dmat3 axis_rotation(int axis, double radians) {
+  glm::dvec3 a(0.0);
+  a[axis] = 1.0;
+  return glm::dmat3(glm::angleAxis(radians, a));
+}
+
+// Angles (radians) of R = R_i(a) · R_j(b) · R_k(c) for three distinct axes i, j, k.
+// `m[col][row]` is glm's layout; r(row, col) reads it as a matrix.
+glm::dvec3 euler_angles(const glm::dmat3& m, int i, int j, int k) {
+  const auto r = [&m](int row, int col) { return m[col][row]; };
+  // +1 for an even permutation of (X, Y, Z), -1 for an odd one.
+  const double s = ((j - i + 3) % 3 == 1) ? 1.0 : -1.0;
+  const double b = std::asin(std::clamp(s * r(i, k), -1.0, 1.0));
+  const double a = std::atan2(-s * r(j, k), r(k, k));
+  const double c = std::atan2(-s * r(i, j), r(i, i));
+  return {a, b, c};
+}
+
+void hinge_to_frame(const Hinge& h, double degrees, std::span<double> frame) {
+  const glm::dmat3 rot(glm::angleAxis(glm::radians(degrees), h.axis));
+  const glm::dvec3 angles = euler_angles(rot, h.axes[0], h.axes[1], h.axes[2]);
+  for (int n = 0; n < 3; ++n) frame[static_cast<std::size_t>(h.channels[n])] = glm::degrees(angles[n]);
+}
+
+// The twist of the joint's rotation about the hinge axis, in (-180, 180].
+double hinge_from_frame(const Hinge& h, std::span<const double> frame) {
+  glm::dmat3 rot(1.0);
+  for (int n = 0; n < 3; ++n)
+    rot = rot * axis_rotation(h.axes[n], glm::radians(frame[static_cast<std::size_t>(h.channels[n])]));
+  const glm::dquat q = glm::quat_cast(rot);
+  double angle = 2.0 * std::atan2(glm::dot(glm::dvec3(q.x, q.y, q.z), h.axis), q.w);
+  if (angle > glm::pi<double>()) angle -= 2.0 * glm::pi<double>();
+  if (angle <= -glm::pi<double>()) angle += 2.0 * glm::pi<double>();
+  return glm::degrees(angle);
+}
+
+}  // namespace
+
+void PoseSpace::to_frame(std::span<const double> params, std::span<double> frame) const {
+  check_size(params, dofs.size(), "parameter vector");
+  check_size(frame, base.size(), "frame");
+  std::copy(base.begin(), base.end(), frame.begin());
+  for (std::size_t d = 0; d < dofs.size(); ++d) {
+    if (dofs[d].hinge)
+      hinge_to_frame(*dofs[d].hinge, params[d], frame);
+    else
+      frame[static_cast<std::size_t>(dofs[d].channel)] = params[d];
+  }
+}
+
+void PoseSpace::from_frame(std::span<const double> frame, std::span<double> params) const {
+  check_size(frame, base.size(), "frame");
+  if (params.size() != dofs.size())
+    throw std::invalid_argument("PoseSpace: parameter vector has " + std::to_string(params.size()) +
+                                " values, expected " + std::to_string(dofs.size()));
+  for (std::size_t d = 0; d < dofs.size(); ++d)
+    params[d] = dofs[d].hinge ? hinge_from_frame(*dofs[d].hinge, frame)
+                              : frame[static_cast<std::size_t>(dofs[d].channel)];
+}
+
+double PoseSpace::limit_penalty(std::span<const double> params) const {
+  check_size(params, dofs.size(), "parameter vector");
+  double sum = 0.0;
+  for (std::size_t d = 0; d < dofs.size(); ++d) {
+    const double outside = params[d] < dofs[d].lower ? dofs[d].lower - params[d]
+                           : params[d] > dofs[d].upper ? params[d] - dofs[d].upper
+                                                       : 0.0;
+    sum += outside * outside;
+  }
+  return sum;
+}
+
+PoseSpace full_pose_space(const Skeleton& skeleton, std::span<const double> base) {
+  check_size(base, static_cast<std::size_t>(skeleton.channel_count), "base frame");
+  PoseSpace space;
+  space.base.assign(base.begin(), base.end());
+  for (const auto& joint : skeleton.joints)
+    for (std::size_t c = 0; c < joint.channels.size(); ++c) {
+      Dof& dof = space.dofs.emplace_back();
+      dof.name = joint.name + "." + std::string(channel_name(joint.channels[c]));
+      dof.channel = joint.first_channel + static_cast<int>(c);
+      if (is_rotation(joint.channels[c])) {
+        dof.lower = -kFullRotationLimit;
+        dof.upper = kFullRotationLimit;
+      }
+    }
+  return space;
+}
+
+PoseSpace roberts22_pose_space(const BodyModel& body, std::span<const double> base) {
+  if (body.roberts22.empty())
+    throw Error("body model '" + body.family + "' has no roberts22 pose space in its mapping");
+  PoseSpace space;
+  space.dofs = body.roberts22;
+  space.base.assign(base.begin(), base.end());
+  return space;
+}
+
+PoseSpace roberts22_pose_space(const Skeleton& skeleton, std::span<const double> base) {
+  check_size(base, static_cast<std::size_t>(skeleton.channel_count), "base frame");
+  return roberts22_pose_space(build_body_model(skeleton), base);
+}
+
+}  // namespace hypotrack

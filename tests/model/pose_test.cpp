@@ -1,0 +1,258 @@
+#include "hypotrack/model/pose.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <filesystem>
+#include <glm/gtc/quaternion.hpp>
+#include <iostream>
+#include <map>
+#include <random>
+#include <set>
+
+#include "hypotrack/io/bvh.hpp"
+#include "hypotrack/model/body_model.hpp"
+#include "hypotrack/util/error.hpp"
+
+namespace hypotrack {
+namespace {
+
+namespace fs = std::filesystem;
+
+const BvhFile& sample(const std::string& file) {
+  static std::map<std::string, BvhFile> cache;
+  auto it = cache.find(file);
+  if (it == cache.end()) it = cache.emplace(file, read_bvh(fs::path(HYPOTRACK_DATA_DIR) / "mocap" / file)).first;
+  return it->second;
+}
+
+constexpr const char* kFiles[] = {"cmu_01_01_forward_jumps.bvh", "cmu_131_01_start_walk_stop.bvh",
+                                  "cmu_60_12_salsa_lead_scaled.bvh", "cmu_02_01_walk_iclone.bvh"};
+
+glm::dmat3 joint_rotation(const Joint& joint, std::span<const double> frame) {
+  return glm::dmat3(local_transform(joint, frame));
+}
+
+// Angle in degrees of the rotation taking b to a.
+double angle_between(const glm::dmat3& a, const glm::dmat3& b) {
+  const glm::dmat3 d = glm::transpose(b) * a;
+  return glm::degrees(std::acos(std::clamp((d[0][0] + d[1][1] + d[2][2] - 1.0) / 2.0, -1.0, 1.0)));
+}
+
+double rotation_distance(const glm::dmat3& a, const glm::dmat3& b) {
+  double worst = 0.0;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) worst = std::max(worst, std::abs(a[i][j] - b[i][j]));
+  return worst;
+}
+
+TEST(LimitPenalty, QuadraticRampOutsideTheLimits) {
+  PoseSpace space;
+  space.dofs = {Dof{"a", 0, -10.0, 20.0, std::nullopt}, Dof{"b", 1, 0.0, 1.0, std::nullopt}, Dof{"c", 2, -1e30, 1e30, std::nullopt}};
+  space.base = {0, 0, 0};
+  EXPECT_EQ(space.limit_penalty(std::vector<double>{0, 0.5, 1e6}), 0.0);
+  EXPECT_EQ(space.limit_penalty(std::vector<double>{-10, 1, -1e6}), 0.0);   // limits themselves are inside
+  EXPECT_EQ(space.limit_penalty(std::vector<double>{-15, 0.5, 0}), 25.0);
+  EXPECT_EQ(space.limit_penalty(std::vector<double>{30, 0.5, 0}), 100.0);
+  EXPECT_EQ(space.limit_penalty(std::vector<double>{30, -2, 0}), 104.0);
+  EXPECT_EQ(space.limit_penalty(std::vector<double>{21, 3, 0}), 5.0);
+  EXPECT_THROW(space.limit_penalty(std::vector<double>{0, 0}), std::invalid_argument);
+}
+
+TEST(FullPoseSpace, EveryChannelRoundTrips) {
+  const auto& bvh = sample(kFiles[0]);
+  const auto base = bvh.motion.frame(0);
+  const PoseSpace space = full_pose_space(bvh.skeleton, base);
+  ASSERT_EQ(space.size(), bvh.skeleton.channel_count);
+  EXPECT_EQ(space.dofs[0].name, "Hips.Xposition");
+  EXPECT_EQ(space.dofs[3].name, "Hips.Zrotation");
+  EXPECT_EQ(space.dofs[3].lower, -180.0);
+  EXPECT_LT(space.dofs[0].lower, -1e20);
+  std::vector<double> params(static_cast<std::size_t>(space.size())), frame(base.size());
+  const auto f = bvh.motion.frame(500);
+  space.from_frame(f, params);
+  space.to_frame(params, frame);
+  EXPECT_TRUE(std::equal(frame.begin(), frame.end(), f.begin()));
+}
+
+// Every rotation order: a hinge angle written into Euler channels composes back to the rotation
+// about the hinge axis (checked through the skeleton's own local_transform), and reads back.
+TEST(Hinge, EulerChannelsReproduceTheAxisRotationForEveryOrder) {
+  const std::array<std::array<Channel, 3>, 6> orders = {{
+      {Channel::Xrotation, Channel::Yrotation, Channel::Zrotation},
+      {Channel::Xrotation, Channel::Zrotation, Channel::Yrotation},
+      {Channel::Yrotation, Channel::Xrotation, Channel::Zrotation},
+      {Channel::Yrotation, Channel::Zrotation, Channel::Xrotation},
+      {Channel::Zrotation, Channel::Xrotation, Channel::Yrotation},
+      {Channel::Zrotation, Channel::Yrotation, Channel::Xrotation},
+  }};
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (const auto& order : orders) {
+    Joint joint;
+    joint.name = "elbow";
+    joint.channels = {Channel::Xposition, order[0], order[1], order[2]};
+    joint.first_channel = 1;   // a channel before the joint's own
+    Hinge h;
+    h.axis = glm::normalize(glm::dvec3(u(rng), u(rng), u(rng)));
+    for (int n = 0; n < 3; ++n) {
+      h.channels[static_cast<std::size_t>(n)] = 2 + n;
+      h.axes[static_cast<std::size_t>(n)] = static_cast<int>(order[static_cast<std::size_t>(n)]) - 3;
+    }
+    PoseSpace space;
+    space.dofs = {Dof{"elbow.hinge", -1, -10, 160, h}};
+    space.base = {9.0, 4.0, 11.0, 12.0, 13.0};
+    for (double deg : {-170.0, -37.5, 0.0, 1e-3, 64.0, 119.0, 179.0}) {
+      std::vector<double> frame(5), back(1);
+      space.to_frame(std::vector<double>{deg}, frame);
+      EXPECT_EQ(frame[0], 9.0);
+      EXPECT_EQ(frame[1], 4.0);   // channels not driven keep the base
+      const glm::dmat3 want(glm::angleAxis(glm::radians(deg), h.axis));
+      EXPECT_LT(rotation_distance(joint_rotation(joint, frame), want), 1e-12) << deg;
+      space.from_frame(frame, back);
+      EXPECT_NEAR(back[0], deg, 1e-9);
+    }
+  }
+}
+
+// The CMU elbows and knees of the cgspeed and 3dsMax conversions are exact hinges (to the file's
+// 4 decimals); the Second Life and CC_Base retargets add a few degrees of other motion at the
+// knee and elbow, which a one-DOF hinge leaves out.
+struct HingeSample {
+  const char* file;
+  double max_hinge_residual_deg;
+};
+constexpr HingeSample kHingeSamples[] = {
+    {"cmu_01_01_forward_jumps.bvh", 1e-3},
+    {"cmu_131_01_start_walk_stop.bvh", 1e-3},
+    {"cmu_60_12_salsa_lead_scaled.bvh", 3.0},
+    {"cmu_02_01_walk_iclone.bvh", 3.0},
+};
+
+class Roberts22 : public ::testing::TestWithParam<HingeSample> {};
+
+TEST_P(Roberts22, TwentyTwoDofsOfTheRightKinds) {
+  const auto& bvh = sample(GetParam().file);
+  const PoseSpace space = roberts22_pose_space(bvh.skeleton, bvh.motion.frame(0));
+  ASSERT_EQ(space.size(), 22);
+  int translations = 0, rotation_channels = 0, hinges = 0;
+  std::set<std::string> names;
+  for (const auto& d : space.dofs) {
+    names.insert(d.name);
+    if (d.hinge) {
+      ++hinges;
+      EXPECT_EQ(d.channel, -1);
+      EXPECT_NEAR(glm::length(d.hinge->axis), 1.0, 1e-12);
+    } else if (d.name.ends_with("position")) {
+      ++translations;
+    } else {
+      ++rotation_channels;
+    }
+  }
+  EXPECT_EQ(names.size(), 22u);
+  EXPECT_EQ(translations, 3);
+  EXPECT_EQ(hinges, 4);                   // elbows and knees
+  EXPECT_EQ(rotation_channels, 3 + 12);   // torso, and 3 per shoulder and hip
+  // The translations are the root's.
+  const Joint& root = bvh.skeleton.joints[0];
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(space.dofs[static_cast<std::size_t>(i)].name.rfind(root.name + ".", 0), 0u);
+}
+
+TEST_P(Roberts22, FrameRoundTripRestoresTheDrivenChannels) {
+  const auto& bvh = sample(GetParam().file);
+  const int frames = bvh.motion.frame_count;
+  const PoseSpace space = roberts22_pose_space(bvh.skeleton, bvh.motion.frame(0));
+  std::vector<double> params(22), frame(static_cast<std::size_t>(bvh.skeleton.channel_count)), again(22);
+  double worst = 0.0;
+  for (int k = 0; k < frames; k += std::max(1, frames / 40)) {
+    const auto f = bvh.motion.frame(k);
+    space.from_frame(f, params);
+    space.to_frame(params, frame);
+    std::set<int> driven;
+    for (const auto& d : space.dofs) {
+      if (!d.hinge) {
+        EXPECT_EQ(frame[static_cast<std::size_t>(d.channel)], f[static_cast<std::size_t>(d.channel)]) << d.name;
+        driven.insert(d.channel);
+        continue;
+      }
+      // The joint rotation comes back (up to what a hinge leaves out), though its Euler angles
+      // may be written differently.
+      const int j = bvh.skeleton.find(d.name.substr(0, d.name.size() - std::string(".hinge").size()));
+      ASSERT_GE(j, 0) << d.name;
+      const Joint& joint = bvh.skeleton.joints[static_cast<std::size_t>(j)];
+      const double residual = angle_between(joint_rotation(joint, frame), joint_rotation(joint, f));
+      EXPECT_LT(residual, GetParam().max_hinge_residual_deg) << d.name << " frame " << k;
+      worst = std::max(worst, residual);
+      for (int c : d.hinge->channels) driven.insert(c);
+    }
+    // Everything else comes from the base frame.
+    for (int c = 0; c < bvh.skeleton.channel_count; ++c)
+      if (!driven.count(c)) {
+        EXPECT_EQ(frame[static_cast<std::size_t>(c)], space.base[static_cast<std::size_t>(c)]);
+      }
+    space.from_frame(frame, again);
+    for (std::size_t i = 0; i < 22; ++i) EXPECT_NEAR(again[i], params[i], 1e-9) << space.dofs[i].name;
+  }
+  std::cout << GetParam().file << ": largest hinge residual " << worst << " degrees\n";
+}
+
+// The anatomical limits hold the real motion: flexion comes out positive (a wrong hinge sign
+// would put every bent knee outside [-10, 160]) and the shoulder and hip ranges contain what the
+// performers did.
+TEST_P(Roberts22, LimitsHoldTheRealMotion) {
+  const auto& bvh = sample(GetParam().file);
+  const int frames = bvh.motion.frame_count;
+  const PoseSpace space = roberts22_pose_space(bvh.skeleton, bvh.motion.frame(0));
+  std::vector<double> params(22);
+  int inside = 0;
+  double max_flexion = 0.0;
+  for (int k = 0; k < frames; ++k) {
+    space.from_frame(bvh.motion.frame(k), params);
+    if (space.limit_penalty(params) == 0.0) ++inside;
+    for (std::size_t i = 0; i < 22; ++i)
+      if (space.dofs[i].hinge) max_flexion = std::max(max_flexion, params[i]);
+  }
+  EXPECT_GE(inside, frames * 99 / 100);
+  EXPECT_GT(max_flexion, 40.0);   // every sample bends an elbow or knee well past 40 degrees
+  // A hyper-extended knee is penalised quadratically.
+  for (std::size_t i = 0; i < 22; ++i) {
+    if (!space.dofs[i].hinge) continue;
+    std::vector<double> p(22);
+    space.from_frame(bvh.motion.frame(0), p);
+    const double base_penalty = space.limit_penalty(p);
+    p[i] = space.dofs[i].lower - 3.0;
+    EXPECT_NEAR(space.limit_penalty(p) - base_penalty, 9.0, 1e-9);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Cmu, Roberts22, ::testing::ValuesIn(kHingeSamples), [](const auto& p) {
+  std::string name = p.param.file;
+  name = name.substr(0, name.find('.'));
+  for (auto& c : name)
+    if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+  return name;
+});
+
+TEST(Roberts22Errors, NeedsAMappingWithTheSpace) {
+  BodyModel body;
+  body.family = "mine";
+  EXPECT_THROW(roberts22_pose_space(body, std::vector<double>{}), Error);
+  Skeleton unknown;
+  unknown.joints.resize(1);
+  unknown.joints[0].name = "root";
+  EXPECT_THROW(roberts22_pose_space(unknown, std::vector<double>{}), Error);
+}
+
+TEST(PoseSpaceErrors, SizesAreChecked) {
+  const auto& bvh = sample(kFiles[1]);
+  const PoseSpace space = roberts22_pose_space(bvh.skeleton, bvh.motion.frame(0));
+  std::vector<double> params(21), frame(static_cast<std::size_t>(bvh.skeleton.channel_count));
+  EXPECT_THROW(space.to_frame(params, frame), std::invalid_argument);
+  EXPECT_THROW(space.from_frame(frame, params), std::invalid_argument);
+  EXPECT_THROW(full_pose_space(bvh.skeleton, params), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace hypotrack
