@@ -1,0 +1,71 @@
+#pragma once
+// Verification of one renderer against another (the Vulkan backend against the Embree
+// reference): the same random batch of real poses on both, compared pixel by pixel, plus the
+// reductions. Shared by `hypotrack verify` and the tests.
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "hypotrack/render/renderer.hpp"
+
+namespace hypotrack {
+
+// Agreement of a test result with a reference result of the same request (which asked for
+// labels, depth and histograms). Targets (docs/vulkan.md): label_agreement ≥ 0.999 with
+// boundary_only, depth_max_rel_err ≤ 1e-4, hist_exact_where_labels_agree, bc_max_abs_diff ≤ 1e-5,
+// silhouette_within_disagreement.
+struct VerifyComparison {
+  std::size_t items = 0;               // (hypothesis, view) images compared
+  std::size_t pixels = 0;              // every pixel of every image
+  std::size_t disagreeing = 0;         // pixels whose labels differ
+  double label_agreement = 1.0;        // 1 − disagreeing / pixels
+  bool boundary_only = true;           // every disagreeing pixel is next to a label edge of the reference
+  double depth_max_rel_err = 0.0;      // over pixels labelled alike and not background
+  std::size_t histograms = 0;          // (item, group) histograms compared
+  std::size_t histograms_exact = 0;
+  double hist_exact_fraction = 1.0;
+  bool hist_exact_where_labels_agree = true;   // exact for every group no disagreeing pixel touches
+  double bc_max_abs_diff = 0.0;        // over groups whose histograms are identical (float rounding only)
+  double bc_max_abs_diff_all = 0.0;    // over every group
+  std::uint64_t silhouette_max_abs_diff = 0;   // largest difference of any silhouette statistic
+  bool silhouette_within_disagreement = true;  // each difference bounded by what the item's disagreeing pixels can change
+  bool group_pixels_exact_where_labels_agree = true;
+
+  void merge(const VerifyComparison& other);
+  bool meets_targets() const;
+};
+
+VerifyComparison compare_results(const BatchRequest& request, const BatchResult& reference, const BatchResult& test);
+
+struct VerifyOptions {
+  std::filesystem::path bvh;     // a BVH file with a built-in body mapping
+  int frame = 0;
+  int batch = 64;                // hypotheses
+  int views = 1;
+  int width = 160, height = 120;
+  double sigma_deg = 5.0;        // Gaussian perturbation of every rotation channel, degrees
+  std::uint64_t seed = 1;
+  int groups = 0;                // 0: one group per part; n: dense region r → r mod (n + 1), n = no group
+  std::string device;            // Vulkan device name or index
+  bool validation = false;
+  std::size_t max_chunk_items = 0;   // Vulkan chunk limit (0: device limits)
+  int hypotheses_per_call = 0;   // 0: bounded so full-frame buffers stay under ~64 MiB per call
+
+  void validate() const;         // throws Error naming the bad option
+};
+
+struct VerifyReport {
+  std::string backend;           // what produced the test results ("vulkan", or "embree" after a fallback)
+  std::string device;
+  std::string reference_backend, reference_device;
+  VerifyComparison comparison;
+  std::vector<std::string> validation_messages;
+  double test_ms = 0.0, reference_ms = 0.0;
+};
+
+// Renders the batch on the Vulkan renderer and on Embree and compares them.
+VerifyReport run_verify(const VerifyOptions& options);
+
+}  // namespace hypotrack

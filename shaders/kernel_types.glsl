@@ -1,0 +1,55 @@
+// std430 structures shared by the kernels, mirrored in C++ by src/render/vulkan/kernel_params.hpp
+// (PrimitiveParams and PartInstance by include/hypotrack/render/batch_setup.hpp); the C++ side
+// static_asserts every size and offset.
+#ifndef HYPOTRACK_KERNEL_TYPES_GLSL
+#define HYPOTRACK_KERNEL_TYPES_GLSL
+
+struct PrimitiveParams {
+  uint kind;
+  uint l_divisions;
+  uint theta_divisions;
+  uint label_base;
+  float radius0[2];
+  float taper;
+  float len;
+};
+
+struct PartInstance {
+  float m[12];       // camera → part, row-major 3×4
+  int x0, y0, x1, y1;
+};
+
+// batch_setup.hpp's ViewParams, its padding word used for the view's observation offset.
+struct ViewGpu {
+  float scale_x, offset_x, scale_y, offset_y;
+  uint orthographic;
+  int width, height;
+  uint pixel_offset;   // first pixel of this view in the packed observation buffer
+};
+
+// One (hypothesis, view) of the current chunk.
+struct ItemGpu {
+  int x0, y0, x1, y1;   // region of interest
+  uint view;
+  uint instance_base;   // first PartInstance of this item in the chunk's instance buffer
+  uint label_base;      // first ROI pixel of this item in the label/depth scratch
+  uint pad;
+};
+
+// Push constants of render.comp (RenderKernelParams in C++).
+const uint FLAG_OBSERVATION = 1u;   // pixels[] holds bins / foreground / edges
+const uint FLAG_EDGES = 2u;         // edge distances are valid
+const uint FLAG_REFERENCE = 4u;     // compute Bhattacharyya against sqrt_reference[]
+const uint FLAG_HISTOGRAMS = 8u;    // accumulate histograms (for output or Bhattacharyya)
+const uint FLAG_KEEP_HIST = 16u;    // histograms are returned: dense scan, no clearing
+const uint FLAG_DEPTH = 32u;        // write depth scratch
+const uint FLAG_SHARED_HIST = 64u;  // histograms fit in shared memory
+
+// Packed observation pixel: bin (11 bits) | foreground << 11 (8 bits) | edge << 19 (8 bits).
+const uint BIN_MASK = 0x7FFu;
+const uint NO_GROUP = 0xFFFFu;
+const uint COLOUR_BINS = 1152u;
+const uint RESULT_HEADER = 8u;      // model, outline, fg, bg, edge, 3 spare; then G counts, G BCs
+const float BC_SCALE = 2147483648.0;   // Bhattacharyya terms summed in 2^-31 fixed point
+
+#endif

@@ -1,0 +1,280 @@
+// hypotrack verify: the Vulkan renderer against the Embree reference on random batches of real
+// poses (docs/vulkan.md, "Verification").
+#include "hypotrack/render/verify.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <random>
+
+#include "hypotrack/io/bvh.hpp"
+#include "hypotrack/model/body_model.hpp"
+#include "hypotrack/model/camera.hpp"
+#include "hypotrack/util/error.hpp"
+#include "render/vulkan/vulkan_renderer.hpp"
+
+namespace hypotrack {
+namespace {
+
+std::uint64_t abs_diff(std::uint64_t a, std::uint64_t b) { return a > b ? a - b : b - a; }
+
+// Dense region → group of a label, kNoGroup for background or a label the body does not have.
+std::uint16_t group_of_label(const BodyModel& body, const RegionGroups& groups, std::uint32_t label) {
+  if (label == kBackgroundLabel) return kNoGroup;
+  const int part = label_part(label);
+  if (part < 0 || part >= static_cast<int>(body.parts.size()) || label_region(label) >= region_count(body.parts[part]))
+    return kNoGroup;
+  return groups.group_of[body.region_base(part) + label_region(label)];
+}
+
+}  // namespace
+
+void VerifyComparison::merge(const VerifyComparison& o) {
+  items += o.items;
+  pixels += o.pixels;
+  disagreeing += o.disagreeing;
+  label_agreement = pixels ? 1.0 - static_cast<double>(disagreeing) / static_cast<double>(pixels) : 1.0;
+  boundary_only = boundary_only && o.boundary_only;
+  depth_max_rel_err = std::max(depth_max_rel_err, o.depth_max_rel_err);
+  histograms += o.histograms;
+  histograms_exact += o.histograms_exact;
+  hist_exact_fraction = histograms ? static_cast<double>(histograms_exact) / static_cast<double>(histograms) : 1.0;
+  hist_exact_where_labels_agree = hist_exact_where_labels_agree && o.hist_exact_where_labels_agree;
+  bc_max_abs_diff = std::max(bc_max_abs_diff, o.bc_max_abs_diff);
+  bc_max_abs_diff_all = std::max(bc_max_abs_diff_all, o.bc_max_abs_diff_all);
+  silhouette_max_abs_diff = std::max(silhouette_max_abs_diff, o.silhouette_max_abs_diff);
+  silhouette_within_disagreement = silhouette_within_disagreement && o.silhouette_within_disagreement;
+  group_pixels_exact_where_labels_agree = group_pixels_exact_where_labels_agree && o.group_pixels_exact_where_labels_agree;
+}
+
+bool VerifyComparison::meets_targets() const {
+  return label_agreement >= 0.999 && boundary_only && depth_max_rel_err <= 1e-4 && hist_exact_where_labels_agree &&
+         bc_max_abs_diff <= 1e-5 && silhouette_within_disagreement && group_pixels_exact_where_labels_agree;
+}
+
+VerifyComparison compare_results(const BatchRequest& request, const BatchResult& ref, const BatchResult& test) {
+  const BodyModel& body = *request.body;
+  const RegionGroups default_groups = request.groups ? RegionGroups{} : groups_per_part(body);
+  const RegionGroups& groups = request.groups ? *request.groups : default_groups;
+  const int V = static_cast<int>(request.views.size());
+  const std::size_t items = static_cast<std::size_t>(request.hypotheses) * V;
+  const int G = groups.group_count;
+  for (const BatchResult* r : {&ref, &test})
+    if (r->labels.empty() || r->depth.empty() || r->silhouettes.size() != items ||
+        r->group_pixels.size() != items * G || r->bhattacharyya.size() != items * G)
+      throw Error("verify: results must come from the same request, with labels and depth asked for");
+  const bool with_hist = !ref.histograms.empty() && !test.histograms.empty();
+
+  VerifyComparison out;
+  std::vector<char> touched(G);
+  for (std::size_t item = 0; item < items; ++item) {
+    const Camera& cam = request.views[item % V];
+    const int W = cam.width, H = cam.height;
+    const std::uint32_t* la = ref.labels.data() + ref.image_offsets[item];
+    const std::uint32_t* lb = test.labels.data() + test.image_offsets[item];
+    const float* da = ref.depth.data() + ref.image_offsets[item];
+    const float* db = test.depth.data() + test.image_offsets[item];
+    std::fill(touched.begin(), touched.end(), 0);
+    std::uint64_t d = 0;
+    for (int y = 0; y < H; ++y)
+      for (int x = 0; x < W; ++x) {
+        const std::size_t i = static_cast<std::size_t>(y) * W + x;
+        if (la[i] != lb[i]) {
+          ++d;
+          for (std::uint32_t l : {la[i], lb[i]})
+            if (std::uint16_t g = group_of_label(body, groups, l); g != kNoGroup && g < G) touched[g] = 1;
+          // Next to a label edge of the reference: some 8-neighbour carries another label.
+          bool edge = false;
+          for (int dy = -1; dy <= 1 && !edge; ++dy)
+            for (int dx = -1; dx <= 1 && !edge; ++dx) {
+              const int nx = x + dx, ny = y + dy;
+              edge = nx >= 0 && ny >= 0 && nx < W && ny < H && la[static_cast<std::size_t>(ny) * W + nx] != la[i];
+            }
+          out.boundary_only = out.boundary_only && edge;
+        } else if (la[i] != kBackgroundLabel) {
+          out.depth_max_rel_err = std::max(out.depth_max_rel_err, std::abs(static_cast<double>(da[i]) - db[i]) / std::abs(static_cast<double>(da[i])));
+        }
+      }
+    out.items += 1;
+    out.pixels += static_cast<std::size_t>(W) * H;
+    out.disagreeing += d;
+
+    // A disagreeing pixel changes |V| by at most 1, the outline state of itself and its 4
+    // neighbours, and each foreground / edge sum by at most 255 per pixel it changes.
+    const SilhouetteStats& sa = ref.silhouettes[item];
+    const SilhouetteStats& sb = test.silhouettes[item];
+    const std::uint64_t diffs[5] = {abs_diff(sa.model_pixels, sb.model_pixels), abs_diff(sa.outline_pixels, sb.outline_pixels),
+                                    abs_diff(sa.fg_sum, sb.fg_sum), abs_diff(sa.bg_sum, sb.bg_sum),
+                                    abs_diff(sa.edge_sum, sb.edge_sum)};
+    const std::uint64_t bounds[5] = {d, 5 * d, 255 * d, 255 * d, 255 * 5 * d};
+    for (int k = 0; k < 5; ++k) {
+      out.silhouette_max_abs_diff = std::max(out.silhouette_max_abs_diff, diffs[k]);
+      out.silhouette_within_disagreement = out.silhouette_within_disagreement && diffs[k] <= bounds[k];
+    }
+
+    for (int g = 0; g < G; ++g) {
+      const std::size_t ig = item * G + g;
+      const bool pixels_equal = ref.group_pixels[ig] == test.group_pixels[ig];
+      if (!touched[g] && !pixels_equal) out.group_pixels_exact_where_labels_agree = false;
+      bool hist_equal = pixels_equal;
+      if (with_hist) {
+        const auto* ha = ref.histograms.data() + ig * kColourBins;
+        const auto* hb = test.histograms.data() + ig * kColourBins;
+        hist_equal = std::equal(ha, ha + kColourBins, hb);
+        out.histograms += 1;
+        out.histograms_exact += hist_equal ? 1 : 0;
+        if (!touched[g] && !hist_equal) out.hist_exact_where_labels_agree = false;
+      }
+      const double bc_diff = std::abs(static_cast<double>(ref.bhattacharyya[ig]) - test.bhattacharyya[ig]);
+      out.bc_max_abs_diff_all = std::max(out.bc_max_abs_diff_all, bc_diff);
+      if (hist_equal) out.bc_max_abs_diff = std::max(out.bc_max_abs_diff, bc_diff);
+    }
+  }
+  out.label_agreement = out.pixels ? 1.0 - static_cast<double>(out.disagreeing) / static_cast<double>(out.pixels) : 1.0;
+  out.hist_exact_fraction = out.histograms ? static_cast<double>(out.histograms_exact) / static_cast<double>(out.histograms) : 1.0;
+  return out;
+}
+
+void VerifyOptions::validate() const {
+  if (bvh.empty()) throw Error("verify: no BVH file given (--bvh)");
+  if (batch < 1) throw Error(fmt::format("verify: --batch must be at least 1, got {}", batch));
+  if (views < 1 || views > 64) throw Error(fmt::format("verify: --views must be 1..64, got {}", views));
+  if (width < 8 || height < 8 || width > 8192 || height > 8192)
+    throw Error(fmt::format("verify: image size {}x{} must be 8..8192 on each side", width, height));
+  if (!(sigma_deg >= 0.0) || !std::isfinite(sigma_deg))
+    throw Error(fmt::format("verify: --sigma must be finite and non-negative, got {}", sigma_deg));
+  if (groups < 0) throw Error(fmt::format("verify: --groups must be non-negative, got {}", groups));
+  if (frame < 0) throw Error(fmt::format("verify: --frame must be non-negative, got {}", frame));
+}
+
+VerifyReport run_verify(const VerifyOptions& options) {
+  options.validate();
+  const BvhFile bvh = read_bvh(options.bvh);
+  if (options.frame >= bvh.motion.frame_count)
+    throw Error(fmt::format("verify: --frame {} is out of range: {} has {} frames", options.frame,
+                            options.bvh.string(), bvh.motion.frame_count));
+  const Skeleton& skeleton = bvh.skeleton;
+  const BodyModel body = build_body_model(skeleton);
+  std::mt19937_64 rng(options.seed);
+
+  // Hypotheses: the frame with every rotation channel perturbed by N(0, σ) degrees.
+  const std::span<const double> base = bvh.motion.frame(options.frame);
+  const std::size_t C = static_cast<std::size_t>(skeleton.channel_count);
+  std::vector<double> poses(static_cast<std::size_t>(options.batch) * C);
+  std::normal_distribution<double> noise(0.0, options.sigma_deg);
+  for (int h = 0; h < options.batch; ++h) {
+    double* pose = poses.data() + h * C;
+    std::copy(base.begin(), base.end(), pose);
+    for (const Joint& joint : skeleton.joints)
+      for (std::size_t k = 0; k < joint.channels.size(); ++k)
+        if (is_rotation(joint.channels[k]) && options.sigma_deg > 0.0) pose[joint.first_channel + k] += noise(rng);
+  }
+
+  // Cameras around the body, at its centre height, framing it over 80% of the image height.
+  std::vector<glm::dmat4> world(skeleton.joints.size());
+  forward_kinematics_metric(skeleton, base, world);
+  glm::dvec3 lo(1e30), hi(-1e30);
+  for (const glm::dmat4& m : world) {
+    lo = glm::min(lo, glm::dvec3(m[3]));
+    hi = glm::max(hi, glm::dvec3(m[3]));
+  }
+  const glm::dvec3 centre = 0.5 * (lo + hi);
+  const double stature = (hi.y - lo.y) + 0.3;   // joints stop below the head top
+  std::vector<Camera> cameras;
+  for (int v = 0; v < options.views; ++v) {
+    const double angle = 0.3 + 2.0 * 3.14159265358979323846 * v / options.views;
+    const glm::dvec3 eye = centre + 4.0 * glm::dvec3(std::sin(angle), 0.0, std::cos(angle));
+    cameras.push_back(look_at_camera(options.width, options.height, eye, centre, stature, 0.8));
+    cameras.back().name = fmt::format("verify{}", v);
+  }
+
+  // Observations: colour bins constant over random 4×4 blocks (so histograms have repeated
+  // bins), random foreground and edge distances.
+  const std::size_t N = static_cast<std::size_t>(options.width) * options.height;
+  std::vector<std::vector<std::uint16_t>> bins(options.views, std::vector<std::uint16_t>(N));
+  std::vector<std::vector<std::uint8_t>> fg(options.views, std::vector<std::uint8_t>(N)), edge(fg);
+  std::vector<ViewObservation> observations;
+  std::uniform_int_distribution<int> bin_dist(0, kColourBins - 1), byte_dist(0, 255);
+  for (int v = 0; v < options.views; ++v) {
+    const int bw = (options.width + 3) / 4;
+    std::vector<std::uint16_t> blocks(static_cast<std::size_t>(bw) * ((options.height + 3) / 4));
+    for (auto& b : blocks) b = static_cast<std::uint16_t>(bin_dist(rng));
+    for (std::size_t i = 0; i < N; ++i) {
+      const int x = static_cast<int>(i % options.width), y = static_cast<int>(i / options.width);
+      bins[v][i] = blocks[static_cast<std::size_t>(y / 4) * bw + x / 4];
+      fg[v][i] = static_cast<std::uint8_t>(byte_dist(rng));
+      edge[v][i] = static_cast<std::uint8_t>(byte_dist(rng));
+    }
+    observations.push_back({options.width, options.height, bins[v], fg[v], edge[v]});
+  }
+
+  RegionGroups groups = groups_per_part(body);
+  if (options.groups > 0) {
+    groups.group_count = options.groups;
+    for (std::size_t r = 0; r < groups.group_of.size(); ++r) {
+      const int g = static_cast<int>(r % (options.groups + 1));
+      groups.group_of[r] = g == options.groups ? kNoGroup : static_cast<std::uint16_t>(g);
+    }
+  }
+  std::vector<float> reference(static_cast<std::size_t>(groups.group_count) * kColourBins);
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  for (int g = 0; g < groups.group_count; ++g) {
+    float* h = reference.data() + static_cast<std::size_t>(g) * kColourBins;
+    double sum = 0.0;
+    for (int b = 0; b < kColourBins; ++b) {
+      const float u = unit(rng);
+      h[b] = u * u * u * u;   // peaky, like a real colour distribution
+      sum += h[b];
+    }
+    for (int b = 0; b < kColourBins; ++b) h[b] = static_cast<float>(h[b] / sum);
+  }
+
+  RendererOptions vk_options;
+  vk_options.backend = "vulkan";
+  vk_options.device = options.device;
+  vk_options.validation = options.validation;
+  VulkanOptions vulkan;
+  vulkan.max_chunk_items = options.max_chunk_items;
+  auto test = make_vulkan_renderer(vk_options, vulkan);
+  RendererOptions ref_options;
+  ref_options.backend = "embree";
+  auto reference_renderer = make_renderer(ref_options);
+
+  // Full-frame label and depth buffers of both backends: bound the pixels per call.
+  int per_call = options.hypotheses_per_call;
+  if (per_call <= 0)
+    per_call = static_cast<int>(std::max<std::size_t>(1, (std::size_t{64} << 20) / (N * options.views * 8)));
+  VerifyReport report;
+  BatchResult a, b;
+  for (int h0 = 0; h0 < options.batch; h0 += per_call) {
+    const int n = std::min(per_call, options.batch - h0);
+    BatchRequest request;
+    request.skeleton = &skeleton;
+    request.body = &body;
+    request.hypotheses = n;
+    request.poses = std::span<const double>(poses.data() + h0 * C, n * C);
+    request.views = cameras;
+    request.observations = observations;
+    request.groups = &groups;
+    request.reference = reference;
+    request.outputs = {true, true, true};
+    auto t0 = std::chrono::steady_clock::now();
+    reference_renderer->render(request, a);
+    auto t1 = std::chrono::steady_clock::now();
+    test->render(request, b);
+    auto t2 = std::chrono::steady_clock::now();
+    report.reference_ms += std::chrono::duration<double, std::milli>(t1 - t0).count();
+    report.test_ms += std::chrono::duration<double, std::milli>(t2 - t1).count();
+    report.comparison.merge(compare_results(request, a, b));
+  }
+  report.backend = b.backend;
+  report.device = b.device;
+  report.reference_backend = a.backend;
+  report.reference_device = a.device;
+  report.validation_messages = vulkan_validation_messages(*test);
+  return report;
+}
+
+}  // namespace hypotrack

@@ -1,0 +1,41 @@
+#pragma once
+// VK_CHECK: every Vulkan call that returns a VkResult goes through it, so a failure becomes a
+// hypotrack::Error naming the result, the expression and the place (file:line).
+#include <vulkan/vulkan.h>
+
+#include <string_view>
+
+#include "hypotrack/util/error.hpp"
+
+namespace hypotrack::vk {
+
+// Carries the VkResult so callers can tell a lost device (recreate once) from other failures.
+class VulkanError : public Error {
+public:
+  VulkanError(VkResult result, const std::string& message) : Error(message), result_(result) {}
+  VkResult result() const { return result_; }
+
+private:
+  VkResult result_;
+};
+
+std::string_view result_name(VkResult result);
+
+// A zeroed Vulkan info structure with its sType set.
+template <typename T>
+T make_info(VkStructureType type) {
+  T info{};
+  info.sType = type;
+  return info;
+}
+
+// Throws VulkanError("<file>:<line>: <expression> failed: VK_ERROR_..."); `result` must be < 0.
+[[noreturn]] void throw_vk_error(VkResult result, const char* expression, const char* file, int line);
+
+}  // namespace hypotrack::vk
+
+#define VK_CHECK(expr)                                                                     \
+  do {                                                                                     \
+    const VkResult vk_check_result_ = (expr);                                              \
+    if (vk_check_result_ < 0) ::hypotrack::vk::throw_vk_error(vk_check_result_, #expr, __FILE__, __LINE__); \
+  } while (false)

@@ -1,0 +1,538 @@
+// The Vulkan compute renderer: host-side batch preparation (batch_setup, shared with Embree, so
+// both ray-cast the same floats), chunking by device limits, one dispatch of render.comp per
+// chunk, and the fallback to Embree. docs/vulkan.md explains the design.
+#include "render/vulkan/vulkan_renderer.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <iostream>
+#include <map>
+
+#include "hypotrack/render/batch_setup.hpp"
+#include "render/vulkan/kernel_params.hpp"
+#include "render/vulkan/vk_check.hpp"
+#include "render/vulkan/vk_context.hpp"
+#include "shaders/render.spv.h"
+
+namespace hypotrack {
+namespace vk {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+// Scratch buffers (labels, depth, histograms) are capped at this size each, whatever the device
+// allows, so that the largest batch stays far below 2 GiB: never rely on allocation failure.
+constexpr VkDeviceSize kScratchBudget = VkDeviceSize{128} << 20;
+
+enum Binding : std::uint32_t {
+  kPrimitives, kInstances, kItems, kViews, kPixels, kRegionTable, kSqrtReference, kLabels, kDepth, kHistograms,
+  kResults, kBindingCount
+};
+
+constexpr MemoryUse binding_use(std::uint32_t b) {
+  return b == kLabels || b == kDepth || b == kHistograms ? MemoryUse::Device
+         : b == kResults                                ? MemoryUse::Readback
+                                                        : MemoryUse::Upload;
+}
+
+// Shared arrays are sized by specialisation constants: powers of two keep the pipeline count small.
+std::uint32_t capacity(int count) {
+  std::uint32_t cap = 16;
+  while (cap < static_cast<std::uint32_t>(count)) cap *= 2;
+  return cap;
+}
+
+bool force_fail(const char* mode) {
+  const char* env = std::getenv("HYPOTRACK_VULKAN_FORCE_FAIL");
+  return env != nullptr && std::strcmp(env, mode) == 0;
+}
+
+class VulkanRenderer final : public Renderer {
+public:
+  VulkanRenderer(const RendererOptions& options, const VulkanOptions& vulkan)
+      : vulkan_(vulkan),
+        context_(std::make_unique<Context>(ContextOptions{options.device, options.validation})),
+        simulate_lost_(force_fail("lost")) {
+    const VkDevice dev = context_->device();
+    std::array<VkDescriptorSetLayoutBinding, kBindingCount> bindings{};
+    for (std::uint32_t b = 0; b < kBindingCount; ++b)
+      bindings[b] = {b, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
+    auto set_info = make_info<VkDescriptorSetLayoutCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO);
+    set_info.bindingCount = kBindingCount;
+    set_info.pBindings = bindings.data();
+    VkDescriptorSetLayout set_layout = VK_NULL_HANDLE;
+    VK_CHECK(vkCreateDescriptorSetLayout(dev, &set_info, nullptr, &set_layout));
+    set_layout_ = DescriptorSetLayoutObject(dev, set_layout);
+
+    VkPushConstantRange push{VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(RenderKernelParams)};
+    auto layout_info = make_info<VkPipelineLayoutCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO);
+    layout_info.setLayoutCount = 1;
+    layout_info.pSetLayouts = &set_layout;
+    layout_info.pushConstantRangeCount = 1;
+    layout_info.pPushConstantRanges = &push;
+    VkPipelineLayout layout = VK_NULL_HANDLE;
+    VK_CHECK(vkCreatePipelineLayout(dev, &layout_info, nullptr, &layout));
+    pipeline_layout_ = PipelineLayoutObject(dev, layout);
+
+    VkDescriptorPoolSize pool_size{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, kBindingCount};
+    auto pool_info = make_info<VkDescriptorPoolCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO);
+    pool_info.maxSets = 1;
+    pool_info.poolSizeCount = 1;
+    pool_info.pPoolSizes = &pool_size;
+    VkDescriptorPool pool = VK_NULL_HANDLE;
+    VK_CHECK(vkCreateDescriptorPool(dev, &pool_info, nullptr, &pool));
+    pool_ = DescriptorPoolObject(dev, pool);
+    auto alloc = make_info<VkDescriptorSetAllocateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO);
+    alloc.descriptorPool = pool;
+    alloc.descriptorSetCount = 1;
+    alloc.pSetLayouts = &set_layout;
+    VK_CHECK(vkAllocateDescriptorSets(dev, &alloc, &set_));   // freed with the pool
+
+    shader_ = context_->create_shader(shaders::render_spv);
+    for (std::uint32_t b = 0; b < kBindingCount; ++b) buffers_[b] = context_->create_buffer(16, binding_use(b));
+  }
+
+  std::string_view backend() const override { return "vulkan"; }
+  std::string device() const override { return context_->device_name(); }
+  const Context& context() const { return *context_; }
+
+  void render(const BatchRequest& request, BatchResult& result) override;
+
+private:
+  struct Plan {
+    std::uint32_t flags = 0;
+    int groups = 0;
+    std::uint32_t result_stride = 0;
+    std::size_t hist_words = 0;   // per item, in the global scratch (0: none there)
+  };
+
+  VkPipeline pipeline(std::uint32_t group_cap, std::uint32_t shared_hist_words, std::uint32_t part_cap);
+  void ensure(std::uint32_t binding, VkDeviceSize bytes);
+  void update_descriptors();
+  void upload_frame(const BatchRequest& request, const RegionGroups& groups);
+  void run_chunk(const BatchRequest& request, const Plan& plan, VkPipeline pipe, std::size_t begin,
+                 std::size_t end, std::size_t pixels, BatchResult& result);
+
+  VulkanOptions vulkan_;
+  std::unique_ptr<Context> context_;
+  bool simulate_lost_;
+  ShaderModuleObject shader_;
+  DescriptorSetLayoutObject set_layout_;
+  PipelineLayoutObject pipeline_layout_;
+  DescriptorPoolObject pool_;
+  VkDescriptorSet set_ = VK_NULL_HANDLE;
+  std::map<std::array<std::uint32_t, 3>, PipelineObject> pipelines_;   // by specialisation constants
+  std::array<std::shared_ptr<Buffer>, kBindingCount> buffers_;
+  std::shared_ptr<Buffer> staging_;     // readback of device buffers that cannot be mapped
+  bool descriptors_dirty_ = true;
+  bool histograms_dirty_ = true;        // the global histogram scratch is not known to be zero
+  PreparedBatch prepared_;
+  std::vector<std::uint32_t> item_label_base_;
+};
+
+VkPipeline VulkanRenderer::pipeline(std::uint32_t group_cap, std::uint32_t shared_hist_words, std::uint32_t part_cap) {
+  const std::array<std::uint32_t, 3> values{group_cap, shared_hist_words, part_cap};
+  if (auto it = pipelines_.find(values); it != pipelines_.end()) return it->second.get();
+  const std::array<VkSpecializationMapEntry, 3> entries{{{0, 0, 4}, {1, 4, 4}, {2, 8, 4}}};
+  VkSpecializationInfo spec{3, entries.data(), sizeof(values), values.data()};
+  auto info = make_info<VkComputePipelineCreateInfo>(VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO);
+  info.stage = make_info<VkPipelineShaderStageCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO);
+  info.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
+  info.stage.module = shader_.get();
+  info.stage.pName = "main";
+  info.stage.pSpecializationInfo = &spec;
+  info.layout = pipeline_layout_.get();
+  VkPipeline pipe = VK_NULL_HANDLE;
+  VK_CHECK(vkCreateComputePipelines(context_->device(), VK_NULL_HANDLE, 1, &info, nullptr, &pipe));
+  return pipelines_.emplace(values, PipelineObject(context_->device(), pipe)).first->second.get();
+}
+
+void VulkanRenderer::ensure(std::uint32_t binding, VkDeviceSize bytes) {
+  if (buffers_[binding]->size >= bytes) return;
+  // Grow by half again so a slowly growing batch does not reallocate every call.
+  buffers_[binding] = context_->create_buffer(std::max(bytes, buffers_[binding]->size * 3 / 2), binding_use(binding));
+  descriptors_dirty_ = true;
+  if (binding == kHistograms) histograms_dirty_ = true;
+}
+
+void VulkanRenderer::update_descriptors() {
+  if (!descriptors_dirty_) return;
+  std::array<VkDescriptorBufferInfo, kBindingCount> infos{};
+  std::array<VkWriteDescriptorSet, kBindingCount> writes{};
+  for (std::uint32_t b = 0; b < kBindingCount; ++b) {
+    infos[b] = {buffers_[b]->buffer.get(), 0, VK_WHOLE_SIZE};
+    writes[b] = make_info<VkWriteDescriptorSet>(VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET);
+    writes[b].dstSet = set_;
+    writes[b].dstBinding = b;
+    writes[b].descriptorCount = 1;
+    writes[b].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+    writes[b].pBufferInfo = &infos[b];
+  }
+  vkUpdateDescriptorSets(context_->device(), kBindingCount, writes.data(), 0, nullptr);
+  descriptors_dirty_ = false;
+}
+
+// Per-call data that every chunk shares: primitives, views, packed observations, the region →
+// group table and the square roots of the reference histograms.
+void VulkanRenderer::upload_frame(const BatchRequest& request, const RegionGroups& groups) {
+  const BodyModel& body = *request.body;
+  const int P = prepared_.parts;
+  ensure(kPrimitives, sizeof(PrimitiveParams) * P);
+  std::memcpy(buffers_[kPrimitives]->mapped, prepared_.primitives.data(), sizeof(PrimitiveParams) * P);
+
+  const int V = prepared_.views;
+  ensure(kViews, sizeof(ViewGpu) * V);
+  std::size_t pixel_total = 0;
+  for (int v = 0; v < V; ++v) {
+    const ViewParams& src = prepared_.view(v);
+    ViewGpu& dst = buffers_[kViews]->data<ViewGpu>()[v];
+    dst = {src.scale_x, src.offset_x, src.scale_y, src.offset_y, src.orthographic, src.width, src.height,
+           static_cast<std::uint32_t>(pixel_total)};
+    pixel_total += static_cast<std::size_t>(src.width) * static_cast<std::size_t>(src.height);
+  }
+  if (!request.observations.empty()) {
+    ensure(kPixels, sizeof(std::uint32_t) * pixel_total);
+    std::uint32_t* out = buffers_[kPixels]->data<std::uint32_t>();
+    for (const ViewObservation& obs : request.observations) {
+      const std::size_t n = obs.bins.size();
+      const bool edges = !obs.edge_distance.empty();
+      for (std::size_t i = 0; i < n; ++i)
+        out[i] = std::uint32_t{obs.bins[i]} | (std::uint32_t{obs.foreground[i]} << kBinBits) |
+                 (edges ? std::uint32_t{obs.edge_distance[i]} << (kBinBits + 8) : 0u);
+      out += n;
+    }
+  }
+  const std::size_t regions = groups.group_of.size();
+  ensure(kRegionTable, sizeof(std::uint32_t) * (P + regions));
+  std::uint32_t* table = buffers_[kRegionTable]->data<std::uint32_t>();
+  for (int p = 0; p < P; ++p) table[p] = static_cast<std::uint32_t>(body.region_base(p));
+  for (std::size_t r = 0; r < regions; ++r) table[P + r] = groups.group_of[r];
+  if (!request.reference.empty()) {
+    ensure(kSqrtReference, sizeof(float) * request.reference.size());
+    float* out = buffers_[kSqrtReference]->data<float>();
+    for (std::size_t i = 0; i < request.reference.size(); ++i) out[i] = std::sqrt(request.reference[i]);
+  }
+}
+
+void VulkanRenderer::render(const BatchRequest& request, BatchResult& result) {
+  auto t0 = Clock::now();
+  prepare_batch(request, prepared_);
+  const RegionGroups default_groups = request.groups ? RegionGroups{} : groups_per_part(*request.body);
+  const RegionGroups& groups = request.groups ? *request.groups : default_groups;
+  const int H = prepared_.hypotheses, V = prepared_.views, P = prepared_.parts, G = groups.group_count;
+  const std::size_t items = static_cast<std::size_t>(H) * V;
+  const VkPhysicalDeviceLimits& limits = context_->limits();
+
+  Plan plan;
+  plan.groups = G;
+  plan.result_stride = kResultHeader + 2 * static_cast<std::uint32_t>(G);
+  const bool observed = !request.observations.empty();
+  const bool reference = observed && !request.reference.empty();
+  const bool keep_hist = observed && request.outputs.histograms;
+  if (observed) plan.flags |= kFlagObservation;
+  if (observed && std::all_of(request.observations.begin(), request.observations.end(),
+                              [](const ViewObservation& o) { return !o.edge_distance.empty(); }))
+    plan.flags |= kFlagEdges;
+  if (reference) plan.flags |= kFlagReference;
+  if (reference || keep_hist) plan.flags |= kFlagHistograms;
+  if (keep_hist) plan.flags |= kFlagKeepHistograms;
+  if (request.outputs.depth) plan.flags |= kFlagDepth;
+
+  // Shared memory: group counts and Bhattacharyya sums always; histograms when they fit.
+  const std::uint32_t group_cap = capacity(G), part_cap = capacity(P);
+  const std::size_t shared_base = (2 * group_cap + 5) * sizeof(std::uint32_t) +
+                                  part_cap * (sizeof(PartInstance) + sizeof(PrimitiveParams));
+  if (shared_base > limits.maxComputeSharedMemorySize)
+    throw Error(fmt::format("{} groups and {} parts need {} bytes of shared memory; Vulkan device {} has {}", G, P,
+                            shared_base, context_->device_name(), limits.maxComputeSharedMemorySize));
+  const std::size_t hist_words = static_cast<std::size_t>(G) * kColourBins;
+  const bool shared_hist = (plan.flags & kFlagHistograms) &&
+                           shared_base + hist_words * sizeof(std::uint32_t) <= limits.maxComputeSharedMemorySize;
+  if (shared_hist) plan.flags |= kFlagSharedHistograms;
+  plan.hist_words = (plan.flags & kFlagHistograms) && (!shared_hist || keep_hist) ? hist_words : 0;
+  VkPipeline pipe = pipeline(group_cap, shared_hist ? static_cast<std::uint32_t>(hist_words) : 1u, part_cap);
+
+  upload_frame(request, groups);
+
+  result.backend = "vulkan";
+  result.device = context_->device_name();
+  result.hypotheses = H;
+  result.views = V;
+  result.groups = G;
+  result.rois = prepared_.rois;
+  result.silhouettes.resize(items);
+  result.group_pixels.resize(items * G);
+  result.bhattacharyya.resize(items * G);
+  result.histograms.resize(keep_hist ? items * hist_words : 0);
+  result.image_offsets.resize(items);
+  std::size_t image_total = 0;
+  for (std::size_t i = 0; i < items; ++i) {
+    result.image_offsets[i] = image_total;
+    const ViewParams& view = prepared_.view(static_cast<int>(i % V));
+    image_total += static_cast<std::size_t>(view.width) * static_cast<std::size_t>(view.height);
+  }
+  result.labels.resize(request.outputs.labels ? image_total : 0);
+  result.depth.resize(request.outputs.depth ? image_total : 0);
+  if (request.outputs.labels) std::fill(result.labels.begin(), result.labels.end(), 0u);
+  if (request.outputs.depth) std::fill(result.depth.begin(), result.depth.end(), 0.0f);
+  result.stages = {};
+  result.stages.upload_ms = ms_since(t0);
+
+  // Chunk size from the device limits: every binding within maxStorageBufferRange, the
+  // dispatch within maxComputeWorkGroupCount, the scratch within kScratchBudget.
+  const VkDeviceSize range = limits.maxStorageBufferRange;
+  const VkDeviceSize scratch = std::min(range, kScratchBudget);
+  std::size_t max_pixels = static_cast<std::size_t>(scratch / sizeof(std::uint32_t));
+  if (vulkan_.max_chunk_pixels) max_pixels = std::min(max_pixels, vulkan_.max_chunk_pixels);
+  std::size_t max_items = limits.maxComputeWorkGroupCount[0];
+  max_items = std::min<std::size_t>(max_items, range / (sizeof(PartInstance) * P));
+  max_items = std::min<std::size_t>(max_items, range / (sizeof(std::uint32_t) * plan.result_stride));
+  if (plan.hist_words) max_items = std::min<std::size_t>(max_items, scratch / (sizeof(std::uint32_t) * plan.hist_words));
+  if (vulkan_.max_chunk_items) max_items = std::min(max_items, vulkan_.max_chunk_items);
+  max_items = std::max<std::size_t>(max_items, 1);
+
+  for (std::size_t begin = 0; begin < items;) {
+    std::size_t end = begin, pixels = 0;
+    while (end < items && end - begin < max_items && pixels + prepared_.rois[end].area() <= max_pixels)
+      pixels += prepared_.rois[end++].area();
+    if (end == begin)
+      throw Error(fmt::format("Vulkan renderer: the region of interest of item {} has {} pixels, more than the "
+                              "label scratch of {} pixels that device {} allows",
+                              begin, prepared_.rois[begin].area(), max_pixels, context_->device_name()));
+    run_chunk(request, plan, pipe, begin, end, pixels, result);
+    begin = end;
+  }
+}
+
+void VulkanRenderer::run_chunk(const BatchRequest& request, const Plan& plan, VkPipeline pipe, std::size_t begin,
+                               std::size_t end, std::size_t pixels, BatchResult& result) {
+  auto t0 = Clock::now();
+  const int V = prepared_.views, P = prepared_.parts, G = plan.groups;
+  const std::size_t n = end - begin;
+  ensure(kItems, sizeof(ItemGpu) * n);
+  ensure(kInstances, sizeof(PartInstance) * n * P);
+  ensure(kLabels, sizeof(std::uint32_t) * pixels);
+  if (plan.flags & kFlagDepth) ensure(kDepth, sizeof(float) * pixels);
+  if (plan.hist_words) ensure(kHistograms, sizeof(std::uint32_t) * n * plan.hist_words);
+  ensure(kResults, sizeof(std::uint32_t) * n * plan.result_stride);
+  update_descriptors();
+
+  ItemGpu* item = buffers_[kItems]->data<ItemGpu>();
+  std::uint32_t label_base = 0;
+  for (std::size_t i = begin; i < end; ++i, ++item) {
+    const Roi& roi = prepared_.rois[i];
+    *item = {roi.x0, roi.y0, roi.x1, roi.y1, static_cast<std::uint32_t>(i % V), static_cast<std::uint32_t>((i - begin) * P),
+             label_base, 0};
+    label_base += static_cast<std::uint32_t>(roi.area());
+  }
+  std::memcpy(buffers_[kInstances]->mapped, prepared_.instances.data() + begin * P, sizeof(PartInstance) * n * P);
+
+  // Device buffers the host must read but cannot map go through one staging buffer.
+  const bool want_labels = request.outputs.labels || request.outputs.depth;
+  struct Readback { std::uint32_t binding; VkDeviceSize bytes; VkDeviceSize staging_offset; };
+  std::vector<Readback> readbacks;
+  VkDeviceSize staging_bytes = 0;
+  auto need = [&](std::uint32_t b, VkDeviceSize bytes) {
+    if (buffers_[b]->mapped == nullptr) {
+      readbacks.push_back({b, bytes, staging_bytes});
+      staging_bytes += bytes;
+    }
+  };
+  if (request.outputs.labels) need(kLabels, sizeof(std::uint32_t) * pixels);
+  if (request.outputs.depth) need(kDepth, sizeof(float) * pixels);
+  if (plan.flags & kFlagKeepHistograms) need(kHistograms, sizeof(std::uint32_t) * n * plan.hist_words);
+  if (staging_bytes && (!staging_ || staging_->size < staging_bytes))
+    staging_ = context_->create_buffer(staging_bytes, MemoryUse::Readback);
+
+  const bool clear_hist = plan.hist_words && ((plan.flags & kFlagKeepHistograms) || histograms_dirty_);
+  const VkDeviceSize hist_bytes = clear_hist ? sizeof(std::uint32_t) * n * plan.hist_words : 0;
+  RenderKernelParams params{static_cast<std::uint32_t>(n), static_cast<std::uint32_t>(P),
+                            static_cast<std::uint32_t>(G), plan.flags, plan.result_stride, {0, 0, 0}};
+  std::vector<std::shared_ptr<const Buffer>> keep(buffers_.begin(), buffers_.end());
+  if (staging_bytes) keep.push_back(staging_);
+  result.stages.upload_ms += ms_since(t0);
+
+  t0 = Clock::now();
+  Submission submission = context_->submit(std::move(keep), [&](VkCommandBuffer cmd) {
+    if (clear_hist) {
+      // The histogram scratch must start at zero: after an allocation, after a call that
+      // returned histograms (the kernel then leaves counts in place), and for every chunk of such a call.
+      vkCmdFillBuffer(cmd, buffers_[kHistograms]->buffer.get(), 0, hist_bytes, 0);
+      VkMemoryBarrier fill{VK_STRUCTURE_TYPE_MEMORY_BARRIER, nullptr, VK_ACCESS_TRANSFER_WRITE_BIT,
+                           VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT};
+      vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &fill, 0,
+                           nullptr, 0, nullptr);
+    }
+    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipe);
+    vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline_layout_.get(), 0, 1, &set_, 0, nullptr);
+    vkCmdPushConstants(cmd, pipeline_layout_.get(), VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(params), &params);
+    vkCmdDispatch(cmd, static_cast<std::uint32_t>(n), 1, 1);
+    VkMemoryBarrier done{VK_STRUCTURE_TYPE_MEMORY_BARRIER, nullptr, VK_ACCESS_SHADER_WRITE_BIT,
+                         VK_ACCESS_HOST_READ_BIT | VK_ACCESS_TRANSFER_READ_BIT};
+    vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+                         VK_PIPELINE_STAGE_HOST_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 1, &done, 0, nullptr, 0,
+                         nullptr);
+    for (const Readback& r : readbacks) {
+      VkBufferCopy copy{0, r.staging_offset, r.bytes};
+      vkCmdCopyBuffer(cmd, buffers_[r.binding]->buffer.get(), staging_->buffer.get(), 1, &copy);
+    }
+    if (!readbacks.empty()) {
+      VkMemoryBarrier copied{VK_STRUCTURE_TYPE_MEMORY_BARRIER, nullptr, VK_ACCESS_TRANSFER_WRITE_BIT,
+                             VK_ACCESS_HOST_READ_BIT};
+      vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &copied, 0,
+                           nullptr, 0, nullptr);
+    }
+  });
+  submission.wait();
+  if (simulate_lost_)
+    throw VulkanError(VK_ERROR_DEVICE_LOST, "simulated VK_ERROR_DEVICE_LOST (HYPOTRACK_VULKAN_FORCE_FAIL=lost)");
+  if (plan.hist_words) histograms_dirty_ = (plan.flags & kFlagKeepHistograms) != 0;
+  result.stages.render_ms += ms_since(t0);
+
+  t0 = Clock::now();
+  auto host_view = [&](std::uint32_t b) -> const std::uint8_t* {
+    if (buffers_[b]->mapped) return static_cast<const std::uint8_t*>(buffers_[b]->mapped);
+    for (const Readback& r : readbacks)
+      if (r.binding == b) return static_cast<const std::uint8_t*>(staging_->mapped) + r.staging_offset;
+    return nullptr;
+  };
+  const std::uint32_t* res = buffers_[kResults]->data<std::uint32_t>();
+  for (std::size_t i = begin; i < end; ++i, res += plan.result_stride) {
+    result.silhouettes[i] = {res[0], res[1], res[2], res[3], res[4]};
+    for (int g = 0; g < G; ++g) {
+      result.group_pixels[i * G + g] = res[kResultHeader + g];
+      result.bhattacharyya[i * G + g] = static_cast<float>(res[kResultHeader + G + g] / kBhattacharyyaScale);
+    }
+  }
+  if (plan.flags & kFlagKeepHistograms)
+    std::memcpy(result.histograms.data() + begin * plan.hist_words, host_view(kHistograms),
+                sizeof(std::uint32_t) * n * plan.hist_words);
+  if (want_labels) {
+    const auto* labels = reinterpret_cast<const std::uint32_t*>(host_view(kLabels));
+    const auto* depth = reinterpret_cast<const float*>(host_view(kDepth));
+    std::size_t base = 0;
+    for (std::size_t i = begin; i < end; ++i) {
+      const Roi& roi = prepared_.rois[i];
+      const int width = prepared_.view(static_cast<int>(i % V)).width;
+      for (int y = roi.y0; y < roi.y1; ++y) {
+        const std::size_t dst = result.image_offsets[i] + static_cast<std::size_t>(y) * width + roi.x0;
+        const std::size_t src = base + static_cast<std::size_t>(y - roi.y0) * roi.width();
+        if (request.outputs.labels) std::copy_n(labels + src, roi.width(), result.labels.data() + dst);
+        if (request.outputs.depth) std::copy_n(depth + src, roi.width(), result.depth.data() + dst);
+      }
+      base += roi.area();
+    }
+  }
+  result.stages.download_ms += ms_since(t0);
+}
+
+// Runs on Vulkan while it works, else on Embree; see the header.
+class VulkanBackend final : public Renderer {
+public:
+  VulkanBackend(const RendererOptions& options, const VulkanOptions& vulkan) : options_(options), vulkan_(vulkan) {
+    try {
+      vk_ = std::make_unique<VulkanRenderer>(options_, vulkan_);
+    } catch (const Error& e) {
+      fall_back(e.what());
+    }
+  }
+
+  std::string_view backend() const override { return vk_ ? vk_->backend() : fallback_->backend(); }
+  std::string device() const override { return vk_ ? vk_->device() : fallback_->device(); }
+
+  void render(const BatchRequest& request, BatchResult& result) override {
+    if (vk_) {
+      try {
+        vk_->render(request, result);
+        return;
+      } catch (const VulkanError& e) {
+        // A lost device is recreated once; any other device failure, or a second loss, ends Vulkan.
+        if (e.result() == VK_ERROR_DEVICE_LOST && !recreated_) {
+          recreated_ = true;
+          std::cerr << "hypotrack: Vulkan device lost (" << e.what() << "); recreating it once\n";
+          retire();
+          try {
+            vk_ = std::make_unique<VulkanRenderer>(options_, vulkan_);
+            vk_->render(request, result);
+            return;
+          } catch (const VulkanError& again) {
+            fall_back(std::string("after recreating the device: ") + again.what());
+          }
+        } else {
+          fall_back(e.what());
+        }
+      }
+    }
+    fallback_->render(request, result);
+  }
+
+  std::vector<std::string> messages() const {
+    std::vector<std::string> out = retired_messages_;
+    if (vk_) {
+      auto now = vk_->context().messages().messages();
+      out.insert(out.end(), now.begin(), now.end());
+    }
+    return out;
+  }
+
+private:
+  void retire() {
+    if (!vk_) return;
+    auto now = vk_->context().messages().messages();
+    retired_messages_.insert(retired_messages_.end(), now.begin(), now.end());
+    vk_.reset();
+  }
+  void fall_back(const std::string& why) {
+    retire();
+    std::cerr << "hypotrack: Vulkan renderer unavailable (" << why << "); falling back to the Embree renderer\n";
+    RendererOptions embree = options_;
+    embree.backend = "embree";
+    fallback_ = make_renderer(embree);
+  }
+
+  RendererOptions options_;
+  VulkanOptions vulkan_;
+  std::unique_ptr<VulkanRenderer> vk_;
+  std::unique_ptr<Renderer> fallback_;
+  bool recreated_ = false;
+  std::vector<std::string> retired_messages_;
+};
+
+}  // namespace
+}  // namespace vk
+
+std::unique_ptr<Renderer> make_vulkan_renderer(const RendererOptions& options) {
+  return make_vulkan_renderer(options, VulkanOptions{});
+}
+
+std::unique_ptr<Renderer> make_vulkan_renderer(const RendererOptions& options, const VulkanOptions& vulkan) {
+  return std::make_unique<vk::VulkanBackend>(options, vulkan);
+}
+
+std::vector<std::string> vulkan_validation_messages(const Renderer& renderer) {
+  if (const auto* backend = dynamic_cast<const vk::VulkanBackend*>(&renderer)) return backend->messages();
+  return {};
+}
+
+VulkanSurvey survey_vulkan_devices(const std::string& preference) {
+  VulkanSurvey survey;
+  try {
+    for (const vk::DeviceReport& r : vk::survey_devices({preference, false}))
+      survey.devices.push_back({r.index, r.name, r.type, r.api_version, r.driver, r.chosen, r.reason,
+                                static_cast<std::size_t>(r.max_storage_buffer_range), r.max_shared_memory,
+                                r.max_workgroup_count_x});
+    survey.available = true;
+  } catch (const Error& e) {
+    survey.error = e.what();
+  }
+  return survey;
+}
+
+}  // namespace hypotrack

@@ -1,0 +1,50 @@
+#pragma once
+// The Vulkan compute backend (docs/vulkan.md). make_vulkan_renderer returns a renderer that
+// runs on the selected Vulkan device and falls back to Embree — saying so once on stderr —
+// when no device works, device creation fails, or the device is lost twice (it is recreated
+// once). Results name the backend that produced them.
+//
+// Forcing failure for tests: HYPOTRACK_VULKAN_FORCE_FAIL=1 makes device creation fail;
+// HYPOTRACK_VULKAN_FORCE_FAIL=lost makes every submission report VK_ERROR_DEVICE_LOST.
+#include <cstddef>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "hypotrack/render/renderer.hpp"
+
+namespace hypotrack {
+
+struct VulkanOptions {
+  // Upper bound on the (hypothesis, view) items per dispatch; 0 = derived from device limits
+  // only. Tests set it small to exercise chunking.
+  std::size_t max_chunk_items = 0;
+  // Upper bound on the label scratch, pixels; 0 = derived from device limits (and 16 Mi pixels).
+  std::size_t max_chunk_pixels = 0;
+};
+
+std::unique_ptr<Renderer> make_vulkan_renderer(const RendererOptions& options);
+std::unique_ptr<Renderer> make_vulkan_renderer(const RendererOptions& options, const VulkanOptions& vulkan);
+
+// Validation messages recorded on a renderer made by make_vulkan_renderer (empty when the
+// validation layer is off, or for any other renderer).
+std::vector<std::string> vulkan_validation_messages(const Renderer& renderer);
+
+// What `hypotrack info` shows about one Vulkan device.
+struct VulkanDeviceInfo {
+  int index = 0;
+  std::string name, type, api_version, driver;
+  bool chosen = false;
+  std::string reason;
+  std::size_t max_storage_buffer_range = 0;
+  std::size_t max_shared_memory = 0;
+  std::size_t max_workgroup_count = 0;
+};
+struct VulkanSurvey {
+  bool available = false;   // an instance could be created
+  std::string error;        // why not
+  std::vector<VulkanDeviceInfo> devices;
+};
+VulkanSurvey survey_vulkan_devices(const std::string& preference);
+
+}  // namespace hypotrack
