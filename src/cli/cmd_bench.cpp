@@ -1,0 +1,177 @@
+// hypotrack bench: hypotheses per second of every backend against the naive reference loop,
+// measured side by side in one run (BRIEF §5, docs/performance.md).
+#include <algorithm>
+#include <fmt/format.h>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <sys/utsname.h>
+#include <thread>
+
+#include "cli/command.hpp"
+#include "cli/plot.hpp"
+#include "hypotrack/io/bvh.hpp"
+#include "hypotrack/model/body_model.hpp"
+#include "hypotrack/render/throughput.hpp"
+#include "hypotrack/render/workload.hpp"
+#include "hypotrack/util/atomic_file.hpp"
+#include "hypotrack/util/error.hpp"
+
+namespace hypotrack::cli {
+namespace {
+
+struct BenchArgs {
+  std::vector<int> widths, heights, batches{64, 256, 1024, 4096}, views{1, 4};
+  std::vector<std::string> backends{"vulkan", "embree", "naive"};
+  int repeat = 3;
+  int naive_hypotheses = 8;
+  int frame = 400;
+  std::string bvh, plot, out, device;
+  bool json = false;
+};
+
+std::string read_first(const char* file, const std::string& key) {
+  std::ifstream in(file);
+  std::string line;
+  while (std::getline(in, line))
+    if (line.rfind(key, 0) == 0) {
+      auto pos = line.find(':');
+      auto value = line.substr(pos + 1);
+      value.erase(0, value.find_first_not_of(" \t"));
+      return value;
+    }
+  return "";
+}
+
+nlohmann::json machine_info() {
+  utsname u{};
+  uname(&u);
+  return {{"cpu", read_first("/proc/cpuinfo", "model name")},
+          {"cores", std::thread::hardware_concurrency()},
+          {"memory", read_first("/proc/meminfo", "MemTotal")},
+          {"kernel", std::string(u.sysname) + " " + u.release},
+          {"hypotrack", HYPOTRACK_VERSION}};
+}
+
+void run_bench(const BenchArgs& args) {
+  std::vector<std::pair<int, int>> sizes;
+  if (args.widths.empty() != args.heights.empty()) throw Error("bench: give both --width and --height");
+  if (args.widths.empty()) sizes = {{160, 120}, {320, 240}, {640, 480}};
+  else {
+    if (args.widths.size() != args.heights.size()) throw Error("bench: --width and --height need as many values");
+    for (std::size_t i = 0; i < args.widths.size(); ++i) sizes.emplace_back(args.widths[i], args.heights[i]);
+  }
+  for (int b : args.batches)
+    if (b < 1) throw Error("bench: batch sizes must be positive");
+  for (const auto& name : args.backends)
+    if (name != "vulkan" && name != "embree" && name != "naive") throw Error("bench: unknown backend '" + name + "'");
+
+  const auto motion_path = args.bvh.empty() ? default_motion_path() : std::filesystem::path(args.bvh);
+  const BvhFile bvh = read_bvh(motion_path);
+  const BodyModel body = build_body_model(bvh.skeleton);
+  RendererOptions reference_options;
+  reference_options.backend = "embree";
+  auto reference = make_renderer(reference_options);
+  std::map<std::string, std::unique_ptr<Renderer>> renderers;
+  for (const auto& name : args.backends) {
+    RendererOptions options;
+    options.backend = name;
+    options.device = args.device;
+    renderers[name] = make_renderer(options);
+  }
+  const int max_batch = *std::max_element(args.batches.begin(), args.batches.end());
+
+  nlohmann::json results = nlohmann::json::array();
+  std::string table = fmt::format("{:<8} {:<28} {:>9} {:>5} {:>6} {:>12} {:>9} {:>9} {:>9}\n", "backend", "device",
+                                  "size", "views", "batch", "hyp/s", "render ms", "peak MiB", "x naive");
+  for (auto [width, height] : sizes) {
+    for (int views : args.views) {
+      WorkloadOptions wopt;
+      wopt.width = width;
+      wopt.height = height;
+      wopt.views = views;
+      wopt.hypotheses = max_batch;
+      wopt.frame = args.frame;
+      Workload workload(bvh, body, wopt, *reference);
+      for (int batch : args.batches) {
+        std::map<std::string, double> rate;
+        for (const auto& name : args.backends) {
+          std::cerr << fmt::format("bench: {} {}x{} views {} batch {} ...\n", name, width, height, views, batch);
+          ThroughputOptions topt;
+          topt.hypotheses = batch;
+          topt.repeat = name == "naive" ? 1 : args.repeat;
+          // The naive loop's cost per hypothesis is flat by construction: time a prefix.
+          topt.timed_hypotheses = name == "naive" ? args.naive_hypotheses : 0;
+          const Throughput t = measure_throughput(*renderers[name], workload, topt);
+          rate[name] = t.hyp_per_s;
+          nlohmann::json r = {{"backend", t.backend}, {"device", t.device}, {"width", width}, {"height", height},
+                              {"views", views}, {"batch", batch}, {"timed_hypotheses", t.timed_hypotheses},
+                              {"hyp_per_s", t.hyp_per_s}, {"seconds", t.seconds},
+                              {"stage_ms", {{"upload", t.stages.upload_ms}, {"render", t.stages.render_ms},
+                                            {"reduce", t.stages.reduce_ms}, {"download", t.stages.download_ms}}},
+                              {"peak_mem_mb", t.peak_mem_mb}};
+          results.push_back(r);
+        }
+        for (std::size_t i = results.size() - args.backends.size(); i < results.size(); ++i) {
+          auto& r = results[i];
+          if (rate.count("naive") && rate["naive"] > 0) r["speedup_vs_naive"] = r["hyp_per_s"].get<double>() / rate["naive"];
+          table += fmt::format("{:<8} {:<28.28} {:>9} {:>5} {:>6} {:>12.0f} {:>9.2f} {:>9.0f} {:>9}\n",
+                               r["backend"].get<std::string>(), r["device"].get<std::string>(),
+                               fmt::format("{}x{}", width, height), views, batch, r["hyp_per_s"].get<double>(),
+                               r["stage_ms"]["render"].get<double>(), r["peak_mem_mb"].get<double>(),
+                               r.contains("speedup_vs_naive") ? fmt::format("{:.1f}", r["speedup_vs_naive"].get<double>())
+                                                              : std::string("-"));
+        }
+      }
+    }
+  }
+  const nlohmann::json report = {{"machine", machine_info()}, {"motion", motion_path.string()},
+                                 {"frame", args.frame}, {"repeat", args.repeat}, {"results", results}};
+  if (!args.out.empty()) write_file_atomic(args.out, [&](std::ostream& o) { o << report.dump(2) << '\n'; });
+  if (!args.plot.empty()) {
+    std::vector<PlotPanel> panels;
+    for (int views : args.views) {
+      PlotPanel panel;
+      panel.title = fmt::format("{} view{}", views, views > 1 ? "s" : "");
+      for (std::size_t bi = 0; bi < args.backends.size(); ++bi)
+        for (std::size_t si = 0; si < sizes.size(); ++si) {
+          PlotSeries s;
+          s.label = fmt::format("{} {}x{}", args.backends[bi], sizes[si].first, sizes[si].second);
+          s.colour_index = static_cast<int>(bi);
+          s.style_index = static_cast<int>(si);
+          for (const auto& r : results)
+            if (r["views"] == views && r["width"] == sizes[si].first && r["height"] == sizes[si].second &&
+                results.size() && r["backend"].get<std::string>().rfind(args.backends[bi], 0) == 0)
+              s.points.emplace_back(r["batch"].get<int>(), r["hyp_per_s"].get<double>());
+          if (!s.points.empty()) panel.series.push_back(std::move(s));
+        }
+      panels.push_back(std::move(panel));
+    }
+    write_loglog_plot(args.plot, panels, "batch size (hypotheses)", "hypotheses / s");
+  }
+  emit(args.json, report, table);
+}
+
+const CommandRegistrar registrar(60, [](CLI::App& app) {
+  auto args = std::make_shared<BenchArgs>();
+  auto* cmd = app.add_subcommand("bench", "Throughput of the backends against a naive reference loop");
+  cmd->add_option("--width", args->widths, "Frame widths (default sweep: 160 320 640)");
+  cmd->add_option("--height", args->heights, "Frame heights, one per width");
+  cmd->add_option("--batch", args->batches, "Batch sizes")->capture_default_str();
+  cmd->add_option("--views", args->views, "View counts")->capture_default_str();
+  cmd->add_option("--backend", args->backends, "Backends: vulkan embree naive")->capture_default_str();
+  cmd->add_option("--repeat", args->repeat, "Timed runs per figure (median reported)")->capture_default_str();
+  cmd->add_option("--naive-hypotheses", args->naive_hypotheses, "Hypotheses the naive loop times per figure")
+      ->capture_default_str();
+  cmd->add_option("--bvh", args->bvh, "Motion file (default: the committed sample)");
+  cmd->add_option("--frame", args->frame, "Base frame of the motion")->capture_default_str();
+  cmd->add_option("--device", args->device, "Vulkan device name or index");
+  cmd->add_option("--plot", args->plot, "Write hypotheses/s against batch size as PNG");
+  cmd->add_option("--out", args->out, "Also write the JSON report to this file");
+  cmd->add_flag("--json", args->json, "Print one JSON object");
+  cmd->callback([args] { run_bench(*args); });
+});
+
+}  // namespace
+}  // namespace hypotrack::cli
