@@ -42,7 +42,7 @@ const uint FLAG_EDGES = 2u;         // edge distances are valid
 const uint FLAG_REFERENCE = 4u;     // compute Bhattacharyya against sqrt_reference[]
 const uint FLAG_HISTOGRAMS = 8u;    // accumulate histograms (for output or Bhattacharyya)
 const uint FLAG_KEEP_HIST = 16u;    // histograms are returned: dense scan, no clearing
-const uint FLAG_DEPTH = 32u;        // write depth scratch
+const uint FLAG_DEPTH = 32u;        // depth is returned (the scratch is always written)
 const uint FLAG_SHARED_HIST = 64u;  // histograms fit in shared memory
 
 // Packed observation pixel: bin (11 bits) | foreground << 11 (8 bits) | edge << 19 (8 bits).

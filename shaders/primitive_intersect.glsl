@@ -67,125 +67,148 @@ bool quadratic_roots(float A, float B, float C, out float t0, out float t1) {
   return true;
 }
 
-// First hit with 0 < t < t_max; updates (t, region) and returns true, else leaves them alone.
-bool intersect_primitive(PrimitiveParams prim, vec3 origin, vec3 dir, float t_max, inout float hit_t,
-                         inout uint hit_region) {
+// Surfaces of a hit: the side (its region follows from the part-space hit point) or a cap.
+const uint SURFACE_SIDE = 0u;
+const uint SURFACE_CAP0 = 1u;   // z = 0: region l·θ
+const uint SURFACE_CAP1 = 2u;   // z = length: region l·θ + 1
+
+// The reference's intersect_primitive, one function per kind, so that a kernel can loop over
+// the parts of one kind at a time: on a SIMD CPU device (lavapipe) both sides of every branch
+// run under a mask, so one function with all three kinds would cost all three. Instead of the
+// region, each candidate records its surface and hit point (the same floats the reference
+// derives the region from); region_of() turns the final one into the region.
+// First hit with 0 < t < best; updates (best, surface, hit) and returns true, else leaves them.
+bool intersect_cone(PrimitiveParams prim, vec3 origin, vec3 dir, inout float best, inout uint surface, inout vec3 hit) {
   precise float a = prim.radius0[0];
   precise float b = prim.radius0[1];
   precise float len = prim.len;
-  uint LT = prim.l_divisions * prim.theta_divisions;
-  precise float best = t_max;
-  uint region = 0u;
   bool found = false;
-
-  if (prim.kind == KIND_CONE) {
-    precise float k = (prim.taper - 1.0) / len;
-    precise float ux = origin[0] / a;
-    precise float uy = origin[1] / b;
-    precise float vx = dir[0] / a;
-    precise float vy = dir[1] / b;
-    precise float s0 = 1.0 + (k * origin[2]);
-    precise float sd = k * dir[2];
-    precise float A = ((vx * vx) + (vy * vy)) - (sd * sd);
-    precise float B = ((ux * vx) + (uy * vy)) - (s0 * sd);
-    precise float C = ((ux * ux) + (uy * uy)) - (s0 * s0);
-    float r[2];
-    if (quadratic_roots(A, B, C, r[0], r[1])) {
-      [[unroll]] for (int i = 0; i < 2; ++i) {
-        precise float t = r[i];
-        if (t > 0.0 && t < best) {
-          precise float z = origin[2] + (t * dir[2]);
-          if (z >= 0.0 && z <= len) {
-            precise float x = origin[0] + (t * dir[0]);
-            precise float y = origin[1] + (t * dir[1]);
-            best = t;
-            region = side_region(prim, x, y, z);
-            found = true;
-          }
-        }
-      }
-    }
-    if (dir[2] != 0.0) {
-      [[unroll]] for (int c = 0; c < 2; ++c) {
-        precise float zc = c == 0 ? 0.0 : len;
-        precise float t = (zc - origin[2]) / dir[2];
-        if (t > 0.0 && t < best) {
-          precise float x = (origin[0] + (t * dir[0])) / a;
-          precise float y = (origin[1] + (t * dir[1])) / b;
-          precise float rr = c == 0 ? 1.0 : (prim.taper * prim.taper);
-          if (((x * x) + (y * y)) <= rr) {
-            best = t;
-            region = LT + uint(c);
-            found = true;
-          }
-        }
-      }
-    }
-  } else if (prim.kind == KIND_ELLIPSOID) {
-    precise float c = 0.5 * len;
-    precise float ux = origin[0] / a;
-    precise float uy = origin[1] / b;
-    precise float uz = (origin[2] - c) / c;
-    precise float vx = dir[0] / a;
-    precise float vy = dir[1] / b;
-    precise float vz = dir[2] / c;
-    precise float A = ((vx * vx) + (vy * vy)) + (vz * vz);
-    precise float B = ((ux * vx) + (uy * vy)) + (uz * vz);
-    precise float C = (((ux * ux) + (uy * uy)) + (uz * uz)) - 1.0;
-    float r[2];
-    if (quadratic_roots(A, B, C, r[0], r[1])) {
-      [[unroll]] for (int i = 0; i < 2; ++i) {
-        precise float t = r[i];
-        if (t > 0.0 && t < best) {
+  precise float k = (prim.taper - 1.0) / len;
+  precise float ux = origin[0] / a;
+  precise float uy = origin[1] / b;
+  precise float vx = dir[0] / a;
+  precise float vy = dir[1] / b;
+  precise float s0 = 1.0 + (k * origin[2]);
+  precise float sd = k * dir[2];
+  precise float A = ((vx * vx) + (vy * vy)) - (sd * sd);
+  precise float B = ((ux * vx) + (uy * vy)) - (s0 * sd);
+  precise float C = ((ux * ux) + (uy * uy)) - (s0 * s0);
+  float r[2];
+  if (quadratic_roots(A, B, C, r[0], r[1])) {
+    [[unroll]] for (int i = 0; i < 2; ++i) {
+      precise float t = r[i];
+      if (t > 0.0 && t < best) {
+        precise float z = origin[2] + (t * dir[2]);
+        if (z >= 0.0 && z <= len) {
           precise float x = origin[0] + (t * dir[0]);
           precise float y = origin[1] + (t * dir[1]);
-          precise float z = origin[2] + (t * dir[2]);
           best = t;
-          region = side_region(prim, x, y, z);
+          surface = SURFACE_SIDE;
+          hit = vec3(x, y, z);
           found = true;
         }
       }
     }
-  } else {
-    float lo[3] = float[3](-a, -b, 0.0);
-    float hi[3] = float[3](a, b, len);
-    precise float t_in = -3.0e38;
-    precise float t_out = 3.0e38;
-    int axis_in = -1;
-    int axis_out = -1;
-    [[unroll]] for (int i = 0; i < 3; ++i) {
-      precise float t0 = (lo[i] - origin[i]) / dir[i];
-      precise float t1 = (hi[i] - origin[i]) / dir[i];
-      precise float tn = select_min(t0, t1);
-      precise float tf = select_max(t0, t1);
-      if (tn > t_in) { t_in = tn; axis_in = i; }
-      if (tf < t_out) { t_out = tf; axis_out = i; }
+  }
+  if (dir[2] != 0.0) {
+    [[unroll]] for (int c = 0; c < 2; ++c) {
+      precise float zc = c == 0 ? 0.0 : len;
+      precise float t = (zc - origin[2]) / dir[2];
+      if (t > 0.0 && t < best) {
+        precise float x = (origin[0] + (t * dir[0])) / a;
+        precise float y = (origin[1] + (t * dir[1])) / b;
+        precise float rr = c == 0 ? 1.0 : (prim.taper * prim.taper);
+        if (((x * x) + (y * y)) <= rr) {
+          best = t;
+          surface = c == 0 ? SURFACE_CAP0 : SURFACE_CAP1;
+          found = true;
+        }
+      }
     }
-    if (t_in <= t_out) {
-      precise float t = t_in;
-      int axis = axis_in;
-      bool entering = true;
-      if (!(t > 0.0)) { t = t_out; axis = axis_out; entering = false; }
-      if (axis >= 0 && t > 0.0 && t < best) {
+  }
+  return found;
+}
+
+bool intersect_ellipsoid(PrimitiveParams prim, vec3 origin, vec3 dir, inout float best, inout uint surface,
+                         inout vec3 hit) {
+  precise float a = prim.radius0[0];
+  precise float b = prim.radius0[1];
+  precise float len = prim.len;
+  bool found = false;
+  precise float c = 0.5 * len;
+  precise float ux = origin[0] / a;
+  precise float uy = origin[1] / b;
+  precise float uz = (origin[2] - c) / c;
+  precise float vx = dir[0] / a;
+  precise float vy = dir[1] / b;
+  precise float vz = dir[2] / c;
+  precise float A = ((vx * vx) + (vy * vy)) + (vz * vz);
+  precise float B = ((ux * vx) + (uy * vy)) + (uz * vz);
+  precise float C = (((ux * ux) + (uy * uy)) + (uz * uz)) - 1.0;
+  float r[2];
+  if (quadratic_roots(A, B, C, r[0], r[1])) {
+    [[unroll]] for (int i = 0; i < 2; ++i) {
+      precise float t = r[i];
+      if (t > 0.0 && t < best) {
         precise float x = origin[0] + (t * dir[0]);
         precise float y = origin[1] + (t * dir[1]);
         precise float z = origin[2] + (t * dir[2]);
         best = t;
-        if (axis == 2) {
-          bool at_zero = entering == (dir[2] > 0.0);
-          region = LT + (at_zero ? 0u : 1u);
-        } else {
-          region = side_region(prim, x, y, z);
-        }
+        surface = SURFACE_SIDE;
+        hit = vec3(x, y, z);
         found = true;
       }
     }
   }
-  if (found) {
-    hit_t = best;
-    hit_region = region;
+  return found;
+}
+
+bool intersect_box(PrimitiveParams prim, vec3 origin, vec3 dir, inout float best, inout uint surface, inout vec3 hit) {
+  precise float a = prim.radius0[0];
+  precise float b = prim.radius0[1];
+  precise float len = prim.len;
+  bool found = false;
+  float lo[3] = float[3](-a, -b, 0.0);
+  float hi[3] = float[3](a, b, len);
+  precise float t_in = -3.0e38;
+  precise float t_out = 3.0e38;
+  int axis_in = -1;
+  int axis_out = -1;
+  [[unroll]] for (int i = 0; i < 3; ++i) {
+    precise float t0 = (lo[i] - origin[i]) / dir[i];
+    precise float t1 = (hi[i] - origin[i]) / dir[i];
+    precise float tn = select_min(t0, t1);
+    precise float tf = select_max(t0, t1);
+    if (tn > t_in) { t_in = tn; axis_in = i; }
+    if (tf < t_out) { t_out = tf; axis_out = i; }
+  }
+  if (t_in <= t_out) {
+    precise float t = t_in;
+    int axis = axis_in;
+    bool entering = true;
+    if (!(t > 0.0)) { t = t_out; axis = axis_out; entering = false; }
+    if (axis >= 0 && t > 0.0 && t < best) {
+      precise float x = origin[0] + (t * dir[0]);
+      precise float y = origin[1] + (t * dir[1]);
+      precise float z = origin[2] + (t * dir[2]);
+      best = t;
+      if (axis == 2) {
+        bool at_zero = entering == (dir[2] > 0.0);
+        surface = at_zero ? SURFACE_CAP0 : SURFACE_CAP1;
+      } else {
+        surface = SURFACE_SIDE;
+        hit = vec3(x, y, z);
+      }
+      found = true;
+    }
   }
   return found;
+}
+
+uint region_of(PrimitiveParams prim, uint surface, vec3 hit) {
+  uint LT = prim.l_divisions * prim.theta_divisions;
+  if (surface == SURFACE_SIDE) return side_region(prim, hit.x, hit.y, hit.z);
+  return LT + (surface == SURFACE_CAP0 ? 0u : 1u);
 }
 
 // Camera-space ray through the centre of pixel (u, v) (pixel_ray in the C++ reference).

@@ -3,8 +3,14 @@
 // tile by tile, then reduces it. Keeping a whole item in one workgroup keeps its label scratch
 // hot in cache (lavapipe) and lets every reduction finish in shared memory with no
 // cross-workgroup atomics; a batch has thousands of items, enough to fill any device.
-//   1. render: 8×8 tiles; the parts whose screen bounds miss a tile are skipped for all of it;
-//      first hit per pixel centre → label (and depth) into the ROI-sized scratch.
+//   1. render, part by part (parts outermost): each part visits only the 8×8 tiles of the ROI
+//      its screen bounds overlap (per-tile culling), and every pixel there keeps the hit if it is
+//      strictly nearer than the depth stored so far (first hit per pixel centre). Each pixel
+//      belongs to one invocation for the whole phase, so no barriers are needed between parts.
+//      Parts outermost means a part's transform and primitive are loaded once per invocation
+//      rather than once per pixel, and parts are visited kind by kind, so each loop body holds
+//      one primitive kind only: a SIMD CPU device (lavapipe) runs both sides of every branch
+//      under a mask, but leaves a loop as soon as every lane is done.
 //   2. reduce: silhouette sums (per-invocation registers, one shared atomic each at the end),
 //      outline from the 4-neighbours in the scratch, per-group pixel counts (shared atomics),
 //      per-group colour histograms (integer atomics, in shared memory when they fit, else global).
@@ -20,7 +26,6 @@
 layout(local_size_x = 64) in;
 layout(constant_id = 0) const uint GROUP_CAP = 64;        // ≥ group count
 layout(constant_id = 1) const uint SHARED_HIST_WORDS = 1; // group count × 1152 when FLAG_SHARED_HIST
-layout(constant_id = 2) const uint PART_CAP = 16;         // ≥ part count
 
 layout(push_constant) uniform Params {
   uint item_count;
@@ -39,7 +44,7 @@ layout(std430, binding = 4) readonly buffer Pixels { uint pixels[]; };
 layout(std430, binding = 5) readonly buffer RegionTable { uint region_table[]; };   // [P] region base, then group of each dense region
 layout(std430, binding = 6) readonly buffer SqrtReference { float sqrt_reference[]; };
 layout(std430, binding = 7) coherent buffer Labels { uint labels[]; };
-layout(std430, binding = 8) writeonly buffer Depth { float depth[]; };
+layout(std430, binding = 8) buffer Depth { float depth[]; };   // nearest hit so far; background stays +inf
 layout(std430, binding = 9) coherent buffer Histograms { uint histograms[]; };
 layout(std430, binding = 10) writeonly buffer Results { uint results[]; };
 
@@ -47,9 +52,6 @@ shared uint s_group_pixels[GROUP_CAP];
 shared uint s_bc[GROUP_CAP];
 shared uint s_stats[5];
 shared uint s_hist[SHARED_HIST_WORDS];
-// The item's part transforms and primitives: read by every pixel, so staged once per item.
-shared PartInstance s_inst[PART_CAP];
-shared PrimitiveParams s_prim[PART_CAP];
 
 const uint WG = 64u;
 
@@ -84,51 +86,71 @@ void main() {
   if (lid < 5u) s_stats[lid] = 0u;
   if (shared_hist)
     for (uint j = lid; j < G * COLOUR_BINS; j += WG) s_hist[j] = 0u;
-  for (uint p = lid; p < params.parts; p += WG) {
-    s_inst[p] = instances[it.instance_base + p];
-    s_prim[p] = primitives[p];
-  }
-  memoryBarrierShared();
-  barrier();
 
   // ---- 1. render ------------------------------------------------------------------------
   const int tiles_x = (rw + 7) / 8;
   const int tiles = area == 0u ? 0 : tiles_x * ((rh + 7) / 8);
-  const bool ortho = view.orthographic != 0u;
+  const int lx0 = int(lid & 7u), ly0 = int(lid >> 3u);   // this invocation's pixel in every tile
   for (int tile = 0; tile < tiles; ++tile) {
-    const int tx = it.x0 + (tile % tiles_x) * 8;
-    const int ty = it.y0 + (tile / tiles_x) * 8;
-    const int px = tx + int(lid & 7u);
-    const int py = ty + int(lid >> 3u);
-    const bool inside = px < it.x1 && py < it.y1;
-    vec3 co, cd;
-    pixel_ray(view, px, py, co, cd);
-    float best_t = 3.4028235e38;
-    uint best_region = 0u;
-    int best_part = -1;
-    for (uint p = 0u; p < params.parts; ++p) {
-      // Per-tile culling: the test is uniform over the workgroup, so the branch is too.
-      if (s_inst[p].x1 <= tx || s_inst[p].x0 >= tx + 8 || s_inst[p].y1 <= ty || s_inst[p].y0 >= ty + 8) continue;
-      if (!inside) continue;
-      const PartInstance inst = s_inst[p];
-      vec3 o, d;
-      if (ortho) {
-        ray_to_part(inst, co, cd, o, d);
-      } else {
-        // Perspective rays start at the camera centre with d.z = 1: the reference's products
-        // are exact there (primitive_intersect.hpp ray_to_part), so this shortcut is identical.
-        o = vec3(inst.m[3], inst.m[7], inst.m[11]);
-        [[unroll]] for (int i = 0; i < 3; ++i) {
-          precise float di = ((inst.m[4 * i] * cd[0]) + (inst.m[4 * i + 1] * cd[1])) + inst.m[4 * i + 2];
-          d[i] = di;
+    const int px = (tile % tiles_x) * 8 + lx0;
+    const int py = (tile / tiles_x) * 8 + ly0;
+    if (px < rw && py < rh) {
+      labels[it.label_base + uint(py * rw + px)] = 0u;
+      depth[it.label_base + uint(py * rw + px)] = 3.4028235e38;
+    }
+  }
+  uint kind_mask[3] = uint[3](0u, 0u, 0u);
+  for (uint p = 0u; p < params.parts; ++p) {
+    const uint kind = primitives[p].kind;
+    [[unroll]] for (uint k = 0u; k < 3u; ++k) kind_mask[k] |= kind == k ? (1u << p) : 0u;
+  }
+  const bool ortho = view.orthographic != 0u;
+  [[unroll]] for (uint kind = 0u; kind < 3u; ++kind) {
+    for (uint mask = kind_mask[kind]; mask != 0u; mask &= mask - 1u) {
+      const uint p = uint(findLSB(mask));
+      const PartInstance inst = instances[it.instance_base + p];
+      const PrimitiveParams prim = primitives[p];
+      // The ROI tiles the part's screen bounds overlap (empty bounds give an empty range).
+      const int gx0 = (max(inst.x0, it.x0) - it.x0) / 8;
+      const int gy0 = (max(inst.y0, it.y0) - it.y0) / 8;
+      const int gx1 = (min(inst.x1, it.x1) - it.x0 + 7) / 8;
+      const int gy1 = (min(inst.y1, it.y1) - it.y0 + 7) / 8;
+      for (int gy = gy0; gy < gy1; ++gy) {
+        for (int gx = gx0; gx < gx1; ++gx) {
+          const int px = gx * 8 + lx0;
+          const int py = gy * 8 + ly0;
+          if (px >= rw || py >= rh) continue;
+          const uint pixel = it.label_base + uint(py * rw + px);
+          vec3 co, cd;
+          pixel_ray(view, it.x0 + px, it.y0 + py, co, cd);
+          vec3 o, d;
+          if (ortho) {
+            ray_to_part(inst, co, cd, o, d);
+          } else {
+            // Perspective rays start at the camera centre with d.z = 1: the reference's products
+            // are exact there (primitive_intersect.hpp ray_to_part), so this shortcut is identical.
+            o = vec3(inst.m[3], inst.m[7], inst.m[11]);
+            [[unroll]] for (int i = 0; i < 3; ++i) {
+              precise float di = ((inst.m[4 * i] * cd[0]) + (inst.m[4 * i + 1] * cd[1])) + inst.m[4 * i + 2];
+              d[i] = di;
+            }
+          }
+          float best = depth[pixel];
+          uint surface = 0u;
+          vec3 hit_point = vec3(0.0);
+          bool hit;
+          if (kind == KIND_CONE)
+            hit = intersect_cone(prim, o, d, best, surface, hit_point);
+          else if (kind == KIND_ELLIPSOID)
+            hit = intersect_ellipsoid(prim, o, d, best, surface, hit_point);
+          else
+            hit = intersect_box(prim, o, d, best, surface, hit_point);
+          if (hit) {
+            labels[pixel] = prim.label_base + region_of(prim, surface, hit_point);
+            depth[pixel] = best;
+          }
         }
       }
-      if (intersect_primitive(s_prim[p], o, d, best_t, best_t, best_region)) best_part = int(p);
-    }
-    if (inside) {
-      const uint pixel = it.label_base + uint((py - it.y0) * rw + (px - it.x0));
-      labels[pixel] = best_part < 0 ? 0u : primitives[best_part].label_base + best_region;
-      if ((params.flags & FLAG_DEPTH) != 0u) depth[pixel] = best_part < 0 ? 0.0 : best_t;
     }
   }
   memoryBarrierBuffer();

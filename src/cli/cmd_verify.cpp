@@ -76,6 +76,7 @@ const CommandRegistrar registrar(50, [](CLI::App& app) {
   cmd->add_option("--sigma", o->sigma_deg, "perturbation of every rotation channel, degrees")->capture_default_str();
   cmd->add_option("--seed", o->seed, "random seed")->capture_default_str();
   cmd->add_option("--groups", o->groups, "region groups (0: one per part)")->capture_default_str();
+  cmd->add_option("--reference", o->reference, "reference backend: embree or naive")->capture_default_str();
   cmd->add_option("--device", o->device, "Vulkan device: name substring or index (hypotrack info lists them)");
   cmd->add_option("--chunk", o->max_chunk_items, "at most this many (hypothesis, view) items per dispatch (0: device limits)");
   cmd->add_flag("--validation", o->validation, "enable the Khronos validation layer; any message fails");

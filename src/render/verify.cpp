@@ -147,6 +147,8 @@ void VerifyOptions::validate() const {
     throw Error(fmt::format("verify: --sigma must be finite and non-negative, got {}", sigma_deg));
   if (groups < 0) throw Error(fmt::format("verify: --groups must be non-negative, got {}", groups));
   if (frame < 0) throw Error(fmt::format("verify: --frame must be non-negative, got {}", frame));
+  if (reference != "embree" && reference != "naive")
+    throw Error(fmt::format("verify: --reference must be embree or naive, got '{}'", reference));
 }
 
 VerifyReport run_verify(const VerifyOptions& options) {
@@ -239,7 +241,7 @@ VerifyReport run_verify(const VerifyOptions& options) {
   vulkan.max_chunk_items = options.max_chunk_items;
   auto test = make_vulkan_renderer(vk_options, vulkan);
   RendererOptions ref_options;
-  ref_options.backend = "embree";
+  ref_options.backend = options.reference;
   auto reference_renderer = make_renderer(ref_options);
 
   // Full-frame label and depth buffers of both backends: bound the pixels per call.

@@ -49,6 +49,7 @@ struct VerifyOptions {
   std::uint64_t seed = 1;
   int groups = 0;                // 0: one group per part; n: dense region r → r mod (n + 1), n = no group
   std::string device;            // Vulkan device name or index
+  std::string reference = "embree";   // the reference backend: "embree" or "naive"
   bool validation = false;
   std::size_t max_chunk_items = 0;   // Vulkan chunk limit (0: device limits)
   int hypotheses_per_call = 0;   // 0: bounded so full-frame buffers stay under ~64 MiB per call

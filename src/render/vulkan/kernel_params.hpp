@@ -61,6 +61,7 @@ enum KernelFlags : std::uint32_t {
 constexpr std::uint32_t kResultHeader = 8;        // model, outline, fg, bg, edge, 3 spare
 constexpr double kBhattacharyyaScale = 2147483648.0;  // 2^31 fixed point
 constexpr std::uint32_t kWorkgroupSize = 64;
+constexpr int kMaxParts = 32;                     // the kernel keeps parts in 32-bit masks
 constexpr int kBinBits = 11;                      // packed pixel: bin | fg << 11 | edge << 19
 static_assert(kColourBins <= (1 << kBinBits));
 

@@ -42,7 +42,7 @@ constexpr MemoryUse binding_use(std::uint32_t b) {
                                                         : MemoryUse::Upload;
 }
 
-// Shared arrays are sized by specialisation constants: powers of two keep the pipeline count small.
+// Shared arrays are sized by specialisation constants: powers of two keep the pipelines few.
 std::uint32_t capacity(int count) {
   std::uint32_t cap = 16;
   while (cap < static_cast<std::uint32_t>(count)) cap *= 2;
@@ -113,7 +113,7 @@ private:
     std::size_t hist_words = 0;   // per item, in the global scratch (0: none there)
   };
 
-  VkPipeline pipeline(std::uint32_t group_cap, std::uint32_t shared_hist_words, std::uint32_t part_cap);
+  VkPipeline pipeline(std::uint32_t group_cap, std::uint32_t shared_hist_words);
   void ensure(std::uint32_t binding, VkDeviceSize bytes);
   void update_descriptors();
   void upload_frame(const BatchRequest& request, const RegionGroups& groups);
@@ -128,7 +128,7 @@ private:
   PipelineLayoutObject pipeline_layout_;
   DescriptorPoolObject pool_;
   VkDescriptorSet set_ = VK_NULL_HANDLE;
-  std::map<std::array<std::uint32_t, 3>, PipelineObject> pipelines_;   // by specialisation constants
+  std::map<std::array<std::uint32_t, 2>, PipelineObject> pipelines_;   // by specialisation constants
   std::array<std::shared_ptr<Buffer>, kBindingCount> buffers_;
   std::shared_ptr<Buffer> staging_;     // readback of device buffers that cannot be mapped
   bool descriptors_dirty_ = true;
@@ -137,11 +137,11 @@ private:
   std::vector<std::uint32_t> item_label_base_;
 };
 
-VkPipeline VulkanRenderer::pipeline(std::uint32_t group_cap, std::uint32_t shared_hist_words, std::uint32_t part_cap) {
-  const std::array<std::uint32_t, 3> values{group_cap, shared_hist_words, part_cap};
+VkPipeline VulkanRenderer::pipeline(std::uint32_t group_cap, std::uint32_t shared_hist_words) {
+  const std::array<std::uint32_t, 2> values{group_cap, shared_hist_words};
   if (auto it = pipelines_.find(values); it != pipelines_.end()) return it->second.get();
-  const std::array<VkSpecializationMapEntry, 3> entries{{{0, 0, 4}, {1, 4, 4}, {2, 8, 4}}};
-  VkSpecializationInfo spec{3, entries.data(), sizeof(values), values.data()};
+  const std::array<VkSpecializationMapEntry, 2> entries{{{0, 0, 4}, {1, 4, 4}}};
+  VkSpecializationInfo spec{2, entries.data(), sizeof(values), values.data()};
   auto info = make_info<VkComputePipelineCreateInfo>(VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO);
   info.stage = make_info<VkPipelineShaderStageCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO);
   info.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
@@ -229,6 +229,8 @@ void VulkanRenderer::render(const BatchRequest& request, BatchResult& result) {
   const int H = prepared_.hypotheses, V = prepared_.views, P = prepared_.parts, G = groups.group_count;
   const std::size_t items = static_cast<std::size_t>(H) * V;
   const VkPhysicalDeviceLimits& limits = context_->limits();
+  if (P > kMaxParts)
+    throw Error(fmt::format("Vulkan renderer: the body has {} parts; this backend handles at most {}", P, kMaxParts));
 
   Plan plan;
   plan.groups = G;
@@ -246,18 +248,17 @@ void VulkanRenderer::render(const BatchRequest& request, BatchResult& result) {
   if (request.outputs.depth) plan.flags |= kFlagDepth;
 
   // Shared memory: group counts and Bhattacharyya sums always; histograms when they fit.
-  const std::uint32_t group_cap = capacity(G), part_cap = capacity(P);
-  const std::size_t shared_base = (2 * group_cap + 5) * sizeof(std::uint32_t) +
-                                  part_cap * (sizeof(PartInstance) + sizeof(PrimitiveParams));
+  const std::uint32_t group_cap = capacity(G);
+  const std::size_t shared_base = (2 * group_cap + 5) * sizeof(std::uint32_t);
   if (shared_base > limits.maxComputeSharedMemorySize)
-    throw Error(fmt::format("{} groups and {} parts need {} bytes of shared memory; Vulkan device {} has {}", G, P,
-                            shared_base, context_->device_name(), limits.maxComputeSharedMemorySize));
+    throw Error(fmt::format("{} groups need {} bytes of shared memory; Vulkan device {} has {}", G, shared_base,
+                            context_->device_name(), limits.maxComputeSharedMemorySize));
   const std::size_t hist_words = static_cast<std::size_t>(G) * kColourBins;
   const bool shared_hist = (plan.flags & kFlagHistograms) &&
                            shared_base + hist_words * sizeof(std::uint32_t) <= limits.maxComputeSharedMemorySize;
   if (shared_hist) plan.flags |= kFlagSharedHistograms;
   plan.hist_words = (plan.flags & kFlagHistograms) && (!shared_hist || keep_hist) ? hist_words : 0;
-  VkPipeline pipe = pipeline(group_cap, shared_hist ? static_cast<std::uint32_t>(hist_words) : 1u, part_cap);
+  VkPipeline pipe = pipeline(group_cap, shared_hist ? static_cast<std::uint32_t>(hist_words) : 1u);
 
   upload_frame(request, groups);
 
@@ -319,7 +320,7 @@ void VulkanRenderer::run_chunk(const BatchRequest& request, const Plan& plan, Vk
   ensure(kItems, sizeof(ItemGpu) * n);
   ensure(kInstances, sizeof(PartInstance) * n * P);
   ensure(kLabels, sizeof(std::uint32_t) * pixels);
-  if (plan.flags & kFlagDepth) ensure(kDepth, sizeof(float) * pixels);
+  ensure(kDepth, sizeof(float) * pixels);   // the kernel's depth test needs it even when depth is not returned
   if (plan.hist_words) ensure(kHistograms, sizeof(std::uint32_t) * n * plan.hist_words);
   ensure(kResults, sizeof(std::uint32_t) * n * plan.result_stride);
   update_descriptors();
@@ -345,7 +346,7 @@ void VulkanRenderer::run_chunk(const BatchRequest& request, const Plan& plan, Vk
       staging_bytes += bytes;
     }
   };
-  if (request.outputs.labels) need(kLabels, sizeof(std::uint32_t) * pixels);
+  if (want_labels) need(kLabels, sizeof(std::uint32_t) * pixels);   // depth output needs labels: background → 0
   if (request.outputs.depth) need(kDepth, sizeof(float) * pixels);
   if (plan.flags & kFlagKeepHistograms) need(kHistograms, sizeof(std::uint32_t) * n * plan.hist_words);
   if (staging_bytes && (!staging_ || staging_->size < staging_bytes))
@@ -425,7 +426,8 @@ void VulkanRenderer::run_chunk(const BatchRequest& request, const Plan& plan, Vk
         const std::size_t dst = result.image_offsets[i] + static_cast<std::size_t>(y) * width + roi.x0;
         const std::size_t src = base + static_cast<std::size_t>(y - roi.y0) * roi.width();
         if (request.outputs.labels) std::copy_n(labels + src, roi.width(), result.labels.data() + dst);
-        if (request.outputs.depth) std::copy_n(depth + src, roi.width(), result.depth.data() + dst);
+        if (request.outputs.depth)
+          for (int x = 0; x < roi.width(); ++x) result.depth[dst + x] = labels[src + x] ? depth[src + x] : 0.0f;
       }
       base += roi.area();
     }
