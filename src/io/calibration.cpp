@@ -168,7 +168,10 @@ private:
 
   int line_at(std::size_t pos) {
     // Errors and elements come in increasing order, so counting newlines runs forward only.
-    if (pos < counted_pos_) counted_pos_ = 0, counted_line_ = 1;
+    if (pos < counted_pos_) {
+      counted_pos_ = 0;
+      counted_line_ = 1;
+    }
     counted_line_ += static_cast<int>(std::count(text_.begin() + counted_pos_, text_.begin() + pos, '\n'));
     counted_pos_ = pos;
     return counted_line_;
@@ -345,6 +348,23 @@ Camera convert_qca_camera(const std::filesystem::path& file, const XmlElement& e
                   in.number(intrinsic, "tangentalDistortion1"), in.number(intrinsic, "tangentalDistortion2"),
                   in.number(intrinsic, "radialDistortion3")};
 
+  // Videos recorded below the sensor's 1080 lines (video_resolution="540p", ...) are the whole
+  // field of view scaled down, as Pose2Sim reads it; scaling acts on continuous coordinates.
+  if (const auto res = element.attributes.find("video_resolution"); res != element.attributes.end()) {
+    int lines = 0;
+    const std::string& v = res->second;
+    const auto [end, ec] = std::from_chars(v.data(), v.data() + v.size(), lines);
+    if (ec != std::errc() || std::string_view(end, v.data() + v.size() - end) != "p" || lines <= 0)
+      in.fail(element.line, fmt::format("video_resolution \"{}\" is not of the form 1080p", v));
+    const double scale = lines / 1080.0;
+    c.width = static_cast<int>(std::lround(c.width * scale));
+    c.height = static_cast<int>(std::lround(c.height * scale));
+    c.fx *= scale;
+    c.fy *= scale;
+    c.cx *= scale;
+    c.cy *= scale;
+  }
+
   // transform: r_ij is the lab → Qualisys-camera rotation (row i, column j) and x y z the camera
   // position in mm. Qualisys cameras look along −z with y up; OpenCV's along +z with y down.
   const XmlElement& transform = in.child("transform");
@@ -456,7 +476,7 @@ std::vector<Camera> import_qualisys(const std::filesystem::path& path) {
 
 void fit_to_video(Camera& camera, int video_width, int video_height, const std::string& where) {
   if (video_width <= 0 || video_height <= 0 || video_width > camera.width || video_height > camera.height)
-    throw Error(fmt::format("{}: camera '{}': the video is {}x{}, the calibrated field of view {}x{}", where,
+    throw Error(fmt::format("{}: camera '{}': the video ({}x{}) is larger than the calibrated field of view ({}x{})", where,
                             camera.name, video_width, video_height, camera.width, camera.height));
   camera.width = video_width;
   camera.height = video_height;

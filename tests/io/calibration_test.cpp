@@ -177,6 +177,22 @@ TEST_F(CalibrationTest, RejectsBadFiles) {
   EXPECT_THROW(read_calibration(dir_ / "absent.yaml"), Error);
 }
 
+TEST(FitToVideo, KeepsKAndRejectsLargerVideos) {
+  Camera c = sample_cameras()[0];
+  const Camera before = c;
+  fit_to_video(c, 600, 480, "v.mp4");
+  EXPECT_EQ(c.width, 600);
+  EXPECT_EQ(c.fx, before.fx);
+  EXPECT_EQ(c.cx, before.cx);
+  EXPECT_THROW(fit_to_video(c, 601, 480, "v.mp4"), Error);
+  try {
+    fit_to_video(c, 600, 481, "v.mp4");
+    ADD_FAILURE();
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("v.mp4: camera 'left': the video (600x481) is larger"));
+  }
+}
+
 TEST_F(CalibrationTest, InvalidCameraLeavesNoFile) {
   auto cameras = sample_cameras();
   cameras[1].fx = 0.0;
@@ -300,6 +316,17 @@ TEST_F(CalibrationTest, QualisysErrorsNameFileAndLine) {
   ASSERT_EQ(ok.size(), 1u);
   EXPECT_EQ(ok[0].width, 640);
   EXPECT_DOUBLE_EQ(ok[0].fx, 500.0);
+
+  // A 540p video of that field of view: everything scales by a half, in continuous coordinates.
+  std::string half = camera;
+  half.replace(half.find("serial=\"c7\""), 11, "serial=\"c7\" video_resolution=\"540p\"");
+  const auto scaled = import_qualisys(write("half.qca.txt", head + half + tail));
+  EXPECT_EQ(scaled[0].width, 320);
+  EXPECT_EQ(scaled[0].height, 240);
+  EXPECT_DOUBLE_EQ(scaled[0].fx, 250.0);
+  EXPECT_DOUBLE_EQ(scaled[0].cx, 0.5 * ok[0].cx);
+  half.replace(half.find("540p"), 4, "half");
+  EXPECT_THAT(qca_error(head + half + tail), HasSubstr(":4: camera 'c7': video_resolution \"half\""));
 
   EXPECT_THAT(qca_error(head + camera), HasSubstr(":3: <cameras> is never closed"));
   std::string bad_number = camera;
