@@ -151,23 +151,24 @@ void VerifyOptions::validate() const {
     throw Error(fmt::format("verify: --reference must be embree or naive, got '{}'", reference));
 }
 
-VerifyReport run_verify(const VerifyOptions& options) {
+VerifyScene make_verify_scene(const VerifyOptions& options) {
   options.validate();
-  const BvhFile bvh = read_bvh(options.bvh);
-  if (options.frame >= bvh.motion.frame_count)
+  VerifyScene scene;
+  scene.bvh = read_bvh(options.bvh);
+  if (options.frame >= scene.bvh.motion.frame_count)
     throw Error(fmt::format("verify: --frame {} is out of range: {} has {} frames", options.frame,
-                            options.bvh.string(), bvh.motion.frame_count));
-  const Skeleton& skeleton = bvh.skeleton;
-  const BodyModel body = build_body_model(skeleton);
+                            options.bvh.string(), scene.bvh.motion.frame_count));
+  const Skeleton& skeleton = scene.bvh.skeleton;
+  scene.body = build_body_model(skeleton);
   std::mt19937_64 rng(options.seed);
 
   // Hypotheses: the frame with every rotation channel perturbed by N(0, σ) degrees.
-  const std::span<const double> base = bvh.motion.frame(options.frame);
+  const std::span<const double> base = scene.bvh.motion.frame(options.frame);
   const std::size_t C = static_cast<std::size_t>(skeleton.channel_count);
-  std::vector<double> poses(static_cast<std::size_t>(options.batch) * C);
+  scene.poses.resize(static_cast<std::size_t>(options.batch) * C);
   std::normal_distribution<double> noise(0.0, options.sigma_deg);
   for (int h = 0; h < options.batch; ++h) {
-    double* pose = poses.data() + h * C;
+    double* pose = scene.poses.data() + h * C;
     std::copy(base.begin(), base.end(), pose);
     for (const Joint& joint : skeleton.joints)
       for (std::size_t k = 0; k < joint.channels.size(); ++k)
@@ -184,20 +185,19 @@ VerifyReport run_verify(const VerifyOptions& options) {
   }
   const glm::dvec3 centre = 0.5 * (lo + hi);
   const double stature = (hi.y - lo.y) + 0.3;   // joints stop below the head top
-  std::vector<Camera> cameras;
   for (int v = 0; v < options.views; ++v) {
     const double angle = 0.3 + 2.0 * 3.14159265358979323846 * v / options.views;
     const glm::dvec3 eye = centre + 4.0 * glm::dvec3(std::sin(angle), 0.0, std::cos(angle));
-    cameras.push_back(look_at_camera(options.width, options.height, eye, centre, stature, 0.8));
-    cameras.back().name = fmt::format("verify{}", v);
+    scene.cameras.push_back(look_at_camera(options.width, options.height, eye, centre, stature, 0.8));
+    scene.cameras.back().name = fmt::format("verify{}", v);
   }
 
   // Observations: colour bins constant over random 4×4 blocks (so histograms have repeated
   // bins), random foreground and edge distances.
   const std::size_t N = static_cast<std::size_t>(options.width) * options.height;
-  std::vector<std::vector<std::uint16_t>> bins(options.views, std::vector<std::uint16_t>(N));
-  std::vector<std::vector<std::uint8_t>> fg(options.views, std::vector<std::uint8_t>(N)), edge(fg);
-  std::vector<ViewObservation> observations;
+  scene.bins.assign(options.views, std::vector<std::uint16_t>(N));
+  scene.foreground.assign(options.views, std::vector<std::uint8_t>(N));
+  scene.edges = scene.foreground;
   std::uniform_int_distribution<int> bin_dist(0, kColourBins - 1), byte_dist(0, 255);
   for (int v = 0; v < options.views; ++v) {
     const int bw = (options.width + 3) / 4;
@@ -205,25 +205,26 @@ VerifyReport run_verify(const VerifyOptions& options) {
     for (auto& b : blocks) b = static_cast<std::uint16_t>(bin_dist(rng));
     for (std::size_t i = 0; i < N; ++i) {
       const int x = static_cast<int>(i % options.width), y = static_cast<int>(i / options.width);
-      bins[v][i] = blocks[static_cast<std::size_t>(y / 4) * bw + x / 4];
-      fg[v][i] = static_cast<std::uint8_t>(byte_dist(rng));
-      edge[v][i] = static_cast<std::uint8_t>(byte_dist(rng));
+      scene.bins[v][i] = blocks[static_cast<std::size_t>(y / 4) * bw + x / 4];
+      scene.foreground[v][i] = static_cast<std::uint8_t>(byte_dist(rng));
+      scene.edges[v][i] = static_cast<std::uint8_t>(byte_dist(rng));
     }
-    observations.push_back({options.width, options.height, bins[v], fg[v], edge[v]});
   }
+  for (int v = 0; v < options.views; ++v)
+    scene.observations.push_back({options.width, options.height, scene.bins[v], scene.foreground[v], scene.edges[v]});
 
-  RegionGroups groups = groups_per_part(body);
+  scene.groups = groups_per_part(scene.body);
   if (options.groups > 0) {
-    groups.group_count = options.groups;
-    for (std::size_t r = 0; r < groups.group_of.size(); ++r) {
+    scene.groups.group_count = options.groups;
+    for (std::size_t r = 0; r < scene.groups.group_of.size(); ++r) {
       const int g = static_cast<int>(r % (options.groups + 1));
-      groups.group_of[r] = g == options.groups ? kNoGroup : static_cast<std::uint16_t>(g);
+      scene.groups.group_of[r] = g == options.groups ? kNoGroup : static_cast<std::uint16_t>(g);
     }
   }
-  std::vector<float> reference(static_cast<std::size_t>(groups.group_count) * kColourBins);
+  scene.reference.resize(static_cast<std::size_t>(scene.groups.group_count) * kColourBins);
   std::uniform_real_distribution<float> unit(0.0f, 1.0f);
-  for (int g = 0; g < groups.group_count; ++g) {
-    float* h = reference.data() + static_cast<std::size_t>(g) * kColourBins;
+  for (int g = 0; g < scene.groups.group_count; ++g) {
+    float* h = scene.reference.data() + static_cast<std::size_t>(g) * kColourBins;
     double sum = 0.0;
     for (int b = 0; b < kColourBins; ++b) {
       const float u = unit(rng);
@@ -232,7 +233,26 @@ VerifyReport run_verify(const VerifyOptions& options) {
     }
     for (int b = 0; b < kColourBins; ++b) h[b] = static_cast<float>(h[b] / sum);
   }
+  return scene;
+}
 
+BatchRequest VerifyScene::request(int first, int count) const {
+  const std::size_t C = static_cast<std::size_t>(bvh.skeleton.channel_count);
+  BatchRequest r;
+  r.skeleton = &bvh.skeleton;
+  r.body = &body;
+  r.hypotheses = count;
+  r.poses = std::span<const double>(poses.data() + static_cast<std::size_t>(first) * C, static_cast<std::size_t>(count) * C);
+  r.views = cameras;
+  r.observations = observations;
+  r.groups = &groups;
+  r.reference = reference;
+  r.outputs = {true, true, true};
+  return r;
+}
+
+VerifyReport run_verify(const VerifyOptions& options) {
+  const VerifyScene scene = make_verify_scene(options);
   RendererOptions vk_options;
   vk_options.backend = "vulkan";
   vk_options.device = options.device;
@@ -245,23 +265,14 @@ VerifyReport run_verify(const VerifyOptions& options) {
   auto reference_renderer = make_renderer(ref_options);
 
   // Full-frame label and depth buffers of both backends: bound the pixels per call.
+  const std::size_t N = static_cast<std::size_t>(options.width) * options.height;
   int per_call = options.hypotheses_per_call;
   if (per_call <= 0)
     per_call = static_cast<int>(std::max<std::size_t>(1, (std::size_t{64} << 20) / (N * options.views * 8)));
   VerifyReport report;
   BatchResult a, b;
   for (int h0 = 0; h0 < options.batch; h0 += per_call) {
-    const int n = std::min(per_call, options.batch - h0);
-    BatchRequest request;
-    request.skeleton = &skeleton;
-    request.body = &body;
-    request.hypotheses = n;
-    request.poses = std::span<const double>(poses.data() + h0 * C, n * C);
-    request.views = cameras;
-    request.observations = observations;
-    request.groups = &groups;
-    request.reference = reference;
-    request.outputs = {true, true, true};
+    const BatchRequest request = scene.request(h0, std::min(per_call, options.batch - h0));
     auto t0 = std::chrono::steady_clock::now();
     reference_renderer->render(request, a);
     auto t1 = std::chrono::steady_clock::now();

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "hypotrack/io/bvh.hpp"
 #include "hypotrack/render/renderer.hpp"
 
 namespace hypotrack {
@@ -56,6 +57,25 @@ struct VerifyOptions {
 
   void validate() const;         // throws Error naming the bad option
 };
+
+// The random batch verify renders: real poses from the BVH perturbed, cameras around the body,
+// random observations (colour bins constant over 4×4 blocks, foreground, edge distances),
+// random peaky reference histograms. Deterministic for a seed.
+struct VerifyScene {
+  BvhFile bvh;
+  BodyModel body;
+  std::vector<double> poses;      // batch × channel_count
+  std::vector<Camera> cameras;
+  std::vector<std::vector<std::uint16_t>> bins;
+  std::vector<std::vector<std::uint8_t>> foreground, edges;
+  std::vector<ViewObservation> observations;   // views into the images above
+  RegionGroups groups;
+  std::vector<float> reference;
+
+  // Hypotheses [first, first + count) with every output asked for.
+  BatchRequest request(int first, int count) const;
+};
+VerifyScene make_verify_scene(const VerifyOptions& options);
 
 struct VerifyReport {
   std::string backend;           // what produced the test results ("vulkan", or "embree" after a fallback)

@@ -1,0 +1,269 @@
+// The Vulkan backend against the Embree reference (and the naive loop) on random batches of
+// real poses, chunking, device selection and the fallback. Validation layer on: any message
+// fails. Skips only where no Vulkan device exists at all.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <string>
+#include <tuple>
+
+#include "hypotrack/render/verify.hpp"
+#include "render/vulkan/vk_check.hpp"
+#include "render/vulkan/vulkan_renderer.hpp"
+
+namespace hypotrack {
+namespace {
+
+bool have_vulkan_device() {
+  const VulkanSurvey survey = survey_vulkan_devices("");
+  return survey.available && !survey.devices.empty();
+}
+
+#define REQUIRE_VULKAN() \
+  if (!have_vulkan_device()) GTEST_SKIP() << "no Vulkan device on this machine"
+
+std::string mocap(const char* name) { return std::string(HYPOTRACK_DATA_DIR) + "/mocap/" + name; }
+
+// Sets an environment variable for one scope.
+class ScopedEnv {
+public:
+  ScopedEnv(const char* name, const char* value) : name_(name) { setenv(name, value, 1); }
+  ~ScopedEnv() { unsetenv(name_); }
+  ScopedEnv(const ScopedEnv&) = delete;
+  ScopedEnv& operator=(const ScopedEnv&) = delete;
+
+private:
+  const char* name_;
+};
+
+void expect_targets(const VerifyReport& r) {
+  const VerifyComparison& c = r.comparison;
+  EXPECT_EQ(r.backend, "vulkan");
+  EXPECT_TRUE(r.validation_messages.empty()) << r.validation_messages.front();
+  EXPECT_GT(c.pixels, 0u);
+  EXPECT_GE(c.label_agreement, 0.999);
+  EXPECT_TRUE(c.boundary_only);
+  EXPECT_LE(c.depth_max_rel_err, 1e-4);
+  EXPECT_TRUE(c.hist_exact_where_labels_agree);
+  EXPECT_TRUE(c.group_pixels_exact_where_labels_agree);
+  EXPECT_LE(c.bc_max_abs_diff, 1e-5);
+  EXPECT_TRUE(c.silhouette_within_disagreement);
+  EXPECT_GT(c.histograms, 0u);
+}
+
+// (BVH file, frame, width, height, views, hypotheses, groups)
+using Case = std::tuple<const char*, int, int, int, int, int, int>;
+class VulkanVerify : public testing::TestWithParam<Case> {};
+
+TEST_P(VulkanVerify, MatchesEmbree) {
+  REQUIRE_VULKAN();
+  const auto [file, frame, width, height, views, batch, groups] = GetParam();
+  VerifyOptions o;
+  o.bvh = mocap(file);
+  o.frame = frame;
+  o.width = width;
+  o.height = height;
+  o.views = views;
+  o.batch = batch;
+  o.groups = groups;
+  o.seed = 11 + frame;
+  o.validation = true;
+  expect_targets(run_verify(o));
+}
+
+// 15 groups (one per part) keep the histograms in global memory; 4 groups fit in shared memory.
+INSTANTIATE_TEST_SUITE_P(
+    RealPoses, VulkanVerify,
+    testing::Values(Case{"cmu_131_01_start_walk_stop.bvh", 0, 160, 120, 1, 8, 0},
+                    Case{"cmu_131_01_start_walk_stop.bvh", 200, 160, 120, 4, 4, 4},
+                    Case{"cmu_01_01_forward_jumps.bvh", 60, 320, 240, 1, 4, 0},
+                    Case{"cmu_02_01_walk_iclone.bvh", 30, 320, 240, 4, 2, 4},
+                    Case{"cmu_60_12_salsa_lead_scaled.bvh", 100, 640, 480, 1, 2, 0},
+                    Case{"cmu_131_01_start_walk_stop.bvh", 400, 640, 480, 4, 1, 4}));
+
+// The naive loop evaluates the same float formulas in the same order: labels must agree exactly.
+TEST(VulkanRenderer, AgreesExactlyWithNaiveLoop) {
+  REQUIRE_VULKAN();
+  VerifyOptions o;
+  o.bvh = mocap("cmu_01_01_forward_jumps.bvh");
+  o.frame = 10;
+  o.batch = 6;
+  o.views = 2;
+  o.sigma_deg = 15.0;
+  o.reference = "naive";
+  o.validation = true;
+  const VerifyReport r = run_verify(o);
+  EXPECT_EQ(r.comparison.disagreeing, 0u);
+  EXPECT_EQ(r.comparison.depth_max_rel_err, 0.0);
+  EXPECT_EQ(r.comparison.hist_exact_fraction, 1.0);
+  EXPECT_EQ(r.comparison.silhouette_max_abs_diff, 0u);
+  EXPECT_LE(r.comparison.bc_max_abs_diff_all, 1e-6);
+  EXPECT_TRUE(r.validation_messages.empty());
+}
+
+void expect_same(const BatchResult& a, const BatchResult& b) {
+  EXPECT_EQ(a.rois.size(), b.rois.size());
+  EXPECT_EQ(a.silhouettes, b.silhouettes);
+  EXPECT_EQ(a.group_pixels, b.group_pixels);
+  EXPECT_EQ(a.bhattacharyya, b.bhattacharyya);
+  EXPECT_EQ(a.histograms, b.histograms);
+  EXPECT_EQ(a.labels, b.labels);
+  EXPECT_EQ(a.depth, b.depth);
+}
+
+// A batch split over many dispatches gives the same results as one dispatch, and as the same
+// hypotheses rendered in separate small batches.
+TEST(VulkanRenderer, ChunkingDoesNotChangeResults) {
+  REQUIRE_VULKAN();
+  VerifyOptions o;
+  o.bvh = mocap("cmu_131_01_start_walk_stop.bvh");
+  o.frame = 120;
+  o.batch = 12;
+  o.views = 2;
+  const VerifyScene scene = make_verify_scene(o);
+  RendererOptions ro;
+  ro.backend = "vulkan";
+  ro.validation = true;
+  VulkanOptions one_chunk, small_chunks;
+  small_chunks.max_chunk_items = 5;   // 24 items → 5 dispatches
+  auto whole = make_vulkan_renderer(ro, one_chunk);
+  auto chunked = make_vulkan_renderer(ro, small_chunks);
+  BatchResult a, b;
+  whole->render(scene.request(0, o.batch), a);
+  chunked->render(scene.request(0, o.batch), b);
+  ASSERT_EQ(a.backend, "vulkan");
+  expect_same(a, b);
+
+  // Without histogram output the kernel clears its scratch itself: results must not drift
+  // between calls, and scores must equal those of the call that returned histograms.
+  BatchRequest scores_only = scene.request(0, o.batch);
+  scores_only.outputs = {};
+  BatchResult c, d;
+  chunked->render(scores_only, c);
+  chunked->render(scores_only, d);
+  EXPECT_EQ(c.silhouettes, a.silhouettes);
+  EXPECT_EQ(c.group_pixels, a.group_pixels);
+  EXPECT_EQ(c.bhattacharyya, a.bhattacharyya);
+  EXPECT_EQ(d.bhattacharyya, a.bhattacharyya);
+
+  // Hypotheses 4..7 alone equal the same items of the whole batch.
+  BatchResult part;
+  whole->render(scene.request(4, 4), part);
+  const int V = o.views, G = a.groups;
+  for (int h = 0; h < 4; ++h)
+    for (int v = 0; v < V; ++v) {
+      const std::size_t i = part.index(h, v), j = a.index(h + 4, v);
+      EXPECT_EQ(part.silhouettes[i], a.silhouettes[j]);
+      for (int g = 0; g < G; ++g) EXPECT_EQ(part.bhattacharyya[i * G + g], a.bhattacharyya[j * G + g]);
+    }
+  EXPECT_TRUE(vulkan_validation_messages(*whole).empty());
+  EXPECT_TRUE(vulkan_validation_messages(*chunked).empty());
+}
+
+TEST(VulkanRenderer, ForcedDeviceFailureFallsBackToEmbreeOnce) {
+  VerifyOptions o;
+  o.bvh = mocap("cmu_131_01_start_walk_stop.bvh");
+  o.batch = 3;
+  const VerifyScene scene = make_verify_scene(o);
+  ScopedEnv env("HYPOTRACK_VULKAN_FORCE_FAIL", "1");
+  testing::internal::CaptureStderr();
+  auto renderer = make_vulkan_renderer(RendererOptions{});
+  BatchResult a, b;
+  renderer->render(scene.request(0, 3), a);
+  renderer->render(scene.request(0, 3), b);
+  const std::string err = testing::internal::GetCapturedStderr();
+  EXPECT_EQ(renderer->backend(), "embree");
+  EXPECT_EQ(a.backend, "embree");
+  EXPECT_EQ(b.backend, "embree");
+  const std::string message = "falling back to the Embree renderer";
+  ASSERT_NE(err.find(message), std::string::npos) << err;
+  EXPECT_EQ(err.find(message), err.rfind(message)) << "said more than once: " << err;
+  EXPECT_NE(err.find("HYPOTRACK_VULKAN_FORCE_FAIL"), std::string::npos) << err;
+
+  // The fallback gives exactly the Embree renderer's results.
+  RendererOptions embree;
+  embree.backend = "embree";
+  BatchResult ref;
+  make_renderer(embree)->render(scene.request(0, 3), ref);
+  expect_same(ref, a);
+}
+
+TEST(VulkanRenderer, LostDeviceIsRecreatedOnceThenEmbree) {
+  REQUIRE_VULKAN();
+  VerifyOptions o;
+  o.bvh = mocap("cmu_131_01_start_walk_stop.bvh");
+  o.batch = 2;
+  const VerifyScene scene = make_verify_scene(o);
+  ScopedEnv env("HYPOTRACK_VULKAN_FORCE_FAIL", "lost");
+  testing::internal::CaptureStderr();
+  auto renderer = make_vulkan_renderer(RendererOptions{});
+  EXPECT_EQ(renderer->backend(), "vulkan");
+  BatchResult a;
+  renderer->render(scene.request(0, 2), a);
+  const std::string err = testing::internal::GetCapturedStderr();
+  EXPECT_EQ(a.backend, "embree");
+  EXPECT_NE(err.find("recreating it once"), std::string::npos) << err;
+  EXPECT_NE(err.find("falling back to the Embree renderer"), std::string::npos) << err;
+  EXPECT_NE(err.find("VK_ERROR_DEVICE_LOST"), std::string::npos) << err;
+}
+
+TEST(VulkanDevices, SurveyExplainsEveryDevice) {
+  REQUIRE_VULKAN();
+  const VulkanSurvey any = survey_vulkan_devices("");
+  int chosen = 0;
+  for (const auto& d : any.devices) {
+    EXPECT_FALSE(d.reason.empty()) << d.name;
+    chosen += d.chosen ? 1 : 0;
+  }
+  EXPECT_EQ(chosen, 1);   // lavapipe (a CPU device) is accepted when it is the only one
+
+  const VulkanSurvey none = survey_vulkan_devices("no-such-device");
+  for (const auto& d : none.devices) {
+    EXPECT_FALSE(d.chosen);
+    EXPECT_NE(d.reason.find("not the requested device"), std::string::npos) << d.reason;
+  }
+  const VulkanSurvey by_index = survey_vulkan_devices("0");
+  ASSERT_FALSE(by_index.devices.empty());
+  EXPECT_TRUE(by_index.devices[0].chosen);
+}
+
+TEST(VulkanDevices, UnknownDeviceFallsBack) {
+  RendererOptions ro;
+  ro.device = "no-such-device";
+  testing::internal::CaptureStderr();
+  auto renderer = make_vulkan_renderer(ro);
+  const std::string err = testing::internal::GetCapturedStderr();
+  EXPECT_EQ(renderer->backend(), "embree");
+  EXPECT_NE(err.find("no usable Vulkan device"), std::string::npos) << err;
+}
+
+TEST(VulkanCheck, ErrorNamesResultExpressionAndPlace) {
+  try {
+    VK_CHECK(VK_ERROR_DEVICE_LOST);
+    FAIL() << "VK_CHECK did not throw";
+  } catch (const vk::VulkanError& e) {
+    const std::string what = e.what();
+    EXPECT_EQ(e.result(), VK_ERROR_DEVICE_LOST);
+    EXPECT_NE(what.find("VK_ERROR_DEVICE_LOST"), std::string::npos) << what;
+    EXPECT_NE(what.find("vulkan_renderer_test.cpp:"), std::string::npos) << what;
+    EXPECT_NE(what.find("VK_ERROR_DEVICE_LOST failed"), std::string::npos) << what;
+  }
+  EXPECT_NO_THROW(VK_CHECK(VK_SUCCESS));
+}
+
+TEST(VulkanRenderer, BadRequestIsAnErrorNotAFallback) {
+  REQUIRE_VULKAN();
+  VerifyOptions o;
+  o.bvh = mocap("cmu_131_01_start_walk_stop.bvh");
+  o.batch = 1;
+  const VerifyScene scene = make_verify_scene(o);
+  auto renderer = make_vulkan_renderer(RendererOptions{});
+  BatchRequest bad = scene.request(0, 1);
+  bad.hypotheses = 2;   // more hypotheses than poses
+  BatchResult r;
+  EXPECT_THROW(renderer->render(bad, r), Error);
+  EXPECT_EQ(renderer->backend(), "vulkan");
+}
+
+}  // namespace
+}  // namespace hypotrack
