@@ -215,6 +215,8 @@ TEST_P(Roberts22, LimitsHoldTheRealMotion) {
       if (space.dofs[i].hinge) max_flexion = std::max(max_flexion, params[i]);
   }
   EXPECT_GE(inside, frames * 99 / 100);
+  std::cout << GetParam().file << ": " << inside << " of " << frames << " frames inside the limits, largest flexion "
+            << max_flexion << " degrees\n";
   EXPECT_GT(max_flexion, 40.0);   // every sample bends an elbow or knee well past 40 degrees
   // A hyper-extended knee is penalised quadratically.
   for (std::size_t i = 0; i < 22; ++i) {
