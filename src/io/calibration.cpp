@@ -13,6 +13,7 @@
 #include <sstream>
 #include <string_view>
 
+#include "hypotrack/model/skeleton.hpp"
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
 
@@ -316,10 +317,6 @@ private:
   std::string who_;
 };
 
-// Qualisys labs are Z up; hypotrack is Y up. A −90° turn about X keeps the frame right-handed:
-// (x, y, z)_lab → (x, z, −y).
-const glm::dmat3 kZupToYup = glm::transpose(glm::dmat3(1, 0, 0, 0, 0, 1, 0, -1, 0));
-
 Camera convert_qca_camera(const std::filesystem::path& file, const XmlElement& element) {
   QcaCamera in(file, element);
   Camera c;
@@ -375,8 +372,11 @@ Camera convert_qca_camera(const std::filesystem::path& file, const XmlElement& e
   const glm::dvec3 position_lab =
       glm::dvec3(in.number(transform, "x"), in.number(transform, "y"), in.number(transform, "z")) / 1000.0;
   const glm::dmat3 qcam_to_opencv(1, 0, 0, 0, -1, 0, 0, 0, -1);
-  c.R = qcam_to_opencv * lab_to_qcam * glm::transpose(kZupToYup);
-  c.t = -(c.R * (kZupToYup * position_lab));
+  // Qualisys labs are Z up; hypotrack turns Z-up data −90° about X, (x, y, z) → (x, z, −y), as
+  // for motion files, which keeps the frame right-handed.
+  const glm::dmat3 lab_to_world = up_axis_rotation(2);
+  c.R = qcam_to_opencv * lab_to_qcam * glm::transpose(lab_to_world);
+  c.t = -(c.R * (lab_to_world * position_lab));
   validate(c, fmt::format("{}:{}", file.string(), element.line));
   return c;
 }
