@@ -46,6 +46,7 @@ if(HYPOTRACK_SANITIZE)
 endif()
 
 include(cmake/Shaders.cmake)
+include(cmake/EmbedBodyMappings.cmake)
 
 # ---- the library: every .cpp under src/ except the CLI --------------------------------
 file(GLOB_RECURSE HYPOTRACK_CORE_SOURCES CONFIGURE_DEPENDS src/*.cpp)

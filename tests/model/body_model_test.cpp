@@ -186,7 +186,7 @@ TEST(BuiltinMappings, EmbeddedTextEqualsTheDataFiles) {
   for (const auto& m : builtin_mappings()) {
     const fs::path file = fs::path(HYPOTRACK_DATA_DIR) / "body" / m.file_name;
     ASSERT_TRUE(fs::exists(file)) << file;
-    EXPECT_EQ(read_text(file), m.text) << file << " differs from its embedded copy in src/model/builtin_mappings.cpp";
+    EXPECT_EQ(read_text(file), m.text) << file << " differs from the embedded copy: re-run the CMake configure step";
     EXPECT_EQ(YAML::Load(std::string(m.text))["family"].Scalar(), m.family);
   }
 }

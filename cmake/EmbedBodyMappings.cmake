@@ -1,0 +1,25 @@
+# Embeds data/body/*.yaml (the built-in body mappings users copy and edit) into a generated
+# header at configure time, so the library carries exactly the files' text and the two can never
+# drift; editing a file re-runs the configure step.
+set(_dir ${PROJECT_SOURCE_DIR}/data/body)
+set(_out ${HYPOTRACK_SHADER_INCLUDE_DIR}/body_mappings.h)
+set(_text "// Generated from data/body/*.yaml by cmake/EmbedBodyMappings.cmake; do not edit.\n#pragma once\n#include <string_view>\nnamespace hypotrack::embedded {\n")
+foreach(_name cgspeed 3dsmax secondlife ccbase)
+  set(_file ${_dir}/${_name}.yaml)
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_file})
+  file(READ ${_file} _yaml)
+  string(FIND "${_yaml}" ")hypotrack_yaml\"" _clash)
+  if(NOT _clash EQUAL -1)
+    message(FATAL_ERROR "${_file} contains the embedding delimiter")
+  endif()
+  string(APPEND _text "inline constexpr std::string_view mapping_${_name} = R\"hypotrack_yaml(${_yaml})hypotrack_yaml\";\n")
+endforeach()
+string(APPEND _text "}\n")
+# Rewrite only on change, so a re-configure does not rebuild the library.
+set(_old "")
+if(EXISTS ${_out})
+  file(READ ${_out} _old)
+endif()
+if(NOT _old STREQUAL _text)
+  file(WRITE ${_out} "${_text}")
+endif()
