@@ -1,33 +1,12 @@
 #pragma once
-// Roberts' colour feature (BRIEF §3): chromaticity r = R/(R+G+B), g = G/(R+G+B) in 12 bins each
-// over [0, 1], intensity I = (R+G+B)/3 in 8 bins over [0, 256);
-// bin = (r_bin·12 + g_bin)·8 + i_bin, 0..1151. Black (R+G+B = 0) counts as r = g = 1/3.
-//
-// Computed in exact integer arithmetic, so every backend and platform agrees:
-//   S = R + G + B
-//   r_bin = min(11, (12·R) / S), g_bin = min(11, (12·G) / S)   (integer division = floor)
-//   black: r_bin = g_bin = 4                                    (floor(12 / 3))
-//   i_bin = S / 96                                              (floor(I / 32) = floor(S / 96))
+// Colour-bin images of whole frames (the feature itself: colour_feature.hpp).
 #include <cstdint>
 #include <opencv2/core/mat.hpp>
 #include <vector>
 
-#include "hypotrack/render/renderer.hpp"
+#include "hypotrack/observe/colour_feature.hpp"
 
 namespace hypotrack {
-
-constexpr std::uint16_t colour_bin(std::uint8_t blue, std::uint8_t green, std::uint8_t red) {
-  const int s = int{red} + int{green} + int{blue};
-  int r_bin = 4, g_bin = 4;
-  if (s > 0) {
-    r_bin = (kChromaBins * red) / s;
-    g_bin = (kChromaBins * green) / s;
-    if (r_bin > kChromaBins - 1) r_bin = kChromaBins - 1;
-    if (g_bin > kChromaBins - 1) g_bin = kChromaBins - 1;
-  }
-  const int i_bin = s / (3 * 256 / kIntensityBins);
-  return static_cast<std::uint16_t>((r_bin * kChromaBins + g_bin) * kIntensityBins + i_bin);
-}
 
 // Bin image of an 8-bit BGR frame (CV_8UC3), row-major; `out` is resized (storage reused).
 // Throws Error for an empty image or another type.

@@ -13,13 +13,10 @@
 #include "hypotrack/model/body_model.hpp"
 #include "hypotrack/model/camera.hpp"
 #include "hypotrack/model/skeleton.hpp"
+#include "hypotrack/observe/colour_feature.hpp"
 
 namespace hypotrack {
 
-// Roberts' colour feature: chromaticity r, g in 12 bins each, intensity in 8 (BRIEF §3).
-constexpr int kChromaBins = 12;
-constexpr int kIntensityBins = 8;
-constexpr int kColourBins = kChromaBins * kChromaBins * kIntensityBins;  // 1152
 constexpr std::uint16_t kNoGroup = 0xFFFF;
 
 // Pixel rectangle [x0, x1) × [y0, y1).
