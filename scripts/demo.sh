@@ -8,5 +8,7 @@ bash scripts/build.sh
 mkdir -p out/demo
 sample=data/mocap/cmu_131_01_start_walk_stop.bvh
 ./build/hypotrack bvh info "$sample"
-./build/hypotrack render --bvh "$sample" --frame 400 --backend embree --out out/demo
+./build/hypotrack info
+./build/hypotrack body "$sample" --frame 700
+./build/hypotrack render --bvh "$sample" --frame 700 --backend auto --out out/demo
 echo "demo: images written to out/demo/"
