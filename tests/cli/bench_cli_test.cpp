@@ -1,31 +1,20 @@
 // `hypotrack bench --json` on a tiny sweep: the report has the documented shape and ratios.
 #include <gtest/gtest.h>
 
-#include <array>
-#include <cstdio>
 #include <filesystem>
-#include <memory>
 #include <nlohmann/json.hpp>
-#include <string>
+
+#include "cli/cli_fixture.hpp"
 
 namespace {
 
-std::pair<int, std::string> run(const std::string& args) {
-  const std::string command = std::string(HYPOTRACK_CLI) + " " + args + " 2>/dev/null";
-  std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(command.c_str(), "r"), pclose);
-  std::string out;
-  std::array<char, 4096> buffer{};
-  while (std::fgets(buffer.data(), buffer.size(), pipe.get())) out += buffer.data();
-  const int status = pclose(pipe.release());
-  return {WEXITSTATUS(status), out};
-}
+class BenchCli : public hypotrack::cli_test::CliTest {};
 
-TEST(BenchCli, TinySweepReportsEveryBackendAndConfiguration) {
-  const auto plot = std::filesystem::temp_directory_path() / "hypotrack_bench_test.png";
-  std::filesystem::remove(plot);
-  auto [rc, out] = run("bench --width 48 --height 36 --batch 4 8 --views 1 2 --backend embree naive --repeat 1 "
+TEST_F(BenchCli, TinySweepReportsEveryBackendAndConfiguration) {
+  const auto plot = dir_ / "bench.png";
+  auto [rc, out, err] = run("bench --width 48 --height 36 --batch 4 8 --views 1 2 --backend embree naive --repeat 1 "
                        "--naive-hypotheses 2 --json --plot " + plot.string());
-  ASSERT_EQ(rc, 0) << out;
+  ASSERT_EQ(rc, 0) << err;
   const auto report = nlohmann::json::parse(out);
   ASSERT_TRUE(report.contains("machine"));
   const auto& results = report["results"];
@@ -42,13 +31,12 @@ TEST(BenchCli, TinySweepReportsEveryBackendAndConfiguration) {
     }
   }
   EXPECT_TRUE(std::filesystem::exists(plot));
-  std::filesystem::remove(plot);
 }
 
-TEST(BenchCli, BadArgumentsFailWithOneLine) {
-  EXPECT_NE(run("bench --backend warp --batch 4").first, 0);
-  EXPECT_NE(run("bench --width 160 --batch 4").first, 0);
-  EXPECT_NE(run("bench --batch 0").first, 0);
+TEST_F(BenchCli, BadArgumentsFailWithOneLine) {
+  expect_failure("bench --backend warp --batch 4");
+  expect_failure("bench --width 160 --batch 4");
+  expect_failure("bench --batch 0");
 }
 
 }  // namespace

@@ -11,60 +11,16 @@
 #include <string>
 #include <unistd.h>
 
+#include "cli/cli_fixture.hpp"
 #include "hypotrack/io/bvh.hpp"
 
 namespace hypotrack {
 namespace {
 
 namespace fs = std::filesystem;
-using testing::HasSubstr;
+using ::testing::HasSubstr;
 
-struct CliResult {
-  int rc = -1;
-  std::string out, err;
-};
-
-class BvhCli : public testing::Test {
-protected:
-  BvhCli() : dir_(fs::temp_directory_path() / ("hypotrack_bvh_cli_" + std::to_string(::getpid()))) {
-    fs::create_directories(dir_);
-  }
-  ~BvhCli() override { fs::remove_all(dir_); }
-
-  CliResult run(const std::string& args) const {
-    const auto err = dir_ / "stderr.txt";
-    const std::string command = std::string("'") + HYPOTRACK_CLI + "' " + args + " 2>'" + err.string() + "'";
-    CliResult r;
-    FILE* pipe = ::popen(command.c_str(), "r");
-    if (!pipe) return r;
-    std::array<char, 4096> buffer{};
-    std::size_t n = 0;
-    while ((n = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0) r.out.append(buffer.data(), n);
-    const int status = ::pclose(pipe);
-    r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    std::ifstream in(err);
-    std::ostringstream s;
-    s << in.rdbuf();
-    r.err = s.str();
-    return r;
-  }
-
-  nlohmann::json run_json(const std::string& args) const {
-    const auto r = run(args);
-    EXPECT_EQ(r.rc, 0) << args << "\n" << r.err;
-    return nlohmann::json::parse(r.out);
-  }
-
-  fs::path write(const std::string& name, const std::string& text) const {
-    std::ofstream(dir_ / name, std::ios::binary) << text;
-    return dir_ / name;
-  }
-
-  static std::string sample(const char* name) { return (fs::path(HYPOTRACK_DATA_DIR) / "mocap" / name).string(); }
-  static std::string quoted(const fs::path& p) { return "'" + p.string() + "'"; }
-
-  fs::path dir_;
-};
+class BvhCli : public cli_test::CliTest {};
 
 TEST_F(BvhCli, InfoOnEveryCommittedFile) {
   struct Expected {

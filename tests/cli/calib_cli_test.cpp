@@ -11,71 +11,27 @@
 #include <string>
 #include <unistd.h>
 
+#include "cli/cli_fixture.hpp"
 #include "hypotrack/io/calibration.hpp"
 
 namespace hypotrack {
 namespace {
 
 namespace fs = std::filesystem;
-using testing::HasSubstr;
+using ::testing::HasSubstr;
+using cli_test::slurp;
 
 const fs::path kQca = fs::path(HYPOTRACK_DATA_DIR) / "calib/pose2sim_Calib.qca.txt";
 const fs::path kYaml = fs::path(HYPOTRACK_DATA_DIR) / "calib/pose2sim.yaml";
 
-struct CliRun {
-  int rc = -1;
-  std::string out, err;
-};
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-class CalibCli : public testing::Test {
+class CalibCli : public cli_test::CliTest {
 protected:
-  CalibCli() : dir_(fs::temp_directory_path() / ("hypotrack_calib_cli_" + std::to_string(::getpid()))) {
-    fs::create_directories(dir_);
-  }
-  ~CalibCli() override { fs::remove_all(dir_); }
-
-  CliRun run(const std::string& args) const {
-    const auto err = dir_ / "stderr.txt";
-    const std::string command = std::string("'") + HYPOTRACK_CLI + "' " + args + " 2>'" + err.string() + "'";
-    CliRun r;
-    FILE* pipe = ::popen(command.c_str(), "r");
-    if (!pipe) return r;
-    std::array<char, 4096> buffer{};
-    std::size_t n = 0;
-    while ((n = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0) r.out.append(buffer.data(), n);
-    const int status = ::pclose(pipe);
-    r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.err = slurp(err);
-    return r;
-  }
-  // A failing run: non-zero exit, nothing on stdout, one line on stderr, no output file.
-  std::string expect_failure(const std::string& args, const fs::path& output) const {
-    const CliRun r = run(args);
-    EXPECT_NE(r.rc, 0) << args;
-    EXPECT_EQ(r.out, "") << args;
-    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-    EXPECT_FALSE(fs::exists(output)) << output;
-    return r.err;
-  }
-  fs::path write(const std::string& name, const std::string& text) const {
-    std::ofstream(dir_ / name, std::ios::binary) << text;
-    return dir_ / name;
-  }
-  static std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
-
-  fs::path dir_;
+  static std::string q(const fs::path& p) { return quoted(p); }
 };
 
 TEST_F(CalibCli, ImportPrintsTheCamerasAndWritesYaml) {
   const fs::path out = dir_ / "out.yaml";
-  const CliRun r = run("calib import " + q(kQca) + " " + q(out) + " --json");
+  const cli_test::CliResult r = run("calib import " + q(kQca) + " " + q(out) + " --json");
   ASSERT_EQ(r.rc, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["cameras"], 4);
@@ -90,12 +46,12 @@ TEST_F(CalibCli, ImportPrintsTheCamerasAndWritesYaml) {
   ASSERT_EQ(cams.size(), 4u);
   EXPECT_EQ(cams[3].name, "cam04");
 
-  const CliRun info = run("calib info " + q(out) + " --json");
+  const cli_test::CliResult info = run("calib info " + q(out) + " --json");
   ASSERT_EQ(info.rc, 0) << info.err;
   const auto k = nlohmann::json::parse(info.out);
   EXPECT_EQ(k["cameras"], 4);
   EXPECT_EQ(k["views"], j["views"]);
-  const CliRun text = run("calib info " + q(out));
+  const cli_test::CliResult text = run("calib info " + q(out));
   EXPECT_THAT(text.out, HasSubstr("4 cameras"));
   EXPECT_THAT(text.out, HasSubstr("cam03      1088x1920 pinhole fx 1681.60"));
 }
@@ -114,7 +70,7 @@ TEST_F(CalibCli, CommittedSampleIsWhatImportMakes) {
   const fs::path videos = fs::path(HYPOTRACK_SHARED_DATA) / "video/pose2sim_single";
   if (!fs::exists(videos / "cam01.mp4")) GTEST_SKIP() << "no shared videos at " << videos;
   const fs::path out = dir_ / "again.yaml";
-  const CliRun r = run("calib import " + q(kQca) + " " + q(out) + " --videos " + q(videos));
+  const cli_test::CliResult r = run("calib import " + q(kQca) + " " + q(out) + " --videos " + q(videos));
   ASSERT_EQ(r.rc, 0) << r.err;
   EXPECT_THAT(r.err, HasSubstr("cam01.mp4 is 1080x1920"));
   EXPECT_EQ(slurp(out), slurp(kYaml));

@@ -1,0 +1,84 @@
+#pragma once
+// Runs the real `hypotrack` binary as a user would, in a scratch folder: stdout, stderr and the
+// exit code of each run, for every CLI test.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <unistd.h>
+
+namespace hypotrack::cli_test {
+
+struct CliResult {
+  int rc = -1;
+  std::string out, err;
+};
+
+inline std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+class CliTest : public ::testing::Test {
+protected:
+  CliTest()
+      : dir_(std::filesystem::temp_directory_path() /
+             ("hypotrack_cli_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" +
+              std::to_string(::getpid()))) {
+    std::filesystem::create_directories(dir_);
+  }
+  ~CliTest() override { std::filesystem::remove_all(dir_); }
+
+  CliResult run(const std::string& args) const {
+    const auto err = dir_ / "stderr.txt";
+    const std::string command = std::string("'") + HYPOTRACK_CLI + "' " + args + " 2>'" + err.string() + "'";
+    CliResult r;
+    FILE* pipe = ::popen(command.c_str(), "r");
+    if (!pipe) return r;
+    std::array<char, 4096> buffer{};
+    std::size_t n = 0;
+    while ((n = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0) r.out.append(buffer.data(), n);
+    const int status = ::pclose(pipe);
+    r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    r.err = slurp(err);
+    return r;
+  }
+
+  nlohmann::json run_json(const std::string& args) const {
+    const auto r = run(args);
+    EXPECT_EQ(r.rc, 0) << args << "\n" << r.err;
+    return nlohmann::json::parse(r.out);
+  }
+
+  // A failing run: non-zero exit, nothing on stdout, one line on stderr, no output file left.
+  std::string expect_failure(const std::string& args, const std::filesystem::path& output = {}) const {
+    const CliResult r = run(args);
+    EXPECT_NE(r.rc, 0) << args;
+    EXPECT_EQ(r.out, "") << args;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    if (!output.empty()) EXPECT_FALSE(std::filesystem::exists(output)) << output;
+    return r.err;
+  }
+
+  std::filesystem::path write(const std::string& name, const std::string& text) const {
+    std::ofstream(dir_ / name, std::ios::binary) << text;
+    return dir_ / name;
+  }
+
+  static std::string quoted(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+  static std::string sample(const char* name) {
+    return (std::filesystem::path(HYPOTRACK_DATA_DIR) / "mocap" / name).string();
+  }
+
+  std::filesystem::path dir_;
+};
+
+}  // namespace hypotrack::cli_test
