@@ -14,10 +14,12 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include <array>
 #include <atomic>
 #include <bit>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <fmt/format.h>
 #include <limits>
 #include <mutex>
@@ -26,6 +28,10 @@
 #include "hypotrack/render/primitive_intersect.hpp"
 #include "hypotrack/util/error.hpp"
 #include "render/cpu_reduction.hpp"
+#include "render/embree/intersect_simd.hpp"
+
+// The SIMD helpers are all inlined: no vector crosses a call (see intersect_simd.hpp).
+#pragma GCC diagnostic ignored "-Wpsabi"
 
 namespace hypotrack {
 namespace {
@@ -33,6 +39,7 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 constexpr int kTile = 4;  // 4×4 pixels per rtcIntersect16 packet
+constexpr int kMaxBandParts = 256;
 
 // What the user geometry's callbacks read: the current item's parts.
 struct SceneData {
@@ -54,35 +61,101 @@ void bounds_callback(const RTCBoundsFunctionArguments* args) {
 
 // Nearest hit wins; on equal t the lower part index wins (the order-independent form of the
 // part loop "strictly nearer replaces" that the other backends run).
-void intersect_callback(const RTCIntersectFunctionNArguments* args) {
-  const auto* data = static_cast<const SceneData*>(args->geometryUserPtr);
-  const unsigned part = args->primID;
-  const PrimitiveParams& prim = data->primitives[part];
-  const float* m = data->instances[part].camera_to_part;
-  const unsigned N = args->N;
+void record_hit(RTCHitN* hit, unsigned N, unsigned i, unsigned part, std::uint32_t region,
+                const RTCIntersectFunctionNArguments* args) {
+  RTCHitN_u(hit, N, i) = std::bit_cast<float>(region);
+  RTCHitN_v(hit, N, i) = 0.0f;
+  RTCHitN_Ng_x(hit, N, i) = 0.0f;
+  RTCHitN_Ng_y(hit, N, i) = 0.0f;
+  RTCHitN_Ng_z(hit, N, i) = -1.0f;
+  RTCHitN_primID(hit, N, i) = part;
+  RTCHitN_geomID(hit, N, i) = args->geomID;
+  RTCHitN_instID(hit, N, i, 0) = args->context->instID[0];
+}
+
+void intersect_one(const RTCIntersectFunctionNArguments* args, const PrimitiveParams& prim, const float* m,
+                   unsigned i) {
+  const unsigned N = args->N, part = args->primID;
   RTCRayN* ray = RTCRayHitN_RayN(args->rayhit, N);
   RTCHitN* hit = RTCRayHitN_HitN(args->rayhit, N);
-  for (unsigned i = 0; i < N; ++i) {
-    if (args->valid[i] != -1) continue;
-    const float o[3] = {RTCRayN_org_x(ray, N, i), RTCRayN_org_y(ray, N, i), RTCRayN_org_z(ray, N, i)};
-    const float d[3] = {RTCRayN_dir_x(ray, N, i), RTCRayN_dir_y(ray, N, i), RTCRayN_dir_z(ray, N, i)};
-    float& tfar = RTCRayN_tfar(ray, N, i);
-    const bool has_hit = RTCHitN_geomID(hit, N, i) != RTC_INVALID_GEOMETRY_ID;
-    const float t_max =
-        has_hit && part < RTCHitN_primID(hit, N, i) ? std::nextafter(tfar, std::numeric_limits<float>::infinity()) : tfar;
-    float po[3], pd[3];
-    ray_to_part(m, o, d, po, pd);
-    PrimitiveHit h;
-    if (!intersect_primitive(prim, po, pd, t_max, h)) continue;
-    tfar = h.t;
-    RTCHitN_u(hit, N, i) = std::bit_cast<float>(h.region);
-    RTCHitN_v(hit, N, i) = 0.0f;
-    RTCHitN_Ng_x(hit, N, i) = 0.0f;
-    RTCHitN_Ng_y(hit, N, i) = 0.0f;
-    RTCHitN_Ng_z(hit, N, i) = -1.0f;
-    RTCHitN_primID(hit, N, i) = part;
-    RTCHitN_geomID(hit, N, i) = args->geomID;
-    RTCHitN_instID(hit, N, i, 0) = args->context->instID[0];
+  const float o[3] = {RTCRayN_org_x(ray, N, i), RTCRayN_org_y(ray, N, i), RTCRayN_org_z(ray, N, i)};
+  const float d[3] = {RTCRayN_dir_x(ray, N, i), RTCRayN_dir_y(ray, N, i), RTCRayN_dir_z(ray, N, i)};
+  float& tfar = RTCRayN_tfar(ray, N, i);
+  const bool tie_wins = RTCHitN_geomID(hit, N, i) != RTC_INVALID_GEOMETRY_ID && part < RTCHitN_primID(hit, N, i);
+  const float t_max = tie_wins ? std::nextafter(tfar, std::numeric_limits<float>::infinity()) : tfar;
+  float po[3], pd[3];
+  ray_to_part(m, o, d, po, pd);
+  PrimitiveHit h;
+  if (!intersect_primitive(prim, po, pd, t_max, h)) return;
+  tfar = h.t;
+  record_hit(hit, N, i, part, h.region, args);
+}
+
+template <typename T>
+__attribute__((always_inline)) inline T load(const void* p) {
+  T v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+
+// W lanes of the packet at a time through the primitive.
+template <int W>
+__attribute__((always_inline)) inline void intersect_lanes(const RTCIntersectFunctionNArguments* args,
+                                                           const PrimitiveParams& prim, const float* m) {
+  using S = simd::Lanes<W>;
+  using vf = typename S::vf;
+  using vi = typename S::vi;
+  const unsigned N = args->N, part = args->primID;
+  RTCRayN* ray = RTCRayHitN_RayN(args->rayhit, N);
+  RTCHitN* hit = RTCRayHitN_HitN(args->rayhit, N);
+  const vf inf = S::splat(std::numeric_limits<float>::infinity());
+  for (unsigned g = 0; g < N; g += W) {
+    const vi active = load<vi>(args->valid + g) == S::splati(-1);
+    if (!S::any(active)) continue;
+    const vf o[3] = {load<vf>(&RTCRayN_org_x(ray, N, g)), load<vf>(&RTCRayN_org_y(ray, N, g)),
+                     load<vf>(&RTCRayN_org_z(ray, N, g))};
+    const vf d[3] = {load<vf>(&RTCRayN_dir_x(ray, N, g)), load<vf>(&RTCRayN_dir_y(ray, N, g)),
+                     load<vf>(&RTCRayN_dir_z(ray, N, g))};
+    const vf tfar = load<vf>(&RTCRayN_tfar(ray, N, g));
+    const vi geom = load<vi>(&RTCHitN_geomID(hit, N, g));
+    const vi prim_ids = load<vi>(&RTCHitN_primID(hit, N, g));
+    // nextafter(tfar, +inf) where this part wins a tie (tfar is positive or inf).
+    const vi tie_wins = (geom != S::splati(-1)) & (S::splati(static_cast<std::int32_t>(part)) < prim_ids);
+    const vf next = S::sel(tfar == inf, tfar, reinterpret_cast<vf>(reinterpret_cast<vi>(tfar) + 1));
+    const vf t_max = S::sel(tie_wins, next, tfar);
+    vf po[3], pd[3];
+    for (int r = 0; r < 3; ++r) {   // ray_to_part, lane by lane the same operations
+      const float* row = m + 4 * r;
+      po[r] = (((row[0] * o[0]) + (row[1] * o[1])) + (row[2] * o[2])) + row[3];
+      pd[r] = ((row[0] * d[0]) + (row[1] * d[1])) + (row[2] * d[2]);
+    }
+    vf t;
+    vi region;
+    const vi found = S::intersect(prim, po, pd, t_max, active, t, region);
+    if (!S::any(found)) continue;
+    for (unsigned l = 0; l < static_cast<unsigned>(W); ++l) {
+      if (found[l] == 0) continue;
+      RTCRayN_tfar(ray, N, g + l) = t[l];
+      record_hit(hit, N, g + l, part, static_cast<std::uint32_t>(region[l]), args);
+    }
+  }
+}
+
+// Four lanes at a time (measured: 16-wide AVX-512 lanes ran 1.5× slower here), compiled for
+// AVX2 and baseline SSE2 and chosen at load time. Neither target has FMA, so nothing can be
+// contracted and every lane rounds like the scalar reference (an AVX-512 clone would need
+// -ffp-contract=off: AVX-512F brings its own FMA).
+__attribute__((target_clones("avx2", "default"))) void intersect_callback(
+    const RTCIntersectFunctionNArguments* args) {
+  const auto* data = static_cast<const SceneData*>(args->geometryUserPtr);
+  const PrimitiveParams& prim = data->primitives[args->primID];
+  const float* m = data->instances[args->primID].camera_to_part;
+  const unsigned N = args->N;
+  if (N % 4 == 0) {
+    intersect_lanes<4>(args, prim, m);
+  } else {
+    for (unsigned i = 0; i < N; ++i)
+      if (args->valid[i] == -1) intersect_one(args, prim, m, i);
   }
 }
 
@@ -94,6 +167,7 @@ struct WorkerScratch {
   SceneData data;
   std::vector<std::uint32_t> labels;  // the item's ROI
   std::vector<float> depth;
+  std::vector<float> xs, ys;          // pixel_ray coordinates of the ROI's columns and rows
   render_detail::ReductionScratch reduction;
   double render_s = 0, reduce_s = 0;
 
@@ -129,43 +203,69 @@ struct WorkerScratch {
   }
 };
 
-// Casts the rays of ROI rows [row0, row1) into the item's label/depth buffers.
-void trace_rows(RTCScene scene, const PreparedBatch& prepared, const ViewParams& view, const Roi& roi, int row0,
-                int row1, std::uint32_t* labels, float* depth) {
+// Casts the rays of ROI rows [row0, row1) into the item's label/depth buffers. Pixel ray
+// coordinates come from per-column and per-row tables (pixel_ray's formula, evaluated once per
+// column and row); tiles that meet no part's screen bounds are background without tracing.
+void trace_rows(RTCScene scene, const PreparedBatch& prepared, std::size_t item, const ViewParams& view,
+                const Roi& roi, int row0, int row1, const float* xs, const float* ys, std::uint32_t* labels,
+                float* depth) {
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
   alignas(64) RTCRayHit16 packet;
   alignas(64) int valid[16];
+  const bool ortho = view.orthographic != 0;
+  for (int i = 0; i < 16; ++i) {
+    packet.ray.org_x[i] = packet.ray.org_y[i] = packet.ray.org_z[i] = 0.0f;
+    packet.ray.dir_x[i] = packet.ray.dir_y[i] = 0.0f;
+    packet.ray.dir_z[i] = 1.0f;
+    packet.ray.tnear[i] = 0.0f;
+    packet.ray.time[i] = 0.0f;
+    packet.ray.mask[i] = 0xFFFFFFFFu;
+    packet.ray.id[i] = static_cast<unsigned>(i);
+    packet.ray.flags[i] = 0;
+  }
+  float* ray_x = ortho ? packet.ray.org_x : packet.ray.dir_x;
+  float* ray_y = ortho ? packet.ray.org_y : packet.ray.dir_y;
+  const PartInstance* parts = prepared.instances.data() + item * prepared.parts;
   const int aw = roi.width();
+  // The parts whose bounds meet the current band of rows (all of them when there are too many).
+  std::array<std::uint16_t, kMaxBandParts> band;
+  const bool use_band = prepared.parts <= kMaxBandParts;
   for (int ty = row0; ty < row1; ty += kTile) {
+    int band_size = 0;
+    if (use_band)
+      for (int p = 0; p < prepared.parts; ++p)
+        if (parts[p].y0 < ty + kTile && ty < parts[p].y1) band[band_size++] = static_cast<std::uint16_t>(p);
     for (int tx = roi.x0; tx < roi.x1; tx += kTile) {
+      const int nx = std::min(kTile, roi.x1 - tx), ny = std::min(kTile, row1 - ty);
+      bool covered = false;
+      if (use_band) {
+        for (int k = 0; k < band_size && !covered; ++k) covered = parts[band[k]].x0 < tx + kTile && tx < parts[band[k]].x1;
+      } else {
+        for (int p = 0; p < prepared.parts && !covered; ++p)
+          covered = parts[p].x0 < tx + kTile && tx < parts[p].x1 && parts[p].y0 < ty + kTile && ty < parts[p].y1;
+      }
+      if (!covered) {
+        for (int j = 0; j < ny; ++j) {
+          const std::size_t at = static_cast<std::size_t>(ty + j - roi.y0) * aw + (tx - roi.x0);
+          std::fill_n(labels + at, nx, kBackgroundLabel);
+          std::fill_n(depth + at, nx, 0.0f);
+        }
+        continue;
+      }
       for (int i = 0; i < 16; ++i) {
-        const int u = tx + (i % kTile), v = ty + (i / kTile);
-        valid[i] = (u < roi.x1 && v < row1) ? -1 : 0;
-        float o[3], d[3];
-        pixel_ray(view, u, v, o, d);
-        packet.ray.org_x[i] = o[0];
-        packet.ray.org_y[i] = o[1];
-        packet.ray.org_z[i] = o[2];
-        packet.ray.dir_x[i] = d[0];
-        packet.ray.dir_y[i] = d[1];
-        packet.ray.dir_z[i] = d[2];
-        packet.ray.tnear[i] = 0.0f;
+        const int cx = i % kTile, cy = i / kTile;
+        valid[i] = (cx < nx && cy < ny) ? -1 : 0;
+        ray_x[i] = xs[std::min(cx, nx - 1) + tx - roi.x0];
+        ray_y[i] = ys[std::min(cy, ny - 1) + ty - roi.y0];
         packet.ray.tfar[i] = std::numeric_limits<float>::infinity();
-        packet.ray.time[i] = 0.0f;
-        packet.ray.mask[i] = 0xFFFFFFFFu;
-        packet.ray.id[i] = static_cast<unsigned>(i);
-        packet.ray.flags[i] = 0;
         packet.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
-        packet.hit.primID[i] = RTC_INVALID_GEOMETRY_ID;
-        packet.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
       }
       rtcIntersect16(valid, scene, &context, &packet);
       for (int i = 0; i < 16; ++i) {
         if (valid[i] == 0) continue;
-        const int u = tx + (i % kTile), v = ty + (i / kTile);
-        const std::size_t at = static_cast<std::size_t>(v - roi.y0) * aw + (u - roi.x0);
+        const std::size_t at = static_cast<std::size_t>(ty + i / kTile - roi.y0) * aw + (tx + i % kTile - roi.x0);
         if (packet.hit.geomID[i] == RTC_INVALID_GEOMETRY_ID) {
           labels[at] = kBackgroundLabel;
           depth[at] = 0.0f;
@@ -240,14 +340,22 @@ private:
     if (area > 0) {
       w.bind(prepared_, item);
       const ViewParams& view = prepared_.view(v);
+      w.xs.resize(static_cast<std::size_t>(roi.width()));
+      w.ys.resize(static_cast<std::size_t>(roi.height()));
+      for (int x = roi.x0; x < roi.x1; ++x) w.xs[x - roi.x0] = (static_cast<float>(x) * view.scale_x) + view.offset_x;
+      for (int y = roi.y0; y < roi.y1; ++y) w.ys[y - roi.y0] = (static_cast<float>(y) * view.scale_y) + view.offset_y;
+      const auto trace = [&](int y0, int y1) {
+        trace_rows(w.scene, prepared_, item, view, roi, y0, y1, w.xs.data(), w.ys.data(), w.labels.data(),
+                   w.depth.data());
+      };
       if (parallel_rows) {
         const int bands = (roi.height() + kTile - 1) / kTile;
         tbb::parallel_for(0, bands, [&](int band) {
           const int y0 = roi.y0 + band * kTile;
-          trace_rows(w.scene, prepared_, view, roi, y0, std::min(y0 + kTile, roi.y1), w.labels.data(), w.depth.data());
+          trace(y0, std::min(y0 + kTile, roi.y1));
         });
       } else {
-        trace_rows(w.scene, prepared_, view, roi, roi.y0, roi.y1, w.labels.data(), w.depth.data());
+        trace(roi.y0, roi.y1);
       }
     }
     const auto t1 = Clock::now();

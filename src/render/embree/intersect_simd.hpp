@@ -1,0 +1,233 @@
+#pragma once
+// W rays at a time through one primitive: the same operations as intersect_primitive
+// (render/primitive_intersect.hpp) on SIMD lanes (GCC vector extensions, lowered to whatever
+// the target has), so every lane's result is bit-identical to the scalar reference
+// (tests/render/intersect_simd_test.cpp checks it on a quarter of a million rays).
+// IEEE + − × ÷ sqrt are exact per lane; every branch of the scalar code becomes a select in the
+// same order.
+#include <immintrin.h>
+
+#include <cstdint>
+#include <cstring>
+
+#include "hypotrack/render/primitive_intersect.hpp"
+
+// Callers must be compiled for targets without FMA (or with -ffp-contract=off): GCC contracts
+// a·b + c into a fused multiply-add by default in C++, which rounds differently.
+
+// Everything here is inlined into its caller, so the vector ABI never shows.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpsabi"
+
+namespace hypotrack::simd {
+
+#define HT_INLINE __attribute__((always_inline)) inline
+
+// The vector types per width, spelled out: GCC drops a vector_size that depends on a template
+// parameter inside a class template.
+template <int W>
+struct Vectors;
+template <>
+struct Vectors<4> {
+  typedef float vf __attribute__((vector_size(16)));
+  typedef std::int32_t vi __attribute__((vector_size(16)));
+};
+
+template <int W>
+struct Lanes {
+  using vf = typename Vectors<W>::vf;
+  using vi = typename Vectors<W>::vi;
+
+  static HT_INLINE vf splat(float x) { return x - vf{}; }
+  static HT_INLINE vi splati(std::int32_t x) { return x - vi{}; }
+  static HT_INLINE vf sel(vi m, vf a, vf b) { return m ? a : b; }
+  static HT_INLINE vi sel(vi m, vi a, vi b) { return m ? a : b; }
+  static HT_INLINE bool any(vi m) {
+    std::int32_t r = 0;
+    for (int i = 0; i < W; ++i) r |= m[i];
+    return r != 0;
+  }
+
+  // IEEE square root per lane, four at a time with SSE (the baseline every clone has).
+  static HT_INLINE vf sqrt(vf x) {
+    vf r;
+    for (int i = 0; i < W; i += 4) {
+      __m128 part;
+      std::memcpy(&part, reinterpret_cast<const char*>(&x) + 4 * i, sizeof part);
+      part = _mm_sqrt_ps(part);
+      std::memcpy(reinterpret_cast<char*>(&r) + 4 * i, &part, sizeof part);
+    }
+    return r;
+  }
+
+  static HT_INLINE vf turns_of(vf y, vf x) {
+    const vf zero = splat(0.0f);
+    const vf ax = sel(x < zero, -x, x);
+    const vf ay = sel(y < zero, -y, y);
+    const vf mx = sel(ax > ay, ax, ay);
+    const vf mn = sel(ax > ay, ay, ax);
+    const vi none = mx == zero;
+    const vf r = mn / sel(none, splat(1.0f), mx);
+    const vf s = r * r;
+    vf p = splat(-0.01172120f);
+    p = (p * s) + 0.05265332f;
+    p = (p * s) + -0.11643287f;
+    p = (p * s) + 0.19354346f;
+    p = (p * s) + -0.33262347f;
+    p = (p * s) + 0.99997726f;
+    vf a = p * r;
+    a = sel(ay > ax, splat(1.57079637f) - a, a);
+    a = sel(x < zero, splat(3.14159274f) - a, a);
+    vf turns = a * 0.159154937f;
+    turns = sel(y < zero, splat(1.0f) - turns, turns);
+    return sel(none, zero, turns);
+  }
+
+  static HT_INLINE vi side_region(const PrimitiveParams& prim, vf x, vf y, vf z) {
+    const std::int32_t L = static_cast<std::int32_t>(prim.l_divisions);
+    const std::int32_t T = static_cast<std::int32_t>(prim.theta_divisions);
+    const vf lf = (z / prim.length) * static_cast<float>(L);
+    vi l_index = sel(lf < splat(0.0f), splati(0), __builtin_convertvector(sel(lf < splat(0.0f), splat(0.0f), lf), vi));
+    l_index = sel(l_index > splati(L - 1), splati(L - 1), l_index);
+    const vf tf = turns_of(y, x) * static_cast<float>(T);
+    vi t_index = __builtin_convertvector(tf, vi);
+    t_index = sel(t_index > splati(T - 1), splati(T - 1), t_index);
+    return (l_index * T) + t_index;
+  }
+
+  // Roots as detail::quadratic_roots; `ok` lanes have roots t0 <= t1.
+  static HT_INLINE vi quadratic_roots(vf A, vf B, vf C, vf& t0, vf& t1) {
+    const vf disc = (B * B) - (A * C);
+    vi ok = disc >= splat(0.0f);
+    vf sq;
+      const vf safe_disc = sel(ok, disc, splat(0.0f));
+      for (int i = 0; i < W; ++i) sq[i] = __builtin_sqrtf(safe_disc[i]);  // vectorised to sqrtps
+    const vf q = sel(B < splat(0.0f), sq - B, (-B) - sq);
+    ok &= q != splat(0.0f);
+    const vf safe_q = sel(ok, q, splat(1.0f));
+    const vf ra = q / sel(ok, A, splat(1.0f));
+    const vf rb = C / safe_q;
+    t0 = sel(ra < rb, ra, rb);
+    t1 = sel(ra > rb, ra, rb);
+    return ok;
+  }
+
+  // Lanes in `active` are intersected; returns the mask of lanes hit, with t and region set there.
+  static HT_INLINE vi intersect(const PrimitiveParams& prim, const vf o[3], const vf d[3], vf t_max, vi active,
+                                   vf& t_out, vi& region_out) {
+    const vf zero = splat(0.0f);
+    const float a = prim.radius0[0];
+    const float b = prim.radius0[1];
+    const float len = prim.length;
+    const std::int32_t LT = static_cast<std::int32_t>(prim.l_divisions * prim.theta_divisions);
+    vf best = t_max;
+    vi found = splati(0);
+    vi is_side = splati(0);         // the best hit is a side cell, region from (sx, sy, sz)
+    vi cap_region = splati(0);      // else this region
+    vf sx = zero, sy = zero, sz = zero;
+
+    if (prim.kind == static_cast<std::uint32_t>(PrimitiveKind::Cone)) {
+      const float k = (prim.taper - 1.0f) / len;
+      const vf ux = o[0] / a, uy = o[1] / b;
+      const vf vx = d[0] / a, vy = d[1] / b;
+      const vf s0 = 1.0f + (k * o[2]);
+      const vf sd = k * d[2];
+      const vf A = ((vx * vx) + (vy * vy)) - (sd * sd);
+      const vf B = ((ux * vx) + (uy * vy)) - (s0 * sd);
+      const vf C = ((ux * ux) + (uy * uy)) - (s0 * s0);
+      vf r[2];
+      const vi ok = quadratic_roots(A, B, C, r[0], r[1]) & active;
+      if (any(ok)) {
+        for (int i = 0; i < 2; ++i) {
+          const vf t = r[i];
+          const vf z = o[2] + (t * d[2]);
+          const vi take = ok & (t > zero) & (t < best) & (z >= zero) & (z <= splat(len));
+          const vf x = o[0] + (t * d[0]);
+          const vf y = o[1] + (t * d[1]);
+          best = sel(take, t, best);
+          sx = sel(take, x, sx), sy = sel(take, y, sy), sz = sel(take, z, sz);
+          is_side |= take;
+          found |= take;
+        }
+      }
+      const vi moving = active & (d[2] != zero);
+      if (any(moving)) {
+        const vf safe_dz = sel(moving, d[2], splat(1.0f));
+        for (int c = 0; c < 2; ++c) {
+          const float zc = c == 0 ? 0.0f : len;
+          const vf t = (zc - o[2]) / safe_dz;
+          const vf x = (o[0] + (t * d[0])) / a;
+          const vf y = (o[1] + (t * d[1])) / b;
+          const float rr = c == 0 ? 1.0f : (prim.taper * prim.taper);
+          const vi take = moving & (t > zero) & (t < best) & (((x * x) + (y * y)) <= splat(rr));
+          best = sel(take, t, best);
+          is_side &= ~take;
+          cap_region = sel(take, splati(LT + c), cap_region);
+          found |= take;
+        }
+      }
+    } else if (prim.kind == static_cast<std::uint32_t>(PrimitiveKind::Ellipsoid)) {
+      const float c = 0.5f * len;
+      const vf ux = o[0] / a, uy = o[1] / b, uz = (o[2] - c) / c;
+      const vf vx = d[0] / a, vy = d[1] / b, vz = d[2] / c;
+      const vf A = ((vx * vx) + (vy * vy)) + (vz * vz);
+      const vf B = ((ux * vx) + (uy * vy)) + (uz * vz);
+      const vf C = (((ux * ux) + (uy * uy)) + (uz * uz)) - 1.0f;
+      vf r[2];
+      const vi ok = quadratic_roots(A, B, C, r[0], r[1]) & active;
+      if (any(ok)) {
+        for (int i = 0; i < 2; ++i) {
+          const vf t = r[i];
+          const vi take = ok & (t > zero) & (t < best);
+          best = sel(take, t, best);
+          sx = sel(take, o[0] + (t * d[0]), sx);
+          sy = sel(take, o[1] + (t * d[1]), sy);
+          sz = sel(take, o[2] + (t * d[2]), sz);
+          is_side |= take;
+          found |= take;
+        }
+      }
+    } else {
+      const float lo[3] = {-a, -b, 0.0f};
+      const float hi[3] = {a, b, len};
+      vf t_in = splat(-3.0e38f), t_out_box = splat(3.0e38f);
+      vi axis_in = splati(-1), axis_out = splati(-1);
+      for (int i = 0; i < 3; ++i) {
+        const vf t0 = (lo[i] - o[i]) / d[i];
+        const vf t1 = (hi[i] - o[i]) / d[i];
+        const vf tn = sel(t0 < t1, t0, t1);
+        const vf tf = sel(t0 > t1, t0, t1);
+        const vi in = tn > t_in, out = tf < t_out_box;
+        t_in = sel(in, tn, t_in);
+        axis_in = sel(in, splati(i), axis_in);
+        t_out_box = sel(out, tf, t_out_box);
+        axis_out = sel(out, splati(i), axis_out);
+      }
+      const vi entering = t_in > zero;   // else !(t_in > 0): leave through the exit face
+      const vf t = sel(entering, t_in, t_out_box);
+      const vi axis = sel(entering, axis_in, axis_out);
+      const vi take = active & (t_in <= t_out_box) & (axis >= splati(0)) & (t > zero) & (t < best);
+      best = sel(take, t, best);
+      sx = sel(take, o[0] + (t * d[0]), sx);
+      sy = sel(take, o[1] + (t * d[1]), sy);
+      sz = sel(take, o[2] + (t * d[2]), sz);
+      const vi on_cap = axis == splati(2);
+      const vi at_zero = entering == (d[2] > zero);
+      is_side |= take & ~on_cap;
+      cap_region = sel(take & on_cap, sel(at_zero, splati(LT), splati(LT + 1)), cap_region);
+      found |= take;
+    }
+    if (any(found)) {
+      t_out = best;
+      region_out = any(is_side) ? sel(is_side, side_region(prim, sx, sy, sz), cap_region) : cap_region;
+    }
+    return found;
+  }
+
+};
+
+#undef HT_INLINE
+
+}  // namespace hypotrack::simd
+
+#pragma GCC diagnostic pop
