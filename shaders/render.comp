@@ -88,17 +88,17 @@ void main() {
     for (uint j = lid; j < G * COLOUR_BINS; j += WG) s_hist[j] = 0u;
 
   // ---- 1. render ------------------------------------------------------------------------
+  // Every loop over pixels walks 8×8 tiles with the invocation's fixed place in the tile: no
+  // per-pixel integer division (scalarised on CPU devices).
   const int tiles_x = (rw + 7) / 8;
-  const int tiles = area == 0u ? 0 : tiles_x * ((rh + 7) / 8);
-  const int lx0 = int(lid & 7u), ly0 = int(lid >> 3u);   // this invocation's pixel in every tile
-  for (int tile = 0; tile < tiles; ++tile) {
-    const int px = (tile % tiles_x) * 8 + lx0;
-    const int py = (tile / tiles_x) * 8 + ly0;
-    if (px < rw && py < rh) {
-      labels[it.label_base + uint(py * rw + px)] = 0u;
-      depth[it.label_base + uint(py * rw + px)] = 3.4028235e38;
-    }
-  }
+  const int tiles_y = area == 0u ? 0 : (rh + 7) / 8;
+  const int lx0 = int(lid & 7u), ly0 = int(lid >> 3u);
+  for (int py = ly0; py < tiles_y * 8; py += 8)
+    for (int px = lx0; px < tiles_x * 8; px += 8)
+      if (px < rw && py < rh) {
+        labels[it.label_base + uint(py * rw + px)] = 0u;
+        depth[it.label_base + uint(py * rw + px)] = 3.4028235e38;
+      }
   uint kind_mask[3] = uint[3](0u, 0u, 0u);
   for (uint p = 0u; p < params.parts; ++p) {
     const uint kind = primitives[p].kind;
@@ -160,11 +160,12 @@ void main() {
   const bool observed = (params.flags & FLAG_OBSERVATION) != 0u;
   const bool edges = (params.flags & FLAG_EDGES) != 0u;
   uint my_model = 0u, my_outline = 0u, my_fg = 0u, my_bg = 0u, my_edge = 0u;
-  for (uint i = lid; i < area; i += WG) {
+  for (int ly = ly0; ly < tiles_y * 8; ly += 8)
+  for (int lx = lx0; lx < tiles_x * 8; lx += 8) {
+    if (lx >= rw || ly >= rh) continue;
+    const uint i = uint(ly * rw + lx);
     const uint label = labels[it.label_base + i];
     if (label == 0u) continue;
-    const int lx = int(i) % rw;
-    const int ly = int(i) / rw;
     // Outside the ROI is background (the ROI bounds every part), and so is outside the image.
     const bool outline = lx == 0 || lx == rw - 1 || ly == 0 || ly == rh - 1 ||
                          labels[it.label_base + i - 1u] == 0u || labels[it.label_base + i + 1u] == 0u ||
@@ -210,13 +211,14 @@ void main() {
         if (c != 0u) atomicAdd(s_bc[j / COLOUR_BINS], bc_fixed(c, s_group_pixels[j / COLOUR_BINS], j));
       }
     } else {
-      for (uint i = lid; i < area; i += WG) {
+      for (int ly = ly0; ly < tiles_y * 8; ly += 8)
+      for (int lx = lx0; lx < tiles_x * 8; lx += 8) {
+        if (lx >= rw || ly >= rh) continue;
+        const uint i = uint(ly * rw + lx);
         const uint label = labels[it.label_base + i];
         if (label == 0u) continue;
         const uint g = group_of_label(label);
         if (g == NO_GROUP) continue;
-        const int lx = int(i) % rw;
-        const int ly = int(i) / rw;
         const uint bin = pixels[view.pixel_offset + uint((it.y0 + ly) * view.width + it.x0 + lx)] & BIN_MASK;
         const uint c = atomicExchange(histograms[hist_base + g * COLOUR_BINS + bin], 0u);
         if (c != 0u) atomicAdd(s_bc[g], bc_fixed(c, s_group_pixels[g], g * COLOUR_BINS + bin));

@@ -71,6 +71,13 @@ TEST_P(VulkanVerify, MatchesEmbree) {
   expect_targets(run_verify(o));
 }
 
+std::string case_name(const testing::TestParamInfo<Case>& info) {
+  const std::string file = std::get<0>(info.param);
+  return file.substr(0, file.find('.')) + "_frame" + std::to_string(std::get<1>(info.param)) + "_" +
+         std::to_string(std::get<2>(info.param)) + "x" + std::to_string(std::get<3>(info.param)) + "_views" +
+         std::to_string(std::get<4>(info.param)) + "_groups" + std::to_string(std::get<6>(info.param));
+}
+
 // 15 groups (one per part) keep the histograms in global memory; 4 groups fit in shared memory.
 INSTANTIATE_TEST_SUITE_P(
     RealPoses, VulkanVerify,
@@ -79,7 +86,8 @@ INSTANTIATE_TEST_SUITE_P(
                     Case{"cmu_01_01_forward_jumps.bvh", 60, 320, 240, 1, 4, 0},
                     Case{"cmu_02_01_walk_iclone.bvh", 30, 320, 240, 4, 2, 4},
                     Case{"cmu_60_12_salsa_lead_scaled.bvh", 100, 640, 480, 1, 2, 0},
-                    Case{"cmu_131_01_start_walk_stop.bvh", 400, 640, 480, 4, 1, 4}));
+                    Case{"cmu_131_01_start_walk_stop.bvh", 400, 640, 480, 4, 1, 4}),
+    case_name);
 
 // The naive loop evaluates the same float formulas in the same order: labels must agree exactly.
 TEST(VulkanRenderer, AgreesExactlyWithNaiveLoop) {
