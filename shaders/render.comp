@@ -99,6 +99,8 @@ void main() {
         labels[it.label_base + uint(py * rw + px)] = 0u;
         depth[it.label_base + uint(py * rw + px)] = 3.4028235e38;
       }
+  memoryBarrierBuffer();
+  barrier();
   uint kind_mask[3] = uint[3](0u, 0u, 0u);
   for (uint p = 0u; p < params.parts; ++p) {
     const uint kind = primitives[p].kind;
@@ -110,16 +112,14 @@ void main() {
       const uint p = uint(findLSB(mask));
       const PartInstance inst = instances[it.instance_base + p];
       const PrimitiveParams prim = primitives[p];
-      // The ROI tiles the part's screen bounds overlap (empty bounds give an empty range).
-      const int gx0 = (max(inst.x0, it.x0) - it.x0) / 8;
-      const int gy0 = (max(inst.y0, it.y0) - it.y0) / 8;
-      const int gx1 = (min(inst.x1, it.x1) - it.x0 + 7) / 8;
-      const int gy1 = (min(inst.y1, it.y1) - it.y0 + 7) / 8;
-      for (int gy = gy0; gy < gy1; ++gy) {
-        for (int gx = gx0; gx < gx1; ++gx) {
-          const int px = gx * 8 + lx0;
-          const int py = gy * 8 + ly0;
-          if (px >= rw || py >= rh) continue;
+      // The part's screen bounds within the ROI, in 8×8 tiles anchored at the bounds' corner
+      // (empty bounds give empty loops); a row of 8 invocations outside them skips the part.
+      const int bx0 = max(inst.x0, it.x0) - it.x0;
+      const int by0 = max(inst.y0, it.y0) - it.y0;
+      const int bx1 = min(inst.x1, it.x1) - it.x0;
+      const int by1 = min(inst.y1, it.y1) - it.y0;
+      for (int py = by0 + ly0; py < by1; py += 8) {
+        for (int px = bx0 + lx0; px < bx1; px += 8) {
           const uint pixel = it.label_base + uint(py * rw + px);
           vec3 co, cd;
           pixel_ray(view, it.x0 + px, it.y0 + py, co, cd);
@@ -151,6 +151,9 @@ void main() {
           }
         }
       }
+      // The next part's tiles are anchored elsewhere: its pixels may belong to other invocations.
+      memoryBarrierBuffer();
+      barrier();
     }
   }
   memoryBarrierBuffer();
