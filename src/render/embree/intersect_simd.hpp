@@ -99,9 +99,7 @@ struct Lanes {
   static HT_INLINE vi quadratic_roots(vf A, vf B, vf C, vf& t0, vf& t1) {
     const vf disc = (B * B) - (A * C);
     vi ok = disc >= splat(0.0f);
-    vf sq;
-      const vf safe_disc = sel(ok, disc, splat(0.0f));
-      for (int i = 0; i < W; ++i) sq[i] = __builtin_sqrtf(safe_disc[i]);  // vectorised to sqrtps
+    const vf sq = sqrt(sel(ok, disc, splat(0.0f)));
     const vf q = sel(B < splat(0.0f), sq - B, (-B) - sq);
     ok &= q != splat(0.0f);
     const vf safe_q = sel(ok, q, splat(1.0f));
