@@ -132,9 +132,8 @@ __attribute__((always_inline)) inline void intersect_lanes(const RTCIntersectFun
     vf t;
     vi region;
     const vi found = S::intersect(prim, po, pd, t_max, active, t, region);
-    if (!S::any(found)) continue;
-    for (unsigned l = 0; l < static_cast<unsigned>(W); ++l) {
-      if (found[l] == 0) continue;
+    for (unsigned lanes = S::bits(found); lanes != 0; lanes &= lanes - 1) {
+      const unsigned l = static_cast<unsigned>(__builtin_ctz(lanes));
       RTCRayN_tfar(ray, N, g + l) = t[l];
       record_hit(hit, N, g + l, part, static_cast<std::uint32_t>(region[l]), args);
     }
@@ -254,24 +253,30 @@ void trace_rows(RTCScene scene, const PreparedBatch& prepared, std::size_t item,
         }
         continue;
       }
-      for (int i = 0; i < 16; ++i) {
-        const int cx = i % kTile, cy = i / kTile;
-        valid[i] = (cx < nx && cy < ny) ? -1 : 0;
-        ray_x[i] = xs[std::min(cx, nx - 1) + tx - roi.x0];
-        ray_y[i] = ys[std::min(cy, ny - 1) + ty - roi.y0];
-        packet.ray.tfar[i] = std::numeric_limits<float>::infinity();
-        packet.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
+      float tile_x[kTile], tile_y[kTile];
+      for (int c = 0; c < kTile; ++c) {
+        tile_x[c] = xs[std::min(c, nx - 1) + tx - roi.x0];   // lanes past the edge repeat it, invalid
+        tile_y[c] = ys[std::min(c, ny - 1) + ty - roi.y0];
       }
+      for (int cy = 0; cy < kTile; ++cy)
+        for (int cx = 0; cx < kTile; ++cx) {
+          const int i = cy * kTile + cx;
+          valid[i] = (cx < nx && cy < ny) ? -1 : 0;
+          ray_x[i] = tile_x[cx];
+          ray_y[i] = tile_y[cy];
+          packet.ray.tfar[i] = std::numeric_limits<float>::infinity();
+          packet.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
+        }
       rtcIntersect16(valid, scene, &context, &packet);
-      for (int i = 0; i < 16; ++i) {
-        if (valid[i] == 0) continue;
-        const std::size_t at = static_cast<std::size_t>(ty + i / kTile - roi.y0) * aw + (tx + i % kTile - roi.x0);
-        if (packet.hit.geomID[i] == RTC_INVALID_GEOMETRY_ID) {
-          labels[at] = kBackgroundLabel;
-          depth[at] = 0.0f;
-        } else {
-          labels[at] = prepared.primitives[packet.hit.primID[i]].label_base + std::bit_cast<std::uint32_t>(packet.hit.u[i]);
-          depth[at] = packet.ray.tfar[i];
+      for (int cy = 0; cy < ny; ++cy) {
+        const std::size_t row = static_cast<std::size_t>(ty + cy - roi.y0) * aw + (tx - roi.x0);
+        for (int cx = 0; cx < nx; ++cx) {
+          const int i = cy * kTile + cx;
+          const bool hit = packet.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID;
+          labels[row + cx] = hit ? prepared.primitives[packet.hit.primID[i]].label_base +
+                                       std::bit_cast<std::uint32_t>(packet.hit.u[i])
+                                 : kBackgroundLabel;
+          depth[row + cx] = hit ? packet.ray.tfar[i] : 0.0f;
         }
       }
     }

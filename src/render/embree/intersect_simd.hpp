@@ -42,11 +42,17 @@ struct Lanes {
   static HT_INLINE vi splati(std::int32_t x) { return x - vi{}; }
   static HT_INLINE vf sel(vi m, vf a, vf b) { return m ? a : b; }
   static HT_INLINE vi sel(vi m, vi a, vi b) { return m ? a : b; }
-  static HT_INLINE bool any(vi m) {
-    std::int32_t r = 0;
-    for (int i = 0; i < W; ++i) r |= m[i];
-    return r != 0;
+  // Bit l set when lane l of the mask is set (sign bits, four lanes per SSE movemask).
+  static HT_INLINE unsigned bits(vi m) {
+    unsigned r = 0;
+    for (int i = 0; i < W; i += 4) {
+      __m128 part;
+      std::memcpy(&part, reinterpret_cast<const char*>(&m) + 4 * i, sizeof part);
+      r |= static_cast<unsigned>(_mm_movemask_ps(part)) << i;
+    }
+    return r;
   }
+  static HT_INLINE bool any(vi m) { return bits(m) != 0; }
 
   // IEEE square root per lane, four at a time with SSE (the baseline every clone has).
   static HT_INLINE vf sqrt(vf x) {
