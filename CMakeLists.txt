@@ -64,6 +64,9 @@ target_link_libraries(hypotrack_core
 target_compile_definitions(hypotrack_core PRIVATE HYPOTRACK_VERSION="${PROJECT_VERSION}"
   HYPOTRACK_SOURCE_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
   HYPOTRACK_INSTALLED_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/hypotrack")
+# No fused multiply-add contraction: the CPU backends and the shaders must round every
+# intersection step alike to agree bit for bit (docs/rendering.md).
+target_compile_options(hypotrack_core PRIVATE -ffp-contract=off)
 add_dependencies(hypotrack_core hypotrack_shaders)
 
 # ---- the command line ---------------------------------------------------------------------

@@ -26,7 +26,7 @@ struct BenchArgs {
   std::vector<std::string> backends{"vulkan", "embree", "naive"};
   int repeat = 3;
   int naive_hypotheses = 8;
-  int frame = 400;
+  int frame = 650;
   std::string bvh, plot, out, device;
   bool json = false;
 };

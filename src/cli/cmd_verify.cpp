@@ -83,6 +83,7 @@ const CommandRegistrar registrar(50, [](CLI::App& app) {
   cmd->add_flag("--json", *json, "print one JSON object");
   cmd->callback([o, json] {
     if (o->bvh.empty()) o->bvh = hypotrack::data_dir() / "mocap" / "cmu_131_01_start_walk_stop.bvh";
+    o->validate();
     std::cerr << fmt::format("verify: {} hypotheses x {} views at {}x{} from {} frame {}\n", o->batch, o->views,
                              o->width, o->height, o->bvh.string(), o->frame);
     const VerifyReport report = run_verify(*o);

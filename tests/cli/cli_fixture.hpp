@@ -58,14 +58,18 @@ protected:
     return nlohmann::json::parse(r.out);
   }
 
-  // A failing run: non-zero exit, nothing on stdout, one line on stderr, no output file left.
+  // A failing run: non-zero exit, nothing on stdout, the reason as the one last line of stderr
+  // (progress lines may come before it), no output file left. Returns that line.
   std::string expect_failure(const std::string& args, const std::filesystem::path& output = {}) const {
     const CliResult r = run(args);
     EXPECT_NE(r.rc, 0) << args;
     EXPECT_EQ(r.out, "") << args;
-    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    const auto last = r.err.rfind('\n', r.err.size() >= 2 ? r.err.size() - 2 : 0);
+    const std::string reason = last == std::string::npos ? r.err : r.err.substr(last + 1);
+    EXPECT_EQ(reason.rfind("hypotrack: error: ", 0), 0u) << r.err;
+    EXPECT_EQ(std::count(reason.begin(), reason.end(), '\n'), 1) << r.err;
     if (!output.empty()) EXPECT_FALSE(std::filesystem::exists(output)) << output;
-    return r.err;
+    return reason;
   }
 
   std::filesystem::path write(const std::string& name, const std::string& text) const {

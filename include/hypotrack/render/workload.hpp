@@ -17,7 +17,7 @@ struct WorkloadOptions {
   int height = 120;
   int views = 1;
   int hypotheses = 1024;
-  int frame = 400;               // base frame of the motion (clamped to the file)
+  int frame = 650;               // base frame of the motion (clamped to the file): mid-stride in the sample
   double sigma_deg = 3.0;        // per-channel rotation perturbation (degrees)
   double sigma_m = 0.03;         // root translation perturbation (metres)
   double fill = 0.8;             // fraction of the image height the body fills
