@@ -27,7 +27,7 @@ struct BenchArgs {
   int repeat = 3;
   int naive_hypotheses = 8;
   int frame = 650;
-  std::string bvh, plot, out, device;
+  std::string bvh, plot, out, device, replot;
   bool json = false;
 };
 
@@ -54,7 +54,57 @@ nlohmann::json machine_info() {
           {"hypotrack", HYPOTRACK_VERSION}};
 }
 
+// One panel per view count, one line per (backend, size), all read off the results themselves
+// (so a saved report can be re-plotted with --replot).
+void write_plot(const std::string& path, const nlohmann::json& results) {
+  std::vector<int> views;
+  std::vector<std::string> backends;
+  std::vector<std::pair<int, int>> sizes;
+  auto add = [](auto& list, const auto& value) {
+    if (std::find(list.begin(), list.end(), value) == list.end()) list.push_back(value);
+  };
+  for (const auto& r : results) {
+    add(views, r.at("views").get<int>());
+    add(backends, r.at("backend").get<std::string>());
+    add(sizes, std::pair{r.at("width").get<int>(), r.at("height").get<int>()});
+  }
+  std::vector<PlotPanel> panels;
+  for (int v : views) {
+    PlotPanel panel;
+    panel.title = fmt::format("{} view{}", v, v > 1 ? "s" : "");
+    for (std::size_t bi = 0; bi < backends.size(); ++bi)
+      for (std::size_t si = 0; si < sizes.size(); ++si) {
+        PlotSeries s;
+        s.label = fmt::format("{} {}x{}", backends[bi], sizes[si].first, sizes[si].second);
+        s.colour_index = static_cast<int>(bi);
+        s.style_index = static_cast<int>(si);
+        for (const auto& r : results)
+          if (r["views"] == v && r["width"] == sizes[si].first && r["height"] == sizes[si].second &&
+              r["backend"] == backends[bi])
+            s.points.emplace_back(r["batch"].get<int>(), r["hyp_per_s"].get<double>());
+        if (!s.points.empty()) panel.series.push_back(std::move(s));
+      }
+    panels.push_back(std::move(panel));
+  }
+  write_loglog_plot(path, panels, "batch size (hypotheses)", "hypotheses / s");
+}
+
+void replot(const BenchArgs& args) {
+  if (args.plot.empty()) throw Error("bench: --replot needs --plot FILE.png");
+  std::ifstream in(args.replot);
+  if (!in) fail_at(args.replot, 0, "cannot open the bench report");
+  nlohmann::json report;
+  try {
+    report = nlohmann::json::parse(in);
+    write_plot(args.plot, report.at("results"));
+  } catch (const nlohmann::json::exception& e) {
+    fail_at(args.replot, 0, std::string("not a bench report: ") + e.what());
+  }
+  emit(args.json, {{"plot", args.plot}, {"results", report["results"].size()}}, "bench: plot written to " + args.plot);
+}
+
 void run_bench(const BenchArgs& args) {
+  if (!args.replot.empty()) return replot(args);
   std::vector<std::pair<int, int>> sizes;
   if (args.widths.empty() != args.heights.empty()) throw Error("bench: give both --width and --height");
   if (args.widths.empty()) sizes = {{160, 120}, {320, 240}, {640, 480}};
@@ -129,27 +179,7 @@ void run_bench(const BenchArgs& args) {
   const nlohmann::json report = {{"machine", machine_info()}, {"motion", motion_path.string()},
                                  {"frame", args.frame}, {"repeat", args.repeat}, {"results", results}};
   if (!args.out.empty()) write_file_atomic(args.out, [&](std::ostream& o) { o << report.dump(2) << '\n'; });
-  if (!args.plot.empty()) {
-    std::vector<PlotPanel> panels;
-    for (int views : args.views) {
-      PlotPanel panel;
-      panel.title = fmt::format("{} view{}", views, views > 1 ? "s" : "");
-      for (std::size_t bi = 0; bi < args.backends.size(); ++bi)
-        for (std::size_t si = 0; si < sizes.size(); ++si) {
-          PlotSeries s;
-          s.label = fmt::format("{} {}x{}", args.backends[bi], sizes[si].first, sizes[si].second);
-          s.colour_index = static_cast<int>(bi);
-          s.style_index = static_cast<int>(si);
-          for (const auto& r : results)
-            if (r["views"] == views && r["width"] == sizes[si].first && r["height"] == sizes[si].second &&
-                results.size() && r["backend"].get<std::string>().rfind(args.backends[bi], 0) == 0)
-              s.points.emplace_back(r["batch"].get<int>(), r["hyp_per_s"].get<double>());
-          if (!s.points.empty()) panel.series.push_back(std::move(s));
-        }
-      panels.push_back(std::move(panel));
-    }
-    write_loglog_plot(args.plot, panels, "batch size (hypotheses)", "hypotheses / s");
-  }
+  if (!args.plot.empty()) write_plot(args.plot, results);
   emit(args.json, report, table);
 }
 
@@ -169,6 +199,7 @@ const CommandRegistrar registrar(60, [](CLI::App& app) {
   cmd->add_option("--device", args->device, "Vulkan device name or index");
   cmd->add_option("--plot", args->plot, "Write hypotheses/s against batch size as PNG");
   cmd->add_option("--out", args->out, "Also write the JSON report to this file");
+  cmd->add_option("--replot", args->replot, "Measure nothing: redraw --plot from a saved JSON report");
   cmd->add_flag("--json", args->json, "Print one JSON object");
   cmd->callback([args] { run_bench(*args); });
 });

@@ -68,7 +68,7 @@ void write_loglog_plot(const std::filesystem::path& path, const std::vector<Plot
       cv::putText(img, fmt::format("{}", x), cv::Point(a.x - 12, kMarginT + h + 20), cv::FONT_HERSHEY_SIMPLEX, 0.45,
                   cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
     }
-    cv::putText(img, panels[pi].title, cv::Point(ox + kMarginL, 25), cv::FONT_HERSHEY_SIMPLEX, 0.6,
+    cv::putText(img, panels[pi].title, cv::Point(ox + kMarginL + w / 2 - 30, 25), cv::FONT_HERSHEY_SIMPLEX, 0.6,
                 cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
     cv::putText(img, x_label, cv::Point(ox + kMarginL + w / 2 - 40, kMarginT + h + 45), cv::FONT_HERSHEY_SIMPLEX,
                 0.5, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);

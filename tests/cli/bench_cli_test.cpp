@@ -13,7 +13,7 @@ class BenchCli : public hypotrack::cli_test::CliTest {};
 TEST_F(BenchCli, TinySweepReportsEveryBackendAndConfiguration) {
   const auto plot = dir_ / "bench.png";
   auto [rc, out, err] = run("bench --width 48 --height 36 --batch 4 8 --views 1 2 --backend embree naive --repeat 1 "
-                       "--naive-hypotheses 2 --json --plot " + plot.string());
+                       "--naive-hypotheses 2 --json --plot " + plot.string() + " --out " + quoted(dir_ / "report.json"));
   ASSERT_EQ(rc, 0) << err;
   const auto report = nlohmann::json::parse(out);
   ASSERT_TRUE(report.contains("machine"));
@@ -31,6 +31,11 @@ TEST_F(BenchCli, TinySweepReportsEveryBackendAndConfiguration) {
     }
   }
   EXPECT_TRUE(std::filesystem::exists(plot));
+  // A saved report re-plots without measuring.
+  const auto replot = run_json("bench --replot " + quoted(dir_ / "report.json") + " --plot " +
+                               quoted(dir_ / "again.png") + " --json");
+  EXPECT_EQ(replot["results"], 8);
+  EXPECT_TRUE(std::filesystem::exists(dir_ / "again.png"));
 }
 
 TEST_F(BenchCli, BadArgumentsFailWithOneLine) {
