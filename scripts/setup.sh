@@ -2,12 +2,11 @@
 # Installs exactly the Debian packages hypotrack needs to build, test and run. Idempotent; run as root.
 set -euo pipefail
 packages=(
-  build-essential cmake ninja-build ccache pkg-config git
+  build-essential cmake ninja-build ccache git
   libglm-dev libembree-dev libtbb-dev libopencv-dev
-  libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers vulkan-tools glslang-tools spirv-tools
-  libcli11-dev nlohmann-json3-dev libyaml-cpp-dev libfmt-dev libspdlog-dev
+  libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers glslang-tools
+  libcli11-dev nlohmann-json3-dev libyaml-cpp-dev libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  ffmpeg
 )
 missing=()
 for p in "${packages[@]}"; do
