@@ -7,25 +7,11 @@
 
 #include "hypotrack/render/batch_setup.hpp"
 #include "hypotrack/util/error.hpp"
+#include "render/expect_same_results.hpp"
 #include "render/render_fixtures.hpp"
 
 namespace hypotrack {
 namespace {
-
-void expect_same(const BatchResult& a, const BatchResult& b) {
-  EXPECT_EQ(a.rois.size(), b.rois.size());
-  for (std::size_t i = 0; i < a.rois.size(); ++i) {
-    EXPECT_EQ(a.rois[i].x0, b.rois[i].x0);
-    EXPECT_EQ(a.rois[i].y1, b.rois[i].y1);
-  }
-  EXPECT_EQ(a.silhouettes, b.silhouettes);
-  EXPECT_EQ(a.group_pixels, b.group_pixels);
-  EXPECT_EQ(a.bhattacharyya, b.bhattacharyya);
-  EXPECT_EQ(a.histograms, b.histograms);
-  EXPECT_EQ(a.image_offsets, b.image_offsets);
-  EXPECT_EQ(a.labels, b.labels);
-  EXPECT_EQ(a.depth, b.depth);
-}
 
 BatchResult render_with(const std::string& backend, const BatchRequest& request, int threads = 0) {
   RendererOptions options;
@@ -44,7 +30,7 @@ TEST(RenderBackends, EmbreeEqualsNaiveOnRealPoses) {
   const BatchResult naive = render_with("naive", request);
   EXPECT_EQ(embree.backend, "embree");
   EXPECT_EQ(naive.backend, "naive");
-  expect_same(embree, naive);
+  test::expect_same_results(embree, naive);
   std::uint64_t pixels = 0;
   for (const auto& s : embree.silhouettes) pixels += s.model_pixels;
   EXPECT_GT(pixels, 12u * 2u * 150u);
@@ -55,8 +41,8 @@ TEST(RenderBackends, DeterministicForAnyThreadCount) {
   BatchRequest request = batch.request();
   request.outputs = {true, true, false};
   const BatchResult one = render_with("embree", request, 1);
-  expect_same(one, render_with("embree", request, 2));
-  expect_same(one, render_with("embree", request, 3));
+  test::expect_same_results(one, render_with("embree", request, 2));
+  test::expect_same_results(one, render_with("embree", request, 3));
   // A single item takes the rows-in-parallel path; it must agree with the batched result.
   BatchRequest single = request;
   single.hypotheses = 1;
@@ -70,7 +56,7 @@ TEST(RenderBackends, DeterministicForAnyThreadCount) {
   BatchResult reused;
   renderer->render(request, reused);
   renderer->render(single, reused);
-  expect_same(reused, alone);
+  test::expect_same_results(reused, alone);
 }
 
 TEST(RenderBackends, ScreenBoundsHoldEveryPixelOfTheirPart) {

@@ -8,6 +8,7 @@
 #include <tuple>
 
 #include "hypotrack/render/verify.hpp"
+#include "render/expect_same_results.hpp"
 #include "render/vulkan/vk_check.hpp"
 #include "render/vulkan/vulkan_renderer.hpp"
 
@@ -109,16 +110,6 @@ TEST(VulkanRenderer, AgreesExactlyWithNaiveLoop) {
   EXPECT_TRUE(r.validation_messages.empty());
 }
 
-void expect_same(const BatchResult& a, const BatchResult& b) {
-  EXPECT_EQ(a.rois.size(), b.rois.size());
-  EXPECT_EQ(a.silhouettes, b.silhouettes);
-  EXPECT_EQ(a.group_pixels, b.group_pixels);
-  EXPECT_EQ(a.bhattacharyya, b.bhattacharyya);
-  EXPECT_EQ(a.histograms, b.histograms);
-  EXPECT_EQ(a.labels, b.labels);
-  EXPECT_EQ(a.depth, b.depth);
-}
-
 // A batch split over many dispatches gives the same results as one dispatch, and as the same
 // hypotheses rendered in separate small batches.
 TEST(VulkanRenderer, ChunkingDoesNotChangeResults) {
@@ -140,7 +131,7 @@ TEST(VulkanRenderer, ChunkingDoesNotChangeResults) {
   whole->render(scene.request(0, o.batch), a);
   chunked->render(scene.request(0, o.batch), b);
   ASSERT_EQ(a.backend, "vulkan");
-  expect_same(a, b);
+  test::expect_same_results(a, b);
 
   // Without histogram output the kernel clears its scratch itself: results must not drift
   // between calls, and scores must equal those of the call that returned histograms.
@@ -193,7 +184,7 @@ TEST(VulkanRenderer, ForcedDeviceFailureFallsBackToEmbreeOnce) {
   embree.backend = "embree";
   BatchResult ref;
   make_renderer(embree)->render(scene.request(0, 3), ref);
-  expect_same(ref, a);
+  test::expect_same_results(ref, a);
 }
 
 TEST(VulkanRenderer, LostDeviceIsRecreatedOnceThenEmbree) {

@@ -26,6 +26,7 @@ struct Roi {
   int height() const { return y1 > y0 ? y1 - y0 : 0; }
   bool empty() const { return width() == 0 || height() == 0; }
   std::size_t area() const { return static_cast<std::size_t>(width()) * static_cast<std::size_t>(height()); }
+  bool operator==(const Roi&) const = default;
 };
 
 // One view's observation of the current frame. Images are row-major, width × height.

@@ -1,0 +1,20 @@
+#pragma once
+// Two renders of one request must agree in every output, bit for bit.
+#include <gtest/gtest.h>
+
+#include "hypotrack/render/renderer.hpp"
+
+namespace hypotrack::test {
+
+inline void expect_same_results(const BatchResult& a, const BatchResult& b) {
+  EXPECT_EQ(a.rois, b.rois);
+  EXPECT_EQ(a.silhouettes, b.silhouettes);
+  EXPECT_EQ(a.group_pixels, b.group_pixels);
+  EXPECT_EQ(a.bhattacharyya, b.bhattacharyya);
+  EXPECT_EQ(a.histograms, b.histograms);
+  EXPECT_EQ(a.image_offsets, b.image_offsets);
+  EXPECT_EQ(a.labels, b.labels);
+  EXPECT_EQ(a.depth, b.depth);
+}
+
+}  // namespace hypotrack::test
