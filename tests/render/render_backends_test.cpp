@@ -68,7 +68,7 @@ TEST(RenderBackends, ScreenBoundsHoldEveryPixelOfTheirPart) {
   prepare_batch(request, prepared);
   for (int h = 0; h < prepared.hypotheses; ++h)
     for (int v = 0; v < prepared.views; ++v) {
-      const Camera& cam = batch.views[v];
+      const Camera& cam = batch.cameras[v];
       const std::uint32_t* labels = naive.labels.data() + naive.image_offsets[naive.index(h, v)];
       for (int y = 0; y < cam.height; ++y)
         for (int x = 0; x < cam.width; ++x) {
@@ -87,7 +87,7 @@ TEST(RenderBackends, PartFramesMatchTheBodyModel) {
   const Skeleton& sk = batch.bvh.skeleton;
   std::vector<glm::dmat4> parts(batch.body.parts.size());
   batch.body.part_transforms(sk, std::span<const double>(batch.poses).subspan(sk.channel_count, sk.channel_count), parts);
-  const Camera& cam = batch.views[0];
+  const Camera& cam = batch.cameras[0];
   for (std::size_t p = 0; p < parts.size(); ++p) {
     // camera_to_part · (camera position of the part origin) = 0.
     const glm::dvec3 origin_cam = cam.to_camera(glm::dvec3(parts[p][3]));

@@ -1,19 +1,16 @@
 #pragma once
 // Scenes for the renderer tests: hand-built bodies seen by hand-built cameras (analytic cases)
-// and batches of real, perturbed poses of the sample motion with synthetic observations.
+// and batches of real, perturbed poses of the sample motion (the verify scene).
 #include <cmath>
 #include <glm/gtc/matrix_transform.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
-#include <random>
 #include <string>
 #include <vector>
 
 #include "hypotrack/io/bvh.hpp"
 #include "hypotrack/model/body_model.hpp"
 #include "hypotrack/model/camera.hpp"
-#include "hypotrack/observe/colour_bins.hpp"
 #include "hypotrack/render/renderer.hpp"
+#include "hypotrack/render/verify.hpp"
 
 namespace hypotrack::test {
 
@@ -100,79 +97,34 @@ struct HandScene {
   }
 };
 
-// Real poses of the sample walk, perturbed by a few degrees per channel, in `views` cameras
-// around the body, with observations made from the sample frame and seeded noise.
-struct RealBatch {
-  BvhFile bvh;
-  BodyModel body;
-  std::vector<double> poses;
-  std::vector<Camera> views;
-  std::vector<std::vector<std::uint16_t>> bins;
-  std::vector<std::vector<std::uint8_t>> foreground, edges;
-  std::vector<ViewObservation> observations;
-  RegionGroups groups;
-  std::vector<float> reference;
+// Real poses of the sample walk, perturbed by 10° per rotation channel, in `views` cameras
+// around the body, with the verify scene's observations, 20 groups (some regions in none) and
+// reference histograms (make_verify_scene); the request asks for no extra outputs.
+struct RealBatch : VerifyScene {
   int hypotheses = 0;
 
-  RealBatch(int hyps, int view_count, int width, int height, std::uint32_t seed) : hypotheses(hyps) {
-    bvh = read_bvh(std::string(HYPOTRACK_DATA_DIR) + "/mocap/cmu_131_01_start_walk_stop.bvh");
-    body = build_body_model(bvh.skeleton);
-    std::mt19937 rng(seed);
-    std::normal_distribution<double> degrees(0.0, 4.0);
-    const Skeleton& sk = bvh.skeleton;
-    const int frames = bvh.motion.frame_count;
-    for (int h = 0; h < hyps; ++h) {
-      const auto f = bvh.motion.frame((h * 37) % frames);
-      for (const Joint& j : sk.joints)
-        for (std::size_t c = 0; c < j.channels.size(); ++c)
-          poses.push_back(f[j.first_channel + c] + (is_rotation(j.channels[c]) ? degrees(rng) : 0.0));
-    }
-    // Frame every camera on the first pose's root, from around the body.
-    std::vector<glm::dmat4> world(sk.joints.size());
-    forward_kinematics_metric(sk, std::span<const double>(poses.data(), sk.channel_count), world);
-    const glm::dvec3 root(world[0][3]);
-    for (int v = 0; v < view_count; ++v) {
-      const double a = 2 * 3.14159265358979 * v / view_count + 0.3;
-      const glm::dvec3 eye = root + glm::dvec3(4.0 * std::sin(a), 0.3, 4.0 * std::cos(a));
-      views.push_back(look_at_camera(width, height, eye, root, 2.2, 0.8));
-    }
-    cv::Mat image = cv::imread(std::string(HYPOTRACK_DATA_DIR) + "/frames/pose2sim_cam01_f030.jpg");
-    cv::resize(image, image, cv::Size(width, height), 0, 0, cv::INTER_AREA);
-    std::uniform_int_distribution<int> byte(0, 255);
-    for (int v = 0; v < view_count; ++v) {
-      bins.push_back(colour_bin_image(image));
-      std::vector<std::uint8_t> fg(static_cast<std::size_t>(width) * height), ed(fg.size());
-      for (auto& x : fg) x = static_cast<std::uint8_t>(byte(rng));
-      for (auto& x : ed) x = static_cast<std::uint8_t>(byte(rng));
-      foreground.push_back(std::move(fg));
-      edges.push_back(std::move(ed));
-    }
-    for (int v = 0; v < view_count; ++v) observations.push_back({width, height, bins[v], foreground[v], edges[v]});
-    // An arbitrary grouping: 20 groups over the atomic regions, every 11th region in none.
-    groups.group_count = 20;
-    groups.group_of.resize(static_cast<std::size_t>(body.atomic_region_count()));
-    for (std::size_t r = 0; r < groups.group_of.size(); ++r)
-      groups.group_of[r] = r % 11 == 10 ? kNoGroup : static_cast<std::uint16_t>((r * 7 / 5) % 20);
-    std::uniform_real_distribution<float> unit(0.0f, 1.0f);
-    reference.resize(static_cast<std::size_t>(groups.group_count) * kColourBins);
-    for (int g = 0; g < groups.group_count; ++g) {
-      double sum = 0;
-      for (int b = 0; b < kColourBins; ++b) sum += reference[g * kColourBins + b] = unit(rng) < 0.3f ? unit(rng) : 0.0f;
-      for (int b = 0; b < kColourBins; ++b) reference[g * kColourBins + b] = static_cast<float>(reference[g * kColourBins + b] / sum);
-    }
-  }
+  RealBatch(int hyps, int view_count, int width, int height, std::uint64_t seed)
+      : VerifyScene(make_verify_scene(options(hyps, view_count, width, height, seed))), hypotheses(hyps) {}
 
   BatchRequest request() const {
-    BatchRequest r;
-    r.skeleton = &bvh.skeleton;
-    r.body = &body;
-    r.hypotheses = hypotheses;
-    r.poses = poses;
-    r.views = views;
-    r.observations = observations;
-    r.groups = &groups;
-    r.reference = reference;
+    BatchRequest r = VerifyScene::request(0, hypotheses);
+    r.outputs = {};
     return r;
+  }
+
+private:
+  static VerifyOptions options(int hyps, int view_count, int width, int height, std::uint64_t seed) {
+    VerifyOptions o;
+    o.bvh = std::string(HYPOTRACK_DATA_DIR) + "/mocap/cmu_131_01_start_walk_stop.bvh";
+    o.frame = 650;
+    o.batch = hyps;
+    o.views = view_count;
+    o.width = width;
+    o.height = height;
+    o.sigma_deg = 10.0;
+    o.seed = seed;
+    o.groups = 20;
+    return o;
   }
 };
 

@@ -26,7 +26,7 @@ protected:
   }
   // Mask of the pixels of item i whose label maps to group g.
   static cv::Mat group_mask(std::size_t i, int g) {
-    const Camera& cam = batch_->views[i % batch_->views.size()];
+    const Camera& cam = batch_->cameras[i % batch_->cameras.size()];
     cv::Mat mask(cam.height, cam.width, CV_8U, cv::Scalar(0));
     const std::uint32_t* labels = result_->labels.data() + result_->image_offsets[i];
     for (int y = 0; y < cam.height; ++y)
@@ -37,9 +37,9 @@ protected:
     return mask;
   }
   static cv::Mat calc_hist(std::size_t i, const cv::Mat& mask) {
-    const Camera& cam = batch_->views[i % batch_->views.size()];
+    const Camera& cam = batch_->cameras[i % batch_->cameras.size()];
     const cv::Mat bins(cam.height, cam.width, CV_16U,
-                       const_cast<std::uint16_t*>(batch_->bins[i % batch_->views.size()].data()));
+                       const_cast<std::uint16_t*>(batch_->bins[i % batch_->cameras.size()].data()));
     const int channels[] = {0};
     const int sizes[] = {kColourBins};
     const float range[] = {0.0f, static_cast<float>(kColourBins)};
@@ -98,8 +98,8 @@ TEST_F(Reductions, BhattacharyyaAgreesWithOpenCv) {
 
 TEST_F(Reductions, SilhouetteStatisticsMatchADirectCount) {
   for (std::size_t i = 0; i < result_->silhouettes.size(); ++i) {
-    const std::size_t v = i % batch_->views.size();
-    const Camera& cam = batch_->views[v];
+    const std::size_t v = i % batch_->cameras.size();
+    const Camera& cam = batch_->cameras[v];
     const std::uint32_t* labels = result_->labels.data() + result_->image_offsets[i];
     auto model = [&](int x, int y) {
       return x >= 0 && y >= 0 && x < cam.width && y < cam.height && labels[y * cam.width + x] != 0;
@@ -148,7 +148,7 @@ TEST_F(Reductions, DefaultGroupsArePerPart) {
   BatchResult res;
   make_renderer(test::options("embree"))->render(request, res);
   ASSERT_EQ(res.groups, static_cast<int>(batch_->body.parts.size()));
-  const Camera& cam = batch_->views[0];
+  const Camera& cam = batch_->cameras[0];
   std::vector<std::uint32_t> counts(batch_->body.parts.size(), 0);
   for (int p = 0; p < cam.width * cam.height; ++p)
     if (res.labels[p] != 0) ++counts[static_cast<std::size_t>(label_part(res.labels[p]))];
