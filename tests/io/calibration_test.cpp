@@ -30,11 +30,12 @@ protected:
     std::ofstream(p, std::ios::binary) << text;
     return p;
   }
-  // The message read_calibration gives for `text`, which must be rejected.
-  std::string yaml_error(const std::string& text) {
-    const fs::path p = write("bad.yaml", text);
+  // The message `read` gives for `text` written to `name`, which must be rejected and named.
+  template <typename Read>
+  std::string rejection(const std::string& name, const std::string& text, Read read) {
+    const fs::path p = write(name, text);
     try {
-      read_calibration(p);
+      read(p);
     } catch (const Error& e) {
       const std::string what = e.what();
       EXPECT_THAT(what, HasSubstr(p.string()));
@@ -43,17 +44,11 @@ protected:
     ADD_FAILURE() << "accepted:\n" << text;
     return {};
   }
+  std::string yaml_error(const std::string& text) {
+    return rejection("bad.yaml", text, [](const fs::path& p) { read_calibration(p); });
+  }
   std::string qca_error(const std::string& text) {
-    const fs::path p = write("bad.qca.txt", text);
-    try {
-      import_qualisys(p);
-    } catch (const Error& e) {
-      const std::string what = e.what();
-      EXPECT_THAT(what, HasSubstr(p.string()));
-      return what;
-    }
-    ADD_FAILURE() << "accepted:\n" << text;
-    return {};
+    return rejection("bad.qca.txt", text, [](const fs::path& p) { import_qualisys(p); });
   }
 
   fs::path dir_;
