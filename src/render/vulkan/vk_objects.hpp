@@ -50,59 +50,40 @@ using PipelineObject = DeviceObject<VkPipeline, vkDestroyPipeline>;
 using ShaderModuleObject = DeviceObject<VkShaderModule, vkDestroyShaderModule>;
 using QueryPoolObject = DeviceObject<VkQueryPool, vkDestroyQueryPool>;
 
-// The instance and the logical device own everything else, so they get their own owners.
-class InstanceObject {
+// The instance and the logical device own everything else: their owners destroy them alone.
+template <typename Handle, void (*Destroy)(Handle)>
+class RootObject {
 public:
-  InstanceObject() = default;
-  explicit InstanceObject(VkInstance instance) : instance_(instance) {}
-  InstanceObject(InstanceObject&& o) noexcept : instance_(std::exchange(o.instance_, VK_NULL_HANDLE)) {}
-  InstanceObject& operator=(InstanceObject&& o) noexcept {
+  RootObject() = default;
+  explicit RootObject(Handle handle) : handle_(handle) {}
+  RootObject(RootObject&& o) noexcept : handle_(std::exchange(o.handle_, VK_NULL_HANDLE)) {}
+  RootObject& operator=(RootObject&& o) noexcept {
     if (this != &o) {
       reset();
-      instance_ = std::exchange(o.instance_, VK_NULL_HANDLE);
+      handle_ = std::exchange(o.handle_, VK_NULL_HANDLE);
     }
     return *this;
   }
-  InstanceObject(const InstanceObject&) = delete;
-  InstanceObject& operator=(const InstanceObject&) = delete;
-  ~InstanceObject() { reset(); }
-  VkInstance get() const { return instance_; }
+  RootObject(const RootObject&) = delete;
+  RootObject& operator=(const RootObject&) = delete;
+  ~RootObject() { reset(); }
+  Handle get() const { return handle_; }
   void reset() {
-    if (instance_ != VK_NULL_HANDLE) vkDestroyInstance(instance_, nullptr);
-    instance_ = VK_NULL_HANDLE;
+    if (handle_ != VK_NULL_HANDLE) Destroy(handle_);
+    handle_ = VK_NULL_HANDLE;
   }
 
 private:
-  VkInstance instance_ = VK_NULL_HANDLE;
+  Handle handle_ = VK_NULL_HANDLE;
 };
 
-class DeviceHandleObject {
-public:
-  DeviceHandleObject() = default;
-  explicit DeviceHandleObject(VkDevice device) : device_(device) {}
-  DeviceHandleObject(DeviceHandleObject&& o) noexcept : device_(std::exchange(o.device_, VK_NULL_HANDLE)) {}
-  DeviceHandleObject& operator=(DeviceHandleObject&& o) noexcept {
-    if (this != &o) {
-      reset();
-      device_ = std::exchange(o.device_, VK_NULL_HANDLE);
-    }
-    return *this;
-  }
-  DeviceHandleObject(const DeviceHandleObject&) = delete;
-  DeviceHandleObject& operator=(const DeviceHandleObject&) = delete;
-  ~DeviceHandleObject() { reset(); }
-  VkDevice get() const { return device_; }
-  void reset() {
-    if (device_ != VK_NULL_HANDLE) {
-      vkDeviceWaitIdle(device_);  // nothing may still run on objects about to go
-      vkDestroyDevice(device_, nullptr);
-    }
-    device_ = VK_NULL_HANDLE;
-  }
-
-private:
-  VkDevice device_ = VK_NULL_HANDLE;
-};
+inline void destroy_instance(VkInstance instance) { vkDestroyInstance(instance, nullptr); }
+inline void destroy_device(VkDevice device) {
+  vkDeviceWaitIdle(device);  // nothing may still run on objects about to go
+  vkDestroyDevice(device, nullptr);
+}
+using InstanceObject = RootObject<VkInstance, destroy_instance>;
+using DeviceHandleObject = RootObject<VkDevice, destroy_device>;
 
 // The debug messenger is an extension object: its destroy function is looked up at run time.
 class DebugMessengerObject {
