@@ -36,6 +36,52 @@ struct ItemGpu {
   uint pad;
 };
 
+// Loaders from RGBA32UI texel buffers, texel by texel in the std430 member order above.
+PrimitiveParams load_primitive(usamplerBuffer texels, uint p) {
+  const uvec4 a = texelFetch(texels, int(2u * p));
+  const uvec4 b = texelFetch(texels, int(2u * p + 1u));
+  PrimitiveParams r;
+  r.kind = a.x;
+  r.l_divisions = a.y;
+  r.theta_divisions = a.z;
+  r.label_base = a.w;
+  r.radius0[0] = uintBitsToFloat(b.x);
+  r.radius0[1] = uintBitsToFloat(b.y);
+  r.taper = uintBitsToFloat(b.z);
+  r.len = uintBitsToFloat(b.w);
+  return r;
+}
+
+PartInstance load_instance(usamplerBuffer texels, uint i) {
+  PartInstance r;
+  for (int t = 0; t < 3; ++t) {
+    const uvec4 m = texelFetch(texels, int(4u * i) + t);
+    r.m[4 * t] = uintBitsToFloat(m.x);
+    r.m[4 * t + 1] = uintBitsToFloat(m.y);
+    r.m[4 * t + 2] = uintBitsToFloat(m.z);
+    r.m[4 * t + 3] = uintBitsToFloat(m.w);
+  }
+  const ivec4 bounds = ivec4(texelFetch(texels, int(4u * i) + 3));
+  r.x0 = bounds.x;
+  r.y0 = bounds.y;
+  r.x1 = bounds.z;
+  r.y1 = bounds.w;
+  return r;
+}
+
+ViewGpu load_view(usamplerBuffer texels, uint v) {
+  const uvec4 a = texelFetch(texels, int(2u * v));
+  const uvec4 b = texelFetch(texels, int(2u * v + 1u));
+  return ViewGpu(uintBitsToFloat(a.x), uintBitsToFloat(a.y), uintBitsToFloat(a.z), uintBitsToFloat(a.w), b.x,
+                 int(b.y), int(b.z), b.w);
+}
+
+ItemGpu load_item(usamplerBuffer texels, uint i) {
+  const ivec4 a = ivec4(texelFetch(texels, int(2u * i)));
+  const uvec4 b = texelFetch(texels, int(2u * i + 1u));
+  return ItemGpu(a.x, a.y, a.z, a.w, b.x, b.y, b.z, b.w);
+}
+
 // Push constants of render.comp (RenderKernelParams in C++).
 const uint FLAG_OBSERVATION = 1u;   // pixels[] holds bins / foreground / edges
 const uint FLAG_EDGES = 2u;         // edge distances are valid

@@ -36,13 +36,16 @@ layout(push_constant) uniform Params {
   uint pad0, pad1, pad2;
 } params;
 
-layout(std430, binding = 0) readonly buffer Primitives { PrimitiveParams primitives[]; };
-layout(std430, binding = 1) readonly buffer Instances { PartInstance instances[]; };
-layout(std430, binding = 2) readonly buffer Items { ItemGpu items[]; };
-layout(std430, binding = 3) readonly buffer Views { ViewGpu views[]; };
-layout(std430, binding = 4) readonly buffer Pixels { uint pixels[]; };
-layout(std430, binding = 5) readonly buffer RegionTable { uint region_table[]; };   // [P] region base, then group of each dense region
-layout(std430, binding = 6) readonly buffer SqrtReference { float sqrt_reference[]; };
+// Read-only data comes through uniform texel buffers: a CPU device (lavapipe) turns every
+// storage-buffer access into a per-lane scalar loop with a bounds check, but a texel fetch into
+// one vector gather. The structures are RGBA32UI texels (kernel_types.glsl has the loaders).
+layout(binding = 0) uniform usamplerBuffer primitive_texels;   // 2 texels per PrimitiveParams
+layout(binding = 1) uniform usamplerBuffer instance_texels;    // 4 texels per PartInstance
+layout(binding = 2) uniform usamplerBuffer item_texels;        // 2 texels per ItemGpu
+layout(binding = 3) uniform usamplerBuffer view_texels;        // 2 texels per ViewGpu
+layout(binding = 4) uniform usamplerBuffer pixels;             // R32UI packed observation pixels
+layout(binding = 5) uniform usamplerBuffer region_table;       // R32UI: [P] region base, then group of each dense region
+layout(binding = 6) uniform usamplerBuffer sqrt_reference;     // R32UI: float bits
 layout(std430, binding = 7) coherent buffer Labels { uint labels[]; };
 layout(std430, binding = 8) buffer Depth { float depth[]; };   // nearest hit so far; background stays +inf
 layout(std430, binding = 9) coherent buffer Histograms { uint histograms[]; };
@@ -57,20 +60,20 @@ const uint WG = 64u;
 
 uint group_of_label(uint label) {
   uint part = (label >> 16) - 1u;
-  uint dense = region_table[part] + (label & 0xFFFFu);
-  return region_table[params.parts + dense];
+  uint dense = texelFetch(region_table, int(part)).x + (label & 0xFFFFu);
+  return texelFetch(region_table, int(params.parts + dense)).x;
 }
 
 uint bc_fixed(uint count, uint n, uint bin_index) {
-  precise float term = sqrt(float(count) / float(n)) * sqrt_reference[bin_index];
+  precise float term = sqrt(float(count) / float(n)) * uintBitsToFloat(texelFetch(sqrt_reference, int(bin_index)).x);
   return uint((term * BC_SCALE) + 0.5);
 }
 
 void main() {
   const uint item = gl_WorkGroupID.x;
   const uint lid = gl_LocalInvocationIndex;
-  const ItemGpu it = items[item];
-  const ViewGpu view = views[it.view];
+  const ItemGpu it = load_item(item_texels, item);
+  const ViewGpu view = load_view(view_texels, it.view);
   const int rw = it.x1 - it.x0;
   const int rh = it.y1 - it.y0;
   const uint area = uint(max(rw, 0) * max(rh, 0));
@@ -103,15 +106,15 @@ void main() {
   barrier();
   uint kind_mask[3] = uint[3](0u, 0u, 0u);
   for (uint p = 0u; p < params.parts; ++p) {
-    const uint kind = primitives[p].kind;
+    const uint kind = texelFetch(primitive_texels, int(2u * p)).x;
     [[unroll]] for (uint k = 0u; k < 3u; ++k) kind_mask[k] |= kind == k ? (1u << p) : 0u;
   }
   const bool ortho = view.orthographic != 0u;
   [[unroll]] for (uint kind = 0u; kind < 3u; ++kind) {
     for (uint mask = kind_mask[kind]; mask != 0u; mask &= mask - 1u) {
       const uint p = uint(findLSB(mask));
-      const PartInstance inst = instances[it.instance_base + p];
-      const PrimitiveParams prim = primitives[p];
+      const PartInstance inst = load_instance(instance_texels, it.instance_base + p);
+      const PrimitiveParams prim = load_primitive(primitive_texels, p);
       // The part's screen bounds within the ROI, in 8×8 tiles anchored at the bounds' corner
       // (empty bounds give empty loops); a row of 8 invocations outside them skips the part.
       const int bx0 = max(inst.x0, it.x0) - it.x0;
@@ -176,7 +179,7 @@ void main() {
     my_model += 1u;
     uint bin = 0u;
     if (observed) {
-      const uint packed = pixels[view.pixel_offset + uint((it.y0 + ly) * view.width + it.x0 + lx)];
+      const uint packed = texelFetch(pixels, int(view.pixel_offset + uint((it.y0 + ly) * view.width + it.x0 + lx))).x;
       bin = packed & BIN_MASK;
       const uint fg = (packed >> 11u) & 0xFFu;
       my_fg += fg;
@@ -222,7 +225,7 @@ void main() {
         if (label == 0u) continue;
         const uint g = group_of_label(label);
         if (g == NO_GROUP) continue;
-        const uint bin = pixels[view.pixel_offset + uint((it.y0 + ly) * view.width + it.x0 + lx)] & BIN_MASK;
+        const uint bin = texelFetch(pixels, int(view.pixel_offset + uint((it.y0 + ly) * view.width + it.x0 + lx))).x & BIN_MASK;
         const uint c = atomicExchange(histograms[hist_base + g * COLOUR_BINS + bin], 0u);
         if (c != 0u) atomicAdd(s_bc[g], bc_fixed(c, s_group_pixels[g], g * COLOUR_BINS + bin));
       }

@@ -40,6 +40,7 @@ private:
 };
 
 using BufferObject = DeviceObject<VkBuffer, vkDestroyBuffer>;
+using BufferViewObject = DeviceObject<VkBufferView, vkDestroyBufferView>;
 using MemoryObject = DeviceObject<VkDeviceMemory, vkFreeMemory>;   // freeing also unmaps
 using FenceObject = DeviceObject<VkFence, vkDestroyFence>;
 using CommandPoolObject = DeviceObject<VkCommandPool, vkDestroyCommandPool>;

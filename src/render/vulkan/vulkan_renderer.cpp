@@ -36,6 +36,17 @@ enum Binding : std::uint32_t {
   kResults, kBindingCount
 };
 
+// Read-only bindings are uniform texel buffers (render.comp says why): structures as RGBA32UI
+// texels, flat arrays as R32UI. The rest are storage buffers.
+constexpr bool texel_binding(std::uint32_t b) { return b <= kSqrtReference; }
+constexpr VkFormat texel_format(std::uint32_t b) {
+  return b <= kViews ? VK_FORMAT_R32G32B32A32_UINT : VK_FORMAT_R32_UINT;
+}
+constexpr VkDeviceSize texel_bytes(std::uint32_t b) { return b <= kViews ? 16 : 4; }
+constexpr VkDescriptorType descriptor_type(std::uint32_t b) {
+  return texel_binding(b) ? VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+}
+
 constexpr MemoryUse binding_use(std::uint32_t b) {
   return b == kLabels || b == kDepth || b == kHistograms ? MemoryUse::Device
          : b == kResults                                ? MemoryUse::Readback
@@ -63,7 +74,7 @@ public:
     const VkDevice dev = context_->device();
     std::array<VkDescriptorSetLayoutBinding, kBindingCount> bindings{};
     for (std::uint32_t b = 0; b < kBindingCount; ++b)
-      bindings[b] = {b, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
+      bindings[b] = {b, descriptor_type(b), 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
     auto set_info = make_info<VkDescriptorSetLayoutCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO);
     set_info.bindingCount = kBindingCount;
     set_info.pBindings = bindings.data();
@@ -81,11 +92,12 @@ public:
     VK_CHECK(vkCreatePipelineLayout(dev, &layout_info, nullptr, &layout));
     pipeline_layout_ = PipelineLayoutObject(dev, layout);
 
-    VkDescriptorPoolSize pool_size{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, kBindingCount};
+    const std::array<VkDescriptorPoolSize, 2> pool_sizes{{{VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, kLabels},
+                                                          {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, kBindingCount - kLabels}}};
     auto pool_info = make_info<VkDescriptorPoolCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO);
     pool_info.maxSets = 1;
-    pool_info.poolSizeCount = 1;
-    pool_info.pPoolSizes = &pool_size;
+    pool_info.poolSizeCount = static_cast<std::uint32_t>(pool_sizes.size());
+    pool_info.pPoolSizes = pool_sizes.data();
     VkDescriptorPool pool = VK_NULL_HANDLE;
     VK_CHECK(vkCreateDescriptorPool(dev, &pool_info, nullptr, &pool));
     pool_ = DescriptorPoolObject(dev, pool);
@@ -130,6 +142,7 @@ private:
   VkDescriptorSet set_ = VK_NULL_HANDLE;
   std::map<std::array<std::uint32_t, 2>, PipelineObject> pipelines_;   // by specialisation constants
   std::array<std::shared_ptr<Buffer>, kBindingCount> buffers_;
+  std::array<BufferViewObject, kBindingCount> views_;   // texel bindings only
   std::shared_ptr<Buffer> staging_;     // readback of device buffers that cannot be mapped
   bool descriptors_dirty_ = true;
   bool histograms_dirty_ = true;        // the global histogram scratch is not known to be zero
@@ -165,15 +178,30 @@ void VulkanRenderer::ensure(std::uint32_t binding, VkDeviceSize bytes) {
 void VulkanRenderer::update_descriptors() {
   if (!descriptors_dirty_) return;
   std::array<VkDescriptorBufferInfo, kBindingCount> infos{};
+  std::array<VkBufferView, kBindingCount> texel_views{};
   std::array<VkWriteDescriptorSet, kBindingCount> writes{};
   for (std::uint32_t b = 0; b < kBindingCount; ++b) {
-    infos[b] = {buffers_[b]->buffer.get(), 0, VK_WHOLE_SIZE};
     writes[b] = make_info<VkWriteDescriptorSet>(VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET);
     writes[b].dstSet = set_;
     writes[b].dstBinding = b;
     writes[b].descriptorCount = 1;
-    writes[b].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-    writes[b].pBufferInfo = &infos[b];
+    writes[b].descriptorType = descriptor_type(b);
+    if (texel_binding(b)) {
+      // The view covers whole texels only; the chunking keeps every range within maxTexelBufferElements.
+      auto info = make_info<VkBufferViewCreateInfo>(VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO);
+      info.buffer = buffers_[b]->buffer.get();
+      info.format = texel_format(b);
+      info.range = std::min<VkDeviceSize>(buffers_[b]->size / texel_bytes(b),
+                                          context_->limits().maxTexelBufferElements) * texel_bytes(b);
+      VkBufferView view = VK_NULL_HANDLE;
+      VK_CHECK(vkCreateBufferView(context_->device(), &info, nullptr, &view));
+      views_[b] = BufferViewObject(context_->device(), view);
+      texel_views[b] = view;
+      writes[b].pTexelBufferView = &texel_views[b];
+    } else {
+      infos[b] = {buffers_[b]->buffer.get(), 0, VK_WHOLE_SIZE};
+      writes[b].pBufferInfo = &infos[b];
+    }
   }
   vkUpdateDescriptorSets(context_->device(), kBindingCount, writes.data(), 0, nullptr);
   descriptors_dirty_ = false;
@@ -198,6 +226,9 @@ void VulkanRenderer::upload_frame(const BatchRequest& request, const RegionGroup
     pixel_total += static_cast<std::size_t>(src.width) * static_cast<std::size_t>(src.height);
   }
   if (!request.observations.empty()) {
+    if (pixel_total > context_->limits().maxTexelBufferElements)
+      throw Error(fmt::format("Vulkan renderer: {} observation pixels exceed the {} texels of a texel buffer on device {}",
+                              pixel_total, context_->limits().maxTexelBufferElements, context_->device_name()));
     ensure(kPixels, sizeof(std::uint32_t) * pixel_total);
     std::uint32_t* out = buffers_[kPixels]->data<std::uint32_t>();
     for (const ViewObservation& obs : request.observations) {
@@ -286,7 +317,8 @@ void VulkanRenderer::render(const BatchRequest& request, BatchResult& result) {
   result.stages = {};
   result.stages.upload_ms = ms_since(t0);
 
-  // Chunk size from the device limits: every binding within maxStorageBufferRange, the
+  // Chunk size from the device limits: every binding within maxStorageBufferRange (texel
+  // bindings within maxTexelBufferElements), the
   // dispatch within maxComputeWorkGroupCount, the scratch within kScratchBudget.
   const VkDeviceSize range = limits.maxStorageBufferRange;
   const VkDeviceSize scratch = std::min(range, kScratchBudget);
@@ -294,6 +326,7 @@ void VulkanRenderer::render(const BatchRequest& request, BatchResult& result) {
   if (vulkan_.max_chunk_pixels) max_pixels = std::min(max_pixels, vulkan_.max_chunk_pixels);
   std::size_t max_items = limits.maxComputeWorkGroupCount[0];
   max_items = std::min<std::size_t>(max_items, range / (sizeof(PartInstance) * P));
+  max_items = std::min<std::size_t>(max_items, limits.maxTexelBufferElements / (sizeof(PartInstance) / 16 * P));
   max_items = std::min<std::size_t>(max_items, range / (sizeof(std::uint32_t) * plan.result_stride));
   if (plan.hist_words) max_items = std::min<std::size_t>(max_items, scratch / (sizeof(std::uint32_t) * plan.hist_words));
   if (vulkan_.max_chunk_items) max_items = std::min(max_items, vulkan_.max_chunk_items);
