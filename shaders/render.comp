@@ -26,6 +26,7 @@
 layout(local_size_x = 64) in;
 layout(constant_id = 0) const uint GROUP_CAP = 64;        // ≥ group count
 layout(constant_id = 1) const uint SHARED_HIST_WORDS = 1; // group count × 1152 when FLAG_SHARED_HIST
+layout(constant_id = 2) const uint BIN_LIST_CAP = 1;      // occupied (group, bin) pairs kept for the Bhattacharyya pass
 
 layout(push_constant) uniform Params {
   uint item_count;
@@ -46,15 +47,18 @@ layout(binding = 3) uniform usamplerBuffer view_texels;        // 2 texels per V
 layout(binding = 4) uniform usamplerBuffer pixels;             // R32UI packed observation pixels
 layout(binding = 5) uniform usamplerBuffer region_table;       // R32UI: [P] region base, then group of each dense region
 layout(binding = 6) uniform usamplerBuffer sqrt_reference;     // R32UI: float bits
-layout(std430, binding = 7) coherent buffer Labels { uint labels[]; };
-layout(std430, binding = 8) buffer Depth { float depth[]; };   // nearest hit so far; background stays +inf
-layout(std430, binding = 9) coherent buffer Histograms { uint histograms[]; };
-layout(std430, binding = 10) writeonly buffer Results { uint results[]; };
+// Per ROI pixel: (label, bits of the nearest depth so far; background stays +inf). One uvec2
+// access moves both, which halves the per-lane loops a CPU device runs for them.
+layout(std430, binding = 7) coherent buffer Surface { uvec2 surface[]; };
+layout(std430, binding = 8) coherent buffer Histograms { uint histograms[]; };
+layout(std430, binding = 9) writeonly buffer Results { uint results[]; };
 
 shared uint s_group_pixels[GROUP_CAP];
 shared uint s_bc[GROUP_CAP];
 shared uint s_stats[5];
 shared uint s_hist[SHARED_HIST_WORDS];
+shared uint s_bin_count;               // occupied (group, bin) pairs seen, even beyond the list's capacity
+shared uint s_bins[BIN_LIST_CAP];      // group · 1152 + bin of each, in the order first seen
 
 const uint WG = 64u;
 
@@ -87,6 +91,7 @@ void main() {
     s_bc[g] = 0u;
   }
   if (lid < 5u) s_stats[lid] = 0u;
+  if (lid == 0u) s_bin_count = 0u;
   if (shared_hist)
     for (uint j = lid; j < G * COLOUR_BINS; j += WG) s_hist[j] = 0u;
 
@@ -98,10 +103,7 @@ void main() {
   const int lx0 = int(lid & 7u), ly0 = int(lid >> 3u);
   for (int py = ly0; py < tiles_y * 8; py += 8)
     for (int px = lx0; px < tiles_x * 8; px += 8)
-      if (px < rw && py < rh) {
-        labels[it.label_base + uint(py * rw + px)] = 0u;
-        depth[it.label_base + uint(py * rw + px)] = 3.4028235e38;
-      }
+      if (px < rw && py < rh) surface[it.label_base + uint(py * rw + px)] = uvec2(0u, floatBitsToUint(3.4028235e38));
   memoryBarrierBuffer();
   barrier();
   uint kind_mask[3] = uint[3](0u, 0u, 0u);
@@ -138,20 +140,17 @@ void main() {
               d[i] = di;
             }
           }
-          float best = depth[pixel];
-          uint surface = 0u;
+          float best = uintBitsToFloat(surface[pixel].y);
+          uint surface_index = 0u;
           vec3 hit_point = vec3(0.0);
           bool hit;
           if (kind == KIND_CONE)
-            hit = intersect_cone(prim, o, d, best, surface, hit_point);
+            hit = intersect_cone(prim, o, d, best, surface_index, hit_point);
           else if (kind == KIND_ELLIPSOID)
-            hit = intersect_ellipsoid(prim, o, d, best, surface, hit_point);
+            hit = intersect_ellipsoid(prim, o, d, best, surface_index, hit_point);
           else
-            hit = intersect_box(prim, o, d, best, surface, hit_point);
-          if (hit) {
-            labels[pixel] = prim.label_base + region_of(prim, surface, hit_point);
-            depth[pixel] = best;
-          }
+            hit = intersect_box(prim, o, d, best, surface_index, hit_point);
+          if (hit) surface[pixel] = uvec2(prim.label_base + region_of(prim, surface_index, hit_point), floatBitsToUint(best));
         }
       }
       // The next part's tiles are anchored elsewhere: its pixels may belong to other invocations.
@@ -170,12 +169,12 @@ void main() {
   for (int lx = lx0; lx < tiles_x * 8; lx += 8) {
     if (lx >= rw || ly >= rh) continue;
     const uint i = uint(ly * rw + lx);
-    const uint label = labels[it.label_base + i];
+    const uint label = surface[it.label_base + i].x;
     if (label == 0u) continue;
     // Outside the ROI is background (the ROI bounds every part), and so is outside the image.
     const bool outline = lx == 0 || lx == rw - 1 || ly == 0 || ly == rh - 1 ||
-                         labels[it.label_base + i - 1u] == 0u || labels[it.label_base + i + 1u] == 0u ||
-                         labels[it.label_base + i - uint(rw)] == 0u || labels[it.label_base + i + uint(rw)] == 0u;
+                         surface[it.label_base + i - 1u].x == 0u || surface[it.label_base + i + 1u].x == 0u ||
+                         surface[it.label_base + i - uint(rw)].x == 0u || surface[it.label_base + i + uint(rw)].x == 0u;
     my_model += 1u;
     uint bin = 0u;
     if (observed) {
@@ -191,10 +190,12 @@ void main() {
     if (g != NO_GROUP) {
       atomicAdd(s_group_pixels[g], 1u);
       if (want_hist) {
-        if (shared_hist)
-          atomicAdd(s_hist[g * COLOUR_BINS + bin], 1u);
-        else
-          atomicAdd(histograms[hist_base + g * COLOUR_BINS + bin], 1u);
+        const uint key = g * COLOUR_BINS + bin;
+        const uint before = shared_hist ? atomicAdd(s_hist[key], 1u) : atomicAdd(histograms[hist_base + key], 1u);
+        if (before == 0u) {
+          const uint slot = atomicAdd(s_bin_count, 1u);
+          if (slot < BIN_LIST_CAP) s_bins[slot] = key;
+        }
       }
     }
   }
@@ -210,8 +211,23 @@ void main() {
   barrier();
 
   // ---- 3. Bhattacharyya -----------------------------------------------------------------
+  // Each occupied bin once: from the list of first-seen bins when it held them all (a few
+  // hundred entries, against thousands of ROI pixels), else from the pixels, where
+  // atomicExchange(…, 0) gives a bin's count to its first pixel only. Without histogram output
+  // both leave the global scratch zeroed for the next chunk.
   if ((params.flags & FLAG_REFERENCE) != 0u) {
-    if (shared_hist || (params.flags & FLAG_KEEP_HIST) != 0u) {
+    const bool keep = (params.flags & FLAG_KEEP_HIST) != 0u;
+    const uint listed = s_bin_count;
+    if (listed <= BIN_LIST_CAP) {
+      for (uint j = lid; j < listed; j += WG) {
+        const uint key = s_bins[j];
+        const uint g = key / COLOUR_BINS;
+        const uint c = shared_hist ? s_hist[key]
+                       : keep      ? histograms[hist_base + key]
+                                   : atomicExchange(histograms[hist_base + key], 0u);
+        atomicAdd(s_bc[g], bc_fixed(c, s_group_pixels[g], key));
+      }
+    } else if (shared_hist || keep) {
       for (uint j = lid; j < G * COLOUR_BINS; j += WG) {
         const uint c = shared_hist ? s_hist[j] : histograms[hist_base + j];
         if (c != 0u) atomicAdd(s_bc[j / COLOUR_BINS], bc_fixed(c, s_group_pixels[j / COLOUR_BINS], j));
@@ -221,7 +237,7 @@ void main() {
       for (int lx = lx0; lx < tiles_x * 8; lx += 8) {
         if (lx >= rw || ly >= rh) continue;
         const uint i = uint(ly * rw + lx);
-        const uint label = labels[it.label_base + i];
+        const uint label = surface[it.label_base + i].x;
         if (label == 0u) continue;
         const uint g = group_of_label(label);
         if (g == NO_GROUP) continue;

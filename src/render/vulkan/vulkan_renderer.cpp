@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -30,9 +31,12 @@ double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std
 // Scratch buffers (labels, depth, histograms) are capped at this size each, whatever the device
 // allows, so that the largest batch stays far below 2 GiB: never rely on allocation failure.
 constexpr VkDeviceSize kScratchBudget = VkDeviceSize{128} << 20;
+// The surface scratch holds a (label, depth bits) pair per ROI pixel: one access moves both.
+constexpr VkDeviceSize kSurfaceBytesPerPixel = 2 * sizeof(std::uint32_t);
+constexpr std::size_t kMaxBinList = 1024;   // the benchmark workload occupies about 170 (160×120) to 330 (640×480)
 
 enum Binding : std::uint32_t {
-  kPrimitives, kInstances, kItems, kViews, kPixels, kRegionTable, kSqrtReference, kLabels, kDepth, kHistograms,
+  kPrimitives, kInstances, kItems, kViews, kPixels, kRegionTable, kSqrtReference, kSurface, kHistograms,
   kResults, kBindingCount
 };
 
@@ -48,7 +52,7 @@ constexpr VkDescriptorType descriptor_type(std::uint32_t b) {
 }
 
 constexpr MemoryUse binding_use(std::uint32_t b) {
-  return b == kLabels || b == kDepth || b == kHistograms ? MemoryUse::Device
+  return b == kSurface || b == kHistograms ? MemoryUse::Device
          : b == kResults                                ? MemoryUse::Readback
                                                         : MemoryUse::Upload;
 }
@@ -92,8 +96,8 @@ public:
     VK_CHECK(vkCreatePipelineLayout(dev, &layout_info, nullptr, &layout));
     pipeline_layout_ = PipelineLayoutObject(dev, layout);
 
-    const std::array<VkDescriptorPoolSize, 2> pool_sizes{{{VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, kLabels},
-                                                          {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, kBindingCount - kLabels}}};
+    const std::array<VkDescriptorPoolSize, 2> pool_sizes{{{VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, kSurface},
+                                                          {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, kBindingCount - kSurface}}};
     auto pool_info = make_info<VkDescriptorPoolCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO);
     pool_info.maxSets = 1;
     pool_info.poolSizeCount = static_cast<std::uint32_t>(pool_sizes.size());
@@ -125,7 +129,7 @@ private:
     std::size_t hist_words = 0;   // per item, in the global scratch (0: none there)
   };
 
-  VkPipeline pipeline(std::uint32_t group_cap, std::uint32_t shared_hist_words);
+  VkPipeline pipeline(std::uint32_t group_cap, std::uint32_t shared_hist_words, std::uint32_t bin_list_cap);
   void ensure(std::uint32_t binding, VkDeviceSize bytes);
   void update_descriptors();
   void upload_frame(const BatchRequest& request, const RegionGroups& groups);
@@ -140,7 +144,7 @@ private:
   PipelineLayoutObject pipeline_layout_;
   DescriptorPoolObject pool_;
   VkDescriptorSet set_ = VK_NULL_HANDLE;
-  std::map<std::array<std::uint32_t, 2>, PipelineObject> pipelines_;   // by specialisation constants
+  std::map<std::array<std::uint32_t, 3>, PipelineObject> pipelines_;   // by specialisation constants
   std::array<std::shared_ptr<Buffer>, kBindingCount> buffers_;
   std::array<BufferViewObject, kBindingCount> views_;   // texel bindings only
   std::shared_ptr<Buffer> staging_;     // readback of device buffers that cannot be mapped
@@ -150,11 +154,12 @@ private:
   std::vector<std::uint32_t> item_label_base_;
 };
 
-VkPipeline VulkanRenderer::pipeline(std::uint32_t group_cap, std::uint32_t shared_hist_words) {
-  const std::array<std::uint32_t, 2> values{group_cap, shared_hist_words};
+VkPipeline VulkanRenderer::pipeline(std::uint32_t group_cap, std::uint32_t shared_hist_words,
+                                    std::uint32_t bin_list_cap) {
+  const std::array<std::uint32_t, 3> values{group_cap, shared_hist_words, bin_list_cap};
   if (auto it = pipelines_.find(values); it != pipelines_.end()) return it->second.get();
-  const std::array<VkSpecializationMapEntry, 2> entries{{{0, 0, 4}, {1, 4, 4}}};
-  VkSpecializationInfo spec{2, entries.data(), sizeof(values), values.data()};
+  const std::array<VkSpecializationMapEntry, 3> entries{{{0, 0, 4}, {1, 4, 4}, {2, 8, 4}}};
+  VkSpecializationInfo spec{3, entries.data(), sizeof(values), values.data()};
   auto info = make_info<VkComputePipelineCreateInfo>(VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO);
   info.stage = make_info<VkPipelineShaderStageCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO);
   info.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
@@ -280,7 +285,8 @@ void VulkanRenderer::render(const BatchRequest& request, BatchResult& result) {
 
   // Shared memory: group counts and Bhattacharyya sums always; histograms when they fit.
   const std::uint32_t group_cap = capacity(G);
-  const std::size_t shared_base = (2 * group_cap + 5) * sizeof(std::uint32_t);
+  // group counts, Bhattacharyya sums, 5 silhouette sums, the bin-list count and one list entry.
+  const std::size_t shared_base = (2 * group_cap + 5 + 2) * sizeof(std::uint32_t);
   if (shared_base > limits.maxComputeSharedMemorySize)
     throw Error(fmt::format("{} groups need {} bytes of shared memory; Vulkan device {} has {}", G, shared_base,
                             context_->device_name(), limits.maxComputeSharedMemorySize));
@@ -289,7 +295,14 @@ void VulkanRenderer::render(const BatchRequest& request, BatchResult& result) {
                            shared_base + hist_words * sizeof(std::uint32_t) <= limits.maxComputeSharedMemorySize;
   if (shared_hist) plan.flags |= kFlagSharedHistograms;
   plan.hist_words = (plan.flags & kFlagHistograms) && (!shared_hist || keep_hist) ? hist_words : 0;
-  VkPipeline pipe = pipeline(group_cap, shared_hist ? static_cast<std::uint32_t>(hist_words) : 1u);
+  // The occupied-bin list takes what shared memory is left, up to kMaxBinList entries (more
+  // would only cost occupancy on a GPU); an item with more occupied bins falls back to a pass
+  // over its pixels.
+  const std::size_t shared_used =
+      shared_base - sizeof(std::uint32_t) + (shared_hist ? hist_words * sizeof(std::uint32_t) : 0);
+  const auto bin_list_cap = static_cast<std::uint32_t>(
+      std::clamp<std::size_t>((limits.maxComputeSharedMemorySize - shared_used) / sizeof(std::uint32_t), 1, kMaxBinList));
+  VkPipeline pipe = pipeline(group_cap, shared_hist ? static_cast<std::uint32_t>(hist_words) : 1u, bin_list_cap);
 
   upload_frame(request, groups);
 
@@ -322,7 +335,7 @@ void VulkanRenderer::render(const BatchRequest& request, BatchResult& result) {
   // dispatch within maxComputeWorkGroupCount, the scratch within kScratchBudget.
   const VkDeviceSize range = limits.maxStorageBufferRange;
   const VkDeviceSize scratch = std::min(range, kScratchBudget);
-  std::size_t max_pixels = static_cast<std::size_t>(scratch / sizeof(std::uint32_t));
+  std::size_t max_pixels = static_cast<std::size_t>(scratch / kSurfaceBytesPerPixel);
   if (vulkan_.max_chunk_pixels) max_pixels = std::min(max_pixels, vulkan_.max_chunk_pixels);
   std::size_t max_items = limits.maxComputeWorkGroupCount[0];
   max_items = std::min<std::size_t>(max_items, range / (sizeof(PartInstance) * P));
@@ -352,8 +365,7 @@ void VulkanRenderer::run_chunk(const BatchRequest& request, const Plan& plan, Vk
   const std::size_t n = end - begin;
   ensure(kItems, sizeof(ItemGpu) * n);
   ensure(kInstances, sizeof(PartInstance) * n * P);
-  ensure(kLabels, sizeof(std::uint32_t) * pixels);
-  ensure(kDepth, sizeof(float) * pixels);   // the kernel's depth test needs it even when depth is not returned
+  ensure(kSurface, kSurfaceBytesPerPixel * pixels);   // the depth test needs depth even when it is not returned
   if (plan.hist_words) ensure(kHistograms, sizeof(std::uint32_t) * n * plan.hist_words);
   ensure(kResults, sizeof(std::uint32_t) * n * plan.result_stride);
   update_descriptors();
@@ -379,8 +391,7 @@ void VulkanRenderer::run_chunk(const BatchRequest& request, const Plan& plan, Vk
       staging_bytes += bytes;
     }
   };
-  if (want_labels) need(kLabels, sizeof(std::uint32_t) * pixels);   // depth output needs labels: background → 0
-  if (request.outputs.depth) need(kDepth, sizeof(float) * pixels);
+  if (want_labels) need(kSurface, kSurfaceBytesPerPixel * pixels);
   if (plan.flags & kFlagKeepHistograms) need(kHistograms, sizeof(std::uint32_t) * n * plan.hist_words);
   if (staging_bytes && (!staging_ || staging_->size < staging_bytes))
     staging_ = context_->create_buffer(staging_bytes, MemoryUse::Readback);
@@ -449,8 +460,8 @@ void VulkanRenderer::run_chunk(const BatchRequest& request, const Plan& plan, Vk
     std::memcpy(result.histograms.data() + begin * plan.hist_words, host_view(kHistograms),
                 sizeof(std::uint32_t) * n * plan.hist_words);
   if (want_labels) {
-    const auto* labels = reinterpret_cast<const std::uint32_t*>(host_view(kLabels));
-    const auto* depth = reinterpret_cast<const float*>(host_view(kDepth));
+    // (label, depth bits) pairs; depth output needs the label too: background → 0.
+    const auto* surface = reinterpret_cast<const std::uint32_t*>(host_view(kSurface));
     std::size_t base = 0;
     for (std::size_t i = begin; i < end; ++i) {
       const Roi& roi = prepared_.rois[i];
@@ -458,9 +469,11 @@ void VulkanRenderer::run_chunk(const BatchRequest& request, const Plan& plan, Vk
       for (int y = roi.y0; y < roi.y1; ++y) {
         const std::size_t dst = result.image_offsets[i] + static_cast<std::size_t>(y) * width + roi.x0;
         const std::size_t src = base + static_cast<std::size_t>(y - roi.y0) * roi.width();
-        if (request.outputs.labels) std::copy_n(labels + src, roi.width(), result.labels.data() + dst);
-        if (request.outputs.depth)
-          for (int x = 0; x < roi.width(); ++x) result.depth[dst + x] = labels[src + x] ? depth[src + x] : 0.0f;
+        for (int x = 0; x < roi.width(); ++x) {
+          const std::uint32_t label = surface[2 * (src + x)];
+          if (request.outputs.labels) result.labels[dst + x] = label;
+          if (request.outputs.depth && label != 0) result.depth[dst + x] = std::bit_cast<float>(surface[2 * (src + x) + 1]);
+        }
       }
       base += roi.area();
     }
