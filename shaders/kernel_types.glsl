@@ -82,6 +82,35 @@ ItemGpu load_item(usamplerBuffer texels, uint i) {
   return ItemGpu(a.x, a.y, a.z, a.w, b.x, b.y, b.z, b.w);
 }
 
+// batch_setup.hpp's Footprint: the convex hull of a part's projected bounding box, 8 vertices.
+vec2[8] load_footprint(usamplerBuffer texels, uint i) {
+  vec2 v[8];
+  for (int t = 0; t < 4; ++t) {
+    const vec4 q = uintBitsToFloat(texelFetch(texels, int(4u * i) + t));
+    v[2 * t] = q.xy;
+    v[2 * t + 1] = q.zw;
+  }
+  return v;
+}
+
+// batch_setup.cpp's footprint_span: pixels [x, y) of image row v the footprint may cover.
+ivec2 footprint_span(vec2 v[8], int row) {
+  const float y = float(row) + 0.5;
+  float lo = 3.0e38, hi = -3.0e38;
+  for (int k = 0; k < 8; ++k) {
+    const vec2 a = v[k], b = v[(k + 1) & 7];
+    if (min(a.y, b.y) <= y && y <= max(a.y, b.y)) {
+      const float x = a.y == b.y ? a.x : a.x + (y - a.y) / (b.y - a.y) * (b.x - a.x);
+      const float x_other = a.y == b.y ? b.x : x;
+      lo = min(lo, min(x, x_other));
+      hi = max(hi, max(x, x_other));
+    }
+  }
+  const float far_px = 16777216.0;
+  return lo <= hi ? ivec2(int(floor(clamp(lo, -far_px, far_px))) - 1, int(ceil(clamp(hi, -far_px, far_px))) + 1)
+                  : ivec2(0);
+}
+
 // Push constants of render.comp (RenderKernelParams in C++).
 const uint FLAG_OBSERVATION = 1u;   // pixels[] holds bins / foreground / edges
 const uint FLAG_EDGES = 2u;         // edge distances are valid

@@ -42,16 +42,17 @@ layout(push_constant) uniform Params {
 // one vector gather. The structures are RGBA32UI texels (kernel_types.glsl has the loaders).
 layout(binding = 0) uniform usamplerBuffer primitive_texels;   // 2 texels per PrimitiveParams
 layout(binding = 1) uniform usamplerBuffer instance_texels;    // 4 texels per PartInstance
-layout(binding = 2) uniform usamplerBuffer item_texels;        // 2 texels per ItemGpu
-layout(binding = 3) uniform usamplerBuffer view_texels;        // 2 texels per ViewGpu
-layout(binding = 4) uniform usamplerBuffer pixels;             // R32UI packed observation pixels
-layout(binding = 5) uniform usamplerBuffer region_table;       // R32UI: [P] region base, then group of each dense region
-layout(binding = 6) uniform usamplerBuffer sqrt_reference;     // R32UI: float bits
+layout(binding = 2) uniform usamplerBuffer footprint_texels;   // 4 texels per Footprint
+layout(binding = 3) uniform usamplerBuffer item_texels;        // 2 texels per ItemGpu
+layout(binding = 4) uniform usamplerBuffer view_texels;        // 2 texels per ViewGpu
+layout(binding = 5) uniform usamplerBuffer pixels;             // R32UI packed observation pixels
+layout(binding = 6) uniform usamplerBuffer region_table;       // R32UI: [P] region base, then group of each dense region
+layout(binding = 7) uniform usamplerBuffer sqrt_reference;     // R32UI: float bits
 // Per ROI pixel: (label, bits of the nearest depth so far; background stays +inf). One uvec2
 // access moves both, which halves the per-lane loops a CPU device runs for them.
-layout(std430, binding = 7) coherent buffer Surface { uvec2 surface[]; };
-layout(std430, binding = 8) coherent buffer Histograms { uint histograms[]; };
-layout(std430, binding = 9) writeonly buffer Results { uint results[]; };
+layout(std430, binding = 8) coherent buffer Surface { uvec2 surface[]; };
+layout(std430, binding = 9) coherent buffer Histograms { uint histograms[]; };
+layout(std430, binding = 10) writeonly buffer Results { uint results[]; };
 
 shared uint s_group_pixels[GROUP_CAP];
 shared uint s_bc[GROUP_CAP];
@@ -117,14 +118,19 @@ void main() {
       const uint p = uint(findLSB(mask));
       const PartInstance inst = load_instance(instance_texels, it.instance_base + p);
       const PrimitiveParams prim = load_primitive(primitive_texels, p);
-      // The part's screen bounds within the ROI, in 8×8 tiles anchored at the bounds' corner
-      // (empty bounds give empty loops); a row of 8 invocations outside them skips the part.
+      const vec2[8] footprint = load_footprint(footprint_texels, it.instance_base + p);
+      // The part's screen bounds within the ROI: rows of 8 pixels, each row anchored at the
+      // start of the part's footprint on it, so that a slanted limb costs its width, not its
+      // bounds' (empty spans give empty loops).
       const int bx0 = max(inst.x0, it.x0) - it.x0;
       const int by0 = max(inst.y0, it.y0) - it.y0;
       const int bx1 = min(inst.x1, it.x1) - it.x0;
       const int by1 = min(inst.y1, it.y1) - it.y0;
       for (int py = by0 + ly0; py < by1; py += 8) {
-        for (int px = bx0 + lx0; px < bx1; px += 8) {
+        const ivec2 span = footprint_span(footprint, it.y0 + py);
+        const int sx0 = max(bx0, span.x - it.x0);
+        const int sx1 = min(bx1, span.y - it.x0);
+        for (int px = sx0 + lx0; px < sx1; px += 8) {
           const uint pixel = it.label_base + uint(py * rw + px);
           vec3 co, cd;
           pixel_ray(view, it.x0 + px, it.y0 + py, co, cd);

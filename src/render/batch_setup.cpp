@@ -5,6 +5,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstddef>
 #include <fmt/format.h>
@@ -23,6 +24,7 @@ static_assert(offsetof(PrimitiveParams, kind) == 0 && offsetof(PrimitiveParams, 
 static_assert(sizeof(PartInstance) == 64);
 static_assert(offsetof(PartInstance, camera_to_part) == 0 && offsetof(PartInstance, x0) == 48 &&
               offsetof(PartInstance, y0) == 52 && offsetof(PartInstance, x1) == 56 && offsetof(PartInstance, y1) == 60);
+static_assert(sizeof(Footprint) == 64);
 static_assert(sizeof(ViewParams) == 32);
 static_assert(offsetof(ViewParams, scale_x) == 0 && offsetof(ViewParams, offset_x) == 4 &&
               offsetof(ViewParams, scale_y) == 8 && offsetof(ViewParams, offset_y) == 12 &&
@@ -86,7 +88,60 @@ void primitive_bounds(const Primitive& prim, glm::dvec3& lo, glm::dvec3& hi) {
 
 void set_empty(PartInstance& inst) { inst.x0 = inst.y0 = inst.x1 = inst.y1 = 0; }
 
+// Convex hull (Andrew's monotone chain) of up to 8 points, padded to 8 vertices.
+Footprint convex_footprint(std::array<glm::dvec2, 8> points, int count) {
+  std::sort(points.begin(), points.begin() + count,
+            [](const glm::dvec2& a, const glm::dvec2& b) { return a.x < b.x || (a.x == b.x && a.y < b.y); });
+  auto cross = [](const glm::dvec2& o, const glm::dvec2& a, const glm::dvec2& b) {
+    return (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x);
+  };
+  std::array<glm::dvec2, 16> hull;
+  int n = 0;
+  for (int i = 0; i < count; ++i) {   // lower chain
+    while (n >= 2 && cross(hull[n - 2], hull[n - 1], points[i]) <= 0) --n;
+    hull[n++] = points[i];
+  }
+  for (int i = count - 2, lower = n + 1; i >= 0; --i) {   // upper chain
+    while (n >= lower && cross(hull[n - 2], hull[n - 1], points[i]) <= 0) --n;
+    hull[n++] = points[i];
+  }
+  if (n > 1) --n;   // the last point repeats the first
+  Footprint out{};
+  for (int k = 0; k < 8; ++k) {
+    const glm::dvec2& q = hull[std::min(k, n - 1)];
+    out.xy[2 * k] = static_cast<float>(q.x);
+    out.xy[2 * k + 1] = static_cast<float>(q.y);
+  }
+  return out;
+}
+
+Footprint rectangle_footprint(const PartInstance& inst) {
+  const std::array<glm::dvec2, 8> corners{glm::dvec2(inst.x0, inst.y0), glm::dvec2(inst.x1, inst.y0),
+                                          glm::dvec2(inst.x1, inst.y1), glm::dvec2(inst.x0, inst.y1)};
+  return convex_footprint(corners, 4);
+}
+
 }  // namespace
+
+void footprint_span(const Footprint& footprint, int v, int& x0, int& x1) {
+  const float y = static_cast<float>(v) + 0.5f;
+  float lo = 3.0e38f, hi = -3.0e38f;
+  for (int k = 0; k < 8; ++k) {
+    const float ax = footprint.xy[2 * k], ay = footprint.xy[2 * k + 1];
+    const float bx = footprint.xy[(2 * k + 2) % 16], by = footprint.xy[(2 * k + 3) % 16];
+    if (std::min(ay, by) <= y && y <= std::max(ay, by)) {
+      const float x = ay == by ? ax : ax + (y - ay) / (by - ay) * (bx - ax);
+      const float x_other = ay == by ? bx : x;
+      lo = std::min({lo, x, x_other});
+      hi = std::max({hi, x, x_other});
+    }
+  }
+  // Pixel u is covered when lo <= u + 0.5 <= hi; one more pixel of margin, as for the bounds.
+  // (Clamped first: a corner near the camera projects far outside any image.)
+  constexpr float kFar = 16777216.0f;
+  x0 = lo <= hi ? static_cast<int>(std::floor(std::clamp(lo, -kFar, kFar))) - 1 : 0;
+  x1 = lo <= hi ? static_cast<int>(std::ceil(std::clamp(hi, -kFar, kFar))) + 1 : 0;
+}
 
 void validate_request(const BatchRequest& request) {
   if (request.skeleton == nullptr) throw Error("render request: no skeleton");
@@ -198,6 +253,7 @@ void prepare_batch(const BatchRequest& request, PreparedBatch& out) {
   const std::size_t items = static_cast<std::size_t>(H) * V;
   out.instances.resize(items * P);
   out.boxes.resize(items * P);
+  out.footprints.resize(items * P);
   out.rois.resize(items);
   const std::size_t J = skeleton.joints.size();
   out.joint_world.resize(static_cast<std::size_t>(H) * J);
@@ -228,6 +284,7 @@ void prepare_batch(const BatchRequest& request, PreparedBatch& out) {
         primitive_bounds(part.primitive, lo, hi);
         glm::dvec3 cmin(1e300), cmax(-1e300);
         glm::dvec2 pmin(1e300), pmax(-1e300);
+        std::array<glm::dvec2, 8> projected;
         bool behind = false;
         for (int corner = 0; corner < 8; ++corner) {
           const glm::dvec3 q((corner & 1) ? hi.x : lo.x, (corner & 2) ? hi.y : lo.y, (corner & 4) ? hi.z : lo.z);
@@ -236,12 +293,14 @@ void prepare_batch(const BatchRequest& request, PreparedBatch& out) {
           cmax = glm::max(cmax, c);
           if (cam.orthographic) {
             const glm::dvec2 px(cam.fx * c.x + cam.cx, cam.fy * c.y + cam.cy);
+            projected[corner] = px;
             pmin = glm::min(pmin, px);
             pmax = glm::max(pmax, px);
           } else if (c.z <= kMinCornerDepth) {
             behind = true;
           } else {
             const glm::dvec2 px(cam.fx * c.x / c.z + cam.cx, cam.fy * c.y / c.z + cam.cy);
+            projected[corner] = px;
             pmin = glm::min(pmin, px);
             pmax = glm::max(pmax, px);
           }
@@ -257,6 +316,7 @@ void prepare_batch(const BatchRequest& request, PreparedBatch& out) {
           set_empty(inst);   // wholly behind the image plane: no ray reaches it with t > 0
         } else if (behind) {
           inst.x0 = 0, inst.y0 = 0, inst.x1 = cam.width, inst.y1 = cam.height;
+          out.footprints[index] = rectangle_footprint(inst);
         } else {
           // Pixel u is covered when its centre u + 0.5 lies in [pmin, pmax]; one more pixel of margin.
           const double x0 = std::floor(pmin.x) - 1.0, y0 = std::floor(pmin.y) - 1.0;
@@ -266,6 +326,8 @@ void prepare_batch(const BatchRequest& request, PreparedBatch& out) {
           inst.x1 = static_cast<std::int32_t>(std::clamp(x1, 0.0, static_cast<double>(cam.width)));
           inst.y1 = static_cast<std::int32_t>(std::clamp(y1, 0.0, static_cast<double>(cam.height)));
           if (inst.x1 <= inst.x0 || inst.y1 <= inst.y0) set_empty(inst);
+          // The projection of a box wholly in front of the camera is the hull of its projected corners.
+          out.footprints[index] = convex_footprint(projected, 8);
         }
         if (inst.x1 > inst.x0) {
           roi.x0 = std::min(roi.x0, static_cast<int>(inst.x0));

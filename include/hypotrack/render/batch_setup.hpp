@@ -36,6 +36,18 @@ struct PartInstance {
   std::int32_t x0, y0, x1, y1; // conservative screen bounds [x0, x1) × [y0, y1), clipped; empty if x1 <= x0
 };
 
+// Where a part can cover pixels, tighter than its bounds for a slanted limb: the convex hull of
+// its projected bounding box, in pixel coordinates (pixel u's centre at u + 0.5), as up to 8
+// vertices in order, padded by repeating the last. A row's span of it (footprint_span) limits
+// the pixels a backend tests. Mirrored in shaders/ (4 RGBA32 texels).
+struct Footprint {
+  float xy[16];   // x0, y0, x1, y1, …
+};
+
+// Pixels [x0, x1) of row v that the footprint may cover, with a pixel of margin for the float
+// rounding of rays; x1 <= x0 when none. The GLSL footprint_span computes the same.
+void footprint_span(const Footprint& footprint, int v, int& x0, int& x1);
+
 // Host-only: a part's axis-aligned bounds in camera space (for CPU acceleration structures).
 struct CameraBox {
   float lo[3], hi[3];
@@ -47,6 +59,7 @@ struct PreparedBatch {
   std::vector<ViewParams> view_params;       // [v]
   std::vector<PartInstance> instances;       // [(h·V + v)·P + p]
   std::vector<Roi> rois;                     // [h·V + v]: union of the part bounds
+  std::vector<Footprint> footprints;         // [(h·V + v)·P + p]
   std::vector<CameraBox> boxes;              // [(h·V + v)·P + p], slightly enlarged
   std::vector<glm::dmat4> joint_world;       // [h·J + j] forward kinematics scratch
 

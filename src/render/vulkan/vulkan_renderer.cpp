@@ -36,7 +36,7 @@ constexpr VkDeviceSize kSurfaceBytesPerPixel = 2 * sizeof(std::uint32_t);
 constexpr std::size_t kMaxBinList = 1024;   // the benchmark workload occupies about 170 (160×120) to 330 (640×480)
 
 enum Binding : std::uint32_t {
-  kPrimitives, kInstances, kItems, kViews, kPixels, kRegionTable, kSqrtReference, kSurface, kHistograms,
+  kPrimitives, kInstances, kFootprints, kItems, kViews, kPixels, kRegionTable, kSqrtReference, kSurface, kHistograms,
   kResults, kBindingCount
 };
 
@@ -365,6 +365,7 @@ void VulkanRenderer::run_chunk(const BatchRequest& request, const Plan& plan, Vk
   const std::size_t n = end - begin;
   ensure(kItems, sizeof(ItemGpu) * n);
   ensure(kInstances, sizeof(PartInstance) * n * P);
+  ensure(kFootprints, sizeof(Footprint) * n * P);
   ensure(kSurface, kSurfaceBytesPerPixel * pixels);   // the depth test needs depth even when it is not returned
   if (plan.hist_words) ensure(kHistograms, sizeof(std::uint32_t) * n * plan.hist_words);
   ensure(kResults, sizeof(std::uint32_t) * n * plan.result_stride);
@@ -379,6 +380,7 @@ void VulkanRenderer::run_chunk(const BatchRequest& request, const Plan& plan, Vk
     label_base += static_cast<std::uint32_t>(roi.area());
   }
   std::memcpy(buffers_[kInstances]->mapped, prepared_.instances.data() + begin * P, sizeof(PartInstance) * n * P);
+  std::memcpy(buffers_[kFootprints]->mapped, prepared_.footprints.data() + begin * P, sizeof(Footprint) * n * P);
 
   // Device buffers the host must read but cannot map go through one staging buffer.
   const bool want_labels = request.outputs.labels || request.outputs.depth;
