@@ -2,6 +2,7 @@
 // conservative screen bounds, and bad requests.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -78,6 +79,56 @@ TEST(RenderBackends, ScreenBoundsHoldEveryPixelOfTheirPart) {
           ASSERT_TRUE(x >= inst.x0 && x < inst.x1 && y >= inst.y0 && y < inst.y1) << "part " << label_part(lab);
         }
     }
+}
+
+// Footprints cull pixels in the Vulkan kernel: each must hold every pixel its part labels, and
+// be tighter than the bounds overall (slanted limbs), never wider.
+TEST(RenderBackends, FootprintsHoldEveryPixelOfTheirPartWithinTheBounds) {
+  const test::RealBatch batch(6, 3, 120, 90, 9);
+  BatchRequest request = batch.request();
+  request.outputs.labels = true;
+  const BatchResult naive = render_with("naive", request);
+  PreparedBatch prepared;
+  prepare_batch(request, prepared);
+  double bounds_area = 0, span_area = 0;
+  for (int h = 0; h < prepared.hypotheses; ++h)
+    for (int v = 0; v < prepared.views; ++v) {
+      const Camera& cam = batch.cameras[v];
+      const std::uint32_t* labels = naive.labels.data() + naive.image_offsets[naive.index(h, v)];
+      for (int p = 0; p < prepared.parts; ++p) {
+        const PartInstance& inst = prepared.instance(h, v, p);
+        const Footprint& footprint = prepared.footprints[(static_cast<std::size_t>(h) * prepared.views + v) * prepared.parts + p];
+        for (int y = inst.y0; y < inst.y1; ++y) {
+          int x0 = 0, x1 = 0;
+          footprint_span(footprint, y, x0, x1);
+          x0 = std::max(x0, inst.x0);
+          x1 = std::min(x1, inst.x1);
+          bounds_area += inst.x1 - inst.x0;
+          span_area += std::max(x1 - x0, 0);
+          for (int x = inst.x0; x < inst.x1; ++x) {
+            const std::uint32_t lab = labels[y * cam.width + x];
+            if (lab != 0 && label_part(lab) == p)
+              ASSERT_TRUE(x >= x0 && x < x1) << "part " << p << " pixel " << x << "," << y << " outside span [" << x0 << ", " << x1 << ")";
+          }
+        }
+      }
+    }
+  EXPECT_LT(span_area, 0.9 * bounds_area);
+}
+
+TEST(Footprints, SpanOfASquareCoversItsPixelCentresWithAPixelOfMargin) {
+  Footprint square{};
+  const float corners[4][2] = {{10, 20}, {30, 20}, {30, 40}, {10, 40}};
+  for (int k = 0; k < 8; ++k) {
+    square.xy[2 * k] = corners[std::min(k, 3)][0];
+    square.xy[2 * k + 1] = corners[std::min(k, 3)][1];
+  }
+  int x0 = 0, x1 = 0;
+  footprint_span(square, 25, x0, x1);
+  EXPECT_EQ(x0, 9);    // pixel 10's centre 10.5 is inside; one pixel of margin
+  EXPECT_EQ(x1, 31);
+  footprint_span(square, 45, x0, x1);
+  EXPECT_LE(x1, x0);   // a row below the square: nothing
 }
 
 TEST(RenderBackends, PartFramesMatchTheBodyModel) {
