@@ -46,6 +46,7 @@ struct SceneData {
   const PrimitiveParams* primitives = nullptr;
   const PartInstance* instances = nullptr;
   const CameraBox* boxes = nullptr;
+  bool perspective = false;  // every ray starts at the camera centre, origin (0, 0, 0)
 };
 
 void bounds_callback(const RTCBoundsFunctionArguments* args) {
@@ -98,8 +99,14 @@ __attribute__((always_inline)) inline T load(const void* p) {
   return v;
 }
 
-// W lanes of the packet at a time through the primitive.
-template <int W>
+template <typename T>
+__attribute__((always_inline)) inline void store(void* p, const T& v) {
+  std::memcpy(p, &v, sizeof v);
+}
+
+// W lanes of the packet at a time through the primitive. With kFromCentre every ray starts at
+// (0, 0, 0) (perspective), so the part-space origin, the same expression on zeros, is one scalar.
+template <int W, bool kFromCentre>
 __attribute__((always_inline)) inline void intersect_lanes(const RTCIntersectFunctionNArguments* args,
                                                            const PrimitiveParams& prim, const float* m) {
   using S = simd::Lanes<W>;
@@ -109,6 +116,11 @@ __attribute__((always_inline)) inline void intersect_lanes(const RTCIntersectFun
   RTCRayN* ray = RTCRayHitN_RayN(args->rayhit, N);
   RTCHitN* hit = RTCRayHitN_HitN(args->rayhit, N);
   const vf inf = S::splat(std::numeric_limits<float>::infinity());
+  float centre[3];
+  for (int r = 0; r < 3; ++r) {
+    const float* row = m + 4 * r;
+    centre[r] = (((row[0] * 0.0f) + (row[1] * 0.0f)) + (row[2] * 0.0f)) + row[3];
+  }
   for (unsigned g = 0; g < N; g += W) {
     const vi active = load<vi>(args->valid + g) == S::splati(-1);
     if (!S::any(active)) continue;
@@ -131,19 +143,38 @@ __attribute__((always_inline)) inline void intersect_lanes(const RTCIntersectFun
     }
     vf t;
     vi region;
-    const vi found = S::intersect(prim, po, pd, t_max, active, t, region);
-    for (unsigned lanes = S::bits(found); lanes != 0; lanes &= lanes - 1) {
-      const unsigned l = static_cast<unsigned>(__builtin_ctz(lanes));
-      RTCRayN_tfar(ray, N, g + l) = t[l];
-      record_hit(hit, N, g + l, part, static_cast<std::uint32_t>(region[l]), args);
+    vi found;
+    if constexpr (kFromCentre)
+      found = S::intersect(prim, centre, pd, t_max, active, t, region);
+    else
+      found = S::intersect(prim, po, pd, t_max, active, t, region);
+    if constexpr (W >= 8) {
+      // Blend the hits into all W lanes (lanes not found keep their values).
+      if (!S::any(found)) continue;
+      store(&RTCRayN_tfar(ray, N, g), S::sel(found, t, tfar));
+      store(&RTCHitN_u(hit, N, g), S::sel(found, reinterpret_cast<vf>(region), load<vf>(&RTCHitN_u(hit, N, g))));
+      store(&RTCHitN_v(hit, N, g), S::sel(found, S::splat(0.0f), load<vf>(&RTCHitN_v(hit, N, g))));
+      store(&RTCHitN_Ng_x(hit, N, g), S::sel(found, S::splat(0.0f), load<vf>(&RTCHitN_Ng_x(hit, N, g))));
+      store(&RTCHitN_Ng_y(hit, N, g), S::sel(found, S::splat(0.0f), load<vf>(&RTCHitN_Ng_y(hit, N, g))));
+      store(&RTCHitN_Ng_z(hit, N, g), S::sel(found, S::splat(-1.0f), load<vf>(&RTCHitN_Ng_z(hit, N, g))));
+      store(&RTCHitN_primID(hit, N, g), S::sel(found, S::splati(static_cast<std::int32_t>(part)), prim_ids));
+      store(&RTCHitN_geomID(hit, N, g), S::sel(found, S::splati(static_cast<std::int32_t>(args->geomID)), geom));
+      store(&RTCHitN_instID(hit, N, g, 0),
+            S::sel(found, S::splati(static_cast<std::int32_t>(args->context->instID[0])),
+                   load<vi>(&RTCHitN_instID(hit, N, g, 0))));
+    } else {
+      for (unsigned lanes = S::bits(found); lanes != 0; lanes &= lanes - 1) {
+        const unsigned l = static_cast<unsigned>(__builtin_ctz(lanes));
+        RTCRayN_tfar(ray, N, g + l) = t[l];
+        record_hit(hit, N, g + l, part, static_cast<std::uint32_t>(region[l]), args);
+      }
     }
   }
 }
 
-// Four lanes at a time (measured: 16-wide AVX-512 lanes ran 1.5× slower here), compiled for
-// AVX2 and baseline SSE2 and chosen at load time. Neither target has FMA, so nothing can be
-// contracted and every lane rounds like the scalar reference (an AVX-512 clone would need
-// -ffp-contract=off: AVX-512F brings its own FMA).
+// The portable callback: four lanes at a time, compiled for AVX2 and baseline SSE2 (target
+// clones). Neither target has FMA, and the library is compiled with -ffp-contract=off anyway, so
+// every lane rounds like the scalar reference.
 __attribute__((target_clones("avx2", "default"))) void intersect_callback(
     const RTCIntersectFunctionNArguments* args) {
   const auto* data = static_cast<const SceneData*>(args->geometryUserPtr);
@@ -151,11 +182,38 @@ __attribute__((target_clones("avx2", "default"))) void intersect_callback(
   const float* m = data->instances[args->primID].camera_to_part;
   const unsigned N = args->N;
   if (N % 4 == 0) {
-    intersect_lanes<4>(args, prim, m);
+    intersect_lanes<4, false>(args, prim, m);
   } else {
     for (unsigned i = 0; i < N; ++i)
       if (args->valid[i] == -1) intersect_one(args, prim, m, i);
   }
+}
+
+// The callback on AVX2 machines: eight lanes per 256-bit vector, the 16-ray packet in two steps,
+// hits blended into the packet with vector selects (measured 25% faster for the whole backend
+// than four lanes). 16 lanes in AVX-512 vectors ran 1.5× slower: GCC 12 turns many of the
+// combined mask comparisons into per-lane scalar code there.
+__attribute__((target("avx2"))) void intersect_callback_avx2(const RTCIntersectFunctionNArguments* args) {
+  const auto* data = static_cast<const SceneData*>(args->geometryUserPtr);
+  const PrimitiveParams& prim = data->primitives[args->primID];
+  const float* m = data->instances[args->primID].camera_to_part;
+  const unsigned N = args->N;
+  if (N % 8 == 0) {
+    if (data->perspective)
+      intersect_lanes<8, true>(args, prim, m);
+    else
+      intersect_lanes<8, false>(args, prim, m);
+  } else if (N % 4 == 0) {
+    intersect_lanes<4, false>(args, prim, m);
+  } else {
+    for (unsigned i = 0; i < N; ++i)
+      if (args->valid[i] == -1) intersect_one(args, prim, m, i);
+  }
+}
+
+RTCIntersectFunctionN pick_intersect_callback() {
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("avx2") ? intersect_callback_avx2 : intersect_callback;
 }
 
 // One worker's Embree scene and buffers; reused for every item the worker renders.
@@ -177,7 +235,7 @@ struct WorkerScratch {
     geometry = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_USER);
     rtcSetGeometryUserData(geometry, &data);
     rtcSetGeometryBoundsFunction(geometry, bounds_callback, nullptr);
-    rtcSetGeometryIntersectFunction(geometry, intersect_callback);
+    rtcSetGeometryIntersectFunction(geometry, pick_intersect_callback());
     rtcSetGeometryBuildQuality(geometry, RTC_BUILD_QUALITY_LOW);
     rtcAttachGeometry(scene, geometry);
   }
@@ -188,7 +246,8 @@ struct WorkerScratch {
   WorkerScratch(const WorkerScratch&) = delete;
   WorkerScratch& operator=(const WorkerScratch&) = delete;
 
-  void bind(const PreparedBatch& prepared, std::size_t item) {
+  void bind(const PreparedBatch& prepared, std::size_t item, bool perspective) {
+    data.perspective = perspective;
     const unsigned parts = static_cast<unsigned>(prepared.parts);
     if (primitive_count != parts) {
       rtcSetGeometryUserPrimitiveCount(geometry, parts);
@@ -343,8 +402,8 @@ private:
       w.depth.resize(area);
     }
     if (area > 0) {
-      w.bind(prepared_, item);
       const ViewParams& view = prepared_.view(v);
+      w.bind(prepared_, item, view.orthographic == 0);
       w.xs.resize(static_cast<std::size_t>(roi.width()));
       w.ys.resize(static_cast<std::size_t>(roi.height()));
       for (int x = roi.x0; x < roi.x1; ++x) w.xs[x - roi.x0] = (static_cast<float>(x) * view.scale_x) + view.offset_x;

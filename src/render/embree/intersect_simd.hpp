@@ -32,6 +32,11 @@ struct Vectors<4> {
   typedef float vf __attribute__((vector_size(16)));
   typedef std::int32_t vi __attribute__((vector_size(16)));
 };
+template <>
+struct Vectors<8> {
+  typedef float vf __attribute__((vector_size(32)));
+  typedef std::int32_t vi __attribute__((vector_size(32)));
+};
 
 template <int W>
 struct Lanes {
@@ -42,8 +47,13 @@ struct Lanes {
   static HT_INLINE vi splati(std::int32_t x) { return x - vi{}; }
   static HT_INLINE vf sel(vi m, vf a, vf b) { return m ? a : b; }
   static HT_INLINE vi sel(vi m, vi a, vi b) { return m ? a : b; }
-  // Bit l set when lane l of the mask is set (sign bits, four lanes per SSE movemask).
+  // Bit l set when lane l of the mask is set (sign bits). Lanes<8> uses the raw AVX builtins
+  // (the intrinsics' target attribute would refuse to inline here): its callers must be
+  // compiled for AVX2.
   static HT_INLINE unsigned bits(vi m) {
+    if constexpr (W == 8) {
+      return static_cast<unsigned>(__builtin_ia32_movmskps256(reinterpret_cast<vf>(m)));
+    }
     unsigned r = 0;
     for (int i = 0; i < W; i += 4) {
       __m128 part;
@@ -54,8 +64,12 @@ struct Lanes {
   }
   static HT_INLINE bool any(vi m) { return bits(m) != 0; }
 
-  // IEEE square root per lane, four at a time with SSE (the baseline every clone has).
+  // IEEE square root per lane: one AVX square root for Lanes<8>, else four lanes at a time with
+  // SSE (the baseline every clone has).
   static HT_INLINE vf sqrt(vf x) {
+    if constexpr (W == 8) {
+      return __builtin_ia32_sqrtps256(x);
+    }
     vf r;
     for (int i = 0; i < W; i += 4) {
       __m128 part;
@@ -116,8 +130,15 @@ struct Lanes {
     return ok;
   }
 
+  // A scalar as a vector, bit for bit (x − 0 keeps −0, unlike x + 0).
+  static HT_INLINE vf vec(float x) { return splat(x); }
+  static HT_INLINE vf vec(vf x) { return x; }
+
   // Lanes in `active` are intersected; returns the mask of lanes hit, with t and region set there.
-  static HT_INLINE vi intersect(const PrimitiveParams& prim, const vf o[3], const vf d[3], vf t_max, vi active,
+  // The origin is per lane (O = vf) or shared by every lane (O = float, e.g. the camera centre of
+  // perspective rays): the origin-only terms are then computed once, by the same operations.
+  template <typename O>
+  static HT_INLINE vi intersect(const PrimitiveParams& prim, const O o[3], const vf d[3], vf t_max, vi active,
                                    vf& t_out, vi& region_out) {
     const vf zero = splat(0.0f);
     const float a = prim.radius0[0];
@@ -132,13 +153,13 @@ struct Lanes {
 
     if (prim.kind == static_cast<std::uint32_t>(PrimitiveKind::Cone)) {
       const float k = (prim.taper - 1.0f) / len;
-      const vf ux = o[0] / a, uy = o[1] / b;
+      const O ux = o[0] / a, uy = o[1] / b;
       const vf vx = d[0] / a, vy = d[1] / b;
-      const vf s0 = 1.0f + (k * o[2]);
+      const O s0 = 1.0f + (k * o[2]);
       const vf sd = k * d[2];
       const vf A = ((vx * vx) + (vy * vy)) - (sd * sd);
       const vf B = ((ux * vx) + (uy * vy)) - (s0 * sd);
-      const vf C = ((ux * ux) + (uy * uy)) - (s0 * s0);
+      const vf C = vec(((ux * ux) + (uy * uy)) - (s0 * s0));
       vf r[2];
       const vi ok = quadratic_roots(A, B, C, r[0], r[1]) & active;
       if (any(ok)) {
@@ -172,11 +193,11 @@ struct Lanes {
       }
     } else if (prim.kind == static_cast<std::uint32_t>(PrimitiveKind::Ellipsoid)) {
       const float c = 0.5f * len;
-      const vf ux = o[0] / a, uy = o[1] / b, uz = (o[2] - c) / c;
+      const O ux = o[0] / a, uy = o[1] / b, uz = (o[2] - c) / c;
       const vf vx = d[0] / a, vy = d[1] / b, vz = d[2] / c;
       const vf A = ((vx * vx) + (vy * vy)) + (vz * vz);
       const vf B = ((ux * vx) + (uy * vy)) + (uz * vz);
-      const vf C = (((ux * ux) + (uy * uy)) + (uz * uz)) - 1.0f;
+      const vf C = vec((((ux * ux) + (uy * uy)) + (uz * uz)) - 1.0f);
       vf r[2];
       const vi ok = quadratic_roots(A, B, C, r[0], r[1]) & active;
       if (any(ok)) {
