@@ -220,6 +220,8 @@ RTCIntersectFunctionN pick_intersect_callback() {
 struct WorkerScratch {
   RTCScene scene = nullptr;
   RTCGeometry geometry = nullptr;
+  unsigned geometry_id = 0;
+  RTCIntersectFunctionN callback = nullptr;
   unsigned primitive_count = 0;
   SceneData data;
   std::vector<std::uint32_t> labels;  // the item's ROI
@@ -235,9 +237,10 @@ struct WorkerScratch {
     geometry = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_USER);
     rtcSetGeometryUserData(geometry, &data);
     rtcSetGeometryBoundsFunction(geometry, bounds_callback, nullptr);
-    rtcSetGeometryIntersectFunction(geometry, pick_intersect_callback());
+    callback = pick_intersect_callback();
+    rtcSetGeometryIntersectFunction(geometry, callback);
     rtcSetGeometryBuildQuality(geometry, RTC_BUILD_QUALITY_LOW);
-    rtcAttachGeometry(scene, geometry);
+    geometry_id = rtcAttachGeometry(scene, geometry);
   }
   ~WorkerScratch() {
     if (geometry != nullptr) rtcReleaseGeometry(geometry);
@@ -261,10 +264,40 @@ struct WorkerScratch {
   }
 };
 
+// Pixels [x0, x1) that a part's footprint may cover in rows [v0, v1): the hull's x-extent over
+// the pixel centres of those rows, with footprint_span's pixel of margin and a little more, so a
+// superset of the union of footprint_span over the rows. x1 <= x0 when none.
+void footprint_band_span(const Footprint& footprint, int v0, int v1, int& x0, int& x1) {
+  const float ya = static_cast<float>(v0) + 0.5f, yb = static_cast<float>(v1 - 1) + 0.5f;
+  float lo = 3.0e38f, hi = -3.0e38f;
+  for (int k = 0; k < 8; ++k) {
+    const float ax = footprint.xy[2 * k], ay = footprint.xy[2 * k + 1];
+    const float bx = footprint.xy[(2 * k + 2) % 16], by = footprint.xy[(2 * k + 3) % 16];
+    const float e0 = std::min(ay, by), e1 = std::max(ay, by);
+    if (e1 < ya || yb < e0) continue;
+    if (ay == by) {
+      lo = std::min({lo, ax, bx});
+      hi = std::max({hi, ax, bx});
+      continue;
+    }
+    for (const float y : {std::max(ya, e0), std::min(yb, e1)}) {
+      const float x = ax + (y - ay) / (by - ay) * (bx - ax);
+      lo = std::min(lo, x);
+      hi = std::max(hi, x);
+    }
+  }
+  constexpr float kFar = 16777216.0f, kSlack = 1.0f / 64.0f;
+  x0 = lo <= hi ? static_cast<int>(std::floor(std::clamp(lo - kSlack, -kFar, kFar))) - 1 : 0;
+  x1 = lo <= hi ? static_cast<int>(std::ceil(std::clamp(hi + kSlack, -kFar, kFar))) + 1 : 0;
+}
+
 // Casts the rays of ROI rows [row0, row1) into the item's label/depth buffers. Pixel ray
 // coordinates come from per-column and per-row tables (pixel_ray's formula, evaluated once per
-// column and row); tiles that meet no part's screen bounds are background without tracing.
-void trace_rows(RTCScene scene, const PreparedBatch& prepared, std::size_t item, const ViewParams& view,
+// column and row). Per band of 4 rows each part's footprint gives the columns it may cover:
+// tiles that meet no part are background without tracing, tiles that meet exactly one part go
+// straight to that part's intersection callback (the only primitive Embree could report there),
+// and the others go through Embree.
+void trace_rows(const WorkerScratch& w, const PreparedBatch& prepared, std::size_t item, const ViewParams& view,
                 const Roi& roi, int row0, int row1, const float* xs, const float* ys, std::uint32_t* labels,
                 float* depth) {
   RTCIntersectContext context;
@@ -283,28 +316,50 @@ void trace_rows(RTCScene scene, const PreparedBatch& prepared, std::size_t item,
     packet.ray.id[i] = static_cast<unsigned>(i);
     packet.ray.flags[i] = 0;
   }
+  RTCIntersectFunctionNArguments direct{};
+  direct.valid = valid;
+  direct.geometryUserPtr = const_cast<SceneData*>(&w.data);
+  direct.context = &context;
+  direct.rayhit = reinterpret_cast<RTCRayHitN*>(&packet);
+  direct.N = 16;
+  direct.geomID = w.geometry_id;
   float* ray_x = ortho ? packet.ray.org_x : packet.ray.dir_x;
   float* ray_y = ortho ? packet.ray.org_y : packet.ray.dir_y;
   const PartInstance* parts = prepared.instances.data() + item * prepared.parts;
+  const Footprint* footprints = prepared.footprints.data() + item * prepared.parts;
   const int aw = roi.width();
-  // The parts whose bounds meet the current band of rows (all of them when there are too many).
+  // The parts whose footprints meet the current band of rows, and their columns there (all
+  // parts by their bounds when there are too many).
   std::array<std::uint16_t, kMaxBandParts> band;
+  std::array<std::int32_t, kMaxBandParts> band_x0, band_x1;
   const bool use_band = prepared.parts <= kMaxBandParts;
   for (int ty = row0; ty < row1; ty += kTile) {
+    const int ny = std::min(kTile, row1 - ty);
     int band_size = 0;
     if (use_band)
-      for (int p = 0; p < prepared.parts; ++p)
-        if (parts[p].y0 < ty + kTile && ty < parts[p].y1) band[band_size++] = static_cast<std::uint16_t>(p);
-    for (int tx = roi.x0; tx < roi.x1; tx += kTile) {
-      const int nx = std::min(kTile, roi.x1 - tx), ny = std::min(kTile, row1 - ty);
-      bool covered = false;
-      if (use_band) {
-        for (int k = 0; k < band_size && !covered; ++k) covered = parts[band[k]].x0 < tx + kTile && tx < parts[band[k]].x1;
-      } else {
-        for (int p = 0; p < prepared.parts && !covered; ++p)
-          covered = parts[p].x0 < tx + kTile && tx < parts[p].x1 && parts[p].y0 < ty + kTile && ty < parts[p].y1;
+      for (int p = 0; p < prepared.parts; ++p) {
+        if (!(parts[p].y0 < ty + ny && ty < parts[p].y1 && parts[p].x0 < parts[p].x1)) continue;
+        int x0, x1;
+        footprint_band_span(footprints[p], ty, ty + ny, x0, x1);
+        x0 = std::max(x0, static_cast<int>(parts[p].x0));
+        x1 = std::min(x1, static_cast<int>(parts[p].x1));
+        if (x1 <= x0) continue;
+        band_x0[band_size] = x0;
+        band_x1[band_size] = x1;
+        band[band_size++] = static_cast<std::uint16_t>(p);
       }
-      if (!covered) {
+    for (int tx = roi.x0; tx < roi.x1; tx += kTile) {
+      const int nx = std::min(kTile, roi.x1 - tx);
+      int candidates = 0, only = -1;
+      if (use_band) {
+        for (int k = 0; k < band_size && candidates < 2; ++k)
+          if (band_x0[k] < tx + nx && tx < band_x1[k]) ++candidates, only = band[k];
+      } else {
+        for (int p = 0; p < prepared.parts && candidates < 2; ++p)
+          if (parts[p].x0 < tx + nx && tx < parts[p].x1 && parts[p].y0 < ty + ny && ty < parts[p].y1)
+            candidates = 2;   // always through Embree
+      }
+      if (candidates == 0) {
         for (int j = 0; j < ny; ++j) {
           const std::size_t at = static_cast<std::size_t>(ty + j - roi.y0) * aw + (tx - roi.x0);
           std::fill_n(labels + at, nx, kBackgroundLabel);
@@ -326,7 +381,12 @@ void trace_rows(RTCScene scene, const PreparedBatch& prepared, std::size_t item,
           packet.ray.tfar[i] = std::numeric_limits<float>::infinity();
           packet.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
         }
-      rtcIntersect16(valid, scene, &context, &packet);
+      if (candidates == 1) {
+        direct.primID = static_cast<unsigned>(only);
+        w.callback(&direct);
+      } else {
+        rtcIntersect16(valid, w.scene, &context, &packet);
+      }
       for (int cy = 0; cy < ny; ++cy) {
         const std::size_t row = static_cast<std::size_t>(ty + cy - roi.y0) * aw + (tx - roi.x0);
         for (int cx = 0; cx < nx; ++cx) {
@@ -409,7 +469,7 @@ private:
       for (int x = roi.x0; x < roi.x1; ++x) w.xs[x - roi.x0] = (static_cast<float>(x) * view.scale_x) + view.offset_x;
       for (int y = roi.y0; y < roi.y1; ++y) w.ys[y - roi.y0] = (static_cast<float>(y) * view.scale_y) + view.offset_y;
       const auto trace = [&](int y0, int y1) {
-        trace_rows(w.scene, prepared_, item, view, roi, y0, y1, w.xs.data(), w.ys.data(), w.labels.data(),
+        trace_rows(w, prepared_, item, view, roi, y0, y1, w.xs.data(), w.ys.data(), w.labels.data(),
                    w.depth.data());
       };
       if (parallel_rows) {
