@@ -61,10 +61,11 @@ void bounds_callback(const RTCBoundsFunctionArguments* args) {
 }
 
 // Nearest hit wins; on equal t the lower part index wins (the order-independent form of the
-// part loop "strictly nearer replaces" that the other backends run).
-void record_hit(RTCHitN* hit, unsigned N, unsigned i, unsigned part, std::uint32_t region,
+// part loop "strictly nearer replaces" that the other backends run). The hit's u holds the bits
+// of the pixel's label, (part + 1) << 16 | region.
+void record_hit(RTCHitN* hit, unsigned N, unsigned i, unsigned part, std::uint32_t label,
                 const RTCIntersectFunctionNArguments* args) {
-  RTCHitN_u(hit, N, i) = std::bit_cast<float>(region);
+  RTCHitN_u(hit, N, i) = std::bit_cast<float>(label);
   RTCHitN_v(hit, N, i) = 0.0f;
   RTCHitN_Ng_x(hit, N, i) = 0.0f;
   RTCHitN_Ng_y(hit, N, i) = 0.0f;
@@ -89,7 +90,7 @@ void intersect_one(const RTCIntersectFunctionNArguments* args, const PrimitivePa
   PrimitiveHit h;
   if (!intersect_primitive(prim, po, pd, t_max, h)) return;
   tfar = h.t;
-  record_hit(hit, N, i, part, h.region, args);
+  record_hit(hit, N, i, part, prim.label_base + h.region, args);
 }
 
 template <typename T>
@@ -152,7 +153,8 @@ __attribute__((always_inline)) inline void intersect_lanes(const RTCIntersectFun
       // Blend the hits into all W lanes (lanes not found keep their values).
       if (!S::any(found)) continue;
       store(&RTCRayN_tfar(ray, N, g), S::sel(found, t, tfar));
-      store(&RTCHitN_u(hit, N, g), S::sel(found, reinterpret_cast<vf>(region), load<vf>(&RTCHitN_u(hit, N, g))));
+      const vi label = region + static_cast<std::int32_t>(prim.label_base);
+      store(&RTCHitN_u(hit, N, g), S::sel(found, reinterpret_cast<vf>(label), load<vf>(&RTCHitN_u(hit, N, g))));
       store(&RTCHitN_v(hit, N, g), S::sel(found, S::splat(0.0f), load<vf>(&RTCHitN_v(hit, N, g))));
       store(&RTCHitN_Ng_x(hit, N, g), S::sel(found, S::splat(0.0f), load<vf>(&RTCHitN_Ng_x(hit, N, g))));
       store(&RTCHitN_Ng_y(hit, N, g), S::sel(found, S::splat(0.0f), load<vf>(&RTCHitN_Ng_y(hit, N, g))));
@@ -166,7 +168,7 @@ __attribute__((always_inline)) inline void intersect_lanes(const RTCIntersectFun
       for (unsigned lanes = S::bits(found); lanes != 0; lanes &= lanes - 1) {
         const unsigned l = static_cast<unsigned>(__builtin_ctz(lanes));
         RTCRayN_tfar(ray, N, g + l) = t[l];
-        record_hit(hit, N, g + l, part, static_cast<std::uint32_t>(region[l]), args);
+        record_hit(hit, N, g + l, part, prim.label_base + static_cast<std::uint32_t>(region[l]), args);
       }
     }
   }
@@ -263,6 +265,9 @@ struct WorkerScratch {
     rtcCommitScene(scene);
   }
 };
+
+typedef float v4f __attribute__((vector_size(16)));
+typedef std::int32_t v4i __attribute__((vector_size(16)));
 
 // Pixels [x0, x1) that a part's footprint may cover in rows [v0, v1): the hull's x-extent over
 // the pixel centres of those rows, with footprint_span's pixel of margin and a little more, so a
@@ -367,20 +372,23 @@ void trace_rows(const WorkerScratch& w, const PreparedBatch& prepared, std::size
         }
         continue;
       }
-      float tile_x[kTile], tile_y[kTile];
-      for (int c = 0; c < kTile; ++c) {
+      v4f tile_x;
+      for (int c = 0; c < kTile; ++c)
         tile_x[c] = xs[std::min(c, nx - 1) + tx - roi.x0];   // lanes past the edge repeat it, invalid
-        tile_y[c] = ys[std::min(c, ny - 1) + ty - roi.y0];
-      }
-      for (int cy = 0; cy < kTile; ++cy)
-        for (int cx = 0; cx < kTile; ++cx) {
-          const int i = cy * kTile + cx;
-          valid[i] = (cx < nx && cy < ny) ? -1 : 0;
-          ray_x[i] = tile_x[cx];
-          ray_y[i] = tile_y[cy];
-          packet.ray.tfar[i] = std::numeric_limits<float>::infinity();
-          packet.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
+      const bool full = nx == kTile && ny == kTile;
+      for (int cy = 0; cy < kTile; ++cy) {
+        const int i = cy * kTile;
+        store(ray_x + i, tile_x);
+        store(ray_y + i, ys[std::min(cy, ny - 1) + ty - roi.y0] - v4f{});
+        store(packet.ray.tfar + i, std::numeric_limits<float>::infinity() - v4f{});
+        store(packet.hit.geomID + i, v4i{} - 1);
+        store(packet.hit.u + i, v4f{});   // label bits 0: background
+        if (full) {
+          store(valid + i, v4i{} - 1);
+        } else {
+          for (int cx = 0; cx < kTile; ++cx) valid[i + cx] = (cx < nx && cy < ny) ? -1 : 0;
         }
+      }
       if (candidates == 1) {
         direct.primID = static_cast<unsigned>(only);
         w.callback(&direct);
@@ -389,13 +397,16 @@ void trace_rows(const WorkerScratch& w, const PreparedBatch& prepared, std::size
       }
       for (int cy = 0; cy < ny; ++cy) {
         const std::size_t row = static_cast<std::size_t>(ty + cy - roi.y0) * aw + (tx - roi.x0);
-        for (int cx = 0; cx < nx; ++cx) {
-          const int i = cy * kTile + cx;
-          const bool hit = packet.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID;
-          labels[row + cx] = hit ? prepared.primitives[packet.hit.primID[i]].label_base +
-                                       std::bit_cast<std::uint32_t>(packet.hit.u[i])
-                                 : kBackgroundLabel;
-          depth[row + cx] = hit ? packet.ray.tfar[i] : 0.0f;
+        const int i = cy * kTile;
+        const v4i hit = load<v4i>(packet.hit.geomID + i) != static_cast<std::int32_t>(RTC_INVALID_GEOMETRY_ID);
+        const v4i label = hit & load<v4i>(packet.hit.u + i);
+        const v4i t = hit & load<v4i>(packet.ray.tfar + i);   // depth 0 for background
+        if (nx == kTile) {
+          store(labels + row, label);
+          store(depth + row, t);
+        } else {
+          std::memcpy(labels + row, &label, sizeof(std::uint32_t) * nx);
+          std::memcpy(depth + row, &t, sizeof(float) * nx);
         }
       }
     }
