@@ -1,23 +1,22 @@
 #version 460
-// One workgroup per (hypothesis, view) of a chunk: it ray-casts the item's region of interest
-// tile by tile, then reduces it. Keeping a whole item in one workgroup keeps its label scratch
-// hot in cache (lavapipe) and lets every reduction finish in shared memory with no
-// cross-workgroup atomics; a batch has thousands of items, enough to fill any device.
-//   1. render, part by part (parts outermost): each part visits only the 8×8 tiles of the ROI
-//      its screen bounds overlap (per-tile culling), and every pixel there keeps the hit if it is
-//      strictly nearer than the depth stored so far (first hit per pixel centre). Each pixel
-//      belongs to one invocation for the whole phase, so no barriers are needed between parts.
-//      Parts outermost means a part's transform and primitive are loaded once per invocation
-//      rather than once per pixel, and parts are visited kind by kind, so each loop body holds
-//      one primitive kind only: a SIMD CPU device (lavapipe) runs both sides of every branch
-//      under a mask, but leaves a loop as soon as every lane is done.
+// One workgroup per (hypothesis, view) of a chunk: it ray-casts the item's region of interest,
+// then reduces it. Keeping a whole item in one workgroup keeps its scratch hot in cache
+// (lavapipe) and lets every reduction finish in shared memory with no cross-workgroup atomics;
+// a batch has thousands of items, enough to fill any device. docs/vulkan.md explains the design.
+//   1. render, part by part (parts outermost): each part visits only its footprint's span on
+//      each row of its screen bounds within the ROI, and every pixel there keeps the hit if it is
+//      strictly nearer than the depth stored so far (first hit per pixel centre). Parts
+//      outermost means a part's transform and primitive are loaded once per invocation rather
+//      than once per pixel, and parts are visited kind by kind, so each loop body holds one
+//      primitive kind only: a SIMD CPU device (lavapipe) runs both sides of every branch under a
+//      mask, but leaves a loop as soon as every lane is done.
 //   2. reduce: silhouette sums (per-invocation registers, one shared atomic each at the end),
 //      outline from the 4-neighbours in the scratch, per-group pixel counts (shared atomics),
-//      per-group colour histograms (integer atomics, in shared memory when they fit, else global).
-//   3. Bhattacharyya per group from the integer counts, summed in fixed point (order-free, so
-//      deterministic): without histogram output, a second pass over the pixels takes each bin's
-//      count with atomicExchange(…, 0) — the first pixel of a bin gets the count, the others 0 —
-//      which visits only occupied bins and leaves the global scratch zeroed for the next chunk.
+//      per-group colour histograms (integer atomics, in shared memory when they fit, else
+//      global), and a shared list of the bins each item occupies.
+//   3. Bhattacharyya per group from the integer counts of the listed bins, summed in fixed point
+//      (order-free, so deterministic); atomicExchange(…, 0) leaves the global scratch zeroed for
+//      the next chunk.
 #extension GL_GOOGLE_include_directive : require
 
 #include "kernel_types.glsl"
