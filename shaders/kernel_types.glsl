@@ -106,8 +106,9 @@ ivec2 footprint_span(vec2 v[8], int row) {
       hi = max(hi, max(x, x_other));
     }
   }
-  const float far_px = 16777216.0;
-  return lo <= hi ? ivec2(int(floor(clamp(lo, -far_px, far_px))) - 1, int(ceil(clamp(hi, -far_px, far_px))) + 1)
+  const float far_px = 16777216.0, margin = 0.05;   // kSpanMargin
+  return lo <= hi ? ivec2(int(ceil(clamp(lo - 0.5 - margin, -far_px, far_px))),
+                          int(floor(clamp(hi - 0.5 + margin, -far_px, far_px))) + 1)
                   : ivec2(0);
 }
 

@@ -136,11 +136,12 @@ void footprint_span(const Footprint& footprint, int v, int& x0, int& x1) {
       hi = std::max({hi, x, x_other});
     }
   }
-  // Pixel u is covered when lo <= u + 0.5 <= hi; one more pixel of margin, as for the bounds.
-  // (Clamped first: a corner near the camera projects far outside any image.)
+  // Pixel u is covered when lo <= u + 0.5 <= hi, widened by kSpanMargin for the float rounding
+  // of rays and hull (about 1e-4 pixels). Clamped first: a corner near the camera projects far
+  // outside any image.
   constexpr float kFar = 16777216.0f;
-  x0 = lo <= hi ? static_cast<int>(std::floor(std::clamp(lo, -kFar, kFar))) - 1 : 0;
-  x1 = lo <= hi ? static_cast<int>(std::ceil(std::clamp(hi, -kFar, kFar))) + 1 : 0;
+  x0 = lo <= hi ? static_cast<int>(std::ceil(std::clamp(lo - 0.5f - kSpanMargin, -kFar, kFar))) : 0;
+  x1 = lo <= hi ? static_cast<int>(std::floor(std::clamp(hi - 0.5f + kSpanMargin, -kFar, kFar))) + 1 : 0;
 }
 
 void validate_request(const BatchRequest& request) {

@@ -125,8 +125,8 @@ TEST(Footprints, SpanOfASquareCoversItsPixelCentresWithAPixelOfMargin) {
   }
   int x0 = 0, x1 = 0;
   footprint_span(square, 25, x0, x1);
-  EXPECT_EQ(x0, 9);    // pixel 10's centre 10.5 is inside; one pixel of margin
-  EXPECT_EQ(x1, 31);
+  EXPECT_EQ(x0, 10);   // pixel 10's centre 10.5 is inside, pixel 9's 9.5 is not
+  EXPECT_EQ(x1, 30);   // pixel 29's centre 29.5 is inside, pixel 30's 30.5 is not
   footprint_span(square, 45, x0, x1);
   EXPECT_LE(x1, x0);   // a row below the square: nothing
 }

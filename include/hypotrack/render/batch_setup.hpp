@@ -44,8 +44,10 @@ struct Footprint {
   float xy[16];   // x0, y0, x1, y1, …
 };
 
-// Pixels [x0, x1) of row v that the footprint may cover, with a pixel of margin for the float
-// rounding of rays; x1 <= x0 when none. The GLSL footprint_span computes the same.
+// Pixels [x0, x1) of row v whose centres the footprint may cover, with kSpanMargin pixels of
+// margin for the float rounding of rays; x1 <= x0 when none. The GLSL footprint_span computes
+// the same.
+constexpr float kSpanMargin = 0.05f;
 void footprint_span(const Footprint& footprint, int v, int& x0, int& x1);
 
 // Host-only: a part's axis-aligned bounds in camera space (for CPU acceleration structures).
