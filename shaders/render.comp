@@ -47,9 +47,10 @@ layout(binding = 4) uniform usamplerBuffer view_texels;        // 2 texels per V
 layout(binding = 5) uniform usamplerBuffer pixels;             // R32UI packed observation pixels
 layout(binding = 6) uniform usamplerBuffer region_table;       // R32UI: [P] region base, then group of each dense region
 layout(binding = 7) uniform usamplerBuffer sqrt_reference;     // R32UI: float bits
-// Per ROI pixel: (label, bits of the nearest depth so far; background stays +inf). One uvec2
-// access moves both, which halves the per-lane loops a CPU device runs for them.
-layout(std430, binding = 8) coherent buffer Surface { uvec2 surface[]; };
+// Per ROI pixel: (label, bits of the nearest depth so far; background stays +inf), a storage
+// texel buffer: a CPU device (lavapipe) turns imageLoad into one vector gather (a storage-buffer
+// load is a per-lane loop), and one access moves both words.
+layout(binding = 8, rg32ui) uniform coherent uimageBuffer surface;
 layout(std430, binding = 9) coherent buffer Histograms { uint histograms[]; };
 layout(std430, binding = 10) writeonly buffer Results { uint results[]; };
 
@@ -103,7 +104,8 @@ void main() {
   const int lx0 = int(lid & 7u), ly0 = int(lid >> 3u);
   for (int py = ly0; py < tiles_y * 8; py += 8)
     for (int px = lx0; px < tiles_x * 8; px += 8)
-      if (px < rw && py < rh) surface[it.label_base + uint(py * rw + px)] = uvec2(0u, floatBitsToUint(3.4028235e38));
+      if (px < rw && py < rh) imageStore(surface, int(it.label_base) + py * rw + px, uvec4(0u, floatBitsToUint(3.4028235e38), 0u, 0u));
+  memoryBarrierImage();
   memoryBarrierBuffer();
   barrier();
   uint kind_mask[3] = uint[3](0u, 0u, 0u);
@@ -145,7 +147,7 @@ void main() {
               d[i] = di;
             }
           }
-          float best = uintBitsToFloat(surface[pixel].y);
+          float best = uintBitsToFloat(imageLoad(surface, int(pixel)).y);
           uint surface_index = 0u;
           vec3 hit_point = vec3(0.0);
           bool hit;
@@ -155,14 +157,17 @@ void main() {
             hit = intersect_ellipsoid(prim, o, d, best, surface_index, hit_point);
           else
             hit = intersect_box(prim, o, d, best, surface_index, hit_point);
-          if (hit) surface[pixel] = uvec2(prim.label_base + region_of(prim, surface_index, hit_point), floatBitsToUint(best));
+          if (hit)
+            imageStore(surface, int(pixel),
+                       uvec4(prim.label_base + region_of(prim, surface_index, hit_point), floatBitsToUint(best), 0u, 0u));
         }
       }
       // The next part's tiles are anchored elsewhere: its pixels may belong to other invocations.
-      memoryBarrierBuffer();
+      memoryBarrierImage();
       barrier();
     }
   }
+  memoryBarrierImage();
   memoryBarrierBuffer();
   barrier();
 
@@ -174,12 +179,13 @@ void main() {
   for (int lx = lx0; lx < tiles_x * 8; lx += 8) {
     if (lx >= rw || ly >= rh) continue;
     const uint i = uint(ly * rw + lx);
-    const uint label = surface[it.label_base + i].x;
+    const uint label = imageLoad(surface, int(it.label_base + i)).x;
     if (label == 0u) continue;
     // Outside the ROI is background (the ROI bounds every part), and so is outside the image.
+    const int at = int(it.label_base + i);
     const bool outline = lx == 0 || lx == rw - 1 || ly == 0 || ly == rh - 1 ||
-                         surface[it.label_base + i - 1u].x == 0u || surface[it.label_base + i + 1u].x == 0u ||
-                         surface[it.label_base + i - uint(rw)].x == 0u || surface[it.label_base + i + uint(rw)].x == 0u;
+                         imageLoad(surface, at - 1).x == 0u || imageLoad(surface, at + 1).x == 0u ||
+                         imageLoad(surface, at - rw).x == 0u || imageLoad(surface, at + rw).x == 0u;
     my_model += 1u;
     uint bin = 0u;
     if (observed) {
@@ -212,6 +218,7 @@ void main() {
     atomicAdd(s_stats[4], my_edge);
   }
   memoryBarrierShared();
+  memoryBarrierImage();
   memoryBarrierBuffer();
   barrier();
 
@@ -242,7 +249,7 @@ void main() {
       for (int lx = lx0; lx < tiles_x * 8; lx += 8) {
         if (lx >= rw || ly >= rh) continue;
         const uint i = uint(ly * rw + lx);
-        const uint label = surface[it.label_base + i].x;
+        const uint label = imageLoad(surface, int(it.label_base + i)).x;
         if (label == 0u) continue;
         const uint g = group_of_label(label);
         if (g == NO_GROUP) continue;

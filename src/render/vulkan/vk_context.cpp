@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <iostream>
+#include <tuple>
 
 #include "render/vulkan/vk_check.hpp"
 
@@ -142,10 +143,23 @@ std::vector<Candidate> rate_devices(VkInstance instance, const ContextOptions& o
     vkGetPhysicalDeviceQueueFamilyProperties(physicals[i], &families, family.data());
     auto compute = std::find_if(family.begin(), family.end(),
                                 [](const VkQueueFamilyProperties& f) { return (f.queueFlags & VK_QUEUE_COMPUTE_BIT) != 0; });
+    // The kernel reads through uniform texel buffers and keeps its scratch in a storage texel
+    // buffer (render.comp); these formats are mandatory in Vulkan, but say so if a driver differs.
+    const char* missing_format = nullptr;
+    for (const auto& [format, feature, name] :
+         {std::tuple{VK_FORMAT_R32_UINT, VK_FORMAT_FEATURE_UNIFORM_TEXEL_BUFFER_BIT, "R32_UINT uniform"},
+          std::tuple{VK_FORMAT_R32G32B32A32_UINT, VK_FORMAT_FEATURE_UNIFORM_TEXEL_BUFFER_BIT, "R32G32B32A32_UINT uniform"},
+          std::tuple{VK_FORMAT_R32G32_UINT, VK_FORMAT_FEATURE_STORAGE_TEXEL_BUFFER_BIT, "R32G32_UINT storage"}}) {
+      VkFormatProperties fp{};
+      vkGetPhysicalDeviceFormatProperties(physicals[i], format, &fp);
+      if ((fp.bufferFeatures & feature) == 0 && missing_format == nullptr) missing_format = name;
+    }
     if (props.apiVersion < VK_API_VERSION_1_2) {
       r.reason = fmt::format("rejected: supports Vulkan {} only, 1.2 is required", r.api_version);
     } else if (compute == family.end()) {
       r.reason = "rejected: no queue family supports compute";
+    } else if (missing_format != nullptr) {
+      r.reason = fmt::format("rejected: no {} texel buffers", missing_format);
     } else {
       r.suitable = true;
       c.queue_family = static_cast<std::uint32_t>(compute - family.begin());
@@ -267,6 +281,7 @@ std::shared_ptr<Buffer> Context::create_buffer(VkDeviceSize size, MemoryUse use)
   auto info = make_info<VkBufferCreateInfo>(VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO);
   info.size = out->size;
   info.usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT |
+               VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT |
                VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
   info.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
   VkBuffer buffer = VK_NULL_HANDLE;

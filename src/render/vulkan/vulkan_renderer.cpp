@@ -40,15 +40,18 @@ enum Binding : std::uint32_t {
   kResults, kBindingCount
 };
 
-// Read-only bindings are uniform texel buffers (render.comp says why): structures as RGBA32UI
-// texels, flat arrays as R32UI. The rest are storage buffers.
-constexpr bool texel_binding(std::uint32_t b) { return b <= kSqrtReference; }
+// Read-only bindings are uniform texel buffers and the (label, depth) scratch a storage texel
+// buffer (render.comp says why): structures as RGBA32UI texels, flat arrays as R32UI, the
+// scratch as RG32UI. The rest are storage buffers.
+constexpr bool texel_binding(std::uint32_t b) { return b <= kSurface; }
 constexpr VkFormat texel_format(std::uint32_t b) {
-  return b <= kViews ? VK_FORMAT_R32G32B32A32_UINT : VK_FORMAT_R32_UINT;
+  return b == kSurface ? VK_FORMAT_R32G32_UINT : b <= kViews ? VK_FORMAT_R32G32B32A32_UINT : VK_FORMAT_R32_UINT;
 }
-constexpr VkDeviceSize texel_bytes(std::uint32_t b) { return b <= kViews ? 16 : 4; }
+constexpr VkDeviceSize texel_bytes(std::uint32_t b) { return b == kSurface ? 8 : b <= kViews ? 16 : 4; }
 constexpr VkDescriptorType descriptor_type(std::uint32_t b) {
-  return texel_binding(b) ? VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+  return b == kSurface ? VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER
+         : texel_binding(b) ? VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER
+                            : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
 }
 
 constexpr MemoryUse binding_use(std::uint32_t b) {
@@ -96,8 +99,9 @@ public:
     VK_CHECK(vkCreatePipelineLayout(dev, &layout_info, nullptr, &layout));
     pipeline_layout_ = PipelineLayoutObject(dev, layout);
 
-    const std::array<VkDescriptorPoolSize, 2> pool_sizes{{{VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, kSurface},
-                                                          {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, kBindingCount - kSurface}}};
+    const std::array<VkDescriptorPoolSize, 3> pool_sizes{{{VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, kSurface},
+                                                          {VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER, 1},
+                                                          {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, kBindingCount - kSurface - 1}}};
     auto pool_info = make_info<VkDescriptorPoolCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO);
     pool_info.maxSets = 1;
     pool_info.poolSizeCount = static_cast<std::uint32_t>(pool_sizes.size());
@@ -336,6 +340,7 @@ void VulkanRenderer::render(const BatchRequest& request, BatchResult& result) {
   const VkDeviceSize range = limits.maxStorageBufferRange;
   const VkDeviceSize scratch = std::min(range, kScratchBudget);
   std::size_t max_pixels = static_cast<std::size_t>(scratch / kSurfaceBytesPerPixel);
+  max_pixels = std::min<std::size_t>(max_pixels, limits.maxTexelBufferElements);
   if (vulkan_.max_chunk_pixels) max_pixels = std::min(max_pixels, vulkan_.max_chunk_pixels);
   std::size_t max_items = limits.maxComputeWorkGroupCount[0];
   max_items = std::min<std::size_t>(max_items, range / (sizeof(PartInstance) * P));
