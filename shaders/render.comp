@@ -199,7 +199,9 @@ void main() {
     if (outline) my_outline += 1u;
     const uint g = group_of_label(label);
     if (g != NO_GROUP) {
-      atomicAdd(s_group_pixels[g], 1u);
+      // With histograms, a group's pixel count is the sum of its bins (2b): one atomic per
+      // occupied bin instead of one per pixel.
+      if (!want_hist) atomicAdd(s_group_pixels[g], 1u);
       if (want_hist) {
         const uint key = g * COLOUR_BINS + bin;
         const uint before = shared_hist ? atomicAdd(s_hist[key], 1u) : atomicAdd(histograms[hist_base + key], 1u);
@@ -222,6 +224,24 @@ void main() {
   memoryBarrierBuffer();
   barrier();
 
+  // ---- 2b. group pixel counts from the histograms ---------------------------------------
+  const uint listed = s_bin_count;
+  if (want_hist) {
+    if (listed <= BIN_LIST_CAP) {
+      for (uint j = lid; j < listed; j += WG) {
+        const uint key = s_bins[j];
+        atomicAdd(s_group_pixels[key / COLOUR_BINS], shared_hist ? s_hist[key] : histograms[hist_base + key]);
+      }
+    } else {
+      for (uint j = lid; j < G * COLOUR_BINS; j += WG) {
+        const uint c = shared_hist ? s_hist[j] : histograms[hist_base + j];
+        if (c != 0u) atomicAdd(s_group_pixels[j / COLOUR_BINS], c);
+      }
+    }
+    memoryBarrierShared();
+    barrier();
+  }
+
   // ---- 3. Bhattacharyya -----------------------------------------------------------------
   // Each occupied bin once: from the list of first-seen bins when it held them all (a few
   // hundred entries, against thousands of ROI pixels), else from the pixels, where
@@ -229,7 +249,6 @@ void main() {
   // both leave the global scratch zeroed for the next chunk.
   if ((params.flags & FLAG_REFERENCE) != 0u) {
     const bool keep = (params.flags & FLAG_KEEP_HIST) != 0u;
-    const uint listed = s_bin_count;
     if (listed <= BIN_LIST_CAP) {
       for (uint j = lid; j < listed; j += WG) {
         const uint key = s_bins[j];

@@ -112,6 +112,41 @@ TEST(VulkanRenderer, AgreesExactlyWithNaiveLoop) {
 
 // A batch split over many dispatches gives the same results as one dispatch, and as the same
 // hypotheses rendered in separate small batches.
+// Items with more occupied bins than the shared list holds take the fallbacks: group counts
+// from a dense scan, Bhattacharyya from the pixels (global histograms, no output), or from a
+// dense scan (histogram output, or histograms in shared memory). All must equal the list path.
+TEST(VulkanRenderer, OverflowingTheBinListDoesNotChangeResults) {
+  REQUIRE_VULKAN();
+  for (const int groups : {0, 4}) {   // 15 groups: global histograms; 4 groups: shared memory
+    VerifyOptions o;
+    o.bvh = mocap("cmu_131_01_start_walk_stop.bvh");
+    o.frame = 300;
+    o.batch = 6;
+    o.views = 2;
+    o.groups = groups;
+    const VerifyScene scene = make_verify_scene(o);
+    RendererOptions ro;
+    ro.backend = "vulkan";
+    ro.validation = true;
+    VulkanOptions tiny_list;
+    tiny_list.max_bin_list = 1;
+    auto listed = make_vulkan_renderer(ro);
+    auto overflowing = make_vulkan_renderer(ro, tiny_list);
+    for (const bool with_histograms : {true, false}) {
+      BatchRequest request = scene.request(0, o.batch);
+      if (!with_histograms) request.outputs = {};
+      BatchResult a, b;
+      listed->render(request, a);
+      overflowing->render(request, b);
+      overflowing->render(request, b);   // twice: the pixel fallback must leave the scratch zeroed
+      ASSERT_EQ(b.backend, "vulkan");
+      test::expect_same_results(a, b);
+    }
+    EXPECT_TRUE(vulkan_validation_messages(*listed).empty());
+    EXPECT_TRUE(vulkan_validation_messages(*overflowing).empty());
+  }
+}
+
 TEST(VulkanRenderer, ChunkingDoesNotChangeResults) {
   REQUIRE_VULKAN();
   VerifyOptions o;

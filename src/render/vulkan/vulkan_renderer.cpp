@@ -304,8 +304,9 @@ void VulkanRenderer::render(const BatchRequest& request, BatchResult& result) {
   // over its pixels.
   const std::size_t shared_used =
       shared_base - sizeof(std::uint32_t) + (shared_hist ? hist_words * sizeof(std::uint32_t) : 0);
+  const std::size_t list_limit = vulkan_.max_bin_list ? std::min(vulkan_.max_bin_list, kMaxBinList) : kMaxBinList;
   const auto bin_list_cap = static_cast<std::uint32_t>(
-      std::clamp<std::size_t>((limits.maxComputeSharedMemorySize - shared_used) / sizeof(std::uint32_t), 1, kMaxBinList));
+      std::clamp<std::size_t>((limits.maxComputeSharedMemorySize - shared_used) / sizeof(std::uint32_t), 1, list_limit));
   VkPipeline pipe = pipeline(group_cap, shared_hist ? static_cast<std::uint32_t>(hist_words) : 1u, bin_list_cap);
 
   upload_frame(request, groups);

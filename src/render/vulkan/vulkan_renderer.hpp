@@ -21,6 +21,9 @@ struct VulkanOptions {
   std::size_t max_chunk_items = 0;
   // Upper bound on the label scratch, pixels; 0 = derived from device limits (and 16 Mi pixels).
   std::size_t max_chunk_pixels = 0;
+  // Upper bound on the per-item list of occupied histogram bins; 0 = what shared memory allows,
+  // at most 1024. Tests set it to 1 to exercise the fallbacks for items with more bins.
+  std::size_t max_bin_list = 0;
 };
 
 std::unique_ptr<Renderer> make_vulkan_renderer(const RendererOptions& options);
