@@ -270,8 +270,8 @@ typedef float v4f __attribute__((vector_size(16)));
 typedef std::int32_t v4i __attribute__((vector_size(16)));
 
 // Pixels [x0, x1) that a part's footprint may cover in rows [v0, v1): the hull's x-extent over
-// the pixel centres of those rows, with footprint_span's pixel of margin and a little more, so a
-// superset of the union of footprint_span over the rows. x1 <= x0 when none.
+// the pixel centres of those rows, with footprint_span's margin and a little more, so a superset
+// of the union of footprint_span over the rows. x1 <= x0 when none.
 void footprint_band_span(const Footprint& footprint, int v0, int v1, int& x0, int& x1) {
   const float ya = static_cast<float>(v0) + 0.5f, yb = static_cast<float>(v1 - 1) + 0.5f;
   float lo = 3.0e38f, hi = -3.0e38f;
@@ -291,9 +291,11 @@ void footprint_band_span(const Footprint& footprint, int v0, int v1, int& x0, in
       hi = std::max(hi, x);
     }
   }
+  // Pixel u may be covered when lo <= u + 0.5 <= hi, widened like footprint_span by kSpanMargin
+  // and by kSlack more for the rounding of the interpolation at other rows than the band's ends.
   constexpr float kFar = 16777216.0f, kSlack = 1.0f / 64.0f;
-  x0 = lo <= hi ? static_cast<int>(std::floor(std::clamp(lo - kSlack, -kFar, kFar))) - 1 : 0;
-  x1 = lo <= hi ? static_cast<int>(std::ceil(std::clamp(hi + kSlack, -kFar, kFar))) + 1 : 0;
+  x0 = lo <= hi ? static_cast<int>(std::ceil(std::clamp(lo - 0.5f - kSpanMargin - kSlack, -kFar, kFar))) : 0;
+  x1 = lo <= hi ? static_cast<int>(std::floor(std::clamp(hi - 0.5f + kSpanMargin + kSlack, -kFar, kFar))) + 1 : 0;
 }
 
 // Casts the rays of ROI rows [row0, row1) into the item's label/depth buffers. Pixel ray
