@@ -60,13 +60,23 @@ TEST(RenderBackends, DeterministicForAnyThreadCount) {
   test::expect_same_results(reused, alone);
 }
 
-TEST(RenderBackends, ScreenBoundsHoldEveryPixelOfTheirPart) {
-  const test::RealBatch batch(6, 3, 120, 90, 9);
-  BatchRequest request = batch.request();
-  request.outputs.labels = true;
-  const BatchResult naive = render_with("naive", request);
+// Real poses in 3 views, their naive labels and the batch preparation, for the culling tests.
+struct LabelledBatch {
+  test::RealBatch batch{6, 3, 120, 90, 9};
+  BatchResult naive;
   PreparedBatch prepared;
-  prepare_batch(request, prepared);
+
+  LabelledBatch() {
+    BatchRequest request = batch.request();
+    request.outputs.labels = true;
+    naive = render_with("naive", request);
+    prepare_batch(request, prepared);
+  }
+};
+
+TEST(RenderBackends, ScreenBoundsHoldEveryPixelOfTheirPart) {
+  const LabelledBatch labelled;
+  const auto& [batch, naive, prepared] = labelled;
   for (int h = 0; h < prepared.hypotheses; ++h)
     for (int v = 0; v < prepared.views; ++v) {
       const Camera& cam = batch.cameras[v];
@@ -84,12 +94,8 @@ TEST(RenderBackends, ScreenBoundsHoldEveryPixelOfTheirPart) {
 // Footprints cull pixels in the Vulkan kernel: each must hold every pixel its part labels, and
 // be tighter than the bounds overall (slanted limbs), never wider.
 TEST(RenderBackends, FootprintsHoldEveryPixelOfTheirPartWithinTheBounds) {
-  const test::RealBatch batch(6, 3, 120, 90, 9);
-  BatchRequest request = batch.request();
-  request.outputs.labels = true;
-  const BatchResult naive = render_with("naive", request);
-  PreparedBatch prepared;
-  prepare_batch(request, prepared);
+  const LabelledBatch labelled;
+  const auto& [batch, naive, prepared] = labelled;
   double bounds_area = 0, span_area = 0;
   for (int h = 0; h < prepared.hypotheses; ++h)
     for (int v = 0; v < prepared.views; ++v) {
