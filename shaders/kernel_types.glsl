@@ -120,6 +120,7 @@ const uint FLAG_HISTOGRAMS = 8u;    // accumulate histograms (for output or Bhat
 const uint FLAG_KEEP_HIST = 16u;    // histograms are returned: dense scan, no clearing
 const uint FLAG_DEPTH = 32u;        // depth is returned (the scratch is always written)
 const uint FLAG_SHARED_HIST = 64u;  // histograms fit in shared memory
+const uint FLAG_ROW_SPANS = 128u;   // the reduction walks each row's footprint union (ROW_CAP ≥ ROI height)
 
 // Packed observation pixel: bin (11 bits) | foreground << 11 (8 bits) | edge << 19 (8 bits).
 const uint BIN_MASK = 0x7FFu;

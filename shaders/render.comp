@@ -26,6 +26,7 @@ layout(local_size_x = 64) in;
 layout(constant_id = 0) const uint GROUP_CAP = 64;        // ≥ group count
 layout(constant_id = 1) const uint SHARED_HIST_WORDS = 1; // group count × 1152 when FLAG_SHARED_HIST
 layout(constant_id = 2) const uint BIN_LIST_CAP = 1;      // occupied (group, bin) pairs kept for the Bhattacharyya pass
+layout(constant_id = 3) const uint ROW_CAP = 1;           // ≥ ROI height when FLAG_ROW_SPANS
 
 layout(push_constant) uniform Params {
   uint item_count;
@@ -60,6 +61,8 @@ shared uint s_stats[5];
 shared uint s_hist[SHARED_HIST_WORDS];
 shared uint s_bin_count;               // occupied (group, bin) pairs seen, even beyond the list's capacity
 shared uint s_bins[BIN_LIST_CAP];      // group · 1152 + bin of each, in the order first seen
+shared int s_row_lo[ROW_CAP];          // per ROI row: the union of the parts' footprint spans,
+shared int s_row_hi[ROW_CAP];          // outside which the row is background
 
 const uint WG = 64u;
 
@@ -95,6 +98,12 @@ void main() {
   if (lid == 0u) s_bin_count = 0u;
   if (shared_hist)
     for (uint j = lid; j < G * COLOUR_BINS; j += WG) s_hist[j] = 0u;
+  const bool row_spans = (params.flags & FLAG_ROW_SPANS) != 0u;
+  if (row_spans)
+    for (int r = int(lid); r < rh; r += int(WG)) {
+      s_row_lo[r] = rw;
+      s_row_hi[r] = 0;
+    }
 
   // ---- 1. render ------------------------------------------------------------------------
   // Every loop over pixels walks 8×8 tiles with the invocation's fixed place in the tile: no
@@ -131,6 +140,10 @@ void main() {
         const ivec2 span = footprint_span(footprint, it.y0 + py);
         const int sx0 = max(bx0, span.x - it.x0);
         const int sx1 = min(bx1, span.y - it.x0);
+        if (row_spans && lx0 == 0 && sx0 < sx1) {
+          atomicMin(s_row_lo[py], sx0);
+          atomicMax(s_row_hi[py], sx1);
+        }
         for (int px = sx0 + lx0; px < sx1; px += 8) {
           const uint pixel = it.label_base + uint(py * rw + px);
           vec3 co, cd;
@@ -175,9 +188,9 @@ void main() {
   const bool observed = (params.flags & FLAG_OBSERVATION) != 0u;
   const bool edges = (params.flags & FLAG_EDGES) != 0u;
   uint my_model = 0u, my_outline = 0u, my_fg = 0u, my_bg = 0u, my_edge = 0u;
-  for (int ly = ly0; ly < tiles_y * 8; ly += 8)
-  for (int lx = lx0; lx < tiles_x * 8; lx += 8) {
-    if (lx >= rw || ly >= rh) continue;
+  // Only where some part's footprint reaches: the rest of the row was never hit.
+  for (int ly = ly0; ly < rh; ly += 8)
+  for (int lx = (row_spans ? s_row_lo[ly] : 0) + lx0, lx_end = row_spans ? s_row_hi[ly] : rw; lx < lx_end; lx += 8) {
     const uint i = uint(ly * rw + lx);
     const uint label = imageLoad(surface, int(it.label_base + i)).x;
     if (label == 0u) continue;
@@ -264,9 +277,8 @@ void main() {
         if (c != 0u) atomicAdd(s_bc[j / COLOUR_BINS], bc_fixed(c, s_group_pixels[j / COLOUR_BINS], j));
       }
     } else {
-      for (int ly = ly0; ly < tiles_y * 8; ly += 8)
-      for (int lx = lx0; lx < tiles_x * 8; lx += 8) {
-        if (lx >= rw || ly >= rh) continue;
+      for (int ly = ly0; ly < rh; ly += 8)
+      for (int lx = (row_spans ? s_row_lo[ly] : 0) + lx0, lx_end = row_spans ? s_row_hi[ly] : rw; lx < lx_end; lx += 8) {
         const uint i = uint(ly * rw + lx);
         const uint label = imageLoad(surface, int(it.label_base + i)).x;
         if (label == 0u) continue;

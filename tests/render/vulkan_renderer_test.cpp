@@ -117,7 +117,10 @@ TEST(VulkanRenderer, AgreesExactlyWithNaiveLoop) {
 // dense scan (histogram output, or histograms in shared memory). All must equal the list path.
 TEST(VulkanRenderer, OverflowingTheBinListDoesNotChangeResults) {
   REQUIRE_VULKAN();
-  for (const int groups : {0, 4}) {   // 15 groups: global histograms; 4 groups: shared memory
+  // 15 groups: histograms in global memory; 4: in shared memory; 6: in shared memory, leaving
+  // too little of lavapipe's 32 KiB for the per-row spans unless the list is cut to 1 entry
+  // (so the two renderers also compare the reduction with and without row spans).
+  for (const int groups : {0, 4, 6}) {
     VerifyOptions o;
     o.bvh = mocap("cmu_131_01_start_walk_stop.bvh");
     o.frame = 300;

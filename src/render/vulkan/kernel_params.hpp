@@ -57,6 +57,7 @@ enum KernelFlags : std::uint32_t {
   kFlagKeepHistograms = 16u,
   kFlagDepth = 32u,
   kFlagSharedHistograms = 64u,
+  kFlagRowSpans = 128u,
 };
 constexpr std::uint32_t kResultHeader = 8;        // model, outline, fg, bg, edge, 3 spare
 constexpr double kBhattacharyyaScale = 2147483648.0;  // 2^31 fixed point

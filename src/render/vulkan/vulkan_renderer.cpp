@@ -133,7 +133,7 @@ private:
     std::size_t hist_words = 0;   // per item, in the global scratch (0: none there)
   };
 
-  VkPipeline pipeline(std::uint32_t group_cap, std::uint32_t shared_hist_words, std::uint32_t bin_list_cap);
+  VkPipeline pipeline(const std::array<std::uint32_t, 4>& constants);
   void ensure(std::uint32_t binding, VkDeviceSize bytes);
   void update_descriptors();
   void upload_frame(const BatchRequest& request, const RegionGroups& groups);
@@ -148,7 +148,7 @@ private:
   PipelineLayoutObject pipeline_layout_;
   DescriptorPoolObject pool_;
   VkDescriptorSet set_ = VK_NULL_HANDLE;
-  std::map<std::array<std::uint32_t, 3>, PipelineObject> pipelines_;   // by specialisation constants
+  std::map<std::array<std::uint32_t, 4>, PipelineObject> pipelines_;   // by specialisation constants
   std::array<std::shared_ptr<Buffer>, kBindingCount> buffers_;
   std::array<BufferViewObject, kBindingCount> views_;   // texel bindings only
   std::shared_ptr<Buffer> staging_;     // readback of device buffers that cannot be mapped
@@ -158,12 +158,11 @@ private:
   std::vector<std::uint32_t> item_label_base_;
 };
 
-VkPipeline VulkanRenderer::pipeline(std::uint32_t group_cap, std::uint32_t shared_hist_words,
-                                    std::uint32_t bin_list_cap) {
-  const std::array<std::uint32_t, 3> values{group_cap, shared_hist_words, bin_list_cap};
+// Specialisation constants: group capacity, shared histogram words, bin-list capacity, row capacity.
+VkPipeline VulkanRenderer::pipeline(const std::array<std::uint32_t, 4>& values) {
   if (auto it = pipelines_.find(values); it != pipelines_.end()) return it->second.get();
-  const std::array<VkSpecializationMapEntry, 3> entries{{{0, 0, 4}, {1, 4, 4}, {2, 8, 4}}};
-  VkSpecializationInfo spec{3, entries.data(), sizeof(values), values.data()};
+  const std::array<VkSpecializationMapEntry, 4> entries{{{0, 0, 4}, {1, 4, 4}, {2, 8, 4}, {3, 12, 4}}};
+  VkSpecializationInfo spec{4, entries.data(), sizeof(values), values.data()};
   auto info = make_info<VkComputePipelineCreateInfo>(VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO);
   info.stage = make_info<VkPipelineShaderStageCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO);
   info.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
@@ -307,7 +306,17 @@ void VulkanRenderer::render(const BatchRequest& request, BatchResult& result) {
   const std::size_t list_limit = vulkan_.max_bin_list ? std::min(vulkan_.max_bin_list, kMaxBinList) : kMaxBinList;
   const auto bin_list_cap = static_cast<std::uint32_t>(
       std::clamp<std::size_t>((limits.maxComputeSharedMemorySize - shared_used) / sizeof(std::uint32_t), 1, list_limit));
-  VkPipeline pipe = pipeline(group_cap, shared_hist ? static_cast<std::uint32_t>(hist_words) : 1u, bin_list_cap);
+  // Per ROI row the union of the footprint spans, so that the reduction skips background at
+  // the sides of the body: when two words per row of the tallest view fit beside the rest.
+  int tallest = 1;
+  for (int v = 0; v < V; ++v) tallest = std::max(tallest, prepared_.view(v).height);
+  std::uint32_t row_cap = capacity(tallest);
+  if (shared_used + bin_list_cap * sizeof(std::uint32_t) + 2 * row_cap * sizeof(std::int32_t) <=
+      limits.maxComputeSharedMemorySize)
+    plan.flags |= kFlagRowSpans;
+  else
+    row_cap = 1;
+  VkPipeline pipe = pipeline({group_cap, shared_hist ? static_cast<std::uint32_t>(hist_words) : 1u, bin_list_cap, row_cap});
 
   upload_frame(request, groups);
 
