@@ -10,10 +10,12 @@
 //      than once per pixel, and parts are visited kind by kind, so each loop body holds one
 //      primitive kind only: a SIMD CPU device (lavapipe) runs both sides of every branch under a
 //      mask, but leaves a loop as soon as every lane is done.
-//   2. reduce: silhouette sums (per-invocation registers, one shared atomic each at the end),
-//      outline from the 4-neighbours in the scratch, per-group pixel counts (shared atomics),
-//      per-group colour histograms (integer atomics, in shared memory when they fit, else
-//      global), and a shared list of the bins each item occupies.
+//   2. reduce, each ROI row between the ends of the parts' footprint spans on it (recorded
+//      during the render): silhouette sums (per-invocation registers, one shared atomic each at
+//      the end), outline from the 4-neighbours in the scratch, per-group colour histograms
+//      (integer atomics, in shared memory when they fit, else global) with a shared list of the
+//      bins each item occupies, and per-group pixel counts (summed from the listed bins when
+//      there are histograms, else shared atomics).
 //   3. Bhattacharyya per group from the integer counts of the listed bins, summed in fixed point
 //      (order-free, so deterministic); atomicExchange(…, 0) leaves the global scratch zeroed for
 //      the next chunk.
