@@ -108,8 +108,9 @@ void main() {
     }
 
   // ---- 1. render ------------------------------------------------------------------------
-  // Every loop over pixels walks 8×8 tiles with the invocation's fixed place in the tile: no
-  // per-pixel integer division (scalarised on CPU devices).
+  // Every loop over pixels walks rows of 8 with the invocation's fixed place in an 8×8 tile
+  // (lid & 7 across, lid >> 3 down): no per-pixel integer division (scalarised on CPU devices).
+  // First the scratch is cleared over the whole ROI.
   const int tiles_x = (rw + 7) / 8;
   const int tiles_y = area == 0u ? 0 : (rh + 7) / 8;
   const int lx0 = int(lid & 7u), ly0 = int(lid >> 3u);
@@ -177,7 +178,7 @@ void main() {
                        uvec4(prim.label_base + region_of(prim, surface_index, hit_point), floatBitsToUint(best), 0u, 0u));
         }
       }
-      // The next part's tiles are anchored elsewhere: its pixels may belong to other invocations.
+      // The next part's rows are anchored elsewhere: its pixels may belong to other invocations.
       memoryBarrierImage();
       barrier();
     }
