@@ -5,6 +5,8 @@
 #include <opencv2/core/mat.hpp>
 #include <opencv2/videoio.hpp>
 #include <string>
+#include <string_view>
+#include <vector>
 
 #include "hypotrack/model/camera.hpp"
 
@@ -34,14 +36,30 @@ struct VideoInfo {
   double fps = 0.0;
 };
 
+// A frame range as `--frames A:B[:STEP]` gives it: half-open [start, stop) like a Python slice,
+// stop = -1 meaning "to the end". Every field may be left out ("", ":", "10:", ":50", "::2").
+struct FrameRange {
+  int start = 0;
+  int stop = -1;   // -1: to the end of the shortest source
+  int step = 1;
+  bool contains(int index) const { return index >= start && (stop < 0 || index < stop) && (index - start) % step == 0; }
+  std::string to_string() const;   // "A:B:STEP" (B left out when open)
+};
+// Throws Error for text that is not A:B[:STEP] with 0 <= A, A <= B and STEP >= 1.
+FrameRange parse_frame_range(std::string_view text);
+
 // Opens a video (or a single image: one frame) and reports its size; throws Error naming the
 // file when it is missing or cannot be decoded.
 VideoInfo probe_video(const std::filesystem::path& path);
 
-// Frames of a video (or one image) in order, for reading a whole sequence.
+// Frames of a source in order, for reading a whole sequence. A source is a video file (MP4, AVI,
+// anything OpenCV's FFmpeg backend decodes), one image (one frame), a folder of images (PNG or
+// JPEG, in name order, frame i = the i-th file) or a printf pattern of image files
+// ("frames/img_%04d.png", numbered from 0 or from 1, whichever file exists).
 class VideoReader {
 public:
   explicit VideoReader(const std::filesystem::path& path);   // throws Error like probe_video
+  const std::filesystem::path& path() const { return path_; }
   const VideoInfo& info() const { return info_; }
   // The next frame as BGR into `frame`; false after the last one.
   bool read(cv::Mat& frame);
@@ -52,7 +70,29 @@ private:
   VideoInfo info_;
   cv::VideoCapture capture_;
   cv::Mat image_;   // the frame of a still image
+  std::vector<std::filesystem::path> files_;   // image sequence (folder or pattern)
   int next_ = 0;
+};
+
+// Several views read in step by frame index over a frame range: read() returns every view's frame
+// of the same index, skipping frames outside the range (decoded, not seeked: exact on every
+// codec). The range ends at the stop, or where the shortest source ends. A source that ends
+// before its container's frame count, or before an explicit stop, is truncated: Error naming the
+// file and the frame.
+class MultiViewReader {
+public:
+  MultiViewReader(const std::vector<std::filesystem::path>& sources, FrameRange range = {});
+  int views() const { return static_cast<int>(readers_.size()); }
+  const VideoInfo& info(int view) const { return readers_[view].info(); }
+  const std::filesystem::path& path(int view) const { return readers_[view].path(); }
+  const FrameRange& range() const { return range_; }
+  // Fills frames[v] (BGR) and the frame's index; false at the end of the range.
+  bool read(std::vector<cv::Mat>& frames, int& index);
+
+private:
+  std::vector<VideoReader> readers_;
+  FrameRange range_;
+  bool done_ = false;
 };
 
 // Frame `index` (0-based) of a video as BGR, or the image itself for index 0 of an image file.

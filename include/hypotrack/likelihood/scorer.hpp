@@ -1,0 +1,80 @@
+#pragma once
+// THE batched scoring function (BRIEF §8): a whole batch of poses in, one log-likelihood per
+// hypothesis out, one renderer call for all of them. log L = Σ_views Σ_cues w_cue log p_cue
+// + log priors, with the cues and weights of a LikelihoodConfig.
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "hypotrack/likelihood/appearance.hpp"
+#include "hypotrack/likelihood/config.hpp"
+#include "hypotrack/likelihood/priors.hpp"
+#include "hypotrack/model/pose.hpp"
+#include "hypotrack/render/renderer.hpp"
+
+namespace hypotrack {
+
+// Per hypothesis, each term already weighted (its share of log_likelihood) and summed over views.
+struct CueTerms {
+  double dynamic = 0;      // w log p_dynamic (eq. 6)
+  double background = 0;   // w log p_background (eq. 11)
+  double overlap = 0;      // w log overlap (Crombag 5.1)
+  double silhouette = 0;   // w log p_silhouette (Jaeggli 9)
+  double edge = 0;         // w log p_edge (Menezes 2.1)
+  double limits = 0;       // − w × limit penalty
+  double stabiliser = 0;   // − λ_st ||x_def − x||²
+  double collision = 0;    // − λ_co Σ penetration²
+  double total = 0;        // = the log-likelihood
+  // Raw values (averaged over views) for profiles and tests.
+  double p_dynamic = 0, p_background = 0, p_overlap = 0, bc_silhouette = 0, edge_mean = 0;
+  std::uint32_t model_pixels = 0;   // summed over views
+};
+
+struct ScorerTimes {
+  double render_ms = 0;   // the renderer call
+  double host_ms = 0;     // everything else in score()
+};
+
+class Scorer {
+public:
+  // `pose_space` (may be null) gives the limits and the stabiliser; without it those priors are 0.
+  // Keeps references to every argument.
+  Scorer(Renderer& renderer, const Skeleton& skeleton, const BodyModel& body, const LikelihoodConfig& config,
+         const PoseSpace* pose_space = nullptr);
+  const LikelihoodConfig& config() const { return config_; }
+
+  // Per frame: the views (working-size cameras), their observations and the appearance model.
+  // The spans and the model must outlive the score() calls of this frame. Throws Error on a size
+  // mismatch between a view and its observation, or a dynamic cue without an initialised model.
+  void set_frame(std::span<const Camera> views, std::span<const ViewObservation> observations,
+                 const AppearanceModel& appearance);
+  // The stabiliser's x_def as channel values (default: the pose space's base).
+  void set_rest_pose(std::span<const double> frame);
+
+  // frames: n × skeleton.channel_count values; one renderer call for all n hypotheses.
+  void score(std::span<const double> frames, std::span<double> log_likelihood, std::vector<CueTerms>* terms = nullptr);
+
+  const ScorerTimes& times() const { return times_; }          // of the last score()
+  std::uint64_t hypotheses_scored() const { return scored_; }
+  const BatchResult& last_result() const { return result_; }
+
+private:
+  Renderer& renderer_;
+  const Skeleton& skeleton_;
+  const BodyModel& body_;
+  LikelihoodConfig config_;
+  const PoseSpace* pose_space_;
+  CollisionPrior collision_;
+  std::vector<double> rest_params_, params_;
+  std::span<const Camera> views_;
+  std::span<const ViewObservation> observations_;
+  const AppearanceModel* appearance_ = nullptr;
+  RegionGroups part_groups_;
+  std::vector<double> image_fg_;   // Σ_I fg per view, 1/255 units
+  BatchResult result_;
+  ScorerTimes times_;
+  std::uint64_t scored_ = 0;
+};
+
+}  // namespace hypotrack

@@ -1,0 +1,58 @@
+#pragma once
+// Per-pixel Gaussian background model in chromaticity–intensity space (Roberts §3.2.3, after
+// McKenna et al.): each pixel keeps a mean and a (diagonal) covariance of (r, g, I), with
+// r = R/(R+G+B), g = G/(R+G+B), I = (R+G+B)/3, updated recursively where the pixel is background.
+// Shaped like cv::BackgroundSubtractor: one object per view, fed frame by frame.
+#include <opencv2/core.hpp>
+#include <span>
+
+namespace hypotrack {
+
+struct BackgroundOptions {
+  double learning_rate = 0.02;   // α of the recursive update μ += α(x − μ), σ² += α((x − μ)² − σ²)
+  double threshold = 3.5;        // Mahalanobis distance at which p_f = 0.5 and the mask turns on
+  double softness = 0.5;         // width of the logistic p_f = 1 / (1 + exp(−(d − threshold)/softness))
+  double min_chroma_sigma = 0.01;    // floors on σ, so a perfectly still pixel does not flag noise
+  double min_intensity_sigma = 3.0;  // (intensity in 0..255 units)
+  bool shadow_robust = false;    // where intensity drops (ratio in [shadow_ratio, 1]) use chromaticity only
+  double shadow_ratio = 0.5;     // the darkest intensity ratio I/μ_I still taken for a shadow
+  void validate() const;         // throws Error naming the bad field
+};
+
+enum class BackgroundInit { Mean, Median };   // leading empty frames: mean/variance; person in view: temporal median
+
+class BackgroundModel {
+public:
+  explicit BackgroundModel(const BackgroundOptions& options = {});
+  const BackgroundOptions& options() const { return options_; }
+  bool initialised() const { return !mean_.empty(); }
+  cv::Size size() const { return mean_.size(); }
+
+  // From frames of one size (BGR 8-bit): Mean takes mean and variance of empty background frames;
+  // Median takes the per-pixel temporal median (robust to a person who is always in view) and the
+  // median absolute deviation for σ. Throws Error for no frames or mixed sizes.
+  void initialise(std::span<const cv::Mat> frames, BackgroundInit mode);
+  // p_f (CV_8U, foreground probability × 255) and mask (CV_8U, 0/255) of one frame; then updates
+  // the model where mask is 0 with `learning_rate` (< 0: options().learning_rate; 0: no update).
+  // Initialises from this frame when not initialised. Throws Error on a size or type mismatch.
+  void apply(const cv::Mat& bgr, cv::Mat& probability, cv::Mat& mask, double learning_rate = -1.0);
+  // Squared Mahalanobis distance per pixel (CV_32F) of a frame against the model, no update.
+  void distance2(const cv::Mat& bgr, cv::Mat& out) const;
+  cv::Mat background_image() const;   // the mean as BGR 8-bit
+
+  // State for checkpoints: the whole model under `name`.
+  void write(cv::FileStorage& fs, const std::string& name) const;
+  void read(const cv::FileNode& node);   // throws Error when the node does not hold a model
+
+  // (r, g, I) as CV_32FC3 of a BGR 8-bit frame (black: r = g = 1/3).
+  static void features(const cv::Mat& bgr, cv::Mat& out);
+
+private:
+  BackgroundOptions options_;
+  cv::Mat mean_;       // CV_32FC3 (r, g, I)
+  cv::Mat inv_var_;    // CV_32FC3: 1 / σ² per component (floored σ)
+  cv::Mat var_;        // CV_32FC3: σ² as learned
+  cv::Mat feat_, d2_;  // scratch
+};
+
+}  // namespace hypotrack

@@ -1,0 +1,85 @@
+#pragma once
+// One view's observation pipeline (BRIEF §2): undistort with the view's calibration, downscale to
+// the working size, colour bins, background model and foreground p_f, edge distance. One object
+// per view, fed frame by frame; view() hands the renderer spans into this object's buffers.
+#include <cstdint>
+#include <opencv2/core.hpp>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "hypotrack/io/frames.hpp"
+#include "hypotrack/model/camera.hpp"
+#include "hypotrack/observe/background.hpp"
+#include "hypotrack/observe/edges.hpp"
+#include "hypotrack/render/renderer.hpp"
+
+namespace hypotrack {
+
+struct ObserverOptions {
+  cv::Size work_size{0, 0};   // working size; {0, 0}: from `scale`
+  double scale = 1.0;         // working size = round(scale × calibrated size) when work_size is 0
+  bool undistort = true;
+  BackgroundOptions background;
+  bool edges = true;          // compute the edge distance image
+  EdgeOptions edge;
+  void validate() const;      // throws Error naming the bad field
+};
+
+// "WxH" → size; throws Error naming the text otherwise.
+cv::Size parse_work_size(std::string_view text);
+
+// A camera for an image resized to width × height: K scales with the image (pixel centres at
+// u + 0.5 stay centres), extrinsics and distortion stay.
+Camera scaled_camera(const Camera& camera, int width, int height);
+
+struct ObserveTimes {
+  double undistort_ms = 0, resize_ms = 0, bins_ms = 0, background_ms = 0, edges_ms = 0, total_ms = 0;
+};
+
+class ViewObserver {
+public:
+  // `calibrated_camera` is the camera of the input frames (distortion included).
+  ViewObserver(const Camera& calibrated_camera, const ObserverOptions& options);
+  const ObserverOptions& options() const { return options_; }
+  const Camera& camera() const { return camera_; }   // scaled to the working size, no distortion: renders line up
+  cv::Size work_size() const { return {camera_.width, camera_.height}; }
+
+  // Background from leading empty frames (BackgroundInit::Mean) or a temporal median over the
+  // clip (BackgroundInit::Median), frames as read (calibrated size, BGR).
+  void initialise_background(std::span<const cv::Mat> frames, BackgroundInit mode = BackgroundInit::Median);
+  // Undistort, downscale, bins, foreground, edges; updates the background. Throws Error when the
+  // frame is not the calibrated size or not 8-bit BGR.
+  void observe(const cv::Mat& bgr);
+  // Spans into this object's buffers, valid until the next observe().
+  ViewObservation view() const;
+  bool observed() const { return !working_.empty(); }
+
+  const cv::Mat& working_image() const { return working_; }   // undistorted, scaled BGR
+  const cv::Mat& foreground() const { return probability_; }  // p_f × 255, CV_8U
+  const cv::Mat& mask() const { return mask_; }               // 0/255
+  const cv::Mat& edges() const { return edge_map_; }          // 0/255
+  const cv::Mat& edge_distance() const { return edge_distance_; }
+  std::span<const std::uint16_t> bins() const { return bins_; }
+  const ObserveTimes& times() const { return times_; }        // of the last observe()
+  const BackgroundModel& background() const { return background_; }
+
+  // The background model for checkpoints (cv::FileStorage, YAML or JSON by extension).
+  void write_state(cv::FileStorage& fs) const;
+  void read_state(const cv::FileNode& node);
+
+private:
+  cv::Mat prepare(const cv::Mat& bgr);   // undistort + resize into the working size
+
+  ObserverOptions options_;
+  Camera calibrated_, camera_;
+  Undistorter undistorter_;
+  BackgroundModel background_;
+  EdgeExtractor edge_extractor_;
+  cv::Mat working_, probability_, mask_, edge_map_, edge_distance_;
+  std::vector<std::uint16_t> bins_;
+  ObserveTimes times_;
+};
+
+}  // namespace hypotrack
