@@ -1,6 +1,8 @@
 #include "hypotrack/io/frames.hpp"
 
 #include <algorithm>
+#include <charconv>
+#include <cstdio>
 #include <fmt/format.h>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -42,10 +44,80 @@ bool is_image(const std::filesystem::path& path) {
   }
 }
 
+bool has_image_extension(const std::filesystem::path& path) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return ext == ".png" || ext == ".jpg" || ext == ".jpeg";
+}
+
+// The files of a printf pattern, numbered from 0 or 1 up to the first gap.
+std::vector<std::filesystem::path> pattern_files(const std::string& pattern) {
+  std::vector<std::filesystem::path> files;
+  const auto name = [&](int i) {
+    std::vector<char> buffer(pattern.size() + 32);
+    std::snprintf(buffer.data(), buffer.size(), pattern.c_str(), i);
+    return std::filesystem::path(buffer.data());
+  };
+  std::error_code ec;
+  int first = std::filesystem::is_regular_file(name(0), ec) ? 0 : 1;
+  for (int i = first; std::filesystem::is_regular_file(name(i), ec); ++i) files.push_back(name(i));
+  return files;
+}
+
+int parse_int(std::string_view text, std::string_view whole) {
+  int value = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (ec != std::errc() || end != text.data() + text.size())
+    throw Error(fmt::format("--frames '{}': '{}' is not an integer (expected A:B[:STEP])", whole, text));
+  return value;
+}
+
 }  // namespace
+
+std::string FrameRange::to_string() const {
+  return stop < 0 ? fmt::format("{}::{}", start, step) : fmt::format("{}:{}:{}", start, stop, step);
+}
+
+FrameRange parse_frame_range(std::string_view text) {
+  FrameRange range;
+  std::vector<std::string_view> fields;
+  for (std::size_t begin = 0;;) {
+    const std::size_t colon = text.find(':', begin);
+    fields.push_back(text.substr(begin, colon == std::string_view::npos ? std::string_view::npos : colon - begin));
+    if (colon == std::string_view::npos) break;
+    begin = colon + 1;
+  }
+  if (fields.size() > 3 || (fields.size() == 1 && fields[0].empty() && !text.empty()))
+    throw Error(fmt::format("--frames '{}': expected A:B[:STEP]", text));
+  if (fields.size() == 1 && !fields[0].empty())
+    throw Error(fmt::format("--frames '{}': expected A:B[:STEP] (a single number is ambiguous)", text));
+  if (fields.size() >= 1 && !fields[0].empty()) range.start = parse_int(fields[0], text);
+  if (fields.size() >= 2 && !fields[1].empty()) range.stop = parse_int(fields[1], text);
+  if (fields.size() == 3 && !fields[2].empty()) range.step = parse_int(fields[2], text);
+  if (range.start < 0) throw Error(fmt::format("--frames '{}': the start must be >= 0", text));
+  if (fields.size() >= 2 && !fields[1].empty() && range.stop < range.start)
+    throw Error(fmt::format("--frames '{}': the stop must be >= the start", text));
+  if (range.step < 1) throw Error(fmt::format("--frames '{}': the step must be >= 1", text));
+  return range;
+}
 
 VideoReader::VideoReader(const std::filesystem::path& path) : path_(path) {
   std::error_code ec;
+  const std::string text = path.string();
+  if (text.find('%') != std::string::npos || std::filesystem::is_directory(path, ec)) {
+    if (text.find('%') != std::string::npos) {
+      files_ = pattern_files(text);
+    } else {
+      for (const auto& entry : std::filesystem::directory_iterator(path, ec))
+        if (entry.is_regular_file() && has_image_extension(entry.path())) files_.push_back(entry.path());
+      std::sort(files_.begin(), files_.end());
+    }
+    if (files_.empty()) fail_at(path, 0, "no image files (PNG or JPEG) in this sequence");
+    const cv::Mat first = cv::imread(files_.front().string(), cv::IMREAD_COLOR);
+    if (first.empty()) fail_at(files_.front(), 0, "frame 0: cannot decode the image");
+    info_ = {first.cols, first.rows, static_cast<int>(files_.size()), 0.0};
+    return;
+  }
   if (!std::filesystem::is_regular_file(path, ec)) fail_at(path, 0, "no such file");
   if (is_image(path)) {
     image_ = cv::imread(path.string(), cv::IMREAD_COLOR);
@@ -67,7 +139,14 @@ VideoReader::VideoReader(const std::filesystem::path& path) : path_(path) {
 }
 
 bool VideoReader::read(cv::Mat& frame) {
-  if (!image_.empty()) {
+  if (!files_.empty()) {
+    if (next_ >= static_cast<int>(files_.size())) return false;
+    frame = cv::imread(files_[next_].string(), cv::IMREAD_COLOR);
+    if (frame.empty()) fail_at(files_[next_], 0, fmt::format("frame {}: cannot decode the image", next_));
+    if (frame.cols != info_.width || frame.rows != info_.height)
+      fail_at(files_[next_], 0, fmt::format("frame {}: {}x{} but the sequence is {}x{}", next_, frame.cols, frame.rows,
+                                            info_.width, info_.height));
+  } else if (!image_.empty()) {
     if (next_ > 0) return false;
     frame = image_.clone();
   } else if (!capture_.read(frame) || frame.empty()) {
@@ -90,6 +169,42 @@ cv::Mat read_video_frame(const std::filesystem::path& path, int index) {
     if (!reader.read(frame))
       fail_at(path, 0, fmt::format("frame {} out of range: decoding stopped after {} frames", index, reader.next_index()));
   return frame;
+}
+
+MultiViewReader::MultiViewReader(const std::vector<std::filesystem::path>& sources, FrameRange range) : range_(range) {
+  if (sources.empty()) throw Error("frames: no video given");
+  if (range.start < 0 || range.step < 1 || (range.stop >= 0 && range.stop < range.start))
+    throw Error(fmt::format("frames: bad range {}", range.to_string()));
+  readers_.reserve(sources.size());
+  for (const auto& source : sources) readers_.emplace_back(source);
+}
+
+bool MultiViewReader::read(std::vector<cv::Mat>& frames, int& index) {
+  frames.resize(readers_.size());
+  while (!done_) {
+    const int next = readers_.front().next_index();
+    if (range_.stop >= 0 && next >= range_.stop) break;
+    int ended = 0;
+    for (auto& reader : readers_) ended += reader.read(frames[&reader - readers_.data()]) ? 0 : 1;
+    if (ended > 0) {
+      // The end of a source clips the range (as a Python slice does), unless decoding stopped
+      // before the frame count the container reports: a truncated or corrupt file.
+      for (auto& reader : readers_) {
+        const int count = reader.info().frame_count;
+        if (count > 0 && reader.next_index() == next && next < count)
+          fail_at(reader.path(), 0,
+                  fmt::format("frame {}: cannot decode (truncated or corrupt video; {} frames read{})", next, next,
+                              count > 0 ? fmt::format(", the file reports {}", count) : std::string()));
+      }
+      break;
+    }
+    if (range_.contains(next)) {
+      index = next;
+      return true;
+    }
+  }
+  done_ = true;
+  return false;
 }
 
 }  // namespace hypotrack

@@ -76,9 +76,8 @@ private:
 
 // Several views read in step by frame index over a frame range: read() returns every view's frame
 // of the same index, skipping frames outside the range (decoded, not seeked: exact on every
-// codec). The range ends at the stop, or where the shortest source ends. A source that ends
-// before its container's frame count, or before an explicit stop, is truncated: Error naming the
-// file and the frame.
+// codec). The range ends at the stop, or where the shortest source ends. A source whose decoding
+// stops before its container's frame count is truncated or corrupt: Error naming the file and the frame.
 class MultiViewReader {
 public:
   MultiViewReader(const std::vector<std::filesystem::path>& sources, FrameRange range = {});

@@ -45,8 +45,8 @@ public:
   AppearanceSummary initialise(Renderer& renderer, const Skeleton& skeleton, const BodyModel& body,
                                std::span<const double> frame, std::span<const Camera> views,
                                std::span<const ViewObservation> observations);
-  // Eq. (12) H_t = c H'_t + (1 − c) H_{t−1} per group from the best pose, then split (mean
-  // back-projection below split_threshold) and merge (eq. 9) among groups.
+  // Eq. (12) H_t = c H'_t + (1 − c) H_{t−1} per group from the best pose, then split (an atomic region whose
+  // similarity to its group below split_threshold) and merge (eq. 9) among groups.
   AppearanceSummary update(Renderer& renderer, const Skeleton& skeleton, const BodyModel& body,
                            std::span<const double> frame, std::span<const Camera> views,
                            std::span<const ViewObservation> observations);

@@ -13,9 +13,9 @@ std::string_view similarity_name(Similarity s);            // "bhattacharyya", "
 
 struct AppearanceOptions {
   Similarity similarity = Similarity::Bhattacharyya;   // S in the grouping (eqs. 8–9)
-  double merge_k = 0.8;            // K of eq. (9): merge when S > K / prior
+  double merge_k = 0.6;            // K of eq. (9): merge when S > K / prior
   int target_groups = 0;           // > 0: merge by best S·prior until this many groups remain (Fig. 7)
-  double split_threshold = 0.15;   // split an atomic region off when its mean back-projection falls below
+  double split_threshold = 0.3;    // split an atomic region off when S(its histogram, its group's) falls below
   int min_region_pixels = 4;       // atomic regions with fewer foreground pixels have no data this frame
   double update_rate = 0.2;        // c of eq. (12)
   double update_foreground = 0.5;  // only pixels with p_f ≥ this (far enough from the background) update

@@ -3,6 +3,8 @@
 // McKenna et al.): each pixel keeps a mean and a (diagonal) covariance of (r, g, I), with
 // r = R/(R+G+B), g = G/(R+G+B), I = (R+G+B)/3, updated recursively where the pixel is background.
 // Shaped like cv::BackgroundSubtractor: one object per view, fed frame by frame.
+#include <array>
+#include <cstdint>
 #include <opencv2/core.hpp>
 #include <span>
 
@@ -11,7 +13,7 @@ namespace hypotrack {
 struct BackgroundOptions {
   double learning_rate = 0.02;   // α of the recursive update μ += α(x − μ), σ² += α((x − μ)² − σ²)
   double threshold = 3.5;        // Mahalanobis distance at which p_f = 0.5 and the mask turns on
-  double softness = 0.5;         // width of the logistic p_f = 1 / (1 + exp(−(d − threshold)/softness))
+  double softness = 0.3;         // width of the logistic p_f = 1 / (1 + exp(−(d − threshold)/softness))
   double min_chroma_sigma = 0.01;    // floors on σ, so a perfectly still pixel does not flag noise
   double min_intensity_sigma = 3.0;  // (intensity in 0..255 units)
   bool shadow_robust = false;    // where intensity drops (ratio in [shadow_ratio, 1]) use chromaticity only
@@ -53,6 +55,13 @@ private:
   cv::Mat inv_var_;    // CV_32FC3: 1 / σ² per component (floored σ)
   cv::Mat var_;        // CV_32FC3: σ² as learned
   cv::Mat feat_, d2_;  // scratch
+  // p_f × 255 as a function of the squared distance, tabulated: the logistic costs an exp per pixel.
+  static constexpr int kLutSize = 4096;
+  std::array<std::uint8_t, kLutSize> lut_{};
 };
+
+// IoU of two 0/255 masks after a 3×3 morphological opening each (isolated noise pixels are not
+// objects); −1 when their union has fewer than `min_union` pixels (nothing to compare).
+double mask_iou(const cv::Mat& a, const cv::Mat& b, int min_union = 200);
 
 }  // namespace hypotrack

@@ -1,0 +1,142 @@
+#include "hypotrack/observe/observer.hpp"
+
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <fmt/format.h>
+#include <opencv2/imgproc.hpp>
+
+#include "hypotrack/observe/colour_bins.hpp"
+#include "hypotrack/util/error.hpp"
+
+namespace hypotrack {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+cv::Size working_size(const Camera& camera, const ObserverOptions& options) {
+  if (options.work_size.width > 0) return options.work_size;
+  return {std::max(1, static_cast<int>(std::lround(camera.width * options.scale))),
+          std::max(1, static_cast<int>(std::lround(camera.height * options.scale)))};
+}
+
+}  // namespace
+
+void ObserverOptions::validate() const {
+  if ((work_size.width > 0) != (work_size.height > 0) || work_size.width < 0 || work_size.height < 0)
+    throw Error(fmt::format("observer options: work_size {}x{} must have both sides > 0 (or both 0)", work_size.width,
+                            work_size.height));
+  if (!(scale > 0.0 && scale <= 1.0))
+    throw Error(fmt::format("observer options: scale = {} must be in (0, 1]", scale));
+  background.validate();
+  edge.validate();
+}
+
+cv::Size parse_work_size(std::string_view text) {
+  const std::size_t x = text.find('x');
+  int w = 0, h = 0;
+  const auto parse = [](std::string_view s, int& v) {
+    const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+    return ec == std::errc() && end == s.data() + s.size() && v > 0;
+  };
+  if (x == std::string_view::npos || !parse(text.substr(0, x), w) || !parse(text.substr(x + 1), h))
+    throw Error(fmt::format("--work-size '{}': expected WxH with W, H > 0 (e.g. 640x480)", text));
+  return {w, h};
+}
+
+Camera scaled_camera(const Camera& camera, int width, int height) {
+  Camera out = camera;
+  const double sx = static_cast<double>(width) / camera.width, sy = static_cast<double>(height) / camera.height;
+  out.width = width;
+  out.height = height;
+  out.fx *= sx;
+  out.cx *= sx;
+  out.fy *= sy;
+  out.cy *= sy;
+  return out;
+}
+
+ViewObserver::ViewObserver(const Camera& calibrated_camera, const ObserverOptions& options)
+    : options_(options), calibrated_(calibrated_camera), undistorter_(calibrated_camera),
+      background_(options.background), edge_extractor_(options.edge) {
+  options_.validate();
+  const cv::Size size = working_size(calibrated_, options_);
+  if (size.width > calibrated_.width || size.height > calibrated_.height)
+    throw Error(fmt::format("observer: working size {}x{} is larger than camera '{}' ({}x{})", size.width, size.height,
+                            calibrated_.name, calibrated_.width, calibrated_.height));
+  camera_ = scaled_camera(calibrated_, size.width, size.height);
+  camera_.distortion = {};   // the working image is undistorted
+}
+
+cv::Mat ViewObserver::prepare(const cv::Mat& bgr) {
+  if (bgr.empty() || bgr.type() != CV_8UC3)
+    throw Error(fmt::format("observer '{}': need an 8-bit BGR frame", calibrated_.name));
+  if (bgr.cols != calibrated_.width || bgr.rows != calibrated_.height)
+    throw Error(fmt::format("observer: camera '{}' is {}x{} but the frame is {}x{}", calibrated_.name,
+                            calibrated_.width, calibrated_.height, bgr.cols, bgr.rows));
+  auto start = Clock::now();
+  cv::Mat undistorted = options_.undistort ? undistorter_.apply(bgr) : bgr;
+  times_.undistort_ms = ms_since(start);
+  start = Clock::now();
+  cv::Mat out;
+  if (undistorted.size() == work_size())
+    out = undistorted;
+  else
+    cv::resize(undistorted, out, work_size(), 0, 0, cv::INTER_AREA);   // area: no aliasing in the bins
+  times_.resize_ms = ms_since(start);
+  return out;
+}
+
+void ViewObserver::initialise_background(std::span<const cv::Mat> frames, BackgroundInit mode) {
+  std::vector<cv::Mat> prepared;
+  prepared.reserve(frames.size());
+  for (const cv::Mat& frame : frames) prepared.push_back(prepare(frame));
+  background_.initialise(prepared, mode);
+}
+
+void ViewObserver::observe(const cv::Mat& bgr) {
+  const auto begin = Clock::now();
+  times_ = {};
+  working_ = prepare(bgr);
+  auto start = Clock::now();
+  colour_bin_image(working_, bins_);
+  times_.bins_ms = ms_since(start);
+  start = Clock::now();
+  background_.apply(working_, probability_, mask_);
+  times_.background_ms = ms_since(start);
+  start = Clock::now();
+  if (options_.edges) {
+    edge_extractor_.apply(working_, edge_map_, edge_distance_);
+  } else {
+    edge_map_.release();
+    edge_distance_.release();
+  }
+  times_.edges_ms = ms_since(start);
+  times_.total_ms = ms_since(begin);
+}
+
+ViewObservation ViewObserver::view() const {
+  if (working_.empty()) throw Error(fmt::format("observer '{}': no frame observed yet", calibrated_.name));
+  ViewObservation v;
+  v.width = working_.cols;
+  v.height = working_.rows;
+  v.bins = bins_;
+  v.foreground = {probability_.ptr<std::uint8_t>(), probability_.total()};
+  if (!edge_distance_.empty()) v.edge_distance = {edge_distance_.ptr<std::uint8_t>(), edge_distance_.total()};
+  return v;
+}
+
+void ViewObserver::write_state(cv::FileStorage& fs) const { background_.write(fs, "background"); }
+
+void ViewObserver::read_state(const cv::FileNode& node) {
+  background_.read(node["background"]);
+  if (background_.size() != work_size())
+    throw Error(fmt::format("observer '{}': the saved background is {}x{}, the working size {}x{}", calibrated_.name,
+                            background_.size().width, background_.size().height, work_size().width,
+                            work_size().height));
+}
+
+}  // namespace hypotrack

@@ -1,0 +1,169 @@
+// Background model: convergence on a static scene, a moved object, shadows, state round trip,
+// and the cross-check against OpenCV's MOG2 on real video.
+#include "hypotrack/observe/background.hpp"
+
+#include <gtest/gtest.h>
+
+#include <opencv2/imgproc.hpp>
+#include <opencv2/video/background_segm.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "hypotrack/util/error.hpp"
+
+namespace hypotrack {
+namespace {
+
+cv::Mat textured_scene(int w, int h, std::uint64_t seed) {
+  cv::RNG rng(seed);
+  cv::Mat small(h / 8, w / 8, CV_8UC3), out;
+  rng.fill(small, cv::RNG::UNIFORM, cv::Scalar::all(40), cv::Scalar::all(210));
+  cv::resize(small, out, {w, h}, 0, 0, cv::INTER_LINEAR);
+  return out;
+}
+
+cv::Mat noisy(const cv::Mat& image, cv::RNG& rng, double sigma) {
+  cv::Mat noise(image.size(), CV_16SC3), wide, out;
+  rng.fill(noise, cv::RNG::NORMAL, cv::Scalar::all(0), cv::Scalar::all(sigma));
+  image.convertTo(wide, CV_16SC3);
+  wide += noise;
+  wide.convertTo(out, CV_8UC3);
+  return out;
+}
+
+double fraction_on(const cv::Mat& mask) { return static_cast<double>(cv::countNonZero(mask)) / mask.total(); }
+
+TEST(BackgroundModel, ConvergesOnAStaticSceneAndFlagsAMovedObject) {
+  const cv::Mat scene = textured_scene(160, 120, 3);
+  cv::RNG rng(7);
+  BackgroundModel model;
+  cv::Mat p, mask;
+  // Starting from one frame (σ at its floor), the model learns the noise and the false
+  // foreground falls away.
+  model.apply(noisy(scene, rng, 2.0), p, mask);
+  double first = -1.0, last = -1.0;
+  for (int i = 0; i < 60; ++i) {
+    model.apply(noisy(scene, rng, 2.0), p, mask);
+    if (i == 0) first = fraction_on(mask);
+    last = fraction_on(mask);
+  }
+  EXPECT_LE(last, first);
+  EXPECT_LT(last, 0.005);
+  // A red square placed in the scene is foreground; the rest stays background.
+  cv::Mat moved = scene.clone();
+  cv::rectangle(moved, cv::Rect(60, 40, 30, 30), cv::Scalar(20, 20, 230), cv::FILLED);
+  model.apply(noisy(moved, rng, 2.0), p, mask);
+  EXPECT_GT(fraction_on(mask(cv::Rect(60, 40, 30, 30))), 0.98);
+  cv::Mat outside = mask.clone();
+  outside(cv::Rect(60, 40, 30, 30)).setTo(0);
+  EXPECT_LT(fraction_on(outside), 0.005);
+  EXPECT_GT(cv::mean(p(cv::Rect(60, 40, 30, 30)))[0], 240.0);
+  // The background image is the scene (up to noise and the 8-bit round trip).
+  cv::Mat diff;
+  cv::absdiff(model.background_image(), scene, diff);
+  EXPECT_LT(cv::mean(diff)[0], 2.0);
+}
+
+TEST(BackgroundModel, ShadowRobustOptionIgnoresDarkeningOnly) {
+  const cv::Mat scene = textured_scene(80, 60, 5);
+  cv::Mat shadowed;
+  scene.convertTo(shadowed, CV_8UC3, 0.7);   // same chromaticity, 70% intensity
+  const cv::Mat frames[1] = {scene};
+  BackgroundOptions plain_options, robust_options;
+  robust_options.shadow_robust = true;
+  BackgroundModel plain(plain_options), robust(robust_options);
+  plain.initialise(frames, BackgroundInit::Mean);
+  robust.initialise(frames, BackgroundInit::Mean);
+  cv::Mat p, mask;
+  plain.apply(shadowed, p, mask, 0.0);
+  EXPECT_GT(fraction_on(mask), 0.9);
+  robust.apply(shadowed, p, mask, 0.0);
+  EXPECT_LT(fraction_on(mask), 0.05);
+}
+
+TEST(BackgroundModel, MedianInitialisationIgnoresAPersonWhoMoves) {
+  const cv::Mat scene = textured_scene(80, 60, 9);
+  std::vector<cv::Mat> frames;
+  for (int i = 0; i < 9; ++i) {
+    cv::Mat f = scene.clone();
+    cv::rectangle(f, cv::Rect(5 + 7 * i, 10, 8, 30), cv::Scalar(200, 30, 30), cv::FILLED);
+    frames.push_back(f);
+  }
+  BackgroundModel model;
+  model.initialise(frames, BackgroundInit::Median);
+  cv::Mat diff;
+  cv::absdiff(model.background_image(), scene, diff);
+  EXPECT_LT(cv::mean(diff)[0], 1.0);
+}
+
+TEST(BackgroundModel, StateRoundTripsAndBadInputIsRefused) {
+  const cv::Mat scene = textured_scene(64, 48, 11);
+  BackgroundModel model;
+  cv::Mat p, mask;
+  model.apply(scene, p, mask);
+  cv::FileStorage out(".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
+  model.write(out, "bg");
+  const std::string text = out.releaseAndGetString();
+  cv::FileStorage in(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);
+  BackgroundModel restored;
+  restored.read(in["bg"]);
+  cv::Mat d_a, d_b;
+  model.distance2(scene, d_a);
+  restored.distance2(scene, d_b);
+  EXPECT_EQ(cv::norm(d_a, d_b, cv::NORM_INF), 0.0);
+  EXPECT_THROW(restored.read(in["nothing"]), Error);
+  EXPECT_THROW(model.apply(cv::Mat(10, 10, CV_8UC3, cv::Scalar::all(0)), p, mask), Error);   // size mismatch
+  EXPECT_THROW(model.apply(cv::Mat(48, 64, CV_8UC1, cv::Scalar::all(0)), p, mask), Error);   // not BGR
+  BackgroundOptions bad;
+  bad.threshold = -1.0;
+  EXPECT_THROW(BackgroundModel{bad}, Error);
+}
+
+// Our mask against cv::BackgroundSubtractorMOG2 on real pedestrians, frame by frame (both
+// opened with a 3x3 kernel). Ours starts from the temporal median of frames 0-59 (every 3rd): a
+// model started from one frame keeps the people of that frame as "ghosts", because it updates
+// only where it sees background. Frames 60-119 are compared, MOG2 having learned 0-59. Floor
+// 0.65; measured 0.77 (docs/observation.md has the whole clip).
+TEST(BackgroundModel, AgreesWithMog2OnRealVideo) {
+  const std::string path = std::string(HYPOTRACK_SHARED_DATA) + "/video/opencv/vtest.avi";
+  cv::VideoCapture capture(path);
+  if (!capture.isOpened()) GTEST_SKIP() << "no " << path;
+  auto mog2 = cv::createBackgroundSubtractorMOG2(500, 16.0, false);
+  std::vector<cv::Mat> frames;
+  cv::Mat frame, small;
+  for (int i = 0; i < 120 && capture.read(frame); ++i) {
+    cv::resize(frame, small, {384, 288}, 0, 0, cv::INTER_AREA);
+    frames.push_back(small.clone());
+  }
+  ASSERT_EQ(frames.size(), 120u);
+  std::vector<cv::Mat> leading;
+  for (int i = 0; i < 60; i += 3) leading.push_back(frames[i]);
+  BackgroundModel ours;
+  ours.initialise(leading, BackgroundInit::Median);
+  cv::Mat ours_p, ours_mask, theirs;
+  double iou_sum = 0.0;
+  int scored = 0;
+  for (int i = 0; i < 120; ++i) {
+    mog2->apply(frames[i], theirs);
+    if (i < 60) continue;
+    ours.apply(frames[i], ours_p, ours_mask);
+    const double iou = mask_iou(ours_mask, theirs);
+    if (iou < 0.0) continue;
+    iou_sum += iou;
+    ++scored;
+  }
+  ASSERT_GT(scored, 30);
+  const double iou = iou_sum / scored;
+  RecordProperty("mean_iou", std::to_string(iou));
+  EXPECT_GT(iou, 0.65) << "mean IoU " << iou << " over " << scored << " frames";
+}
+
+TEST(BackgroundModel, MaskIouOfKnownMasks) {
+  cv::Mat a(40, 40, CV_8U, cv::Scalar(0)), b = a.clone();
+  a(cv::Rect(0, 0, 20, 20)).setTo(255);
+  b(cv::Rect(10, 0, 20, 20)).setTo(255);
+  EXPECT_NEAR(mask_iou(a, b, 0), 200.0 / 600.0, 1e-12);
+  EXPECT_LT(mask_iou(cv::Mat(40, 40, CV_8U, cv::Scalar(0)), cv::Mat(40, 40, CV_8U, cv::Scalar(0))), 0.0);
+}
+
+}  // namespace
+}  // namespace hypotrack
