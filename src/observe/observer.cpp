@@ -84,8 +84,10 @@ cv::Mat ViewObserver::prepare(const cv::Mat& bgr) {
   cv::Mat out;
   if (undistorted.size() == work_size())
     out = undistorted;
-  else
+  else if (2 * work_size().width <= undistorted.cols)
     cv::resize(undistorted, out, work_size(), 0, 0, cv::INTER_AREA);   // area: no aliasing in the bins
+  else
+    cv::resize(undistorted, out, work_size(), 0, 0, cv::INTER_LINEAR);   // under 2×: no aliasing, and 5× faster than area
   times_.resize_ms = ms_since(start);
   return out;
 }

@@ -1,0 +1,190 @@
+// hypotrack observe: the observation stage alone (undistort, working size, colour bins,
+// background model and foreground, edges), per frame images and a summary with the time per stage.
+#include <fmt/format.h>
+
+#include <chrono>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/video/background_segm.hpp>
+#include <string>
+
+#include "cli/command.hpp"
+#include "hypotrack/io/calibration.hpp"
+#include "hypotrack/io/frames.hpp"
+#include "hypotrack/observe/observer.hpp"
+#include "hypotrack/util/atomic_file.hpp"
+#include "hypotrack/util/error.hpp"
+
+namespace hypotrack::cli {
+namespace {
+
+struct ObserveCommandOptions {
+  std::filesystem::path video, calib, out;
+  int view = 0;
+  std::string frames, work_size, init = "median", edges = "canny";
+  int init_frames = 30;
+  double learning_rate = BackgroundOptions{}.learning_rate;
+  double threshold = BackgroundOptions{}.threshold;
+  bool shadow_robust = false, moving_edges = false, mog2 = false, json = false;
+};
+
+Camera video_camera(const ObserveCommandOptions& o, const VideoInfo& info) {
+  if (o.calib.empty()) {
+    // No calibration: an ideal camera of the video's size (nothing to undistort).
+    Camera c;
+    c.name = "video";
+    c.width = info.width;
+    c.height = info.height;
+    c.fx = c.fy = info.width;
+    c.cx = 0.5 * info.width;
+    c.cy = 0.5 * info.height;
+    return c;
+  }
+  const std::string ext = o.calib.extension().string();
+  const std::vector<Camera> cameras =
+      (ext == ".yaml" || ext == ".yml" || ext == ".json") ? read_calibration(o.calib) : import_qualisys(o.calib);
+  if (o.view < 0 || o.view >= static_cast<int>(cameras.size()))
+    throw Error(fmt::format("{}: no view {} (the calibration has {} cameras)", o.calib.string(), o.view, cameras.size()));
+  Camera c = cameras[static_cast<std::size_t>(o.view)];
+  fit_to_video(c, info.width, info.height, o.video.string());
+  return c;
+}
+
+std::string frame_name(int index) { return fmt::format("{:06d}.png", index); }
+
+const CommandRegistrar registrar(70, [](CLI::App& app) {
+  auto o = std::make_shared<ObserveCommandOptions>();
+  auto* cmd = app.add_subcommand("observe", "Run the observation stage alone: foreground, masks, edges, colour bins");
+  cmd->add_option("--video", o->video, "video file, image folder or printf pattern of images")->required();
+  cmd->add_option("--calib", o->calib, "camera calibration (OpenCV YAML, or Qualisys .qca.txt); none: no undistortion");
+  cmd->add_option("--view", o->view, "camera of the calibration (0-based)")->capture_default_str();
+  cmd->add_option("--frames", o->frames, "frame range A:B[:STEP], half-open (default: all)");
+  cmd->add_option("--work-size", o->work_size, "working size WxH (default: the video's)");
+  cmd->add_option("--init", o->init, "background from the temporal 'median' of the first --init-frames frames, or "
+                                      "their 'mean' (empty frames)")
+      ->capture_default_str();
+  cmd->add_option("--init-frames", o->init_frames, "frames of the range the background starts from")->capture_default_str();
+  cmd->add_option("--learning-rate", o->learning_rate, "background update rate")->capture_default_str();
+  cmd->add_option("--threshold", o->threshold, "Mahalanobis distance at which p_f = 0.5")->capture_default_str();
+  cmd->add_flag("--shadow-robust", o->shadow_robust, "chromaticity distance only where the intensity drops");
+  cmd->add_option("--edges", o->edges, "canny or gradient")->capture_default_str();
+  cmd->add_flag("--moving-edges", o->moving_edges, "Menezes' moving-edge distance min(I_DT, K I'_DT)");
+  cmd->add_flag("--mog2", o->mog2, "also run OpenCV's MOG2 and report the IoU of the masks per frame");
+  cmd->add_option("--out", o->out, "output folder (written whole or not at all)")->required();
+  cmd->add_flag("--json", o->json, "print the summary as one JSON object");
+  cmd->callback([o] {
+    const FrameRange range = o->frames.empty() ? FrameRange{} : parse_frame_range(o->frames);
+    if (o->init != "median" && o->init != "mean")
+      throw Error(fmt::format("--init '{}': expected median or mean", o->init));
+    if (o->init_frames < 1) throw Error("--init-frames must be >= 1");
+    if (o->edges != "canny" && o->edges != "gradient")
+      throw Error(fmt::format("--edges '{}': expected canny or gradient", o->edges));
+    ObserverOptions options;
+    if (!o->work_size.empty()) options.work_size = parse_work_size(o->work_size);
+    options.background.learning_rate = o->learning_rate;
+    options.background.threshold = o->threshold;
+    options.background.shadow_robust = o->shadow_robust;
+    options.edge.method = o->edges == "canny" ? EdgeMethod::Canny : EdgeMethod::Gradient;
+    options.edge.moving = o->moving_edges;
+    options.validate();
+
+    const VideoInfo info = probe_video(o->video);
+    const Camera camera = video_camera(*o, info);
+    ViewObserver observer(camera, options);
+    {
+      // The background's start: the first frames of the range.
+      MultiViewReader reader({o->video}, range);
+      std::vector<cv::Mat> frames, leading;
+      int index = 0;
+      while (static_cast<int>(leading.size()) < o->init_frames && reader.read(frames, index))
+        leading.push_back(frames[0].clone());
+      if (leading.empty()) throw Error(fmt::format("{}: no frames in the range {}", o->video.string(), range.to_string()));
+      observer.initialise_background(leading, o->init == "median" ? BackgroundInit::Median : BackgroundInit::Mean);
+    }
+
+    // Everything goes to a temporary folder renamed into place at the end.
+    const std::filesystem::path out = std::filesystem::absolute(o->out);
+    const std::filesystem::path tmp = out.parent_path() / (out.filename().string() + ".tmp-observe");
+    std::filesystem::remove_all(tmp);
+    for (const char* sub : {"foreground", "mask", "edges", "bins"}) std::filesystem::create_directories(tmp / sub);
+    try {
+      MultiViewReader reader({o->video}, range);
+      std::vector<cv::Mat> frames;
+      int index = 0, count = 0;
+      ObserveTimes sum;
+      double fg_fraction = 0.0, iou_sum = 0.0;
+      int iou_frames = 0;
+      nlohmann::json per_frame = nlohmann::json::array();
+      cv::Ptr<cv::BackgroundSubtractorMOG2> mog2;
+      if (o->mog2) mog2 = cv::createBackgroundSubtractorMOG2(500, 16.0, false);
+      cv::Mat theirs;
+      while (reader.read(frames, index)) {
+        observer.observe(frames[0]);
+        const ObserveTimes& t = observer.times();
+        sum.undistort_ms += t.undistort_ms;
+        sum.resize_ms += t.resize_ms;
+        sum.bins_ms += t.bins_ms;
+        sum.background_ms += t.background_ms;
+        sum.edges_ms += t.edges_ms;
+        sum.total_ms += t.total_ms;
+        const double fraction = static_cast<double>(cv::countNonZero(observer.mask())) / observer.mask().total();
+        fg_fraction += fraction;
+        nlohmann::json record = {{"frame", index}, {"ms", t.total_ms}, {"foreground_fraction", fraction}};
+        if (mog2) {
+          mog2->apply(observer.working_image(), theirs);
+          const double iou = mask_iou(observer.mask(), theirs);
+          record["mog2_iou"] = iou >= 0.0 ? nlohmann::json(iou) : nlohmann::json(nullptr);
+          if (iou >= 0.0) iou_sum += iou, ++iou_frames;
+        }
+        per_frame.push_back(record);
+        const std::string name = frame_name(index);
+        cv::imwrite((tmp / "foreground" / name).string(), observer.foreground());
+        cv::imwrite((tmp / "mask" / name).string(), observer.mask());
+        cv::imwrite((tmp / "edges" / name).string(), observer.edge_distance());
+        const cv::Mat bins(observer.work_size(), CV_16U, const_cast<std::uint16_t*>(observer.bins().data()));
+        cv::imwrite((tmp / "bins" / name).string(), bins);
+        if (++count % 25 == 0) std::cerr << fmt::format("observe: {} frames (frame {})\n", count, index);
+      }
+      if (count == 0) throw Error(fmt::format("{}: no frames in the range {}", o->video.string(), range.to_string()));
+      const auto mean = [count](double v) { return v / count; };
+      nlohmann::json summary = {
+          {"video", o->video.string()},
+          {"frames", count},
+          {"range", range.to_string()},
+          {"input_size", {info.width, info.height}},
+          {"work_size", {observer.work_size().width, observer.work_size().height}},
+          {"init", {{"mode", o->init}, {"frames", o->init_frames}}},
+          {"ms_per_frame", mean(sum.total_ms)},
+          {"stages_ms",
+           {{"undistort", mean(sum.undistort_ms)},
+            {"resize", mean(sum.resize_ms)},
+            {"bins", mean(sum.bins_ms)},
+            {"background_and_foreground", mean(sum.background_ms)},
+            {"edges_and_distance", mean(sum.edges_ms)}}},
+          {"foreground_fraction", mean(fg_fraction)},
+          {"per_frame", per_frame}};
+      if (mog2) summary["mog2"] = {{"mean_iou", iou_frames > 0 ? iou_sum / iou_frames : 0.0}, {"frames_compared", iou_frames}};
+      write_file_atomic(tmp / "summary.json", [&](std::ostream& s) { s << summary.dump(2) << "\n"; });
+      std::filesystem::remove_all(out);
+      std::filesystem::rename(tmp, out);
+      nlohmann::json brief = summary;
+      brief.erase("per_frame");
+      std::string text = fmt::format("observe: {} frames at {}x{}, {:.2f} ms per frame (undistort {:.2f}, resize {:.2f}, "
+                                     "bins {:.2f}, background {:.2f}, edges {:.2f}), foreground {:.1f}%\n",
+                                     count, observer.work_size().width, observer.work_size().height, mean(sum.total_ms),
+                                     mean(sum.undistort_ms), mean(sum.resize_ms), mean(sum.bins_ms),
+                                     mean(sum.background_ms), mean(sum.edges_ms), 100.0 * mean(fg_fraction));
+      if (mog2) text += fmt::format("MOG2 cross-check: mean IoU {:.3f} over {} frames\n", iou_frames > 0 ? iou_sum / iou_frames : 0.0, iou_frames);
+      text += fmt::format("wrote {}\n", out.string());
+      emit(o->json, brief, text);
+    } catch (...) {
+      std::filesystem::remove_all(tmp);
+      throw;
+    }
+  });
+});
+
+}  // namespace
+}  // namespace hypotrack::cli
