@@ -54,6 +54,19 @@ Camera video_camera(const ObserveCommandOptions& o, const VideoInfo& info) {
 
 std::string frame_name(int index) { return fmt::format("{:06d}.png", index); }
 
+// The frame dimmed, with our mask in green, MOG2's in magenta, both in white.
+cv::Mat comparison(const cv::Mat& bgr, const cv::Mat& ours, const cv::Mat& theirs) {
+  cv::Mat out = bgr * 0.45;
+  for (int y = 0; y < out.rows; ++y)
+    for (int x = 0; x < out.cols; ++x) {
+      const bool a = ours.at<std::uint8_t>(y, x) != 0, b = theirs.at<std::uint8_t>(y, x) != 0;
+      if (a && b) out.at<cv::Vec3b>(y, x) = {255, 255, 255};
+      else if (a) out.at<cv::Vec3b>(y, x) = {0, 220, 0};
+      else if (b) out.at<cv::Vec3b>(y, x) = {220, 0, 220};
+    }
+  return out;
+}
+
 const CommandRegistrar registrar(70, [](CLI::App& app) {
   auto o = std::make_shared<ObserveCommandOptions>();
   auto* cmd = app.add_subcommand("observe", "Run the observation stage alone: foreground, masks, edges, colour bins");
@@ -71,7 +84,7 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
   cmd->add_flag("--shadow-robust", o->shadow_robust, "chromaticity distance only where the intensity drops");
   cmd->add_option("--edges", o->edges, "canny or gradient")->capture_default_str();
   cmd->add_flag("--moving-edges", o->moving_edges, "Menezes' moving-edge distance min(I_DT, K I'_DT)");
-  cmd->add_flag("--mog2", o->mog2, "also run OpenCV's MOG2 and report the IoU of the masks per frame");
+  cmd->add_flag("--mog2", o->mog2, "also run OpenCV's MOG2: the IoU of the masks per frame, and DIR/mog2/ comparison images");
   cmd->add_option("--out", o->out, "output folder (written whole or not at all)")->required();
   cmd->add_flag("--json", o->json, "print the summary as one JSON object");
   cmd->callback([o] {
@@ -109,6 +122,7 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
     const std::filesystem::path tmp = out.parent_path() / (out.filename().string() + ".tmp-observe");
     std::filesystem::remove_all(tmp);
     for (const char* sub : {"foreground", "mask", "edges", "bins"}) std::filesystem::create_directories(tmp / sub);
+    if (o->mog2) std::filesystem::create_directories(tmp / "mog2");
     try {
       MultiViewReader reader({o->video}, range);
       std::vector<cv::Mat> frames;
@@ -137,6 +151,7 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
           const double iou = mask_iou(observer.mask(), theirs);
           record["mog2_iou"] = iou >= 0.0 ? nlohmann::json(iou) : nlohmann::json(nullptr);
           if (iou >= 0.0) iou_sum += iou, ++iou_frames;
+          cv::imwrite((tmp / "mog2" / frame_name(index)).string(), comparison(observer.working_image(), observer.mask(), theirs));
         }
         per_frame.push_back(record);
         const std::string name = frame_name(index);
