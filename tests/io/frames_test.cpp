@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <fmt/format.h>
 #include <fstream>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -155,6 +156,90 @@ TEST_F(VideoTest, ClearErrors) {
   const fs::path text = dir_ / "notes.mp4";
   std::ofstream(text) << "this is not a video\n";
   EXPECT_THAT(error_of(text, 0), HasSubstr("cannot open as a video or image"));
+}
+
+TEST(FrameRange, ParsesLikeAPythonSlice) {
+  const FrameRange all = parse_frame_range(":");
+  EXPECT_EQ(all.start, 0);
+  EXPECT_EQ(all.stop, -1);
+  EXPECT_EQ(all.step, 1);
+  const FrameRange r = parse_frame_range("10:50:5");
+  EXPECT_EQ(r.start, 10);
+  EXPECT_EQ(r.stop, 50);
+  EXPECT_EQ(r.step, 5);
+  EXPECT_TRUE(r.contains(10));
+  EXPECT_TRUE(r.contains(45));
+  EXPECT_FALSE(r.contains(50));
+  EXPECT_FALSE(r.contains(12));
+  EXPECT_EQ(parse_frame_range("::2").step, 2);
+  EXPECT_EQ(parse_frame_range("7:").start, 7);
+  EXPECT_EQ(parse_frame_range(":20").stop, 20);
+  for (const char* bad : {"5", "a:b", "1:2:3:4", "-1:5", "9:3", "0:10:0", "1.5:3"}) {
+    try {
+      parse_frame_range(bad);
+      ADD_FAILURE() << bad;
+    } catch (const Error& e) {
+      EXPECT_THAT(e.what(), HasSubstr(std::string("--frames '") + bad + "'"));
+    }
+  }
+}
+
+TEST_F(VideoTest, ImageFoldersPatternsAndViewsInStep) {
+  fs::create_directories(dir_ / "seq");
+  for (int i = 0; i < 6; ++i)
+    cv::imwrite((dir_ / "seq" / fmt::format("img_{:03d}.png", i)).string(), cv::Mat(8, 8, CV_8UC3, cv::Scalar::all(10 * i)));
+  // Folder and printf pattern of the same files, as two views, every 2nd frame from 1.
+  MultiViewReader reader({dir_ / "seq", dir_ / "seq" / "img_%03d.png"}, parse_frame_range("1::2"));
+  ASSERT_EQ(reader.views(), 2);
+  EXPECT_EQ(reader.info(0).frame_count, 6);
+  std::vector<cv::Mat> frames;
+  std::vector<int> indices;
+  int index = -1;
+  while (reader.read(frames, index)) {
+    indices.push_back(index);
+    EXPECT_EQ(frames[0].at<cv::Vec3b>(0, 0)[0], 10 * index);
+    EXPECT_EQ(frames[1].at<cv::Vec3b>(0, 0)[0], 10 * index);
+  }
+  EXPECT_EQ(indices, (std::vector<int>{1, 3, 5}));
+  EXPECT_FALSE(reader.read(frames, index));   // stays at the end
+  // A stop past the end clips, as a slice does.
+  MultiViewReader clipped({dir_ / "seq"}, parse_frame_range("4:100"));
+  int n = 0;
+  while (clipped.read(frames, index)) ++n;
+  EXPECT_EQ(n, 2);
+  try {
+    MultiViewReader empty({dir_ / "nothing_%03d.png"});
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("no image files"));
+  }
+}
+
+TEST_F(VideoTest, TruncatedVideoNamesTheFileAndFrame) {
+  const fs::path video = dir_ / "long.avi";
+  {
+    cv::VideoWriter out(video.string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 10.0, {64, 48});
+    ASSERT_TRUE(out.isOpened());
+    cv::RNG rng(3);
+    for (int i = 0; i < 40; ++i) {
+      cv::Mat f(48, 64, CV_8UC3);
+      rng.fill(f, cv::RNG::UNIFORM, cv::Scalar::all(0), cv::Scalar::all(255));   // noise: big frames
+      out.write(f);
+    }
+  }
+  const fs::path cut = dir_ / "cut.avi";
+  fs::copy_file(video, cut);
+  fs::resize_file(cut, fs::file_size(video) / 2);
+  try {
+    MultiViewReader reader({cut});
+    std::vector<cv::Mat> frames;
+    int index = 0, n = 0;
+    while (reader.read(frames, index)) ++n;
+    ADD_FAILURE() << "read " << n << " frames of a truncated file without an error";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr(cut.string()));
+    EXPECT_THAT(e.what(), HasSubstr("truncated"));
+  }
 }
 
 TEST(SharedVideo, Pose2SimFramesHaveTheirDocumentedSizes) {
