@@ -189,6 +189,12 @@ void BackgroundModel::apply(const cv::Mat& bgr, cv::Mat& probability, cv::Mat& m
   });
 }
 
+std::size_t BackgroundModel::memory_bytes() const {
+  std::size_t n = sizeof(*this);
+  for (const cv::Mat* m : {&mean_, &inv_var_, &var_, &feat_, &d2_}) n += m->total() * m->elemSize();
+  return n;
+}
+
 cv::Mat BackgroundModel::background_image() const {
   cv::Mat out(mean_.size(), CV_8UC3, cv::Scalar::all(0));
   for (int y = 0; y < mean_.rows; ++y)

@@ -38,6 +38,12 @@ void saturated_distance(const cv::Mat& edges, cv::Mat& scratch, cv::Mat& out, do
 
 }  // namespace
 
+std::size_t EdgeExtractor::memory_bytes() const {
+  std::size_t n = sizeof(*this);
+  for (const cv::Mat* m : {&grey_, &previous_, &moving_, &dist_, &dist_moving_}) n += m->total() * m->elemSize();
+  return n;
+}
+
 void EdgeExtractor::apply(const cv::Mat& bgr, cv::Mat& edges, cv::Mat& distance) {
   if (bgr.empty() || bgr.type() != CV_8UC3) throw Error("edges: need an 8-bit BGR frame");
   cv::cvtColor(bgr, grey_, cv::COLOR_BGR2GRAY);

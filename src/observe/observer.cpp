@@ -87,7 +87,7 @@ cv::Mat ViewObserver::prepare(const cv::Mat& bgr) {
   else if (2 * work_size().width <= undistorted.cols)
     cv::resize(undistorted, out, work_size(), 0, 0, cv::INTER_AREA);   // area: no aliasing in the bins
   else
-    cv::resize(undistorted, out, work_size(), 0, 0, cv::INTER_LINEAR);   // under 2×: no aliasing, and 5× faster than area
+    cv::resize(undistorted, out, work_size(), 0, 0, cv::INTER_LINEAR);   // under 2× linear does not alias; area is costly at non-integer factors
   times_.resize_ms = ms_since(start);
   return out;
 }
@@ -129,6 +129,13 @@ ViewObservation ViewObserver::view() const {
   v.foreground = {probability_.ptr<std::uint8_t>(), probability_.total()};
   if (!edge_distance_.empty()) v.edge_distance = {edge_distance_.ptr<std::uint8_t>(), edge_distance_.total()};
   return v;
+}
+
+std::size_t ViewObserver::memory_bytes() const {
+  std::size_t n = sizeof(*this) + background_.memory_bytes() + edge_extractor_.memory_bytes() +
+                  bins_.capacity() * sizeof(std::uint16_t);
+  for (const cv::Mat* m : {&working_, &probability_, &mask_, &edge_map_, &edge_distance_}) n += m->total() * m->elemSize();
+  return n;
 }
 
 void ViewObserver::write_state(cv::FileStorage& fs) const { background_.write(fs, "background"); }

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <iostream>
 #include <opencv2/imgproc.hpp>
 
 #include "hypotrack/observe/colour_bins.hpp"
@@ -79,6 +80,27 @@ TEST(Observer, RefusesWrongSizesAndBadOptions) {
   EXPECT_EQ(parse_work_size("640x480"), cv::Size(640, 480));
   EXPECT_THROW(parse_work_size("640"), Error);
   EXPECT_THROW(parse_work_size("0x480"), Error);
+}
+
+// Issue target: observation state for 4 views at 640 × 480 under 200 MiB (with the appearance
+// model: tests/likelihood; its histograms are a few MiB).
+TEST(Observer, FourViewsAt640x480FitInTheMemoryBudget) {
+  Camera c = look_at_camera(640, 480, {0.3, 1.2, 4.0}, {0.0, 1.0, 0.0}, 2.0, 0.8);
+  c.distortion = {-0.1, 0.01, 0.0, 0.0, 0.0};
+  ObserverOptions o;
+  o.edge.moving = true;
+  std::size_t total = 0;
+  cv::Mat frame(480, 640, CV_8UC3);
+  cv::randu(frame, cv::Scalar::all(0), cv::Scalar::all(255));
+  for (int v = 0; v < 4; ++v) {
+    ViewObserver observer(c, o);
+    observer.observe(frame);
+    observer.observe(frame);   // the moving-edge scratch exists from the second frame
+    total += observer.memory_bytes();
+  }
+  RecordProperty("bytes_4_views", std::to_string(total));
+  std::cout << "observation state, 4 views at 640x480: " << total / (1024.0 * 1024.0) << " MiB\n";
+  EXPECT_LT(total, 200u << 20);
 }
 
 }  // namespace

@@ -41,6 +41,7 @@ public:
   // Squared Mahalanobis distance per pixel (CV_32F) of a frame against the model, no update.
   void distance2(const cv::Mat& bgr, cv::Mat& out) const;
   cv::Mat background_image() const;   // the mean as BGR 8-bit
+  std::size_t memory_bytes() const;   // the model and its scratch images
 
   // State for checkpoints: the whole model under `name`.
   void write(cv::FileStorage& fs, const std::string& name) const;

@@ -29,6 +29,7 @@ public:
   // variant compares with the previous frame given to this object (none yet: static edges only).
   void apply(const cv::Mat& bgr, cv::Mat& edges, cv::Mat& distance);
   void reset() { previous_.release(); }
+  std::size_t memory_bytes() const;   // scratch images
 
 private:
   EdgeOptions options_;

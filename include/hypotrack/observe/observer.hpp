@@ -65,6 +65,9 @@ public:
   const ObserveTimes& times() const { return times_; }        // of the last observe()
   const BackgroundModel& background() const { return background_; }
 
+  // Bytes held by this object's images and models (the state that scales with the frame size).
+  std::size_t memory_bytes() const;
+
   // The background model for checkpoints (cv::FileStorage, YAML or JSON by extension).
   void write_state(cv::FileStorage& fs) const;
   void read_state(const cv::FileNode& node);
