@@ -143,6 +143,7 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
         sum.background_ms += t.background_ms;
         sum.edges_ms += t.edges_ms;
         sum.total_ms += t.total_ms;
+        sum.cpu_ms += t.cpu_ms;
         const double fraction = static_cast<double>(cv::countNonZero(observer.mask())) / observer.mask().total();
         fg_fraction += fraction;
         nlohmann::json record = {{"frame", index}, {"ms", t.total_ms}, {"foreground_fraction", fraction}};
@@ -172,6 +173,7 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
           {"work_size", {observer.work_size().width, observer.work_size().height}},
           {"init", {{"mode", o->init}, {"frames", o->init_frames}}},
           {"ms_per_frame", mean(sum.total_ms)},
+          {"cpu_ms_per_frame", mean(sum.cpu_ms)},
           {"stages_ms",
            {{"undistort", mean(sum.undistort_ms)},
             {"resize", mean(sum.resize_ms)},
@@ -187,10 +189,10 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
       nlohmann::json brief = summary;
       brief.erase("per_frame");
       std::string text = fmt::format("observe: {} frames at {}x{}, {:.2f} ms per frame (undistort {:.2f}, resize {:.2f}, "
-                                     "bins {:.2f}, background {:.2f}, edges {:.2f}), foreground {:.1f}%\n",
+                                     "bins {:.2f}, background {:.2f}, edges {:.2f}; {:.2f} ms CPU), foreground {:.1f}%\n",
                                      count, observer.work_size().width, observer.work_size().height, mean(sum.total_ms),
                                      mean(sum.undistort_ms), mean(sum.resize_ms), mean(sum.bins_ms),
-                                     mean(sum.background_ms), mean(sum.edges_ms), 100.0 * mean(fg_fraction));
+                                     mean(sum.background_ms), mean(sum.edges_ms), mean(sum.cpu_ms), 100.0 * mean(fg_fraction));
       if (mog2) text += fmt::format("MOG2 cross-check: mean IoU {:.3f} over {} frames\n", iou_frames > 0 ? iou_sum / iou_frames : 0.0, iou_frames);
       text += fmt::format("wrote {}\n", out.string());
       emit(o->json, brief, text);

@@ -3,6 +3,7 @@
 #include <charconv>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <fmt/format.h>
 #include <opencv2/imgproc.hpp>
 
@@ -15,6 +16,12 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+double process_cpu_ms() {
+  timespec ts{};
+  ::clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
 }
 
 cv::Size working_size(const Camera& camera, const ObserverOptions& options) {
@@ -101,6 +108,7 @@ void ViewObserver::initialise_background(std::span<const cv::Mat> frames, Backgr
 
 void ViewObserver::observe(const cv::Mat& bgr) {
   const auto begin = Clock::now();
+  const double cpu_begin = process_cpu_ms();
   times_ = {};
   working_ = prepare(bgr);
   auto start = Clock::now();
@@ -118,6 +126,7 @@ void ViewObserver::observe(const cv::Mat& bgr) {
   }
   times_.edges_ms = ms_since(start);
   times_.total_ms = ms_since(begin);
+  times_.cpu_ms = process_cpu_ms() - cpu_begin;
 }
 
 ViewObservation ViewObserver::view() const {
