@@ -1,7 +1,6 @@
 #include "hypotrack/observe/background.hpp"
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <fmt/format.h>
 #include <vector>
@@ -14,6 +13,15 @@ namespace hypotrack {
 namespace {
 
 constexpr float kLutMaxD2 = 256.0f;
+
+// (r, g, I) of one BGR pixel; black counts as r = g = 1/3.
+inline cv::Vec3f chroma_intensity(const cv::Vec3b& bgr) {
+  const float b = bgr[0], g = bgr[1], r = bgr[2];
+  const float s = r + g + b;
+  if (s <= 0.0f) return {1.0f / 3.0f, 1.0f / 3.0f, 0.0f};
+  const float inv = 1.0f / s;
+  return {r * inv, g * inv, s / 3.0f};
+}
 
 void check_frame(const cv::Mat& bgr, const char* where) {
   if (bgr.empty() || bgr.type() != CV_8UC3)
@@ -50,12 +58,7 @@ void BackgroundModel::features(const cv::Mat& bgr, cv::Mat& out) {
   for (int y = 0; y < bgr.rows; ++y) {
     const cv::Vec3b* in = bgr.ptr<cv::Vec3b>(y);
     cv::Vec3f* o = out.ptr<cv::Vec3f>(y);
-    for (int x = 0; x < bgr.cols; ++x) {
-      const float b = in[x][0], g = in[x][1], r = in[x][2];
-      const float s = r + g + b;
-      const float inv = s > 0.0f ? 1.0f / s : 0.0f;
-      o[x] = s > 0.0f ? cv::Vec3f(r * inv, g * inv, s / 3.0f) : cv::Vec3f(1.0f / 3.0f, 1.0f / 3.0f, 0.0f);
-    }
+    for (int x = 0; x < bgr.cols; ++x) o[x] = chroma_intensity(in[x]);
   }
 }
 
@@ -132,14 +135,11 @@ void BackgroundModel::distance2(const cv::Mat& bgr, cv::Mat& out) const {
       const cv::Vec3f* iv = inv_var_.ptr<cv::Vec3f>(y);
       float* d2 = out.ptr<float>(y);
       for (int x = 0; x < bgr.cols; ++x) {
-        const float b = in[x][0], g = in[x][1], r = in[x][2];
-        const float s = r + g + b;
-        const float inv = s > 0.0f ? 1.0f / s : 0.0f;
-        const float fr = s > 0.0f ? r * inv : 1.0f / 3.0f, fg = s > 0.0f ? g * inv : 1.0f / 3.0f, fi = s / 3.0f;
-        const float dr = fr - mu[x][0], dg = fg - mu[x][1], di = fi - mu[x][2];
+        const cv::Vec3f f = chroma_intensity(in[x]);
+        const float dr = f[0] - mu[x][0], dg = f[1] - mu[x][1], di = f[2] - mu[x][2];
         const float chroma = dr * dr * iv[x][0] + dg * dg * iv[x][1];
         // A shadow darkens a surface without changing its chromaticity (McKenna et al.).
-        const bool in_shadow = robust && di < 0.0f && fi >= shadow * mu[x][2];
+        const bool in_shadow = robust && di < 0.0f && f[2] >= shadow * mu[x][2];
         d2[x] = in_shadow ? chroma : chroma + di * di * iv[x][2];
       }
     }
@@ -174,10 +174,7 @@ void BackgroundModel::apply(const cv::Mat& bgr, cv::Mat& probability, cv::Mat& m
         const bool fg = d2[x] > threshold2;
         m[x] = fg ? 255 : 0;
         if (fg || alpha == 0.0f) continue;
-        const float b = in[x][0], g = in[x][1], r = in[x][2];
-        const float s = r + g + b;
-        const float inv = s > 0.0f ? 1.0f / s : 0.0f;
-        const cv::Vec3f f = s > 0.0f ? cv::Vec3f(r * inv, g * inv, s / 3.0f) : cv::Vec3f(1.0f / 3.0f, 1.0f / 3.0f, 0.0f);
+        const cv::Vec3f f = chroma_intensity(in[x]);
         for (int c = 0; c < 3; ++c) {
           const float d = f[c] - mu[x][c];
           mu[x][c] += alpha * d;
