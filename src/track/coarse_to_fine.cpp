@@ -1,0 +1,161 @@
+// Roberts §3.3: hierarchical grid sampling around the constant-velocity prediction, level by
+// level down the kinematic tree, then a batched gradient search from the best samples.
+#include <algorithm>
+#include <cmath>
+#include <fmt/format.h>
+
+#include "search_common.hpp"
+
+namespace hypotrack {
+namespace {
+
+using track_detail::Evaluator;
+
+struct Candidate {
+  std::vector<double> x;
+  double score;
+};
+
+// The best `k` distinct candidates, highest score first (ties: earlier first).
+std::vector<Candidate> best_of(std::vector<Candidate> all, int k) {
+  std::stable_sort(all.begin(), all.end(), [](const Candidate& a, const Candidate& b) { return a.score > b.score; });
+  std::vector<Candidate> out;
+  for (auto& c : all) {
+    if (static_cast<int>(out.size()) == k) break;
+    if (std::none_of(out.begin(), out.end(), [&](const Candidate& o) { return o.x == c.x; })) out.push_back(std::move(c));
+  }
+  return out;
+}
+
+class CoarseToFine final : public Optimizer {
+public:
+  CoarseToFine(const CoarseToFineOptions& o, std::shared_ptr<const MotionPrior> prior) : o_(o), prior_(std::move(prior)) {
+    o_.validate();
+  }
+  std::string name() const override { return "c2f"; }
+
+  OptimizerSummary step(const SearchSpace& space, const BatchObjective& objective, TrackState& state) override {
+    track_detail::check_state(space, state);
+    OptimizerSummary summary;
+    summary.optimizer = name();
+    Evaluator eval(objective, space.dims, summary);
+    const auto n = static_cast<std::size_t>(space.dims);
+
+    std::vector<double> predicted(n);
+    prior_->predict(space, state.estimate, state.previous, predicted);
+    std::vector<Candidate> beam{{predicted, -INFINITY}};
+    nlohmann::json levels = nlohmann::json::array();
+    bool first = true;
+    for (const auto& level : space.levels) {
+      // Every beam candidate with every grid offset of this level's DOFs, in one batch; the
+      // first batch also scores the prediction itself.
+      const std::size_t grid = static_cast<std::size_t>(std::pow(o_.samples_per_dof, static_cast<double>(level.size())));
+      std::vector<double> batch;
+      if (first) batch = predicted;
+      for (const Candidate& c : beam)
+        for (std::size_t g = 0; g < grid; ++g) {
+          std::vector<double> x = c.x;
+          std::size_t code = g;
+          for (int d : level) {
+            const auto j = static_cast<double>(code % static_cast<std::size_t>(o_.samples_per_dof));
+            code /= static_cast<std::size_t>(o_.samples_per_dof);
+            x[static_cast<std::size_t>(d)] += (j - 0.5 * (o_.samples_per_dof - 1)) * o_.spacing * space.step[static_cast<std::size_t>(d)];
+          }
+          batch.insert(batch.end(), x.begin(), x.end());
+        }
+      space.clamp(batch);
+      const std::vector<double> scores = eval(batch);
+      std::vector<Candidate> all = first ? std::vector<Candidate>{} : beam;
+      for (std::size_t i = 0; i < scores.size(); ++i)
+        all.push_back({std::vector<double>(batch.begin() + static_cast<std::ptrdiff_t>(i * n),
+                                           batch.begin() + static_cast<std::ptrdiff_t>((i + 1) * n)),
+                       scores[i]});
+      if (first) summary.initial_score = scores[0];
+      first = false;
+      beam = best_of(std::move(all), o_.beam);
+      levels.push_back({{"dofs", level.size()}, {"samples", scores.size()}, {"best", beam.front().score}});
+    }
+
+    const auto [iterations, termination] = gradient_search(space, eval, beam);
+    const Candidate& best = best_of(beam, 1).front();
+    summary.details = {{"levels", levels}, {"gradient_iterations", iterations}};
+    eval.finish(best.score, termination);
+    track_detail::advance(state, best.x, best.score);
+    return summary;
+  }
+
+private:
+  // Steepest ascent in step-normalised coordinates for all seeds at once: one batch of central
+  // differences (2 · dims per seed), one batch of line-search trials.
+  std::pair<int, std::string> gradient_search(const SearchSpace& space, Evaluator& eval, std::vector<Candidate>& seeds) const {
+    const auto n = static_cast<std::size_t>(space.dims);
+    std::vector<bool> active(seeds.size(), true);
+    for (int it = 0; it < o_.gradient_iterations; ++it) {
+      std::vector<std::size_t> live;
+      for (std::size_t s = 0; s < seeds.size(); ++s)
+        if (active[s]) live.push_back(s);
+      if (live.empty()) return {it, "converged: no line-search step gained more than the tolerance"};
+      std::vector<double> probes;
+      for (std::size_t s : live)
+        for (std::size_t d = 0; d < n; ++d)
+          for (double sign : {1.0, -1.0}) {
+            std::vector<double> x = seeds[s].x;
+            x[d] += sign * o_.difference_step * space.step[d];
+            probes.insert(probes.end(), x.begin(), x.end());
+          }
+      space.clamp(probes);
+      const std::vector<double> f = eval(probes);
+      std::vector<double> trials;
+      std::vector<std::vector<double>> directions;
+      for (std::size_t i = 0; i < live.size(); ++i) {
+        std::vector<double> g(n, 0.0);   // gradient in step units
+        double largest = 0.0;
+        for (std::size_t d = 0; d < n; ++d) {
+          const std::size_t plus = (i * n + d) * 2, minus = plus + 1;
+          const double dx = probes[plus * n + d] - probes[minus * n + d];
+          if (dx > 0.0 && std::isfinite(f[plus]) && std::isfinite(f[minus]))
+            g[d] = (f[plus] - f[minus]) / dx * space.step[d];
+          largest = std::max(largest, std::abs(g[d]));
+        }
+        std::vector<double> dir(n, 0.0);
+        if (largest > 0.0)
+          for (std::size_t d = 0; d < n; ++d) dir[d] = g[d] / largest * space.step[d];
+        for (double a : o_.line_search) {
+          std::vector<double> x = seeds[live[i]].x;
+          for (std::size_t d = 0; d < n; ++d) x[d] += a * dir[d];
+          trials.insert(trials.end(), x.begin(), x.end());
+        }
+        directions.push_back(std::move(dir));
+      }
+      space.clamp(trials);
+      const std::vector<double> t = eval(trials);
+      const std::size_t per = o_.line_search.size();
+      for (std::size_t i = 0; i < live.size(); ++i) {
+        const auto first = t.begin() + static_cast<std::ptrdiff_t>(i * per);
+        const auto best = std::max_element(first, first + static_cast<std::ptrdiff_t>(per));
+        Candidate& seed = seeds[live[i]];
+        if (*best > seed.score + o_.tolerance) {
+          const auto k = static_cast<std::size_t>(best - t.begin());
+          seed = {std::vector<double>(trials.begin() + static_cast<std::ptrdiff_t>(k * n),
+                                      trials.begin() + static_cast<std::ptrdiff_t>((k + 1) * n)),
+                  *best};
+        } else {
+          active[live[i]] = false;
+        }
+      }
+    }
+    const bool any = std::any_of(active.begin(), active.end(), [](bool a) { return a; });
+    return {o_.gradient_iterations, any ? "gradient iteration limit" : "converged: no line-search step gained more than the tolerance"};
+  }
+
+  CoarseToFineOptions o_;
+  std::shared_ptr<const MotionPrior> prior_;
+};
+
+}  // namespace
+
+std::unique_ptr<Optimizer> make_coarse_to_fine(const CoarseToFineOptions& options, std::shared_ptr<const MotionPrior> prior) {
+  return std::make_unique<CoarseToFine>(options, std::move(prior));
+}
+
+}  // namespace hypotrack

@@ -1,0 +1,169 @@
+// Every optimiser on an analytic batched objective in Roberts' 22-DOF space of the committed walk:
+// it finds the peak from a perturbed start, stays inside the limits, hands each step over as one
+// batch of the expected size, is deterministic for a seed and continues identically after a
+// save and restore of its state.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "hypotrack/util/error.hpp"
+#include "track/track_fixtures.hpp"
+
+namespace hypotrack {
+namespace {
+
+using track_test::max_error_steps;
+using track_test::PeakObjective;
+using track_test::Walk;
+
+class Optimizers : public ::testing::Test {
+protected:
+  void SetUp() override {
+    objective.space = &walk.space;
+    objective.optimum = walk.params(300);
+    walk.space.clamp(objective.optimum);
+    objective.decoy = objective.optimum;
+    for (int d = 6; d < 22; d += 2) objective.decoy[static_cast<std::size_t>(d)] += 8.0 * walk.space.step[static_cast<std::size_t>(d)];
+    // The start: 1.5 steps off in every DOF, signs alternating.
+    start = objective.optimum;
+    for (std::size_t d = 0; d < start.size(); ++d) start[d] += (d % 2 ? 1.5 : -1.5) * walk.space.step[d];
+    walk.space.clamp(start);
+  }
+  // `frames` steps on the static peak from the perturbed start.
+  TrackState run(Optimizer& opt, int frames, std::uint64_t seed = 7) const {
+    TrackState state = initial_track_state(start, seed);
+    for (int f = 0; f < frames; ++f) opt.step(walk.space, objective.objective(), state);
+    return state;
+  }
+  Walk walk;
+  PeakObjective objective;
+  std::vector<double> start;
+};
+
+TEST_F(Optimizers, CoarseToFineFindsThePeakInOneFrameInRobertsBatches) {
+  const auto opt = make_optimizer("c2f");
+  TrackState state = initial_track_state(start, 1);
+  const OptimizerSummary s = opt->step(walk.space, objective.objective(), state);
+  EXPECT_LT(max_error_steps(walk.space, state.estimate, objective.optimum), 0.05) << s.full_report();
+  EXPECT_EQ(state.frame, 1);
+  EXPECT_EQ(state.previous, start);
+  EXPECT_DOUBLE_EQ(s.best_score, objective.score(state.estimate));
+  EXPECT_GT(s.best_score, s.initial_score);
+  // Levels: the prediction plus 64 for the root translation, then beam (2) × 4^dofs per level;
+  // then per gradient iteration 2 × 22 probes and 5 line-search trials per live seed.
+  const std::vector<std::size_t> levels{65, 128, 128, 8, 128, 8, 128, 8, 128, 8};
+  ASSERT_GT(objective.batch_sizes.size(), levels.size());
+  EXPECT_EQ(std::vector<std::size_t>(objective.batch_sizes.begin(), objective.batch_sizes.begin() + 10), levels);
+  for (std::size_t i = levels.size(); i + 1 < objective.batch_sizes.size(); i += 2) {
+    const std::size_t seeds = objective.batch_sizes[i] / 44;
+    EXPECT_EQ(objective.batch_sizes[i], seeds * 44);
+    EXPECT_EQ(objective.batch_sizes[i + 1], seeds * 5);
+  }
+  EXPECT_EQ(s.batches, static_cast<int>(objective.batch_sizes.size()));
+  EXPECT_TRUE(objective.all_inside);
+}
+
+TEST_F(Optimizers, AnnealedParticleFilterFindsThePeak) {
+  const auto opt = make_optimizer("apf");
+  TrackState state = initial_track_state(start, 3);
+  double error = 0.0;
+  for (int f = 0; f < 3; ++f) {
+    objective.batch_sizes.clear();
+    const OptimizerSummary s = opt->step(walk.space, objective.objective(), state);
+    EXPECT_EQ(objective.batch_sizes, (std::vector<std::size_t>{200, 200, 200, 200, 200, 1})) << s.full_report();
+    error = max_error_steps(walk.space, state.estimate, objective.optimum);
+  }
+  EXPECT_LT(error, 0.75);
+  EXPECT_LT(max_error_steps(walk.space, state.estimate, objective.optimum), max_error_steps(walk.space, start, objective.optimum));
+  EXPECT_EQ(state.weights.size(), 200u);
+  EXPECT_TRUE(objective.all_inside);
+}
+
+TEST_F(Optimizers, CondensationFindsThePeak) {
+  const auto opt = make_optimizer("condensation");
+  TrackState state = initial_track_state(start, 5);
+  for (int f = 0; f < 8; ++f) {
+    objective.batch_sizes.clear();
+    opt->step(walk.space, objective.objective(), state);
+    EXPECT_EQ(objective.batch_sizes, (std::vector<std::size_t>{500, 1}));
+  }
+  EXPECT_LT(max_error_steps(walk.space, state.estimate, objective.optimum), 1.0);
+  EXPECT_TRUE(objective.all_inside);
+}
+
+TEST_F(Optimizers, ParticleSwarmFindsThePeak) {
+  const auto opt = make_optimizer("pso", {{"generations", 40}});
+  TrackState state = initial_track_state(start, 9);
+  const OptimizerSummary s = opt->step(walk.space, objective.objective(), state);
+  EXPECT_EQ(objective.batch_sizes, std::vector<std::size_t>(40, 64));
+  EXPECT_LT(max_error_steps(walk.space, state.estimate, objective.optimum), 0.5) << s.full_report();
+  EXPECT_GE(s.best_score, s.initial_score);
+  EXPECT_TRUE(objective.all_inside);
+}
+
+TEST_F(Optimizers, LimitsHoldWhenThePeakLiesBeyondThem) {
+  // The knee's peak 20 degrees past its upper limit: every hypothesis stays inside and the
+  // estimate sits on the limit.
+  objective.optimum[17] = walk.space.upper[17] + 20.0;
+  for (const auto name : optimizer_names()) {
+    SCOPED_TRACE(name);
+    objective.all_inside = true;
+    const auto opt = make_optimizer(name);
+    const TrackState state = run(*opt, 2);
+    EXPECT_TRUE(objective.all_inside);
+    EXPECT_TRUE(walk.space.inside(state.estimate));
+    if (name == "c2f") EXPECT_EQ(state.estimate[17], walk.space.upper[17]);
+  }
+}
+
+TEST_F(Optimizers, DeterministicForASeedAndResumableFromSavedState) {
+  for (const auto name : optimizer_names()) {
+    SCOPED_TRACE(name);
+    const auto opt = make_optimizer(name, name == "c2f" ? nlohmann::json::object() : nlohmann::json{{"particles", 40}});
+    const TrackState a = run(*opt, 2), b = run(*opt, 2);
+    EXPECT_EQ(a.to_json(), b.to_json());
+    if (name != "c2f") EXPECT_NE(run(*opt, 2, 8).estimate, a.estimate) << "another seed, another track";
+    // Two more frames straight on, and from a copy that went through JSON text.
+    TrackState straight = a;
+    TrackState resumed = TrackState::from_json(nlohmann::json::parse(a.to_json().dump()));
+    EXPECT_EQ(resumed.to_json(), a.to_json());
+    for (int f = 0; f < 2; ++f) {
+      opt->step(walk.space, objective.objective(), straight);
+      opt->step(walk.space, objective.objective(), resumed);
+    }
+    EXPECT_EQ(resumed.estimate, straight.estimate);
+    EXPECT_EQ(resumed.to_json().dump(), straight.to_json().dump());
+  }
+}
+
+TEST_F(Optimizers, OptionsAndStateErrorsNameTheField) {
+  using ::testing::HasSubstr;
+  using ::testing::ThrowsMessage;
+  EXPECT_THAT([] { make_optimizer("apf", {{"survival", 1.5}}); }, ThrowsMessage<Error>(HasSubstr("apf options: survival")));
+  EXPECT_THAT([] { make_optimizer("pso", {{"particle", 10}}); }, ThrowsMessage<Error>(HasSubstr("particle is not an option")));
+  EXPECT_THAT([] { make_optimizer("c2f", {{"beam", "two"}}); }, ThrowsMessage<Error>(HasSubstr("beam has the wrong type")));
+  EXPECT_THAT([] { make_optimizer("simplex"); }, ThrowsMessage<Error>(HasSubstr("unknown optimizer 'simplex'")));
+  const auto opt = make_optimizer("c2f");
+  TrackState state = initial_track_state(start, 1);
+  state.estimate[9] = walk.space.upper[9] + 1.0;
+  EXPECT_THAT([&] { opt->step(walk.space, objective.objective(), state); },
+              ThrowsMessage<Error>(HasSubstr("LeftElbow.hinge = 161 is outside its limits")));
+  state.estimate[9] = NAN;
+  EXPECT_THAT([&] { opt->step(walk.space, objective.objective(), state); }, ThrowsMessage<Error>(HasSubstr("not finite")));
+  EXPECT_THAT([] { TrackState::from_json({{"frame", 1}}); }, ThrowsMessage<Error>(HasSubstr("missing key 'estimate'")));
+  EXPECT_TRUE(objective.batch_sizes.empty());
+}
+
+TEST(OptimizerSummary, ReportsCarryTheFigures) {
+  OptimizerSummary s;
+  s.optimizer = "c2f";
+  s.evaluations = 1234;
+  s.batches = 17;
+  s.best_score = -1.5;
+  s.termination = "converged";
+  EXPECT_THAT(s.brief(), ::testing::HasSubstr("1234 hypotheses in 17 batches"));
+  EXPECT_THAT(s.full_report(), ::testing::HasSubstr("termination    converged"));
+  EXPECT_EQ(s.to_json()["evaluations"], 1234);
+}
+
+}  // namespace
+}  // namespace hypotrack
