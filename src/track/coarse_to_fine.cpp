@@ -77,7 +77,7 @@ public:
     }
 
     const auto [iterations, termination] = gradient_search(space, eval, beam);
-    const Candidate& best = best_of(beam, 1).front();
+    const Candidate best = best_of(beam, 1).front();
     summary.details = {{"levels", levels}, {"gradient_iterations", iterations}};
     eval.finish(best.score, termination);
     track_detail::advance(state, best.x, best.score);

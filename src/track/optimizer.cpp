@@ -21,12 +21,12 @@ void positive(std::string_view owner, std::string_view field, double v) {
   if (!(v > 0.0) || !std::isfinite(v)) bad(owner, field, fmt::format("= {} must be positive", v));
 }
 
-// Reads the fields a JSON object names into an Options struct; unknown keys and wrong types
-// throw Error naming the key.
+// Reads the fields a JSON object names into an Options struct (null: all defaults); unknown keys
+// and wrong types throw Error naming the key.
 class OptionReader {
 public:
-  OptionReader(const json& j, std::string_view owner) : j_(j), owner_(owner) {
-    if (!j.is_object()) bad(owner, "(the options)", "must be a JSON object");
+  OptionReader(const json& j, std::string_view owner) : j_(j.is_null() ? empty() : j), owner_(owner) {
+    if (!j_.is_object()) bad(owner, "(the options)", "must be a JSON object");
   }
   template <class T>
   OptionReader& field(const char* key, T& value) {
@@ -46,6 +46,10 @@ public:
   }
 
 private:
+  static const json& empty() {
+    static const json e = json::object();
+    return e;
+  }
   const json& j_;
   std::string_view owner_;
   std::set<std::string, std::less<>> known_;
@@ -162,7 +166,9 @@ std::span<const std::string_view> optimizer_names() {
 
 std::unique_ptr<Optimizer> make_optimizer(std::string_view name, const nlohmann::json& options,
                                           std::shared_ptr<const MotionPrior> prior) {
-  if (!prior) prior = make_constant_velocity_prior();
+  // Condensation's particles carry their own velocity, last frame's noise included; undamped it
+  // accumulates (docs/tracking.md), so its default prior halves it.
+  if (!prior) prior = make_constant_velocity_prior({.damping = name == "condensation" ? 0.5 : 1.0});
   if (name == "c2f") {
     CoarseToFineOptions o;
     OptionReader(options, name)

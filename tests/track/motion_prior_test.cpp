@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <iostream>
+#include <sstream>
 #include <unistd.h>
 
 #include "hypotrack/track/motion_prior.hpp"
@@ -46,7 +48,7 @@ TEST(PcaPrior, LearnedWalkReconstructsHeldOutFramesBetterThanTheMean) {
   EXPECT_EQ(m.family, "3dsmax");
   EXPECT_EQ(m.dofs.size(), 16u);   // 22 less the root's 6
   EXPECT_EQ(m.training_frames, 150);
-  EXPECT_NEAR(m.frame_rate, 30.0, 1e-9);
+  EXPECT_NEAR(m.frame_rate, 30.0, 1e-3);   // 120.0005 Hz / 4
   EXPECT_GE(m.k(), 2);
   EXPECT_LT(m.k(), 16);
   double pca = 0.0, mean = 0.0;
@@ -57,7 +59,8 @@ TEST(PcaPrior, LearnedWalkReconstructsHeldOutFramesBetterThanTheMean) {
   }
   pca /= static_cast<double>(test.size());
   mean /= static_cast<double>(test.size());
-  EXPECT_LT(pca, 0.5 * mean) << "PCA " << pca << " deg, mean pose " << mean << " deg";
+  std::cout << "held-out RMS error: PCA " << pca << " deg (" << m.k() << " components), mean pose " << mean << " deg\n";
+  EXPECT_LT(pca, 0.5 * mean);
 }
 
 TEST(PcaPrior, PredictsHeldOutFramesBetterThanAStaticPose) {
@@ -67,14 +70,16 @@ TEST(PcaPrior, PredictsHeldOutFramesBetterThanAStaticPose) {
   const PcaPriorModel m = learn_pca_prior_from_bvh({track_test::walk_file()}, o);
   const auto prior = make_pca_prior(m, w.space);
   double predicted = 0.0, still = 0.0;
+  int frames = 0;
   std::vector<double> out(22);
-  for (int f = 608; f < 800; f += 4) {
+  for (int f = 608; f < 800; f += 4, ++frames) {
     const auto prev = w.params(f - 8), cur = w.params(f - 4), next = w.params(f);
     prior->predict(w.space, cur, prev, out);
     predicted += rms(std::span(out).subspan(6), std::span(next).subspan(6));
     still += rms(std::span(cur).subspan(6), std::span(next).subspan(6));
   }
-  EXPECT_LT(predicted, 0.8 * still) << predicted << " vs " << still;
+  std::cout << "held-out one-step RMS error: PCA prior " << predicted / frames << " deg, static pose " << still / frames << " deg\n";
+  EXPECT_LT(predicted, 0.8 * still);
 }
 
 class PriorFile : public ::testing::Test {
@@ -105,8 +110,9 @@ TEST_F(PriorFile, YamlRoundTripsAndTheReaderNamesTheKey) {
   EXPECT_EQ(r.damping, m.damping);
   EXPECT_EQ(r.sources, std::vector<std::string>{"cmu_131_01_start_walk_stop.bvh"});
 
-  std::ifstream in(dir / "walk.yaml");
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::ostringstream file;
+  file << std::ifstream(dir / "walk.yaml").rdbuf();
+  const std::string text = file.str();
   const auto without = [&](const std::string& key) {
     std::string t;
     std::istringstream lines(text);

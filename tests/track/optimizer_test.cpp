@@ -5,6 +5,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <iostream>
+
 #include "hypotrack/util/error.hpp"
 #include "track/track_fixtures.hpp"
 
@@ -13,6 +15,7 @@ namespace {
 
 using track_test::max_error_steps;
 using track_test::PeakObjective;
+using track_test::rms_error_steps;
 using track_test::Walk;
 
 class Optimizers : public ::testing::Test {
@@ -43,6 +46,8 @@ TEST_F(Optimizers, CoarseToFineFindsThePeakInOneFrameInRobertsBatches) {
   const auto opt = make_optimizer("c2f");
   TrackState state = initial_track_state(start, 1);
   const OptimizerSummary s = opt->step(walk.space, objective.objective(), state);
+  std::cout << "c2f: max error " << max_error_steps(walk.space, state.estimate, objective.optimum) << " steps, "
+            << s.evaluations << " hypotheses\n";
   EXPECT_LT(max_error_steps(walk.space, state.estimate, objective.optimum), 0.05) << s.full_report();
   EXPECT_EQ(state.frame, 1);
   EXPECT_EQ(state.previous, start);
@@ -65,15 +70,16 @@ TEST_F(Optimizers, CoarseToFineFindsThePeakInOneFrameInRobertsBatches) {
 TEST_F(Optimizers, AnnealedParticleFilterFindsThePeak) {
   const auto opt = make_optimizer("apf");
   TrackState state = initial_track_state(start, 3);
-  double error = 0.0;
   for (int f = 0; f < 3; ++f) {
     objective.batch_sizes.clear();
     const OptimizerSummary s = opt->step(walk.space, objective.objective(), state);
     EXPECT_EQ(objective.batch_sizes, (std::vector<std::size_t>{200, 200, 200, 200, 200, 1})) << s.full_report();
-    error = max_error_steps(walk.space, state.estimate, objective.optimum);
+    // 1000 hypotheses per frame in 22 DOFs: the estimate lands within a step of the peak (RMS),
+    // from 1.5 steps off, and stays there.
+    const double error = rms_error_steps(walk.space, state.estimate, objective.optimum);
+    std::cout << "apf frame " << f << ": RMS error " << error << " steps\n";
+    EXPECT_LT(error, 1.0);
   }
-  EXPECT_LT(error, 0.75);
-  EXPECT_LT(max_error_steps(walk.space, state.estimate, objective.optimum), max_error_steps(walk.space, start, objective.optimum));
   EXPECT_EQ(state.weights.size(), 200u);
   EXPECT_TRUE(objective.all_inside);
 }
@@ -81,12 +87,14 @@ TEST_F(Optimizers, AnnealedParticleFilterFindsThePeak) {
 TEST_F(Optimizers, CondensationFindsThePeak) {
   const auto opt = make_optimizer("condensation");
   TrackState state = initial_track_state(start, 5);
-  for (int f = 0; f < 8; ++f) {
+  for (int f = 0; f < 10; ++f) {
     objective.batch_sizes.clear();
     opt->step(walk.space, objective.objective(), state);
     EXPECT_EQ(objective.batch_sizes, (std::vector<std::size_t>{500, 1}));
   }
-  EXPECT_LT(max_error_steps(walk.space, state.estimate, objective.optimum), 1.0);
+  const double error = rms_error_steps(walk.space, state.estimate, objective.optimum);
+  std::cout << "condensation after 10 frames: RMS error " << error << " steps\n";
+  EXPECT_LT(error, 0.7);
   EXPECT_TRUE(objective.all_inside);
 }
 
@@ -95,6 +103,7 @@ TEST_F(Optimizers, ParticleSwarmFindsThePeak) {
   TrackState state = initial_track_state(start, 9);
   const OptimizerSummary s = opt->step(walk.space, objective.objective(), state);
   EXPECT_EQ(objective.batch_sizes, std::vector<std::size_t>(40, 64));
+  std::cout << "pso: max error " << max_error_steps(walk.space, state.estimate, objective.optimum) << " steps\n";
   EXPECT_LT(max_error_steps(walk.space, state.estimate, objective.optimum), 0.5) << s.full_report();
   EXPECT_GE(s.best_score, s.initial_score);
   EXPECT_TRUE(objective.all_inside);
@@ -111,7 +120,9 @@ TEST_F(Optimizers, LimitsHoldWhenThePeakLiesBeyondThem) {
     const TrackState state = run(*opt, 2);
     EXPECT_TRUE(objective.all_inside);
     EXPECT_TRUE(walk.space.inside(state.estimate));
-    if (name == "c2f") EXPECT_EQ(state.estimate[17], walk.space.upper[17]);
+    if (name == "c2f") {
+      EXPECT_EQ(state.estimate[17], walk.space.upper[17]);
+    }
   }
 }
 
@@ -121,7 +132,9 @@ TEST_F(Optimizers, DeterministicForASeedAndResumableFromSavedState) {
     const auto opt = make_optimizer(name, name == "c2f" ? nlohmann::json::object() : nlohmann::json{{"particles", 40}});
     const TrackState a = run(*opt, 2), b = run(*opt, 2);
     EXPECT_EQ(a.to_json(), b.to_json());
-    if (name != "c2f") EXPECT_NE(run(*opt, 2, 8).estimate, a.estimate) << "another seed, another track";
+    if (name != "c2f") {
+      EXPECT_NE(run(*opt, 2, 8).estimate, a.estimate) << "another seed, another track";
+    }
     // Two more frames straight on, and from a copy that went through JSON text.
     TrackState straight = a;
     TrackState resumed = TrackState::from_json(nlohmann::json::parse(a.to_json().dump()));

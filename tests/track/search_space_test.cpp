@@ -35,7 +35,7 @@ TEST(SearchSpace, StepsAreHalfLimbWidthsOfTheDefaultBody) {
   EXPECT_NEAR(s.step[9], lower_arm, 1e-9);
   for (int d : {14, 15, 16}) EXPECT_NEAR(s.step[d], upper_leg, 1e-9) << s.names[d];
   EXPECT_NEAR(s.step[17], lower_leg, 1e-9);
-  EXPECT_NEAR(s.step[21], lower_leg, 1e-9);
+  EXPECT_NEAR(s.step[21], degrees(std::atan(0.055 * 1.7 / 2 / bone_length(sk, "RightAnkle"))), 1e-9);
   // Root: the torso (cone 0.15 × 0.10, taper 1.1): 0.105 m of translation, in file units.
   const int torso = w.body.find("torso");
   const double torso_length = w.body.parts[static_cast<std::size_t>(torso)].primitive.length;

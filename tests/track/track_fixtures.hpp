@@ -69,4 +69,11 @@ inline double max_error_steps(const SearchSpace& space, std::span<const double> 
   return e;
 }
 
+// Root mean square of (x − y) over DOFs, in steps.
+inline double rms_error_steps(const SearchSpace& space, std::span<const double> x, std::span<const double> y) {
+  double e = 0.0;
+  for (std::size_t d = 0; d < x.size(); ++d) e += std::pow((x[d] - y[d]) / space.step[d], 2);
+  return std::sqrt(e / static_cast<double>(x.size()));
+}
+
 }  // namespace hypotrack::track_test

@@ -115,7 +115,7 @@ std::unique_ptr<Optimizer> make_swarm(const SwarmOptions& options, std::shared_p
 
 // By name (c2f | apf | condensation | pso), with the options as a JSON object of the Options
 // fields (absent fields keep their defaults; an unknown field or wrong type throws Error naming
-// it). A null prior means constant velocity with default options.
+// it). A null prior means constant velocity with default options (damping 0.5 for condensation).
 std::unique_ptr<Optimizer> make_optimizer(std::string_view name, const nlohmann::json& options = nlohmann::json::object(),
                                           std::shared_ptr<const MotionPrior> prior = nullptr);
 std::span<const std::string_view> optimizer_names();
