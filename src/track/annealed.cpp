@@ -12,18 +12,12 @@ namespace {
 
 using namespace track_detail;
 
-class Annealed final : public Optimizer {
+class Annealed final : public OptimizerWith<AnnealedOptions> {
 public:
-  Annealed(const AnnealedOptions& o, std::shared_ptr<const MotionPrior> prior) : o_(o), prior_(std::move(prior)) {
-    o_.validate();
-  }
-  std::string name() const override { return "apf"; }
+  using OptimizerWith::OptimizerWith;
 
   OptimizerSummary step(const SearchSpace& space, const BatchObjective& objective, TrackState& state) override {
-    check_state(space, state);
-    OptimizerSummary summary;
-    summary.optimizer = name();
-    summary.initial_score = NAN;
+    OptimizerSummary summary = begin_step(*this, space, state);
     Evaluator eval(objective, space.dims, summary);
     const auto n = static_cast<std::size_t>(space.dims);
     const auto count = static_cast<std::size_t>(o_.particles);
@@ -67,9 +61,7 @@ public:
     const double mean_score = eval(mean).front();
     const int best = argmax(scores);
     const bool use_mean = mean_score >= scores[static_cast<std::size_t>(best)];
-    std::vector<double> result = use_mean ? mean
-                                          : std::vector<double>(particles.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(best) * n),
-                                                                particles.begin() + static_cast<std::ptrdiff_t>((static_cast<std::size_t>(best) + 1) * n));
+    std::vector<double> result = use_mean ? mean : row(particles, static_cast<std::size_t>(best), n);
     const double score = use_mean ? mean_score : scores[static_cast<std::size_t>(best)];
     summary.details = {{"layers", layers}, {"estimate", use_mean ? "weighted mean" : "best particle"}};
     eval.finish(score, fmt::format("{} annealing layers", o_.layers));
@@ -79,16 +71,12 @@ public:
     advance(state, result, score);
     return summary;
   }
-
-private:
-  AnnealedOptions o_;
-  std::shared_ptr<const MotionPrior> prior_;
 };
 
 }  // namespace
 
 std::unique_ptr<Optimizer> make_annealed(const AnnealedOptions& options, std::shared_ptr<const MotionPrior> prior) {
-  return std::make_unique<Annealed>(options, std::move(prior));
+  return std::make_unique<Annealed>("apf", options, std::move(prior));
 }
 
 }  // namespace hypotrack

@@ -10,6 +10,8 @@ namespace hypotrack {
 namespace {
 
 using track_detail::Evaluator;
+using track_detail::OptimizerWith;
+using track_detail::row;
 
 struct Candidate {
   std::vector<double> x;
@@ -27,17 +29,12 @@ std::vector<Candidate> best_of(std::vector<Candidate> all, int k) {
   return out;
 }
 
-class CoarseToFine final : public Optimizer {
+class CoarseToFine final : public OptimizerWith<CoarseToFineOptions> {
 public:
-  CoarseToFine(const CoarseToFineOptions& o, std::shared_ptr<const MotionPrior> prior) : o_(o), prior_(std::move(prior)) {
-    o_.validate();
-  }
-  std::string name() const override { return "c2f"; }
+  using OptimizerWith::OptimizerWith;
 
   OptimizerSummary step(const SearchSpace& space, const BatchObjective& objective, TrackState& state) override {
-    track_detail::check_state(space, state);
-    OptimizerSummary summary;
-    summary.optimizer = name();
+    OptimizerSummary summary = track_detail::begin_step(*this, space, state);
     Evaluator eval(objective, space.dims, summary);
     const auto n = static_cast<std::size_t>(space.dims);
 
@@ -67,9 +64,7 @@ public:
       const std::vector<double> scores = eval(batch);
       std::vector<Candidate> all = first ? std::vector<Candidate>{} : beam;
       for (std::size_t i = 0; i < scores.size(); ++i)
-        all.push_back({std::vector<double>(batch.begin() + static_cast<std::ptrdiff_t>(i * n),
-                                           batch.begin() + static_cast<std::ptrdiff_t>((i + 1) * n)),
-                       scores[i]});
+        all.push_back({row(batch, i, n), scores[i]});
       if (first) summary.initial_score = scores[0];
       first = false;
       beam = best_of(std::move(all), o_.beam);
@@ -136,9 +131,7 @@ private:
         Candidate& seed = seeds[live[i]];
         if (*best > seed.score + o_.tolerance) {
           const auto k = static_cast<std::size_t>(best - t.begin());
-          seed = {std::vector<double>(trials.begin() + static_cast<std::ptrdiff_t>(k * n),
-                                      trials.begin() + static_cast<std::ptrdiff_t>((k + 1) * n)),
-                  *best};
+          seed = {row(trials, k, n), *best};
         } else {
           active[live[i]] = false;
         }
@@ -147,15 +140,12 @@ private:
     const bool any = std::any_of(active.begin(), active.end(), [](bool a) { return a; });
     return {o_.gradient_iterations, any ? "gradient iteration limit" : "converged: no line-search step gained more than the tolerance"};
   }
-
-  CoarseToFineOptions o_;
-  std::shared_ptr<const MotionPrior> prior_;
 };
 
 }  // namespace
 
 std::unique_ptr<Optimizer> make_coarse_to_fine(const CoarseToFineOptions& options, std::shared_ptr<const MotionPrior> prior) {
-  return std::make_unique<CoarseToFine>(options, std::move(prior));
+  return std::make_unique<CoarseToFine>("c2f", options, std::move(prior));
 }
 
 }  // namespace hypotrack

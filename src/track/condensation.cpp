@@ -10,18 +10,12 @@ namespace {
 
 using namespace track_detail;
 
-class Condensation final : public Optimizer {
+class Condensation final : public OptimizerWith<CondensationOptions> {
 public:
-  Condensation(const CondensationOptions& o, std::shared_ptr<const MotionPrior> prior) : o_(o), prior_(std::move(prior)) {
-    o_.validate();
-  }
-  std::string name() const override { return "condensation"; }
+  using OptimizerWith::OptimizerWith;
 
   OptimizerSummary step(const SearchSpace& space, const BatchObjective& objective, TrackState& state) override {
-    check_state(space, state);
-    OptimizerSummary summary;
-    summary.optimizer = name();
-    summary.initial_score = NAN;
+    OptimizerSummary summary = begin_step(*this, space, state);
     Evaluator eval(objective, space.dims, summary);
     const auto n = static_cast<std::size_t>(space.dims);
     const auto count = static_cast<std::size_t>(o_.particles);
@@ -48,8 +42,7 @@ public:
     std::vector<double> weights = weights_for(scores, 1.0 / o_.temperature);
 
     const int best = argmax(scores);
-    std::vector<double> result(moved.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(best) * n),
-                               moved.begin() + static_cast<std::ptrdiff_t>((static_cast<std::size_t>(best) + 1) * n));
+    std::vector<double> result = row(moved, static_cast<std::size_t>(best), n);
     double score = scores[static_cast<std::size_t>(best)];
     if (o_.estimate_mean) {
       result = weighted_mean(moved, weights, space.dims);
@@ -65,16 +58,12 @@ public:
     advance(state, result, score);
     return summary;
   }
-
-private:
-  CondensationOptions o_;
-  std::shared_ptr<const MotionPrior> prior_;
 };
 
 }  // namespace
 
 std::unique_ptr<Optimizer> make_condensation(const CondensationOptions& options, std::shared_ptr<const MotionPrior> prior) {
-  return std::make_unique<Condensation>(options, std::move(prior));
+  return std::make_unique<Condensation>("condensation", options, std::move(prior));
 }
 
 }  // namespace hypotrack

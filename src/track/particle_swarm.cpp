@@ -11,15 +11,12 @@ namespace {
 
 using namespace track_detail;
 
-class Swarm final : public Optimizer {
+class Swarm final : public OptimizerWith<SwarmOptions> {
 public:
-  Swarm(const SwarmOptions& o, std::shared_ptr<const MotionPrior> prior) : o_(o), prior_(std::move(prior)) { o_.validate(); }
-  std::string name() const override { return "pso"; }
+  using OptimizerWith::OptimizerWith;
 
   OptimizerSummary step(const SearchSpace& space, const BatchObjective& objective, TrackState& state) override {
-    check_state(space, state);
-    OptimizerSummary summary;
-    summary.optimizer = name();
+    OptimizerSummary summary = begin_step(*this, space, state);
     Evaluator eval(objective, space.dims, summary);
     const auto n = static_cast<std::size_t>(space.dims);
     const auto count = static_cast<std::size_t>(o_.particles);
@@ -55,24 +52,19 @@ public:
         }
       g = argmax(pscore);
     }
-    const auto gb = static_cast<std::ptrdiff_t>(static_cast<std::size_t>(g) * n);
-    const std::vector<double> result(pbest.begin() + gb, pbest.begin() + gb + static_cast<std::ptrdiff_t>(n));
+    const std::vector<double> result = row(pbest, static_cast<std::size_t>(g), n);
     const double score = pscore[static_cast<std::size_t>(g)];
     summary.details = {{"constriction", chi}};
     eval.finish(score, fmt::format("{} generations", o_.generations));
     advance(state, result, score);
     return summary;
   }
-
-private:
-  SwarmOptions o_;
-  std::shared_ptr<const MotionPrior> prior_;
 };
 
 }  // namespace
 
 std::unique_ptr<Optimizer> make_swarm(const SwarmOptions& options, std::shared_ptr<const MotionPrior> prior) {
-  return std::make_unique<Swarm>(options, std::move(prior));
+  return std::make_unique<Swarm>("pso", options, std::move(prior));
 }
 
 }  // namespace hypotrack

@@ -48,6 +48,19 @@ void check_state(const SearchSpace& space, const TrackState& state) {
                             state.particles.size(), state.particles_previous.size(), state.weights.size(), space.dims));
 }
 
+OptimizerSummary begin_step(const Optimizer& optimizer, const SearchSpace& space, const TrackState& state) {
+  check_state(space, state);
+  OptimizerSummary summary;
+  summary.optimizer = optimizer.name();
+  summary.initial_score = NAN;
+  return summary;
+}
+
+std::vector<double> row(std::span<const double> rows, std::size_t i, std::size_t n) {
+  const auto first = rows.begin() + static_cast<std::ptrdiff_t>(i * n);
+  return {first, first + static_cast<std::ptrdiff_t>(n)};
+}
+
 void advance(TrackState& state, std::span<const double> result, double score) {
   state.previous = state.estimate;
   state.estimate.assign(result.begin(), result.end());

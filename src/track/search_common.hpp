@@ -1,7 +1,9 @@
 #pragma once
 // What the optimisers share: the counting, timed objective, state checks, weights and resampling.
 #include <chrono>
+#include <memory>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "hypotrack/track/optimizer.hpp"
@@ -27,8 +29,29 @@ private:
   Clock::time_point start_;
 };
 
+// What every optimiser holds: its name, validated options and motion prior (constant velocity
+// when none is given).
+template <class Options>
+class OptimizerWith : public Optimizer {
+public:
+  OptimizerWith(std::string name, const Options& options, std::shared_ptr<const MotionPrior> prior)
+      : name_(std::move(name)), o_(options), prior_(prior ? std::move(prior) : make_constant_velocity_prior()) {
+    o_.validate();
+  }
+  std::string name() const override { return name_; }
+
+protected:
+  std::string name_;
+  Options o_;
+  std::shared_ptr<const MotionPrior> prior_;
+};
+
 // Throws Error unless the state's vectors fit the space and its estimate is finite and inside.
 void check_state(const SearchSpace& space, const TrackState& state);
+// A step's summary before any work: the state checked, the optimiser named.
+OptimizerSummary begin_step(const Optimizer& optimizer, const SearchSpace& space, const TrackState& state);
+// Row i of n-wide rows, as a vector.
+std::vector<double> row(std::span<const double> rows, std::size_t i, std::size_t n);
 // Records a finished frame: previous ← estimate ← result.
 void advance(TrackState& state, std::span<const double> result, double score);
 
