@@ -98,6 +98,20 @@ TEST_F(Optimizers, CondensationFindsThePeak) {
   EXPECT_TRUE(objective.all_inside);
 }
 
+TEST_F(Optimizers, CondensationDriftsWithAnUndampedPrior) {
+  // Why condensation's default prior is damped: each particle's velocity holds its last draw's
+  // noise, and at damping 1 that noise accumulates frame after frame.
+  double error[2] = {};
+  for (int k = 0; k < 2; ++k) {
+    const auto opt = make_optimizer("condensation", {}, make_constant_velocity_prior({.damping = k == 0 ? 0.5 : 1.0}));
+    const TrackState state = run(*opt, 12, 5);
+    error[k] = rms_error_steps(walk.space, state.estimate, objective.optimum);
+  }
+  std::cout << "condensation after 12 frames: RMS error " << error[0] << " steps at damping 0.5, " << error[1]
+            << " at damping 1\n";
+  EXPECT_LT(2.0 * error[0], error[1]);
+}
+
 TEST_F(Optimizers, ParticleSwarmFindsThePeak) {
   const auto opt = make_optimizer("pso", {{"generations", 40}});
   TrackState state = initial_track_state(start, 9);
