@@ -82,6 +82,36 @@ TEST(PcaPrior, PredictsHeldOutFramesBetterThanAStaticPose) {
   EXPECT_LT(predicted, 0.8 * still);
 }
 
+TEST(PcaPrior, CondensationFollowsAWalkingPeakWithIt) {
+  // The peak of an analytic objective moves along held-out frames of the walk (30 Hz); condensation
+  // with the PCA prior and with constant velocity follow it from the true first pose without
+  // losing it (mean error within the peak's width). Measured, not a ranking: with 500 particles
+  // the PCA prior is not the better of the two here (docs/tracking.md).
+  const Walk w;
+  PcaLearnOptions o;
+  o.end = 600;
+  const std::shared_ptr<const MotionPrior> priors[] = {make_pca_prior(learn_pca_prior_from_bvh({track_test::walk_file()}, o), w.space),
+                                                       make_constant_velocity_prior({.damping = 0.5})};
+  double mean_error[2] = {};
+  for (int k = 0; k < 2; ++k) {
+    track_test::PeakObjective objective;
+    objective.space = &w.space;
+    const auto opt = make_optimizer("condensation", {}, priors[k]);
+    TrackState state = initial_track_state(w.params(600), 3);
+    int frames = 0;
+    for (int f = 604; f < 800; f += 4, ++frames) {
+      objective.optimum = objective.decoy = w.params(f);
+      opt->step(w.space, objective.objective(), state);
+      mean_error[k] += track_test::rms_error_steps(w.space, state.estimate, objective.optimum);
+    }
+    mean_error[k] /= frames;
+  }
+  std::cout << "condensation on a walking peak: mean RMS error " << mean_error[0] << " steps with the PCA prior, "
+            << mean_error[1] << " with constant velocity\n";
+  EXPECT_LT(mean_error[0], 2.5);
+  EXPECT_LT(mean_error[1], 2.5);
+}
+
 class PriorFile : public ::testing::Test {
 protected:
   ~PriorFile() override { std::filesystem::remove_all(dir); }
