@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <iostream>
 #include <numbers>
 
 #include "track/track_fixtures.hpp"
@@ -41,6 +42,8 @@ TEST(SearchSpace, StepsAreHalfLimbWidthsOfTheDefaultBody) {
   const double torso_length = w.body.parts[static_cast<std::size_t>(torso)].primitive.length;
   for (int d : {0, 1, 2}) EXPECT_NEAR(s.step[d] * sk.units.scale, 0.10 * 2.1 / 2, 1e-12);
   for (int d : {3, 4, 5}) EXPECT_NEAR(s.step[d], degrees(std::atan(0.105 / torso_length)), 1e-9);
+  std::cout << "steps: root " << s.step[0] * sk.units.scale << " m, " << s.step[3] << " deg; shoulder " << upper_arm
+            << " deg, elbow " << lower_arm << " deg, hip " << upper_leg << " deg, knee " << lower_leg << " deg\n";
   // Roberts' figure: an upper arm step near ten degrees for a limb about 0.28 m long.
   EXPECT_GT(upper_arm, 7.0);
   EXPECT_LT(upper_arm, 12.0);
