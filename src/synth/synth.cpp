@@ -294,7 +294,8 @@ SynthSummary run_synth(const SynthOptions& options, const std::function<void(int
   MeshRenderer renderer(mesh.triangles, rest_f, garments(mesh, clothing.short_sleeves), clothing);
 
   // Output through a temporary folder beside --out.
-  const std::filesystem::path out = std::filesystem::absolute(options.out);
+  std::filesystem::path out = std::filesystem::absolute(options.out).lexically_normal();
+  if (out.filename().empty()) out = out.parent_path();   // "dir/" names dir
   if (std::filesystem::exists(out) && !std::filesystem::is_empty(out) && !std::filesystem::exists(out / "summary.json"))
     throw Error(fmt::format("{}: exists and is not a synth output; refusing to replace it", out.string()));
   const std::filesystem::path tmp = out.parent_path() / fmt::format(".{}.tmp-{}", out.filename().string(), getpid());

@@ -121,6 +121,11 @@ TEST_F(SynthRun, BadOptionsAreErrorsWithoutOutput) {
   o.shape = "no-such-target=0.5";
   EXPECT_THROW(run_synth(o), Error);
   EXPECT_FALSE(std::filesystem::exists(dir / "bad"));
+  // A folder that is not an earlier synth output is never replaced.
+  std::filesystem::create_directories(dir / "mine");
+  std::ofstream(dir / "mine" / "keep.txt") << "mine";
+  EXPECT_THROW(run_synth(tiny("mine")), Error);
+  EXPECT_EQ(slurp(dir / "mine" / "keep.txt"), "mine");
 }
 
 }  // namespace
