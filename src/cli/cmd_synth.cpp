@@ -33,6 +33,7 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
   cmd->add_option("--seed", so.seed, "seed for body shape, clothing and noise")->capture_default_str();
   cmd->add_option("--noise", so.noise, "sensor noise sigma, 8-bit grey levels")->capture_default_str();
   cmd->add_flag("--blur", so.blur, "motion blur from sub-frame samples");
+  cmd->add_option("--jpeg", so.jpeg_quality, "JPEG quality 1..100 each frame goes through before the MP4 (0: none)")->capture_default_str();
   cmd->add_option("--empty-frames", so.empty_frames, "leading frames without the person")->capture_default_str();
   cmd->add_option("--shape", so.shape, "morph target weights, e.g. caucasian-female-young=0.8 (default: chosen by seed)");
   cmd->add_flag("--png", so.png, "also write cam<K>/NNNNNN.png");

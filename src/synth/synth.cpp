@@ -196,6 +196,7 @@ void SynthOptions::validate() const {
     throw Error(fmt::format("synth: --size {}x{} must be 16..8192 each way", width, height));
   if (!(noise >= 0.0 && noise <= 100.0)) throw Error(fmt::format("synth: --noise {} must be in [0, 100]", noise));
   if (empty_frames < 0) throw Error("synth: --empty-frames must not be negative");
+  if (jpeg_quality < 0 || jpeg_quality > 100) throw Error(fmt::format("synth: --jpeg {} must be 1..100, or 0 for none", jpeg_quality));
   if (background.empty()) throw Error("synth: --background must be a colour (#rrggbb) or a file");
   parse_frame_range(frames);
 }
@@ -391,6 +392,11 @@ SynthSummary run_synth(const SynthOptions& options, const std::function<void(int
           for (std::size_t j = 0; j < n; ++j)
             p[j] = static_cast<std::uint8_t>(std::clamp(p[j] + noise[(noise_offset[i] + j) & (kNoiseTable - 1)], 0, 255));
         }
+        if (options.jpeg_quality > 0) {
+          std::vector<std::uint8_t> jpeg;
+          cv::imencode(".jpg", img, jpeg, {cv::IMWRITE_JPEG_QUALITY, options.jpeg_quality});
+          img = cv::imdecode(jpeg, cv::IMREAD_COLOR);
+        }
         writers[i].write(img);
         const std::string name = fmt::format("{:06d}.png", k);
         if (!cv::imwrite((tmp / "masks" / fmt::format("cam{}", c + 1) / name).string(), masks[i], png_params))
@@ -447,6 +453,7 @@ SynthSummary run_synth(const SynthOptions& options, const std::function<void(int
         {"seed", options.seed},
         {"noise", options.noise},
         {"blur", options.blur},
+        {"jpeg_quality", options.jpeg_quality},
         {"background", options.background},
         {"outputs", {"calib.yaml", "truth.bvh", "markers.jsonl", "subject.json", "cam<K>.mp4", "masks/cam<K>/NNNNNN.png"}}};
     write_file_atomic(tmp / "summary.json", [&](std::ostream& s) { s << summary_json.dump(2) << '\n'; });

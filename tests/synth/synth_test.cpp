@@ -56,6 +56,7 @@ protected:
     o.noise = 3.0;
     o.png = true;
     o.empty_frames = 1;
+    o.jpeg_quality = 80;
     return o;
   }
 };

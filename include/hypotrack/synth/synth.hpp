@@ -25,6 +25,7 @@ struct SynthOptions {
   std::uint64_t seed = 1;
   double noise = 0.0;                     // sensor noise σ in 8-bit grey levels
   bool blur = false;                      // motion blur from 3 sub-frame samples
+  int jpeg_quality = 0;                   // 1..100: each frame goes through JPEG first, as a camera's; 0: off
   int empty_frames = 0;                   // leading frames without the person
   std::string shape;                      // "target=w,..." morph weights; empty: chosen by seed
   bool png = false;                       // also cam<K>/NNNNNN.png
