@@ -171,6 +171,16 @@ cv::Mat read_video_frame(const std::filesystem::path& path, int index) {
   return frame;
 }
 
+std::vector<int> frame_indices(const FrameRange& range, int count, std::string_view where) {
+  const int stop = range.stop < 0 ? count : range.stop;
+  if (stop > count)
+    throw Error(fmt::format("{}: --frames runs to {} but there are only {} frames", where, stop, count));
+  std::vector<int> out;
+  for (int k = range.start; k < stop; k += range.step) out.push_back(k);
+  if (out.empty()) throw Error(fmt::format("{}: --frames selects no frame of {}", where, count));
+  return out;
+}
+
 MultiViewReader::MultiViewReader(const std::vector<std::filesystem::path>& sources, FrameRange range) : range_(range) {
   if (sources.empty()) throw Error("frames: no video given");
   if (range.start < 0 || range.step < 1 || (range.stop >= 0 && range.stop < range.start))

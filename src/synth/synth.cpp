@@ -20,7 +20,7 @@
 #include "hypotrack/io/calibration.hpp"
 #include "hypotrack/io/frames.hpp"
 #include "hypotrack/model/body_model.hpp"
-#include "hypotrack/synth/frame_range.hpp"
+#include "hypotrack/io/frames.hpp"
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
 #include "hypotrack/util/paths.hpp"

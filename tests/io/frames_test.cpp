@@ -184,6 +184,14 @@ TEST(FrameRange, ParsesLikeAPythonSlice) {
   }
 }
 
+TEST(FrameRange, IndicesOfARangeInASequence) {
+  EXPECT_EQ(frame_indices(parse_frame_range("10:20:3"), 100, "x"), (std::vector<int>{10, 13, 16, 19}));
+  EXPECT_EQ(frame_indices(parse_frame_range("5:8"), 100, "x"), (std::vector<int>{5, 6, 7}));
+  EXPECT_EQ(frame_indices(parse_frame_range("97:"), 100, "x"), (std::vector<int>{97, 98, 99}));
+  EXPECT_THROW(frame_indices(parse_frame_range("0:200"), 100, "x"), Error);   // past the end
+  EXPECT_THROW(frame_indices(parse_frame_range("5:5"), 100, "x"), Error);     // selects nothing
+}
+
 TEST_F(VideoTest, ImageFoldersPatternsAndViewsInStep) {
   fs::create_directories(dir_ / "seq");
   for (int i = 0; i < 6; ++i)

@@ -10,7 +10,7 @@
 
 #include "hypotrack/io/bvh.hpp"
 #include "hypotrack/io/calibration.hpp"
-#include "hypotrack/synth/frame_range.hpp"
+#include "hypotrack/io/frames.hpp"
 #include "hypotrack/synth/synth.hpp"
 #include "hypotrack/util/error.hpp"
 
@@ -24,18 +24,6 @@ std::string slurp(const std::filesystem::path& p) {
   std::ostringstream s;
   s << in.rdbuf();
   return s.str();
-}
-
-TEST(FrameRange, ParsesHalfOpenSlices) {
-  const FrameRange r = parse_frame_range("10:20:3");
-  EXPECT_EQ(frame_indices(r, 100, "x"), (std::vector<int>{10, 13, 16, 19}));
-  EXPECT_EQ(frame_indices(parse_frame_range("5:8"), 100, "x"), (std::vector<int>{5, 6, 7}));
-  EXPECT_EQ(frame_indices(parse_frame_range("97:"), 100, "x"), (std::vector<int>{97, 98, 99}));
-  EXPECT_THROW(parse_frame_range("5"), Error);
-  EXPECT_THROW(parse_frame_range("5:3"), Error);
-  EXPECT_THROW(parse_frame_range("0:10:0"), Error);
-  EXPECT_THROW(parse_frame_range("a:10"), Error);
-  EXPECT_THROW(frame_indices(parse_frame_range("0:200"), 100, "x"), Error);
 }
 
 class SynthRun : public ::testing::Test {

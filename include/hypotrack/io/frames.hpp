@@ -47,6 +47,9 @@ struct FrameRange {
 };
 // Throws Error for text that is not A:B[:STEP] with 0 <= A, A <= B and STEP >= 1.
 FrameRange parse_frame_range(std::string_view text);
+// The frame indices of `range` in a sequence of `count` frames; throws Error naming `where` when
+// the range selects nothing or runs past the end.
+std::vector<int> frame_indices(const FrameRange& range, int count, std::string_view where);
 
 // Opens a video (or a single image: one frame) and reports its size; throws Error naming the
 // file when it is missing or cannot be decoded.
