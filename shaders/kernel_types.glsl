@@ -126,7 +126,9 @@ const uint FLAG_ROW_SPANS = 128u;   // the reduction walks each row's footprint 
 const uint BIN_MASK = 0x7FFu;
 const uint NO_GROUP = 0xFFFFu;
 const uint COLOUR_BINS = 1152u;
-const uint RESULT_HEADER = 8u;      // model, outline, fg, bg, edge, 3 spare; then G counts, G BCs
+const uint RESULT_HEADER = 8u;      // model, outline, fg, bg, edge, high words of fg, bg, edge; then G counts, G BCs
 const float BC_SCALE = 2147483648.0;   // Bhattacharyya terms summed in 2^-31 fixed point
+// The scratch keeps depth bits XOR this, so that a zero-filled scratch reads as FLT_MAX.
+const uint DEPTH_KEY = 0x7F7FFFFFu;
 
 #endif

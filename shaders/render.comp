@@ -24,7 +24,9 @@
 #include "kernel_types.glsl"
 #include "primitive_intersect.glsl"
 
-layout(local_size_x = 64) in;
+// Invocations per workgroup (a multiple of 8, ≤ 1024): 64, more for the largest ROIs, whose
+// loops would otherwise exceed lavapipe's per-invocation loop budget (vulkan_renderer.cpp).
+layout(local_size_x_id = 4) in;
 layout(constant_id = 0) const uint GROUP_CAP = 64;        // ≥ group count
 layout(constant_id = 1) const uint SHARED_HIST_WORDS = 1; // group count × 1152 when FLAG_SHARED_HIST
 layout(constant_id = 2) const uint BIN_LIST_CAP = 1;      // occupied (group, bin) pairs kept for the Bhattacharyya pass
@@ -59,14 +61,15 @@ layout(std430, binding = 10) writeonly buffer Results { uint results[]; };
 
 shared uint s_group_pixels[GROUP_CAP];
 shared uint s_bc[GROUP_CAP];
-shared uint s_stats[5];
+shared uint s_stats[8];                // model, outline, fg, bg, edge; carries of fg, bg, edge
 shared uint s_hist[SHARED_HIST_WORDS];
 shared uint s_bin_count;               // occupied (group, bin) pairs seen, even beyond the list's capacity
 shared uint s_bins[BIN_LIST_CAP];      // group · 1152 + bin of each, in the order first seen
 shared int s_row_lo[ROW_CAP];          // per ROI row: the union of the parts' footprint spans,
 shared int s_row_hi[ROW_CAP];          // outside which the row is background
 
-const uint WG = 64u;
+const uint WG = gl_WorkGroupSize.x;
+const int ROWS = int(WG / 8u);         // rows walked at once: invocation lid sits at (lid & 7, lid >> 3)
 
 uint group_of_label(uint label) {
   uint part = (label >> 16) - 1u;
@@ -96,7 +99,7 @@ void main() {
     s_group_pixels[g] = 0u;
     s_bc[g] = 0u;
   }
-  if (lid < 5u) s_stats[lid] = 0u;
+  if (lid < 8u) s_stats[lid] = 0u;
   if (lid == 0u) s_bin_count = 0u;
   if (shared_hist)
     for (uint j = lid; j < G * COLOUR_BINS; j += WG) s_hist[j] = 0u;
@@ -108,17 +111,13 @@ void main() {
     }
 
   // ---- 1. render ------------------------------------------------------------------------
-  // Every loop over pixels walks rows of 8 with the invocation's fixed place in an 8×8 tile
-  // (lid & 7 across, lid >> 3 down): no per-pixel integer division (scalarised on CPU devices).
-  // First the scratch is cleared over the whole ROI.
-  const int tiles_x = (rw + 7) / 8;
-  const int tiles_y = area == 0u ? 0 : (rh + 7) / 8;
+  // Every loop over pixels walks ROWS rows at a time with the invocation's fixed place in an
+  // 8 × ROWS tile (lid & 7 across, lid >> 3 down): no per-pixel integer division (scalarised on
+  // CPU devices). The host zero-fills the scratch before the dispatch (vkCmdFillBuffer): zero
+  // is background at the largest depth (DEPTH_KEY), one pass over the ROI fewer against
+  // lavapipe's loop budget.
   const int lx0 = int(lid & 7u), ly0 = int(lid >> 3u);
-  for (int py = ly0; py < tiles_y * 8; py += 8)
-    for (int px = lx0; px < tiles_x * 8; px += 8)
-      if (px < rw && py < rh) imageStore(surface, int(it.label_base) + py * rw + px, uvec4(0u, floatBitsToUint(3.4028235e38), 0u, 0u));
-  memoryBarrierImage();
-  memoryBarrierBuffer();
+  memoryBarrierShared();
   barrier();
   uint kind_mask[3] = uint[3](0u, 0u, 0u);
   for (uint p = 0u; p < params.parts; ++p) {
@@ -139,7 +138,7 @@ void main() {
       const int by0 = max(inst.y0, it.y0) - it.y0;
       const int bx1 = min(inst.x1, it.x1) - it.x0;
       const int by1 = min(inst.y1, it.y1) - it.y0;
-      for (int py = by0 + ly0; py < by1; py += 8) {
+      for (int py = by0 + ly0; py < by1; py += ROWS) {
         const ivec2 span = footprint_span(footprint, it.y0 + py);
         const int sx0 = max(bx0, span.x - it.x0);
         const int sx1 = min(bx1, span.y - it.x0);
@@ -163,7 +162,7 @@ void main() {
               d[i] = di;
             }
           }
-          float best = uintBitsToFloat(imageLoad(surface, int(pixel)).y);
+          float best = uintBitsToFloat(imageLoad(surface, int(pixel)).y ^ DEPTH_KEY);
           uint surface_index = 0u;
           vec3 hit_point = vec3(0.0);
           bool hit;
@@ -175,7 +174,7 @@ void main() {
             hit = intersect_box(prim, o, d, best, surface_index, hit_point);
           if (hit)
             imageStore(surface, int(pixel),
-                       uvec4(prim.label_base + region_of(prim, surface_index, hit_point), floatBitsToUint(best), 0u, 0u));
+                       uvec4(prim.label_base + region_of(prim, surface_index, hit_point), floatBitsToUint(best) ^ DEPTH_KEY, 0u, 0u));
         }
       }
       // The next part's rows are anchored elsewhere: its pixels may belong to other invocations.
@@ -192,7 +191,7 @@ void main() {
   const bool edges = (params.flags & FLAG_EDGES) != 0u;
   uint my_model = 0u, my_outline = 0u, my_fg = 0u, my_bg = 0u, my_edge = 0u;
   // Only where some part's footprint reaches: the rest of the row was never hit.
-  for (int ly = ly0; ly < rh; ly += 8)
+  for (int ly = ly0; ly < rh; ly += ROWS)
   for (int lx = (row_spans ? s_row_lo[ly] : 0) + lx0, lx_end = row_spans ? s_row_hi[ly] : rw; lx < lx_end; lx += 8) {
     const uint i = uint(ly * rw + lx);
     const uint label = imageLoad(surface, int(it.label_base + i)).x;
@@ -231,9 +230,13 @@ void main() {
   if (my_model != 0u) {
     atomicAdd(s_stats[0], my_model);
     atomicAdd(s_stats[1], my_outline);
-    atomicAdd(s_stats[2], my_fg);
-    atomicAdd(s_stats[3], my_bg);
-    atomicAdd(s_stats[4], my_edge);
+    // The foreground, background and edge sums reach 255 × ROI pixels, past 32 bits for the
+    // largest ROIs: each add that wraps carries one into the high word (order-free, exact).
+    const uint mine[3] = uint[3](my_fg, my_bg, my_edge);
+    [[unroll]] for (int k = 0; k < 3; ++k) {
+      const uint before = atomicAdd(s_stats[2 + k], mine[k]);
+      if (before + mine[k] < before) atomicAdd(s_stats[5 + k], 1u);
+    }
   }
   memoryBarrierShared();
   memoryBarrierImage();
@@ -280,7 +283,7 @@ void main() {
         if (c != 0u) atomicAdd(s_bc[j / COLOUR_BINS], bc_fixed(c, s_group_pixels[j / COLOUR_BINS], j));
       }
     } else {
-      for (int ly = ly0; ly < rh; ly += 8)
+      for (int ly = ly0; ly < rh; ly += ROWS)
       for (int lx = (row_spans ? s_row_lo[ly] : 0) + lx0, lx_end = row_spans ? s_row_hi[ly] : rw; lx < lx_end; lx += 8) {
         const uint i = uint(ly * rw + lx);
         const uint label = imageLoad(surface, int(it.label_base + i)).x;
@@ -299,7 +302,7 @@ void main() {
   barrier();
 
   const uint rbase = item * params.result_stride;
-  if (lid < 5u) results[rbase + lid] = s_stats[lid];
+  if (lid < 8u) results[rbase + lid] = s_stats[lid];
   for (uint g = lid; g < G; g += WG) {
     results[rbase + RESULT_HEADER + g] = s_group_pixels[g];
     results[rbase + RESULT_HEADER + G + g] = s_bc[g];

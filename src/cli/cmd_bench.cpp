@@ -1,6 +1,7 @@
 // hypotrack bench: hypotheses per second of every backend against the naive reference loop,
 // measured side by side in one run (BRIEF §5, docs/performance.md).
 #include <algorithm>
+#include <cmath>
 #include <fmt/format.h>
 #include <fstream>
 #include <iostream>
@@ -14,18 +15,41 @@
 #include "hypotrack/io/bvh.hpp"
 #include "hypotrack/model/body_model.hpp"
 #include "hypotrack/render/throughput.hpp"
+#include "hypotrack/render/verify.hpp"
 #include "hypotrack/render/workload.hpp"
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
+#include "render/vulkan/vulkan_renderer.hpp"
 
 namespace hypotrack::cli {
 namespace {
+
+constexpr int kMinNaiveHypotheses = 32;
+
+// Every backend renders the same request (the naive loop a prefix of it): their scores must be
+// identical, Bhattacharyya within the strict verify tolerance. Throws naming the first difference.
+void cross_check(const std::string& name, const BatchResult& test, const std::string& ref_name, const BatchResult& ref,
+                 const std::string& where) {
+  const std::size_t items = std::min(test.silhouettes.size(), ref.silhouettes.size());
+  const std::size_t G = static_cast<std::size_t>(ref.groups);
+  for (std::size_t i = 0; i < items; ++i) {
+    bool same = test.silhouettes[i] == ref.silhouettes[i];
+    for (std::size_t g = 0; g < G && same; ++g)
+      same = test.group_pixels[i * G + g] == ref.group_pixels[i * G + g] &&
+             std::abs(static_cast<double>(test.bhattacharyya[i * G + g]) - ref.bhattacharyya[i * G + g]) <=
+                 kStrictBcTolerance;
+    if (!same)
+      throw Error(fmt::format("bench: the {} and {} scores differ at {} (item {}: {} vs {} model pixels); "
+                              "`hypotrack verify` compares them in detail",
+                              name, ref_name, where, i, test.silhouettes[i].model_pixels, ref.silhouettes[i].model_pixels));
+  }
+}
 
 struct BenchArgs {
   std::vector<int> widths, heights, batches{64, 256, 1024, 4096}, views{1, 4};
   std::vector<std::string> backends{"vulkan", "embree", "naive"};
   int repeat = 3;
-  int naive_hypotheses = 8;
+  int naive_hypotheses = 32;
   int frame = 650;
   std::string bvh, plot, out, device, replot;
   bool json = false;
@@ -116,6 +140,9 @@ void run_bench(const BenchArgs& args) {
     if (b < 1) throw Error("bench: batch sizes must be positive");
   for (const auto& name : args.backends)
     if (name != "vulkan" && name != "embree" && name != "naive") throw Error("bench: unknown backend '" + name + "'");
+  if (args.naive_hypotheses < kMinNaiveHypotheses)
+    throw Error(fmt::format("bench: --naive-hypotheses must be at least {} (one timed run of a few is noise), got {}",
+                            kMinNaiveHypotheses, args.naive_hypotheses));
 
   const auto motion_path = args.bvh.empty() ? default_motion_path() : std::filesystem::path(args.bvh);
   const BvhFile bvh = read_bvh(motion_path);
@@ -129,8 +156,13 @@ void run_bench(const BenchArgs& args) {
     options.backend = name;
     options.device = args.device;
     renderers[name] = make_renderer(options);
+    if (renderers[name]->backend() != name)
+      throw Error(fmt::format("bench: the {} renderer is unavailable here (it fell back to {})", name,
+                              renderers[name]->backend()));
   }
   const int max_batch = *std::max_element(args.batches.begin(), args.batches.end());
+  bool frame_warned = false;
+  int frame_used = args.frame;
 
   nlohmann::json results = nlohmann::json::array();
   std::string table = fmt::format("{:<8} {:<28} {:>9} {:>5} {:>6} {:>12} {:>9} {:>9} {:>9}\n", "backend", "device",
@@ -144,26 +176,49 @@ void run_bench(const BenchArgs& args) {
       wopt.hypotheses = max_batch;
       wopt.frame = args.frame;
       Workload workload(bvh, body, wopt, *reference);
+      if (workload.options().frame != args.frame && !frame_warned) {
+        std::cerr << fmt::format("bench: --frame {} is past the end of {}; using its last frame, {}\n", args.frame,
+                                 motion_path.string(), workload.options().frame);
+        frame_warned = true;
+      }
+      frame_used = workload.options().frame;
       for (int batch : args.batches) {
         std::map<std::string, double> rate;
+        std::map<std::string, BatchResult> scores;
         for (const auto& name : args.backends) {
           std::cerr << fmt::format("bench: {} {}x{} views {} batch {} ...\n", name, width, height, views, batch);
           ThroughputOptions topt;
           topt.hypotheses = batch;
-          topt.repeat = name == "naive" ? 1 : args.repeat;
+          topt.repeat = args.repeat;
           // The naive loop's cost per hypothesis is flat by construction: time a prefix.
           topt.timed_hypotheses = name == "naive" ? args.naive_hypotheses : 0;
-          const Throughput t = measure_throughput(*renderers[name], workload, topt);
+          Throughput t = measure_throughput(*renderers[name], workload, topt);
+          const std::optional<VulkanKernelInfo> kernel = vulkan_kernel_info(*renderers[name]);
           rate[name] = t.hyp_per_s;
+          scores[name] = std::move(t.result);
           nlohmann::json r = {{"backend", t.backend}, {"device", t.device}, {"width", width}, {"height", height},
                               {"views", views}, {"batch", batch}, {"timed_hypotheses", t.timed_hypotheses},
                               {"hyp_per_s", t.hyp_per_s}, {"seconds", t.seconds},
                               {"stage_ms", {{"upload", t.stages.upload_ms}, {"render", t.stages.render_ms},
                                             {"reduce", t.stages.reduce_ms}, {"download", t.stages.download_ms}}},
                               {"peak_mem_mb", t.peak_mem_mb}};
+          if (kernel) {
+            r["kernel"] = {{"workgroup_size", kernel->workgroup_size}, {"workgroup_limit", kernel->workgroup_limit},
+                           {"shared_bytes", kernel->shared_bytes}, {"shared_limit", kernel->shared_limit},
+                           {"statistics", nlohmann::json::object()}};
+            for (const auto& [key, value] : kernel->statistics) r["kernel"]["statistics"][key] = value;
+          }
           results.push_back(r);
         }
+        // Against the first backend that rendered the whole batch (the naive loop renders a prefix).
+        const auto full = std::find_if(args.backends.begin(), args.backends.end(), [](const auto& n) { return n != "naive"; });
+        const std::string& ref_name = full != args.backends.end() ? *full : args.backends.front();
+        for (const auto& name : args.backends)
+          if (name != ref_name)
+            cross_check(name, scores[name], ref_name, scores[ref_name],
+                        fmt::format("{}x{}, {} views, batch {}", width, height, views, batch));
         for (std::size_t i = results.size() - args.backends.size(); i < results.size(); ++i) {
+          results[i]["scores_match"] = ref_name;
           auto& r = results[i];
           if (rate.count("naive") && rate["naive"] > 0) r["speedup_vs_naive"] = r["hyp_per_s"].get<double>() / rate["naive"];
           table += fmt::format("{:<8} {:<28.28} {:>9} {:>5} {:>6} {:>12.0f} {:>9.2f} {:>9.0f} {:>9}\n",
@@ -177,7 +232,7 @@ void run_bench(const BenchArgs& args) {
     }
   }
   const nlohmann::json report = {{"machine", machine_info()}, {"motion", motion_path.string()},
-                                 {"frame", args.frame}, {"repeat", args.repeat}, {"results", results}};
+                                 {"frame", frame_used}, {"repeat", args.repeat}, {"results", results}};
   if (!args.out.empty()) write_file_atomic(args.out, [&](std::ostream& o) { o << report.dump(2) << '\n'; });
   if (!args.plot.empty()) write_plot(args.plot, results);
   emit(args.json, report, table);

@@ -50,6 +50,7 @@ Throughput measure_throughput(Renderer& renderer, const Workload& workload, cons
   t.hyp_per_s = timed / median.first;
   t.stages = median.second;
   t.peak_mem_mb = peak_resident_mb();
+  t.result = std::move(result);
   return t;
 }
 

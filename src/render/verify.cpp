@@ -4,7 +4,10 @@
 
 #include <fmt/format.h>
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <random>
@@ -47,11 +50,25 @@ void VerifyComparison::merge(const VerifyComparison& o) {
   silhouette_max_abs_diff = std::max(silhouette_max_abs_diff, o.silhouette_max_abs_diff);
   silhouette_within_disagreement = silhouette_within_disagreement && o.silhouette_within_disagreement;
   group_pixels_exact_where_labels_agree = group_pixels_exact_where_labels_agree && o.group_pixels_exact_where_labels_agree;
+  depth_differing += o.depth_differing;
+  group_pixels_exact = group_pixels_exact && o.group_pixels_exact;
+  score_items += o.score_items;
+  score_silhouette_max_abs_diff = std::max(score_silhouette_max_abs_diff, o.score_silhouette_max_abs_diff);
+  score_group_pixels_max_abs_diff = std::max(score_group_pixels_max_abs_diff, o.score_group_pixels_max_abs_diff);
+  score_model_pixels_max_rel_diff = std::max(score_model_pixels_max_rel_diff, o.score_model_pixels_max_rel_diff);
+  score_bc_max_abs_diff = std::max(score_bc_max_abs_diff, o.score_bc_max_abs_diff);
+  score_bc_max_abs_diff_all = std::max(score_bc_max_abs_diff_all, o.score_bc_max_abs_diff_all);
 }
 
-bool VerifyComparison::meets_targets() const {
+bool VerifyComparison::meets_targets(bool strict) const {
+  if (strict)
+    return disagreeing == 0 && depth_differing == 0 && group_pixels_exact && histograms_exact == histograms &&
+           silhouette_max_abs_diff == 0 && bc_max_abs_diff_all <= kStrictBcTolerance &&
+           score_silhouette_max_abs_diff == 0 && score_group_pixels_max_abs_diff == 0 &&
+           score_bc_max_abs_diff_all <= kStrictBcTolerance;
   return label_agreement >= 0.999 && boundary_only && depth_max_rel_err <= 1e-4 && hist_exact_where_labels_agree &&
-         bc_max_abs_diff <= 1e-5 && silhouette_within_disagreement && group_pixels_exact_where_labels_agree;
+         bc_max_abs_diff <= 1e-5 && silhouette_within_disagreement && group_pixels_exact_where_labels_agree &&
+         score_model_pixels_max_rel_diff <= 1e-3 && score_bc_max_abs_diff <= 1e-5;
 }
 
 VerifyComparison compare_results(const BatchRequest& request, const BatchResult& ref, const BatchResult& test) {
@@ -81,6 +98,7 @@ VerifyComparison compare_results(const BatchRequest& request, const BatchResult&
     for (int y = 0; y < H; ++y)
       for (int x = 0; x < W; ++x) {
         const std::size_t i = static_cast<std::size_t>(y) * W + x;
+        if (std::bit_cast<std::uint32_t>(da[i]) != std::bit_cast<std::uint32_t>(db[i])) ++out.depth_differing;
         if (la[i] != lb[i]) {
           ++d;
           for (std::uint32_t l : {la[i], lb[i]})
@@ -117,6 +135,7 @@ VerifyComparison compare_results(const BatchRequest& request, const BatchResult&
     for (int g = 0; g < G; ++g) {
       const std::size_t ig = item * G + g;
       const bool pixels_equal = ref.group_pixels[ig] == test.group_pixels[ig];
+      if (!pixels_equal) out.group_pixels_exact = false;
       if (!touched[g] && !pixels_equal) out.group_pixels_exact_where_labels_agree = false;
       bool hist_equal = pixels_equal;
       if (with_hist) {
@@ -137,6 +156,56 @@ VerifyComparison compare_results(const BatchRequest& request, const BatchResult&
   return out;
 }
 
+VerifyComparison compare_scores(const BatchRequest& request, const BatchResult& ref, const BatchResult& test) {
+  const std::size_t items = static_cast<std::size_t>(request.hypotheses) * request.views.size();
+  const std::size_t G = ref.groups > 0 ? static_cast<std::size_t>(ref.groups) : 0;
+  for (const BatchResult* r : {&ref, &test})
+    if (r->silhouettes.size() != items || r->group_pixels.size() != items * G || r->bhattacharyya.size() != items * G)
+      throw Error("verify: scores must come from the same request");
+  VerifyComparison out;
+  out.score_items = items;
+  for (std::size_t item = 0; item < items; ++item) {
+    const SilhouetteStats& sa = ref.silhouettes[item];
+    const SilhouetteStats& sb = test.silhouettes[item];
+    for (const std::uint64_t d : {abs_diff(sa.model_pixels, sb.model_pixels), abs_diff(sa.outline_pixels, sb.outline_pixels),
+                                  abs_diff(sa.fg_sum, sb.fg_sum), abs_diff(sa.bg_sum, sb.bg_sum),
+                                  abs_diff(sa.edge_sum, sb.edge_sum)})
+      out.score_silhouette_max_abs_diff = std::max(out.score_silhouette_max_abs_diff, d);
+    const double model_diff = static_cast<double>(abs_diff(sa.model_pixels, sb.model_pixels));
+    out.score_model_pixels_max_rel_diff =
+        std::max(out.score_model_pixels_max_rel_diff, sa.model_pixels ? model_diff / sa.model_pixels : model_diff);
+    for (std::size_t g = 0; g < G; ++g) {
+      const std::size_t ig = item * G + g;
+      const std::uint64_t pixels_diff = abs_diff(ref.group_pixels[ig], test.group_pixels[ig]);
+      out.score_group_pixels_max_abs_diff = std::max(out.score_group_pixels_max_abs_diff, pixels_diff);
+      const double bc_diff = std::abs(static_cast<double>(ref.bhattacharyya[ig]) - test.bhattacharyya[ig]);
+      out.score_bc_max_abs_diff_all = std::max(out.score_bc_max_abs_diff_all, bc_diff);
+      if (pixels_diff == 0) out.score_bc_max_abs_diff = std::max(out.score_bc_max_abs_diff, bc_diff);
+    }
+  }
+  return out;
+}
+
+std::size_t VerifyOptions::effective_memory_budget() const {
+  if (memory_budget) return memory_budget;
+  return static_cast<std::size_t>(sysconf(_SC_PHYS_PAGES)) * static_cast<std::size_t>(sysconf(_SC_PAGESIZE)) / 4;
+}
+
+// Per view pixel: the scene's bin (2 bytes), foreground and edge images (1 each), and the
+// Vulkan renderer's packed copy (4).
+std::size_t VerifyOptions::fixed_bytes() const {
+  return static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * static_cast<std::size_t>(views) * 8;
+}
+
+// Per hypothesis, both backends' full-path results: labels and depth of every view pixel
+// (8 bytes each) and the histograms of every group (1152 × 4 bytes).
+std::size_t VerifyOptions::bytes_per_hypothesis() const {
+  // One group per part unless --groups: at most 32 parts (the Vulkan kernel keeps them in a mask).
+  const std::size_t groups_kept = static_cast<std::size_t>(groups > 0 ? groups : 32);
+  const std::size_t image = static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * 8;
+  return 2 * static_cast<std::size_t>(views) * (image + groups_kept * kColourBins * sizeof(std::uint32_t));
+}
+
 void VerifyOptions::validate() const {
   if (bvh.empty()) throw Error("verify: no BVH file given (--bvh)");
   if (batch < 1) throw Error(fmt::format("verify: --batch must be at least 1, got {}", batch));
@@ -149,6 +218,13 @@ void VerifyOptions::validate() const {
   if (frame < 0) throw Error(fmt::format("verify: --frame must be non-negative, got {}", frame));
   if (reference != "embree" && reference != "naive")
     throw Error(fmt::format("verify: --reference must be embree or naive, got '{}'", reference));
+  if (path != "full" && path != "scores" && path != "both")
+    throw Error(fmt::format("verify: --path must be full, scores or both, got '{}'", path));
+  const std::size_t budget = effective_memory_budget(), need = fixed_bytes() + bytes_per_hypothesis();
+  if (need > budget)
+    throw Error(fmt::format("verify: {} views at {}x{} need {} MiB for the images and one hypothesis, more than the "
+                            "memory budget of {} MiB (--memory-budget, default a quarter of physical memory)",
+                            views, width, height, need >> 20, budget >> 20));
 }
 
 VerifyScene make_verify_scene(const VerifyOptions& options) {
@@ -236,7 +312,7 @@ VerifyScene make_verify_scene(const VerifyOptions& options) {
   return scene;
 }
 
-BatchRequest VerifyScene::request(int first, int count) const {
+BatchRequest VerifyScene::request(int first, int count, bool full) const {
   const std::size_t C = static_cast<std::size_t>(bvh.skeleton.channel_count);
   BatchRequest r;
   r.skeleton = &bvh.skeleton;
@@ -247,7 +323,7 @@ BatchRequest VerifyScene::request(int first, int count) const {
   r.observations = observations;
   r.groups = &groups;
   r.reference = reference;
-  r.outputs = {true, true, true};
+  r.outputs = {full, full, full};
   return r;
 }
 
@@ -264,15 +340,15 @@ VerifyReport run_verify(const VerifyOptions& options) {
   ref_options.backend = options.reference;
   auto reference_renderer = make_renderer(ref_options);
 
-  // Full-frame label and depth buffers of both backends: bound the pixels per call.
-  const std::size_t N = static_cast<std::size_t>(options.width) * options.height;
-  int per_call = options.hypotheses_per_call;
-  if (per_call <= 0)
-    per_call = static_cast<int>(std::max<std::size_t>(1, (std::size_t{64} << 20) / (N * options.views * 8)));
+  // Both backends' full-frame results: as many hypotheses per call as the memory budget
+  // allows, and at most 64 MiB of them.
+  const std::size_t per_hypothesis = options.bytes_per_hypothesis();
+  const std::size_t room = std::min(options.effective_memory_budget() - options.fixed_bytes(), std::size_t{64} << 20);
+  int per_call = static_cast<int>(std::clamp<std::size_t>(room / per_hypothesis, 1, static_cast<std::size_t>(options.batch)));
+  if (options.hypotheses_per_call > 0) per_call = std::min(per_call, options.hypotheses_per_call);
   VerifyReport report;
   BatchResult a, b;
-  for (int h0 = 0; h0 < options.batch; h0 += per_call) {
-    const BatchRequest request = scene.request(h0, std::min(per_call, options.batch - h0));
+  auto timed = [&](const BatchRequest& request) {
     auto t0 = std::chrono::steady_clock::now();
     reference_renderer->render(request, a);
     auto t1 = std::chrono::steady_clock::now();
@@ -280,7 +356,19 @@ VerifyReport run_verify(const VerifyOptions& options) {
     auto t2 = std::chrono::steady_clock::now();
     report.reference_ms += std::chrono::duration<double, std::milli>(t1 - t0).count();
     report.test_ms += std::chrono::duration<double, std::milli>(t2 - t1).count();
-    report.comparison.merge(compare_results(request, a, b));
+  };
+  for (int h0 = 0; h0 < options.batch; h0 += per_call) {
+    const int count = std::min(per_call, options.batch - h0);
+    if (options.full_path()) {
+      const BatchRequest request = scene.request(h0, count, true);
+      timed(request);
+      report.comparison.merge(compare_results(request, a, b));
+    }
+    if (options.scores_path()) {
+      const BatchRequest request = scene.request(h0, count, false);
+      timed(request);
+      report.comparison.merge(compare_scores(request, a, b));
+    }
   }
   report.backend = b.backend;
   report.device = b.device;

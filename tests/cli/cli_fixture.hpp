@@ -68,7 +68,9 @@ protected:
     const std::string reason = last == std::string::npos ? r.err : r.err.substr(last + 1);
     EXPECT_EQ(reason.rfind("hypotrack: error: ", 0), 0u) << r.err;
     EXPECT_EQ(std::count(reason.begin(), reason.end(), '\n'), 1) << r.err;
-    if (!output.empty()) EXPECT_FALSE(std::filesystem::exists(output)) << output;
+    if (!output.empty()) {
+      EXPECT_FALSE(std::filesystem::exists(output)) << output;
+    }
     return reason;
   }
 

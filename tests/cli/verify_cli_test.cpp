@@ -20,23 +20,48 @@ TEST_F(VerifyCli, InfoExplainsEveryDevice) {
   for (const auto& d : j["vulkan"]["devices"]) EXPECT_FALSE(d["reason"].get<std::string>().empty()) << d;
 }
 
-TEST_F(VerifyCli, SmallBatchMeetsTheAgreementTargets) {
+TEST_F(VerifyCli, SmallBatchIsBitIdenticalOnBothPaths) {
   const auto info = run_json("info --json");
   if (!info["vulkan"]["available"].get<bool>()) GTEST_SKIP() << "no Vulkan device";
   const auto j = run_json("verify --batch 6 --views 2 --width 96 --height 72 --seed 7 --json");
-  for (const char* key : {"device", "pixels", "label_agreement", "boundary_only", "depth_max_rel_err",
-                          "hist_exact_fraction", "bc_max_abs_diff", "silhouette_max_abs_diff"})
-    EXPECT_TRUE(j.contains(key)) << key;
   EXPECT_EQ(j["backend"], "vulkan");
-  EXPECT_EQ(j["pixels"].get<long>(), 6L * 2 * 96 * 72);
-  EXPECT_GE(j["label_agreement"].get<double>(), 0.999);
-  EXPECT_TRUE(j["boundary_only"].get<bool>());
-  EXPECT_LE(j["depth_max_rel_err"].get<double>(), 1e-4);
-  EXPECT_LE(j["bc_max_abs_diff"].get<double>(), 1e-5);
+  EXPECT_EQ(j["rule"], "strict");
+  EXPECT_EQ(j["path"], "both");
+  EXPECT_TRUE(j["meets_targets"].get<bool>());
+  const auto& full = j["full"];
+  EXPECT_EQ(full["pixels"].get<long>(), 6L * 2 * 96 * 72);
+  EXPECT_EQ(full["disagreeing_pixels"].get<long>(), 0);
+  EXPECT_EQ(full["depth_differing_pixels"].get<long>(), 0);
+  EXPECT_EQ(full["hist_exact_fraction"].get<double>(), 1.0);
+  EXPECT_TRUE(full["group_pixels_exact"].get<bool>());
+  EXPECT_EQ(full["silhouette_max_abs_diff"].get<long>(), 0);
+  EXPECT_LE(full["bc_max_abs_diff_all"].get<double>(), 1e-6);
+  const auto& scores = j["scores"];
+  EXPECT_EQ(scores["items"].get<long>(), 12);
+  EXPECT_EQ(scores["silhouette_max_abs_diff"].get<long>(), 0);
+  EXPECT_EQ(scores["group_pixels_max_abs_diff"].get<long>(), 0);
+  EXPECT_LE(scores["bc_max_abs_diff_all"].get<double>(), 1e-6);
+  EXPECT_TRUE(j.contains("reference_ms") && j.contains("test_ms"));
+}
+
+TEST_F(VerifyCli, PathAndRuleAreReported) {
+  const auto info = run_json("info --json");
+  if (!info["vulkan"]["available"].get<bool>()) GTEST_SKIP() << "no Vulkan device";
+  const auto j = run_json("verify --batch 2 --width 64 --height 48 --path scores --tolerant --reference naive --json");
+  EXPECT_EQ(j["rule"], "tolerant");
+  EXPECT_EQ(j["path"], "scores");
+  EXPECT_EQ(j["reference"], "naive");
+  EXPECT_FALSE(j.contains("full"));
+  EXPECT_EQ(j["scores"]["items"].get<long>(), 2);
+  EXPECT_TRUE(j["meets_targets"].get<bool>());
 }
 
 TEST_F(VerifyCli, BadOptionsFailWithOneLine) {
   EXPECT_THAT(expect_failure("verify --batch 0 --json"), HasSubstr("batch"));
+  EXPECT_THAT(expect_failure("verify --path labels"), HasSubstr("--path"));
+  // 16 views at the largest size need about 8 GiB of images before any result: refused up front.
+  EXPECT_THAT(expect_failure("verify --views 16 --width 8192 --height 8192 --memory-budget 4096"),
+              HasSubstr("memory budget"));
   expect_failure("verify --bvh /no/such.bvh");
 }
 

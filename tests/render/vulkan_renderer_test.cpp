@@ -233,7 +233,9 @@ TEST(VulkanRenderer, LostDeviceIsRecreatedOnceThenEmbree) {
   const VerifyScene scene = make_verify_scene(o);
   ScopedEnv env("HYPOTRACK_VULKAN_FORCE_FAIL", "lost");
   testing::internal::CaptureStderr();
-  auto renderer = make_vulkan_renderer(RendererOptions{});
+  RendererOptions vulkan;
+  vulkan.backend = "vulkan";
+  auto renderer = make_vulkan_renderer(vulkan);
   EXPECT_EQ(renderer->backend(), "vulkan");
   BatchResult a;
   renderer->render(scene.request(0, 2), a);
@@ -264,6 +266,8 @@ TEST(VulkanDevices, SurveyExplainsEveryDevice) {
   EXPECT_TRUE(by_index.devices[0].chosen);
 }
 
+// Below make_renderer (which refuses a device that does not exist, auto_backend_test.cpp), the
+// Vulkan backend treats a device it cannot open like any other device failure.
 TEST(VulkanDevices, UnknownDeviceFallsBack) {
   RendererOptions ro;
   ro.device = "no-such-device";

@@ -22,6 +22,7 @@ struct Throughput {
   double hyp_per_s = 0;
   StageTimes stages;           // of the median run
   double peak_mem_mb = 0;      // peak resident memory of the process during the measurement
+  BatchResult result;          // of the last run, for cross-checking backends
 };
 
 Throughput measure_throughput(Renderer& renderer, const Workload& workload, const ThroughputOptions& options);

@@ -245,6 +245,28 @@ Context::Context(const ContextOptions& options) : log_(std::make_unique<MessageL
   auto info = make_info<VkDeviceCreateInfo>(VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO);
   info.queueCreateInfoCount = 1;
   info.pQueueCreateInfos = &queue;
+  // Pipeline statistics (registers, ...) where the driver offers them: gpu-check reports them.
+  std::uint32_t extension_count = 0;
+  VK_CHECK(vkEnumerateDeviceExtensionProperties(physical_, nullptr, &extension_count, nullptr));
+  std::vector<VkExtensionProperties> extensions(extension_count);
+  VK_CHECK(vkEnumerateDeviceExtensionProperties(physical_, nullptr, &extension_count, extensions.data()));
+  auto statistics = make_info<VkPhysicalDevicePipelineExecutablePropertiesFeaturesKHR>(
+      VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PIPELINE_EXECUTABLE_PROPERTIES_FEATURES_KHR);
+  if (std::any_of(extensions.begin(), extensions.end(), [](const VkExtensionProperties& e) {
+        return std::strcmp(e.extensionName, VK_KHR_PIPELINE_EXECUTABLE_PROPERTIES_EXTENSION_NAME) == 0;
+      })) {
+    auto features = make_info<VkPhysicalDeviceFeatures2>(VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2);
+    features.pNext = &statistics;
+    vkGetPhysicalDeviceFeatures2(physical_, &features);
+    pipeline_statistics_ = statistics.pipelineExecutableInfo == VK_TRUE;
+  }
+  const char* statistics_extension = VK_KHR_PIPELINE_EXECUTABLE_PROPERTIES_EXTENSION_NAME;
+  if (pipeline_statistics_) {
+    statistics.pipelineExecutableInfo = VK_TRUE;
+    info.pNext = &statistics;
+    info.enabledExtensionCount = 1;
+    info.ppEnabledExtensionNames = &statistics_extension;
+  }
   VkDevice device = VK_NULL_HANDLE;
   VK_CHECK(vkCreateDevice(physical_, &info, nullptr, &device));
   device_ = DeviceHandleObject(device);

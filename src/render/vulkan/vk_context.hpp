@@ -101,6 +101,8 @@ public:
   const DeviceReport& report() const { return report_; }
   std::string device_name() const { return report_.name; }
   const MessageLog& messages() const { return *log_; }
+  // VK_KHR_pipeline_executable_properties is enabled: pipelines can report their statistics.
+  bool pipeline_statistics() const { return pipeline_statistics_; }
 
   std::shared_ptr<Buffer> create_buffer(VkDeviceSize size, MemoryUse use) const;
   ShaderModuleObject create_shader(std::span<const std::uint32_t> spirv) const;
@@ -132,6 +134,7 @@ private:
   std::uint32_t queue_family_ = 0;
   CommandPoolObject pool_;
   mutable std::mutex pool_mutex_;
+  bool pipeline_statistics_ = false;
 };
 
 }  // namespace hypotrack::vk

@@ -67,6 +67,34 @@ std::uint32_t capacity(int count) {
   return cap;
 }
 
+// Mesa's llvmpipe (lavapipe) counts the loop iterations an invocation runs, over all the loops
+// of the shader together, and silently leaves every loop once 65535 have run
+// (LP_MAX_TGSI_LOOP_ITERATIONS, gallivm's loop limiter): a large ROI would be reduced in part.
+// The workgroup grows until its invocations stay under the budget; beyond the largest, the
+// request is refused.
+constexpr std::uint64_t kLlvmpipeLoopBudget = 65535;
+
+// An upper bound on the loop iterations (each loop's exits counted too) one invocation of
+// render.comp runs for one item with `wg` invocations per workgroup; the loops there, in order.
+std::uint64_t loop_iterations(const Roi& roi, const PartInstance* parts, int P, int G, std::uint32_t wg,
+                              std::uint32_t bin_list_cap, bool per_pixel_bc) {
+  const std::uint64_t rows_at_once = wg / 8, rw = roi.width(), rh = roi.height();
+  auto passes = [](std::uint64_t n, std::uint64_t step) { return (n + step - 1) / step + 1; };
+  const std::uint64_t hist = passes(static_cast<std::uint64_t>(G) * kColourBins, wg);
+  std::uint64_t n = 2 * passes(G, wg) + hist + passes(rh, wg);           // clearing shared memory, results
+  const std::uint64_t roi_rows = passes(rh, rows_at_once), roi_cols = passes(rw, 8);
+  n += (per_pixel_bc ? 2 : 1) * roi_rows * roi_cols;                      // reduce, per-pixel BC
+  n += (P + 1) + (P + 3);                                                 // part kinds, part masks
+  for (int p = 0; p < P; ++p) {
+    const PartInstance& inst = parts[p];
+    const std::uint64_t w = std::clamp(std::min(inst.x1, roi.x1) - std::max(inst.x0, roi.x0), 0, roi.width());
+    const std::uint64_t h = std::clamp(std::min(inst.y1, roi.y1) - std::max(inst.y0, roi.y0), 0, roi.height());
+    n += passes(h, rows_at_once) * (9 + passes(w, 8));                     // rows, footprint edges, span
+  }
+  n += 3 * std::max(hist, passes(bin_list_cap, wg));                      // group counts, BC, histogram copy
+  return n;
+}
+
 bool force_fail(const char* mode) {
   const char* env = std::getenv("HYPOTRACK_VULKAN_FORCE_FAIL");
   return env != nullptr && std::strcmp(env, mode) == 0;
@@ -122,6 +150,7 @@ public:
   std::string_view backend() const override { return "vulkan"; }
   std::string device() const override { return context_->device_name(); }
   const Context& context() const { return *context_; }
+  const std::optional<VulkanKernelInfo>& kernel_info() const { return kernel_info_; }
 
   void render(const BatchRequest& request, BatchResult& result) override;
 
@@ -133,7 +162,9 @@ private:
     std::size_t hist_words = 0;   // per item, in the global scratch (0: none there)
   };
 
-  VkPipeline pipeline(const std::array<std::uint32_t, 4>& constants);
+  VkPipeline pipeline(const std::array<std::uint32_t, 5>& constants);
+  std::vector<std::pair<std::string, std::string>> statistics(VkPipeline pipe) const;
+  std::uint32_t workgroup_size(int G, std::uint32_t bin_list_cap, bool per_pixel_bc) const;
   void ensure(std::uint32_t binding, VkDeviceSize bytes);
   void update_descriptors();
   void upload_frame(const BatchRequest& request, const RegionGroups& groups);
@@ -148,7 +179,8 @@ private:
   PipelineLayoutObject pipeline_layout_;
   DescriptorPoolObject pool_;
   VkDescriptorSet set_ = VK_NULL_HANDLE;
-  std::map<std::array<std::uint32_t, 4>, PipelineObject> pipelines_;   // by specialisation constants
+  std::map<std::array<std::uint32_t, 5>, PipelineObject> pipelines_;   // by specialisation constants
+  std::map<std::array<std::uint32_t, 5>, std::vector<std::pair<std::string, std::string>>> pipeline_statistics_;
   std::array<std::shared_ptr<Buffer>, kBindingCount> buffers_;
   std::array<BufferViewObject, kBindingCount> views_;   // texel bindings only
   std::shared_ptr<Buffer> staging_;     // readback of device buffers that cannot be mapped
@@ -156,13 +188,15 @@ private:
   bool histograms_dirty_ = true;        // the global histogram scratch is not known to be zero
   PreparedBatch prepared_;
   std::vector<std::uint32_t> item_label_base_;
+  std::optional<VulkanKernelInfo> kernel_info_;   // of the last render
 };
 
-// Specialisation constants: group capacity, shared histogram words, bin-list capacity, row capacity.
-VkPipeline VulkanRenderer::pipeline(const std::array<std::uint32_t, 4>& values) {
+// Specialisation constants: group capacity, shared histogram words, bin-list capacity, row
+// capacity, workgroup size.
+VkPipeline VulkanRenderer::pipeline(const std::array<std::uint32_t, 5>& values) {
   if (auto it = pipelines_.find(values); it != pipelines_.end()) return it->second.get();
-  const std::array<VkSpecializationMapEntry, 4> entries{{{0, 0, 4}, {1, 4, 4}, {2, 8, 4}, {3, 12, 4}}};
-  VkSpecializationInfo spec{4, entries.data(), sizeof(values), values.data()};
+  const std::array<VkSpecializationMapEntry, 5> entries{{{0, 0, 4}, {1, 4, 4}, {2, 8, 4}, {3, 12, 4}, {4, 16, 4}}};
+  VkSpecializationInfo spec{5, entries.data(), sizeof(values), values.data()};
   auto info = make_info<VkComputePipelineCreateInfo>(VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO);
   info.stage = make_info<VkPipelineShaderStageCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO);
   info.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
@@ -170,9 +204,69 @@ VkPipeline VulkanRenderer::pipeline(const std::array<std::uint32_t, 4>& values) 
   info.stage.pName = "main";
   info.stage.pSpecializationInfo = &spec;
   info.layout = pipeline_layout_.get();
+  if (context_->pipeline_statistics()) info.flags |= VK_PIPELINE_CREATE_CAPTURE_STATISTICS_BIT_KHR;
   VkPipeline pipe = VK_NULL_HANDLE;
   VK_CHECK(vkCreateComputePipelines(context_->device(), VK_NULL_HANDLE, 1, &info, nullptr, &pipe));
+  pipeline_statistics_[values] = statistics(pipe);
   return pipelines_.emplace(values, PipelineObject(context_->device(), pipe)).first->second.get();
+}
+
+// The driver's statistics of the pipeline's first executable (registers, spills, ...).
+std::vector<std::pair<std::string, std::string>> VulkanRenderer::statistics(VkPipeline pipe) const {
+  std::vector<std::pair<std::string, std::string>> out;
+  if (!context_->pipeline_statistics()) return out;
+  const VkDevice dev = context_->device();
+  auto get = reinterpret_cast<PFN_vkGetPipelineExecutableStatisticsKHR>(
+      vkGetDeviceProcAddr(dev, "vkGetPipelineExecutableStatisticsKHR"));
+  if (get == nullptr) return out;
+  auto executable = make_info<VkPipelineExecutableInfoKHR>(VK_STRUCTURE_TYPE_PIPELINE_EXECUTABLE_INFO_KHR);
+  executable.pipeline = pipe;
+  executable.executableIndex = 0;
+  std::uint32_t count = 0;
+  VK_CHECK(get(dev, &executable, &count, nullptr));
+  std::vector<VkPipelineExecutableStatisticKHR> stats(
+      count, make_info<VkPipelineExecutableStatisticKHR>(VK_STRUCTURE_TYPE_PIPELINE_EXECUTABLE_STATISTIC_KHR));
+  VK_CHECK(get(dev, &executable, &count, stats.data()));
+  for (const VkPipelineExecutableStatisticKHR& st : stats) {
+    std::string value;
+    switch (st.format) {
+      case VK_PIPELINE_EXECUTABLE_STATISTIC_FORMAT_BOOL32_KHR: value = st.value.b32 ? "true" : "false"; break;
+      case VK_PIPELINE_EXECUTABLE_STATISTIC_FORMAT_INT64_KHR: value = std::to_string(st.value.i64); break;
+      case VK_PIPELINE_EXECUTABLE_STATISTIC_FORMAT_UINT64_KHR: value = std::to_string(st.value.u64); break;
+      default: value = fmt::format("{}", st.value.f64); break;
+    }
+    out.emplace_back(st.name, value);
+  }
+  return out;
+}
+
+// kWorkgroupSize invocations, doubled while some item's loops would exceed llvmpipe's budget;
+// other devices have no such budget, but the same rule keeps them on the same kernels.
+std::uint32_t VulkanRenderer::workgroup_size(int G, std::uint32_t bin_list_cap, bool per_pixel_bc) const {
+  const VkPhysicalDeviceLimits& limits = context_->limits();
+  const std::uint32_t largest =
+      std::min({limits.maxComputeWorkGroupInvocations, limits.maxComputeWorkGroupSize[0], std::uint32_t{1024}});
+  const std::size_t items = prepared_.rois.size();
+  std::uint32_t wg = kWorkgroupSize;
+  std::size_t worst = 0;
+  std::uint64_t worst_iterations = 0;
+  for (;;) {
+    worst_iterations = 0;
+    for (std::size_t i = 0; i < items; ++i) {
+      const std::uint64_t n = loop_iterations(prepared_.rois[i], prepared_.instances.data() + i * prepared_.parts,
+                                              prepared_.parts, G, wg, bin_list_cap, per_pixel_bc);
+      if (n > worst_iterations) worst_iterations = n, worst = i;
+    }
+    if (worst_iterations <= kLlvmpipeLoopBudget || wg * 2 > largest) break;
+    wg *= 2;
+  }
+  if (worst_iterations > kLlvmpipeLoopBudget && context_->report().driver.rfind("llvmpipe", 0) == 0)
+    throw Error(fmt::format("Vulkan renderer: the {}x{}-pixel region of interest of item {} needs up to {} loop "
+                            "iterations per invocation with {}-invocation workgroups; device {} (llvmpipe) stops "
+                            "every loop after {}: use a smaller image or the Embree renderer",
+                            prepared_.rois[worst].width(), prepared_.rois[worst].height(), worst, worst_iterations, wg,
+                            context_->device_name(), kLlvmpipeLoopBudget));
+  return wg;
 }
 
 void VulkanRenderer::ensure(std::uint32_t binding, VkDeviceSize bytes) {
@@ -288,8 +382,8 @@ void VulkanRenderer::render(const BatchRequest& request, BatchResult& result) {
 
   // Shared memory: group counts and Bhattacharyya sums always; histograms when they fit.
   const std::uint32_t group_cap = capacity(G);
-  // group counts, Bhattacharyya sums, 5 silhouette sums, the bin-list count and one list entry.
-  const std::size_t shared_base = (2 * group_cap + 5 + 2) * sizeof(std::uint32_t);
+  // group counts, Bhattacharyya sums, 8 silhouette words, the bin-list count and one list entry.
+  const std::size_t shared_base = (2 * group_cap + 8 + 2) * sizeof(std::uint32_t);
   if (shared_base > limits.maxComputeSharedMemorySize)
     throw Error(fmt::format("{} groups need {} bytes of shared memory; Vulkan device {} has {}", G, shared_base,
                             context_->device_name(), limits.maxComputeSharedMemorySize));
@@ -316,7 +410,14 @@ void VulkanRenderer::render(const BatchRequest& request, BatchResult& result) {
     plan.flags |= kFlagRowSpans;
   else
     row_cap = 1;
-  VkPipeline pipe = pipeline({group_cap, shared_hist ? static_cast<std::uint32_t>(hist_words) : 1u, bin_list_cap, row_cap});
+  const std::array<std::uint32_t, 5> constants{group_cap, shared_hist ? static_cast<std::uint32_t>(hist_words) : 1u,
+                                                bin_list_cap, row_cap,
+                                                workgroup_size(G, bin_list_cap, reference && !shared_hist && !keep_hist)};
+  VkPipeline pipe = pipeline(constants);
+  kernel_info_ = VulkanKernelInfo{
+      constants[4], limits.maxComputeWorkGroupInvocations,
+      shared_used + bin_list_cap * sizeof(std::uint32_t) + (plan.flags & kFlagRowSpans ? 2 * row_cap * sizeof(std::int32_t) : 0),
+      limits.maxComputeSharedMemorySize, pipeline_statistics_[constants]};
 
   upload_frame(request, groups);
 
@@ -423,15 +524,15 @@ void VulkanRenderer::run_chunk(const BatchRequest& request, const Plan& plan, Vk
 
   t0 = Clock::now();
   Submission submission = context_->submit(std::move(keep), [&](VkCommandBuffer cmd) {
-    if (clear_hist) {
-      // The histogram scratch must start at zero: after an allocation, after a call that
-      // returned histograms (the kernel then leaves counts in place), and for every chunk of such a call.
-      vkCmdFillBuffer(cmd, buffers_[kHistograms]->buffer.get(), 0, hist_bytes, 0);
-      VkMemoryBarrier fill{VK_STRUCTURE_TYPE_MEMORY_BARRIER, nullptr, VK_ACCESS_TRANSFER_WRITE_BIT,
-                           VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT};
-      vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &fill, 0,
-                           nullptr, 0, nullptr);
-    }
+    // The (label, depth) scratch starts at zero: background at the largest depth (kDepthKey).
+    if (pixels) vkCmdFillBuffer(cmd, buffers_[kSurface]->buffer.get(), 0, kSurfaceBytesPerPixel * pixels, 0);
+    // The histogram scratch must start at zero: after an allocation, after a call that
+    // returned histograms (the kernel then leaves counts in place), and for every chunk of such a call.
+    if (clear_hist) vkCmdFillBuffer(cmd, buffers_[kHistograms]->buffer.get(), 0, hist_bytes, 0);
+    VkMemoryBarrier fill{VK_STRUCTURE_TYPE_MEMORY_BARRIER, nullptr, VK_ACCESS_TRANSFER_WRITE_BIT,
+                         VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT};
+    vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &fill, 0,
+                         nullptr, 0, nullptr);
     vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipe);
     vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline_layout_.get(), 0, 1, &set_, 0, nullptr);
     vkCmdPushConstants(cmd, pipeline_layout_.get(), VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(params), &params);
@@ -467,7 +568,8 @@ void VulkanRenderer::run_chunk(const BatchRequest& request, const Plan& plan, Vk
   };
   const std::uint32_t* res = buffers_[kResults]->data<std::uint32_t>();
   for (std::size_t i = begin; i < end; ++i, res += plan.result_stride) {
-    result.silhouettes[i] = {res[0], res[1], res[2], res[3], res[4]};
+    auto wide = [&](int k) { return std::uint64_t{res[2 + k]} | std::uint64_t{res[5 + k]} << 32; };
+    result.silhouettes[i] = {res[0], res[1], wide(0), wide(1), wide(2)};
     for (int g = 0; g < G; ++g) {
       result.group_pixels[i * G + g] = res[kResultHeader + g];
       result.bhattacharyya[i * G + g] = static_cast<float>(res[kResultHeader + G + g] / kBhattacharyyaScale);
@@ -489,7 +591,8 @@ void VulkanRenderer::run_chunk(const BatchRequest& request, const Plan& plan, Vk
         for (int x = 0; x < roi.width(); ++x) {
           const std::uint32_t label = surface[2 * (src + x)];
           if (request.outputs.labels) result.labels[dst + x] = label;
-          if (request.outputs.depth && label != 0) result.depth[dst + x] = std::bit_cast<float>(surface[2 * (src + x) + 1]);
+          if (request.outputs.depth && label != 0)
+            result.depth[dst + x] = std::bit_cast<float>(surface[2 * (src + x) + 1] ^ kDepthKey);
         }
       }
       base += roi.area();
@@ -538,6 +641,8 @@ public:
     fallback_->render(request, result);
   }
 
+  std::optional<VulkanKernelInfo> kernel_info() const { return vk_ ? vk_->kernel_info() : std::nullopt; }
+
   std::vector<std::string> messages() const {
     std::vector<std::string> out = retired_messages_;
     if (vk_) {
@@ -579,6 +684,11 @@ std::unique_ptr<Renderer> make_vulkan_renderer(const RendererOptions& options) {
 
 std::unique_ptr<Renderer> make_vulkan_renderer(const RendererOptions& options, const VulkanOptions& vulkan) {
   return std::make_unique<vk::VulkanBackend>(options, vulkan);
+}
+
+std::optional<VulkanKernelInfo> vulkan_kernel_info(const Renderer& renderer) {
+  if (const auto* backend = dynamic_cast<const vk::VulkanBackend*>(&renderer)) return backend->kernel_info();
+  return std::nullopt;
 }
 
 std::vector<std::string> vulkan_validation_messages(const Renderer& renderer) {

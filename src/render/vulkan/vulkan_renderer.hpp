@@ -7,8 +7,11 @@
 // Forcing failure for tests: HYPOTRACK_VULKAN_FORCE_FAIL=1 makes device creation fail;
 // HYPOTRACK_VULKAN_FORCE_FAIL=lost makes every submission report VK_ERROR_DEVICE_LOST.
 #include <cstddef>
+#include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "hypotrack/render/renderer.hpp"
@@ -32,6 +35,17 @@ std::unique_ptr<Renderer> make_vulkan_renderer(const RendererOptions& options, c
 // Validation messages recorded on a renderer made by make_vulkan_renderer (empty when the
 // validation layer is off, or for any other renderer).
 std::vector<std::string> vulkan_validation_messages(const Renderer& renderer);
+
+// The kernel configuration of a renderer's last Vulkan dispatch against the device's limits
+// (bench, scripts/gpu-check.sh): invocations per workgroup, shared memory, and the driver's own
+// statistics of the pipeline (registers and the like) where it reports them
+// (VK_KHR_pipeline_executable_properties; lavapipe does not).
+struct VulkanKernelInfo {
+  std::uint32_t workgroup_size = 0, workgroup_limit = 0;
+  std::size_t shared_bytes = 0, shared_limit = 0;
+  std::vector<std::pair<std::string, std::string>> statistics;   // name, value as the driver reports them
+};
+std::optional<VulkanKernelInfo> vulkan_kernel_info(const Renderer& renderer);
 
 // What `hypotrack info` shows about one Vulkan device.
 struct VulkanDeviceInfo {
