@@ -113,8 +113,9 @@ TEST(RenderBackends, FootprintsHoldEveryPixelOfTheirPartWithinTheBounds) {
           span_area += std::max(x1 - x0, 0);
           for (int x = inst.x0; x < inst.x1; ++x) {
             const std::uint32_t lab = labels[y * cam.width + x];
-            if (lab != 0 && label_part(lab) == p)
+            if (lab != 0 && label_part(lab) == p) {
               ASSERT_TRUE(x >= x0 && x < x1) << "part " << p << " pixel " << x << "," << y << " outside span [" << x0 << ", " << x1 << ")";
+            }
           }
         }
       }

@@ -4,6 +4,7 @@
 // device with one compute queue, buffers and fenced submissions.
 #include <vulkan/vulkan.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <memory>
 #include <mutex>
@@ -103,6 +104,13 @@ public:
   const MessageLog& messages() const { return *log_; }
   // VK_KHR_pipeline_executable_properties is enabled: pipelines can report their statistics.
   bool pipeline_statistics() const { return pipeline_statistics_; }
+  // The largest memory heap: a request's buffers must stay within a share of it (lavapipe
+  // reports no out-of-memory, so allocation failure is never relied on).
+  VkDeviceSize largest_heap() const {
+    VkDeviceSize largest = 0;
+    for (std::uint32_t i = 0; i < memory_.memoryHeapCount; ++i) largest = std::max(largest, memory_.memoryHeaps[i].size);
+    return largest;
+  }
 
   std::shared_ptr<Buffer> create_buffer(VkDeviceSize size, MemoryUse use) const;
   ShaderModuleObject create_shader(std::span<const std::uint32_t> spirv) const;

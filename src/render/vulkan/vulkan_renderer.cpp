@@ -327,6 +327,12 @@ void VulkanRenderer::upload_frame(const BatchRequest& request, const RegionGroup
            static_cast<std::uint32_t>(pixel_total)};
     pixel_total += static_cast<std::size_t>(src.width) * static_cast<std::size_t>(src.height);
   }
+  // The observations and the two scratch buffers must fit in half the largest heap.
+  const VkDeviceSize need = sizeof(std::uint32_t) * pixel_total + 2 * kScratchBudget, heap = context_->largest_heap();
+  if (need > heap / 2)
+    throw Error(fmt::format("Vulkan renderer: {} views of {} pixels in all need {} MiB of device memory, more than half "
+                            "the {} MiB heap of device {}",
+                            V, pixel_total, need >> 20, heap >> 20, context_->device_name()));
   if (!request.observations.empty()) {
     if (pixel_total > context_->limits().maxTexelBufferElements)
       throw Error(fmt::format("Vulkan renderer: {} observation pixels exceed the {} texels of a texel buffer on device {}",
