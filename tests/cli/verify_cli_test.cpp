@@ -18,6 +18,17 @@ TEST_F(VerifyCli, InfoExplainsEveryDevice) {
   if (!j["vulkan"]["available"].get<bool>()) GTEST_SKIP() << "no Vulkan device: " << j["vulkan"]["error"];
   ASSERT_FALSE(j["vulkan"]["devices"].empty());
   for (const auto& d : j["vulkan"]["devices"]) EXPECT_FALSE(d["reason"].get<std::string>().empty()) << d;
+  // What renderer "auto" uses, and why: a GPU runs Vulkan; a CPU device (or none) Embree unless
+  // a calibration says otherwise.
+  const auto& chosen_auto = j["auto"];
+  EXPECT_EQ(j["auto_backend"], chosen_auto["backend"]);
+  EXPECT_FALSE(chosen_auto["reason"].get<std::string>().empty());
+  if (chosen_auto["device_type"] != "cpu" && chosen_auto["device_type"] != "") {
+    EXPECT_EQ(chosen_auto["backend"], "vulkan") << chosen_auto;
+  } else if (!chosen_auto.contains("calibration")) {
+    EXPECT_EQ(chosen_auto["backend"], "embree") << chosen_auto;
+  }
+  EXPECT_THAT(expect_failure("info --device no-such-device"), HasSubstr("no-such-device"));
 }
 
 TEST_F(VerifyCli, SmallBatchIsBitIdenticalOnBothPaths) {
