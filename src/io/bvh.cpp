@@ -49,6 +49,10 @@ void tokenize(std::string_view line, int number, std::vector<Token>& out) {
 
 class Parser {
 public:
+  // Human skeletons nest some 10 levels; the bound keeps the recursive reader off the end of
+  // the stack on hostile input.
+  static constexpr int kMaxDepth = 256;
+
   Parser(std::string_view text, const std::filesystem::path& file) : file_(file) {
     if (text.substr(0, 3) == "\xEF\xBB\xBF") text.remove_prefix(3);  // UTF-8 byte order mark
     std::size_t start = 0;
@@ -87,7 +91,7 @@ private:
     expect("HIERARCHY");
     const auto& root = next("ROOT");
     if (root.text != "ROOT") fail(root.line, fmt::format("expected ROOT, found '{}'", root.text));
-    read_joint(skeleton, -1);
+    read_joint(skeleton, -1, 1);
     if (pos_ < tokens_.size()) {
       const auto& t = tokens_[pos_];
       if (t.text == "}") fail(t.line, "unbalanced braces: '}' without a matching '{'");
@@ -140,9 +144,10 @@ private:
   }
 
   // Reads "<name> { OFFSET ... CHANNELS ... (JOINT ... | End Site {...})* }" after ROOT/JOINT.
-  void read_joint(Skeleton& skeleton, int parent) {
+  void read_joint(Skeleton& skeleton, int parent, int depth) {
     const auto& name = next("a joint name");
     if (name.text == "{" || name.text == "}") fail(name.line, "missing joint name");
+    if (depth > kMaxDepth) fail(name.line, fmt::format("joints nested deeper than {} levels", kMaxDepth));
     const int index = static_cast<int>(skeleton.joints.size());
     {
       Joint joint;
@@ -178,7 +183,7 @@ private:
       const auto& t = next("'}'");
       if (t.text == "}") return;
       if (t.text == "JOINT") {
-        read_joint(skeleton, index);
+        read_joint(skeleton, index, depth + 1);
       } else if (t.text == "End") {
         expect("Site");
         if (skeleton.joints[static_cast<std::size_t>(index)].end_site) fail(t.line, "a second End Site in one joint");
@@ -224,7 +229,10 @@ private:
     ++i;
 
     motion.frame_count = static_cast<int>(frames);
-    motion.values.reserve(static_cast<std::size_t>(frames) * static_cast<std::size_t>(channels));
+    // Frames comes from the file: reserve no more than the lines that follow can fill, so a
+    // huge count in a short file is reported as a mismatch instead of exhausting memory.
+    const auto possible = std::min(static_cast<std::size_t>(frames), lines_.size() - std::min(i, lines_.size()));
+    motion.values.reserve(possible * static_cast<std::size_t>(channels));
     long seen = 0;
     for (; i < lines_.size(); ++i) {
       const auto line = trim(lines_[i]);

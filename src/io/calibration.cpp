@@ -32,6 +32,10 @@ std::string read_text(const std::filesystem::path& path) {
 
 // OpenCV puts pixel centres at integers, hypotrack at half-integers.
 constexpr double kPixelCentre = 0.5;
+// Calibration matrices are at most 3x3 (or 5x1); anything beyond this is not a calibration.
+constexpr int kMaxMatrixSide = 16;
+// Image sides, in pixels: far beyond any camera, small enough that sizes stay exact in int.
+constexpr double kMaxImageSide = 1 << 16;
 
 // ---- OpenCV FileStorage YAML --------------------------------------------------------------
 
@@ -61,6 +65,13 @@ public:
   // An opencv-matrix of one of the given shapes (rows, cols), as CV_64F.
   cv::Mat matrix(const char* name, std::initializer_list<std::pair<int, int>> shapes) const {
     const cv::FileNode n = key(name);
+    // OpenCV allocates rows × cols before it reads the data, so bound the header first.
+    if (n.isMap()) {
+      const cv::FileNode rows = n["rows"], cols = n["cols"];
+      if (!rows.isInt() || !cols.isInt() || static_cast<int>(rows) < 0 || static_cast<int>(rows) > kMaxMatrixSide ||
+          static_cast<int>(cols) < 0 || static_cast<int>(cols) > kMaxMatrixSide)
+        fail(fmt::format("'{}' must have whole rows and cols of 0 to {}", name, kMaxMatrixSide));
+    }
     cv::Mat m;
     try {
       if (n.isMap()) n >> m;
@@ -101,6 +112,8 @@ Camera read_camera(const std::filesystem::path& file, const cv::FileNode& node, 
   in.name_is(c.name);
   c.width = in.integer("image_width");
   c.height = in.integer("image_height");
+  if (c.width > kMaxImageSide || c.height > kMaxImageSide)
+    in.fail(fmt::format("image size {}x{} is beyond {} pixels per side", c.width, c.height, kMaxImageSide));
   c.orthographic = in.has("orthographic") && in.integer("orthographic") != 0;
 
   const cv::Mat_<double> k = in.matrix("camera_matrix", {{3, 3}});
@@ -148,6 +161,8 @@ struct XmlElement {
 
 class XmlReader {
 public:
+  static constexpr int kMaxDepth = 64;
+
   XmlReader(std::string_view text, const std::filesystem::path& file) : text_(text), file_(file) {}
 
   XmlElement document() {
@@ -158,7 +173,7 @@ public:
       if (skip_markup()) continue;
       if (text_.substr(pos_, 2) == "</") fail("closing tag without an opening one");
       if (root) fail("more than one root element");
-      root = element();
+      root = element(1);
     }
     if (!root) fail_at(file_, 0, "not a Qualisys calibration: no XML element found");
     return std::move(*root);
@@ -228,9 +243,11 @@ private:
     }
     return out;
   }
-  XmlElement element() {
+  XmlElement element(int depth) {
     XmlElement e;
     e.line = line_at(pos_);
+    // Qualisys files nest 4 levels; the bound keeps the recursive reader off the end of the stack.
+    if (depth > kMaxDepth) fail(fmt::format("elements nested deeper than {} levels", kMaxDepth));
     ++pos_;  // '<'
     e.name = name();
     for (;;) {
@@ -272,7 +289,7 @@ private:
         ++pos_;
         return e;
       }
-      e.children.push_back(element());
+      e.children.push_back(element(depth + 1));
     }
   }
 
@@ -329,6 +346,8 @@ Camera convert_qca_camera(const std::filesystem::path& file, const XmlElement& e
   const double left = in.number(fov, "left"), top = in.number(fov, "top");
   const double right = in.number(fov, "right"), bottom = in.number(fov, "bottom");
   if (right < left || bottom < top) in.fail(fov.line, "fov_video is empty");
+  if (left < 0 || top < 0 || right >= kMaxImageSide || bottom >= kMaxImageSide)
+    in.fail(fov.line, fmt::format("fov_video reaches outside 0..{} pixels", kMaxImageSide - 1));
   c.width = static_cast<int>(right - left + 1);
   c.height = static_cast<int>(bottom - top + 1);
 
@@ -351,7 +370,7 @@ Camera convert_qca_camera(const std::filesystem::path& file, const XmlElement& e
     int lines = 0;
     const std::string& v = res->second;
     const auto [end, ec] = std::from_chars(v.data(), v.data() + v.size(), lines);
-    if (ec != std::errc() || std::string_view(end, v.data() + v.size() - end) != "p" || lines <= 0)
+    if (ec != std::errc() || std::string_view(end, v.data() + v.size() - end) != "p" || lines <= 0 || lines > kMaxImageSide)
       in.fail(element.line, fmt::format("video_resolution \"{}\" is not of the form 1080p", v));
     const double scale = lines / 1080.0;
     c.width = static_cast<int>(std::lround(c.width * scale));
@@ -403,7 +422,11 @@ cv::Matx33d opencv_rotation(const Camera& camera) {
 cv::Vec3d opencv_translation(const Camera& camera) { return {camera.t.x, camera.t.y, camera.t.z}; }
 
 std::vector<Camera> read_calibration(const std::filesystem::path& path) {
-  const std::string text = read_text(path);
+  return parse_calibration(read_text(path), path);
+}
+
+std::vector<Camera> parse_calibration(std::string_view text_view, const std::filesystem::path& path) {
+  const std::string text(text_view);
   if (!(text.starts_with("%YAML:1.") || text.starts_with("%YAML 1.")))
     fail_at(path, 1, "not an OpenCV YAML calibration: the file must start with \"%YAML:1.0\"");
   cv::FileStorage fs;
@@ -411,8 +434,13 @@ std::vector<Camera> read_calibration(const std::filesystem::path& path) {
     fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
   } catch (const cv::Exception& e) {
     fail_at(path, 0, "malformed OpenCV YAML: " + e.err);
+  } catch (const std::exception& e) {
+    // OpenCV's YAML reader lets some standard exceptions through (std::length_error, found by fuzzing).
+    fail_at(path, 0, std::string("malformed OpenCV YAML: ") + e.what());
   }
   if (!fs.isOpened()) fail_at(path, 0, "malformed OpenCV YAML");
+  // OpenCV asserts (throws) when a map key is looked up in anything else.
+  if (!fs.root().isMap()) fail_at(path, 0, "malformed OpenCV YAML: the top level must be a map with 'cameras'");
   const cv::FileNode list = fs["cameras"];
   if (list.empty() || list.isNone()) fail_at(path, 0, "missing key 'cameras'");
   if (!list.isSeq()) fail_at(path, 0, "'cameras' must be a sequence");
@@ -455,7 +483,10 @@ void write_calibration(const std::filesystem::path& path, const std::vector<Came
 }
 
 std::vector<Camera> import_qualisys(const std::filesystem::path& path) {
-  const std::string text = read_text(path);
+  return parse_qualisys(read_text(path), path);
+}
+
+std::vector<Camera> parse_qualisys(std::string_view text, const std::filesystem::path& path) {
   const XmlElement root = XmlReader(text, path).document();
   if (root.name != "calibration")
     fail_at(path, root.line, fmt::format("not a Qualisys calibration: the root element is <{}>", root.name));

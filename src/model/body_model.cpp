@@ -155,6 +155,9 @@ private:
     check_keys(node, key, {"l_divisions", "theta_divisions"});
     if (node["l_divisions"]) g.l_divisions = positive_int(node["l_divisions"], key + ".l_divisions");
     if (node["theta_divisions"]) g.theta_divisions = positive_int(node["theta_divisions"], key + ".theta_divisions");
+    // Checked here in 64 bits: region_count multiplies in int and would overflow first.
+    if (static_cast<long long>(g.l_divisions) * g.theta_divisions + 2 > kMaxRegions)
+      fail(node, key, "more than 65535 surface regions");
     return g;
   }
 

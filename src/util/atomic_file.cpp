@@ -1,6 +1,9 @@
 #include "hypotrack/util/atomic_file.hpp"
 
+#include <cerrno>
+#include <cstring>
 #include <fstream>
+#include <string>
 #include <opencv2/imgcodecs.hpp>
 #include <system_error>
 #include <unistd.h>
@@ -25,16 +28,24 @@ void rename_into_place(const std::filesystem::path& tmp, const std::filesystem::
   }
 }
 
+// The C library's reason for the last failed call (ENOSPC, EROFS, ...), when it left one.
+std::string with_reason(const char* what) {
+  const int e = errno;
+  return e != 0 ? std::string(what) + ": " + std::strerror(e) : std::string(what);
+}
+
 }  // namespace
 
 void write_file_atomic(const std::filesystem::path& target, const std::function<void(std::ostream&)>& write) {
   const auto tmp = temporary_beside(target);
   try {
+    errno = 0;
     std::ofstream out(tmp, std::ios::binary);
-    if (!out) fail_at(target, 0, "cannot open for writing");
+    if (!out) fail_at(target, 0, with_reason("cannot open for writing"));
     write(out);
+    // The stream buffers, so a full disk may show only when close() flushes.
     out.close();
-    if (!out) fail_at(target, 0, "write failed");
+    if (!out) fail_at(target, 0, with_reason("write failed"));
   } catch (...) {
     std::error_code ec;
     std::filesystem::remove(tmp, ec);

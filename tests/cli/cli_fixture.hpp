@@ -31,11 +31,17 @@ class CliTest : public ::testing::Test {
 protected:
   CliTest()
       : dir_(std::filesystem::temp_directory_path() /
-             ("hypotrack_cli_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" +
+             ("hypotrack_cli_" + flat(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" +
               std::to_string(::getpid()))) {
     std::filesystem::create_directories(dir_);
   }
   ~CliTest() override { std::filesystem::remove_all(dir_); }
+
+  // Parameterised tests are named "Run/row": one folder level, so that remove_all takes it all.
+  static std::string flat(std::string name) {
+    std::replace(name.begin(), name.end(), '/', '_');
+    return name;
+  }
 
   CliResult run(const std::string& args) const {
     const auto err = dir_ / "stderr.txt";
@@ -68,7 +74,9 @@ protected:
     const std::string reason = last == std::string::npos ? r.err : r.err.substr(last + 1);
     EXPECT_EQ(reason.rfind("hypotrack: error: ", 0), 0u) << r.err;
     EXPECT_EQ(std::count(reason.begin(), reason.end(), '\n'), 1) << r.err;
-    if (!output.empty()) EXPECT_FALSE(std::filesystem::exists(output)) << output;
+    if (!output.empty()) {
+      EXPECT_FALSE(std::filesystem::exists(output)) << output;
+    }
     return reason;
   }
 

@@ -7,6 +7,7 @@
 #include <opencv2/core/mat.hpp>
 #include <opencv2/core/matx.hpp>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "hypotrack/model/camera.hpp"
@@ -19,12 +20,15 @@ namespace hypotrack {
 //               orthographic (0/1)} ... ]
 // Every camera is validated; errors name the file and the camera.
 std::vector<Camera> read_calibration(const std::filesystem::path& path);
+// The same from the file's text; `name_for_errors` stands for the file in messages.
+std::vector<Camera> parse_calibration(std::string_view text, const std::filesystem::path& name_for_errors);
 // Validates, then writes through a temporary file (no partial output).
 void write_calibration(const std::filesystem::path& path, const std::vector<Camera>& cameras);
 
 // Qualisys calibration XML (e.g. Pose2Sim's Calib.qca.txt), converted to the OpenCV
 // convention in metres with Y up. Image sizes come from each camera's fov_video.
 std::vector<Camera> import_qualisys(const std::filesystem::path& path);
+std::vector<Camera> parse_qualisys(std::string_view text, const std::filesystem::path& name_for_errors);
 
 // A video may hold less than the calibrated field of view (Pose2Sim's cam01 is 1080 wide
 // against a 1088-pixel fov): the frame is the fov's top-left part, so K stays and the size

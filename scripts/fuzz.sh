@@ -1,0 +1,73 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer parser targets (cmake --preset fuzz: clang-14, ASan + UBSan) and runs each
+# for a given time or number of executions, one job at a time at nice 19 (the cores are shared).
+# Limits: 1 s per input (-timeout), 2 GiB resident (-rss_limit_mb); LeakSanitizer reports leaks.
+#
+# Usage: scripts/fuzz.sh [-t SECONDS] [-n RUNS] [-T SECONDS] [--save] [TARGET...]
+#   -t SECONDS  time per target (default 60)     -n RUNS  stop each target after RUNS executions
+#   -T SECONDS  the per-input timeout (default 1; libFuzzer counts wall time, so on a machine
+#               whose cores are busy a nice-19 run needs more to report only real hangs)
+#   --save      minimise the corpus the run grew into fuzz/corpus/TARGET (then commit it)
+#   TARGET      bvh calibration qualisys body_mapping (default: all)
+# Each target starts from fuzz/corpus/TARGET (copied, so a run never edits the tree unless --save).
+# An input that crashes, leaks, times out or runs out of memory is left in
+# build-fuzz/artifacts/TARGET/; once fixed, copy it into fuzz/reproducers/TARGET/ so the replay
+# ctest (fuzz_replay_TARGET, normal build) keeps checking it. docs/hardening.md has the figures.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+seconds=60 runs=-1 timeout=1 save=0 targets=()
+while [ $# -gt 0 ]; do
+  case "$1" in
+    -t) seconds="$2"; shift 2 ;;
+    -n) runs="$2"; seconds=0; shift 2 ;;
+    -T) timeout="$2"; shift 2 ;;
+    --save) save=1; shift ;;
+    -h|--help) sed -n '2,16p' "$0"; exit 0 ;;
+    -*) echo "fuzz.sh: unknown option $1" >&2; exit 2 ;;
+    *) targets+=("$1"); shift ;;
+  esac
+done
+[ ${#targets[@]} -gt 0 ] || targets=(bvh calibration qualisys body_mapping)
+
+# The fuzz toolchain is not needed by the normal build, so it is installed here, not by setup.sh.
+for p in clang-14 libclang-rt-14-dev; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    [ "$(id -u)" -eq 0 ] || { echo "fuzz.sh: need root to install $p" >&2; exit 1; }
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "$p"
+  fi
+done
+
+nice -n 19 cmake --preset fuzz >/dev/null
+nice -n 19 cmake --build --preset fuzz -j 1 >/dev/null
+
+failed=0
+printf '%-13s %10s %8s %7s %8s %10s %s\n' target executions exec/s seconds corpus bytes result
+for t in "${targets[@]}"; do
+  work=build-fuzz/work/$t artifacts=build-fuzz/artifacts/$t
+  rm -rf "$work" && mkdir -p "$work" "$artifacts"
+  cp fuzz/corpus/"$t"/* "$work"/
+  log=build-fuzz/$t.log
+  start=$(date +%s.%N)
+  rc=0
+  ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+    nice -n 19 build-fuzz/fuzz/${t}_fuzz "$work" -dict=fuzz/dict/$t.dict -timeout="$timeout" -rss_limit_mb=2048 \
+      -max_total_time="$seconds" -runs="$runs" -max_len=8192 -print_final_stats=1 \
+      -artifact_prefix="$artifacts"/ >"$log" 2>&1 || rc=$?
+  elapsed=$(echo "$(date +%s.%N) - $start" | bc)
+  execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
+  rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log" | tail -1)
+  files=$(find "$work" -type f | wc -l)
+  bytes=$(du -sb "$work" | cut -f1)
+  result=ok
+  if [ "$rc" -ne 0 ]; then result="FAILED (rc $rc, see $log and $artifacts)"; failed=1; fi
+  printf '%-13s %10s %8s %7.0f %8s %10s %s\n' "$t" "${execs:-?}" "${rate:-?}" "$elapsed" "$files" "$bytes" "$result"
+  if [ "$save" -eq 1 ] && [ "$rc" -eq 0 ]; then
+    # Keep the seeds (real files) and the inputs that add coverage to them, nothing else.
+    merged=build-fuzz/merged/$t
+    rm -rf "$merged" && mkdir -p "$merged"
+    cp fuzz/corpus/"$t"/seed_* "$merged"/
+    nice -n 19 build-fuzz/fuzz/${t}_fuzz -merge=1 "$merged" "$work" -timeout="$timeout" -rss_limit_mb=2048 >>"$log" 2>&1
+    rm -rf fuzz/corpus/"$t" && cp -r "$merged" fuzz/corpus/"$t"
+  fi
+done
+exit $failed

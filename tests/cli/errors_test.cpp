@@ -1,0 +1,410 @@
+// The bad-input catalogue (docs/errors.md) as tests: every row runs the real binary on a bad
+// input and expects its exit code, nothing on stdout, no output left behind, and exactly the
+// one-line reason the catalogue gives. To add an entry, add a row to the table of its command
+// and the same line to docs/errors.md (ErrorsDoc checks that they agree).
+#include <gtest/gtest.h>
+
+#include <sys/mount.h>
+
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <set>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "cli/cli_fixture.hpp"
+
+namespace hypotrack {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A folder the row needs under {dir}, mounted as tmpfs (root only; the row is skipped elsewhere,
+// since root writes through permission bits).
+enum class Mount {
+  None,
+  ReadOnly,   // {dir}/ro: a read-only file system
+  SmallDisk,  // {dir}/small: 64 KiB, so larger outputs hit "no space left on device"
+};
+
+struct BadInput {
+  std::string id;       // the row's name in docs/errors.md
+  std::string args;     // {dir}: the row's scratch folder, {data}: the committed data/ folder
+  std::vector<std::pair<std::string, std::string>> files;  // written into {dir} first
+  int exit_code;        // 1: a hypotrack::Error, 2: a command-line error
+  std::string error;    // the exact last line of stderr, with the same placeholders
+  std::string absent = {};  // a path (placeholders) that must not exist afterwards, if any
+  Mount mount = Mount::None;
+};
+
+// Rows print as their id in test output.
+void PrintTo(const BadInput& row, std::ostream* os) { *os << row.id; }
+
+std::string replace_all(std::string s, const std::string& from, const std::string& to) {
+  for (auto p = s.find(from); p != std::string::npos; p = s.find(from, p + to.size())) s.replace(p, from.size(), to);
+  return s;
+}
+
+// `text` with its first `from` replaced by `to`; the table is wrong if `from` is not there.
+std::string with(std::string text, const std::string& from, const std::string& to) {
+  const auto p = text.find(from);
+  if (p == std::string::npos) throw std::logic_error("errors_test: template lacks '" + from + "'");
+  return text.replace(p, from.size(), to);
+}
+
+std::string data_file(const std::string& relative) {
+  return cli_test::slurp(fs::path(HYPOTRACK_DATA_DIR) / relative);
+}
+
+// A small valid BVH, the base of the malformed ones: a root with six channels and two joints.
+const std::string kBvh =
+    "HIERARCHY\n"
+    "ROOT Hips\n"
+    "{\n"
+    "  OFFSET 0 0 0\n"
+    "  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
+    "  JOINT Chest\n"
+    "  {\n"
+    "    OFFSET 0 5 0\n"
+    "    CHANNELS 3 Zrotation Xrotation Yrotation\n"
+    "    End Site\n"
+    "    {\n"
+    "      OFFSET 0 4 0\n"
+    "    }\n"
+    "  }\n"
+    "}\n"
+    "MOTION\n"
+    "Frames: 2\n"
+    "Frame Time: 0.0083333\n"
+    "0 17 0 0 0 0 0 0 0\n"
+    "0 17 1 0 0 0 0 0 0\n";
+
+// Joints nested `depth` levels below the root.
+std::string nested_bvh(int depth) {
+  std::string h = "HIERARCHY\nROOT Hips\n{\nOFFSET 0 0 0\nCHANNELS 0\n";
+  for (int i = 0; i < depth; ++i) h += "JOINT J" + std::to_string(i) + "\n{\nOFFSET 0 1 0\nCHANNELS 0\n";
+  for (int i = 0; i < depth; ++i) h += "}\n";
+  return h + "}\nMOTION\nFrames: 0\nFrame Time: 0.01\n";
+}
+
+// Elements nested `depth` levels inside <calibration>.
+std::string nested_xml(int depth) {
+  std::string x = "<calibration>";
+  for (int i = 0; i < depth; ++i) x += "<a>";
+  for (int i = 0; i < depth; ++i) x += "</a>";
+  return x + "</calibration>\n";
+}
+
+std::string walk_bvh() { return data_file("mocap/cmu_131_01_start_walk_stop.bvh"); }
+std::string calib_yaml() { return data_file("calib/pose2sim.yaml"); }
+std::string qca() { return data_file("calib/pose2sim_Calib.qca.txt"); }
+std::string mapping() { return data_file("body/3dsmax.yaml"); }
+
+std::vector<BadInput> bvh_rows() {
+  const std::string info = "bvh info {dir}/bad.bvh";
+  const std::string e = "hypotrack: error: {dir}/bad.bvh";
+  return {
+      {"bvh-missing-file", "bvh info {dir}/none.bvh", {}, 1, "hypotrack: error: {dir}/none.bvh: cannot open file"},
+      {"bvh-empty-file", info, {{"bad.bvh", ""}}, 1, e + ":1: truncated file: end of file while expecting 'HIERARCHY'"},
+      {"bvh-not-bvh", info, {{"bad.bvh", "<html>\n<body>\n"}}, 1, e + ":1: expected 'HIERARCHY', found '<html>'"},
+      {"bvh-no-root", info, {{"bad.bvh", with(kBvh, "ROOT Hips", "JOINT Hips")}}, 1, e + ":2: expected ROOT, found 'JOINT'"},
+      {"bvh-truncated-hierarchy", info, {{"bad.bvh", kBvh.substr(0, kBvh.find("  JOINT"))}}, 1,
+       e + ":5: truncated file: end of file while expecting '}'"},
+      {"bvh-unbalanced-open-brace", info, {{"bad.bvh", with(kBvh, "    End Site\n", "    JOINT Head\n    {\n    OFFSET 0 1 0\n    CHANNELS 0\n    End Site\n")}}, 1,
+       e + ":20: unbalanced braces: MOTION reached while expecting '}'"},
+      {"bvh-unbalanced-close-brace", info, {{"bad.bvh", with(kBvh, "}\nMOTION", "}\n}\nMOTION")}}, 1,
+       e + ":16: unbalanced braces: '}' without a matching '{'"},
+      {"bvh-no-motion", info, {{"bad.bvh", kBvh.substr(0, kBvh.find("MOTION"))}}, 1, e + ":15: truncated file: no MOTION section"},
+      {"bvh-second-root", info, {{"bad.bvh", with(kBvh, "}\nMOTION", "}\nROOT Other\n{\n}\nMOTION")}}, 1,
+       e + ":16: a second ROOT is not supported"},
+      {"bvh-channel-count-too-big", info, {{"bad.bvh", with(kBvh, "CHANNELS 3", "CHANNELS 7")}}, 1,
+       e + ":9: bad channel count '7' (0 to 6)"},
+      {"bvh-channel-count-not-a-number", info, {{"bad.bvh", with(kBvh, "CHANNELS 3", "CHANNELS three")}}, 1,
+       e + ":9: bad channel count 'three' (0 to 6)"},
+      {"bvh-channel-count-too-small", info, {{"bad.bvh", with(kBvh, "CHANNELS 3", "CHANNELS 4")}}, 1,
+       e + ":10: unknown channel 'End'"},
+      {"bvh-unknown-channel", info, {{"bad.bvh", with(kBvh, "Zrotation Xrotation Yrotation\n    End", "Zrotation Xrotation Wrotation\n    End")}}, 1,
+       e + ":9: unknown channel 'Wrotation'"},
+      {"bvh-channel-twice", info, {{"bad.bvh", with(kBvh, "Zrotation Xrotation Yrotation\n    End", "Zrotation Xrotation Zrotation\n    End")}}, 1,
+       e + ":9: channel 'Zrotation' listed twice"},
+      {"bvh-offset-nan", info, {{"bad.bvh", with(kBvh, "OFFSET 0 5 0", "OFFSET 0 nan 0")}}, 1, e + ":8: non-finite value 'nan'"},
+      {"bvh-offset-inf", info, {{"bad.bvh", with(kBvh, "OFFSET 0 5 0", "OFFSET 0 -inf 0")}}, 1, e + ":8: non-finite value '-inf'"},
+      {"bvh-offset-missing-value", info, {{"bad.bvh", with(kBvh, "OFFSET 0 5 0", "OFFSET 0 5")}}, 1,
+       e + ":9: non-numeric value 'CHANNELS'"},
+      {"bvh-value-out-of-range", info, {{"bad.bvh", with(kBvh, "0 17 1 0", "0 17 1e999 0")}}, 1, e + ":20: value out of range: '1e999'"},
+      {"bvh-value-nan", info, {{"bad.bvh", with(kBvh, "0 17 1 0", "0 17 NaN 0")}}, 1, e + ":20: non-finite value 'NaN'"},
+      {"bvh-value-not-a-number", info, {{"bad.bvh", with(kBvh, "0 17 1 0", "0 17 1,5 0")}}, 1, e + ":20: non-numeric value '1,5'"},
+      {"bvh-frames-absurd", info, {{"bad.bvh", with(kBvh, "Frames: 2", "Frames: 4000000000")}}, 1, e + ":17: bad frame count '4000000000'"},
+      {"bvh-frames-huge-file-short", info, {{"bad.bvh", with(kBvh, "Frames: 2", "Frames: 99999999")}}, 1,
+       e + ":20: frame count mismatch: Frames says 99999999 but the file has 2 motion lines (truncated?)"},
+      {"bvh-frames-negative", info, {{"bad.bvh", with(kBvh, "Frames: 2", "Frames: -2")}}, 1, e + ":17: bad frame count '-2'"},
+      {"bvh-frames-missing", info, {{"bad.bvh", with(kBvh, "Frames: 2\n", "")}}, 1,
+       e + ":17: expected 'Frames:', found 'Frame Time: 0.0083333'"},
+      {"bvh-frame-time-zero", info, {{"bad.bvh", with(kBvh, "Frame Time: 0.0083333", "Frame Time: 0")}}, 1,
+       e + ":18: Frame Time must be positive"},
+      {"bvh-frame-time-nan", info, {{"bad.bvh", with(kBvh, "Frame Time: 0.0083333", "Frame Time: nan")}}, 1,
+       e + ":18: non-finite value 'nan'"},
+      {"bvh-too-few-values", info, {{"bad.bvh", with(kBvh, "0 17 1 0 0 0 0 0 0", "0 17 1 0 0 0 0 0")}}, 1,
+       e + ":20: wrong number of values: 8 instead of 9 (truncated?)"},
+      {"bvh-too-many-values", info, {{"bad.bvh", with(kBvh, "0 17 1 0 0 0 0 0 0", "0 17 1 0 0 0 0 0 0 0")}}, 1,
+       e + ":20: wrong number of values: more than the 9 channels"},
+      {"bvh-more-frames-than-header", info, {{"bad.bvh", kBvh + "0 17 2 0 0 0 0 0 0\n"}}, 1,
+       e + ":21: frame count mismatch: Frames says 2 but more motion lines follow"},
+      {"bvh-truncated-download", info, {{"bad.bvh", walk_bvh().substr(0, 100000)}}, 1,
+       e + ":322: wrong number of values: 82 instead of 96 (truncated?)"},
+      {"bvh-nested-too-deep", info, {{"bad.bvh", nested_bvh(300)}}, 1, e + ":1026: joints nested deeper than 256 levels"},
+      {"bvh-two-end-sites", info, {{"bad.bvh", with(kBvh, "    End Site\n", "    End Site\n    {\n    OFFSET 0 1 0\n    }\n    End Site\n")}}, 1,
+       e + ":14: a second End Site in one joint"},
+      {"bvh-joints-frame-out-of-range", "bvh joints {data}/mocap/cmu_131_01_start_walk_stop.bvh --frame 994", {}, 1,
+       "hypotrack: error: {data}/mocap/cmu_131_01_start_walk_stop.bvh: --frame 994 is outside frames 0..993"},
+      {"bvh-frame-not-an-integer", "bvh joints {data}/mocap/cmu_131_01_start_walk_stop.bvh --frame 1.5", {}, 2,
+       "hypotrack: error: Could not convert: --frame = 1.5"},
+      {"bvh-frame-overflows-int", "bvh joints {data}/mocap/cmu_131_01_start_walk_stop.bvh --frame 99999999999", {}, 2,
+       "hypotrack: error: Could not convert: --frame = 99999999999"},
+      {"bvh-convert-negative-scale", "bvh convert {data}/mocap/cmu_131_01_start_walk_stop.bvh {dir}/out.bvh --scale -1", {}, 1,
+       "hypotrack: error: --scale -1: must be a positive number", "{dir}/out.bvh"},
+      {"bvh-convert-precision", "bvh convert {data}/mocap/cmu_131_01_start_walk_stop.bvh {dir}/out.bvh --precision 18", {}, 1,
+       "hypotrack: error: --precision 18: must be 0 to 17", "{dir}/out.bvh"},
+      {"bvh-convert-bad-up-axis", "bvh convert {data}/mocap/cmu_131_01_start_walk_stop.bvh {dir}/out.bvh --up w", {}, 1,
+       "hypotrack: error: --up 'w': expected x, y or z (optionally with '-')", "{dir}/out.bvh"},
+      {"bvh-convert-step-zero", "bvh convert {data}/mocap/cmu_131_01_start_walk_stop.bvh {dir}/out.bvh --step 0", {}, 1,
+       "hypotrack: error: {data}/mocap/cmu_131_01_start_walk_stop.bvh: frame step 0 must be at least 1", "{dir}/out.bvh"},
+      {"bvh-convert-empty-range", "bvh convert {data}/mocap/cmu_131_01_start_walk_stop.bvh {dir}/out.bvh --start 500 --end 100", {}, 1,
+       "hypotrack: error: {data}/mocap/cmu_131_01_start_walk_stop.bvh: frame range 500..100 is empty or outside the motion's frames 0..993",
+       "{dir}/out.bvh"},
+      {"bvh-convert-scale-and-metres", "bvh convert {data}/mocap/cmu_131_01_start_walk_stop.bvh {dir}/out.bvh --scale 2 --to-metres", {}, 2,
+       "hypotrack: error: --scale excludes --to-metres", "{dir}/out.bvh"},
+      {"bvh-convert-missing-folder", "bvh convert {data}/mocap/cmu_131_01_start_walk_stop.bvh {dir}/nowhere/out.bvh", {}, 1,
+       "hypotrack: error: {dir}/nowhere/out.bvh: cannot open for writing: No such file or directory"},
+      {"bvh-convert-read-only-folder", "bvh convert {data}/mocap/cmu_131_01_start_walk_stop.bvh {dir}/ro/out.bvh", {}, 1,
+       "hypotrack: error: {dir}/ro/out.bvh: cannot open for writing: Read-only file system", "{dir}/ro/out.bvh", Mount::ReadOnly},
+      {"bvh-convert-disk-full", "bvh convert {data}/mocap/cmu_131_01_start_walk_stop.bvh {dir}/small/out.bvh", {}, 1,
+       "hypotrack: error: {dir}/small/out.bvh: write failed: No space left on device", "{dir}/small/out.bvh", Mount::SmallDisk},
+  };
+}
+
+std::vector<BadInput> body_rows() {
+  const std::string walk = "body {data}/mocap/cmu_131_01_start_walk_stop.bvh";
+  const std::string e = "hypotrack: error: {dir}/map.yaml";
+  return {
+      {"body-unknown-family", "body {dir}/bad.bvh", {{"bad.bvh", kBvh}}, 1,
+       "hypotrack: error: no built-in body mapping fits this skeleton (root 'Hips'); give one with a mapping file (docs/body_model.md)"},
+      {"body-frame-out-of-range", walk + " --frame -1", {}, 1,
+       "hypotrack: error: {data}/mocap/cmu_131_01_start_walk_stop.bvh: --frame -1 is outside frames 0..993"},
+      {"body-mapping-missing", walk + " --mapping {dir}/none.yaml", {}, 1,
+       "hypotrack: error: {dir}/none.yaml: cannot open the body mapping file"},
+      {"body-mapping-not-yaml", walk + " --mapping {dir}/map.yaml", {{"map.yaml", "parts: [\n  - {bone: [}\n"}}, 1,
+       e + ":2: not valid YAML or JSON: illegal block entry"},
+      {"body-mapping-not-a-map", walk + " --mapping {dir}/map.yaml", {{"map.yaml", "- a\n- b\n"}}, 1,
+       e + ":1: a mapping file must be a YAML/JSON map"},
+      {"body-mapping-unknown-key", walk + " --mapping {dir}/map.yaml", {{"map.yaml", with(mapping(), "parts:", "prats: 1\nparts:")}}, 1,
+       e + ":7: prats: unknown key (known: family, description, grid, parts, markers, roberts22)"},
+      {"body-mapping-unknown-joint", walk + " --mapping {dir}/map.yaml", {{"map.yaml", with(mapping(), "bone: lowerback", "bone: lowerbak")}}, 1,
+       e + ":9: parts[1].bone: no joint 'lowerbak' in the skeleton"},
+  };
+}
+
+std::vector<BadInput> calib_rows() {
+  const std::string info = "calib info {dir}/bad.yaml";
+  const std::string e = "hypotrack: error: {dir}/bad.yaml";
+  const std::string import = "calib import {dir}/bad.qca.txt {dir}/out.yaml";
+  const std::string q = "hypotrack: error: {dir}/bad.qca.txt";
+  const std::string k = "data: [ 1.6812448730468750e+03, 0., 5.3297369384374997e+02, 0.,";
+  return {
+      {"calib-missing-file", "calib info {dir}/none.yaml", {}, 1, "hypotrack: error: {dir}/none.yaml: no such file"},
+      {"calib-not-opencv-yaml", info, {{"bad.yaml", "cameras: []\n"}}, 1,
+       e + ":1: not an OpenCV YAML calibration: the file must start with \"%YAML:1.0\""},
+      {"calib-malformed-yaml", info, {{"bad.yaml", "%YAML:1.0\ncameras: [ {name: a\n"}}, 1, e + ": malformed OpenCV YAML: parseValue"},
+      {"calib-top-level-not-a-map", info, {{"bad.yaml", "%YAML:1.0\n---\n- 1\n- 2\n"}}, 1,
+       e + ": malformed OpenCV YAML: the top level must be a map with 'cameras'"},
+      {"calib-no-cameras-key", info, {{"bad.yaml", "%YAML:1.0\n---\nviews: 1\n"}}, 1, e + ": missing key 'cameras'"},
+      {"calib-empty-camera-list", info, {{"bad.yaml", "%YAML:1.0\n---\ncameras: []\n"}}, 1, e + ": 'cameras' is empty"},
+      {"calib-zero-focal-length", info, {{"bad.yaml", with(calib_yaml(), k, "data: [ 0., 0., 5.3297369384374997e+02, 0.,")}}, 1,
+       e + ": camera 'cam01': focal lengths (0, 1681.075439453125) must be finite and positive"},
+      {"calib-singular-matrix", info, {{"bad.yaml", with(calib_yaml(), "1.6810754394531250e+03, 9.4813739014062503e+02, 0., 0., 1. ]",
+                                                          "1.6810754394531250e+03, 9.4813739014062503e+02, 0., 0., 0. ]")}}, 1,
+       e + ": camera 'cam01': camera_matrix is not of the form [fx 0 cx; 0 fy cy; 0 0 1]"},
+      {"calib-skew", info, {{"bad.yaml", with(calib_yaml(), k, "data: [ 1.6812448730468750e+03, 2., 5.3297369384374997e+02, 0.,")}}, 1,
+       e + ": camera 'cam01': camera_matrix has a skew term, which hypotrack does not model"},
+      {"calib-nan-in-matrix", info, {{"bad.yaml", with(calib_yaml(), k, "data: [ .nan, 0., 5.3297369384374997e+02, 0.,")}}, 1,
+       e + ": camera 'cam01': 'camera_matrix' holds a non-finite value"},
+      {"calib-matrix-wrong-shape", info, {{"bad.yaml", with(calib_yaml(), "rows: 3\n         cols: 3", "rows: 9\n         cols: 1")}}, 1,
+       e + ": camera 'cam01': 'camera_matrix' is 9x1, expected 3x3"},
+      {"calib-matrix-absurd-size", info, {{"bad.yaml", with(calib_yaml(), "rows: 3\n         cols: 3", "rows: 100000\n         cols: 100000")}}, 1,
+       e + ": camera 'cam01': 'camera_matrix' must have whole rows and cols of 0 to 16"},
+      {"calib-image-size-absurd", info, {{"bad.yaml", with(calib_yaml(), "image_width: 1080", "image_width: 2000000000")}}, 1,
+       e + ": camera 'cam01': image size 2000000000x1920 is beyond 65536 pixels per side"},
+      {"calib-negative-image-size", info, {{"bad.yaml", with(calib_yaml(), "image_width: 1080", "image_width: -1080")}}, 1,
+       e + ": camera 'cam01': image size -1080x1920 is not positive"},
+      {"calib-image-width-not-integer", info, {{"bad.yaml", with(calib_yaml(), "image_width: 1080", "image_width: wide")}}, 1,
+       e + ": camera 'cam01': 'image_width' must be an integer"},
+      {"calib-rotation-not-orthonormal", info, {{"bad.yaml", with(calib_yaml(), "data: [ 5.5363804773362646e-01", "data: [ 1.5363804773362646e+00")}}, 1,
+       e + ": camera 'cam01': rotation is not orthonormal"},
+      {"calib-duplicate-camera", info, {{"bad.yaml", with(calib_yaml(), "name: cam02", "name: cam01")}}, 1,
+       e + ": camera name 'cam01' appears twice"},
+      {"calib-qca-not-xml", import, {{"bad.qca.txt", "just text\n"}}, 1,
+       q + ": not a Qualisys calibration: no XML element found", "{dir}/out.yaml"},
+      {"calib-qca-wrong-root", import, {{"bad.qca.txt", "<config/>\n"}}, 1,
+       q + ":1: not a Qualisys calibration: the root element is <config>", "{dir}/out.yaml"},
+      {"calib-qca-truncated", import, {{"bad.qca.txt", qca().substr(0, 3000)}}, 1,
+       q + ":26: unterminated value of attribute 'r12'", "{dir}/out.yaml"},
+      {"calib-qca-not-a-number", import, {{"bad.qca.txt", with(qca(), "focalLengthU=\"107599.671875\"", "focalLengthU=\"1e5x\"")}}, 1,
+       q + ":11: camera 'cam01': attribute 'focalLengthU' of <intrinsic> is not a finite number: \"1e5x\"", "{dir}/out.yaml"},
+      {"calib-qca-nan", import, {{"bad.qca.txt", with(qca(), "r11=\"0.5536380477336265\"", "r11=\"nan\"")}}, 1,
+       q + ":10: camera 'cam01': attribute 'r11' of <transform> is not a finite number: \"nan\"", "{dir}/out.yaml"},
+      {"calib-qca-empty-fov", import, {{"bad.qca.txt", with(qca(), "<fov_video bottom=\"1919\" left=\"0\" right=\"1087\"",
+                                                             "<fov_video bottom=\"1919\" left=\"1088\" right=\"1087\"")}}, 1,
+       q + ":8: camera 'cam01': fov_video is empty", "{dir}/out.yaml"},
+      {"calib-qca-no-active-camera", import, {{"bad.qca.txt", replace_all(qca(), "active=\"1\"", "active=\"0\"")}}, 1,
+       q + ":4: no active <camera> in <cameras>", "{dir}/out.yaml"},
+      {"calib-qca-nested-too-deep", import, {{"bad.qca.txt", nested_xml(100)}}, 1,
+       q + ":1: elements nested deeper than 64 levels", "{dir}/out.yaml"},
+      {"calib-import-no-videos", "calib import {data}/calib/pose2sim_Calib.qca.txt {dir}/out.yaml --videos {dir}", {}, 1,
+       "hypotrack: error: {dir}: no video for camera 'cam01' (looked for cam01.mp4/.avi/.mov/.mkv/.webm)", "{dir}/out.yaml"},
+      {"calib-import-read-only-folder", "calib import {data}/calib/pose2sim_Calib.qca.txt {dir}/ro/out.yaml", {}, 1,
+       "hypotrack: error: {dir}/ro/out.yaml: cannot open for writing: Read-only file system", "{dir}/ro/out.yaml", Mount::ReadOnly},
+      {"calib-import-unknown-option", "calib import {data}/calib/pose2sim_Calib.qca.txt {dir}/out.yaml --video {dir}", {}, 2,
+       "hypotrack: error: The following arguments were not expected: {dir} --video", "{dir}/out.yaml"},
+  };
+}
+
+std::vector<BadInput> render_rows() {
+  const std::string walk = "render --bvh {data}/mocap/cmu_131_01_start_walk_stop.bvh --out {dir}/out";
+  return {
+      {"render-frame-out-of-range", walk + " --frame 5000", {}, 1,
+       "hypotrack: error: {data}/mocap/cmu_131_01_start_walk_stop.bvh: frame 5000 is out of range (the motion has 994 frames)", "{dir}/out"},
+      {"render-size-too-large", walk + " --width 20000 --height 10", {}, 1,
+       "hypotrack: error: render: image size 20000x10 must be between 1 and 16384 per side", "{dir}/out"},
+      {"render-size-negative", walk + " --width -5", {}, 1,
+       "hypotrack: error: render: image size -5x480 must be between 1 and 16384 per side", "{dir}/out"},
+      {"render-unknown-backend", walk + " --backend cuda --width 32 --height 24", {}, 1, "hypotrack: error: unknown renderer backend 'cuda' (expected auto, vulkan, embree or naive)", "{dir}/out"},
+      {"render-size-with-calib", walk + " --calib {data}/calib/pose2sim.yaml --width 32", {}, 1,
+       "hypotrack: error: render: --width/--height conflict with --calib", "{dir}/out"},
+      {"render-no-such-view", walk + " --calib {data}/calib/pose2sim.yaml --view 4", {}, 1,
+       "hypotrack: error: {data}/calib/pose2sim.yaml: no view 4 (the calibration has 4 cameras)", "{dir}/out"},
+      {"render-unreadable-image", walk + " --image {dir}/frame.png", {{"frame.png", "\x89PNG\r\n\x1a\n truncated"}}, 1,
+       "hypotrack: error: {dir}/frame.png: cannot read the image", "{dir}/out"},
+      {"render-image-larger-than-calibration", walk + " --calib {dir}/small.yaml --image {data}/frames/pose2sim_cam01_f030.jpg",
+       {{"small.yaml", with(calib_yaml(), "image_width: 1080", "image_width: 500")}}, 1,
+       "hypotrack: error: {data}/frames/pose2sim_cam01_f030.jpg: camera 'cam01': the video (540x960) is larger than the calibrated field of view (500x1920)",
+       "{dir}/out"},
+      {"render-missing-required", "render --out {dir}/out", {}, 2, "hypotrack: error: --bvh is required", "{dir}/out"},
+  };
+}
+
+std::vector<BadInput> other_rows() {
+  return {
+      {"cli-unknown-command", "frobnicate", {}, 2, "hypotrack: error: A subcommand is required"},
+      {"cli-no-command", "", {}, 2, "hypotrack: error: A subcommand is required"},
+      {"cli-unknown-option", "bvh info {data}/mocap/cmu_131_01_start_walk_stop.bvh --jsno", {}, 2,
+       "hypotrack: error: The following argument was not expected: --jsno"},
+      {"verify-batch-zero", "verify --batch 0", {}, 1, "hypotrack: error: verify: --batch must be at least 1, got 0"},
+      {"verify-unknown-reference", "verify --reference vulkan --batch 1", {}, 1,
+       "hypotrack: error: verify: --reference must be embree or naive, got 'vulkan'"},
+      {"bench-width-without-height", "bench --width 64", {}, 1, "hypotrack: error: bench: give both --width and --height"},
+      {"bench-width-height-counts", "bench --width 64 128 --height 48", {}, 1,
+       "hypotrack: error: bench: --width and --height need as many values"},
+      {"bench-batch-zero", "bench --batch 0", {}, 1, "hypotrack: error: bench: batch sizes must be positive"},
+      {"bench-unknown-backend", "bench --backend cuda", {}, 1, "hypotrack: error: bench: unknown backend 'cuda'"},
+      {"bench-replot-without-plot", "bench --replot {dir}/r.json", {}, 1, "hypotrack: error: bench: --replot needs --plot FILE.png"},
+      {"bench-replot-not-a-report", "bench --replot {dir}/r.json --plot {dir}/p.png", {{"r.json", "{\"not\": \"a report\"}"}}, 1,
+       "hypotrack: error: {dir}/r.json: not a bench report: [json.exception.out_of_range.403] key 'results' not found", "{dir}/p.png"},
+  };
+}
+
+// A section of docs/errors.md per command; later commands add theirs here.
+std::vector<std::pair<std::string, std::vector<BadInput>>> sections() {
+  return {{"bvh", bvh_rows()},       {"body", body_rows()},        {"calib", calib_rows()},
+          {"render", render_rows()}, {"verify, bench and the command line", other_rows()}};
+}
+
+std::vector<BadInput> catalogue() {
+  std::vector<BadInput> all;
+  for (const auto& [name, rows] : sections()) all.insert(all.end(), rows.begin(), rows.end());
+  return all;
+}
+
+class Errors : public cli_test::CliTest, public ::testing::WithParamInterface<BadInput> {
+protected:
+  ~Errors() override {
+    for (const auto& m : mounted_) ::umount(m.c_str());
+  }
+
+  std::string expand(const std::string& s) const {
+    return replace_all(replace_all(s, "{dir}", dir_.string()), "{data}", fs::path(HYPOTRACK_DATA_DIR).string());
+  }
+
+  // Mounts a tmpfs at {dir}/<name>; false where this process may not mount.
+  bool mount_tmpfs(const char* name, unsigned long flags, const char* options) {
+    const fs::path at = dir_ / name;
+    fs::create_directories(at);
+    if (::mount("tmpfs", at.c_str(), "tmpfs", flags, options) != 0) return false;
+    mounted_.push_back(at);
+    return true;
+  }
+
+  std::vector<fs::path> mounted_;
+};
+
+TEST_P(Errors, Run) {
+  const BadInput& row = GetParam();
+  if (row.mount == Mount::ReadOnly && !mount_tmpfs("ro", MS_RDONLY, "size=16k"))
+    GTEST_SKIP() << "cannot mount a read-only tmpfs here: " << std::strerror(errno);
+  if (row.mount == Mount::SmallDisk && !mount_tmpfs("small", 0, "size=64k"))
+    GTEST_SKIP() << "cannot mount a small tmpfs here: " << std::strerror(errno);
+  for (const auto& [name, text] : row.files) write(name, text);
+  const std::string args = expand(row.args);
+  const cli_test::CliResult r = run(args);
+  EXPECT_EQ(r.rc, row.exit_code) << args << "\n" << r.err;
+  EXPECT_EQ(r.out, "") << args;
+  // The reason is the last line of stderr (progress lines may come before it).
+  const auto start = r.err.rfind('\n', r.err.size() >= 2 ? r.err.size() - 2 : 0);
+  const std::string reason = start == std::string::npos ? r.err : r.err.substr(start + 1);
+  EXPECT_EQ(reason, expand(row.error) + "\n") << args;
+  if (!row.absent.empty()) {
+    EXPECT_FALSE(fs::exists(expand(row.absent))) << row.absent;
+  }
+  if (row.mount == Mount::SmallDisk) {
+    // Nothing half-written either: the temporary file is gone too.
+    EXPECT_TRUE(fs::is_empty(dir_ / "small"));
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Catalogue, Errors, ::testing::ValuesIn(catalogue()), [](const auto& row) {
+  return std::regex_replace(row.param.id, std::regex("-"), "_");
+});
+
+// docs/errors.md lists every row with its exact line, and no row twice.
+TEST(ErrorsDoc, ListsEveryRow) {
+  const std::string doc = cli_test::slurp(fs::path(HYPOTRACK_DATA_DIR) / ".." / "docs" / "errors.md");
+  ASSERT_FALSE(doc.empty());
+  std::set<std::string> ids;
+  for (const auto& row : catalogue()) {
+    EXPECT_TRUE(ids.insert(row.id).second) << row.id << " appears twice in the table";
+    const std::string entry = "| `" + row.id + "` |";
+    EXPECT_NE(doc.find(entry), std::string::npos) << row.id << " is missing from docs/errors.md";
+    EXPECT_NE(doc.find("`" + row.error + "`"), std::string::npos) << row.id << ": docs/errors.md lacks " << row.error;
+  }
+}
+
+// HYPOTRACK_ERRORS_TABLE=FILE writes the catalogue as docs/errors.md's tables, a section per
+// command, for pasting after adding rows.
+TEST(ErrorsDoc, WritesTablesOnRequest) {
+  const char* path = std::getenv("HYPOTRACK_ERRORS_TABLE");
+  if (path == nullptr) GTEST_SKIP() << "set HYPOTRACK_ERRORS_TABLE=FILE to write the tables";
+  std::ofstream out(path);
+  for (const auto& [name, rows] : sections()) {
+    out << "\n## " << name << "\n\n| id | arguments | exit | the one line on stderr |\n|---|---|---|---|\n";
+    for (const auto& row : rows)
+      out << "| `" << row.id << "` | `" << row.args << "` | " << row.exit_code << " | `" << row.error << "` |\n";
+  }
+  EXPECT_TRUE(out.good());
+}
+
+}  // namespace
+}  // namespace hypotrack

@@ -1,0 +1,134 @@
+// Output files appear whole or not at all, also when the disk fills up or the writer fails
+// half-way: a clear Error, no temporary file left, an existing target untouched.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <sys/mount.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <opencv2/core.hpp>
+#include <sstream>
+#include <string>
+
+#include "hypotrack/util/atomic_file.hpp"
+#include "hypotrack/util/error.hpp"
+
+namespace hypotrack {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+class AtomicFile : public ::testing::Test {
+protected:
+  AtomicFile() : dir_(fs::temp_directory_path() / ("hypotrack_atomic_" + std::to_string(::getpid()))) {
+    fs::create_directories(dir_);
+  }
+  ~AtomicFile() override {
+    if (mounted_) ::umount(dir_.c_str());
+    fs::remove_all(dir_);
+  }
+  // A tmpfs of `size` over dir_ (root only); false where this process may not mount.
+  bool mount_tmpfs(const char* options, unsigned long flags = 0) {
+    mounted_ = ::mount("tmpfs", dir_.c_str(), "tmpfs", flags, options) == 0;
+    return mounted_;
+  }
+  std::size_t entries() const {
+    return static_cast<std::size_t>(std::distance(fs::directory_iterator(dir_), fs::directory_iterator()));
+  }
+
+  fs::path dir_;
+  bool mounted_ = false;
+};
+
+TEST_F(AtomicFile, WritesWholeFile) {
+  write_file_atomic(dir_ / "a.txt", [](std::ostream& out) { out << "complete\n"; });
+  EXPECT_EQ(slurp(dir_ / "a.txt"), "complete\n");
+  EXPECT_EQ(entries(), 1u);
+}
+
+TEST_F(AtomicFile, WriterThatThrowsLeavesNothing) {
+  write_file_atomic(dir_ / "a.txt", [](std::ostream& out) { out << "old\n"; });
+  EXPECT_THROW(write_file_atomic(dir_ / "a.txt",
+                                 [](std::ostream& out) {
+                                   out << std::string(100000, 'x');
+                                   throw Error("injected failure half-way");
+                                 }),
+               Error);
+  EXPECT_EQ(slurp(dir_ / "a.txt"), "old\n");
+  EXPECT_EQ(entries(), 1u);
+}
+
+TEST_F(AtomicFile, FailedStreamIsAnError) {
+  try {
+    write_file_atomic(dir_ / "a.txt", [](std::ostream& out) {
+      out << "partial";
+      out.setstate(std::ios::badbit);  // as a failing device would leave it
+    });
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("a.txt: write failed"));
+  }
+  EXPECT_EQ(entries(), 0u);
+}
+
+TEST_F(AtomicFile, MissingFolderNamesTheReason) {
+  try {
+    write_file_atomic(dir_ / "none" / "a.txt", [](std::ostream& out) { out << "x"; });
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), (dir_ / "none" / "a.txt").string() + ": cannot open for writing: No such file or directory");
+  }
+}
+
+TEST_F(AtomicFile, DiskFullLeavesNoPartialFileAndKeepsTheOldOne) {
+  if (!mount_tmpfs("size=64k")) GTEST_SKIP() << "cannot mount a tmpfs here: " << std::strerror(errno);
+  write_file_atomic(dir_ / "a.txt", [](std::ostream& out) { out << "old\n"; });
+  try {
+    write_file_atomic(dir_ / "a.txt", [](std::ostream& out) { out << std::string(1 << 20, 'x'); });
+    FAIL() << "a 1 MiB file fitted a 64 KiB disk";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), (dir_ / "a.txt").string() + ": write failed: No space left on device");
+  }
+  EXPECT_EQ(slurp(dir_ / "a.txt"), "old\n");
+  EXPECT_EQ(entries(), 1u);
+}
+
+TEST_F(AtomicFile, DiskFullImageLeavesNothing) {
+  if (!mount_tmpfs("size=64k")) GTEST_SKIP() << "cannot mount a tmpfs here: " << std::strerror(errno);
+  cv::Mat noise(512, 512, CV_8UC3);
+  cv::RNG(7).fill(noise, cv::RNG::UNIFORM, 0, 256);  // incompressible: about 768 KiB of PNG
+  try {
+    write_image_atomic(dir_ / "noise.png", noise);
+    FAIL() << "the image fitted a 64 KiB disk";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), (dir_ / "noise.png").string() + ": cannot write image");
+  }
+  EXPECT_EQ(entries(), 0u);
+}
+
+TEST_F(AtomicFile, ReadOnlyFolderNamesTheReason) {
+  if (!mount_tmpfs("size=16k", MS_RDONLY)) GTEST_SKIP() << "cannot mount a tmpfs here: " << std::strerror(errno);
+  try {
+    write_file_atomic(dir_ / "a.txt", [](std::ostream& out) { out << "x"; });
+    FAIL() << "wrote to a read-only file system";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), (dir_ / "a.txt").string() + ": cannot open for writing: Read-only file system");
+  }
+  EXPECT_THROW(write_image_atomic(dir_ / "a.png", cv::Mat(4, 4, CV_8UC1, cv::Scalar(9))), Error);
+  EXPECT_EQ(entries(), 0u);
+}
+
+}  // namespace
+}  // namespace hypotrack
