@@ -1,0 +1,72 @@
+#pragma once
+// The one seam between the batch machinery and the tracker: a SequenceRunner tracks one
+// sequence of a manifest, from the start or from a checkpoint, and hands its state to a
+// CheckpointSink every K frames. The batch owns everything else (fingerprints, checkpoint
+// files, skipping, failures, shards, reports).
+//
+// Contract for a runner, so that a run killed at any point and resumed gives byte-identical
+// outputs:
+//  - it writes only under spec.out_dir, and only by appending to files or by writing whole
+//    files once (write_file_atomic); before it calls sink.save() every byte it has written is
+//    flushed, since the batch records each file's size with the checkpoint;
+//  - a Checkpoint's state holds everything the rest of the run depends on (tracker state,
+//    appearance model, RNG state), so resuming from it continues exactly as the uninterrupted
+//    run would; the batch has already cut spec.out_dir back to what it was at that checkpoint;
+//  - it calls sink.frame_done() after each frame (progress, frames/s, ETA);
+//  - bad input or a lost track throws hypotrack::Error with the reason; the batch records it
+//    and goes on with the other sequences.
+#include <filesystem>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace hypotrack::batch {
+
+// `--frames A:B[:STEP]`, half-open like a Python slice; end < 0: up to the end of the videos.
+struct FrameRange {
+  int begin = 0;
+  int end = -1;
+  int step = 1;
+  bool operator==(const FrameRange&) const = default;
+};
+
+// "A:B[:STEP]" or "A:" → FrameRange; throws Error naming `where`.
+FrameRange parse_frame_range(const std::string& text, const std::string& where);
+std::string to_string(const FrameRange& range);
+
+struct SequenceSpec {
+  std::string name;
+  std::vector<std::filesystem::path> videos;       // absolute (resolved against the manifest)
+  std::filesystem::path calib;
+  std::filesystem::path init_file;                 // a .bvh or a pose .json
+  int init_frame = -1;                             // the BVH frame for a .bvh init, else -1
+  std::optional<std::filesystem::path> skeleton;
+  FrameRange frames;
+  nlohmann::json options = nlohmann::json::object();  // the manifest's defaults, then the sequence's own
+  std::filesystem::path out_dir;                   // where the runner writes; renamed to <out>/<name> when done
+};
+
+struct Checkpoint {
+  int next_frame = 0;                              // the first frame still to track
+  nlohmann::json state;                            // whatever the runner needs to go on from there
+};
+
+class CheckpointSink {
+public:
+  virtual ~CheckpointSink() = default;
+  virtual int every() const = 0;                   // K: save a checkpoint every K tracked frames
+  virtual void save(const Checkpoint& checkpoint) = 0;   // throws Error when it cannot be written
+  virtual void frame_done(int frame, int total_frames) = 0;
+};
+
+struct SequenceOutcome {
+  int frames = 0;                                  // frames tracked in this run and the ones before it
+  std::vector<double> error_mm;                    // per tracked frame, when ground truth exists
+};
+
+using SequenceRunner =
+    std::function<SequenceOutcome(const SequenceSpec&, const std::optional<Checkpoint>& resume, CheckpointSink&)>;
+
+}  // namespace hypotrack::batch

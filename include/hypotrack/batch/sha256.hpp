@@ -1,0 +1,28 @@
+#pragma once
+// SHA-256 (FIPS 180-4), for input fingerprints, checkpoint checksums and output digests.
+// Small and self-contained: the project has no crypto dependency and needs none beyond this.
+#include <array>
+#include <cstdint>
+#include <string>
+#include <string_view>
+
+namespace hypotrack::batch {
+
+class Sha256 {
+public:
+  Sha256();
+  void update(const void* data, std::size_t size);
+  void update(std::string_view text) { update(text.data(), text.size()); }
+  std::string hex();   // finishes the hash; the object is spent afterwards
+
+private:
+  void block(const std::uint8_t* p);
+  std::array<std::uint32_t, 8> h_;
+  std::array<std::uint8_t, 64> buffer_{};
+  std::size_t buffered_ = 0;
+  std::uint64_t total_ = 0;
+};
+
+std::string sha256_hex(std::string_view data);
+
+}  // namespace hypotrack::batch

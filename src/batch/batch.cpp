@@ -1,0 +1,330 @@
+#include "hypotrack/batch/batch.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdlib>
+#include <fmt/format.h>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <mutex>
+#include <sys/resource.h>
+#include <thread>
+
+#include "hypotrack/batch/checkpoint.hpp"
+#include "hypotrack/batch/report.hpp"
+#include "hypotrack/batch/sha256.hpp"
+#include "hypotrack/util/atomic_file.hpp"
+#include "hypotrack/util/error.hpp"
+
+namespace hypotrack::batch {
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+std::string duration_text(double s) {
+  if (!(s >= 0) || s > 1e7) return "?";
+  const auto total = static_cast<long>(s + 0.5);
+  return total >= 3600 ? fmt::format("{}h{:02}m", total / 3600, total / 60 % 60) : fmt::format("{}m{:02}s", total / 60, total % 60);
+}
+
+// SHA-256 over every output file's relative path and content, in path order: two runs agree
+// on it exactly when their outputs are byte-identical.
+std::string outputs_digest(const fs::path& dir) {
+  const auto files = snapshot_files(dir);
+  std::vector<std::string> names;
+  for (const auto& [name, size] : files.items()) names.push_back(name);
+  std::sort(names.begin(), names.end());
+  Sha256 all;
+  for (const auto& name : names) {
+    std::ifstream in(dir / name, std::ios::binary);
+    Sha256 one;
+    std::array<char, 1 << 16> buffer{};
+    while (in.read(buffer.data(), buffer.size()) || in.gcount() > 0) one.update(buffer.data(), static_cast<std::size_t>(in.gcount()));
+    all.update(name + '\0' + one.hex() + '\n');
+  }
+  return all.hex();
+}
+
+// Whole-batch progress: sequences done, frames/s, ETA from the fraction of the shard done.
+class Progress {
+public:
+  Progress(std::size_t sequences, bool enabled) : sequences_(sequences), enabled_(enabled) {}
+
+  void frame(const std::string& name, int frame, int total) {
+    const std::lock_guard lock(mutex_);
+    ++frames_;
+    fraction_[name] = total > 0 ? std::min(1.0, double(frame + 1) / total) : 0.0;
+    if (seconds_since(last_) >= 1.0) print(fmt::format("{} frame {}/{}", name, frame + 1, total > 0 ? std::to_string(total) : "?"));
+  }
+  void finished(const std::string& name, const std::string& how) {
+    const std::lock_guard lock(mutex_);
+    fraction_.erase(name);
+    ++done_;
+    print(name + " " + how);
+  }
+
+private:
+  void print(const std::string& what) {
+    last_ = Clock::now();
+    if (!enabled_) return;
+    const double elapsed = seconds_since(start_);
+    double fraction = double(done_);
+    for (const auto& [n, f] : fraction_) fraction += f;
+    fraction /= double(std::max<std::size_t>(sequences_, 1));
+    const double eta = fraction > 0 ? elapsed / fraction - elapsed : -1;
+    std::cerr << fmt::format("batch: {}/{} sequences, {}, {:.1f} frames/s, ETA {}\n", done_, sequences_, what,
+                             elapsed > 0 ? double(frames_) / elapsed : 0.0, done_ == sequences_ ? "0m00s" : duration_text(eta));
+  }
+
+  std::mutex mutex_;
+  const std::size_t sequences_;
+  const bool enabled_;
+  std::size_t done_ = 0;
+  long frames_ = 0;
+  std::map<std::string, double> fraction_;
+  const Clock::time_point start_ = Clock::now();
+  Clock::time_point last_ = Clock::time_point{};
+};
+
+class Sink final : public CheckpointSink {
+public:
+  Sink(const BatchOptions& options, CheckpointStore& store, const fs::path& work, std::string fingerprint, Progress& progress,
+       const std::string& name, nlohmann::json intervals)
+      : options_(options), store_(store), work_(work), fingerprint_(std::move(fingerprint)), progress_(progress), name_(name),
+        intervals_(std::move(intervals)) {}
+
+  int every() const override { return options_.checkpoint_every; }
+
+  void save(const Checkpoint& c) override {
+    const auto t0 = Clock::now();
+    close_interval();
+    store_.write({{"fingerprint", fingerprint_},
+                  {"next_frame", c.next_frame},
+                  {"state", c.state},
+                  {"files", snapshot_files(work_)},
+                  {"intervals", intervals_}});
+    const double s = seconds_since(t0);
+    checkpoint_s_ += s;
+    checkpoint_s_max_ = std::max(checkpoint_s_max_, s);
+    ++checkpoints_;
+    interval_start_ = Clock::now();
+  }
+
+  void frame_done(int frame, int total) override {
+    ++interval_frames_;
+    progress_.frame(name_, frame, total);
+  }
+
+  // [frames, seconds] per stretch between checkpoints, over the whole sequence (a resumed
+  // run starts with the stretches before its checkpoint): the timing plot.
+  const nlohmann::json& intervals() {
+    close_interval();
+    return intervals_;
+  }
+
+  double checkpoint_s_ = 0, checkpoint_s_max_ = 0;
+  int checkpoints_ = 0;
+
+private:
+  void close_interval() {
+    if (interval_frames_ > 0) intervals_.push_back({interval_frames_, seconds_since(interval_start_)});
+    interval_frames_ = 0;
+    interval_start_ = Clock::now();
+  }
+
+  const BatchOptions& options_;
+  CheckpointStore& store_;
+  const fs::path& work_;
+  const std::string fingerprint_;
+  Progress& progress_;
+  const std::string& name_;
+  nlohmann::json intervals_;
+  int interval_frames_ = 0;
+  Clock::time_point interval_start_ = Clock::now();
+};
+
+struct Context {
+  const Manifest& manifest;
+  const BatchOptions& options;
+  const SequenceRunner& runner;
+  Progress& progress;
+};
+
+// One sequence, start to finish: skip it when finished with the same inputs, resume it from
+// its newest usable checkpoint, or start it afresh; never throws.
+nlohmann::json run_sequence(const Context& ctx, std::size_t index) {
+  SequenceSpec spec = ctx.manifest.sequences[index];
+  const auto state_dir = ctx.options.out / ".batch" / spec.name;
+  const auto work = state_dir / "work";
+  const auto final_dir = ctx.options.out / spec.name;
+  const auto result_file = state_dir / "result.json";
+  nlohmann::json record = {{"index", index}, {"name", spec.name}};
+  const auto t0 = Clock::now();
+  try {
+    const auto fingerprint = sequence_fingerprint(spec, ctx.options.runner_id);
+    const double fingerprint_s = seconds_since(t0);
+    record["fingerprint"] = fingerprint;
+    fs::create_directories(state_dir);
+    std::string why;
+    if (const auto body = read_checksummed(result_file, why)) {
+      auto done = nlohmann::json::parse(*body);
+      if (done["fingerprint"] == fingerprint) {
+        if (!fs::exists(final_dir) && fs::exists(work)) fs::rename(work, final_dir);   // killed between the two
+        if (fs::exists(final_dir)) {
+          done["skipped"] = true;
+          ctx.progress.finished(spec.name, "already done");
+          return done;
+        }
+      }
+      fs::remove(result_file);
+    }
+    fs::remove_all(final_dir);   // stale: other inputs, or not known to be complete
+    CheckpointStore store(state_dir);
+    std::vector<std::string> notes;
+    const auto resume = store.newest_usable(
+        [&](const nlohmann::json& envelope, std::string& reason) {
+          if (envelope.value("fingerprint", "") != fingerprint) {
+            reason = "inputs changed since";
+            return false;
+          }
+          return restore_files(work, envelope["files"], reason);
+        },
+        notes);
+    if (!resume) {
+      store.clear();
+      fs::remove_all(work);
+    }
+    fs::create_directories(work);
+    spec.out_dir = work;
+    Sink sink(ctx.options, store, work, fingerprint, ctx.progress, spec.name,
+              resume ? resume->envelope["intervals"] : nlohmann::json::array());
+    std::optional<Checkpoint> from;
+    if (resume) {
+      from = Checkpoint{resume->envelope["next_frame"].get<int>(), resume->envelope["state"]};
+      notes.push_back(fmt::format("resumed at frame {} from {}", from->next_frame, resume->file.filename().string()));
+    }
+    record["notes"] = notes;
+    record["resumed_from"] = from ? nlohmann::json(from->next_frame) : nlohmann::json(nullptr);
+    const auto t_track = Clock::now();
+    const auto outcome = ctx.runner(spec, from, sink);
+    const double track_s = seconds_since(t_track) - sink.checkpoint_s_;
+    const auto t_digest = Clock::now();
+    record["outputs_sha256"] = outputs_digest(work);
+    const double digest_s = seconds_since(t_digest);
+    record["status"] = "done";
+    record["skipped"] = false;
+    record["frames"] = outcome.frames;
+    if (!outcome.error_mm.empty()) record["error_mm"] = outcome.error_mm;
+    const double overhead_s = fingerprint_s + sink.checkpoint_s_ + digest_s;
+    record["timing"] = {{"track_s", track_s},
+                        {"fingerprint_s", fingerprint_s},
+                        {"digest_s", digest_s},
+                        {"checkpoints", sink.checkpoints_},
+                        {"checkpoint_ms_max", sink.checkpoint_s_max_ * 1e3},
+                        {"checkpoint_ms_mean", sink.checkpoints_ ? sink.checkpoint_s_ * 1e3 / sink.checkpoints_ : 0.0},
+                        {"overhead_fraction", track_s > 0 ? overhead_s / track_s : 0.0},
+                        {"intervals", sink.intervals()}};
+    // Result first, then the rename: a kill between the two is finished by the next run.
+    write_checksummed(result_file, record.dump());
+    fs::rename(work, final_dir);
+    store.clear();
+    ctx.progress.finished(spec.name, fmt::format("done ({} frames)", outcome.frames));
+  } catch (const std::exception& e) {
+    record["status"] = "failed";
+    record["skipped"] = false;
+    record["reason"] = e.what();
+    record.erase("timing");
+    ctx.progress.finished(spec.name, std::string("FAILED: ") + e.what());
+  }
+  return record;
+}
+
+double peak_rss_mb() {
+  rusage usage{};
+  ::getrusage(RUSAGE_SELF, &usage);
+  return double(usage.ru_maxrss) / 1024.0;   // Linux reports KiB
+}
+
+}  // namespace
+
+Shard parse_shard(const std::string& text) {
+  const auto slash = text.find('/');
+  try {
+    if (slash != std::string::npos) {
+      std::size_t a = 0, b = 0;
+      const Shard s{std::stoi(text.substr(0, slash), &a), std::stoi(text.substr(slash + 1), &b)};
+      if (a == slash && b == text.size() - slash - 1 && s.count >= 1 && s.index >= 0 && s.index < s.count) return s;
+    }
+  } catch (const std::exception&) {
+  }
+  throw Error(fmt::format("--shard '{}': expected i/n with 0 <= i < n", text));
+}
+
+std::optional<Shard> shard_from_environment() {
+  const char* id = std::getenv("SLURM_ARRAY_TASK_ID");
+  const char* count = std::getenv("SLURM_ARRAY_TASK_COUNT");
+  if (!id || !count) return std::nullopt;
+  const char* min = std::getenv("SLURM_ARRAY_TASK_MIN");
+  const int index = std::atoi(id) - (min ? std::atoi(min) : 0);
+  return parse_shard(fmt::format("{}/{}", index, count));
+}
+
+std::vector<std::size_t> shard_sequences(std::size_t sequences, const Shard& shard) {
+  std::vector<std::size_t> out;
+  for (std::size_t i = static_cast<std::size_t>(shard.index); i < sequences; i += static_cast<std::size_t>(shard.count)) out.push_back(i);
+  return out;
+}
+
+void BatchOptions::validate() const {
+  if (out.empty()) throw Error("batch options: out is empty");
+  if (shard.count < 1 || shard.index < 0 || shard.index >= shard.count)
+    throw Error(fmt::format("batch options: shard {}/{} is not 0 <= i < n", shard.index, shard.count));
+  if (jobs < 1) throw Error(fmt::format("batch options: jobs {} must be at least 1", jobs));
+  if (checkpoint_every < 1) throw Error(fmt::format("batch options: checkpoint_every {} must be at least 1", checkpoint_every));
+  if (runner_id.empty()) throw Error("batch options: runner_id is empty");
+}
+
+nlohmann::json run_batch(const Manifest& manifest, const BatchOptions& options, const SequenceRunner& runner) {
+  options.validate();
+  const auto t0 = Clock::now();
+  std::error_code ec;
+  fs::create_directories(options.out / ".batch", ec);
+  if (ec) fail_at(options.out, 0, "cannot create the output folder: " + ec.message());
+  const auto mine = shard_sequences(manifest.sequences.size(), options.shard);
+  Progress progress(mine.size(), options.progress);
+  const Context ctx{manifest, options, runner, progress};
+  std::vector<nlohmann::json> records(mine.size());
+  std::atomic<std::size_t> next{0};
+  const auto worker = [&] {
+    for (std::size_t k; (k = next++) < mine.size();) records[k] = run_sequence(ctx, mine[k]);
+  };
+  std::vector<std::thread> threads;
+  for (int j = 1; j < std::min<int>(options.jobs, static_cast<int>(mine.size())); ++j) threads.emplace_back(worker);
+  worker();
+  for (auto& t : threads) t.join();
+  fault_point("before-summary");
+
+  long frames = 0;
+  for (const auto& r : records)
+    if (r.value("status", "") == "done" && !r.value("skipped", false)) frames += r.value("frames", 0);
+  const double wall_s = seconds_since(t0);
+  nlohmann::json summary = {{"manifest", manifest.path.string()},
+                            {"runner", options.runner_id},
+                            {"shard", {{"index", options.shard.index}, {"count", options.shard.count}}},
+                            {"sequences", records},
+                            {"frames_tracked", frames},
+                            {"wall_s", wall_s},
+                            {"frames_per_s", wall_s > 0 ? double(frames) / wall_s : 0.0},
+                            {"peak_rss_mb", peak_rss_mb()}};
+  write_file_atomic(options.out / fmt::format("summary-{}-of-{}.json", options.shard.index, options.shard.count),
+                    [&](std::ostream& out) { out << summary.dump(2) << '\n'; });
+  if (options.shard.count == 1) write_report(options.out, combine_summaries({summary}));
+  return summary;
+}
+
+}  // namespace hypotrack::batch

@@ -1,0 +1,178 @@
+#include "hypotrack/batch/checkpoint.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdlib>
+#include <fmt/format.h>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <sstream>
+
+#include "hypotrack/batch/sha256.hpp"
+#include "hypotrack/util/atomic_file.hpp"
+#include "hypotrack/util/error.hpp"
+
+namespace hypotrack::batch {
+namespace fs = std::filesystem;
+namespace {
+
+constexpr std::size_t k_head_bytes = 1 << 20;
+constexpr std::string_view k_trailer = "#sha256 ";
+
+std::string read_all(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+}  // namespace
+
+nlohmann::json fingerprint_file(const fs::path& path) {
+  std::error_code ec;
+  const auto size = fs::file_size(path, ec);
+  if (ec) fail_at(path, 0, "cannot read: " + ec.message());
+  const auto mtime = fs::last_write_time(path, ec);
+  std::ifstream in(path, std::ios::binary);
+  if (ec || !in) fail_at(path, 0, "cannot read");
+  std::string head(std::min<std::uintmax_t>(size, k_head_bytes), '\0');
+  in.read(head.data(), static_cast<std::streamsize>(head.size()));
+  if (static_cast<std::size_t>(in.gcount()) != head.size()) fail_at(path, 0, "cannot read");
+  const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(mtime.time_since_epoch()).count();
+  return {{"path", path.string()}, {"size", size}, {"mtime_ns", ns}, {"head_sha256", sha256_hex(head)}};
+}
+
+std::string sequence_fingerprint(const SequenceSpec& spec, const std::string& runner_id, nlohmann::json* inputs) {
+  auto files = nlohmann::json::array();
+  for (const auto& v : spec.videos) files.push_back(fingerprint_file(v));
+  files.push_back(fingerprint_file(spec.calib));
+  files.push_back(fingerprint_file(spec.init_file));
+  if (spec.skeleton) files.push_back(fingerprint_file(*spec.skeleton));
+  const nlohmann::json all = {{"runner", runner_id},        {"inputs", files},
+                              {"frames", to_string(spec.frames)}, {"init_frame", spec.init_frame},
+                              {"options", spec.options}};
+  if (inputs) *inputs = files;
+  return sha256_hex(all.dump());
+}
+
+void write_checksummed(const fs::path& path, const std::string& body) {
+  const std::string text = body + "\n";
+  write_file_atomic(path, [&](std::ostream& out) {
+    // Half, then the fault point, then the rest: a kill "during the write" leaves a cut
+    // temporary file behind, which the rename-into-place keeps from ever being read.
+    const auto half = text.size() / 2;
+    out.write(text.data(), static_cast<std::streamsize>(half));
+    out.flush();
+    fault_point("checkpoint-write");
+    out.write(text.data() + half, static_cast<std::streamsize>(text.size() - half));
+    out << k_trailer << sha256_hex(text) << '\n';
+  });
+}
+
+std::optional<std::string> read_checksummed(const fs::path& path, std::string& why) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) {
+    why = "missing";
+    return std::nullopt;
+  }
+  const auto text = read_all(path);
+  const auto at = text.rfind(k_trailer);
+  if (at == std::string::npos || text.size() < at + k_trailer.size() + 65 || text.back() != '\n') {
+    why = "no checksum line (cut short)";
+    return std::nullopt;
+  }
+  const auto body = text.substr(0, at);
+  if (text.substr(at + k_trailer.size(), 64) != sha256_hex(body)) {
+    why = "checksum mismatch";
+    return std::nullopt;
+  }
+  return body;
+}
+
+nlohmann::json snapshot_files(const fs::path& dir) {
+  auto out = nlohmann::json::object();
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return out;
+  for (const auto& e : fs::recursive_directory_iterator(dir))
+    if (e.is_regular_file()) out[fs::relative(e.path(), dir).generic_string()] = e.file_size();
+  return out;
+}
+
+bool restore_files(const fs::path& dir, const nlohmann::json& snapshot, std::string& why) {
+  for (const auto& [name, size] : snapshot.items()) {
+    std::error_code ec;
+    const auto have = fs::file_size(dir / name, ec);
+    if (ec || have < size.get<std::uintmax_t>()) {
+      why = ec ? fmt::format("output {} is missing", name) : fmt::format("output {} is shorter than at the checkpoint", name);
+      return false;
+    }
+  }
+  std::vector<fs::path> extra;
+  std::error_code ec;
+  if (fs::is_directory(dir, ec))
+    for (const auto& e : fs::recursive_directory_iterator(dir))
+      if (e.is_regular_file() && !snapshot.contains(fs::relative(e.path(), dir).generic_string())) extra.push_back(e.path());
+  for (const auto& p : extra) fs::remove(p);
+  for (const auto& [name, size] : snapshot.items()) fs::resize_file(dir / name, size.get<std::uintmax_t>());
+  return true;
+}
+
+std::vector<std::pair<int, fs::path>> CheckpointStore::files() const {
+  std::vector<std::pair<int, fs::path>> out;
+  std::error_code ec;
+  if (!fs::is_directory(dir_, ec)) return out;
+  for (const auto& e : fs::directory_iterator(dir_)) {
+    const auto name = e.path().filename().string();
+    if (name.size() == 22 && name.starts_with("checkpoint-") && name.ends_with(".json"))
+      out.emplace_back(std::atoi(name.c_str() + 11), e.path());
+  }
+  std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  return out;
+}
+
+void CheckpointStore::write(const nlohmann::json& envelope) {
+  fs::create_directories(dir_);
+  const auto existing = files();
+  const int next = existing.empty() ? 1 : existing.front().first + 1;
+  write_checksummed(dir_ / fmt::format("checkpoint-{:06}.json", next), envelope.dump());
+  for (std::size_t i = 1; i < existing.size(); ++i) fs::remove(existing[i].second);
+}
+
+std::optional<CheckpointStore::Loaded> CheckpointStore::newest_usable(
+    const std::function<bool(const nlohmann::json&, std::string& why)>& usable, std::vector<std::string>& notes) const {
+  for (const auto& [number, path] : files()) {
+    std::string why;
+    const auto body = read_checksummed(path, why);
+    if (body) {
+      try {
+        auto envelope = nlohmann::json::parse(*body);
+        if (usable(envelope, why)) return Loaded{std::move(envelope), path};
+      } catch (const nlohmann::json::exception& e) {
+        why = e.what();
+      }
+    }
+    notes.push_back(path.filename().string() + ": " + why);
+  }
+  return std::nullopt;
+}
+
+void CheckpointStore::clear() const {
+  for (const auto& [number, path] : files()) fs::remove(path);
+}
+
+void fault_point(std::string_view name) {
+  static const char* spec = std::getenv("HYPOTRACK_FAULT");
+  if (!spec) return;
+  static std::mutex mutex;
+  static std::map<std::string, int, std::less<>> hits;
+  const std::string_view s(spec);
+  const auto colon = s.rfind(':');
+  if (colon == std::string_view::npos || s.substr(0, colon) != name) return;
+  const std::lock_guard lock(mutex);
+  if (++hits[std::string(name)] == std::atoi(spec + colon + 1)) std::raise(SIGKILL);
+}
+
+}  // namespace hypotrack::batch

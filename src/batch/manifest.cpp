@@ -1,0 +1,205 @@
+#include "hypotrack/batch/manifest.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <fmt/format.h>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <yaml-cpp/yaml.h>
+
+#include "hypotrack/util/error.hpp"
+
+namespace hypotrack::batch {
+namespace fs = std::filesystem;
+namespace {
+
+// YAML scalars carry no type; a manifest's scalars become JSON numbers, booleans or null the
+// way YAML 1.2's core schema reads them, so YAML and JSON manifests mean the same.
+nlohmann::json scalar_to_json(const std::string& s) {
+  if (s == "true" || s == "True") return true;
+  if (s == "false" || s == "False") return false;
+  if (s == "null" || s == "~" || s.empty()) return nullptr;
+  try {
+    std::size_t used = 0;
+    const long long i = std::stoll(s, &used);
+    if (used == s.size()) return i;
+    const double d = std::stod(s, &used);
+    if (used == s.size()) return d;
+  } catch (const std::exception&) {
+  }
+  return s;
+}
+
+nlohmann::json yaml_to_json(const YAML::Node& node) {
+  switch (node.Type()) {
+    case YAML::NodeType::Sequence: {
+      auto out = nlohmann::json::array();
+      for (const auto& item : node) out.push_back(yaml_to_json(item));
+      return out;
+    }
+    case YAML::NodeType::Map: {
+      auto out = nlohmann::json::object();
+      for (const auto& kv : node) {
+        const auto key = kv.first.as<std::string>();
+        if (out.contains(key)) throw Error(fmt::format("line {}: duplicate key '{}'", kv.first.Mark().line + 1, key));
+        out[key] = yaml_to_json(kv.second);
+      }
+      return out;
+    }
+    case YAML::NodeType::Scalar:
+      // A quoted scalar ("0:10", "007") stays a string.
+      return node.Tag() == "!" ? nlohmann::json(node.Scalar()) : scalar_to_json(node.Scalar());
+    default:
+      return nullptr;
+  }
+}
+
+struct Place {
+  const fs::path& manifest;
+  std::string where;   // "sequences[2] (walk_b)"
+  [[noreturn]] void fail(const std::string& key, const std::string& message) const {
+    throw Error(fmt::format("{}: {}{}{}: {}", manifest.string(), where, where.empty() ? "" : ".", key, message));
+  }
+};
+
+std::string require_string(const nlohmann::json& seq, const std::string& key, const Place& at) {
+  if (!seq.contains(key)) at.fail(key, "missing");
+  if (!seq[key].is_string() || seq[key].get<std::string>().empty()) at.fail(key, "expected a non-empty string");
+  return seq[key].get<std::string>();
+}
+
+fs::path existing_file(const std::string& text, const fs::path& base, const std::string& key, const Place& at) {
+  const fs::path p = fs::path(text).is_absolute() ? fs::path(text) : base / text;
+  std::error_code ec;
+  if (!fs::is_regular_file(p, ec)) at.fail(key, "file not found: " + p.lexically_normal().string());
+  return p.lexically_normal();
+}
+
+bool valid_name(const std::string& name) {
+  return !name.empty() && name[0] != '.' &&
+         std::all_of(name.begin(), name.end(), [](unsigned char c) { return std::isalnum(c) || c == '_' || c == '-' || c == '.'; });
+}
+
+SequenceSpec parse_sequence(const nlohmann::json& seq, const nlohmann::json& defaults, const fs::path& base, Place at) {
+  if (!seq.is_object()) at.fail("", "expected a map");
+  SequenceSpec spec;
+  spec.name = require_string(seq, "name", at);
+  at.where += " (" + spec.name + ")";
+  if (!valid_name(spec.name))
+    at.fail("name", "'" + spec.name + "' is not a folder name (letters, digits, '_', '-', '.', not starting with '.')");
+  static const std::set<std::string> known = {"name", "videos", "calib", "init", "skeleton", "frames", "options"};
+  for (const auto& [key, value] : seq.items())
+    if (!known.contains(key)) at.fail(key, "unknown key (expected name, videos, calib, init, skeleton, frames, options)");
+  if (!seq.contains("videos")) at.fail("videos", "missing");
+  const auto& videos = seq["videos"];
+  if (!videos.is_array() || videos.empty()) at.fail("videos", "expected a non-empty list of video files");
+  for (std::size_t v = 0; v < videos.size(); ++v) {
+    const auto key = fmt::format("videos[{}]", v);
+    if (!videos[v].is_string()) at.fail(key, "expected a file name");
+    spec.videos.push_back(existing_file(videos[v].get<std::string>(), base, key, at));
+  }
+  spec.calib = existing_file(require_string(seq, "calib", at), base, "calib", at);
+  const auto init = require_string(seq, "init", at);
+  const auto colon = init.rfind(':');
+  if (colon != std::string::npos && fs::path(init.substr(0, colon)).extension() == ".bvh") {
+    const auto frame = init.substr(colon + 1);
+    if (frame.empty() || !std::all_of(frame.begin(), frame.end(), [](unsigned char c) { return std::isdigit(c); }))
+      at.fail("init", "'" + init + "': expected FILE.bvh:FRAME with FRAME a frame index");
+    spec.init_file = existing_file(init.substr(0, colon), base, "init", at);
+    spec.init_frame = std::stoi(frame);
+  } else if (fs::path(init).extension() == ".json") {
+    spec.init_file = existing_file(init, base, "init", at);
+  } else {
+    at.fail("init", "'" + init + "': expected FILE.bvh:FRAME or a pose .json");
+  }
+  if (seq.contains("skeleton")) spec.skeleton = existing_file(require_string(seq, "skeleton", at), base, "skeleton", at);
+  if (seq.contains("frames")) {
+    if (!seq["frames"].is_string()) at.fail("frames", "expected \"A:B[:STEP]\" (quote it in YAML)");
+    try {
+      spec.frames = parse_frame_range(seq["frames"].get<std::string>(), "");
+    } catch (const Error& e) {
+      at.fail("frames", e.what());
+    }
+  }
+  spec.options = defaults;
+  if (seq.contains("options")) {
+    if (!seq["options"].is_object()) at.fail("options", "expected a map of track options");
+    spec.options.update(seq["options"]);
+  }
+  return spec;
+}
+
+}  // namespace
+
+FrameRange parse_frame_range(const std::string& text, const std::string& where) {
+  const auto bad = [&](const std::string& why) -> Error {
+    return Error(fmt::format("{}{}'{}': {}", where, where.empty() ? "" : ": ", text, why));
+  };
+  std::vector<std::string> parts;
+  std::stringstream in(text);
+  for (std::string part; std::getline(in, part, ':');) parts.push_back(part);
+  if (!text.empty() && text.back() == ':') parts.emplace_back();
+  if (parts.size() < 2 || parts.size() > 3) throw bad("expected A:B[:STEP]");
+  const auto number = [&](const std::string& s, int fallback) {
+    if (s.empty()) return fallback;
+    if (!std::all_of(s.begin(), s.end(), [](unsigned char c) { return std::isdigit(c); }) || s.size() > 9)
+      throw bad("'" + s + "' is not a non-negative integer");
+    return std::stoi(s);
+  };
+  FrameRange r{number(parts[0], 0), number(parts[1], -1), parts.size() == 3 ? number(parts[2], 1) : 1};
+  if (r.step < 1) throw bad("STEP must be at least 1");
+  if (r.end >= 0 && r.end <= r.begin) throw bad("B must be greater than A");
+  return r;
+}
+
+std::string to_string(const FrameRange& range) {
+  return fmt::format("{}:{}:{}", range.begin, range.end < 0 ? std::string() : std::to_string(range.end), range.step);
+}
+
+Manifest parse_manifest(const std::string& text, const fs::path& path) {
+  Manifest m;
+  m.path = fs::absolute(path).lexically_normal();
+  nlohmann::json doc;
+  try {
+    doc = m.path.extension() == ".json" ? nlohmann::json::parse(text) : yaml_to_json(YAML::Load(text));
+  } catch (const Error& e) {
+    fail_at(m.path, 0, e.what());
+  } catch (const std::exception& e) {
+    fail_at(m.path, 0, std::string("cannot parse: ") + e.what());
+  }
+  const Place top{m.path, ""};
+  if (!doc.is_object()) top.fail("", "expected a map with 'defaults' and 'sequences'");
+  for (const auto& [key, value] : doc.items())
+    if (key != "defaults" && key != "sequences") top.fail(key, "unknown key (expected defaults, sequences)");
+  if (doc.contains("defaults")) {
+    if (!doc["defaults"].is_object()) top.fail("defaults", "expected a map of track options");
+    m.defaults = doc["defaults"];
+  }
+  if (!doc.contains("sequences") || !doc["sequences"].is_array() || doc["sequences"].empty())
+    top.fail("sequences", "expected a non-empty list of sequences");
+  std::map<std::string, std::size_t> folders;   // lower-cased: outputs must differ on any file system
+  const auto base = m.path.parent_path();
+  for (std::size_t i = 0; i < doc["sequences"].size(); ++i) {
+    const Place at{m.path, fmt::format("sequences[{}]", i)};
+    auto spec = parse_sequence(doc["sequences"][i], m.defaults, base, at);
+    std::string folder = spec.name;
+    std::transform(folder.begin(), folder.end(), folder.begin(), [](unsigned char c) { return std::tolower(c); });
+    if (const auto [it, fresh] = folders.emplace(folder, i); !fresh)
+      Place{m.path, at.where + " (" + spec.name + ")"}.fail(
+          "name", fmt::format("output folder '{}' is also sequences[{}]'s", spec.name, it->second));
+    m.sequences.push_back(std::move(spec));
+  }
+  return m;
+}
+
+Manifest read_manifest(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) fail_at(path, 0, "cannot open manifest");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_manifest(text.str(), path);
+}
+
+}  // namespace hypotrack::batch

@@ -1,0 +1,184 @@
+#include "hypotrack/batch/report.hpp"
+
+#include <algorithm>
+#include <fmt/format.h>
+#include <fstream>
+#include <set>
+
+#include "hypotrack/util/atomic_file.hpp"
+#include "hypotrack/util/error.hpp"
+
+namespace hypotrack::batch {
+namespace fs = std::filesystem;
+namespace {
+
+std::string escape(const std::string& s) {
+  std::string out;
+  for (const char c : s) {
+    switch (c) {
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '&': out += "&amp;"; break;
+      case '"': out += "&quot;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+// A small line chart as inline SVG: y against x, axes labelled with their ranges.
+std::string svg_line(const std::vector<std::pair<double, double>>& points, const std::string& x_label, const std::string& y_label) {
+  constexpr double w = 420, h = 160, left = 56, bottom = 30, top = 10, right = 10;
+  double x0 = points.front().first, x1 = x0, y1 = 0;
+  for (const auto& [x, y] : points) {
+    x0 = std::min(x0, x);
+    x1 = std::max(x1, x);
+    y1 = std::max(y1, y);
+  }
+  if (x1 <= x0) x1 = x0 + 1;
+  if (y1 <= 0) y1 = 1;
+  std::string line;
+  for (const auto& [x, y] : points)
+    line += fmt::format("{:.1f},{:.1f} ", left + (x - x0) / (x1 - x0) * (w - left - right), top + (1 - y / y1) * (h - top - bottom));
+  return fmt::format(
+      "<svg xmlns='http://www.w3.org/2000/svg' width='{0}' height='{1}' font-size='10'>"
+      "<rect x='{2}' y='{3}' width='{4}' height='{5}' fill='none' stroke='#999'/>"
+      "<polyline fill='none' stroke='#1f77b4' stroke-width='1.5' points='{6}'/>"
+      "<text x='{2}' y='{7}'>{8:g}</text><text x='{9}' y='{7}' text-anchor='end'>{10:g}</text>"
+      "<text x='{11}' y='{7}' text-anchor='middle'>{12}</text>"
+      "<text x='{13}' y='{3}' text-anchor='end' dy='8'>{14:.3g}</text><text x='{13}' y='{15}' text-anchor='end'>0</text>"
+      "<text x='10' y='{16}' transform='rotate(-90 10 {16})' text-anchor='middle'>{17}</text></svg>",
+      w, h, left, top, w - left - right, h - top - bottom, line, h - 8, x0, w - right, x1, (left + w - right) / 2,
+      escape(x_label), left - 4, y1, h - bottom, (top + h - bottom) / 2, escape(y_label));
+}
+
+}  // namespace
+
+nlohmann::json combine_summaries(const std::vector<nlohmann::json>& shards) {
+  if (shards.empty()) throw Error("batch report: no summaries to merge");
+  const auto& first = shards.front();
+  const int count = first["shard"]["count"].get<int>();
+  std::set<int> seen;
+  std::vector<nlohmann::json> sequences;
+  double wall_s = 0, peak_rss_mb = 0;
+  long frames = 0;
+  for (const auto& s : shards) {
+    if (s["manifest"] != first["manifest"] || s["runner"] != first["runner"] || s["shard"]["count"].get<int>() != count)
+      throw Error(fmt::format("batch report: summaries of different batches ({} shard {}/{} and {} shard {}/{})",
+                              first["manifest"].get<std::string>(), first["shard"]["index"].get<int>(), count,
+                              s["manifest"].get<std::string>(), s["shard"]["index"].get<int>(), s["shard"]["count"].get<int>()));
+    if (!seen.insert(s["shard"]["index"].get<int>()).second)
+      throw Error(fmt::format("batch report: shard {}/{} given twice", s["shard"]["index"].get<int>(), count));
+    for (const auto& r : s["sequences"]) sequences.push_back(r);
+    wall_s = std::max(wall_s, s["wall_s"].get<double>());
+    peak_rss_mb = std::max(peak_rss_mb, s["peak_rss_mb"].get<double>());
+    frames += s["frames_tracked"].get<long>();
+  }
+  std::sort(sequences.begin(), sequences.end(), [](const auto& a, const auto& b) { return a["index"] < b["index"]; });
+  auto missing = nlohmann::json::array();
+  for (int i = 0; i < count; ++i)
+    if (!seen.contains(i)) missing.push_back(i);
+  int done = 0, failed = 0, skipped = 0;
+  double track_s = 0, overhead_s = 0, checkpoint_ms_max = 0;
+  for (const auto& r : sequences) {
+    if (r["status"] == "failed") {
+      ++failed;
+      continue;
+    }
+    ++done;
+    if (r.value("skipped", false)) {
+      ++skipped;
+      continue;
+    }
+    const auto& t = r["timing"];
+    track_s += t["track_s"].get<double>();
+    overhead_s += t["overhead_fraction"].get<double>() * t["track_s"].get<double>();
+    checkpoint_ms_max = std::max(checkpoint_ms_max, t["checkpoint_ms_max"].get<double>());
+  }
+  return {{"manifest", first["manifest"]},
+          {"runner", first["runner"]},
+          {"shards", count},
+          {"missing_shards", missing},
+          {"sequences", sequences},
+          {"done", done},
+          {"failed", failed},
+          {"skipped", skipped},
+          {"frames_tracked", frames},
+          {"wall_s_max_shard", wall_s},
+          {"peak_rss_mb", peak_rss_mb},
+          {"overhead", {{"fraction", track_s > 0 ? overhead_s / track_s : 0.0}, {"checkpoint_ms_max", checkpoint_ms_max}}}};
+}
+
+nlohmann::json merge_summary_files(const std::vector<fs::path>& dirs) {
+  std::vector<nlohmann::json> shards;
+  for (const auto& dir : dirs) {
+    std::error_code ec;
+    if (!fs::is_directory(dir, ec)) fail_at(dir, 0, "not a folder");
+    std::vector<fs::path> files;
+    for (const auto& e : fs::directory_iterator(dir)) {
+      const auto name = e.path().filename().string();
+      if (name.starts_with("summary-") && name.find("-of-") != std::string::npos && name.ends_with(".json")) files.push_back(e.path());
+    }
+    std::sort(files.begin(), files.end());
+    for (const auto& f : files) {
+      std::ifstream in(f);
+      try {
+        shards.push_back(nlohmann::json::parse(in));
+      } catch (const nlohmann::json::exception& e) {
+        fail_at(f, 0, std::string("not a batch summary: ") + e.what());
+      }
+    }
+  }
+  if (shards.empty()) throw Error("batch report: no summary-*-of-*.json in the folders given");
+  return combine_summaries(shards);
+}
+
+std::string html_report(const nlohmann::json& summary) {
+  std::string rows, plots;
+  for (const auto& r : summary["sequences"]) {
+    const auto name = escape(r["name"].get<std::string>());
+    if (r["status"] == "failed") {
+      rows += fmt::format("<tr class='failed'><td>{}</td><td>failed</td><td colspan='5'>{}</td></tr>\n", name,
+                          escape(r["reason"].get<std::string>()));
+      continue;
+    }
+    const auto& t = r["timing"];
+    const double track_s = t["track_s"].get<double>();
+    rows += fmt::format(
+        "<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.2f}</td><td>{:.1f}</td><td>{:.1f}</td><td>{:.2f}%</td></tr>\n", name,
+        r.value("skipped", false) ? "done (earlier run)" : "done", r["frames"].get<int>(), track_s,
+        track_s > 0 ? r["frames"].get<int>() / track_s : 0.0, t["checkpoint_ms_max"].get<double>(),
+        100 * t["overhead_fraction"].get<double>());
+    std::vector<std::pair<double, double>> rate;
+    double frame = 0;
+    for (const auto& iv : t["intervals"]) {
+      frame += iv[0].get<double>();
+      if (iv[1].get<double>() > 0) rate.emplace_back(frame, iv[0].get<double>() / iv[1].get<double>());
+    }
+    plots += fmt::format("<h3>{}</h3>\n", name);
+    if (rate.size() >= 2) plots += svg_line(rate, "frames tracked", "frames/s") + "\n";
+    if (r.contains("error_mm") && r["error_mm"].size() >= 2) {
+      std::vector<std::pair<double, double>> error;
+      for (std::size_t i = 0; i < r["error_mm"].size(); ++i) error.emplace_back(double(i), r["error_mm"][i].get<double>());
+      plots += svg_line(error, "frame", "error (mm)") + "\n";
+    }
+  }
+  return fmt::format(
+      "<!DOCTYPE html>\n<html><head><meta charset='utf-8'><title>hypotrack batch report</title>\n"
+      "<style>body{{font-family:sans-serif}} td,th{{padding:2px 8px;text-align:right}} td:first-child{{text-align:left}}"
+      " tr.failed{{color:#b00}}</style></head><body>\n"
+      "<h1>hypotrack batch</h1>\n<p>{}: {} done ({} from earlier runs), {} failed, {} frames tracked, peak RSS {:.0f} MiB, "
+      "batch overhead {:.2f}% of tracking time, slowest checkpoint {:.1f} ms.</p>\n"
+      "<table><tr><th>sequence</th><th>status</th><th>frames</th><th>track s</th><th>frames/s</th>"
+      "<th>checkpoint ms (max)</th><th>overhead</th></tr>\n{}</table>\n{}</body></html>\n",
+      escape(summary["manifest"].get<std::string>()), summary["done"].get<int>(), summary["skipped"].get<int>(),
+      summary["failed"].get<int>(), summary["frames_tracked"].get<long>(), summary["peak_rss_mb"].get<double>(),
+      100 * summary["overhead"]["fraction"].get<double>(), summary["overhead"]["checkpoint_ms_max"].get<double>(), rows, plots);
+}
+
+void write_report(const fs::path& dir, const nlohmann::json& summary) {
+  write_file_atomic(dir / "summary.json", [&](std::ostream& out) { out << summary.dump(2) << '\n'; });
+  write_file_atomic(dir / "report.html", [&](std::ostream& out) { out << html_report(summary); });
+}
+
+}  // namespace hypotrack::batch

@@ -1,0 +1,299 @@
+// The batch machinery with a deterministic runner defined here (the tracker is not wired in
+// yet): SHA-256 against coreutils' sha256sum, manifests, shards, checksummed checkpoints,
+// resume, failures, fingerprints.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "hypotrack/batch/batch.hpp"
+#include "hypotrack/batch/checkpoint.hpp"
+#include "hypotrack/batch/manifest.hpp"
+#include "hypotrack/batch/report.hpp"
+#include "hypotrack/batch/sha256.hpp"
+#include "hypotrack/util/error.hpp"
+
+namespace hypotrack::batch {
+namespace {
+namespace fs = std::filesystem;
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+void spit(const fs::path& p, const std::string& text) { std::ofstream(p, std::ios::binary) << text; }
+
+std::string shell(const std::string& command) {
+  std::string out;
+  FILE* pipe = ::popen(command.c_str(), "r");
+  char buffer[256];
+  while (pipe && std::fgets(buffer, sizeof buffer, pipe)) out += buffer;
+  if (pipe) ::pclose(pipe);
+  return out;
+}
+
+class BatchTest : public ::testing::Test {
+protected:
+  BatchTest() : dir_(fs::temp_directory_path() / ("hypotrack_batch_" + std::to_string(::getpid()))) {
+    fs::remove_all(dir_);
+    fs::create_directories(dir_ / "in");
+    for (const char* f : {"a.avi", "b.avi", "c.avi", "calib.yaml", "pose.json"}) spit(dir_ / "in" / f, std::string("content of ") + f);
+  }
+  ~BatchTest() override { fs::remove_all(dir_); }
+
+  Manifest manifest(const std::string& yaml) { return parse_manifest(yaml, dir_ / "in" / "m.yaml"); }
+  std::string error_of(const std::string& yaml) {
+    try {
+      manifest(yaml);
+    } catch (const Error& e) {
+      return e.what();
+    }
+    return "no error";
+  }
+  fs::path dir_;
+};
+
+TEST(Sha256, KnownVectors) {
+  EXPECT_EQ(sha256_hex(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+  EXPECT_EQ(sha256_hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  EXPECT_EQ(sha256_hex("abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq"),
+            "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1");
+  Sha256 h;   // a million 'a', fed in uneven pieces
+  const std::string piece(997, 'a');
+  std::size_t left = 1000000;
+  while (left > 0) {
+    const auto n = std::min(left, piece.size());
+    h.update(piece.data(), n);
+    left -= n;
+  }
+  EXPECT_EQ(h.hex(), "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
+}
+
+TEST_F(BatchTest, FingerprintHashesTheFirstMiBLikeSha256sum) {
+  std::string data(3 << 20, '\0');
+  for (std::size_t i = 0; i < data.size(); ++i) data[i] = static_cast<char>((i * 2654435761u) >> 13);
+  const auto file = dir_ / "big.bin";
+  spit(file, data);
+  const auto fp = fingerprint_file(file);
+  EXPECT_EQ(fp["size"].get<std::size_t>(), data.size());
+  const auto expected = shell("head -c 1048576 '" + file.string() + "' | sha256sum").substr(0, 64);
+  EXPECT_EQ(fp["head_sha256"].get<std::string>(), expected);
+  EXPECT_EQ(sha256_hex(data), shell("sha256sum '" + file.string() + "'").substr(0, 64));
+}
+
+TEST(FrameRange, ParsesHalfOpenSlices) {
+  EXPECT_EQ(parse_frame_range("0:10", ""), (FrameRange{0, 10, 1}));
+  EXPECT_EQ(parse_frame_range("5:40:3", ""), (FrameRange{5, 40, 3}));
+  EXPECT_EQ(parse_frame_range("7:", ""), (FrameRange{7, -1, 1}));
+  for (const char* bad : {"", "5", "10:5", "a:3", "0:10:0", "1:2:3:4", "-1:4"}) EXPECT_THROW(parse_frame_range(bad, "x"), Error) << bad;
+}
+
+TEST_F(BatchTest, ManifestResolvesPathsAndMergesOptions) {
+  const auto m = manifest(R"(
+defaults: {iterations: 4, seed: 7}
+sequences:
+  - name: walk_a
+    videos: [a.avi, b.avi]
+    calib: calib.yaml
+    init: pose.json
+    frames: "2:20:2"
+    options: {seed: 9}
+  - {name: walk_b, videos: [c.avi], calib: calib.yaml, init: pose.json}
+)");
+  ASSERT_EQ(m.sequences.size(), 2u);
+  EXPECT_EQ(m.sequences[0].videos[1], (dir_ / "in" / "b.avi").lexically_normal());
+  EXPECT_EQ(m.sequences[0].frames, (FrameRange{2, 20, 2}));
+  EXPECT_EQ(m.sequences[0].options, (nlohmann::json{{"iterations", 4}, {"seed", 9}}));
+  EXPECT_EQ(m.sequences[1].options, (nlohmann::json{{"iterations", 4}, {"seed", 7}}));
+  EXPECT_EQ(m.sequences[1].frames, FrameRange{});
+  // The same manifest as JSON means the same.
+  const auto j = parse_manifest(R"({"defaults": {"iterations": 4, "seed": 7}, "sequences": [
+      {"name": "walk_b", "videos": ["c.avi"], "calib": "calib.yaml", "init": "pose.json"}]})",
+                                dir_ / "in" / "m.json");
+  EXPECT_EQ(j.sequences[0].options, m.sequences[1].options);
+  EXPECT_EQ(j.sequences[0].videos, m.sequences[1].videos);
+}
+
+TEST_F(BatchTest, ManifestErrorsNameSequenceAndKey) {
+  const std::string head = "sequences:\n  - {name: a, videos: [a.avi], calib: calib.yaml, init: pose.json}\n";
+  const auto m = (dir_ / "in" / "m.yaml").string();
+  EXPECT_EQ(error_of(head + "  - {name: walk_b, calib: calib.yaml, init: pose.json}\n"), m + ": sequences[1] (walk_b).videos: missing");
+  EXPECT_EQ(error_of(head + "  - {name: walk_b, videos: [a.avi, nope.avi], calib: calib.yaml, init: pose.json}\n"),
+            m + ": sequences[1] (walk_b).videos[1]: file not found: " + (dir_ / "in" / "nope.avi").string());
+  EXPECT_EQ(error_of(head + "  - {name: A, videos: [a.avi], calib: calib.yaml, init: pose.json}\n"),
+            m + ": sequences[1] (A).name: output folder 'A' is also sequences[0]'s");
+  EXPECT_EQ(error_of(head + "  - {name: b, videos: [a.avi], calib: calib.yaml, init: walk.bvh}\n"),
+            m + ": sequences[1] (b).init: 'walk.bvh': expected FILE.bvh:FRAME or a pose .json");
+  EXPECT_EQ(error_of(head + "  - {name: b, videos: [a.avi], calib: calib.yaml, init: pose.json, frame: 3}\n"),
+            m + ": sequences[1] (b).frame: unknown key (expected name, videos, calib, init, skeleton, frames, options)");
+  EXPECT_EQ(error_of(head + "  - {name: b, videos: [a.avi], calib: calib.yaml, init: pose.json, frames: \"9:3\"}\n"),
+            m + ": sequences[1] (b).frames: '9:3': B must be greater than A");
+  EXPECT_EQ(error_of(head + "  - {name: ../b, videos: [a.avi], calib: calib.yaml, init: pose.json}\n"),
+            m + ": sequences[1] (../b).name: '../b' is not a folder name (letters, digits, '_', '-', '.', not starting with '.')");
+  EXPECT_EQ(error_of("sequences: []\n"), m + ": sequences: expected a non-empty list of sequences");
+  EXPECT_EQ(error_of(head + "extra: 1\n"), m + ": extra: unknown key (expected defaults, sequences)");
+}
+
+TEST(Shard, SplitIsDeterministicAndCoversEverySequenceOnce) {
+  std::vector<int> seen(11, 0);
+  for (int i = 0; i < 4; ++i)
+    for (auto k : shard_sequences(11, {i, 4})) ++seen[k];
+  EXPECT_EQ(seen, std::vector<int>(11, 1));
+  EXPECT_EQ(shard_sequences(11, {1, 4}), (std::vector<std::size_t>{1, 5, 9}));
+  EXPECT_EQ(parse_shard("2/5").index, 2);
+  for (const char* bad : {"5/5", "1", "a/3", "-1/3", "1/0", "1/3x"}) EXPECT_THROW(parse_shard(bad), Error) << bad;
+  ::setenv("SLURM_ARRAY_TASK_ID", "12", 1);
+  ::setenv("SLURM_ARRAY_TASK_MIN", "10", 1);
+  ::setenv("SLURM_ARRAY_TASK_COUNT", "4", 1);
+  const auto env = shard_from_environment();
+  ASSERT_TRUE(env);
+  EXPECT_EQ(env->index, 2);
+  EXPECT_EQ(env->count, 4);
+  ::unsetenv("SLURM_ARRAY_TASK_ID");
+  EXPECT_FALSE(shard_from_environment());
+}
+
+TEST_F(BatchTest, CorruptedCheckpointFallsBackToThePreviousOne) {
+  CheckpointStore store(dir_ / "ck");
+  for (int i = 1; i <= 4; ++i) store.write({{"n", i}});
+  EXPECT_FALSE(fs::exists(dir_ / "ck" / "checkpoint-000002.json"));   // the last two are kept
+  std::vector<std::string> notes;
+  const auto any = [](const nlohmann::json&, std::string&) { return true; };
+  EXPECT_EQ(store.newest_usable(any, notes)->envelope["n"], 4);
+  auto text = slurp(dir_ / "ck" / "checkpoint-000004.json");
+  text[3] ^= 1;
+  spit(dir_ / "ck" / "checkpoint-000004.json", text);
+  const auto loaded = store.newest_usable(any, notes);
+  ASSERT_TRUE(loaded);
+  EXPECT_EQ(loaded->envelope["n"], 3);
+  EXPECT_EQ(notes, std::vector<std::string>{"checkpoint-000004.json: checksum mismatch"});
+  spit(dir_ / "ck" / "checkpoint-000003.json", slurp(dir_ / "ck" / "checkpoint-000003.json").substr(0, 10));
+  notes.clear();
+  EXPECT_FALSE(store.newest_usable(any, notes));
+  EXPECT_EQ(notes.size(), 2u);
+}
+
+TEST_F(BatchTest, RestoreCutsOutputsBackToTheSnapshot) {
+  const auto out = dir_ / "out";
+  fs::create_directories(out / "sub");
+  spit(out / "log.jsonl", "one\n");
+  spit(out / "sub" / "x.png", "x");
+  const auto snap = snapshot_files(out);
+  spit(out / "log.jsonl", "one\ntwo\n");
+  spit(out / "late.json", "{}");
+  std::string why;
+  ASSERT_TRUE(restore_files(out, snap, why)) << why;
+  EXPECT_EQ(slurp(out / "log.jsonl"), "one\n");
+  EXPECT_FALSE(fs::exists(out / "late.json"));
+  fs::remove(out / "sub" / "x.png");
+  EXPECT_FALSE(restore_files(out, snap, why));
+  EXPECT_EQ(why, "output sub/x.png is missing");
+}
+
+// A deterministic stand-in for the tracker: appends one line per frame with a running sum
+// (its state), and throws at frame `interrupt_at` once to stand for a crash.
+struct CountingRunner {
+  int interrupt_at = -1;
+  int* calls = nullptr;
+  SequenceOutcome operator()(const SequenceSpec& spec, const std::optional<Checkpoint>& resume, CheckpointSink& sink) const {
+    if (calls) ++*calls;
+    if (spec.name == "broken") throw Error(spec.videos[0].string() + ": cannot decode");
+    long sum = resume ? resume->state["sum"].get<long>() : 0;
+    const int end = spec.frames.end < 0 ? 30 : spec.frames.end;
+    std::ofstream out(spec.out_dir / "track.jsonl", std::ios::app);
+    int frame = resume ? resume->next_frame : spec.frames.begin;
+    for (; frame < end; frame += spec.frames.step) {
+      if (frame == interrupt_at && !resume) throw Error("interrupted");
+      sum += frame * frame;
+      out << "{\"frame\":" << frame << ",\"sum\":" << sum << "}\n";
+      sink.frame_done(frame, end);
+      if ((frame + 1) % sink.every() == 0) {
+        out.flush();
+        sink.save({frame + spec.frames.step, {{"sum", sum}}});
+      }
+    }
+    return {end - spec.frames.begin, {}};
+  }
+};
+
+TEST_F(BatchTest, ResumesSkipsRestartsAndRecordsFailures) {
+  const auto m = manifest(R"(
+sequences:
+  - {name: one, videos: [a.avi], calib: calib.yaml, init: pose.json}
+  - {name: broken, videos: [b.avi], calib: calib.yaml, init: pose.json}
+  - {name: two, videos: [c.avi], calib: calib.yaml, init: pose.json, frames: "3:25"}
+)");
+  BatchOptions reference;
+  reference.out = dir_ / "ref";
+  reference.checkpoint_every = 4;
+  reference.progress = false;
+  const auto ref = run_batch(m, reference, CountingRunner{});
+  EXPECT_EQ(ref["sequences"][1]["status"], "failed");
+  EXPECT_EQ(ref["sequences"][1]["reason"], (dir_ / "in" / "b.avi").string() + ": cannot decode");
+  EXPECT_EQ(ref["sequences"][2]["frames"], 22);
+  EXPECT_TRUE(fs::exists(dir_ / "ref" / "summary.json"));
+  EXPECT_TRUE(fs::exists(dir_ / "ref" / "report.html"));
+
+  BatchOptions options = reference;
+  options.out = dir_ / "run";
+  const auto first = run_batch(m, options, CountingRunner{17});
+  EXPECT_EQ(first["sequences"][0]["reason"], "interrupted");
+  EXPECT_FALSE(fs::exists(dir_ / "run" / "one"));   // unfinished outputs never appear
+  int calls = 0;
+  const auto second = run_batch(m, options, CountingRunner{-1, &calls});
+  EXPECT_EQ(second["sequences"][0]["resumed_from"], 16);
+  EXPECT_EQ(second["sequences"][2]["skipped"], false);   // `two` failed at 17 as well, then resumed
+  for (const char* name : {"one", "two"}) EXPECT_EQ(slurp(dir_ / "run" / name / "track.jsonl"), slurp(dir_ / "ref" / name / "track.jsonl"));
+  EXPECT_EQ(second["sequences"][0]["outputs_sha256"], ref["sequences"][0]["outputs_sha256"]);
+
+  calls = 0;
+  const auto third = run_batch(m, options, CountingRunner{-1, &calls});
+  EXPECT_EQ(calls, 1);   // only the broken one runs again
+  EXPECT_EQ(third["sequences"][0]["skipped"], true);
+
+  spit(dir_ / "in" / "c.avi", "changed content");   // a changed input restarts that sequence only
+  calls = 0;
+  const auto fourth = run_batch(m, options, CountingRunner{-1, &calls});
+  EXPECT_EQ(calls, 2);
+  EXPECT_EQ(fourth["sequences"][2]["skipped"], false);
+  EXPECT_TRUE(fourth["sequences"][2]["resumed_from"].is_null());
+  EXPECT_NE(fourth["sequences"][2]["fingerprint"], third["sequences"][2]["fingerprint"]);
+}
+
+TEST_F(BatchTest, ShardSummariesMergeIntoTheWholeBatch) {
+  const auto m = manifest(R"(
+sequences:
+  - {name: s0, videos: [a.avi], calib: calib.yaml, init: pose.json, frames: "0:9"}
+  - {name: s1, videos: [b.avi], calib: calib.yaml, init: pose.json, frames: "0:7"}
+  - {name: s2, videos: [c.avi], calib: calib.yaml, init: pose.json, frames: "0:5"}
+)");
+  BatchOptions options;
+  options.out = dir_ / "whole";
+  options.progress = false;
+  options.jobs = 2;
+  run_batch(m, options, CountingRunner{});
+  std::vector<nlohmann::json> shards;
+  options.jobs = 1;
+  options.out = dir_ / "sharded";
+  for (int i = 0; i < 2; ++i) {
+    options.shard = {i, 2};
+    shards.push_back(run_batch(m, options, CountingRunner{}));
+  }
+  EXPECT_FALSE(fs::exists(dir_ / "sharded" / "summary.json"));
+  const auto merged = merge_summary_files({dir_ / "sharded"});
+  const auto whole = nlohmann::json::parse(slurp(dir_ / "whole" / "summary.json"));
+  ASSERT_EQ(merged["sequences"].size(), 3u);
+  for (int i = 0; i < 3; ++i)
+    for (const char* key : {"name", "status", "frames", "outputs_sha256", "fingerprint"})
+      EXPECT_EQ(merged["sequences"][i][key], whole["sequences"][i][key]) << i << " " << key;
+  EXPECT_EQ(combine_summaries({shards[0]})["missing_shards"], nlohmann::json::array({1}));
+  EXPECT_THROW(combine_summaries({shards[0], shards[0]}), Error);
+}
+
+}  // namespace
+}  // namespace hypotrack::batch
