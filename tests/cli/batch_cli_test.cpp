@@ -109,7 +109,7 @@ TEST_F(BatchCliTest, KilledAnywhereResumesToIdenticalOutputs) {
 TEST_F(BatchCliTest, CorruptedCheckpointResumesFromThePreviousGoodOne) {
   const auto manifest = make_manifest(1);
   const auto args = "batch " + quoted(manifest) + " --out " + quoted(dir_ / "run") + " --checkpoint-every 2 --json";
-  run_json("batch " + quoted(manifest) + " --out " + quoted(dir_ / "ref") + " --checkpoint-every 2");
+  run_json("batch " + quoted(manifest) + " --out " + quoted(dir_ / "ref") + " --checkpoint-every 2 --json");
   run_killed("frame:9", args);   // checkpoints after 2, 4, 6 and 8 frames (the last two kept); 2:38:3 puts 8 at frame 26
   const auto newest = dir_ / "run" / ".batch" / "seq0" / "checkpoint-000004.json";
   ASSERT_TRUE(fs::exists(newest));
@@ -163,24 +163,35 @@ TEST_F(BatchCliTest, ManifestErrorsStopBeforeAnythingIsWritten) {
   expect_failure("batch " + quoted(manifest) + " --out " + quoted(dir_ / "out") + " --shard 2/2", dir_ / "out");
 }
 
-TEST_F(BatchCliTest, FullDiskFailsThatSequenceAndKeepsTheRest) {
+// A real full disk (a 40 KiB tmpfs): seq0 fits, seq1 does not. seq1 fails with the reason,
+// seq0 is intact, and once there is room again seq1 resumes from its checkpoint (nothing
+// already written was lost) to the same outputs as a run that never hit the wall.
+TEST_F(BatchCliTest, FullDiskFailsThatSequenceAndLosesNothing) {
   if (::geteuid() != 0) GTEST_SKIP() << "mounting a small tmpfs needs root";
   const auto manifest = make_manifest(2);
-  run_json("batch " + quoted(manifest) + " --out " + quoted(dir_ / "ref") + " --checkpoint-every 5");
+  run_json("batch " + quoted(manifest) + " --out " + quoted(dir_ / "ref") + " --checkpoint-every 5 --json");
   const auto disk = dir_ / "disk";
   fs::create_directories(disk);
-  // 40 KiB: seq0's outputs (about 16 KiB) and its checkpoints fit, seq1's do not.
   if (::mount("tmpfs", disk.c_str(), "tmpfs", 0, "size=40k") != 0) GTEST_SKIP() << "cannot mount a tmpfs here";
-  const auto r = run("batch " + quoted(manifest) + " --out " + quoted(disk / "out") + " --checkpoint-every 5 --json");
-  const auto summary = r.out.empty() ? nlohmann::json() : nlohmann::json::parse(r.out);
+  const auto args = "batch " + quoted(manifest) + " --out " + quoted(disk / "out") + " --checkpoint-every 5 --json";
+  const auto full = run(args);
   const auto seq0 = files_under(disk / "out" / "seq0");
+  const bool seq1_appeared = fs::exists(disk / "out" / "seq1");
+  const bool grown = ::mount("tmpfs", disk.c_str(), "tmpfs", MS_REMOUNT, "size=4m") == 0;
+  const auto again = grown ? run(args) : CliResult{};
+  const auto seq1 = grown ? files_under(disk / "out" / "seq1") : std::map<std::string, std::string>{};
   ::umount(disk.c_str());
-  EXPECT_EQ(r.rc, 1) << r.err;
-  ASSERT_TRUE(summary.is_object()) << r.err;
-  EXPECT_EQ(summary["sequences"][0]["status"], "done");
-  EXPECT_EQ(summary["sequences"][1]["status"], "failed");
-  EXPECT_NE(summary["sequences"][1]["reason"].get<std::string>().find("write failed"), std::string::npos) << summary.dump();
+  EXPECT_NE(full.rc, 0);
+  EXPECT_NE(full.err.find("seq1 FAILED: "), std::string::npos) << full.err;
+  EXPECT_NE(full.err.find("write failed"), std::string::npos) << full.err;
   EXPECT_EQ(seq0, files_under(dir_ / "ref" / "seq0"));
+  EXPECT_FALSE(seq1_appeared);
+  ASSERT_TRUE(grown);
+  ASSERT_EQ(again.rc, 0) << again.err;
+  const auto summary = nlohmann::json::parse(again.out);
+  EXPECT_EQ(summary["sequences"][0]["skipped"], true);
+  EXPECT_FALSE(summary["sequences"][1]["resumed_from"].is_null()) << summary.dump();
+  EXPECT_EQ(seq1, files_under(dir_ / "ref" / "seq1"));
 }
 
 TEST_F(BatchCliTest, ShardsMergeIntoTheSingleProcessSummary) {
