@@ -7,6 +7,7 @@ packages=(
   libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers glslang-tools
   libcli11-dev nlohmann-json3-dev libyaml-cpp-dev libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  slurmctld slurmd slurm-client munge   # the batch test runs a real local Slurm (scripts/slurm-local.sh)
 )
 missing=()
 for p in "${packages[@]}"; do

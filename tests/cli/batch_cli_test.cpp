@@ -152,6 +152,14 @@ TEST_F(BatchCliTest, FailuresAreRecordedAndCountedInTheExitStatus) {
   EXPECT_NE(third["sequences"][2]["outputs_sha256"], again["sequences"][2]["outputs_sha256"]);
 }
 
+TEST_F(BatchCliTest, TheExampleManifestRuns) {
+  const auto example = std::string(HYPOTRACK_DATA_DIR) + "/batch/example.yaml";
+  const auto summary = run_json("batch '" + example + "' --out " + quoted(dir_ / "out") + " --json");
+  ASSERT_EQ(summary["sequences"].size(), 2u);
+  for (const auto& r : summary["sequences"]) EXPECT_EQ(r["status"], "done") << r.dump();
+  EXPECT_TRUE(fs::exists(dir_ / "out" / "pose2sim_cam01_apf" / "observations.jsonl"));
+}
+
 TEST_F(BatchCliTest, ManifestErrorsStopBeforeAnythingIsWritten) {
   const auto manifest = make_manifest(2);
   auto text = slurp(manifest);
