@@ -216,6 +216,21 @@ TEST_F(BatchCliTest, ShardsMergeIntoTheSingleProcessSummary) {
   expect_same_outputs(dir_ / "whole", dir_ / "shards", 3);
 }
 
+TEST_F(BatchCliTest, SlurmScriptFollowsTheOptions) {
+  const auto manifest = make_manifest(3);
+  const auto j = run_json("batch slurm " + quoted(manifest) + " --out " + quoted(dir_ / "b") +
+                          " --tasks 2 --cpus 3 --partition gpu --time 01:30:00 --checkpoint-every 10 --json");
+  EXPECT_EQ(j["tasks"], 2);
+  EXPECT_EQ(j["submitted"], false);
+  const auto script = slurp(dir_ / "b" / "slurm" / "batch.sbatch");
+  for (const std::string line : {"#SBATCH --array=0-1\n", "#SBATCH --cpus-per-task=3\n", "#SBATCH --partition=gpu\n",
+                                 "#SBATCH --time=01:30:00\n", "#SBATCH --requeue\n", "export LP_NUM_THREADS=\"${SLURM_CPUS_PER_TASK:-3}\"\n"})
+    EXPECT_NE(script.find(line), std::string::npos) << line << script;
+  EXPECT_NE(script.find(" batch '" + manifest.string() + "' --out '" + (dir_ / "b").string() + "' --checkpoint-every 10\n"),
+            std::string::npos) << script;
+  expect_failure("batch slurm " + quoted(dir_ / "nope.yaml") + " --out " + quoted(dir_ / "c"), dir_ / "c");
+}
+
 // The end-to-end test: a real single-node Slurm from Debian's packages
 // (scripts/slurm-local.sh), a 4-task array, the merged report against a local run.
 TEST_F(BatchCliTest, FourTaskArrayOnARealLocalSlurm) {
@@ -225,7 +240,10 @@ TEST_F(BatchCliTest, FourTaskArrayOnARealLocalSlurm) {
   const auto cluster = dir_ / "slurm";
   const std::string env = "HYPOTRACK_SLURM_DIR=" + quoted(cluster) + " HYPOTRACK_SLURM_PORT=" + std::to_string(17000 + 2 * (::getpid() % 400));
   const std::string script = std::string(HYPOTRACK_DATA_DIR) + "/../scripts/slurm-local.sh";
-  ASSERT_EQ(std::system((env + " bash '" + script + "' start >&2").c_str()), 0) << "the local Slurm did not start; logs in " << cluster;
+  if (std::system((env + " bash '" + script + "' start >&2").c_str()) != 0) {
+    std::system((env + " bash '" + script + "' stop").c_str());
+    FAIL() << "the local Slurm did not start; logs in " << cluster;
+  }
   ::setenv("SLURM_CONF", (cluster / "slurm.conf").c_str(), 1);
   const auto manifest = make_manifest(4);
   const auto local = run_json("batch " + quoted(manifest) + " --out " + quoted(dir_ / "local") + " --json");
