@@ -1,7 +1,9 @@
 // Embree backend. Each worker thread owns one Embree scene holding a single user geometry with
-// one primitive per body part; a (hypothesis, view) item re-points the geometry at its part
-// instances and rebuilds the tiny BVH (a new pose only moves the parts' boxes), then casts
-// coherent 4×4 ray packets over the item's region of interest.
+// one primitive per body part, and casts coherent 4×4 ray packets over the item's region of
+// interest. With up to 256 parts (the body has 15) no BVH is built: per band of four rows the
+// parts' footprints give each tile its candidate parts, and the packet goes through their
+// intersection callbacks directly. Rebuilding the BVH for every (hypothesis, view) cost about
+// 7.5 µs an item, and the footprints are tighter than its boxes. Above 256 parts each item rebuilds the BVH and tiles go through rtcIntersect16.
 //
 // Why not Embree instances: an instance makes Embree transform the ray into part space with its
 // own inverse and operation order, so labels would differ in the last bit from the Vulkan
@@ -261,6 +263,7 @@ struct WorkerScratch {
     data.primitives = prepared.primitives.data();
     data.instances = prepared.instances.data() + item * parts;
     data.boxes = prepared.boxes.data() + item * parts;
+    if (prepared.parts <= kMaxBandParts) return;   // trace_rows casts every tile directly
     rtcCommitGeometry(geometry);
     rtcCommitScene(scene);
   }
@@ -301,9 +304,9 @@ void footprint_band_span(const Footprint& footprint, int v0, int v1, int& x0, in
 // Casts the rays of ROI rows [row0, row1) into the item's label/depth buffers. Pixel ray
 // coordinates come from per-column and per-row tables (pixel_ray's formula, evaluated once per
 // column and row). Per band of 4 rows each part's footprint gives the columns it may cover:
-// tiles that meet no part are background without tracing, tiles that meet exactly one part go
-// straight to that part's intersection callback (the only primitive Embree could report there),
-// and the others go through Embree.
+// tiles that meet no part are background without tracing, the others go through the callbacks
+// of the parts they meet, in any order: the callback's hit rule (nearest, then lowest part) is
+// order-independent, so the result is what Embree's traversal would report.
 void trace_rows(const WorkerScratch& w, const PreparedBatch& prepared, std::size_t item, const ViewParams& view,
                 const Roi& roi, int row0, int row1, const float* xs, const float* ys, std::uint32_t* labels,
                 float* depth) {
@@ -339,6 +342,7 @@ void trace_rows(const WorkerScratch& w, const PreparedBatch& prepared, std::size
   // parts by their bounds when there are too many).
   std::array<std::uint16_t, kMaxBandParts> band;
   std::array<std::int32_t, kMaxBandParts> band_x0, band_x1;
+  std::array<std::uint16_t, kMaxBandParts> tile_parts;   // the band's parts that meet the tile
   const bool use_band = prepared.parts <= kMaxBandParts;
   for (int ty = row0; ty < row1; ty += kTile) {
     const int ny = std::min(kTile, row1 - ty);
@@ -357,10 +361,10 @@ void trace_rows(const WorkerScratch& w, const PreparedBatch& prepared, std::size
       }
     for (int tx = roi.x0; tx < roi.x1; tx += kTile) {
       const int nx = std::min(kTile, roi.x1 - tx);
-      int candidates = 0, only = -1;
+      int candidates = 0;
       if (use_band) {
-        for (int k = 0; k < band_size && candidates < 2; ++k)
-          if (band_x0[k] < tx + nx && tx < band_x1[k]) ++candidates, only = band[k];
+        for (int k = 0; k < band_size; ++k)
+          if (band_x0[k] < tx + nx && tx < band_x1[k]) tile_parts[candidates++] = band[k];
       } else {
         for (int p = 0; p < prepared.parts && candidates < 2; ++p)
           if (parts[p].x0 < tx + nx && tx < parts[p].x1 && parts[p].y0 < ty + ny && ty < parts[p].y1)
@@ -391,9 +395,11 @@ void trace_rows(const WorkerScratch& w, const PreparedBatch& prepared, std::size
           for (int cx = 0; cx < kTile; ++cx) valid[i + cx] = (cx < nx && cy < ny) ? -1 : 0;
         }
       }
-      if (candidates == 1) {
-        direct.primID = static_cast<unsigned>(only);
-        w.callback(&direct);
+      if (use_band) {
+        for (int k = 0; k < candidates; ++k) {
+          direct.primID = tile_parts[k];
+          w.callback(&direct);
+        }
       } else {
         rtcIntersect16(valid, w.scene, &context, &packet);
       }
