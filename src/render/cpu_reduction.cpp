@@ -89,15 +89,15 @@ void reduce_item(const ReductionPlan& plan, int h, int v, const Roi& area, const
       const std::uint32_t label = row[x];
       if (label == kBackgroundLabel) continue;
       ++s.model_pixels;
-      // Everything outside `area` is background, and so is everything off the image.
-      const bool outline = x == 0 || row[x - 1] == 0 || x + 1 == aw || row[x + 1] == 0 || up == nullptr ||
-                           up[x] == 0 || down == nullptr || down[x] == 0;
+      // Everything outside `area` is background, and so is everything off the image. Selects
+      // and bitwise ors, not short-circuit branches: the neighbours are unpredictable.
+      const std::uint32_t left = x > 0 ? row[x - 1] : 0u, right = x + 1 < aw ? row[x + 1] : 0u;
+      const std::uint32_t above = up != nullptr ? up[x] : 0u, below = down != nullptr ? down[x] : 0u;
+      const bool outline = (left == 0) | (right == 0) | (above == 0) | (below == 0);
       s.outline_pixels += outline ? 1u : 0u;
       const std::size_t pixel = pixel0 + x;
       if (obs != nullptr) {
-        const std::uint32_t fg = obs->foreground[pixel];
-        s.fg_sum += fg;
-        s.bg_sum += 255u - fg;
+        s.fg_sum += obs->foreground[pixel];   // bg_sum = Σ (255 − fg) follows after the loop
         if (edges && outline) s.edge_sum += obs->edge_distance[pixel];
       }
       const std::uint16_t g = plan.group_of[plan.group_of_label_base[label_part(label)] + label_region(label)];
@@ -110,6 +110,7 @@ void reduce_item(const ReductionPlan& plan, int h, int v, const Roi& area, const
       }
     }
   }
+  if (obs != nullptr) s.bg_sum = std::uint64_t{255} * s.model_pixels - s.fg_sum;
   result.silhouettes[item] = s;
 
   // BC_g = (Σ_b √c_b · √ref_b) / √n in double, bins in ascending order, rounded to float; the
