@@ -3,7 +3,8 @@
 // interest. With up to 256 parts (the body has 15) no BVH is built: per band of four rows the
 // parts' footprints give each tile its candidate parts, and the packet goes through their
 // intersection callbacks directly. Rebuilding the BVH for every (hypothesis, view) cost about
-// 7.5 µs an item, and the footprints are tighter than its boxes. Above 256 parts each item rebuilds the BVH and tiles go through rtcIntersect16.
+// 7.5 µs an item, and the footprint spans already pick each tile's few candidates. Above 256
+// parts each item rebuilds the BVH and tiles go through rtcIntersect16.
 //
 // Why not Embree instances: an instance makes Embree transform the ray into part space with its
 // own inverse and operation order, so labels would differ in the last bit from the Vulkan
