@@ -1,7 +1,10 @@
 // hypotrack observe: the observation stage alone (undistort, working size, colour bins,
 // background model and foreground, edges), per frame images and a summary with the time per stage.
+// With --appearance TRUTH.bvh it also runs Roberts' appearance model from the true pose of every
+// frame (initialised in the first, eq. 12 after) and reports the number of groups over time (Fig. 8).
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <iostream>
@@ -11,8 +14,11 @@
 #include <string>
 
 #include "cli/command.hpp"
+#include "cli/plot.hpp"
+#include "hypotrack/io/bvh.hpp"
 #include "hypotrack/io/calibration.hpp"
 #include "hypotrack/io/frames.hpp"
+#include "hypotrack/likelihood/appearance.hpp"
 #include "hypotrack/observe/observer.hpp"
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
@@ -21,10 +27,10 @@ namespace hypotrack::cli {
 namespace {
 
 struct ObserveCommandOptions {
-  std::filesystem::path video, calib, out;
+  std::filesystem::path video, calib, out, appearance, groups_plot;
   int view = 0;
   std::string frames, work_size, init = "median", edges = "canny";
-  int init_frames = 30;
+  int init_frames = 30, appearance_start = 0;
   double learning_rate = BackgroundOptions{}.learning_rate;
   double threshold = BackgroundOptions{}.threshold;
   bool shadow_robust = false, moving_edges = false, mog2 = false, json = false;
@@ -67,6 +73,66 @@ cv::Mat comparison(const cv::Mat& bgr, const cv::Mat& ours, const cv::Mat& their
   return out;
 }
 
+std::unique_ptr<Renderer> embree_renderer() {
+  RendererOptions options;
+  options.backend = "embree";
+  return make_renderer(options);
+}
+
+// The appearance model driven by the true poses: initialised from the first observed frame,
+// updated by eq. (12) (with split and merge) on every later one.
+class AppearanceRun {
+public:
+  AppearanceRun(const std::filesystem::path& bvh_path, int start)
+      : path_(bvh_path), start_(start), bvh_(read_bvh(bvh_path)), body_(build_body_model(bvh_.skeleton)),
+        renderer_(embree_renderer()) {}
+
+  AppearanceSummary step(const ViewObserver& observer, int index) {
+    if (index >= bvh_.motion.frame_count)
+      throw Error(fmt::format("{}: no pose for video frame {} (the motion has {} frames)", path_.string(), index,
+                              bvh_.motion.frame_count));
+    const Camera views[1] = {observer.camera()};
+    const ViewObservation observations[1] = {observer.view()};
+    const std::span<const double> pose = bvh_.motion.frame(index);
+    const AppearanceSummary s = model_.initialised()
+                                    ? model_.update(*renderer_, bvh_.skeleton, body_, pose, views, observations)
+                                    : model_.initialise(*renderer_, bvh_.skeleton, body_, pose, views, observations);
+    points_.emplace_back(index, s.groups);
+    splits_ += s.splits;
+    merges_ += s.merges;
+    return s;
+  }
+
+  nlohmann::json summary() const {
+    if (points_.empty()) throw Error(fmt::format("--appearance-start {}: no frame of the range is at or after it", start_));
+    const auto [lo, hi] = std::minmax_element(points_.begin(), points_.end(),
+                                              [](const auto& a, const auto& b) { return a.second < b.second; });
+    return {{"truth", path_.string()}, {"first_groups", points_.front().second}, {"last_groups", points_.back().second},
+            {"min_groups", lo->second}, {"max_groups", hi->second}, {"splits", splits_}, {"merges", merges_}};
+  }
+  std::string text() const {
+    const nlohmann::json j = summary();
+    return fmt::format("appearance: {} groups at the first frame, {} at the last (range {}-{}; {} splits, {} merges)\n",
+                       j["first_groups"].dump(), j["last_groups"].dump(), j["min_groups"].dump(), j["max_groups"].dump(),
+                       splits_, merges_);
+  }
+  void plot(const std::filesystem::path& png) const {
+    PlotSeries series{"groups", 0, 0, {}};
+    for (const auto& [frame, groups] : points_) series.points.emplace_back(frame, groups);
+    write_line_plot(png, {PlotPanel{"appearance groups", {series}}}, "frame", "groups");
+  }
+
+private:
+  std::filesystem::path path_;
+  int start_;
+  BvhFile bvh_;
+  BodyModel body_;
+  std::unique_ptr<Renderer> renderer_;
+  AppearanceModel model_;
+  std::vector<std::pair<int, int>> points_;   // (frame, groups)
+  int splits_ = 0, merges_ = 0;
+};
+
 const CommandRegistrar registrar(70, [](CLI::App& app) {
   auto o = std::make_shared<ObserveCommandOptions>();
   auto* cmd = app.add_subcommand("observe", "Run the observation stage alone: foreground, masks, edges, colour bins");
@@ -85,6 +151,13 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
   cmd->add_option("--edges", o->edges, "canny or gradient")->capture_default_str();
   cmd->add_flag("--moving-edges", o->moving_edges, "Menezes' moving-edge distance min(I_DT, K I'_DT)");
   cmd->add_flag("--mog2", o->mog2, "also run OpenCV's MOG2: the IoU of the masks per frame, and DIR/mog2/ comparison images");
+  cmd->add_option("--appearance", o->appearance,
+                  "true poses (BVH, frame k = video frame k, e.g. synth's truth.bvh): run the appearance model from them "
+                  "and report its groups per frame (Roberts Fig. 8; needs --calib)");
+  cmd->add_option("--appearance-start", o->appearance_start,
+                  "with --appearance: the video frame it starts at (e.g. after synth's --empty-frames)")
+      ->capture_default_str();
+  cmd->add_option("--groups-plot", o->groups_plot, "with --appearance: plot the groups per frame here (PNG)");
   cmd->add_option("--out", o->out, "output folder (written whole or not at all)")->required();
   cmd->add_flag("--json", o->json, "print the summary as one JSON object");
   cmd->callback([o] {
@@ -102,6 +175,10 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
     options.edge.method = o->edges == "canny" ? EdgeMethod::Canny : EdgeMethod::Gradient;
     options.edge.moving = o->moving_edges;
     options.validate();
+    if (!o->groups_plot.empty() && o->appearance.empty()) throw Error("--groups-plot needs --appearance");
+    if (!o->appearance.empty() && o->calib.empty()) throw Error("--appearance needs --calib (the pose's camera)");
+    std::unique_ptr<AppearanceRun> appearance;
+    if (!o->appearance.empty()) appearance = std::make_unique<AppearanceRun>(o->appearance, o->appearance_start);
 
     const VideoInfo info = probe_video(o->video);
     const Camera camera = video_camera(*o, info);
@@ -154,6 +231,11 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
           if (iou >= 0.0) iou_sum += iou, ++iou_frames;
           cv::imwrite((tmp / "mog2" / frame_name(index)).string(), comparison(observer.working_image(), observer.mask(), theirs));
         }
+        if (appearance && index >= o->appearance_start) {
+          const AppearanceSummary a = appearance->step(observer, index);
+          record["appearance"] = {{"groups", a.groups}, {"merges", a.merges}, {"splits", a.splits},
+                                  {"observed_regions", a.observed_regions}};
+        }
         per_frame.push_back(record);
         const std::string name = frame_name(index);
         cv::imwrite((tmp / "foreground" / name).string(), observer.foreground());
@@ -182,6 +264,10 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
             {"edges_and_distance", mean(sum.edges_ms)}}},
           {"foreground_fraction", mean(fg_fraction)},
           {"per_frame", per_frame}};
+      if (appearance) {
+        summary["appearance"] = appearance->summary();
+        if (!o->groups_plot.empty()) appearance->plot(o->groups_plot);
+      }
       if (mog2) summary["mog2"] = {{"mean_iou", iou_frames > 0 ? iou_sum / iou_frames : 0.0}, {"frames_compared", iou_frames}};
       write_file_atomic(tmp / "summary.json", [&](std::ostream& s) { s << summary.dump(2) << "\n"; });
       std::filesystem::remove_all(out);
@@ -193,6 +279,7 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
                                      count, observer.work_size().width, observer.work_size().height, mean(sum.total_ms),
                                      mean(sum.undistort_ms), mean(sum.resize_ms), mean(sum.bins_ms),
                                      mean(sum.background_ms), mean(sum.edges_ms), mean(sum.cpu_ms), 100.0 * mean(fg_fraction));
+      if (appearance) text += appearance->text();
       if (mog2) text += fmt::format("MOG2 cross-check: mean IoU {:.3f} over {} frames\n", iou_frames > 0 ? iou_sum / iou_frames : 0.0, iou_frames);
       text += fmt::format("wrote {}\n", out.string());
       emit(o->json, brief, text);

@@ -14,19 +14,44 @@ namespace {
 
 constexpr float kLutMaxD2 = 256.0f;
 
+// 1 / (R + G + B) for every sum of an 8-bit pixel: a lookup instead of a division per pixel
+// (the same float as the division, so results do not change).
+const std::array<float, 766>& inverse_sums() {
+  static const std::array<float, 766> table = [] {
+    std::array<float, 766> t{};
+    for (int s = 1; s < 766; ++s) t[s] = 1.0f / static_cast<float>(s);
+    return t;
+  }();
+  return table;
+}
+
 // (r, g, I) of one BGR pixel; black counts as r = g = 1/3.
-inline cv::Vec3f chroma_intensity(const cv::Vec3b& bgr) {
-  const float b = bgr[0], g = bgr[1], r = bgr[2];
-  const float s = r + g + b;
-  if (s <= 0.0f) return {1.0f / 3.0f, 1.0f / 3.0f, 0.0f};
-  const float inv = 1.0f / s;
-  return {r * inv, g * inv, s / 3.0f};
+inline cv::Vec3f chroma_intensity(const cv::Vec3b& bgr, const std::array<float, 766>& inverse) {
+  const int sum = bgr[0] + bgr[1] + bgr[2];
+  if (sum == 0) return {1.0f / 3.0f, 1.0f / 3.0f, 0.0f};
+  const float inv = inverse[sum];
+  return {bgr[2] * inv, bgr[1] * inv, static_cast<float>(sum) / 3.0f};
+}
+
+// Squared Mahalanobis distance of one feature to its pixel's model.
+inline float pixel_distance2(const cv::Vec3f& f, const cv::Vec3f& mu, const cv::Vec3f& iv, bool robust, float shadow) {
+  const float dr = f[0] - mu[0], dg = f[1] - mu[1], di = f[2] - mu[2];
+  const float chroma = dr * dr * iv[0] + dg * dg * iv[1];
+  // A shadow darkens a surface without changing its chromaticity (McKenna et al.).
+  const bool in_shadow = robust && di < 0.0f && f[2] >= shadow * mu[2];
+  return in_shadow ? chroma : chroma + di * di * iv[2];
 }
 
 void check_frame(const cv::Mat& bgr, const char* where) {
   if (bgr.empty() || bgr.type() != CV_8UC3)
     throw Error(fmt::format("background model: {} needs an 8-bit BGR frame, got {}", where,
                             bgr.empty() ? std::string("an empty image") : cv::typeToString(bgr.type())));
+}
+
+void check_size(cv::Size frame, cv::Size model) {
+  if (frame != model)
+    throw Error(fmt::format("background model: the frame is {}x{} but the model is {}x{}", frame.width, frame.height,
+                            model.width, model.height));
 }
 
 }  // namespace
@@ -55,10 +80,11 @@ BackgroundModel::BackgroundModel(const BackgroundOptions& options) : options_(op
 void BackgroundModel::features(const cv::Mat& bgr, cv::Mat& out) {
   check_frame(bgr, "features");
   out.create(bgr.size(), CV_32FC3);
+  const auto& inverse = inverse_sums();
   for (int y = 0; y < bgr.rows; ++y) {
     const cv::Vec3b* in = bgr.ptr<cv::Vec3b>(y);
     cv::Vec3f* o = out.ptr<cv::Vec3f>(y);
-    for (int x = 0; x < bgr.cols; ++x) o[x] = chroma_intensity(in[x]);
+    for (int x = 0; x < bgr.cols; ++x) o[x] = chroma_intensity(in[x], inverse);
   }
 }
 
@@ -122,12 +148,11 @@ void BackgroundModel::initialise(std::span<const cv::Mat> frames, BackgroundInit
 void BackgroundModel::distance2(const cv::Mat& bgr, cv::Mat& out) const {
   if (!initialised()) throw Error("background model: not initialised");
   check_frame(bgr, "distance2");
-  if (bgr.size() != mean_.size())
-    throw Error(fmt::format("background model: the frame is {}x{} but the model is {}x{}", bgr.cols, bgr.rows,
-                            mean_.cols, mean_.rows));
+  check_size(bgr.size(), mean_.size());
   out.create(bgr.size(), CV_32F);
   const float shadow = static_cast<float>(options_.shadow_ratio);
   const bool robust = options_.shadow_robust;
+  const auto& inverse = inverse_sums();
   cv::parallel_for_(cv::Range(0, bgr.rows), [&](const cv::Range& rows) {
     for (int y = rows.start; y < rows.end; ++y) {
       const cv::Vec3b* in = bgr.ptr<cv::Vec3b>(y);
@@ -135,12 +160,7 @@ void BackgroundModel::distance2(const cv::Mat& bgr, cv::Mat& out) const {
       const cv::Vec3f* iv = inv_var_.ptr<cv::Vec3f>(y);
       float* d2 = out.ptr<float>(y);
       for (int x = 0; x < bgr.cols; ++x) {
-        const cv::Vec3f f = chroma_intensity(in[x]);
-        const float dr = f[0] - mu[x][0], dg = f[1] - mu[x][1], di = f[2] - mu[x][2];
-        const float chroma = dr * dr * iv[x][0] + dg * dg * iv[x][1];
-        // A shadow darkens a surface without changing its chromaticity (McKenna et al.).
-        const bool in_shadow = robust && di < 0.0f && f[2] >= shadow * mu[x][2];
-        d2[x] = in_shadow ? chroma : chroma + di * di * iv[x][2];
+        d2[x] = pixel_distance2(chroma_intensity(in[x], inverse), mu[x], iv[x], robust, shadow);
       }
     }
   });
@@ -152,17 +172,21 @@ void BackgroundModel::apply(const cv::Mat& bgr, cv::Mat& probability, cv::Mat& m
     const cv::Mat one[1] = {bgr};
     initialise(one, BackgroundInit::Mean);
   }
-  distance2(bgr, d2_);
+  check_size(bgr.size(), mean_.size());
   probability.create(bgr.size(), CV_8U);
   mask.create(bgr.size(), CV_8U);
   const float threshold2 = static_cast<float>(options_.threshold * options_.threshold);
   const float alpha = static_cast<float>(learning_rate < 0.0 ? options_.learning_rate : learning_rate);
   const float fc = static_cast<float>(options_.min_chroma_sigma * options_.min_chroma_sigma);
   const float fi = static_cast<float>(options_.min_intensity_sigma * options_.min_intensity_sigma);
+  const float shadow = static_cast<float>(options_.shadow_ratio);
+  const bool robust = options_.shadow_robust;
+  const auto& inverse = inverse_sums();
   constexpr float kScale = kLutSize / kLutMaxD2;
+  // One pass per row: distance, p_f, mask and update read the pixel and its model once (the
+  // distance is the same expression as distance2's, so the results are identical to two passes).
   cv::parallel_for_(cv::Range(0, bgr.rows), [&](const cv::Range& rows) {
     for (int y = rows.start; y < rows.end; ++y) {
-      const float* d2 = d2_.ptr<float>(y);
       std::uint8_t* p = probability.ptr<std::uint8_t>(y);
       std::uint8_t* m = mask.ptr<std::uint8_t>(y);
       const cv::Vec3b* in = bgr.ptr<cv::Vec3b>(y);
@@ -170,11 +194,12 @@ void BackgroundModel::apply(const cv::Mat& bgr, cv::Mat& probability, cv::Mat& m
       cv::Vec3f* var = var_.ptr<cv::Vec3f>(y);
       cv::Vec3f* iv = inv_var_.ptr<cv::Vec3f>(y);
       for (int x = 0; x < bgr.cols; ++x) {
-        p[x] = lut_[std::min(kLutSize - 1, static_cast<int>(d2[x] * kScale))];
-        const bool fg = d2[x] > threshold2;
+        const cv::Vec3f f = chroma_intensity(in[x], inverse);
+        const float d2 = pixel_distance2(f, mu[x], iv[x], robust, shadow);
+        p[x] = lut_[std::min(kLutSize - 1, static_cast<int>(d2 * kScale))];
+        const bool fg = d2 > threshold2;
         m[x] = fg ? 255 : 0;
         if (fg || alpha == 0.0f) continue;
-        const cv::Vec3f f = chroma_intensity(in[x]);
         for (int c = 0; c < 3; ++c) {
           const float d = f[c] - mu[x][c];
           mu[x][c] += alpha * d;
@@ -188,7 +213,7 @@ void BackgroundModel::apply(const cv::Mat& bgr, cv::Mat& probability, cv::Mat& m
 
 std::size_t BackgroundModel::memory_bytes() const {
   std::size_t n = sizeof(*this);
-  for (const cv::Mat* m : {&mean_, &inv_var_, &var_, &feat_, &d2_}) n += m->total() * m->elemSize();
+  for (const cv::Mat* m : {&mean_, &inv_var_, &var_}) n += m->total() * m->elemSize();
   return n;
 }
 

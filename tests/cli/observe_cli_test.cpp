@@ -73,6 +73,30 @@ TEST_F(ObserveCli, RefusesBadInputWithOneLine) {
               HasSubstr("no frames in the range"));
 }
 
+// Fig. 8's mode: synth's video and true poses through the appearance model, one group count per frame.
+TEST_F(ObserveCli, AppearanceFromTheTruePosesReportsGroupsPerFrame) {
+  const fs::path scene = dir_ / "scene", out = dir_ / "obs", plot = dir_ / "groups.png";
+  const std::string image = std::string(HYPOTRACK_DATA_DIR) + "/frames/pose2sim_cam01_f030.jpg";
+  run_json("synth --bvh " + quoted(sample("cmu_131_01_start_walk_stop.bvh")) + " --frames 300:308 --cameras 1 "
+           "--size 160x120 --background " + quoted(image) + " --empty-frames 4 --out " + quoted(scene) + " --json");
+  const std::string base = "observe --video " + quoted(scene / "cam1.mp4") + " --calib " + quoted(scene / "calib.yaml") +
+                           " --init mean --init-frames 4 --out " + quoted(out);
+  const auto json = run_json(base + " --appearance " + quoted(scene / "truth.bvh") + " --appearance-start 4 --groups-plot " +
+                             quoted(plot) + " --json");
+  ASSERT_TRUE(json.contains("appearance"));
+  EXPECT_GE(json["appearance"]["min_groups"].get<int>(), 1);
+  const auto summary = nlohmann::json::parse(slurp(out / "summary.json"));
+  ASSERT_EQ(summary["per_frame"].size(), 12u);
+  for (const auto& record : summary["per_frame"])
+    if (record["frame"].get<int>() < 4) EXPECT_FALSE(record.contains("appearance"));
+    else EXPECT_GE(record["appearance"]["groups"].get<int>(), 1);
+  EXPECT_EQ(cv::imread(plot.string()).type(), CV_8UC3);
+  const fs::path none = dir_ / "none";
+  EXPECT_THAT(expect_failure("observe --video " + quoted(scene / "cam1.mp4") + " --groups-plot " + quoted(plot) +
+                             " --out " + quoted(none), none),
+              HasSubstr("--groups-plot needs --appearance"));
+}
+
 TEST_F(ObserveCli, ProfileFindsThePoseAndRefusesBadDofs) {
   const fs::path plot = dir_ / "profile.png";
   const auto json = run_json("profile --bvh " + quoted(sample("cmu_131_01_start_walk_stop.bvh")) +

@@ -63,6 +63,30 @@ TEST(BackgroundModel, ConvergesOnAStaticSceneAndFlagsAMovedObject) {
   EXPECT_LT(cv::mean(diff)[0], 2.0);
 }
 
+// apply() fuses distance, p_f, mask and update in one pass: over frames of updates (a moving
+// object, a shadow, both distance variants) its mask must stay distance2's threshold exactly.
+TEST(BackgroundModel, FusedApplyAgreesWithDistanceAndTheUpdateFormulas) {
+  const cv::Mat scene = textured_scene(96, 64, 11);
+  cv::RNG rng(13);
+  for (const bool robust : {false, true}) {
+    BackgroundOptions options;
+    options.shadow_robust = robust;
+    BackgroundModel model(options);
+    std::vector<cv::Mat> start;
+    for (int i = 0; i < 5; ++i) start.push_back(noisy(scene, rng, 4.0));
+    model.initialise(start, BackgroundInit::Mean);
+    for (int i = 0; i < 6; ++i) {
+      cv::Mat frame = noisy(scene, rng, 4.0), d2, p, mask;
+      cv::rectangle(frame, cv::Rect(10 + 8 * i, 20, 16, 20), cv::Scalar(30, 200, 40), cv::FILLED);
+      frame(cv::Rect(60, 0, 30, 20)) *= 0.7;   // a shadow
+      model.distance2(frame, d2);
+      model.apply(frame, p, mask);
+      const cv::Mat expected = d2 > options.threshold * options.threshold;
+      EXPECT_EQ(cv::countNonZero(expected != mask), 0) << "robust " << robust << " frame " << i;
+    }
+  }
+}
+
 TEST(BackgroundModel, ShadowRobustOptionIgnoresDarkeningOnly) {
   const cv::Mat scene = textured_scene(80, 60, 5);
   cv::Mat shadowed;

@@ -55,7 +55,6 @@ private:
   cv::Mat mean_;       // CV_32FC3 (r, g, I)
   cv::Mat inv_var_;    // CV_32FC3: 1 / σ² per component (floored σ)
   cv::Mat var_;        // CV_32FC3: σ² as learned
-  cv::Mat feat_, d2_;  // scratch
   // p_f × 255 as a function of the squared distance, tabulated: the logistic costs an exp per pixel.
   static constexpr int kLutSize = 4096;
   std::array<std::uint8_t, kLutSize> lut_{};
