@@ -221,6 +221,9 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
         sum.edges_ms += t.edges_ms;
         sum.total_ms += t.total_ms;
         sum.cpu_ms += t.cpu_ms;
+        sum.bins_cpu_ms += t.bins_cpu_ms;
+        sum.background_cpu_ms += t.background_cpu_ms;
+        sum.edges_cpu_ms += t.edges_cpu_ms;
         const double fraction = static_cast<double>(cv::countNonZero(observer.mask())) / observer.mask().total();
         fg_fraction += fraction;
         nlohmann::json record = {{"frame", index}, {"ms", t.total_ms}, {"foreground_fraction", fraction}};
@@ -262,6 +265,10 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
             {"bins", mean(sum.bins_ms)},
             {"background_and_foreground", mean(sum.background_ms)},
             {"edges_and_distance", mean(sum.edges_ms)}}},
+          {"stages_cpu_ms",
+           {{"bins", mean(sum.bins_cpu_ms)},
+            {"background_and_foreground", mean(sum.background_cpu_ms)},
+            {"edges_and_distance", mean(sum.edges_cpu_ms)}}},
           {"foreground_fraction", mean(fg_fraction)},
           {"per_frame", per_frame}};
       if (appearance) {

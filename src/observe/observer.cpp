@@ -112,19 +112,25 @@ void ViewObserver::observe(const cv::Mat& bgr) {
   times_ = {};
   working_ = prepare(bgr);
   auto start = Clock::now();
+  double cpu = process_cpu_ms();
+  const auto stage_done = [&](double& wall_ms, double& cpu_ms) {
+    wall_ms = ms_since(start);
+    const double now = process_cpu_ms();
+    cpu_ms = now - cpu;
+    cpu = now;
+    start = Clock::now();
+  };
   colour_bin_image(working_, bins_);
-  times_.bins_ms = ms_since(start);
-  start = Clock::now();
+  stage_done(times_.bins_ms, times_.bins_cpu_ms);
   background_.apply(working_, probability_, mask_);
-  times_.background_ms = ms_since(start);
-  start = Clock::now();
+  stage_done(times_.background_ms, times_.background_cpu_ms);
   if (options_.edges) {
     edge_extractor_.apply(working_, edge_map_, edge_distance_);
   } else {
     edge_map_.release();
     edge_distance_.release();
   }
-  times_.edges_ms = ms_since(start);
+  stage_done(times_.edges_ms, times_.edges_cpu_ms);
   times_.total_ms = ms_since(begin);
   times_.cpu_ms = process_cpu_ms() - cpu_begin;
 }

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
 
 #include "hypotrack/util/error.hpp"
 
@@ -37,6 +38,23 @@ TEST(Edges, DistanceIsTheSaturatedDistanceTransformOfCanny) {
   cv::minMaxLoc(distance(cv::Rect(34, 19, 3, 3)), &nearest);
   EXPECT_EQ(nearest, 0.0);
   EXPECT_EQ(distance.at<std::uint8_t>(75, 115), 20);
+}
+
+// The extractor computes Canny from its own Sobel derivatives (faster): on real frames the edges
+// must be exactly cv::Canny's on the grey image.
+TEST(Edges, CannyFromDerivativesIsOpenCvCannyOnRealFrames) {
+  const std::string path = std::string(HYPOTRACK_SHARED_DATA) + "/video/opencv/vtest.avi";
+  cv::VideoCapture capture(path);
+  if (!capture.isOpened()) GTEST_SKIP() << "no " << path;
+  EdgeExtractor extractor;
+  cv::Mat frame, edges, distance, grey, canny;
+  for (int i = 0; i < 5 && capture.read(frame); ++i) {
+    extractor.apply(frame, edges, distance);
+    cv::cvtColor(frame, grey, cv::COLOR_BGR2GRAY);
+    cv::Canny(grey, canny, EdgeOptions{}.canny_low, EdgeOptions{}.canny_high);
+    EXPECT_GT(cv::countNonZero(canny), 1000);
+    EXPECT_EQ(cv::countNonZero(edges != canny), 0) << "frame " << i;
+  }
 }
 
 TEST(Edges, GradientMethodFindsTheSameOutline) {

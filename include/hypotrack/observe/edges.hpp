@@ -34,6 +34,7 @@ public:
 private:
   EdgeOptions options_;
   cv::Mat grey_, previous_, moving_, dist_, dist_moving_;
+  cv::Mat dx_, dy_;   // CV_16S Sobel derivatives for Canny
 };
 
 }  // namespace hypotrack

@@ -37,6 +37,7 @@ Camera scaled_camera(const Camera& camera, int width, int height);
 struct ObserveTimes {
   double undistort_ms = 0, resize_ms = 0, bins_ms = 0, background_ms = 0, edges_ms = 0, total_ms = 0;  // wall clock
   double cpu_ms = 0;   // CPU time of the whole process during observe(), all threads: less sensitive to a loaded machine
+  double bins_cpu_ms = 0, background_cpu_ms = 0, edges_cpu_ms = 0;   // the same, per stage
 };
 
 class ViewObserver {
