@@ -1,0 +1,39 @@
+#pragma once
+// A whole `hypotrack track` run: videos and calibration in, the output folder out (temp then
+// rename, so it is complete or absent): motion.bvh, frames.jsonl, overlay_cam<K>.mp4, summary.json.
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "hypotrack/io/frames.hpp"
+#include "hypotrack/track/tracker.hpp"
+
+namespace hypotrack {
+
+struct TrackJob {
+  std::vector<std::filesystem::path> videos;   // one per calibrated camera, in calibration order
+  std::filesystem::path calib;                 // OpenCV YAML, or Qualisys .qca(.txt)
+  InitialPose init;
+  FrameRange frames;
+  std::filesystem::path out;                   // must not exist yet
+  TrackerOptions options;
+  bool overlays = true;
+  bool progress = true;                        // progress bar on stderr
+};
+
+// Cameras of the calibration fitted to the videos. Errors: a view count that differs from the
+// calibration's, videos of different lengths, a video larger than its camera.
+std::vector<Camera> cameras_for_videos(const std::filesystem::path& calib, const std::vector<std::filesystem::path>& videos);
+
+// Runs the job; returns the summary (what summary.json holds). Throws Error with nothing left at `out`.
+nlohmann::json run_track(const TrackJob& job);
+
+// The model's part colours blended over `image` and its outline drawn, from a label image (CV_32S).
+cv::Mat overlay_image(const cv::Mat& image, const cv::Mat& labels);
+
+// Peak resident set size of this process, MiB.
+double peak_rss_mib();
+
+}  // namespace hypotrack

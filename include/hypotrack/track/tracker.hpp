@@ -1,0 +1,126 @@
+#pragma once
+// The Tracker loop (BRIEF §8): per sequence it owns the skeleton and body, the pose and search
+// spaces, one ViewObserver per view, the appearance model, the Scorer and an Optimizer. Per frame:
+// observe every view, set the scorer's frame, hand the optimiser a BatchObjective that maps whole
+// batches of parameter vectors to channel frames and scores them in ONE call, then update the
+// appearance model (eq. 12) from the best pose. Everything that carries over between frames is
+// one JSON value (state() / restore()), so a checkpointed run resumes byte-identically.
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "hypotrack/io/bvh.hpp"
+#include "hypotrack/io/frames.hpp"
+#include "hypotrack/likelihood/appearance.hpp"
+#include "hypotrack/likelihood/config.hpp"
+#include "hypotrack/likelihood/scorer.hpp"
+#include "hypotrack/observe/observer.hpp"
+#include "hypotrack/track/optimizer.hpp"
+
+namespace hypotrack {
+
+struct TrackerOptions {
+  std::string optimizer = "c2f";           // c2f | apf | condensation | pso
+  nlohmann::json optimizer_options = nlohmann::json::object();   // the Options fields (optimizer.hpp)
+  int hypotheses = 0;                      // > 0: particles of apf / condensation / pso
+  cv::Size work_size{0, 0};                // {0, 0}: `scale` × the calibrated size
+  double scale = 0.5;
+  std::string backend = "auto";            // auto | vulkan | embree
+  bool validation = false;                 // Vulkan validation layer (tests)
+  std::filesystem::path config;            // likelihood YAML (docs/likelihood.md); empty: defaults
+  std::filesystem::path prior;             // PCA prior YAML (prior learn); empty: constant velocity
+  std::uint64_t seed = 1;
+  int background_frames = 40;              // frames spread over the clip for the median background
+  void validate() const;                   // throws Error naming the field
+};
+
+// The skeleton, the initial pose (one frame of channel values) and where they came from.
+struct InitialPose {
+  BvhFile skeleton;                        // the skeleton (motion: the initial frame only)
+  std::vector<double> frame;               // skeleton.channel_count values
+  std::string source;                      // for messages
+};
+// `--init-bvh FILE:FRAME` with an optional `--skeleton FILE.bvh` whose joints and channels must
+// match the init file's. Errors name the file.
+InitialPose initial_pose_from_bvh(const std::string& file_and_frame, const std::filesystem::path& skeleton = {});
+// `--init POSE.json` ({"channels": [...]} over all channels of the skeleton, and/or
+// {"dofs": {"<joint>.<channel>": value, ...}} over Roberts' 22 DOFs on top of the skeleton's
+// first frame) with `--skeleton FILE.bvh` (required). Errors name the file and key.
+InitialPose initial_pose_from_json(const std::filesystem::path& pose_json, const std::filesystem::path& skeleton);
+
+// One tracked frame.
+struct FrameRecord {
+  int frame = 0;                           // index in the videos
+  std::vector<double> channels;            // the estimate as channel values (skeleton order)
+  std::vector<double> dofs;                // the estimate in the search space
+  std::vector<glm::dvec3> markers;         // humaneva_markers, metres
+  CueTerms terms;                          // of the estimate
+  OptimizerSummary search;                 // empty optimizer name for the first frame (the given pose)
+  int views_used = 0;
+  double observe_ms = 0, render_ms = 0, search_ms = 0, appearance_ms = 0, total_ms = 0;
+  nlohmann::json to_json(const SearchSpace& space) const;   // one frames.jsonl line
+};
+
+class Tracker {
+public:
+  // `cameras` are the calibrated cameras, already fitted to the videos (fit_to_video).
+  Tracker(InitialPose init, std::vector<Camera> cameras, const TrackerOptions& options);
+  ~Tracker();
+  Tracker(const Tracker&) = delete;
+  Tracker& operator=(const Tracker&) = delete;
+
+  // The median background of every view from frames spread over the clip (frames[v][k], as read).
+  void initialise_background(const std::vector<std::vector<cv::Mat>>& frames);
+  // One frame of every view (BGR at the calibrated size). The first call initialises the
+  // appearance model from the initial pose and reports that pose; later calls search.
+  FrameRecord track(std::span<const cv::Mat> frames, int index);
+
+  // Model labels of a pose (channel values) in every view at the working size, for overlays.
+  std::vector<cv::Mat> labels(std::span<const double> channels);
+  const ViewObserver& observer(int view) const { return *observers_[static_cast<std::size_t>(view)]; }
+  int views() const { return static_cast<int>(observers_.size()); }
+
+  const Skeleton& skeleton() const { return init_.skeleton.skeleton; }
+  const BvhFile& skeleton_file() const { return init_.skeleton; }
+  const BodyModel& body() const { return body_; }
+  const SearchSpace& search_space() const { return space_; }
+  const PoseSpace& pose_space() const { return pose_; }
+  const TrackerOptions& options() const { return options_; }
+  std::string device() const;
+  int frames_tracked() const { return state_.frame + (started_ ? 1 : 0); }
+
+  // The whole state between frames: TrackState, appearance model, background models, frame count.
+  nlohmann::json state() const;
+  void restore(const nlohmann::json& state);   // throws Error naming the key
+
+private:
+  void observe(std::span<const cv::Mat> frames, FrameRecord& record);
+  void finish(std::span<const double> params, FrameRecord& record);
+
+  InitialPose init_;
+  TrackerOptions options_;
+  BodyModel body_;
+  PoseSpace pose_;
+  SearchSpace space_;
+  LikelihoodConfig likelihood_;
+  std::unique_ptr<Renderer> renderer_;
+  std::vector<std::unique_ptr<ViewObserver>> observers_;
+  std::vector<Camera> views_;
+  std::vector<ViewObservation> observations_;
+  AppearanceModel appearance_;
+  std::unique_ptr<Scorer> scorer_;
+  std::unique_ptr<Optimizer> optimizer_;
+  TrackState state_;
+  bool started_ = false;
+  std::vector<double> frames_scratch_;
+};
+
+// Mean per-joint position error (mm) between two sets of the 15 markers.
+double mpjpe_mm(std::span<const glm::dvec3> a, std::span<const glm::dvec3> b);
+
+}  // namespace hypotrack

@@ -1,0 +1,72 @@
+// hypotrack track: one calibrated sequence (one or more views) tracked from a given first pose.
+#include <fmt/format.h>
+
+#include <iostream>
+#include <memory>
+
+#include "cli/command.hpp"
+#include "hypotrack/observe/observer.hpp"
+#include "hypotrack/track/track_output.hpp"
+#include "hypotrack/util/error.hpp"
+
+namespace hypotrack::cli {
+namespace {
+
+struct TrackCommandOptions {
+  std::vector<std::string> videos;
+  std::string calib, init_bvh, init, skeleton, out, work_size, frames, optimizer_options;
+  TrackerOptions tracker;
+  bool no_overlays = false;
+  bool json = false;
+};
+
+const CommandRegistrar registrar(70, [](CLI::App& app) {
+  auto o = std::make_shared<TrackCommandOptions>();
+  auto* cmd = app.add_subcommand("track", "Track one sequence of calibrated views from a given first pose");
+  cmd->add_option("--video", o->videos, "videos (or image folders), one per camera of the calibration")->required();
+  cmd->add_option("--calib", o->calib, "calibration (OpenCV YAML, or Qualisys .qca.txt)")->required();
+  cmd->add_option("--init-bvh", o->init_bvh, "first pose: FILE.bvh:FRAME");
+  cmd->add_option("--init", o->init, "first pose: POSE.json (docs/tracking.md), needs --skeleton");
+  cmd->add_option("--skeleton", o->skeleton, "skeleton BVH (default: the --init-bvh file's)");
+  cmd->add_option("--out", o->out, "output folder (must not exist)")->required();
+  cmd->add_option("--optimizer", o->tracker.optimizer, "c2f, apf, condensation or pso")->capture_default_str();
+  cmd->add_option("--optimizer-options", o->optimizer_options, "the optimiser's Options fields as a JSON object");
+  cmd->add_option("--hypotheses", o->tracker.hypotheses, "particles of apf, condensation or pso");
+  cmd->add_option("--prior", o->tracker.prior, "a PCA motion prior (hypotrack prior learn) instead of constant velocity");
+  cmd->add_option("--work-size", o->work_size, "working size WxH (default: half the calibrated size)");
+  cmd->add_option("--frames", o->frames, "frames A:B[:STEP], half-open");
+  cmd->add_option("--backend", o->tracker.backend, "auto, vulkan or embree")->capture_default_str();
+  cmd->add_option("--config", o->tracker.config, "likelihood configuration YAML (docs/likelihood.md)");
+  cmd->add_option("--seed", o->tracker.seed, "seed of the sequence's generator")->capture_default_str();
+  cmd->add_flag("--no-overlays", o->no_overlays, "do not write overlay_cam<K>.mp4");
+  cmd->add_flag("--json", o->json, "print the summary as one JSON object");
+  cmd->callback([o] {
+    if (o->init_bvh.empty() == o->init.empty()) throw Error("track: give exactly one of --init-bvh FILE:FRAME and --init POSE.json");
+    TrackJob job;
+    job.videos.assign(o->videos.begin(), o->videos.end());
+    job.calib = o->calib;
+    job.out = o->out;
+    job.init = o->init.empty() ? initial_pose_from_bvh(o->init_bvh, o->skeleton) : initial_pose_from_json(o->init, o->skeleton);
+    if (!o->frames.empty()) job.frames = parse_frame_range(o->frames);
+    job.options = o->tracker;
+    if (!o->work_size.empty()) job.options.work_size = parse_work_size(o->work_size);
+    if (!o->optimizer_options.empty()) {
+      try {
+        job.options.optimizer_options = nlohmann::json::parse(o->optimizer_options);
+      } catch (const nlohmann::json::exception&) {
+        throw Error(fmt::format("track: --optimizer-options '{}' is not JSON", o->optimizer_options));
+      }
+    }
+    job.overlays = !o->no_overlays;
+    job.progress = !o->json;
+    const nlohmann::json summary = run_track(job);
+    emit(o->json, summary,
+         fmt::format("track: {} frames, {} views, {} on {}: {:.2f} frames/s, {:.0f} hypotheses/s, peak RSS {:.0f} MiB; wrote {}",
+                     summary["frames"].get<int>(), summary["views"].get<int>(), job.options.optimizer,
+                     summary["device"].get<std::string>(), summary["frames_per_second"].get<double>(),
+                     summary["hypotheses_per_second"].get<double>(), summary["peak_rss_mib"].get<double>(), o->out));
+  });
+});
+
+}  // namespace
+}  // namespace hypotrack::cli

@@ -1,0 +1,260 @@
+#include "hypotrack/track/track_output.hpp"
+
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fmt/format.h>
+#include <fstream>
+#include <iostream>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "hypotrack/io/bvh.hpp"
+#include "hypotrack/io/calibration.hpp"
+#include "hypotrack/util/atomic_file.hpp"
+#include "hypotrack/util/error.hpp"
+
+namespace hypotrack {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+std::vector<Camera> load_cameras(const std::filesystem::path& path) {
+  const std::string ext = path.extension().string();
+  if (ext == ".yaml" || ext == ".yml" || ext == ".json") return read_calibration(path);
+  return import_qualisys(path);
+}
+
+// A temporary folder beside the target, removed unless committed by rename.
+class TempFolder {
+public:
+  explicit TempFolder(const std::filesystem::path& target) : target_(target) {
+    if (std::filesystem::exists(target)) throw Error(fmt::format("{}: the output folder exists already", target.string()));
+    const auto parent = target.parent_path().empty() ? std::filesystem::path(".") : target.parent_path();
+    if (!std::filesystem::is_directory(parent))
+      throw Error(fmt::format("{}: the parent folder does not exist", target.string()));
+    path_ = parent / ("." + target.filename().string() + ".tmp" + std::to_string(::getpid()));
+    std::filesystem::remove_all(path_);
+    std::filesystem::create_directory(path_);
+  }
+  ~TempFolder() {
+    std::error_code ec;
+    if (!committed_) std::filesystem::remove_all(path_, ec);
+  }
+  const std::filesystem::path& path() const { return path_; }
+  void commit() {
+    std::error_code ec;
+    std::filesystem::rename(path_, target_, ec);
+    if (ec) throw Error(fmt::format("{}: cannot rename the output into place: {}", target_.string(), ec.message()));
+    committed_ = true;
+  }
+
+private:
+  std::filesystem::path target_, path_;
+  bool committed_ = false;
+};
+
+cv::Vec3b part_colour(int part) {
+  const double hue = std::fmod(part * 0.38196601125, 1.0) * 180.0;   // golden-ratio hues (OpenCV H in [0, 180))
+  cv::Mat hsv(1, 1, CV_8UC3, cv::Scalar(hue, 200, 255)), bgr;
+  cv::cvtColor(hsv, bgr, cv::COLOR_HSV2BGR);
+  return bgr.at<cv::Vec3b>(0, 0);
+}
+
+std::string clock_text(double seconds) {
+  const auto s = static_cast<long>(std::lround(std::max(0.0, seconds)));
+  return fmt::format("{:02}:{:02}", s / 60, s % 60);
+}
+
+// frame, frames/s, hypotheses/s, ETA; one line per frame, rewritten in place on a terminal.
+class ProgressBar {
+public:
+  ProgressBar(bool on, int total) : on_(on), total_(total), tty_(::isatty(STDERR_FILENO) != 0) {}
+  void update(int done, int frame, double seconds, long long hypotheses) {
+    if (!on_) return;
+    const double fps = seconds > 0 ? done / seconds : 0.0;
+    const double hps = seconds > 0 ? static_cast<double>(hypotheses) / seconds : 0.0;
+    const int width = 24;
+    const int filled = total_ > 0 ? std::min(width, done * width / total_) : 0;
+    const std::string bar = std::string(static_cast<std::size_t>(filled), '#') + std::string(static_cast<std::size_t>(width - filled), '.');
+    const std::string eta = total_ > 0 && fps > 0 ? clock_text((total_ - done) / fps) : "--:--";
+    std::cerr << fmt::format("{}track [{}] {}/{} frame {} {:.2f} frames/s {:.0f} hyp/s ETA {}", tty_ ? "\r" : "", bar,
+                             done, total_ > 0 ? std::to_string(total_) : "?", frame, fps, hps, eta)
+              << (tty_ ? "" : "\n") << std::flush;
+  }
+  void end() {
+    if (on_ && tty_) std::cerr << "\n";
+  }
+
+private:
+  bool on_;
+  int total_;
+  bool tty_;
+};
+
+// How many frames of the range the videos hold (the shortest source's count).
+int frames_in_range(const FrameRange& range, int frame_count) {
+  const int stop = range.stop < 0 ? frame_count : std::min(range.stop, frame_count);
+  return stop > range.start ? (stop - range.start + range.step - 1) / range.step : 0;
+}
+
+}  // namespace
+
+double peak_rss_mib() {
+  rusage usage{};
+  ::getrusage(RUSAGE_SELF, &usage);
+  return static_cast<double>(usage.ru_maxrss) / 1024.0;   // Linux: KiB
+}
+
+std::vector<Camera> cameras_for_videos(const std::filesystem::path& calib, const std::vector<std::filesystem::path>& videos) {
+  std::vector<Camera> cameras = load_cameras(calib);
+  if (videos.size() != cameras.size())
+    throw Error(fmt::format("{}: the calibration has {} cameras but {} videos were given", calib.string(), cameras.size(),
+                            videos.size()));
+  int length = -1;
+  for (std::size_t v = 0; v < videos.size(); ++v) {
+    const VideoInfo info = probe_video(videos[v]);
+    if (length >= 0 && info.frame_count != length)
+      throw Error(fmt::format("{}: {} frames, but {} has {}", videos[v].string(), info.frame_count, videos[0].string(),
+                              length));
+    length = info.frame_count;
+    fit_to_video(cameras[v], info.width, info.height, videos[v].string());
+  }
+  return cameras;
+}
+
+cv::Mat overlay_image(const cv::Mat& image, const cv::Mat& labels) {
+  cv::Mat out = image.clone();
+  const int W = labels.cols, H = labels.rows;
+  const auto label = [&](int x, int y) { return x < 0 || y < 0 || x >= W || y >= H ? 0u : static_cast<std::uint32_t>(labels.at<int>(y, x)); };
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      const std::uint32_t l = label(x, y);
+      if (l == kBackgroundLabel) continue;
+      auto& px = out.at<cv::Vec3b>(y, x);
+      const bool outline = label(x - 1, y) == 0 || label(x + 1, y) == 0 || label(x, y - 1) == 0 || label(x, y + 1) == 0;
+      if (outline) {
+        px = {0, 255, 255};   // the silhouette's outline in yellow
+        continue;
+      }
+      const cv::Vec3b c = part_colour(label_part(l));
+      for (int k = 0; k < 3; ++k) px[k] = static_cast<std::uint8_t>((px[k] + c[k]) / 2);
+    }
+  return out;
+}
+
+nlohmann::json run_track(const TrackJob& job) {
+  const auto start = Clock::now();
+  std::vector<Camera> cameras = cameras_for_videos(job.calib, job.videos);
+  const int V = static_cast<int>(cameras.size());
+  const VideoInfo info = probe_video(job.videos[0]);
+  Tracker tracker(job.init, cameras, job.options);
+  TempFolder folder(job.out);
+
+  // The median background from frames spread over the whole clip (the person moves through it).
+  const auto bg_start = Clock::now();
+  {
+    std::vector<std::vector<cv::Mat>> picked(static_cast<std::size_t>(V));
+    const int every = std::max(1, info.frame_count / job.options.background_frames);
+    for (int v = 0; v < V; ++v) {
+      VideoReader reader(job.videos[static_cast<std::size_t>(v)]);
+      cv::Mat frame;
+      while (reader.next_index() < info.frame_count && reader.read(frame))
+        if ((reader.next_index() - 1) % every == 0) picked[static_cast<std::size_t>(v)].push_back(frame.clone());
+      if (picked[static_cast<std::size_t>(v)].empty())
+        throw Error(fmt::format("{}: no frames to learn the background from", job.videos[static_cast<std::size_t>(v)].string()));
+    }
+    tracker.initialise_background(picked);
+  }
+  const double background_ms = std::chrono::duration<double, std::milli>(Clock::now() - bg_start).count();
+
+  MultiViewReader reader(job.videos, job.frames);
+  const int total = frames_in_range(job.frames, info.frame_count);
+  if (total == 0) throw Error(fmt::format("--frames {}: no frame of the videos ({} frames) in range", job.frames.to_string(), info.frame_count));
+  const double fps = (info.fps > 0 ? info.fps : 30.0) / job.frames.step;
+  std::vector<cv::VideoWriter> overlays;
+  if (job.overlays)
+    for (int v = 0; v < V; ++v) {
+      const cv::Size size = tracker.observer(v).work_size();
+      const auto path = folder.path() / fmt::format("overlay_cam{}.mp4", v + 1);
+      overlays.emplace_back(path.string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps, size);
+      if (!overlays.back().isOpened()) throw Error(fmt::format("{}: cannot open the overlay video for writing", path.string()));
+    }
+
+  BvhFile motion = tracker.skeleton_file();
+  motion.motion.frame_time = 1.0 / fps;
+  motion.motion.values.clear();
+  std::ofstream jsonl(folder.path() / "frames.jsonl", std::ios::binary);
+  if (!jsonl) throw Error(fmt::format("{}: cannot write frames.jsonl", folder.path().string()));
+
+  ProgressBar progress(job.progress, total);
+  std::vector<cv::Mat> frames;
+  int index = 0, done = 0;
+  long long hypotheses = 0;
+  double observe_ms = 0, render_ms = 0, search_ms = 0, appearance_ms = 0, output_ms = 0, frame_ms_max = 0;
+  const auto loop_start = Clock::now();
+  while (reader.read(frames, index)) {
+    const FrameRecord record = tracker.track(frames, index);
+    const auto out_start = Clock::now();
+    jsonl << record.to_json(tracker.search_space()).dump() << '\n';
+    motion.motion.values.insert(motion.motion.values.end(), record.channels.begin(), record.channels.end());
+    if (job.overlays) {
+      const std::vector<cv::Mat> labels = tracker.labels(record.channels);
+      for (int v = 0; v < V; ++v)
+        overlays[static_cast<std::size_t>(v)].write(overlay_image(tracker.observer(v).working_image(), labels[static_cast<std::size_t>(v)]));
+    }
+    output_ms += std::chrono::duration<double, std::milli>(Clock::now() - out_start).count();
+    ++done;
+    hypotheses += record.search.evaluations;
+    observe_ms += record.observe_ms;
+    render_ms += record.render_ms;
+    search_ms += record.search_ms;
+    appearance_ms += record.appearance_ms;
+    frame_ms_max = std::max(frame_ms_max, record.total_ms);
+    progress.update(done, index, std::chrono::duration<double>(Clock::now() - loop_start).count(), hypotheses);
+  }
+  progress.end();
+  jsonl.close();
+  if (!jsonl) throw Error(fmt::format("{}: writing frames.jsonl failed", folder.path().string()));
+  for (auto& w : overlays) w.release();
+  motion.motion.frame_count = done;
+  write_bvh(folder.path() / "motion.bvh", motion);
+
+  const double loop_s = std::chrono::duration<double>(Clock::now() - loop_start).count();
+  nlohmann::json summary = {
+      {"frames", done},
+      {"views", V},
+      {"frame_range", job.frames.to_string()},
+      {"init", job.init.source},
+      {"optimizer", job.options.optimizer},
+      {"optimizer_options", job.options.optimizer_options},
+      {"hypotheses_option", job.options.hypotheses},
+      {"seed", job.options.seed},
+      {"backend", job.options.backend},
+      {"device", tracker.device()},
+      {"work_size", {tracker.observer(0).work_size().width, tracker.observer(0).work_size().height}},
+      {"hypotheses", hypotheses},
+      {"frames_per_second", loop_s > 0 ? done / loop_s : 0.0},
+      {"hypotheses_per_second", loop_s > 0 ? hypotheses / loop_s : 0.0},
+      {"ms",
+       {{"background_init", background_ms},
+        {"observation", observe_ms},
+        {"rendering", render_ms},
+        {"host_search", search_ms},
+        {"appearance", appearance_ms},
+        {"output", output_ms},
+        {"per_frame_mean", done > 0 ? loop_s * 1000.0 / done : 0.0},
+        {"per_frame_max", frame_ms_max},
+        {"total", std::chrono::duration<double, std::milli>(Clock::now() - start).count()}}},
+      {"peak_rss_mib", peak_rss_mib()},
+      {"outputs", nlohmann::json::array({"motion.bvh", "frames.jsonl", "summary.json"})}};
+  for (int v = 0; v < static_cast<int>(overlays.size()); ++v) summary["outputs"].push_back(fmt::format("overlay_cam{}.mp4", v + 1));
+  write_file_atomic(folder.path() / "summary.json", [&](std::ostream& s) { s << summary.dump(2) << '\n'; });
+  folder.commit();
+  return summary;
+}
+
+}  // namespace hypotrack

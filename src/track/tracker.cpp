@@ -1,0 +1,350 @@
+#include "hypotrack/track/tracker.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <fmt/format.h>
+#include <fstream>
+
+#include "hypotrack/util/error.hpp"
+
+namespace hypotrack {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point start) { return std::chrono::duration<double, std::milli>(Clock::now() - start).count(); }
+
+// The skeleton (joint names, channels) of two files must agree for a pose of one to drive the other.
+void check_same_skeleton(const Skeleton& a, const Skeleton& b, const std::string& where) {
+  if (a.joints.size() != b.joints.size() || a.channel_count != b.channel_count)
+    throw Error(fmt::format("{}: the initial pose has {} joints and {} channels, the skeleton {} and {}", where,
+                            b.joints.size(), b.channel_count, a.joints.size(), a.channel_count));
+  for (std::size_t j = 0; j < a.joints.size(); ++j)
+    if (a.joints[j].name != b.joints[j].name || a.joints[j].channels != b.joints[j].channels)
+      throw Error(fmt::format("{}: joint {} of the initial pose is '{}', of the skeleton '{}' (or their channels differ)",
+                              where, j, b.joints[j].name, a.joints[j].name));
+}
+
+void check_finite(std::span<const double> frame, const Skeleton& skeleton, const std::string& where) {
+  for (const Joint& joint : skeleton.joints)
+    for (std::size_t c = 0; c < joint.channels.size(); ++c)
+      if (!std::isfinite(frame[static_cast<std::size_t>(joint.first_channel) + c]))
+        throw Error(fmt::format("{}: {}.{} of the initial pose is not finite", where, joint.name,
+                                channel_name(joint.channels[c])));
+}
+
+// An OpenCV FileStorage written to memory (JSON), as a string for the state.
+template <class Write>
+std::string storage_text(Write&& write) {
+  cv::FileStorage fs(".json", cv::FileStorage::WRITE | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_JSON);
+  write(fs);
+  return fs.releaseAndGetString();
+}
+
+const nlohmann::json& key(const nlohmann::json& j, const char* name) {
+  const auto it = j.find(name);
+  if (it == j.end()) throw Error(fmt::format("tracker state: missing key '{}'", name));
+  return *it;
+}
+
+}  // namespace
+
+void TrackerOptions::validate() const {
+  const auto names = optimizer_names();
+  if (std::find(names.begin(), names.end(), optimizer) == names.end())
+    throw Error(fmt::format("track: --optimizer '{}' is not one of c2f, apf, condensation, pso", optimizer));
+  if (hypotheses < 0) throw Error(fmt::format("track: --hypotheses {} must be positive", hypotheses));
+  if (hypotheses > 0 && optimizer == "c2f")
+    throw Error("track: --hypotheses sets the particles of apf, condensation and pso; c2f's samples follow its options");
+  if (work_size.width < 0 || work_size.height < 0 || (work_size.width == 0) != (work_size.height == 0))
+    throw Error(fmt::format("track: --work-size {}x{} must be positive", work_size.width, work_size.height));
+  if (!(scale > 0.0 && scale <= 1.0)) throw Error(fmt::format("track: scale {} must be in (0, 1]", scale));
+  if (backend != "auto" && backend != "vulkan" && backend != "embree")
+    throw Error(fmt::format("track: --backend '{}' is not one of auto, vulkan, embree", backend));
+  if (background_frames < 1) throw Error(fmt::format("track: background_frames {} must be at least 1", background_frames));
+  if (!optimizer_options.is_object()) throw Error("track: the optimizer options must be a JSON object");
+}
+
+InitialPose initial_pose_from_bvh(const std::string& file_and_frame, const std::filesystem::path& skeleton) {
+  const auto colon = file_and_frame.rfind(':');
+  if (colon == std::string::npos || colon + 1 == file_and_frame.size())
+    throw Error(fmt::format("--init-bvh '{}': expected FILE:FRAME", file_and_frame));
+  const std::filesystem::path file = file_and_frame.substr(0, colon);
+  int frame = 0;
+  try {
+    std::size_t used = 0;
+    frame = std::stoi(file_and_frame.substr(colon + 1), &used);
+    if (used != file_and_frame.size() - colon - 1) throw std::invalid_argument("trailing text");
+  } catch (const std::exception&) {
+    throw Error(fmt::format("--init-bvh '{}': the frame after ':' is not an integer", file_and_frame));
+  }
+  BvhFile bvh = read_bvh(file);
+  if (frame < 0 || frame >= bvh.motion.frame_count)
+    throw Error(fmt::format("{}: frame {} is out of range (the motion has {} frames)", file.string(), frame,
+                            bvh.motion.frame_count));
+  InitialPose init;
+  const auto values = bvh.motion.frame(frame);
+  init.frame.assign(values.begin(), values.end());
+  init.source = fmt::format("{}:{}", file.string(), frame);
+  if (!skeleton.empty()) {
+    BvhFile own = read_bvh(skeleton);
+    check_same_skeleton(own.skeleton, bvh.skeleton, init.source);
+    bvh = std::move(own);
+  }
+  check_finite(init.frame, bvh.skeleton, init.source);
+  bvh.motion.values = init.frame;
+  bvh.motion.frame_count = 1;
+  init.skeleton = std::move(bvh);
+  return init;
+}
+
+InitialPose initial_pose_from_json(const std::filesystem::path& pose_json, const std::filesystem::path& skeleton) {
+  if (skeleton.empty()) throw Error(fmt::format("{}: --init POSE.json needs --skeleton FILE.bvh", pose_json.string()));
+  std::ifstream in(pose_json);
+  if (!in) throw Error(fmt::format("{}: cannot open the initial pose", pose_json.string()));
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(fmt::format("{}: not JSON ({})", pose_json.string(), e.what()));
+  }
+  if (!j.is_object()) throw Error(fmt::format("{}: the initial pose must be a JSON object", pose_json.string()));
+  InitialPose init;
+  init.skeleton = read_bvh(skeleton);
+  init.source = pose_json.string();
+  const Skeleton& s = init.skeleton.skeleton;
+  const auto first = init.skeleton.motion.frame(0);
+  init.frame.assign(first.begin(), first.end());
+  for (const auto& [k, v] : j.items())
+    if (k != "channels" && k != "dofs") throw Error(fmt::format("{}: unknown key '{}'", init.source, k));
+  if (const auto it = j.find("channels"); it != j.end()) {
+    if (!it->is_array() || static_cast<int>(it->size()) != s.channel_count)
+      throw Error(fmt::format("{}: 'channels' must be an array of the skeleton's {} channel values", init.source,
+                              s.channel_count));
+    for (int c = 0; c < s.channel_count; ++c) {
+      if (!(*it)[c].is_number()) throw Error(fmt::format("{}: channels[{}] is not a number", init.source, c));
+      init.frame[static_cast<std::size_t>(c)] = (*it)[c].get<double>();
+    }
+  }
+  if (const auto it = j.find("dofs"); it != j.end()) {
+    if (!it->is_object()) throw Error(fmt::format("{}: 'dofs' must be an object of DOF name: value", init.source));
+    const PoseSpace pose = roberts22_pose_space(build_body_model(s), init.frame);
+    std::vector<double> x(static_cast<std::size_t>(pose.size()));
+    pose.from_frame(init.frame, x);
+    for (const auto& [name, value] : it->items()) {
+      const auto d = std::find_if(pose.dofs.begin(), pose.dofs.end(), [&](const Dof& dof) { return dof.name == name; });
+      if (d == pose.dofs.end()) throw Error(fmt::format("{}: dofs: '{}' is not one of Roberts' 22 DOFs", init.source, name));
+      if (!value.is_number()) throw Error(fmt::format("{}: dofs.{} is not a number", init.source, name));
+      x[static_cast<std::size_t>(d - pose.dofs.begin())] = value.get<double>();
+    }
+    pose.to_frame(x, init.frame);
+  }
+  check_finite(init.frame, s, init.source);
+  init.skeleton.motion.values = init.frame;
+  init.skeleton.motion.frame_count = 1;
+  return init;
+}
+
+nlohmann::json FrameRecord::to_json(const SearchSpace& space) const {
+  nlohmann::json dof = nlohmann::json::object();
+  for (std::size_t d = 0; d < dofs.size(); ++d) dof[space.names[d]] = dofs[d];
+  nlohmann::json marker = nlohmann::json::object();
+  const auto names = humaneva_marker_names();
+  for (std::size_t m = 0; m < markers.size(); ++m) marker[std::string(names[m])] = {markers[m].x, markers[m].y, markers[m].z};
+  return {{"frame", frame},
+          {"dofs", dof},
+          {"markers", marker},
+          {"score", terms.total},
+          {"terms",
+           {{"dynamic", terms.dynamic},
+            {"background", terms.background},
+            {"overlap", terms.overlap},
+            {"silhouette", terms.silhouette},
+            {"edge", terms.edge},
+            {"limits", terms.limits},
+            {"stabiliser", terms.stabiliser},
+            {"collision", terms.collision},
+            {"p_dynamic", terms.p_dynamic},
+            {"p_background", terms.p_background},
+            {"model_pixels", terms.model_pixels}}},
+          {"hypotheses", search.evaluations},
+          {"batches", search.batches},
+          {"termination", search.optimizer.empty() ? "initial pose" : search.termination},
+          {"views", views_used},
+          {"ms",
+           {{"observe", observe_ms},
+            {"render", render_ms},
+            {"search", search_ms},
+            {"appearance", appearance_ms},
+            {"total", total_ms}}}};
+}
+
+Tracker::Tracker(InitialPose init, std::vector<Camera> cameras, const TrackerOptions& options)
+    : init_(std::move(init)), options_(options) {
+  options_.validate();
+  if (cameras.empty()) throw Error("track: no views");
+  const Skeleton& skeleton = init_.skeleton.skeleton;
+  body_ = build_body_model(skeleton);
+  pose_ = roberts22_pose_space(body_, init_.frame);
+  space_ = roberts_search_space(pose_, skeleton, body_);
+  std::vector<double> x(static_cast<std::size_t>(space_.dims));
+  pose_.from_frame(init_.frame, x);
+  for (int d = 0; d < space_.dims; ++d)
+    if (x[d] < space_.lower[d] || x[d] > space_.upper[d])
+      throw Error(fmt::format("{}: {} = {} of the initial pose is outside its limits [{}, {}]", init_.source,
+                              space_.names[d], x[d], space_.lower[d], space_.upper[d]));
+  likelihood_ = options_.config.empty() ? LikelihoodConfig{} : load_likelihood_config(options_.config);
+  appearance_ = AppearanceModel(likelihood_.appearance);
+
+  RendererOptions ro;
+  ro.backend = options_.backend;
+  ro.validation = options_.validation;
+  renderer_ = make_renderer(ro);
+
+  ObserverOptions oo;
+  oo.work_size = options_.work_size;
+  oo.scale = options_.scale;
+  oo.edges = likelihood_.edge_weight > 0.0;
+  for (const Camera& camera : cameras) {
+    observers_.push_back(std::make_unique<ViewObserver>(camera, oo));
+    views_.push_back(observers_.back()->camera());
+  }
+  scorer_ = std::make_unique<Scorer>(*renderer_, skeleton, body_, likelihood_, &pose_);
+
+  nlohmann::json opt = options_.optimizer_options;
+  if (options_.hypotheses > 0) opt["particles"] = options_.hypotheses;
+  std::shared_ptr<const MotionPrior> prior;
+  if (!options_.prior.empty()) prior = make_pca_prior(read_pca_prior(options_.prior), space_);
+  optimizer_ = make_optimizer(options_.optimizer, opt, prior);
+  state_ = initial_track_state(x, options_.seed);
+}
+
+Tracker::~Tracker() = default;
+
+std::string Tracker::device() const { return renderer_->device(); }
+
+void Tracker::initialise_background(const std::vector<std::vector<cv::Mat>>& frames) {
+  if (frames.size() != observers_.size())
+    throw Error(fmt::format("track: background frames for {} views, the tracker has {}", frames.size(), observers_.size()));
+  for (std::size_t v = 0; v < observers_.size(); ++v) observers_[v]->initialise_background(frames[v], BackgroundInit::Median);
+}
+
+void Tracker::observe(std::span<const cv::Mat> frames, FrameRecord& record) {
+  if (frames.size() != observers_.size())
+    throw Error(fmt::format("track: {} frames for {} views", frames.size(), observers_.size()));
+  const auto start = Clock::now();
+  observations_.clear();
+  for (std::size_t v = 0; v < observers_.size(); ++v) {
+    observers_[v]->observe(frames[v]);
+    observations_.push_back(observers_[v]->view());
+  }
+  record.views_used = static_cast<int>(observers_.size());
+  record.observe_ms = ms_since(start);
+}
+
+FrameRecord Tracker::track(std::span<const cv::Mat> frames, int index) {
+  const auto start = Clock::now();
+  FrameRecord record;
+  record.frame = index;
+  observe(frames, record);
+  const Skeleton& skeleton = init_.skeleton.skeleton;
+  const auto C = static_cast<std::size_t>(skeleton.channel_count);
+  const auto n = static_cast<std::size_t>(space_.dims);
+
+  if (!started_) {
+    // The given pose is this frame's estimate: the appearance model starts from it.
+    const auto a = Clock::now();
+    appearance_.initialise(*renderer_, skeleton, body_, init_.frame, views_, observations_);
+    record.appearance_ms = ms_since(a);
+    started_ = true;
+  } else {
+    scorer_->set_frame(views_, observations_, appearance_);
+    double render_ms = 0.0;
+    const BatchObjective objective = [&](std::span<const double> params, std::span<double> out) {
+      frames_scratch_.resize(out.size() * C);
+      for (std::size_t i = 0; i < out.size(); ++i)
+        pose_.to_frame(params.subspan(i * n, n), std::span<double>(frames_scratch_).subspan(i * C, C));
+      scorer_->score(frames_scratch_, out);
+      render_ms += scorer_->times().render_ms;
+    };
+    record.search = optimizer_->step(space_, objective, state_);
+    record.render_ms = render_ms;
+    record.search_ms = record.search.host_ms;
+    std::vector<double> best(C);
+    pose_.to_frame(state_.estimate, best);
+    const auto a = Clock::now();
+    appearance_.update(*renderer_, skeleton, body_, best, views_, observations_);
+    record.appearance_ms = ms_since(a);
+  }
+  finish(state_.estimate, record);
+  record.total_ms = ms_since(start);
+  return record;
+}
+
+void Tracker::finish(std::span<const double> params, FrameRecord& record) {
+  const Skeleton& skeleton = init_.skeleton.skeleton;
+  record.dofs.assign(params.begin(), params.end());
+  record.channels.resize(static_cast<std::size_t>(skeleton.channel_count));
+  pose_.to_frame(params, record.channels);
+  record.markers = humaneva_markers(skeleton, body_, record.channels);
+  // The estimate's own terms (one more batch of one, after the appearance update's frame was set).
+  scorer_->set_frame(views_, observations_, appearance_);
+  std::vector<CueTerms> terms;
+  double ll = 0.0;
+  scorer_->score(record.channels, std::span<double>(&ll, 1), &terms);
+  record.terms = terms[0];
+}
+
+std::vector<cv::Mat> Tracker::labels(std::span<const double> channels) {
+  BatchRequest request;
+  request.skeleton = &init_.skeleton.skeleton;
+  request.body = &body_;
+  request.hypotheses = 1;
+  request.poses = channels;
+  request.views = views_;
+  request.outputs.labels = true;
+  BatchResult result;
+  renderer_->render(request, result);
+  std::vector<cv::Mat> out;
+  for (std::size_t v = 0; v < views_.size(); ++v)
+    out.push_back(cv::Mat(views_[v].height, views_[v].width, CV_32S,
+                          const_cast<std::uint32_t*>(result.labels.data() + result.image_offsets[v]))
+                      .clone());
+  return out;
+}
+
+nlohmann::json Tracker::state() const {
+  nlohmann::json backgrounds = nlohmann::json::array();
+  for (const auto& o : observers_) backgrounds.push_back(storage_text([&](cv::FileStorage& fs) { o->write_state(fs); }));
+  return {{"started", started_},
+          {"track", state_.to_json()},
+          {"appearance", started_ ? storage_text([&](cv::FileStorage& fs) { appearance_.write(fs, "appearance"); }) : ""},
+          {"backgrounds", backgrounds}};
+}
+
+void Tracker::restore(const nlohmann::json& state) {
+  if (!state.is_object()) throw Error("tracker state: not a JSON object");
+  const auto& backgrounds = key(state, "backgrounds");
+  if (!backgrounds.is_array() || backgrounds.size() != observers_.size())
+    throw Error(fmt::format("tracker state: 'backgrounds' must hold one model per view ({})", observers_.size()));
+  TrackState track = TrackState::from_json(key(state, "track"));
+  const bool started = key(state, "started").get<bool>();
+  for (std::size_t v = 0; v < observers_.size(); ++v) {
+    cv::FileStorage fs(backgrounds[v].get<std::string>(), cv::FileStorage::READ | cv::FileStorage::MEMORY);
+    observers_[v]->read_state(fs.root());
+  }
+  if (started) {
+    cv::FileStorage fs(key(state, "appearance").get<std::string>(), cv::FileStorage::READ | cv::FileStorage::MEMORY);
+    appearance_.read(fs["appearance"]);
+  }
+  state_ = std::move(track);
+  started_ = started;
+}
+
+double mpjpe_mm(std::span<const glm::dvec3> a, std::span<const glm::dvec3> b) {
+  if (a.size() != b.size() || a.empty()) throw Error("mpjpe: marker sets of different sizes");
+  double sum = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i) sum += glm::length(a[i] - b[i]);
+  return 1000.0 * sum / static_cast<double>(a.size());
+}
+
+}  // namespace hypotrack

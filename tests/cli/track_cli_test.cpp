@@ -1,0 +1,104 @@
+// hypotrack track as a user runs it: a short synthetic walk tracked with --json, and bad input
+// refused with a one-line reason and no output folder.
+#include <gtest/gtest.h>
+
+#include "../track/synthetic_sequence.hpp"
+#include "cli_fixture.hpp"
+
+namespace hypotrack::cli_test {
+namespace {
+
+class TrackCli : public CliTest {
+protected:
+  static void SetUpTestSuite() {
+    root_ = new std::filesystem::path(std::filesystem::temp_directory_path() /
+                                      ("hypotrack_track_cli_" + std::to_string(::getpid())));
+    seq_ = new track_test::SyntheticSequence(track_test::make_synthetic_sequence(*root_, 2, 3));
+  }
+  static void TearDownTestSuite() {
+    std::filesystem::remove_all(*root_);
+    delete seq_;
+    delete root_;
+  }
+  // Everything but the output folder.
+  std::string args(const std::string& extra = "") const {
+    return fmt::format("track --video {} {} --calib {} --init-bvh {}:0 --frames {}:{} --backend embree {}",
+                       quoted(seq_->videos[0]), quoted(seq_->videos[1]), quoted(seq_->calib), quoted(seq_->truth),
+                       seq_->empty_frames, seq_->empty_frames + seq_->frames, extra);
+  }
+  static std::filesystem::path* root_;
+  static track_test::SyntheticSequence* seq_;
+};
+std::filesystem::path* TrackCli::root_ = nullptr;
+track_test::SyntheticSequence* TrackCli::seq_ = nullptr;
+
+TEST_F(TrackCli, TracksWithJsonSummary) {
+  const auto out = dir_ / "out";
+  const auto r = run(args("--optimizer apf --hypotheses 40 --work-size 80x60 --json --out " + quoted(out)));
+  ASSERT_EQ(r.rc, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["frames"], seq_->frames);
+  EXPECT_EQ(j["optimizer"], "apf");
+  EXPECT_EQ(j["work_size"], nlohmann::json::array({80, 60}));
+  EXPECT_GT(j["hypotheses"].get<long long>(), 0);
+  EXPECT_GT(j["peak_rss_mib"].get<double>(), 0.0);
+  EXPECT_EQ(r.err.find("track ["), std::string::npos) << "no progress bar under --json";
+  const auto lines = track_test::read_jsonl(out / "frames.jsonl");
+  ASSERT_EQ(static_cast<int>(lines.size()), seq_->frames);
+  EXPECT_EQ(lines[1]["frame"], seq_->empty_frames + 1);
+  EXPECT_EQ(lines[1]["markers"].size(), 15u);
+  EXPECT_TRUE(lines[1]["markers"].contains("pelvis"));
+  EXPECT_EQ(lines[1]["dofs"].size(), 22u);
+  EXPECT_TRUE(std::filesystem::exists(out / "overlay_cam2.mp4"));
+  // The human run shows the progress bar.
+  const auto human = run(args("--optimizer apf --hypotheses 20 --work-size 80x60 --no-overlays --out " + quoted(dir_ / "h")));
+  ASSERT_EQ(human.rc, 0) << human.err;
+  EXPECT_NE(human.err.find("frames/s"), std::string::npos) << human.err;
+  EXPECT_NE(human.out.find("track: 3 frames"), std::string::npos) << human.out;
+}
+
+TEST_F(TrackCli, BadInputIsRefusedWithNoOutput) {
+  const auto out = dir_ / "out";
+  const std::string o = " --out " + quoted(out);
+  // One video for a two-camera calibration.
+  EXPECT_NE(expect_failure(fmt::format("track --video {} --calib {} --init-bvh {}:0{}", quoted(seq_->videos[0]),
+                                       quoted(seq_->calib), quoted(seq_->truth), o),
+                           out)
+                .find("2 cameras but 1 videos"),
+            std::string::npos);
+  // Videos of different lengths.
+  const auto short_dir = dir_ / "short";
+  const auto shorter = track_test::make_synthetic_sequence(short_dir, 1, 1);
+  EXPECT_NE(expect_failure(fmt::format("track --video {} {} --calib {} --init-bvh {}:0{}", quoted(seq_->videos[0]),
+                                       quoted(shorter.videos[0]), quoted(seq_->calib), quoted(seq_->truth), o),
+                           out)
+                .find("frames, but"),
+            std::string::npos);
+  // An initial pose of another skeleton.
+  EXPECT_NE(expect_failure(args("--skeleton " + quoted(sample("cmu_01_01_forward_jumps.bvh")) + o), out).find("initial pose"),
+            std::string::npos);
+  // A pose of the wrong size and an out-of-limit one.
+  const auto short_pose = write("short.json", R"({"channels": [1, 2]})");
+  expect_failure(fmt::format("track --video {} {} --calib {} --init {} --skeleton {}{}", quoted(seq_->videos[0]),
+                             quoted(seq_->videos[1]), quoted(seq_->calib), quoted(short_pose), quoted(seq_->truth), o),
+                 out);
+  const auto bent = write("bent.json", R"({"dofs": {"LeftKnee.hinge": 500}})");
+  EXPECT_NE(expect_failure(fmt::format("track --video {} {} --calib {} --init {} --skeleton {}{}", quoted(seq_->videos[0]),
+                                       quoted(seq_->videos[1]), quoted(seq_->calib), quoted(bent), quoted(seq_->truth), o),
+                           out)
+                .find("outside its limits"),
+            std::string::npos);
+  // Unknown optimiser, no init, a frame range outside the videos, an output that exists.
+  expect_failure(args("--optimizer gradient" + o), out);
+  expect_failure(fmt::format("track --video {} {} --calib {}{}", quoted(seq_->videos[0]), quoted(seq_->videos[1]),
+                             quoted(seq_->calib), o),
+                 out);
+  expect_failure(fmt::format("track --video {} {} --calib {} --init-bvh {}:0 --frames 500:600{}", quoted(seq_->videos[0]),
+                             quoted(seq_->videos[1]), quoted(seq_->calib), quoted(seq_->truth), o),
+                 out);
+  std::filesystem::create_directories(out);
+  EXPECT_NE(expect_failure(args("--out " + quoted(out))).find("exists already"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace hypotrack::cli_test
