@@ -92,4 +92,60 @@ void write_loglog_plot(const std::filesystem::path& path, const std::vector<Plot
   write_image_atomic(path, img);
 }
 
+void write_line_plot(const std::filesystem::path& path, const std::vector<PlotPanel>& panels,
+                     const std::string& x_label, const std::string& y_label) {
+  double xmax = 0, ymax = 0;
+  for (const auto& panel : panels)
+    for (const auto& s : panel.series)
+      for (auto [x, y] : s.points) xmax = std::max(xmax, x), ymax = std::max(ymax, y);
+  if (panels.empty() || !(xmax > 0)) throw Error("plot: nothing to draw");
+  // Round the y range up to 1, 2 or 5 times a power of ten, in five grid steps.
+  const double unit = std::pow(10.0, std::floor(std::log10(ymax > 0 ? ymax : 1.0)));
+  double top = unit;
+  for (double f : {1.0, 2.0, 5.0, 10.0})
+    if (f * unit >= ymax) {
+      top = f * unit;
+      break;
+    }
+  std::size_t rows = 0;
+  for (const auto& panel : panels) rows = std::max(rows, panel.series.size());
+  cv::Mat img(kPanelH + 22 * static_cast<int>(rows), kPanelW * static_cast<int>(panels.size()), CV_8UC3,
+              cv::Scalar(255, 255, 255));
+  const int w = kPanelW - kMarginL - kMarginR, h = kPanelH - kMarginT - kMarginB;
+  for (std::size_t pi = 0; pi < panels.size(); ++pi) {
+    const int ox = static_cast<int>(pi) * kPanelW;
+    auto to_px = [&](double x, double y) {
+      return cv::Point(ox + kMarginL + static_cast<int>(x / xmax * w), kMarginT + h - static_cast<int>(y / top * h));
+    };
+    cv::rectangle(img, cv::Point(ox + kMarginL, kMarginT), cv::Point(ox + kMarginL + w, kMarginT + h), cv::Scalar(0, 0, 0));
+    for (int g = 0; g <= 5; ++g) {
+      const cv::Point a = to_px(0, top * g / 5), b = to_px(xmax * g / 5, 0);
+      cv::line(img, cv::Point(ox + kMarginL, a.y), cv::Point(ox + kMarginL + w, a.y), cv::Scalar(220, 220, 220));
+      cv::putText(img, fmt::format("{:g}", top * g / 5), cv::Point(ox + 20, a.y + 5), cv::FONT_HERSHEY_SIMPLEX, 0.45,
+                  cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+      cv::putText(img, fmt::format("{:g}", xmax * g / 5), cv::Point(b.x - 12, kMarginT + h + 20), cv::FONT_HERSHEY_SIMPLEX,
+                  0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+    }
+    cv::putText(img, panels[pi].title, cv::Point(ox + kMarginL + w / 2 - 30, 25), cv::FONT_HERSHEY_SIMPLEX, 0.6,
+                cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+    cv::putText(img, x_label, cv::Point(ox + kMarginL + w / 2 - 40, kMarginT + h + 45), cv::FONT_HERSHEY_SIMPLEX, 0.5,
+                cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+    if (pi == 0)
+      cv::putText(img, y_label, cv::Point(5, kMarginT - 10), cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1,
+                  cv::LINE_AA);
+    int row = 0;
+    for (const auto& s : panels[pi].series) {
+      const cv::Scalar colour = kColours[s.colour_index % std::size(kColours)];
+      for (std::size_t i = 1; i < s.points.size(); ++i)
+        cv::line(img, to_px(s.points[i - 1].first, s.points[i - 1].second), to_px(s.points[i].first, s.points[i].second),
+                 colour, 1, cv::LINE_AA);
+      const cv::Point legend(ox + kMarginL + 10, kPanelH + 16 + 22 * row++);
+      cv::line(img, legend - cv::Point(6, 0), legend + cv::Point(6, 0), colour, 2, cv::LINE_AA);
+      cv::putText(img, s.label, legend + cv::Point(14, 5), cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1,
+                  cv::LINE_AA);
+    }
+  }
+  write_image_atomic(path, img);
+}
+
 }  // namespace hypotrack::cli

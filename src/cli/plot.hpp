@@ -1,5 +1,6 @@
 #pragma once
-// A small log–log line chart drawn with OpenCV, for `hypotrack bench --plot`.
+// Small line charts drawn with OpenCV: log–log for `hypotrack bench --plot`, linear for series
+// over time (`hypotrack eval`).
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -21,5 +22,9 @@ struct PlotPanel {
 // Panels side by side, shared axes; written atomically as PNG.
 void write_loglog_plot(const std::filesystem::path& path, const std::vector<PlotPanel>& panels,
                        const std::string& x_label, const std::string& y_label);
+
+// Linear axes from 0, lines without markers (series of hundreds of points); x and y ≥ 0.
+void write_line_plot(const std::filesystem::path& path, const std::vector<PlotPanel>& panels,
+                     const std::string& x_label, const std::string& y_label);
 
 }  // namespace hypotrack::cli

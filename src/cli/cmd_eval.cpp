@@ -1,0 +1,82 @@
+// hypotrack eval: accuracy of an estimate (markers or a tracked BVH) against synth's ground truth.
+#include <fmt/format.h>
+
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include "cli/command.hpp"
+#include "cli/plot.hpp"
+#include "hypotrack/eval/eval.hpp"
+#include "hypotrack/io/bvh.hpp"
+#include "hypotrack/model/body_model.hpp"
+#include "hypotrack/util/error.hpp"
+
+namespace hypotrack::cli {
+namespace {
+
+struct EvalCommandOptions {
+  std::filesystem::path truth, estimate, plot;
+  bool json = false;
+};
+
+// Marker indices (humaneva_marker_names order) of the plot's joint groups.
+struct JointGroup {
+  const char* name;
+  std::vector<int> markers;
+};
+const std::vector<JointGroup> kGroups{{"trunk and head", {0, 1, 2, 7, 8, 13, 14}}, {"arms", {9, 10, 11, 12}}, {"legs", {3, 4, 5, 6}}};
+
+std::filesystem::path default_plot(const std::filesystem::path& estimate) {
+  if (std::filesystem::is_directory(estimate)) return estimate / "eval.png";
+  return estimate.parent_path() / (estimate.stem().string() + "_eval.png");
+}
+
+const CommandRegistrar registrar(80, [](CLI::App& app) {
+  auto o = std::make_shared<EvalCommandOptions>();
+  auto* cmd = app.add_subcommand("eval", "Accuracy of an estimate against ground truth: MPJPE, PA-MPJPE, PCK on the 15 HumanEva markers");
+  cmd->add_option("--truth", o->truth, "synth output folder (markers.jsonl, truth.bvh), or a markers .jsonl / truth .bvh")->required();
+  cmd->add_option("--estimate", o->estimate, "track output folder (frames.jsonl) or markers .jsonl, or a tracked .bvh")->required();
+  cmd->add_option("--plot", o->plot, "PNG of the error over time per joint group (default: eval.png in the estimate's folder)");
+  cmd->add_flag("--json", o->json, "print one JSON object");
+  cmd->callback([o] {
+    MarkerSequence truth, estimate;
+    if (o->estimate.extension() == ".bvh") {
+      const std::filesystem::path truth_bvh = o->truth.extension() == ".bvh" ? o->truth : o->truth / "truth.bvh";
+      const BvhFile t = read_bvh(truth_bvh), e = read_bvh(o->estimate);
+      check_same_skeleton(t, e, truth_bvh.string(), o->estimate.string());
+      truth = bvh_marker_sequence(t, truth_bvh.string());
+      estimate = bvh_marker_sequence(e, o->estimate.string());
+    } else {
+      truth = read_marker_sequence(o->truth);
+      estimate = read_marker_sequence(o->estimate);
+    }
+    const EvalResult r = evaluate(truth, estimate);
+
+    const auto names = humaneva_marker_names();
+    nlohmann::json per_joint;
+    for (std::size_t m = 0; m < names.size(); ++m) per_joint[std::string(names[m])] = r.per_joint_mm[m];
+    std::vector<PlotSeries> series;
+    for (std::size_t g = 0; g < kGroups.size(); ++g) {
+      PlotSeries s{kGroups[g].name, static_cast<int>(g), 0, {}};
+      for (std::size_t k = 0; k < r.frames.size(); ++k) {
+        double sum = 0;
+        for (int m : kGroups[g].markers) sum += r.errors_mm[k][static_cast<std::size_t>(m)];
+        s.points.emplace_back(r.frames[k], sum / static_cast<double>(kGroups[g].markers.size()));
+      }
+      series.push_back(std::move(s));
+    }
+    const std::filesystem::path plot = o->plot.empty() ? default_plot(o->estimate) : o->plot;
+    write_line_plot(plot, {PlotPanel{"error per joint group", std::move(series)}}, "frame", "mm");
+
+    const nlohmann::json json{{"frames", r.frames.size()},   {"mpjpe_mm", r.mpjpe_mm},   {"pa_mpjpe_mm", r.pa_mpjpe_mm},
+                                      {"pck_50mm", r.pck_50mm},      {"per_joint_mm", per_joint}, {"per_frame_mm", r.per_frame_mm},
+                                      {"plot", plot.string()}};
+    emit(o->json, json,
+         fmt::format("eval: {} frames: MPJPE {:.1f} mm, PA-MPJPE {:.1f} mm, PCK@50mm {:.1f} %; plot {}\n", r.frames.size(),
+                     r.mpjpe_mm, r.pa_mpjpe_mm, 100.0 * r.pck_50mm, plot.string()));
+  });
+});
+
+}  // namespace
+}  // namespace hypotrack::cli

@@ -1,0 +1,174 @@
+#include "hypotrack/eval/eval.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+
+#include "hypotrack/model/body_model.hpp"
+#include "hypotrack/util/error.hpp"
+
+namespace hypotrack {
+namespace {
+
+constexpr double kPckThresholdMm = 50.0;
+
+double median(std::vector<double> v) {
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+// Pelvis (0) to neck (13) per frame: the unit check's yardstick.
+double median_trunk(const MarkerSequence& s) {
+  std::vector<double> d;
+  for (const auto& m : s.markers) d.push_back(glm::length(m[13] - m[0]));
+  return median(std::move(d));
+}
+
+}  // namespace
+
+MarkerSequence read_marker_sequence(const std::filesystem::path& file_or_dir) {
+  std::filesystem::path file = file_or_dir;
+  if (std::filesystem::is_directory(file_or_dir)) {
+    file = file_or_dir / "markers.jsonl";
+    if (!std::filesystem::exists(file)) file = file_or_dir / "frames.jsonl";
+    if (!std::filesystem::exists(file))
+      throw Error(fmt::format("{}: has neither markers.jsonl nor frames.jsonl", file_or_dir.string()));
+  }
+  std::ifstream in(file);
+  if (!in) throw Error(fmt::format("{}: cannot open the file", file.string()));
+  MarkerSequence s;
+  s.source = file.string();
+  const auto names = humaneva_marker_names();
+  std::string line;
+  int number = 0;
+  while (std::getline(in, line)) {
+    ++number;
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    nlohmann::json j;
+    try {
+      j = nlohmann::json::parse(line);
+    } catch (const nlohmann::json::exception&) {
+      fail_at(file, number, "not a JSON object");
+    }
+    if (!j.is_object() || !j.contains("frame") || !j["frame"].is_number_integer()) fail_at(file, number, "no integer \"frame\"");
+    if (!j.contains("markers") || !j["markers"].is_object()) fail_at(file, number, "no \"markers\" object");
+    const int frame = j["frame"].get<int>();
+    if (!s.frames.empty() && frame <= s.frames.back())
+      fail_at(file, number, fmt::format("frame {} does not follow frame {}", frame, s.frames.back()));
+    std::vector<glm::dvec3> markers;
+    for (const auto name : names) {
+      const auto it = j["markers"].find(std::string(name));
+      if (it == j["markers"].end()) fail_at(file, number, fmt::format("frame {} has no marker '{}'", frame, name));
+      if (!it->is_array() || it->size() != 3 || !(*it)[0].is_number() || !(*it)[1].is_number() || !(*it)[2].is_number())
+        fail_at(file, number, fmt::format("marker '{}' is not [x, y, z]", name));
+      markers.emplace_back((*it)[0].get<double>(), (*it)[1].get<double>(), (*it)[2].get<double>());
+    }
+    s.frames.push_back(frame);
+    s.markers.push_back(std::move(markers));
+  }
+  if (s.frames.empty()) throw Error(fmt::format("{}: no frames", file.string()));
+  return s;
+}
+
+MarkerSequence bvh_marker_sequence(const BvhFile& bvh, const std::string& source) {
+  const BodyModel body = build_body_model(bvh.skeleton);
+  MarkerSequence s;
+  s.source = source;
+  for (int k = 0; k < bvh.motion.frame_count; ++k) {
+    s.frames.push_back(k);
+    s.markers.push_back(humaneva_markers(bvh.skeleton, body, bvh.motion.frame(k)));
+  }
+  if (s.frames.empty()) throw Error(fmt::format("{}: no frames", source));
+  return s;
+}
+
+void check_same_skeleton(const BvhFile& truth, const BvhFile& estimate, const std::string& truth_name,
+                         const std::string& estimate_name) {
+  const auto& a = truth.skeleton.joints;
+  const auto& b = estimate.skeleton.joints;
+  if (a.size() != b.size())
+    throw Error(fmt::format("{}: skeleton mismatch: {} joints against {} in {}", estimate_name, b.size(), a.size(), truth_name));
+  for (std::size_t j = 0; j < a.size(); ++j)
+    if (a[j].name != b[j].name || a[j].parent != b[j].parent)
+      throw Error(fmt::format("{}: skeleton mismatch at joint {} ('{}' against '{}' in {})", estimate_name, j, b[j].name,
+                              a[j].name, truth_name));
+  const double ra = truth.skeleton.units.scale, rb = estimate.skeleton.units.scale;
+  if (std::abs(ra - rb) > 1e-6 * std::max(ra, rb))
+    throw Error(fmt::format("{}: unit mismatch: {} m per file unit against {} in {}", estimate_name, rb, ra, truth_name));
+}
+
+std::vector<glm::dvec3> procrustes_align(const std::vector<glm::dvec3>& from, const std::vector<glm::dvec3>& to) {
+  const std::size_t n = from.size();
+  glm::dvec3 mf(0.0), mt(0.0);
+  for (std::size_t i = 0; i < n; ++i) mf += from[i], mt += to[i];
+  mf /= static_cast<double>(n);
+  mt /= static_cast<double>(n);
+  cv::Matx33d h = cv::Matx33d::zeros();
+  double var = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const glm::dvec3 a = from[i] - mf, b = to[i] - mt;
+    var += glm::dot(a, a);
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) h(r, c) += b[r] * a[c];   // Σ to · fromᵀ
+  }
+  cv::Matx33d u, vt;
+  cv::Matx31d w;
+  cv::SVD::compute(h, w, u, vt);
+  cv::Matx33d d = cv::Matx33d::eye();
+  if (cv::determinant(u * vt) < 0) d(2, 2) = -1;   // a rotation, not a reflection
+  const cv::Matx33d r = u * d * vt;
+  const double scale = var > 0 ? (w(0) * d(0, 0) + w(1) * d(1, 1) + w(2) * d(2, 2)) / var : 1.0;
+  std::vector<glm::dvec3> out(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const glm::dvec3 a = from[i] - mf;
+    const cv::Vec3d q = r * cv::Vec3d(a.x, a.y, a.z);
+    out[i] = mt + scale * glm::dvec3(q[0], q[1], q[2]);
+  }
+  return out;
+}
+
+EvalResult evaluate(const MarkerSequence& truth, const MarkerSequence& estimate) {
+  for (int f : truth.frames)
+    if (!std::binary_search(estimate.frames.begin(), estimate.frames.end(), f))
+      throw Error(fmt::format("{}: missing frame {} (the truth {} has it)", estimate.source, f, truth.source));
+  for (int f : estimate.frames)
+    if (!std::binary_search(truth.frames.begin(), truth.frames.end(), f))
+      throw Error(fmt::format("{}: frame {} is not in the truth {}", estimate.source, f, truth.source));
+  const double ta = median_trunk(truth), tb = median_trunk(estimate);
+  if (!(tb > 0.5 * ta && tb < 2.0 * ta))
+    throw Error(fmt::format("{}: unit mismatch: pelvis-to-neck is {:.4g} against {:.4g} in {} (both must be metres)",
+                            estimate.source, tb, ta, truth.source));
+
+  EvalResult r;
+  r.frames = truth.frames;
+  const std::size_t markers = truth.markers.front().size();
+  r.per_joint_mm.assign(markers, 0.0);
+  std::size_t below = 0;
+  for (std::size_t k = 0; k < truth.frames.size(); ++k) {
+    const auto& t = truth.markers[k];
+    const auto& e = estimate.markers[k];   // same frame numbers, same order
+    const auto aligned = procrustes_align(e, t);
+    std::vector<double> err(markers);
+    double sum = 0, sum_pa = 0;
+    for (std::size_t m = 0; m < markers; ++m) {
+      err[m] = 1000.0 * glm::length(e[m] - t[m]);
+      sum += err[m];
+      sum_pa += 1000.0 * glm::length(aligned[m] - t[m]);
+      r.per_joint_mm[m] += err[m];
+      if (err[m] < kPckThresholdMm) ++below;
+    }
+    r.per_frame_mm.push_back(sum / static_cast<double>(markers));
+    r.per_frame_pa_mm.push_back(sum_pa / static_cast<double>(markers));
+    r.errors_mm.push_back(std::move(err));
+  }
+  const double n = static_cast<double>(truth.frames.size());
+  for (auto& j : r.per_joint_mm) j /= n;
+  for (std::size_t k = 0; k < r.per_frame_mm.size(); ++k) r.mpjpe_mm += r.per_frame_mm[k] / n, r.pa_mpjpe_mm += r.per_frame_pa_mm[k] / n;
+  r.pck_50mm = static_cast<double>(below) / (n * static_cast<double>(markers));
+  return r;
+}
+
+}  // namespace hypotrack
