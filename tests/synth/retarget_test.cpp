@@ -83,6 +83,7 @@ TEST_P(RetargetFamily, SkinnedJointsFollowForwardKinematics) {
   const auto& [file, joints] = GetParam();
   const Fitted f = fit(file);
   std::vector<glm::dmat4> transforms, world(f.bvh.skeleton.joints.size());
+  double worst = 0;
   for (int k : {f.bvh.motion.frame_count / 3, f.bvh.motion.frame_count - 1}) {
     f.body->driver_transforms(f.bvh.motion.frame(k), transforms);
     forward_kinematics_metric(f.bvh.skeleton, f.bvh.motion.frame(k), world);
@@ -90,15 +91,17 @@ TEST_P(RetargetFamily, SkinnedJointsFollowForwardKinematics) {
       const glm::dvec3 fk(world[static_cast<std::size_t>(f.bvh.skeleton.find(bvh_joint))][3]);
       const glm::dvec3 skinned = skinned_joint(*f.body, mesh().bones[static_cast<std::size_t>(mesh().find_bone(rig_bone))].head, transforms);
       EXPECT_LT(glm::length(skinned - fk), 0.005) << file << " frame " << k << " " << bvh_joint;
+      worst = std::max(worst, glm::length(skinned - fk));
     }
   }
+  std::cout << file << ": largest skinned joint error " << 1000.0 * worst << " mm\n";
   // The posed mesh is a person-sized thing around the skeleton.
   std::vector<glm::vec3> posed;
   f.body->pose(f.bvh.motion.frame(f.bvh.motion.frame_count / 3), posed);
   glm::vec3 lo(1e9f), hi(-1e9f);
   for (const auto& t : mesh().triangles)
     for (int c = 0; c < 3; ++c) lo = glm::min(lo, posed[t[c]]), hi = glm::max(hi, posed[t[c]]);
-  EXPECT_GT(hi.y - lo.y, 1.2f) << file;
+  EXPECT_GT(hi.y - lo.y, 1.0f) << file;   // mid-stride, bent knees
   EXPECT_LT(glm::length(hi - lo), 3.0f) << file;
 }
 
