@@ -25,6 +25,18 @@ void draw_marker(cv::Mat& img, cv::Point p, int style, const cv::Scalar& c) {
   }
 }
 
+// Panel title and x label; the y label on the first panel only (empty elsewhere).
+void draw_labels(cv::Mat& img, int ox, int w, int h, const std::string& title, const std::string& x_label,
+                 const std::string& y_label) {
+  cv::putText(img, title, cv::Point(ox + kMarginL + w / 2 - 30, 25), cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(0, 0, 0), 1,
+              cv::LINE_AA);
+  cv::putText(img, x_label, cv::Point(ox + kMarginL + w / 2 - 40, kMarginT + h + 45), cv::FONT_HERSHEY_SIMPLEX, 0.5,
+              cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  if (!y_label.empty())
+    cv::putText(img, y_label, cv::Point(5, kMarginT - 10), cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1,
+                cv::LINE_AA);
+}
+
 }  // namespace
 
 void write_loglog_plot(const std::filesystem::path& path, const std::vector<PlotPanel>& panels,
@@ -68,13 +80,7 @@ void write_loglog_plot(const std::filesystem::path& path, const std::vector<Plot
       cv::putText(img, fmt::format("{}", x), cv::Point(a.x - 12, kMarginT + h + 20), cv::FONT_HERSHEY_SIMPLEX, 0.45,
                   cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
     }
-    cv::putText(img, panels[pi].title, cv::Point(ox + kMarginL + w / 2 - 30, 25), cv::FONT_HERSHEY_SIMPLEX, 0.6,
-                cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
-    cv::putText(img, x_label, cv::Point(ox + kMarginL + w / 2 - 40, kMarginT + h + 45), cv::FONT_HERSHEY_SIMPLEX,
-                0.5, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
-    if (pi == 0)
-      cv::putText(img, y_label, cv::Point(5, kMarginT - 10), cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1,
-                  cv::LINE_AA);
+    draw_labels(img, ox, w, h, panels[pi].title, x_label, pi == 0 ? y_label : std::string());
     int row = 0;
     for (const auto& s : panels[pi].series) {
       const cv::Scalar colour = kColours[s.colour_index % std::size(kColours)];
@@ -126,13 +132,7 @@ void write_line_plot(const std::filesystem::path& path, const std::vector<PlotPa
       cv::putText(img, fmt::format("{:g}", xmax * g / 5), cv::Point(b.x - 12, kMarginT + h + 20), cv::FONT_HERSHEY_SIMPLEX,
                   0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
     }
-    cv::putText(img, panels[pi].title, cv::Point(ox + kMarginL + w / 2 - 30, 25), cv::FONT_HERSHEY_SIMPLEX, 0.6,
-                cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
-    cv::putText(img, x_label, cv::Point(ox + kMarginL + w / 2 - 40, kMarginT + h + 45), cv::FONT_HERSHEY_SIMPLEX, 0.5,
-                cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
-    if (pi == 0)
-      cv::putText(img, y_label, cv::Point(5, kMarginT - 10), cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1,
-                  cv::LINE_AA);
+    draw_labels(img, ox, w, h, panels[pi].title, x_label, pi == 0 ? y_label : std::string());
     int row = 0;
     for (const auto& s : panels[pi].series) {
       const cv::Scalar colour = kColours[s.colour_index % std::size(kColours)];
