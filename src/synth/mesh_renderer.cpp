@@ -118,43 +118,54 @@ void MeshRenderer::render(const Camera& camera, cv::Mat& bgr, cv::Mat& mask) con
     y1 = std::clamp(static_cast<int>(std::ceil(by1)) + 1, 0, camera.height);
   }
   const float period = static_cast<float>(m.clothing.period_m);
+  // Packets of 8 pixels along a row: coherent rays, traced together.
   tbb::parallel_for(y0, y1, [&](int v) {
     RTCIntersectContext context;
     rtcInitIntersectContext(&context);
+    context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
     auto* out = bgr.ptr<cv::Vec3f>(v);
     auto* out_mask = mask.ptr<std::uint8_t>(v);
-    for (int u = x0; u < x1; ++u) {
-      const Ray ray = camera.ray(u + 0.5, v + 0.5);
-      RTCRayHit rh{};
-      rh.ray.org_x = static_cast<float>(ray.origin.x);
-      rh.ray.org_y = static_cast<float>(ray.origin.y);
-      rh.ray.org_z = static_cast<float>(ray.origin.z);
-      rh.ray.dir_x = static_cast<float>(ray.direction.x);
-      rh.ray.dir_y = static_cast<float>(ray.direction.y);
-      rh.ray.dir_z = static_cast<float>(ray.direction.z);
-      rh.ray.tnear = 0.0f;
-      rh.ray.tfar = std::numeric_limits<float>::infinity();
-      rh.ray.mask = 0xFFFFFFFFu;
-      rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-      rtcIntersect1(m.scene, &context, &rh);
-      if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;
-      const glm::uvec3 t = m.triangles[rh.hit.primID];
-      const float b1 = rh.hit.u, b2 = rh.hit.v, b0 = 1.0f - b1 - b2;
-      glm::vec3 n = glm::normalize(b0 * m.normals[t.x] + b1 * m.normals[t.y] + b2 * m.normals[t.z]);
-      const glm::vec3 dir(rh.ray.dir_x, rh.ray.dir_y, rh.ray.dir_z);
-      if (glm::dot(n, dir) > 0) n = -n;   // two-sided: light the side the camera sees
-      const glm::vec3 p = b0 * m.rest[t.x] + b1 * m.rest[t.y] + b2 * m.rest[t.z];
-      glm::vec3 albedo;
-      switch (m.garment[rh.hit.primID]) {
-        case Garment::Skin: albedo = m.clothing.skin; break;
-        case Garment::Shirt: albedo = pattern(m.clothing.shirt_pattern, m.clothing.shirt, p, period); break;
-        case Garment::Trousers: albedo = pattern(m.clothing.trousers_pattern, m.clothing.trousers, p, period); break;
-        default: albedo = m.clothing.shoes; break;
+    for (int u0 = x0; u0 < x1; u0 += 8) {
+      alignas(32) int valid[8];
+      alignas(32) RTCRayHit8 rh{};
+      for (int i = 0; i < 8; ++i) {
+        const int u = u0 + i;
+        valid[i] = u < x1 ? -1 : 0;
+        const Ray ray = camera.ray(u + 0.5, v + 0.5);
+        rh.ray.org_x[i] = static_cast<float>(ray.origin.x);
+        rh.ray.org_y[i] = static_cast<float>(ray.origin.y);
+        rh.ray.org_z[i] = static_cast<float>(ray.origin.z);
+        rh.ray.dir_x[i] = static_cast<float>(ray.direction.x);
+        rh.ray.dir_y[i] = static_cast<float>(ray.direction.y);
+        rh.ray.dir_z[i] = static_cast<float>(ray.direction.z);
+        rh.ray.tnear[i] = 0.0f;
+        rh.ray.tfar[i] = std::numeric_limits<float>::infinity();
+        rh.ray.mask[i] = 0xFFFFFFFFu;
+        rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
       }
-      const float light = kAmbient + kDiffuse1 * std::max(0.0f, glm::dot(n, kLight1)) + kDiffuse2 * std::max(0.0f, glm::dot(n, kLight2));
-      const glm::vec3 c = glm::min(albedo * light, glm::vec3(1.0f));
-      out[u] = cv::Vec3f(c.b, c.g, c.r);
-      out_mask[u] = 255;
+      rtcIntersect8(valid, m.scene, &context, &rh);
+      for (int i = 0; i < 8; ++i) {
+        if (!valid[i] || rh.hit.geomID[i] == RTC_INVALID_GEOMETRY_ID) continue;
+        const unsigned prim = rh.hit.primID[i];
+        const glm::uvec3 t = m.triangles[prim];
+        const float b1 = rh.hit.u[i], b2 = rh.hit.v[i], b0 = 1.0f - b1 - b2;
+        glm::vec3 n = glm::normalize(b0 * m.normals[t.x] + b1 * m.normals[t.y] + b2 * m.normals[t.z]);
+        const glm::vec3 dir(rh.ray.dir_x[i], rh.ray.dir_y[i], rh.ray.dir_z[i]);
+        if (glm::dot(n, dir) > 0) n = -n;   // two-sided: light the side the camera sees
+        const glm::vec3 p = b0 * m.rest[t.x] + b1 * m.rest[t.y] + b2 * m.rest[t.z];
+        glm::vec3 albedo;
+        switch (m.garment[prim]) {
+          case Garment::Skin: albedo = m.clothing.skin; break;
+          case Garment::Shirt: albedo = pattern(m.clothing.shirt_pattern, m.clothing.shirt, p, period); break;
+          case Garment::Trousers: albedo = pattern(m.clothing.trousers_pattern, m.clothing.trousers, p, period); break;
+          default: albedo = m.clothing.shoes; break;
+        }
+        const float light =
+            kAmbient + kDiffuse1 * std::max(0.0f, glm::dot(n, kLight1)) + kDiffuse2 * std::max(0.0f, glm::dot(n, kLight2));
+        const glm::vec3 c = glm::min(albedo * light, glm::vec3(1.0f));
+        out[u0 + i] = cv::Vec3f(c.b, c.g, c.r);
+        out_mask[u0 + i] = 255;
+      }
     }
   });
 }
