@@ -97,8 +97,8 @@ void MeshRenderer::update(const std::vector<glm::vec3>& vertices) {
 
 void MeshRenderer::render(const Camera& camera, cv::Mat& bgr, cv::Mat& mask) const {
   const Impl& m = *impl_;
-  if (bgr.type() != CV_32FC3 || bgr.cols != camera.width || bgr.rows != camera.height)
-    throw Error("mesh renderer: the image must be CV_32FC3 of the camera's size");
+  if (bgr.type() != CV_8UC3 || bgr.cols != camera.width || bgr.rows != camera.height)
+    throw Error("mesh renderer: the image must be CV_8UC3 of the camera's size");
   mask.create(camera.height, camera.width, CV_8U);
   mask.setTo(0);
   // Only pixels inside the projected bounding box of the mesh can see it.
@@ -123,7 +123,7 @@ void MeshRenderer::render(const Camera& camera, cv::Mat& bgr, cv::Mat& mask) con
     RTCIntersectContext context;
     rtcInitIntersectContext(&context);
     context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-    auto* out = bgr.ptr<cv::Vec3f>(v);
+    auto* out = bgr.ptr<cv::Vec3b>(v);
     auto* out_mask = mask.ptr<std::uint8_t>(v);
     for (int u0 = x0; u0 < x1; u0 += 8) {
       alignas(32) int valid[8];
@@ -162,8 +162,8 @@ void MeshRenderer::render(const Camera& camera, cv::Mat& bgr, cv::Mat& mask) con
         }
         const float light =
             kAmbient + kDiffuse1 * std::max(0.0f, glm::dot(n, kLight1)) + kDiffuse2 * std::max(0.0f, glm::dot(n, kLight2));
-        const glm::vec3 c = glm::min(albedo * light, glm::vec3(1.0f));
-        out[u0 + i] = cv::Vec3f(c.b, c.g, c.r);
+        const glm::vec3 c = glm::min(albedo * light, glm::vec3(1.0f)) * 255.0f + 0.5f;
+        out[u0 + i] = cv::Vec3b(static_cast<std::uint8_t>(c.b), static_cast<std::uint8_t>(c.g), static_cast<std::uint8_t>(c.r));
         out_mask[u0 + i] = 255;
       }
     }

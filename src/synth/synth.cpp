@@ -31,7 +31,7 @@ namespace {
 constexpr int kBlurSamples = 3;
 constexpr std::size_t kNoiseTable = std::size_t{1} << 20;
 
-std::optional<cv::Vec3f> parse_colour(const std::string& text) {
+std::optional<cv::Vec3b> parse_colour(const std::string& text) {
   if (text.size() != 7 || text[0] != '#') return std::nullopt;
   unsigned rgb = 0;
   for (std::size_t i = 1; i < 7; ++i) {
@@ -39,16 +39,16 @@ std::optional<cv::Vec3f> parse_colour(const std::string& text) {
     if (!std::isxdigit(static_cast<unsigned char>(c))) return std::nullopt;
     rgb = rgb * 16 + static_cast<unsigned>(c <= '9' ? c - '0' : c - 'a' + 10);
   }
-  return cv::Vec3f(static_cast<float>(rgb & 0xFF) / 255.0f, static_cast<float>((rgb >> 8) & 0xFF) / 255.0f,
-                   static_cast<float>(rgb >> 16) / 255.0f);   // BGR
+  return cv::Vec3b(static_cast<std::uint8_t>(rgb & 0xFF), static_cast<std::uint8_t>((rgb >> 8) & 0xFF),
+                   static_cast<std::uint8_t>(rgb >> 16));   // BGR
 }
 
-// A background per camera: a flat colour, a still image or a looping video, as float BGR.
+// A background per camera: a flat colour, a still image or a looping video, as 8-bit BGR.
 class Background {
 public:
   Background(const std::string& spec, const Camera& camera, int camera_index) : size_(camera.width, camera.height) {
     if (const auto colour = parse_colour(spec)) {
-      still_ = cv::Mat(size_, CV_32FC3, cv::Scalar((*colour)[0], (*colour)[1], (*colour)[2]));
+      still_ = cv::Mat(size_, CV_8UC3, cv::Scalar((*colour)[0], (*colour)[1], (*colour)[2]));
       return;
     }
     path_ = spec;
@@ -78,11 +78,10 @@ public:
 
 private:
   cv::Mat convert(const cv::Mat& bgr) const {
-    cv::Mat resized, f;
+    cv::Mat resized;
     if (bgr.size() == size_) resized = bgr;
     else cv::resize(bgr, resized, size_, 0, 0, cv::INTER_AREA);
-    resized.convertTo(f, CV_32FC3, 1.0 / 255.0);
-    return f;
+    return resized;
   }
 
   cv::Size size_;
@@ -331,11 +330,11 @@ SynthSummary run_synth(const SynthOptions& options, const std::function<void(int
       std::filesystem::create_directories(tmp / "masks" / fmt::format("cam{}", c + 1));
       if (options.png) std::filesystem::create_directories(tmp / fmt::format("cam{}", c + 1));
     }
-    std::vector<float> noise;
+    std::vector<std::int16_t> noise;   // grey levels, rounded
     if (options.noise > 0) {
-      std::normal_distribution<float> normal(0.0f, static_cast<float>(options.noise / 255.0));
+      std::normal_distribution<double> normal(0.0, options.noise);
       noise.resize(kNoiseTable);
-      for (auto& n : noise) n = normal(rng);
+      for (auto& n : noise) n = static_cast<std::int16_t>(std::lround(std::clamp(normal(rng), -255.0, 255.0)));
     }
 
     std::vector<glm::vec3> vertices, blurred;
@@ -369,7 +368,7 @@ SynthSummary run_synth(const SynthOptions& options, const std::function<void(int
             const auto i = static_cast<std::size_t>(c);
             cv::Mat img = images[i].clone();
             renderer.render(cameras[i], img, scratch_mask[i]);
-            accum[i] += img;
+            cv::accumulate(img, accum[i]);
           });
         }
         skinned.pose(truth.motion.frame(k), vertices);
@@ -378,7 +377,7 @@ SynthSummary run_synth(const SynthOptions& options, const std::function<void(int
           const auto i = static_cast<std::size_t>(c);
           cv::Mat img = images[i].clone();
           renderer.render(cameras[i], img, masks[i]);
-          images[i] = accum[i] / kBlurSamples;
+          accum[i].convertTo(images[i], CV_8UC3, 1.0 / kBlurSamples);
         });
       }
       tbb::parallel_for(0, views, [&](int c) {
@@ -386,17 +385,16 @@ SynthSummary run_synth(const SynthOptions& options, const std::function<void(int
         cv::Mat& img = images[i];
         if (!person) masks[i] = cv::Mat::zeros(img.size(), CV_8U);
         if (!noise.empty()) {
-          auto* p = img.ptr<float>(0);
+          auto* p = img.ptr<std::uint8_t>(0);
           const std::size_t n = img.total() * 3;
-          for (std::size_t j = 0; j < n; ++j) p[j] += noise[(noise_offset[i] + j) & (kNoiseTable - 1)];
+          for (std::size_t j = 0; j < n; ++j)
+            p[j] = static_cast<std::uint8_t>(std::clamp(p[j] + noise[(noise_offset[i] + j) & (kNoiseTable - 1)], 0, 255));
         }
-        cv::Mat bgr8;
-        img.convertTo(bgr8, CV_8UC3, 255.0);
-        writers[i].write(bgr8);
+        writers[i].write(img);
         const std::string name = fmt::format("{:06d}.png", k);
         if (!cv::imwrite((tmp / "masks" / fmt::format("cam{}", c + 1) / name).string(), masks[i], png_params))
           throw Error(fmt::format("{}: cannot write the masks", tmp.string()));
-        if (options.png && !cv::imwrite((tmp / fmt::format("cam{}", c + 1) / name).string(), bgr8, png_params))
+        if (options.png && !cv::imwrite((tmp / fmt::format("cam{}", c + 1) / name).string(), img, png_params))
           throw Error(fmt::format("{}: cannot write the frames", tmp.string()));
       });
       if (progress) progress(k + 1, truth.motion.frame_count);

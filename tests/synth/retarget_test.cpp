@@ -142,7 +142,7 @@ TEST(Retarget, SilhouetteDiffersFromThePrimitiveBody) {
   const std::vector<glm::vec3> rest(f.body->fitted_rest().begin(), f.body->fitted_rest().end());
   MeshRenderer renderer(mesh().triangles, rest, garments(mesh(), false), Clothing{});
   renderer.update(posed);
-  cv::Mat image(camera.height, camera.width, CV_32FC3, cv::Scalar(0, 0, 0)), mask;
+  cv::Mat image(camera.height, camera.width, CV_8UC3, cv::Scalar(0, 0, 0)), mask;
   renderer.render(camera, image, mask);
 
   RendererOptions options;

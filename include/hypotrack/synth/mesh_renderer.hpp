@@ -41,7 +41,7 @@ public:
   // New vertex positions (world, metres) for the next renders; rebuilds the acceleration structure.
   void update(const std::vector<glm::vec3>& vertices);
 
-  // Renders into `bgr` (CV_32FC3, BGR in [0, 1], camera size), leaving background pixels as they
+  // Renders into `bgr` (CV_8UC3, camera size), leaving background pixels as they
   // are, and sets `mask` (CV_8U) to 255 where the mesh is seen, 0 elsewhere.
   void render(const Camera& camera, cv::Mat& bgr, cv::Mat& mask) const;
 
