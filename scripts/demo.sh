@@ -1,14 +1,20 @@
 #!/usr/bin/env bash
-# The main job on the embedded default: installs dependencies, builds, and runs hypotrack on the
-# committed sample motion (data/mocap/cmu_131_01_start_walk_stop.bvh). Outputs go to out/demo/.
+# The main job: installs dependencies, builds, synthesises a short 4-view sequence from the
+# committed CMU walk (the MakeHuman mesh, not the tracker's own body), tracks it from the true
+# first pose and skeleton, and prints the error against the ground truth. Outputs in out/demo/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 bash scripts/build.sh
-mkdir -p out/demo
-sample=data/mocap/cmu_131_01_start_walk_stop.bvh
-./build/hypotrack bvh info "$sample"
-./build/hypotrack info
-./build/hypotrack body "$sample" --frame 700
-./build/hypotrack render --bvh "$sample" --frame 700 --backend auto --out out/demo
-echo "demo: images written to out/demo/"
+out=out/demo
+rm -rf "$out/synth" "$out/track"
+mkdir -p "$out"
+empty=5
+./build/hypotrack synth --bvh data/mocap/cmu_131_01_start_walk_stop.bvh --frames 600:660:4 --cameras 4 \
+  --size 320x240 --empty-frames "$empty" --noise 2 --background data/frames/pose2sim_cam01_f030.jpg --out "$out/synth"
+./build/hypotrack track --video "$out"/synth/cam{1,2,3,4}.mp4 --calib "$out/synth/calib.yaml" \
+  --init-bvh "$out/synth/truth.bvh:$empty" --frames "$empty:" --empty-frames "$empty" \
+  --config data/track/likelihood.yaml --optimizer c2f --optimizer-options '{"samples_per_dof":5,"beam":3}' \
+  --out "$out/track"
+./build/hypotrack eval --truth "$out/synth" --estimate "$out/track"
+echo "demo: tracked motion in $out/track (motion.bvh, frames.jsonl, overlay_cam<K>.mp4), error plot $out/track/eval.png"

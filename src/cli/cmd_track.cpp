@@ -16,7 +16,7 @@ struct TrackCommandOptions {
   std::vector<std::string> videos;
   std::string calib, init_bvh, init, skeleton, out, work_size, frames, optimizer_options;
   TrackerOptions tracker;
-  bool no_overlays = false;
+  bool no_overlays = false, png = false;
   bool json = false;
 };
 
@@ -35,10 +35,14 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
   cmd->add_option("--prior", o->tracker.prior, "a PCA motion prior (hypotrack prior learn) instead of constant velocity");
   cmd->add_option("--work-size", o->work_size, "working size WxH (default: half the calibrated size)");
   cmd->add_option("--frames", o->frames, "frames A:B[:STEP], half-open");
+  cmd->add_option("--empty-frames", o->tracker.empty_frames,
+                  "the videos open with N frames without the person (synth --empty-frames): the background's mean")
+      ->capture_default_str();
   cmd->add_option("--backend", o->tracker.backend, "auto, vulkan or embree")->capture_default_str();
   cmd->add_option("--config", o->tracker.config, "likelihood configuration YAML (docs/likelihood.md)");
   cmd->add_option("--seed", o->tracker.seed, "seed of the sequence's generator")->capture_default_str();
   cmd->add_flag("--no-overlays", o->no_overlays, "do not write overlay_cam<K>.mp4");
+  cmd->add_flag("--png", o->png, "also write overlay_cam<K>/NNNNNN.png");
   cmd->add_flag("--json", o->json, "print the summary as one JSON object");
   cmd->callback([o] {
     if (o->init_bvh.empty() == o->init.empty()) throw Error("track: give exactly one of --init-bvh FILE:FRAME and --init POSE.json");
@@ -58,6 +62,7 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
       }
     }
     job.overlays = !o->no_overlays;
+    job.overlay_png = o->png;
     job.progress = !o->json;
     const nlohmann::json summary = run_track(job);
     emit(o->json, summary,

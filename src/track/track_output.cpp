@@ -154,20 +154,25 @@ nlohmann::json run_track(const TrackJob& job) {
   Tracker tracker(job.init, cameras, job.options);
   TempFolder folder(job.out);
 
-  // The median background from frames spread over the whole clip (the person moves through it).
+  // The background: the mean of the leading empty frames, or the median of frames spread over the
+  // whole clip (the person moves through it).
   const auto bg_start = Clock::now();
   {
+    const int empty = job.options.empty_frames;
+    if (empty >= info.frame_count)
+      throw Error(fmt::format("--empty-frames {}: the videos have only {} frames", empty, info.frame_count));
+    const int every = empty > 0 ? 1 : std::max(1, info.frame_count / job.options.background_frames);
+    const int last = empty > 0 ? empty : info.frame_count;
     std::vector<std::vector<cv::Mat>> picked(static_cast<std::size_t>(V));
-    const int every = std::max(1, info.frame_count / job.options.background_frames);
     for (int v = 0; v < V; ++v) {
       VideoReader reader(job.videos[static_cast<std::size_t>(v)]);
       cv::Mat frame;
-      while (reader.next_index() < info.frame_count && reader.read(frame))
+      while (reader.next_index() < last && reader.read(frame))
         if ((reader.next_index() - 1) % every == 0) picked[static_cast<std::size_t>(v)].push_back(frame.clone());
       if (picked[static_cast<std::size_t>(v)].empty())
         throw Error(fmt::format("{}: no frames to learn the background from", job.videos[static_cast<std::size_t>(v)].string()));
     }
-    tracker.initialise_background(picked);
+    tracker.initialise_background(picked, empty > 0 ? BackgroundInit::Mean : BackgroundInit::Median);
   }
   const double background_ms = std::chrono::duration<double, std::milli>(Clock::now() - bg_start).count();
 
@@ -203,8 +208,15 @@ nlohmann::json run_track(const TrackJob& job) {
     motion.motion.values.insert(motion.motion.values.end(), record.channels.begin(), record.channels.end());
     if (job.overlays) {
       const std::vector<cv::Mat> labels = tracker.labels(record.channels);
-      for (int v = 0; v < V; ++v)
-        overlays[static_cast<std::size_t>(v)].write(overlay_image(tracker.observer(v).working_image(), labels[static_cast<std::size_t>(v)]));
+      for (int v = 0; v < V; ++v) {
+        const cv::Mat image = overlay_image(tracker.observer(v).working_image(), labels[static_cast<std::size_t>(v)]);
+        overlays[static_cast<std::size_t>(v)].write(image);
+        if (job.overlay_png) {
+          const auto dir = folder.path() / fmt::format("overlay_cam{}", v + 1);
+          std::filesystem::create_directories(dir);
+          write_image_atomic(dir / fmt::format("{:06}.png", index), image);
+        }
+      }
     }
     output_ms += std::chrono::duration<double, std::milli>(Clock::now() - out_start).count();
     ++done;
@@ -233,6 +245,7 @@ nlohmann::json run_track(const TrackJob& job) {
       {"optimizer_options", job.options.optimizer_options},
       {"hypotheses_option", job.options.hypotheses},
       {"seed", job.options.seed},
+      {"empty_frames", job.options.empty_frames},
       {"backend", job.options.backend},
       {"device", tracker.device()},
       {"work_size", {tracker.observer(0).work_size().width, tracker.observer(0).work_size().height}},

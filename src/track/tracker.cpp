@@ -61,6 +61,7 @@ void TrackerOptions::validate() const {
   if (backend != "auto" && backend != "vulkan" && backend != "embree")
     throw Error(fmt::format("track: --backend '{}' is not one of auto, vulkan, embree", backend));
   if (background_frames < 1) throw Error(fmt::format("track: background_frames {} must be at least 1", background_frames));
+  if (empty_frames < 0) throw Error(fmt::format("track: --empty-frames {} must be >= 0", empty_frames));
   if (!optimizer_options.is_object()) throw Error("track: the optimizer options must be a JSON object");
 }
 
@@ -134,7 +135,10 @@ InitialPose initial_pose_from_json(const std::filesystem::path& pose_json, const
       const auto d = std::find_if(pose.dofs.begin(), pose.dofs.end(), [&](const Dof& dof) { return dof.name == name; });
       if (d == pose.dofs.end()) throw Error(fmt::format("{}: dofs: '{}' is not one of Roberts' 22 DOFs", init.source, name));
       if (!value.is_number()) throw Error(fmt::format("{}: dofs.{} is not a number", init.source, name));
-      x[static_cast<std::size_t>(d - pose.dofs.begin())] = value.get<double>();
+      const double v = value.get<double>();
+      if (!std::isfinite(v) || v < d->lower || v > d->upper)
+        throw Error(fmt::format("{}: dofs.{} = {} is outside its limits [{}, {}]", init.source, name, v, d->lower, d->upper));
+      x[static_cast<std::size_t>(d - pose.dofs.begin())] = v;
     }
     pose.to_frame(x, init.frame);
   }
@@ -222,10 +226,10 @@ Tracker::~Tracker() = default;
 
 std::string Tracker::device() const { return renderer_->device(); }
 
-void Tracker::initialise_background(const std::vector<std::vector<cv::Mat>>& frames) {
+void Tracker::initialise_background(const std::vector<std::vector<cv::Mat>>& frames, BackgroundInit mode) {
   if (frames.size() != observers_.size())
     throw Error(fmt::format("track: background frames for {} views, the tracker has {}", frames.size(), observers_.size()));
-  for (std::size_t v = 0; v < observers_.size(); ++v) observers_[v]->initialise_background(frames[v], BackgroundInit::Median);
+  for (std::size_t v = 0; v < observers_.size(); ++v) observers_[v]->initialise_background(frames[v], mode);
 }
 
 void Tracker::observe(std::span<const cv::Mat> frames, FrameRecord& record) {
@@ -286,12 +290,15 @@ void Tracker::finish(std::span<const double> params, FrameRecord& record) {
   record.channels.resize(static_cast<std::size_t>(skeleton.channel_count));
   pose_.to_frame(params, record.channels);
   record.markers = humaneva_markers(skeleton, body_, record.channels);
-  // The estimate's own terms (one more batch of one, after the appearance update's frame was set).
+  record.terms = score_pose(record.channels);
+}
+
+CueTerms Tracker::score_pose(std::span<const double> channels) {
   scorer_->set_frame(views_, observations_, appearance_);
   std::vector<CueTerms> terms;
   double ll = 0.0;
-  scorer_->score(record.channels, std::span<double>(&ll, 1), &terms);
-  record.terms = terms[0];
+  scorer_->score(channels, std::span<double>(&ll, 1), &terms);
+  return terms[0];
 }
 
 std::vector<cv::Mat> Tracker::labels(std::span<const double> channels) {

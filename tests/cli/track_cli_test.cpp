@@ -22,9 +22,9 @@ protected:
   }
   // Everything but the output folder.
   std::string args(const std::string& extra = "") const {
-    return fmt::format("track --video {} {} --calib {} --init-bvh {}:0 --frames {}:{} --backend embree {}",
+    return fmt::format("track --video {} {} --calib {} --init-bvh {}:0 --frames {}:{} --empty-frames {} --backend embree {}",
                        quoted(seq_->videos[0]), quoted(seq_->videos[1]), quoted(seq_->calib), quoted(seq_->truth),
-                       seq_->empty_frames, seq_->empty_frames + seq_->frames, extra);
+                       seq_->empty_frames, seq_->empty_frames + seq_->frames, seq_->empty_frames, extra);
   }
   static std::filesystem::path* root_;
   static track_test::SyntheticSequence* seq_;

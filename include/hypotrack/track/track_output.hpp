@@ -20,6 +20,7 @@ struct TrackJob {
   std::filesystem::path out;                   // must not exist yet
   TrackerOptions options;
   bool overlays = true;
+  bool overlay_png = false;                    // also overlay_cam<K>/NNNNNN.png (NNNNNN: the video frame)
   bool progress = true;                        // progress bar on stderr
 };
 

@@ -35,7 +35,9 @@ struct TrackerOptions {
   std::filesystem::path config;            // likelihood YAML (docs/likelihood.md); empty: defaults
   std::filesystem::path prior;             // PCA prior YAML (prior learn); empty: constant velocity
   std::uint64_t seed = 1;
-  int background_frames = 40;              // frames spread over the clip for the median background
+  int background_frames = 25;              // frames spread over the clip for the median background
+  int empty_frames = 0;                    // > 0: the clip opens with this many frames without the
+                                           // person; the background is their mean instead
   void validate() const;                   // throws Error naming the field
 };
 
@@ -74,12 +76,16 @@ public:
   Tracker(const Tracker&) = delete;
   Tracker& operator=(const Tracker&) = delete;
 
-  // The median background of every view from frames spread over the clip (frames[v][k], as read).
-  void initialise_background(const std::vector<std::vector<cv::Mat>>& frames);
+  // Every view's background from frames[v][k] (as read): their temporal median (the person moves
+  // through them), or their mean and variance when they are empty of the person.
+  void initialise_background(const std::vector<std::vector<cv::Mat>>& frames, BackgroundInit mode = BackgroundInit::Median);
   // One frame of every view (BGR at the calibrated size). The first call initialises the
   // appearance model from the initial pose and reports that pose; later calls search.
   FrameRecord track(std::span<const cv::Mat> frames, int index);
 
+  // The terms of a pose (channel values) against the last tracked frame and the appearance model
+  // as it is now (diagnostics: the truth's score against the estimate's).
+  CueTerms score_pose(std::span<const double> channels);
   // Model labels of a pose (channel values) in every view at the working size, for overlays.
   std::vector<cv::Mat> labels(std::span<const double> channels);
   const ViewObserver& observer(int view) const { return *observers_[static_cast<std::size_t>(view)]; }
