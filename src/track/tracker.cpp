@@ -255,6 +255,12 @@ FrameRecord Tracker::track(std::span<const cv::Mat> frames, int index) {
   const auto n = static_cast<std::size_t>(space_.dims);
 
   if (!started_) {
+    // A view the given pose does not project into could never be tracked in.
+    const std::vector<cv::Mat> silhouettes = labels(init_.frame);
+    for (std::size_t v = 0; v < silhouettes.size(); ++v)
+      if (cv::countNonZero(silhouettes[v]) == 0)
+        throw Error(fmt::format("{}: the initial pose is not in view of camera {} ('{}')", init_.source, v + 1,
+                                views_[v].name));
     // The given pose is this frame's estimate: the appearance model starts from it.
     const auto a = Clock::now();
     appearance_.initialise(*renderer_, skeleton, body_, init_.frame, views_, observations_);

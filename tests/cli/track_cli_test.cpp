@@ -88,6 +88,13 @@ TEST_F(TrackCli, BadInputIsRefusedWithNoOutput) {
                            out)
                 .find("outside its limits"),
             std::string::npos);
+  // A first pose that no camera sees.
+  const auto away = write("away.json", R"({"dofs": {"Hips.Xposition": 5000}})");
+  EXPECT_NE(expect_failure(fmt::format("track --video {} {} --calib {} --init {} --skeleton {}{}", quoted(seq_->videos[0]),
+                                       quoted(seq_->videos[1]), quoted(seq_->calib), quoted(away), quoted(seq_->truth), o),
+                           out)
+                .find("not in view of camera 1"),
+            std::string::npos);
   // Unknown optimiser, no init, a frame range outside the videos, an output that exists.
   expect_failure(args("--optimizer gradient" + o), out);
   expect_failure(fmt::format("track --video {} {} --calib {}{}", quoted(seq_->videos[0]), quoted(seq_->videos[1]),
