@@ -101,6 +101,14 @@ int frames_in_range(const FrameRange& range, int frame_count) {
   return stop > range.start ? (stop - range.start + range.step - 1) / range.step : 0;
 }
 
+// Resident set size now, MiB (Linux /proc/self/statm: pages).
+double current_rss_mib() {
+  std::ifstream statm("/proc/self/statm");
+  long pages = 0, resident = 0;
+  statm >> pages >> resident;
+  return static_cast<double>(resident) * static_cast<double>(::sysconf(_SC_PAGESIZE)) / (1024.0 * 1024.0);
+}
+
 }  // namespace
 
 double peak_rss_mib() {
@@ -200,6 +208,7 @@ nlohmann::json run_track(const TrackJob& job) {
   int index = 0, done = 0;
   long long hypotheses = 0;
   double observe_ms = 0, render_ms = 0, search_ms = 0, appearance_ms = 0, output_ms = 0, frame_ms_max = 0;
+  double rss_after_first = 0;   // against the RSS at the end: memory stays flat over the sequence
   const auto loop_start = Clock::now();
   while (reader.read(frames, index)) {
     const FrameRecord record = tracker.track(frames, index);
@@ -219,7 +228,7 @@ nlohmann::json run_track(const TrackJob& job) {
       }
     }
     output_ms += std::chrono::duration<double, std::milli>(Clock::now() - out_start).count();
-    ++done;
+    if (++done == 1) rss_after_first = current_rss_mib();
     hypotheses += record.search.evaluations;
     observe_ms += record.observe_ms;
     render_ms += record.render_ms;
@@ -263,6 +272,8 @@ nlohmann::json run_track(const TrackJob& job) {
         {"per_frame_max", frame_ms_max},
         {"total", std::chrono::duration<double, std::milli>(Clock::now() - start).count()}}},
       {"peak_rss_mib", peak_rss_mib()},
+      {"rss_after_first_frame_mib", rss_after_first},
+      {"rss_at_end_mib", current_rss_mib()},
       {"outputs", nlohmann::json::array({"motion.bvh", "frames.jsonl", "summary.json"})}};
   for (int v = 0; v < static_cast<int>(overlays.size()); ++v) summary["outputs"].push_back(fmt::format("overlay_cam{}.mp4", v + 1));
   write_file_atomic(folder.path() / "summary.json", [&](std::ostream& s) { s << summary.dump(2) << '\n'; });
