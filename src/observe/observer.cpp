@@ -3,6 +3,7 @@
 #include <charconv>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <fmt/format.h>
 #include <opencv2/imgproc.hpp>
 
@@ -15,6 +16,12 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+double process_cpu_ms() {
+  timespec ts{};
+  ::clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
 }
 
 cv::Size working_size(const Camera& camera, const ObserverOptions& options) {
@@ -87,7 +94,7 @@ cv::Mat ViewObserver::prepare(const cv::Mat& bgr) {
   else if (2 * work_size().width <= undistorted.cols)
     cv::resize(undistorted, out, work_size(), 0, 0, cv::INTER_AREA);   // area: no aliasing in the bins
   else
-    cv::resize(undistorted, out, work_size(), 0, 0, cv::INTER_LINEAR);   // under 2×: no aliasing, and 5× faster than area
+    cv::resize(undistorted, out, work_size(), 0, 0, cv::INTER_LINEAR);   // under 2× linear does not alias; area is costly at non-integer factors
   times_.resize_ms = ms_since(start);
   return out;
 }
@@ -101,6 +108,7 @@ void ViewObserver::initialise_background(std::span<const cv::Mat> frames, Backgr
 
 void ViewObserver::observe(const cv::Mat& bgr) {
   const auto begin = Clock::now();
+  const double cpu_begin = process_cpu_ms();
   times_ = {};
   working_ = prepare(bgr);
   auto start = Clock::now();
@@ -118,6 +126,7 @@ void ViewObserver::observe(const cv::Mat& bgr) {
   }
   times_.edges_ms = ms_since(start);
   times_.total_ms = ms_since(begin);
+  times_.cpu_ms = process_cpu_ms() - cpu_begin;
 }
 
 ViewObservation ViewObserver::view() const {
@@ -129,6 +138,13 @@ ViewObservation ViewObserver::view() const {
   v.foreground = {probability_.ptr<std::uint8_t>(), probability_.total()};
   if (!edge_distance_.empty()) v.edge_distance = {edge_distance_.ptr<std::uint8_t>(), edge_distance_.total()};
   return v;
+}
+
+std::size_t ViewObserver::memory_bytes() const {
+  std::size_t n = sizeof(*this) + background_.memory_bytes() + edge_extractor_.memory_bytes() +
+                  bins_.capacity() * sizeof(std::uint16_t);
+  for (const cv::Mat* m : {&working_, &probability_, &mask_, &edge_map_, &edge_distance_}) n += m->total() * m->elemSize();
+  return n;
 }
 
 void ViewObserver::write_state(cv::FileStorage& fs) const { background_.write(fs, "background"); }
