@@ -1,5 +1,6 @@
 #include "hypotrack/track/tracker.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <fmt/format.h>
