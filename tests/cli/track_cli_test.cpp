@@ -77,23 +77,17 @@ TEST_F(TrackCli, BadInputIsRefusedWithNoOutput) {
   // An initial pose of another skeleton.
   EXPECT_NE(expect_failure(args("--skeleton " + quoted(sample("cmu_01_01_forward_jumps.bvh")) + o), out).find("initial pose"),
             std::string::npos);
-  // A pose of the wrong size and an out-of-limit one.
-  const auto short_pose = write("short.json", R"({"channels": [1, 2]})");
-  expect_failure(fmt::format("track --video {} {} --calib {} --init {} --skeleton {}{}", quoted(seq_->videos[0]),
-                             quoted(seq_->videos[1]), quoted(seq_->calib), quoted(short_pose), quoted(seq_->truth), o),
-                 out);
-  const auto bent = write("bent.json", R"({"dofs": {"LeftKnee.hinge": 500}})");
-  EXPECT_NE(expect_failure(fmt::format("track --video {} {} --calib {} --init {} --skeleton {}{}", quoted(seq_->videos[0]),
-                                       quoted(seq_->videos[1]), quoted(seq_->calib), quoted(bent), quoted(seq_->truth), o),
-                           out)
-                .find("outside its limits"),
+  // Initial poses from JSON: the wrong size, out of limits, seen by no camera.
+  const auto init_json_failure = [&](const char* name, const char* text) {
+    return expect_failure(fmt::format("track --video {} {} --calib {} --init {} --skeleton {}{}", quoted(seq_->videos[0]),
+                                      quoted(seq_->videos[1]), quoted(seq_->calib), quoted(write(name, text)),
+                                      quoted(seq_->truth), o),
+                          out);
+  };
+  EXPECT_NE(init_json_failure("short.json", R"({"channels": [1, 2]})").find("channel values"), std::string::npos);
+  EXPECT_NE(init_json_failure("bent.json", R"({"dofs": {"LeftKnee.hinge": 500}})").find("outside its limits"),
             std::string::npos);
-  // A first pose that no camera sees.
-  const auto away = write("away.json", R"({"dofs": {"Hips.Xposition": 5000}})");
-  EXPECT_NE(expect_failure(fmt::format("track --video {} {} --calib {} --init {} --skeleton {}{}", quoted(seq_->videos[0]),
-                                       quoted(seq_->videos[1]), quoted(seq_->calib), quoted(away), quoted(seq_->truth), o),
-                           out)
-                .find("not in view of camera 1"),
+  EXPECT_NE(init_json_failure("away.json", R"({"dofs": {"Hips.Xposition": 5000}})").find("not in view of camera 1"),
             std::string::npos);
   // Unknown optimiser, no init, a frame range outside the videos, an output that exists.
   expect_failure(args("--optimizer gradient" + o), out);
