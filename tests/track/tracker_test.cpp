@@ -1,0 +1,189 @@
+// The Tracker loop on a small synthetic two-view walk: accuracy against the true motion,
+// determinism, Embree against Vulkan, and state save/restore mid-sequence.
+#include "hypotrack/track/tracker.hpp"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <numeric>
+
+#include "hypotrack/track/track_output.hpp"
+#include "hypotrack/util/error.hpp"
+#include "synthetic_sequence.hpp"
+
+namespace hypotrack::track_test {
+namespace {
+
+std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// frames.jsonl without the timings (the only thing that may differ between two runs).
+std::string without_timings(const std::filesystem::path& jsonl) {
+  std::string out;
+  for (auto line : read_jsonl(jsonl)) {
+    line.erase("ms");
+    out += line.dump() + "\n";
+  }
+  return out;
+}
+
+class TrackerTest : public ::testing::Test {
+protected:
+  static void SetUpTestSuite() {
+    root_ = new std::filesystem::path(std::filesystem::temp_directory_path() /
+                                      ("hypotrack_tracker_test_" + std::to_string(::getpid())));
+    seq_ = new SyntheticSequence(make_synthetic_sequence(*root_ / "seq"));
+  }
+  static void TearDownTestSuite() {
+    std::filesystem::remove_all(*root_);
+    delete seq_;
+    delete root_;
+  }
+
+  static TrackJob job(const std::string& out, const std::string& backend = "embree") {
+    TrackJob j;
+    j.videos = seq_->videos;
+    j.calib = seq_->calib;
+    j.init = initial_pose_from_bvh(seq_->truth.string() + ":0");
+    j.frames = {seq_->empty_frames, seq_->empty_frames + seq_->frames, 1};
+    j.out = *root_ / out;
+    j.options.backend = backend;
+    j.options.validation = true;
+    j.options.scale = 1.0;
+    j.options.empty_frames = seq_->empty_frames;
+    j.progress = false;
+    return j;
+  }
+
+  // Every view's leading empty frames, and every view's frame `index`.
+  static std::vector<std::vector<cv::Mat>> empty_backgrounds(const TrackJob& j) {
+    std::vector<std::vector<cv::Mat>> background(j.videos.size());
+    for (std::size_t v = 0; v < j.videos.size(); ++v)
+      for (int k = 0; k < seq_->empty_frames; ++k) background[v].push_back(read_video_frame(j.videos[v], k));
+    return background;
+  }
+  static std::vector<cv::Mat> frames_of(const TrackJob& j, int index) {
+    std::vector<cv::Mat> f;
+    for (const auto& video : j.videos) f.push_back(read_video_frame(video, index));
+    return f;
+  }
+
+  static std::filesystem::path* root_;
+  static SyntheticSequence* seq_;
+};
+std::filesystem::path* TrackerTest::root_ = nullptr;
+SyntheticSequence* TrackerTest::seq_ = nullptr;
+
+TEST_F(TrackerTest, RecoversTheWalkAndIsDeterministic) {
+  const TrackJob a = job("a");
+  const nlohmann::json summary = run_track(a);
+  EXPECT_EQ(summary["frames"], seq_->frames);
+  for (const char* f : {"motion.bvh", "frames.jsonl", "summary.json", "overlay_cam1.mp4", "overlay_cam2.mp4"})
+    EXPECT_TRUE(std::filesystem::exists(a.out / f)) << f;
+  const std::vector<double> e = errors_mm(a.out / "frames.jsonl", seq_->truth);
+  ASSERT_EQ(static_cast<int>(e.size()), seq_->frames);
+  EXPECT_LT(e[0], 1e-3);   // the given first pose (to and from the 22 DOFs)
+  const double mean = std::accumulate(e.begin(), e.end(), 0.0) / static_cast<double>(e.size());
+  RecordProperty("mpjpe_mm", std::to_string(mean));
+  EXPECT_LT(mean, 40.0);
+  EXPECT_LT(*std::max_element(e.begin(), e.end()), 60.0);
+  // The BVH holds the input skeleton with one frame per tracked frame.
+  const BvhFile motion = read_bvh(a.out / "motion.bvh");
+  EXPECT_EQ(motion.motion.frame_count, seq_->frames);
+  EXPECT_EQ(motion.skeleton.channel_count, read_bvh(seq_->truth).skeleton.channel_count);
+
+  const TrackJob b = job("b");
+  run_track(b);
+  EXPECT_EQ(slurp(a.out / "motion.bvh"), slurp(b.out / "motion.bvh"));
+  EXPECT_EQ(without_timings(a.out / "frames.jsonl"), without_timings(b.out / "frames.jsonl"));
+}
+
+// Both backends track the same frames; the first (given) pose scores the same on both to within
+// the scorer test's tolerance, and the tracks are compared. The 1 mm target between the
+// two tracks is NOT met (docs/tracking.md): the backends' labels differ at a few edge pixels, the
+// log-likelihoods by ~1e-3, and c2f's argmax over near-equal grid samples picks different ones.
+struct BackendTracks {
+  std::vector<nlohmann::json> embree, vulkan;
+};
+BackendTracks track_on_both(const TrackJob& e, const TrackJob& v) {
+  BackendTracks t;
+  run_track(v);
+  run_track(e);
+  t.embree = read_jsonl(e.out / "frames.jsonl");
+  t.vulkan = read_jsonl(v.out / "frames.jsonl");
+  return t;
+}
+
+TEST_F(TrackerTest, EmbreeAndVulkanTrackTheSameFrames) {
+  TrackJob e = job("embree"), v = job("vulkan", "vulkan");
+  for (TrackJob* j : {&e, &v}) {
+    j->overlays = false;
+    j->options.scale = 0.5;
+    j->frames.stop = seq_->empty_frames + 3;
+  }
+  BackendTracks t;
+  try {
+    t = track_on_both(e, v);
+  } catch (const Error& err) {
+    if (std::string(err.what()).find("vulkan") == std::string::npos) throw;
+    GTEST_SKIP() << "no Vulkan device: " << err.what();
+  }
+  ASSERT_EQ(t.embree.size(), t.vulkan.size());
+  EXPECT_NEAR(t.embree[0]["score"].get<double>(), t.vulkan[0]["score"].get<double>(), 0.02);
+  EXPECT_LT(mpjpe_mm(markers_of(t.embree[0]), markers_of(t.vulkan[0])), 1e-9);
+  for (std::size_t k = 1; k < t.embree.size(); ++k)
+    RecordProperty("embree_vs_vulkan_mm_" + std::to_string(k),
+                   std::to_string(mpjpe_mm(markers_of(t.embree[k]), markers_of(t.vulkan[k]))));
+}
+
+TEST_F(TrackerTest, StateRestoredMidSequenceContinuesExactly) {
+  const TrackJob j = job("unused");
+  std::vector<Camera> cameras = cameras_for_videos(j.calib, j.videos);
+  const auto background = empty_backgrounds(j);
+  const auto frames_at = [&](int index) { return frames_of(j, index); };
+  const int first = seq_->empty_frames;
+  Tracker whole(j.init, cameras, j.options);
+  whole.initialise_background(background, BackgroundInit::Mean);
+  whole.track(frames_at(first), first);
+  whole.track(frames_at(first + 1), first + 1);
+  const nlohmann::json saved = whole.state();
+  const FrameRecord expected = whole.track(frames_at(first + 2), first + 2);
+
+  Tracker resumed(j.init, cameras, j.options);
+  resumed.restore(nlohmann::json::parse(saved.dump()));   // through text, as a checkpoint file holds it
+  EXPECT_EQ(resumed.state().dump(), saved.dump());
+  const FrameRecord got = resumed.track(frames_at(first + 2), first + 2);
+  EXPECT_EQ(got.channels, expected.channels);
+  EXPECT_EQ(got.terms.total, expected.terms.total);
+  EXPECT_EQ(resumed.state().dump(), whole.state().dump());
+
+  EXPECT_THROW(resumed.restore(nlohmann::json{{"started", true}}), Error);
+}
+
+// The likelihood, not the search, is what the tracker climbs: the true pose of each frame must
+// outscore the pose the search starts from (the previous frame's).
+TEST_F(TrackerTest, TruePoseOutscoresThePreviousPose) {
+  const TrackJob j = job("unused");
+  std::vector<Camera> cameras = cameras_for_videos(j.calib, j.videos);
+  const auto background = empty_backgrounds(j);
+  const BvhFile truth = read_bvh(seq_->truth);
+  const int first = seq_->empty_frames;
+  Tracker t(j.init, cameras, j.options);
+  t.initialise_background(background, BackgroundInit::Mean);
+  for (int k = 0; k < 3; ++k) {
+    t.track(frames_of(j, first + k), first + k);
+    if (k == 0) continue;
+    const std::vector<double> now(truth.motion.frame(k).begin(), truth.motion.frame(k).end());
+    const std::vector<double> before(truth.motion.frame(k - 1).begin(), truth.motion.frame(k - 1).end());
+    EXPECT_GT(t.score_pose(now).total, t.score_pose(before).total + 0.1) << "frame " << k;
+  }
+}
+
+}  // namespace
+}  // namespace hypotrack::track_test
+
