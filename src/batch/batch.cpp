@@ -103,7 +103,7 @@ public:
   void save(const Checkpoint& c) override {
     const auto t0 = Clock::now();
     close_interval();
-    store_.write({{"fingerprint", fingerprint_},
+    const auto bytes = store_.write({{"fingerprint", fingerprint_},
                   {"next_frame", c.next_frame},
                   {"state", c.state},
                   {"files", snapshot_files(work_)},
@@ -111,6 +111,7 @@ public:
     const double s = seconds_since(t0);
     checkpoint_s_ += s;
     checkpoint_s_max_ = std::max(checkpoint_s_max_, s);
+    checkpoint_bytes_max_ = std::max(checkpoint_bytes_max_, bytes);
     ++checkpoints_;
     interval_start_ = Clock::now();
   }
@@ -128,6 +129,7 @@ public:
   }
 
   double checkpoint_s_ = 0, checkpoint_s_max_ = 0;
+  std::uintmax_t checkpoint_bytes_max_ = 0;
   int checkpoints_ = 0;
 
 private:
@@ -226,6 +228,7 @@ nlohmann::json run_sequence(const Context& ctx, std::size_t index) {
                         {"digest_s", digest_s},
                         {"checkpoints", sink.checkpoints_},
                         {"checkpoint_ms_max", sink.checkpoint_s_max_ * 1e3},
+                        {"checkpoint_bytes_max", sink.checkpoint_bytes_max_},
                         {"checkpoint_ms_mean", sink.checkpoints_ ? sink.checkpoint_s_ * 1e3 / sink.checkpoints_ : 0.0},
                         {"overhead_fraction", track_s > 0 ? overhead_s / track_s : 0.0},
                         {"intervals", sink.intervals()}};

@@ -52,7 +52,7 @@ std::string sequence_fingerprint(const SequenceSpec& spec, const std::string& ru
   files.push_back(fingerprint_file(spec.init_file));
   if (spec.skeleton) files.push_back(fingerprint_file(*spec.skeleton));
   const nlohmann::json all = {{"runner", runner_id},        {"inputs", files},
-                              {"frames", to_string(spec.frames)}, {"init_frame", spec.init_frame},
+                              {"frames", spec.frames.to_string()}, {"init_frame", spec.init_frame},
                               {"options", spec.options}};
   if (inputs) *inputs = files;
   return sha256_hex(all.dump());
@@ -133,12 +133,14 @@ std::vector<std::pair<int, fs::path>> CheckpointStore::files() const {
   return out;
 }
 
-void CheckpointStore::write(const nlohmann::json& envelope) {
+std::uintmax_t CheckpointStore::write(const nlohmann::json& envelope) {
   fs::create_directories(dir_);
   const auto existing = files();
   const int next = existing.empty() ? 1 : existing.front().first + 1;
-  write_checksummed(dir_ / fmt::format("checkpoint-{:06}.json", next), envelope.dump());
+  const auto path = dir_ / fmt::format("checkpoint-{:06}.json", next);
+  write_checksummed(path, envelope.dump());
   for (std::size_t i = 1; i < existing.size(); ++i) fs::remove(existing[i].second);
+  return fs::file_size(path);
 }
 
 std::optional<CheckpointStore::Loaded> CheckpointStore::newest_usable(

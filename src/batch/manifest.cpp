@@ -118,7 +118,7 @@ SequenceSpec parse_sequence(const nlohmann::json& seq, const nlohmann::json& def
   if (seq.contains("frames")) {
     if (!seq["frames"].is_string()) at.fail("frames", "expected \"A:B[:STEP]\" (quote it in YAML)");
     try {
-      spec.frames = parse_frame_range(seq["frames"].get<std::string>(), "");
+      spec.frames = parse_frame_range(seq["frames"].get<std::string>());
     } catch (const Error& e) {
       at.fail("frames", e.what());
     }
@@ -132,31 +132,6 @@ SequenceSpec parse_sequence(const nlohmann::json& seq, const nlohmann::json& def
 }
 
 }  // namespace
-
-FrameRange parse_frame_range(const std::string& text, const std::string& where) {
-  const auto bad = [&](const std::string& why) -> Error {
-    return Error(fmt::format("{}{}'{}': {}", where, where.empty() ? "" : ": ", text, why));
-  };
-  std::vector<std::string> parts;
-  std::stringstream in(text);
-  for (std::string part; std::getline(in, part, ':');) parts.push_back(part);
-  if (!text.empty() && text.back() == ':') parts.emplace_back();
-  if (parts.size() < 2 || parts.size() > 3) throw bad("expected A:B[:STEP]");
-  const auto number = [&](const std::string& s, int fallback) {
-    if (s.empty()) return fallback;
-    if (!std::all_of(s.begin(), s.end(), [](unsigned char c) { return std::isdigit(c); }) || s.size() > 9)
-      throw bad("'" + s + "' is not a non-negative integer");
-    return std::stoi(s);
-  };
-  FrameRange r{number(parts[0], 0), number(parts[1], -1), parts.size() == 3 ? number(parts[2], 1) : 1};
-  if (r.step < 1) throw bad("STEP must be at least 1");
-  if (r.end >= 0 && r.end <= r.begin) throw bad("B must be greater than A");
-  return r;
-}
-
-std::string to_string(const FrameRange& range) {
-  return fmt::format("{}:{}:{}", range.begin, range.end < 0 ? std::string() : std::to_string(range.end), range.step);
-}
 
 Manifest parse_manifest(const std::string& text, const fs::path& path) {
   Manifest m;

@@ -14,8 +14,8 @@
 
 #include "cli/command.hpp"
 #include "hypotrack/batch/batch.hpp"
-#include "hypotrack/batch/observation_runner.hpp"
 #include "hypotrack/batch/report.hpp"
+#include "hypotrack/batch/track_runner.hpp"
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
 
@@ -107,7 +107,8 @@ void add_slurm(CLI::App& parent) {
   cmd->add_flag("--wait", o->wait, "with --submit: wait for the whole array to finish (sbatch --wait)");
   cmd->add_flag("--json", o->json, "print one JSON object");
   cmd->callback([o] {
-    const auto manifest = batch::read_manifest(o->manifest);   // validated before anything is written
+    auto manifest = batch::read_manifest(o->manifest);   // validated before anything is written
+    batch::resolve_track_options(manifest);
     const int sequences = static_cast<int>(manifest.sequences.size());
     if (o->cpus < 1) throw Error(fmt::format("--cpus {}: must be at least 1", o->cpus));
     if (o->tasks < 0) throw Error(fmt::format("--tasks {}: must be at least 1", o->tasks));
@@ -182,15 +183,16 @@ const CommandRegistrar registrar(120, [](CLI::App& app) {
     options.out = o->out;
     options.jobs = o->jobs;
     options.checkpoint_every = o->checkpoint_every;
-    options.runner_id = batch::k_observation_runner_id;
+    options.runner_id = batch::k_track_runner_id;
     if (!o->shard.empty()) {
       options.shard = batch::parse_shard(o->shard);
     } else if (const auto env = batch::shard_from_environment()) {
       options.shard = *env;
     }
     options.validate();
-    const auto manifest = batch::read_manifest(o->manifest);
-    const auto summary = batch::run_batch(manifest, options, batch::run_observation);
+    auto manifest = batch::read_manifest(o->manifest);
+    batch::resolve_track_options(manifest);
+    const auto summary = batch::run_batch(manifest, options, batch::run_track_sequence);
     emit(o->json, summary, summary_text(summary));
     int failed = 0;
     for (const auto& r : summary["sequences"]) failed += r["status"] == "failed" ? 1 : 0;

@@ -86,13 +86,6 @@ TEST_F(BatchTest, FingerprintHashesTheFirstMiBLikeSha256sum) {
   EXPECT_EQ(sha256_hex(data), shell("sha256sum '" + file.string() + "'").substr(0, 64));
 }
 
-TEST(FrameRange, ParsesHalfOpenSlices) {
-  EXPECT_EQ(parse_frame_range("0:10", ""), (FrameRange{0, 10, 1}));
-  EXPECT_EQ(parse_frame_range("5:40:3", ""), (FrameRange{5, 40, 3}));
-  EXPECT_EQ(parse_frame_range("7:", ""), (FrameRange{7, -1, 1}));
-  for (const char* bad : {"", "5", "10:5", "a:3", "0:10:0", "1:2:3:4", "-1:4"}) EXPECT_THROW(parse_frame_range(bad, "x"), Error) << bad;
-}
-
 TEST_F(BatchTest, ManifestResolvesPathsAndMergesOptions) {
   const auto m = manifest(R"(
 defaults: {iterations: 4, seed: 7}
@@ -107,10 +100,10 @@ sequences:
 )");
   ASSERT_EQ(m.sequences.size(), 2u);
   EXPECT_EQ(m.sequences[0].videos[1], (dir_ / "in" / "b.avi").lexically_normal());
-  EXPECT_EQ(m.sequences[0].frames, (FrameRange{2, 20, 2}));
+  EXPECT_EQ(m.sequences[0].frames.to_string(), "2:20:2");
   EXPECT_EQ(m.sequences[0].options, (nlohmann::json{{"iterations", 4}, {"seed", 9}}));
   EXPECT_EQ(m.sequences[1].options, (nlohmann::json{{"iterations", 4}, {"seed", 7}}));
-  EXPECT_EQ(m.sequences[1].frames, FrameRange{});
+  EXPECT_EQ(m.sequences[1].frames.to_string(), FrameRange{}.to_string());
   // The same manifest as JSON means the same.
   const auto j = parse_manifest(R"({"defaults": {"iterations": 4, "seed": 7}, "sequences": [
       {"name": "walk_b", "videos": ["c.avi"], "calib": "calib.yaml", "init": "pose.json"}]})",
@@ -132,7 +125,7 @@ TEST_F(BatchTest, ManifestErrorsNameSequenceAndKey) {
   EXPECT_EQ(error_of(head + "  - {name: b, videos: [a.avi], calib: calib.yaml, init: pose.json, frame: 3}\n"),
             m + ": sequences[1] (b).frame: unknown key (expected name, videos, calib, init, skeleton, frames, options)");
   EXPECT_EQ(error_of(head + "  - {name: b, videos: [a.avi], calib: calib.yaml, init: pose.json, frames: \"9:3\"}\n"),
-            m + ": sequences[1] (b).frames: '9:3': B must be greater than A");
+            m + ": sequences[1] (b).frames: --frames '9:3': the stop must be >= the start");
   EXPECT_EQ(error_of(head + "  - {name: ../b, videos: [a.avi], calib: calib.yaml, init: pose.json}\n"),
             m + ": sequences[1] (../b).name: '../b' is not a folder name (letters, digits, '_', '-', '.', not starting with '.')");
   EXPECT_EQ(error_of("sequences: []\n"), m + ": sequences: expected a non-empty list of sequences");
@@ -204,9 +197,9 @@ struct CountingRunner {
     if (calls) ++*calls;
     if (spec.name == "broken") throw Error(spec.videos[0].string() + ": cannot decode");
     long sum = resume ? resume->state["sum"].get<long>() : 0;
-    const int end = spec.frames.end < 0 ? 30 : spec.frames.end;
+    const int end = spec.frames.stop < 0 ? 30 : spec.frames.stop;
     std::ofstream out(spec.out_dir / "track.jsonl", std::ios::app);
-    int frame = resume ? resume->next_frame : spec.frames.begin;
+    int frame = resume ? resume->next_frame : spec.frames.start;
     for (; frame < end; frame += spec.frames.step) {
       if (frame == interrupt_at && !resume) throw Error("interrupted");
       sum += frame * frame;
@@ -217,7 +210,7 @@ struct CountingRunner {
         sink.save({frame + spec.frames.step, {{"sum", sum}}});
       }
     }
-    return {end - spec.frames.begin, {}};
+    return {end - spec.frames.start, {}};
   }
 };
 

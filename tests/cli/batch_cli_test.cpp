@@ -4,31 +4,18 @@
 #include <csignal>
 #include <fmt/format.h>
 #include <map>
-#include <opencv2/imgproc.hpp>
-#include <opencv2/videoio.hpp>
 #include <sys/mount.h>
 
 #include "cli/cli_fixture.hpp"
-#include "hypotrack/io/calibration.hpp"
+#include "hypotrack/io/bvh.hpp"
 
 namespace hypotrack::cli_test {
 namespace {
 namespace fs = std::filesystem;
 
-constexpr int k_width = 64, k_height = 48;
-
-// A moving, colour-changing pattern: every frame differs, so a frame skipped or repeated on
-// resume changes the outputs.
-void write_video(const fs::path& path, int frames, int seed) {
-  cv::VideoWriter writer(path.string(), cv::CAP_OPENCV_MJPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 25.0,
-                         cv::Size(k_width, k_height));
-  ASSERT_TRUE(writer.isOpened()) << path;
-  for (int f = 0; f < frames; ++f) {
-    cv::Mat frame(k_height, k_width, CV_8UC3, cv::Scalar(40 + 3 * seed, 90, 160 - 2 * f));
-    cv::circle(frame, {8 + f % 48, 12 + seed * 5 % 24}, 9, cv::Scalar((f * 37 + seed * 11) % 256, 200 - f, 30 + f), -1);
-    writer.write(frame);
-  }
-}
+// Every sequence is a tiny `hypotrack synth` walk: 2 views of 64x48, a flat background,
+// 2 empty frames then the person; tracked with PSO (8 particles, 2 generations) at full size on Embree.
+constexpr int k_empty = 2;
 
 std::map<std::string, std::string> files_under(const fs::path& dir) {
   std::map<std::string, std::string> out;
@@ -39,27 +26,28 @@ std::map<std::string, std::string> files_under(const fs::path& dir) {
 
 class BatchCliTest : public CliTest {
 protected:
-  // `sequences` synthetic sequences of 2 views each; 30 frames, the last one 40 with a step.
+  // `sequences` synthetic sequences of 2 views each: 6 tracked frames ("2:"), the last one
+  // 5 with a step ("2:12:2" of 10). Generated once per process and copied, since tests alter them.
   fs::path make_manifest(int sequences) {
-    std::vector<Camera> cameras(2);
-    for (int c = 0; c < 2; ++c) {
-      cameras[c].name = "cam" + std::to_string(c + 1);
-      cameras[c].width = k_width;
-      cameras[c].height = k_height;
-      cameras[c].fx = cameras[c].fy = 60;
-      cameras[c].cx = k_width / 2.0;
-      cameras[c].cy = k_height / 2.0;
-      cameras[c].distortion = {-0.1, 0.01, 0, 0, 0};
-      cameras[c].t = {0, 0, 4};
-    }
-    write_calibration(dir_ / "calib.yaml", cameras);
-    fs::copy_file(sample("cmu_02_01_walk_iclone.bvh"), dir_ / "walk.bvh");
-    std::string yaml = "defaults: {iterations: 3}\nsequences:\n";
+    static const fs::path cache = fs::temp_directory_path() / fmt::format("hypotrack_batch_synth_{}", ::getpid());
+    std::string yaml =
+        "defaults: {optimizer: pso, optimizer-options: {particles: 8, generations: 2}, backend: embree, work-size: 64x48,\n"
+        "           empty-frames: 2, seed: 3}\nsequences:\n";
     for (int s = 0; s < sequences; ++s) {
       const bool last = s == sequences - 1;
-      for (int v = 0; v < 2; ++v) write_video(dir_ / fmt::format("seq{}_cam{}.avi", s, v), last ? 40 : 30, 2 * s + v);
-      yaml += fmt::format("  - {{name: seq{0}, videos: [seq{0}_cam0.avi, seq{0}_cam1.avi], calib: calib.yaml, init: \"walk.bvh:{0}\"{1}}}\n", s,
-                  last ? ", frames: \"2:38:3\"" : "");
+      const auto name = fmt::format("{}seq{}", last ? "long_" : "", last ? 0 : s);
+      const auto source = cache / name;
+      if (!fs::exists(source)) {
+        const int first = 700 + 7 * s;
+        run_json(fmt::format("synth --bvh {} --frames {}:{} --cameras 2 --size 64x48 --background '#6a7f5e' --empty-frames {} "
+                             "--seed {} --out {} --json",
+                             quoted(sample("cmu_131_01_start_walk_stop.bvh")), first, first + (last ? 10 : 6), k_empty, 11 + s,
+                             quoted(source)));
+      }
+      fs::copy(source, dir_ / fmt::format("seq{}", s), fs::copy_options::recursive | fs::copy_options::skip_existing);
+      yaml += fmt::format("  - {{name: seq{0}, videos: [seq{0}/cam1.mp4, seq{0}/cam2.mp4], calib: seq{0}/calib.yaml, "
+                          "init: \"seq{0}/truth.bvh:{1}\", frames: \"{2}\"}}\n",
+                          s, k_empty, last ? "2:12:2" : "2:");
     }
     return write("batch.yaml", yaml);
   }
@@ -83,22 +71,28 @@ protected:
 
 TEST_F(BatchCliTest, KilledAnywhereResumesToIdenticalOutputs) {
   const auto manifest = make_manifest(2);
-  const auto ref = run_json("batch " + quoted(manifest) + " --out " + quoted(dir_ / "ref") + " --checkpoint-every 5 --json");
+  const auto ref = run_json("batch " + quoted(manifest) + " --out " + quoted(dir_ / "ref") + " --checkpoint-every 2 --json");
   ASSERT_EQ(ref["sequences"].size(), 2u);
-  EXPECT_EQ(ref["sequences"][0]["frames"], 30);
-  EXPECT_EQ(ref["sequences"][1]["frames"], 12);   // 2:38:3
-  EXPECT_EQ(slurp(dir_ / "ref" / "seq0" / "observations.jsonl").find("\"frame\":29"), slurp(dir_ / "ref" / "seq0" / "observations.jsonl").rfind("\"frame\":"));
-    // Between frames (in each sequence), during a checkpoint's write, during the 7th checksummed
-  // write (seq0's result.json, after its 6 checkpoints), after the last frame before the summary.
-  for (const std::string fault : {"frame:7", "frame:31", "checkpoint-write:2", "checkpoint-write:7", "before-summary:1"}) {
+  EXPECT_EQ(ref["sequences"][0]["frames"], 6);
+  EXPECT_EQ(ref["sequences"][1]["frames"], 5);   // 2:12:2
+  // track's layout, and the error against synth's markers.
+  for (const char* file : {"motion.bvh", "frames.jsonl", "summary.json", "overlay_cam1.mp4", "overlay_cam2.mp4"})
+    EXPECT_TRUE(fs::exists(dir_ / "ref" / "seq1" / file)) << file;
+  const auto jsonl = slurp(dir_ / "ref" / "seq1" / "frames.jsonl");
+  EXPECT_EQ(jsonl.find("\"frame\":10,"), jsonl.rfind("\"frame\":")) << jsonl;
+  EXPECT_EQ(ref["sequences"][1]["error_mm"].size(), 5u) << ref.dump();
+  EXPECT_EQ(read_bvh(dir_ / "ref" / "seq1" / "motion.bvh").motion.frame_count, 5);
+  // Between frames (in each sequence), during a checkpoint's write, during seq0's result.json
+  // (the 4th checksummed write, after its 3 checkpoints), after the last frame before the summary.
+  for (const std::string fault : {"frame:3", "frame:8", "checkpoint-write:2", "checkpoint-write:4", "before-summary:1"}) {
     const auto out = dir_ / ("run_" + fault.substr(0, fault.find(':')) + fault.substr(fault.find(':') + 1));
-    const auto args = "batch " + quoted(manifest) + " --out " + quoted(out) + " --checkpoint-every 5 --json";
+    const auto args = "batch " + quoted(manifest) + " --out " + quoted(out) + " --checkpoint-every 2 --json";
     run_killed(fault, args);
     const auto resumed = run_json(args);
     expect_same_outputs(dir_ / "ref", out, 2);
     for (int s = 0; s < 2; ++s) EXPECT_EQ(resumed["sequences"][s]["outputs_sha256"], ref["sequences"][s]["outputs_sha256"]) << fault;
-    if (fault == "frame:7") {
-      EXPECT_EQ(resumed["sequences"][0]["resumed_from"], 5);
+    if (fault == "frame:3") {
+      EXPECT_EQ(resumed["sequences"][0]["resumed_from"], 4);
     }
     if (fault == "before-summary:1") {
       EXPECT_EQ(resumed["sequences"][1]["skipped"], true);
@@ -108,48 +102,50 @@ TEST_F(BatchCliTest, KilledAnywhereResumesToIdenticalOutputs) {
 
 TEST_F(BatchCliTest, CorruptedCheckpointResumesFromThePreviousGoodOne) {
   const auto manifest = make_manifest(1);
-  const auto args = "batch " + quoted(manifest) + " --out " + quoted(dir_ / "run") + " --checkpoint-every 2 --json";
-  run_json("batch " + quoted(manifest) + " --out " + quoted(dir_ / "ref") + " --checkpoint-every 2 --json");
-  run_killed("frame:9", args);   // checkpoints after 2, 4, 6 and 8 frames (the last two kept); 2:38:3 puts 8 at frame 26
-  const auto newest = dir_ / "run" / ".batch" / "seq0" / "checkpoint-000004.json";
+  const auto args = "batch " + quoted(manifest) + " --out " + quoted(dir_ / "run") + " --checkpoint-every 1 --json";
+  run_json("batch " + quoted(manifest) + " --out " + quoted(dir_ / "ref") + " --checkpoint-every 1 --json");
+  run_killed("frame:4", args);   // checkpoints after frames 2, 4 and 6 (the last two kept); killed after frame 8
+  const auto newest = dir_ / "run" / ".batch" / "seq0" / "checkpoint-000003.json";
   ASSERT_TRUE(fs::exists(newest));
   auto text = slurp(newest);
   text[text.size() / 3] ^= 0x20;
   std::ofstream(newest, std::ios::binary) << text;
   const auto resumed = run_json(args);
   EXPECT_EQ(resumed["sequences"][0]["notes"],
-            nlohmann::json::array({"checkpoint-000004.json: checksum mismatch", "resumed at frame 20 from checkpoint-000003.json"}));
+            nlohmann::json::array({"checkpoint-000003.json: checksum mismatch", "resumed at frame 6 from checkpoint-000002.json"}));
   expect_same_outputs(dir_ / "ref", dir_ / "run", 1);
 }
 
 TEST_F(BatchCliTest, FailuresAreRecordedAndCountedInTheExitStatus) {
   const auto manifest = make_manifest(3);
-  std::ofstream(dir_ / "seq1_cam1.avi", std::ios::binary) << "not a video at all";
+  const auto good = slurp(dir_ / "seq1" / "cam2.mp4");
+  std::ofstream(dir_ / "seq1" / "cam2.mp4", std::ios::binary) << "not a video at all";
   const auto args = "batch " + quoted(manifest) + " --out " + quoted(dir_ / "run") + " --json";
   const auto r = run(args);
   EXPECT_EQ(r.rc, 1) << r.err;
   const auto summary = nlohmann::json::parse(r.out);
   EXPECT_EQ(summary["sequences"][0]["status"], "done");
   EXPECT_EQ(summary["sequences"][1]["status"], "failed");
-  EXPECT_NE(summary["sequences"][1]["reason"].get<std::string>().find("seq1_cam1.avi"), std::string::npos) << summary.dump();
+  EXPECT_NE(summary["sequences"][1]["reason"].get<std::string>().find("cam2.mp4"), std::string::npos) << summary.dump();
   EXPECT_EQ(summary["sequences"][2]["status"], "done");
   EXPECT_NE(r.err.find("batch: 3/3 sequences"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("frames/s, ETA"), std::string::npos) << r.err;
   const auto report = slurp(dir_ / "run" / "report.html");
   EXPECT_NE(report.find("<svg"), std::string::npos);
-  EXPECT_NE(report.find("seq1_cam1.avi"), std::string::npos);
+  EXPECT_NE(report.find("cam2.mp4"), std::string::npos);
 
   // A changed input restarts only its sequence; finished ones are skipped.
-  write_video(dir_ / "seq1_cam1.avi", 30, 99);
+  std::ofstream(dir_ / "seq1" / "cam2.mp4", std::ios::binary) << good;
   const auto again = run_json(args);
   EXPECT_EQ(again["sequences"][0]["skipped"], true);
   EXPECT_EQ(again["sequences"][1]["status"], "done");
   EXPECT_EQ(again["sequences"][1]["skipped"], false);
-  write_video(dir_ / "seq2_cam0.avi", 40, 77);
+  // A touched input (same bytes, newer mtime) reruns its sequence, to the same outputs.
+  fs::last_write_time(dir_ / "seq2" / "cam1.mp4", fs::last_write_time(dir_ / "seq2" / "cam1.mp4") + std::chrono::hours(1));
   const auto third = run_json(args);
   EXPECT_EQ(third["sequences"][1]["skipped"], true);
   EXPECT_EQ(third["sequences"][2]["skipped"], false);
-  EXPECT_NE(third["sequences"][2]["outputs_sha256"], again["sequences"][2]["outputs_sha256"]);
+  EXPECT_EQ(third["sequences"][2]["outputs_sha256"], again["sequences"][2]["outputs_sha256"]);
 }
 
 TEST_F(BatchCliTest, TheExampleManifestRuns) {
@@ -157,48 +153,59 @@ TEST_F(BatchCliTest, TheExampleManifestRuns) {
   const auto summary = run_json("batch '" + example + "' --out " + quoted(dir_ / "out") + " --json");
   ASSERT_EQ(summary["sequences"].size(), 2u);
   for (const auto& r : summary["sequences"]) EXPECT_EQ(r["status"], "done") << r.dump();
-  EXPECT_TRUE(fs::exists(dir_ / "out" / "pose2sim_cam01_apf" / "observations.jsonl"));
+  EXPECT_EQ(summary["sequences"][1]["frames"], 4);
+  for (const char* file : {"motion.bvh", "frames.jsonl", "summary.json", "overlay_cam1.mp4", "overlay_cam2.mp4"})
+    EXPECT_TRUE(fs::exists(dir_ / "out" / "walk_1_c2f" / file)) << file;
+  EXPECT_EQ(summary["sequences"][0]["error_mm"].size(), 8u);
 }
 
 TEST_F(BatchCliTest, ManifestErrorsStopBeforeAnythingIsWritten) {
   const auto manifest = make_manifest(2);
   auto text = slurp(manifest);
-  text.replace(text.find("seq1_cam0.avi"), 13, "missing.avi");
+  text.replace(text.find("seq1/cam1.mp4"), 13, "missing.mp4");
   const auto bad = write("bad.yaml", text);
   const auto reason = expect_failure("batch " + quoted(bad) + " --out " + quoted(dir_ / "out"), dir_ / "out");
   EXPECT_EQ(reason, "hypotrack: error: " + bad.string() + ": sequences[1] (seq1).videos[0]: file not found: " +
-                        (dir_ / "missing.avi").string() + "\n");
+                        (dir_ / "missing.mp4").string() + "\n");
   expect_failure("batch " + quoted(manifest) + " --out " + quoted(dir_ / "out") + " --shard 2/2", dir_ / "out");
 }
 
-// A real full disk (a 40 KiB tmpfs): seq0 fits, seq1 does not. seq1 fails with the reason,
-// seq0 is intact, and once there is room again seq1 resumes from its checkpoint (nothing
+// A real full disk (a tmpfs): seq0 is done first (shard 0/2), then a file fills the disk to
+// leave room for about 1.5 of seq1's checkpoints. seq1 fails at its second with the reason,
+// seq0 is intact, and once there is room again seq1 resumes from its first checkpoint (nothing
 // already written was lost) to the same outputs as a run that never hit the wall.
 TEST_F(BatchCliTest, FullDiskFailsThatSequenceAndLosesNothing) {
   if (::geteuid() != 0) GTEST_SKIP() << "mounting a small tmpfs needs root";
   const auto manifest = make_manifest(2);
-  run_json("batch " + quoted(manifest) + " --out " + quoted(dir_ / "ref") + " --checkpoint-every 5 --json");
+  const auto ref = run_json("batch " + quoted(manifest) + " --out " + quoted(dir_ / "ref") + " --checkpoint-every 2 --json");
+  const auto checkpoint = ref["sequences"][1]["timing"]["checkpoint_bytes_max"].get<std::uintmax_t>();
   const auto disk = dir_ / "disk";
   fs::create_directories(disk);
-  if (::mount("tmpfs", disk.c_str(), "tmpfs", 0, "size=40k") != 0) GTEST_SKIP() << "cannot mount a tmpfs here";
-  const auto args = "batch " + quoted(manifest) + " --out " + quoted(disk / "out") + " --checkpoint-every 5 --json";
+  if (::mount("tmpfs", disk.c_str(), "tmpfs", 0, "size=16m") != 0) GTEST_SKIP() << "cannot mount a tmpfs here";
+  const auto args = "batch " + quoted(manifest) + " --out " + quoted(disk / "out") + " --checkpoint-every 2 --json";
+  const auto first = run(args + " --shard 0/2");
+  {
+    std::ofstream filler(disk / "filler", std::ios::binary);
+    const std::string block(4096, 'x');
+    while (fs::space(disk).available > checkpoint * 3 / 2 && filler.write(block.data(), block.size())) filler.flush();
+  }
   const auto full = run(args);
   const auto seq0 = files_under(disk / "out" / "seq0");
   const bool seq1_appeared = fs::exists(disk / "out" / "seq1");
-  const bool grown = ::mount("tmpfs", disk.c_str(), "tmpfs", MS_REMOUNT, "size=4m") == 0;
-  const auto again = grown ? run(args) : CliResult{};
-  const auto seq1 = grown ? files_under(disk / "out" / "seq1") : std::map<std::string, std::string>{};
+  fs::remove(disk / "filler");
+  const auto again = run(args);
+  const auto seq1 = files_under(disk / "out" / "seq1");
   ::umount(disk.c_str());
+  ASSERT_EQ(first.rc, 0) << first.err;
   EXPECT_NE(full.rc, 0);
   EXPECT_NE(full.err.find("seq1 FAILED: "), std::string::npos) << full.err;
-  EXPECT_NE(full.err.find("write failed"), std::string::npos) << full.err;
+  EXPECT_NE(full.err.find("No space left on device"), std::string::npos) << full.err;
   EXPECT_EQ(seq0, files_under(dir_ / "ref" / "seq0"));
   EXPECT_FALSE(seq1_appeared);
-  ASSERT_TRUE(grown);
   ASSERT_EQ(again.rc, 0) << again.err;
   const auto summary = nlohmann::json::parse(again.out);
   EXPECT_EQ(summary["sequences"][0]["skipped"], true);
-  EXPECT_FALSE(summary["sequences"][1]["resumed_from"].is_null()) << summary.dump();
+  EXPECT_EQ(summary["sequences"][1]["resumed_from"], 6) << summary.dump();
   EXPECT_EQ(seq1, files_under(dir_ / "ref" / "seq1"));
 }
 

@@ -38,8 +38,8 @@ bool restore_files(const std::filesystem::path& dir, const nlohmann::json& snaps
 class CheckpointStore {
 public:
   explicit CheckpointStore(std::filesystem::path dir) : dir_(std::move(dir)) {}
-  // Writes the next number, then removes all but the newest two.
-  void write(const nlohmann::json& envelope);
+  // Writes the next number, then removes all but the newest two; returns the file's bytes.
+  std::uintmax_t write(const nlohmann::json& envelope);
   struct Loaded {
     nlohmann::json envelope;
     std::filesystem::path file;

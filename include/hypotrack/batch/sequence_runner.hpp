@@ -22,19 +22,9 @@
 #include <string>
 #include <vector>
 
+#include "hypotrack/io/frames.hpp"
+
 namespace hypotrack::batch {
-
-// `--frames A:B[:STEP]`, half-open like a Python slice; end < 0: up to the end of the videos.
-struct FrameRange {
-  int begin = 0;
-  int end = -1;
-  int step = 1;
-  bool operator==(const FrameRange&) const = default;
-};
-
-// "A:B[:STEP]" or "A:" → FrameRange; throws Error naming `where`.
-FrameRange parse_frame_range(const std::string& text, const std::string& where);
-std::string to_string(const FrameRange& range);
 
 struct SequenceSpec {
   std::string name;
@@ -43,7 +33,7 @@ struct SequenceSpec {
   std::filesystem::path init_file;                 // a .bvh or a pose .json
   int init_frame = -1;                             // the BVH frame for a .bvh init, else -1
   std::optional<std::filesystem::path> skeleton;
-  FrameRange frames;
+  FrameRange frames;                               // io/frames.hpp
   nlohmann::json options = nlohmann::json::object();  // the manifest's defaults, then the sequence's own
   std::filesystem::path out_dir;                   // where the runner writes; renamed to <out>/<name> when done
 };

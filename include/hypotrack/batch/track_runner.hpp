@@ -1,0 +1,45 @@
+#pragma once
+// The SequenceRunner `hypotrack batch` uses: the real Tracker (track/tracker.hpp), frame by frame,
+// checkpointing Tracker::state() every K frames. A finished sequence's folder holds what
+// `hypotrack track` writes (motion.bvh, frames.jsonl, overlay_cam<K>.mp4, summary.json), with
+// what a timer or the machine decides left out so that a killed-and-resumed run is
+// byte-identical to an uninterrupted one: frames.jsonl lines carry no "ms" object and
+// summary.json no timings, memory or device (its thread count follows the Slurm task), which
+// the batch's summary holds instead.
+//   - frames.jsonl is appended frame by frame (cut back to the checkpoint on resume);
+//   - motion.bvh, the overlays and summary.json are written once, after the last frame, from
+//     frames.jsonl (the overlays by decoding the videos again), so nothing but frames.jsonl
+//     has to survive a resume;
+//   - with ground truth (synth's markers.jsonl beside the first video), the per-frame MPJPE
+//     (eval/eval.hpp) goes into the outcome and summary.json's "error".
+// Checkpoint state: {"frames": tracked so far, "tracker": Tracker::state()} (track state,
+// appearance model, backgrounds, generator).
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <optional>
+
+#include "hypotrack/batch/manifest.hpp"
+#include "hypotrack/batch/sequence_runner.hpp"
+#include "hypotrack/track/tracker.hpp"
+
+namespace hypotrack::batch {
+
+inline constexpr const char* k_track_runner_id = "track-v1";
+
+// A sequence's `options` map: the `track` options by their flag names without "--"
+// (optimizer, optimizer-options, hypotheses, prior, work-size, empty-frames, backend, config,
+// seed) and the tracker's scale, background-frames and validation, plus `overlays` (default
+// true; false: no overlay_cam<K>.mp4). Throws Error naming the key.
+struct TrackRunOptions {
+  TrackerOptions tracker;
+  bool overlays = true;
+};
+TrackRunOptions track_run_options(const nlohmann::json& options);
+
+// Checks every sequence's options up front and makes `config` and `prior` absolute (relative
+// to the manifest's folder); errors name the manifest, the sequence and the key.
+void resolve_track_options(Manifest& manifest);
+
+SequenceOutcome run_track_sequence(const SequenceSpec& spec, const std::optional<Checkpoint>& resume, CheckpointSink& sink);
+
+}  // namespace hypotrack::batch

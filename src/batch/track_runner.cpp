@@ -1,0 +1,269 @@
+#include "hypotrack/batch/track_runner.hpp"
+
+#include <fmt/format.h>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "hypotrack/batch/checkpoint.hpp"
+#include "hypotrack/eval/eval.hpp"
+#include "hypotrack/io/bvh.hpp"
+#include "hypotrack/io/frames.hpp"
+#include "hypotrack/observe/observer.hpp"
+#include "hypotrack/track/track_output.hpp"
+#include "hypotrack/util/atomic_file.hpp"
+#include "hypotrack/util/error.hpp"
+
+namespace hypotrack::batch {
+namespace fs = std::filesystem;
+namespace {
+
+template <typename T>
+T get_as(const nlohmann::json& value, const std::string& key, const char* what) {
+  try {
+    return value.get<T>();
+  } catch (const nlohmann::json::exception&) {
+    throw Error(fmt::format("{}: expected {}", key, what));
+  }
+}
+
+// The background as `track` learns it: the mean of the leading empty frames, or the median of
+// frames spread over the whole clip.
+void learn_background(Tracker& tracker, const std::vector<fs::path>& videos, const TrackerOptions& options, int frame_count) {
+  const int empty = options.empty_frames;
+  if (empty >= frame_count) throw Error(fmt::format("empty-frames {}: the videos have only {} frames", empty, frame_count));
+  const int every = empty > 0 ? 1 : std::max(1, frame_count / options.background_frames);
+  const int last = empty > 0 ? empty : frame_count;
+  std::vector<std::vector<cv::Mat>> picked(videos.size());
+  for (std::size_t v = 0; v < videos.size(); ++v) {
+    VideoReader reader(videos[v]);
+    cv::Mat frame;
+    while (reader.next_index() < last && reader.read(frame))
+      if ((reader.next_index() - 1) % every == 0) picked[v].push_back(frame.clone());
+    if (picked[v].empty()) throw Error(fmt::format("{}: no frames to learn the background from", videos[v].string()));
+  }
+  tracker.initialise_background(picked, empty > 0 ? BackgroundInit::Mean : BackgroundInit::Median);
+}
+
+InitialPose initial_pose(const SequenceSpec& spec) {
+  const fs::path skeleton = spec.skeleton.value_or(fs::path());
+  if (spec.init_frame >= 0) return initial_pose_from_bvh(fmt::format("{}:{}", spec.init_file.string(), spec.init_frame), skeleton);
+  return initial_pose_from_json(spec.init_file, skeleton);
+}
+
+// frames.jsonl back: one object per tracked frame.
+std::vector<nlohmann::json> read_lines(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) fail_at(path, 0, "cannot read");
+  std::vector<nlohmann::json> lines;
+  for (std::string line; std::getline(in, line);) lines.push_back(nlohmann::json::parse(line));
+  return lines;
+}
+
+// The channel values of a frames.jsonl line: its DOFs (exact: JSON doubles round-trip) through the pose space.
+std::vector<double> channels_of(const nlohmann::json& line, const Tracker& tracker) {
+  const auto& names = tracker.search_space().names;
+  std::vector<double> params(names.size());
+  for (std::size_t d = 0; d < names.size(); ++d) params[d] = line.at("dofs").at(names[d]).get<double>();
+  std::vector<double> channels(static_cast<std::size_t>(tracker.skeleton().channel_count));
+  tracker.pose_space().to_frame(params, channels);
+  return channels;
+}
+
+// overlay_cam<K>.mp4 from the recorded poses: the videos decoded again, each view's working image
+// from a fresh observer with the tracker's options (undistort and downscale do not depend on the
+// background), the model's labels rendered by the tracker.
+void write_overlays(Tracker& tracker, const std::vector<Camera>& cameras, const SequenceSpec& spec,
+                    const std::vector<std::vector<double>>& motion, double fps) {
+  const int V = tracker.views();
+  std::vector<std::unique_ptr<ViewObserver>> observers;
+  std::vector<cv::VideoWriter> writers;
+  for (int v = 0; v < V; ++v) {
+    ObserverOptions options = tracker.observer(v).options();
+    options.edges = false;
+    observers.push_back(std::make_unique<ViewObserver>(cameras[static_cast<std::size_t>(v)], options));
+    const auto path = spec.out_dir / fmt::format("overlay_cam{}.mp4", v + 1);
+    writers.emplace_back(path.string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps, observers.back()->work_size());
+    if (!writers.back().isOpened()) throw Error(fmt::format("{}: cannot open the overlay video for writing", path.string()));
+  }
+  MultiViewReader reader(spec.videos, spec.frames);
+  std::vector<cv::Mat> frames;
+  int index = 0;
+  for (std::size_t k = 0; k < motion.size() && reader.read(frames, index); ++k) {
+    const std::vector<cv::Mat> labels = tracker.labels(motion[k]);
+    for (int v = 0; v < V; ++v) {
+      auto& observer = *observers[static_cast<std::size_t>(v)];
+      if (k == 0) observer.initialise_background(std::span<const cv::Mat>(&frames[static_cast<std::size_t>(v)], 1), BackgroundInit::Mean);
+      observer.observe(frames[static_cast<std::size_t>(v)]);
+      writers[static_cast<std::size_t>(v)].write(overlay_image(observer.working_image(), labels[static_cast<std::size_t>(v)]));
+    }
+  }
+  for (auto& w : writers) w.release();
+  // VideoWriter reports no write errors (a full disk): read each overlay back.
+  for (int v = 0; v < V; ++v) {
+    const auto path = spec.out_dir / fmt::format("overlay_cam{}.mp4", v + 1);
+    try {
+      if (probe_video(path).frame_count == static_cast<int>(motion.size())) continue;
+    } catch (const Error&) {
+    }
+    fail_at(path, 0, "write failed (the overlay video does not read back)");
+  }
+}
+
+// Per-frame MPJPE against synth's markers.jsonl beside the first video, over the tracked frames.
+std::optional<EvalResult> evaluate_against_truth(const SequenceSpec& spec) {
+  const auto truth_file = spec.videos.front().parent_path() / "markers.jsonl";
+  if (!fs::is_regular_file(truth_file)) return std::nullopt;
+  const MarkerSequence truth = read_marker_sequence(truth_file);
+  const MarkerSequence estimate = read_marker_sequence(spec.out_dir / "frames.jsonl");
+  MarkerSequence matched{truth.source, {}, {}};
+  for (const int frame : estimate.frames) {
+    const auto it = std::lower_bound(truth.frames.begin(), truth.frames.end(), frame);
+    if (it == truth.frames.end() || *it != frame)
+      throw Error(fmt::format("{}: no ground truth for tracked frame {}", truth_file.string(), frame));
+    matched.frames.push_back(frame);
+    matched.markers.push_back(truth.markers[static_cast<std::size_t>(it - truth.frames.begin())]);
+  }
+  return evaluate(matched, estimate);
+}
+
+}  // namespace
+
+TrackRunOptions track_run_options(const nlohmann::json& options) {
+  if (!options.is_object()) throw Error("options: expected a map of track options");
+  TrackRunOptions o;
+  TrackerOptions& t = o.tracker;
+  for (const auto& [key, value] : options.items()) {
+    if (key == "optimizer") t.optimizer = get_as<std::string>(value, key, "c2f, apf, condensation or pso");
+    else if (key == "optimizer-options") {
+      if (!value.is_object()) throw Error(fmt::format("{}: expected a map of the optimiser's Options fields", key));
+      t.optimizer_options = value;
+    } else if (key == "hypotheses") t.hypotheses = get_as<int>(value, key, "an integer");
+    else if (key == "work-size") t.work_size = parse_work_size(get_as<std::string>(value, key, "\"WxH\""));
+    else if (key == "scale") t.scale = get_as<double>(value, key, "a number");
+    else if (key == "backend") t.backend = get_as<std::string>(value, key, "auto, vulkan or embree");
+    else if (key == "validation") t.validation = get_as<bool>(value, key, "true or false");
+    else if (key == "config") t.config = get_as<std::string>(value, key, "a file name");
+    else if (key == "prior") t.prior = get_as<std::string>(value, key, "a file name");
+    else if (key == "seed") t.seed = get_as<std::uint64_t>(value, key, "a non-negative integer");
+    else if (key == "background-frames") t.background_frames = get_as<int>(value, key, "an integer");
+    else if (key == "empty-frames") t.empty_frames = get_as<int>(value, key, "an integer");
+    else if (key == "overlays") o.overlays = get_as<bool>(value, key, "true or false");
+    else
+      throw Error(fmt::format("{}: unknown option (expected optimizer, optimizer-options, hypotheses, work-size, scale, backend, "
+                              "validation, config, prior, seed, background-frames, empty-frames, overlays)",
+                              key));
+  }
+  t.validate();
+  return o;
+}
+
+void resolve_track_options(Manifest& manifest) {
+  const auto base = manifest.path.parent_path();
+  for (std::size_t i = 0; i < manifest.sequences.size(); ++i) {
+    auto& spec = manifest.sequences[i];
+    try {
+      (void)track_run_options(spec.options);
+      for (const char* key : {"config", "prior"})
+        if (spec.options.contains(key)) {
+          const fs::path p = (base / spec.options[key].get<std::string>()).lexically_normal();
+          if (!fs::is_regular_file(p)) throw Error(fmt::format("{}: file not found: {}", key, p.string()));
+          spec.options[key] = p.string();
+        }
+    } catch (const Error& e) {
+      throw Error(fmt::format("{}: sequences[{}] ({}).options.{}", manifest.path.string(), i, spec.name, e.what()));
+    }
+  }
+}
+
+SequenceOutcome run_track_sequence(const SequenceSpec& spec, const std::optional<Checkpoint>& resume, CheckpointSink& sink) {
+  const TrackRunOptions options = track_run_options(spec.options);
+  const std::vector<Camera> cameras = cameras_for_videos(spec.calib, spec.videos);
+  const VideoInfo info = probe_video(spec.videos.front());
+  const int total = static_cast<int>(frame_indices(spec.frames, info.frame_count, "frames").size());
+  Tracker tracker(initial_pose(spec), cameras, options.tracker);
+
+  FrameRange rest = spec.frames;
+  int done = 0;
+  if (resume) {
+    tracker.restore(resume->state.at("tracker"));
+    done = resume->state.at("frames").get<int>();
+    rest.start = resume->next_frame;
+  } else {
+    learn_background(tracker, spec.videos, options.tracker, info.frame_count);
+  }
+  const auto jsonl_path = spec.out_dir / "frames.jsonl";
+  std::ofstream jsonl(jsonl_path, std::ios::binary | std::ios::app);
+  if (!jsonl) fail_at(jsonl_path, 0, "cannot open for writing");
+  const auto flush = [&] {
+    jsonl.flush();
+    if (!jsonl) fail_at(jsonl_path, 0, "write failed");
+  };
+  // A resume past the last frame (the last checkpoint came after it) tracks nothing more.
+  if (rest.stop < 0 || rest.start < rest.stop) {
+    MultiViewReader reader(spec.videos, rest);
+    std::vector<cv::Mat> frames;
+    int index = 0;
+    while (reader.read(frames, index)) {
+      nlohmann::json line = tracker.track(frames, index).to_json(tracker.search_space());
+      line.erase("ms");   // timings differ run to run: they would break byte-identical resumes
+      jsonl << line.dump() << '\n';
+      ++done;
+      sink.frame_done(done - 1, total);
+      fault_point("frame");
+      if (done % sink.every() == 0) {
+        flush();
+        sink.save({index + spec.frames.step, {{"frames", done}, {"tracker", tracker.state()}}});
+      }
+    }
+  }
+  flush();
+  jsonl.close();
+
+  // Everything else once, from frames.jsonl.
+  const auto lines = read_lines(jsonl_path);
+  if (lines.empty()) throw Error(fmt::format("{}: no frames tracked in {}", spec.videos.front().string(), spec.frames.to_string()));
+  const double fps = (info.fps > 0 ? info.fps : 30.0) / spec.frames.step;
+  BvhFile motion = tracker.skeleton_file();
+  motion.motion.frame_time = 1.0 / fps;
+  motion.motion.values.clear();
+  std::vector<std::vector<double>> poses;
+  long long hypotheses = 0;
+  for (const auto& line : lines) {
+    poses.push_back(channels_of(line, tracker));
+    motion.motion.values.insert(motion.motion.values.end(), poses.back().begin(), poses.back().end());
+    hypotheses += line.at("hypotheses").get<long long>();
+  }
+  motion.motion.frame_count = static_cast<int>(lines.size());
+  write_bvh(spec.out_dir / "motion.bvh", motion);
+  if (options.overlays) write_overlays(tracker, cameras, spec, poses, fps);
+
+  const auto& t = options.tracker;
+  nlohmann::json summary = {{"frames", lines.size()},
+                            {"views", tracker.views()},
+                            {"frame_range", spec.frames.to_string()},
+                            {"init", initial_pose(spec).source},
+                            {"optimizer", t.optimizer},
+                            {"optimizer_options", t.optimizer_options},
+                            {"hypotheses_option", t.hypotheses},
+                            {"seed", t.seed},
+                            {"empty_frames", t.empty_frames},
+                            {"backend", t.backend},
+                            {"work_size", {tracker.observer(0).work_size().width, tracker.observer(0).work_size().height}},
+                            {"hypotheses", hypotheses},
+                            {"outputs", nlohmann::json::array({"motion.bvh", "frames.jsonl", "summary.json"})}};
+  if (options.overlays)
+    for (int v = 0; v < tracker.views(); ++v) summary["outputs"].push_back(fmt::format("overlay_cam{}.mp4", v + 1));
+  SequenceOutcome outcome{static_cast<int>(lines.size()), {}};
+  if (const auto eval = evaluate_against_truth(spec)) {
+    summary["error"] = {{"truth", "markers.jsonl beside the videos"},
+                        {"mpjpe_mm", eval->mpjpe_mm},
+                        {"pa_mpjpe_mm", eval->pa_mpjpe_mm},
+                        {"pck_50mm", eval->pck_50mm}};
+    outcome.error_mm = eval->per_frame_mm;
+  }
+  write_file_atomic(spec.out_dir / "summary.json", [&](std::ostream& s) { s << summary.dump(2) << '\n'; });
+  return outcome;
+}
+
+}  // namespace hypotrack::batch
