@@ -100,14 +100,15 @@ public:
 
   int every() const override { return options_.checkpoint_every; }
 
-  void save(const Checkpoint& c) override {
+  void save(Checkpoint c) override {
     const auto t0 = Clock::now();
     close_interval();
-    const auto bytes = store_.write({{"fingerprint", fingerprint_},
-                  {"next_frame", c.next_frame},
-                  {"state", c.state},
-                  {"files", snapshot_files(work_)},
-                  {"intervals", intervals_}});
+    nlohmann::json envelope = {{"fingerprint", fingerprint_},
+                               {"next_frame", c.next_frame},
+                               {"files", snapshot_files(work_)},
+                               {"intervals", intervals_}};
+    envelope["state"] = std::move(c.state);
+    const auto bytes = store_.write(envelope);
     const double s = seconds_since(t0);
     checkpoint_s_ += s;
     checkpoint_s_max_ = std::max(checkpoint_s_max_, s);

@@ -149,9 +149,13 @@ TrackRunOptions track_run_options(const nlohmann::json& options) {
     else if (key == "background-frames") t.background_frames = get_as<int>(value, key, "an integer");
     else if (key == "empty-frames") t.empty_frames = get_as<int>(value, key, "an integer");
     else if (key == "overlays") o.overlays = get_as<bool>(value, key, "true or false");
+    else if (key == "max-error-mm") {
+      o.max_error_mm = get_as<double>(value, key, "a number of millimetres");
+      if (!(o.max_error_mm > 0)) throw Error(fmt::format("{}: must be > 0", key));
+    }
     else
       throw Error(fmt::format("{}: unknown option (expected optimizer, optimizer-options, hypotheses, work-size, scale, backend, "
-                              "validation, config, prior, seed, background-frames, empty-frames, overlays)",
+                              "validation, config, prior, seed, background-frames, empty-frames, overlays, max-error-mm)",
                               key));
   }
   t.validate();
@@ -213,7 +217,9 @@ SequenceOutcome run_track_sequence(const SequenceSpec& spec, const std::optional
       fault_point("frame");
       if (done % sink.every() == 0) {
         flush();
-        sink.save({index + spec.frames.step, {{"frames", done}, {"tracker", tracker.state()}}});
+        Checkpoint checkpoint{index + spec.frames.step, {{"frames", done}}};
+        checkpoint.state["tracker"] = tracker.state();
+        sink.save(std::move(checkpoint));
       }
     }
   }
@@ -261,6 +267,10 @@ SequenceOutcome run_track_sequence(const SequenceSpec& spec, const std::optional
                         {"pa_mpjpe_mm", eval->pa_mpjpe_mm},
                         {"pck_50mm", eval->pck_50mm}};
     outcome.error_mm = eval->per_frame_mm;
+    for (std::size_t k = 0; options.max_error_mm > 0 && k < eval->per_frame_mm.size(); ++k)
+      if (eval->per_frame_mm[k] > options.max_error_mm)
+        throw Error(fmt::format("lost track: frame {} is {:.0f} mm from the ground truth (max-error-mm {})", eval->frames[k],
+                                eval->per_frame_mm[k], options.max_error_mm));
   }
   write_file_atomic(spec.out_dir / "summary.json", [&](std::ostream& s) { s << summary.dump(2) << '\n'; });
   return outcome;

@@ -148,6 +148,16 @@ TEST_F(BatchCliTest, FailuresAreRecordedAndCountedInTheExitStatus) {
   EXPECT_EQ(third["sequences"][2]["outputs_sha256"], again["sequences"][2]["outputs_sha256"]);
 }
 
+TEST_F(BatchCliTest, ALostTrackFailsTheSequence) {
+  auto text = slurp(make_manifest(1));
+  text.replace(text.find("\"2:12:2\""), 8, "\"2:12:2\", options: {max-error-mm: 0.5}");
+  const auto r = run("batch " + quoted(write("lost.yaml", text)) + " --out " + quoted(dir_ / "run") + " --json");
+  EXPECT_EQ(r.rc, 1) << r.err;
+  const auto reason = nlohmann::json::parse(r.out)["sequences"][0]["reason"].get<std::string>();
+  EXPECT_EQ(reason.rfind("lost track: frame ", 0), 0u) << reason;
+  EXPECT_FALSE(fs::exists(dir_ / "run" / "seq0"));
+}
+
 TEST_F(BatchCliTest, TheExampleManifestRuns) {
   const auto example = std::string(HYPOTRACK_DATA_DIR) + "/batch/example.yaml";
   const auto summary = run_json("batch '" + example + "' --out " + quoted(dir_ / "out") + " --json");

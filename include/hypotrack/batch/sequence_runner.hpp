@@ -47,7 +47,8 @@ class CheckpointSink {
 public:
   virtual ~CheckpointSink() = default;
   virtual int every() const = 0;                   // K: save a checkpoint every K tracked frames
-  virtual void save(const Checkpoint& checkpoint) = 0;   // throws Error when it cannot be written
+  // Throws Error when it cannot be written. By value: a state of megabytes is moved, not copied.
+  virtual void save(Checkpoint checkpoint) = 0;
   virtual void frame_done(int frame, int total_frames) = 0;
 };
 

@@ -29,10 +29,12 @@ inline constexpr const char* k_track_runner_id = "track-v1";
 // A sequence's `options` map: the `track` options by their flag names without "--"
 // (optimizer, optimizer-options, hypotheses, prior, work-size, empty-frames, backend, config,
 // seed) and the tracker's scale, background-frames and validation, plus `overlays` (default
-// true; false: no overlay_cam<K>.mp4). Throws Error naming the key.
+// true; false: no overlay_cam<K>.mp4) and `max-error-mm` (with ground truth: a frame's MPJPE
+// above it fails the sequence as a lost track). Throws Error naming the key.
 struct TrackRunOptions {
   TrackerOptions tracker;
   bool overlays = true;
+  double max_error_mm = 0;   // 0: no limit
 };
 TrackRunOptions track_run_options(const nlohmann::json& options);
 
