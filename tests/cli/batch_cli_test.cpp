@@ -4,6 +4,7 @@
 #include <csignal>
 #include <fmt/format.h>
 #include <map>
+#include <sstream>
 #include <sys/mount.h>
 
 #include "cli/cli_fixture.hpp"
@@ -146,6 +147,31 @@ TEST_F(BatchCliTest, FailuresAreRecordedAndCountedInTheExitStatus) {
   EXPECT_EQ(third["sequences"][1]["skipped"], true);
   EXPECT_EQ(third["sequences"][2]["skipped"], false);
   EXPECT_EQ(third["sequences"][2]["outputs_sha256"], again["sequences"][2]["outputs_sha256"]);
+}
+
+// The batch's outputs are `track`'s: the same motion, the same frames.jsonl but for each
+// line's timings, the same overlays.
+TEST_F(BatchCliTest, OutputsAreWhatTrackWrites) {
+  const auto manifest = make_manifest(1);
+  run_json("batch " + quoted(manifest) + " --out " + quoted(dir_ / "b") + " --checkpoint-every 2 --json");
+  const auto seq = dir_ / "seq0";
+  run_json(fmt::format("track --video {} {} --calib {} --init-bvh {}:{} --frames 2:12:2 --empty-frames 2 --backend embree "
+                       "--work-size 64x48 --optimizer pso --optimizer-options '{{\"particles\": 8, \"generations\": 2}}' "
+                       "--seed 3 --out {} --json",
+                       quoted(seq / "cam1.mp4"), quoted(seq / "cam2.mp4"), quoted(seq / "calib.yaml"), (seq / "truth.bvh").string(),
+                       k_empty, quoted(dir_ / "t")));
+  EXPECT_EQ(slurp(dir_ / "b" / "seq0" / "motion.bvh"), slurp(dir_ / "t" / "motion.bvh"));
+  std::istringstream batch_lines(slurp(dir_ / "b" / "seq0" / "frames.jsonl")), track_lines(slurp(dir_ / "t" / "frames.jsonl"));
+  int lines = 0;
+  for (std::string b, t; std::getline(track_lines, t); ++lines) {
+    ASSERT_TRUE(std::getline(batch_lines, b));
+    auto expected = nlohmann::json::parse(t);
+    expected.erase("ms");
+    EXPECT_EQ(b, expected.dump()) << lines;
+  }
+  EXPECT_EQ(lines, 5);
+  for (const char* file : {"overlay_cam1.mp4", "overlay_cam2.mp4"})
+    EXPECT_EQ(slurp(dir_ / "b" / "seq0" / file), slurp(dir_ / "t" / file)) << file;
 }
 
 TEST_F(BatchCliTest, ALostTrackFailsTheSequence) {
