@@ -51,6 +51,7 @@ std::string sequence_fingerprint(const SequenceSpec& spec, const std::string& ru
   files.push_back(fingerprint_file(spec.calib));
   files.push_back(fingerprint_file(spec.init_file));
   if (spec.skeleton) files.push_back(fingerprint_file(*spec.skeleton));
+  for (const auto& f : spec.more_inputs) files.push_back(fingerprint_file(f));
   const nlohmann::json all = {{"runner", runner_id},        {"inputs", files},
                               {"frames", spec.frames.to_string()}, {"init_frame", spec.init_frame},
                               {"options", spec.options}};

@@ -110,17 +110,20 @@ void write_overlays(Tracker& tracker, const std::vector<Camera>& cameras, const 
   }
 }
 
-// Per-frame MPJPE against synth's markers.jsonl beside the first video, over the tracked frames.
+// Ground truth, when there is any: synth's markers.jsonl beside the first video.
+fs::path truth_file(const SequenceSpec& spec) { return spec.videos.front().parent_path() / "markers.jsonl"; }
+
+// Per-frame MPJPE against the ground truth, over the tracked frames.
 std::optional<EvalResult> evaluate_against_truth(const SequenceSpec& spec) {
-  const auto truth_file = spec.videos.front().parent_path() / "markers.jsonl";
-  if (!fs::is_regular_file(truth_file)) return std::nullopt;
-  const MarkerSequence truth = read_marker_sequence(truth_file);
+  const auto truth_path = truth_file(spec);
+  if (!fs::is_regular_file(truth_path)) return std::nullopt;
+  const MarkerSequence truth = read_marker_sequence(truth_path);
   const MarkerSequence estimate = read_marker_sequence(spec.out_dir / "frames.jsonl");
   MarkerSequence matched{truth.source, {}, {}};
   for (const int frame : estimate.frames) {
     const auto it = std::lower_bound(truth.frames.begin(), truth.frames.end(), frame);
     if (it == truth.frames.end() || *it != frame)
-      throw Error(fmt::format("{}: no ground truth for tracked frame {}", truth_file.string(), frame));
+      throw Error(fmt::format("{}: no ground truth for tracked frame {}", truth_path.string(), frame));
     matched.frames.push_back(frame);
     matched.markers.push_back(truth.markers[static_cast<std::size_t>(it - truth.frames.begin())]);
   }
@@ -173,7 +176,9 @@ void resolve_track_options(Manifest& manifest) {
           const fs::path p = (base / spec.options[key].get<std::string>()).lexically_normal();
           if (!fs::is_regular_file(p)) throw Error(fmt::format("{}: file not found: {}", key, p.string()));
           spec.options[key] = p.string();
+          spec.more_inputs.push_back(p);
         }
+      if (const auto truth = truth_file(spec); fs::is_regular_file(truth)) spec.more_inputs.push_back(truth);
     } catch (const Error& e) {
       throw Error(fmt::format("{}: sequences[{}] ({}).options.{}", manifest.path.string(), i, spec.name, e.what()));
     }

@@ -35,6 +35,7 @@ struct SequenceSpec {
   std::optional<std::filesystem::path> skeleton;
   FrameRange frames;                               // io/frames.hpp
   nlohmann::json options = nlohmann::json::object();  // the manifest's defaults, then the sequence's own
+  std::vector<std::filesystem::path> more_inputs;  // other files the runner reads (config, prior, ground truth): fingerprinted
   std::filesystem::path out_dir;                   // where the runner writes; renamed to <out>/<name> when done
 };
 

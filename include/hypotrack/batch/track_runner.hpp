@@ -39,7 +39,8 @@ struct TrackRunOptions {
 TrackRunOptions track_run_options(const nlohmann::json& options);
 
 // Checks every sequence's options up front and makes `config` and `prior` absolute (relative
-// to the manifest's folder); errors name the manifest, the sequence and the key.
+// to the manifest's folder); they and the ground truth go into more_inputs (fingerprinted).
+// Errors name the manifest, the sequence and the key.
 void resolve_track_options(Manifest& manifest);
 
 SequenceOutcome run_track_sequence(const SequenceSpec& spec, const std::optional<Checkpoint>& resume, CheckpointSink& sink);
