@@ -22,19 +22,9 @@
 #include <string>
 #include <vector>
 
+#include "hypotrack/io/frames.hpp"
+
 namespace hypotrack::batch {
-
-// `--frames A:B[:STEP]`, half-open like a Python slice; end < 0: up to the end of the videos.
-struct FrameRange {
-  int begin = 0;
-  int end = -1;
-  int step = 1;
-  bool operator==(const FrameRange&) const = default;
-};
-
-// "A:B[:STEP]" or "A:" → FrameRange; throws Error naming `where`.
-FrameRange parse_frame_range(const std::string& text, const std::string& where);
-std::string to_string(const FrameRange& range);
 
 struct SequenceSpec {
   std::string name;
@@ -43,8 +33,9 @@ struct SequenceSpec {
   std::filesystem::path init_file;                 // a .bvh or a pose .json
   int init_frame = -1;                             // the BVH frame for a .bvh init, else -1
   std::optional<std::filesystem::path> skeleton;
-  FrameRange frames;
+  FrameRange frames;                               // io/frames.hpp
   nlohmann::json options = nlohmann::json::object();  // the manifest's defaults, then the sequence's own
+  std::vector<std::filesystem::path> more_inputs;  // other files the runner reads (config, prior, ground truth): fingerprinted
   std::filesystem::path out_dir;                   // where the runner writes; renamed to <out>/<name> when done
 };
 
@@ -57,7 +48,8 @@ class CheckpointSink {
 public:
   virtual ~CheckpointSink() = default;
   virtual int every() const = 0;                   // K: save a checkpoint every K tracked frames
-  virtual void save(const Checkpoint& checkpoint) = 0;   // throws Error when it cannot be written
+  // Throws Error when it cannot be written. By value: a state of megabytes is moved, not copied.
+  virtual void save(Checkpoint checkpoint) = 0;
   virtual void frame_done(int frame, int total_frames) = 0;
 };
 
