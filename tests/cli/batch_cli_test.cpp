@@ -36,10 +36,11 @@ protected:
         "           empty-frames: 2, seed: 3}\nsequences:\n";
     for (int s = 0; s < sequences; ++s) {
       const bool last = s == sequences - 1;
-      const auto name = fmt::format("{}seq{}", last ? "long_" : "", last ? 0 : s);
-      const auto source = cache / name;
+      // The longer last sequence always starts at frame 707 (the person well in view of both
+      // cameras from its first frame); the cache is keyed on everything that makes a sequence.
+      const int first = 700 + 7 * (last ? 1 : s);
+      const auto source = cache / fmt::format("{}seq_{}_{}", last ? "long_" : "", first, 11 + s);
       if (!fs::exists(source)) {
-        const int first = 700 + 7 * s;
         run_json(fmt::format("synth --bvh {} --frames {}:{} --cameras 2 --size 64x48 --background '#6a7f5e' --empty-frames {} "
                              "--seed {} --out {} --json",
                              quoted(sample("cmu_131_01_start_walk_stop.bvh")), first, first + (last ? 10 : 6), k_empty, 11 + s,
