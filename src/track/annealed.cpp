@@ -17,16 +17,12 @@ public:
   using OptimizerWith::OptimizerWith;
 
   OptimizerSummary step(const SearchSpace& space, const BatchObjective& objective, TrackState& state) override {
-    OptimizerSummary summary = begin_step(*this, space, state);
-    Evaluator eval(objective, space.dims, summary);
-    const auto n = static_cast<std::size_t>(space.dims);
-    const auto count = static_cast<std::size_t>(o_.particles);
-    Rng& rng = state.rng;
+    StepContext ctx(*this, space, objective, state, o_.particles);
+    auto& [summary, eval, n, count, rng] = ctx;
 
     // The first layer: last frame's set resampled and moved by the estimate's predicted motion,
     // or (at the start, or when the set's size changed) copies of the prediction.
-    std::vector<double> predicted(n);
-    prior_->predict(space, state.estimate, state.previous, predicted);
+    const std::vector<double> predicted = predict(space, state);
     std::vector<double> particles(count * n);
     const bool carried = state.weights.size() == count;
     const std::vector<int> from = carried ? systematic_resample(state.weights, o_.particles, rng) : std::vector<int>{};
@@ -66,9 +62,7 @@ public:
     summary.details = {{"layers", layers}, {"estimate", use_mean ? "weighted mean" : "best particle"}};
     eval.finish(score, fmt::format("{} annealing layers", o_.layers));
     state.particles_previous = particles;
-    state.particles = std::move(particles);
-    state.weights = std::move(weights);
-    advance(state, result, score);
+    advance(state, std::move(particles), std::move(weights), result, score);
     return summary;
   }
 };

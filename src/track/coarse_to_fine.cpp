@@ -38,8 +38,7 @@ public:
     Evaluator eval(objective, space.dims, summary);
     const auto n = static_cast<std::size_t>(space.dims);
 
-    std::vector<double> predicted(n);
-    prior_->predict(space, state.estimate, state.previous, predicted);
+    const std::vector<double> predicted = predict(space, state);
     std::vector<Candidate> beam{{predicted, -INFINITY}};
     nlohmann::json levels = nlohmann::json::array();
     bool first = true;

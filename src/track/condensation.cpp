@@ -15,11 +15,8 @@ public:
   using OptimizerWith::OptimizerWith;
 
   OptimizerSummary step(const SearchSpace& space, const BatchObjective& objective, TrackState& state) override {
-    OptimizerSummary summary = begin_step(*this, space, state);
-    Evaluator eval(objective, space.dims, summary);
-    const auto n = static_cast<std::size_t>(space.dims);
-    const auto count = static_cast<std::size_t>(o_.particles);
-    Rng& rng = state.rng;
+    StepContext ctx(*this, space, objective, state, o_.particles);
+    auto& [summary, eval, n, count, rng] = ctx;
 
     if (state.weights.size() != count) {   // the first frame: a cloud around the initial pose, at rest
       state.particles.resize(count * n);
@@ -53,9 +50,7 @@ public:
                        {"prior", prior_->name()}};
     eval.finish(score, o_.estimate_mean ? "one generation; estimate = weighted mean" : "one generation; estimate = best particle");
     state.particles_previous = std::move(current);
-    state.particles = std::move(moved);
-    state.weights = std::move(weights);
-    advance(state, result, score);
+    advance(state, std::move(moved), std::move(weights), result, score);
     return summary;
   }
 };

@@ -16,14 +16,10 @@ public:
   using OptimizerWith::OptimizerWith;
 
   OptimizerSummary step(const SearchSpace& space, const BatchObjective& objective, TrackState& state) override {
-    OptimizerSummary summary = begin_step(*this, space, state);
-    Evaluator eval(objective, space.dims, summary);
-    const auto n = static_cast<std::size_t>(space.dims);
-    const auto count = static_cast<std::size_t>(o_.particles);
-    Rng& rng = state.rng;
+    StepContext ctx(*this, space, objective, state, o_.particles);
+    auto& [summary, eval, n, count, rng] = ctx;
 
-    std::vector<double> predicted(n);
-    prior_->predict(space, state.estimate, state.previous, predicted);
+    const std::vector<double> predicted = predict(space, state);
     // Particle 0 is the prediction itself, so the swarm never ends below it.
     std::vector<double> x(count * n), v(count * n, 0.0);
     for (std::size_t i = 0; i < x.size(); ++i)

@@ -68,6 +68,13 @@ void advance(TrackState& state, std::span<const double> result, double score) {
   ++state.frame;
 }
 
+void advance(TrackState& state, std::vector<double> particles, std::vector<double> weights, std::span<const double> result,
+             double score) {
+  state.particles = std::move(particles);
+  state.weights = std::move(weights);
+  advance(state, result, score);
+}
+
 std::vector<double> weights_for(std::span<const double> scores, double beta) {
   const double top = *std::max_element(scores.begin(), scores.end());
   std::vector<double> w(scores.size(), 0.0);

@@ -41,6 +41,13 @@ public:
   std::string name() const override { return name_; }
 
 protected:
+  // The prior's prediction from the state's last two estimates.
+  std::vector<double> predict(const SearchSpace& space, const TrackState& state) const {
+    std::vector<double> predicted(static_cast<std::size_t>(space.dims));
+    prior_->predict(space, state.estimate, state.previous, predicted);
+    return predicted;
+  }
+
   std::string name_;
   Options o_;
   std::shared_ptr<const MotionPrior> prior_;
@@ -50,10 +57,29 @@ protected:
 void check_state(const SearchSpace& space, const TrackState& state);
 // A step's summary before any work: the state checked, the optimiser named.
 OptimizerSummary begin_step(const Optimizer& optimizer, const SearchSpace& space, const TrackState& state);
+// One step's bookkeeping, set up the same way by every particle optimiser: the state checked, the
+// summary with its counting evaluator, the sizes and the state's RNG.
+struct StepContext {
+  StepContext(const Optimizer& optimizer, const SearchSpace& space, const BatchObjective& objective, TrackState& state,
+              int particles)
+      : summary(begin_step(optimizer, space, state)), eval(objective, space.dims, summary),
+        n(static_cast<std::size_t>(space.dims)), count(static_cast<std::size_t>(particles)), rng(state.rng) {}
+  StepContext(const StepContext&) = delete;   // eval refers to summary
+  StepContext& operator=(const StepContext&) = delete;
+
+  OptimizerSummary summary;
+  Evaluator eval;
+  const std::size_t n;       // DOFs
+  const std::size_t count;   // particles
+  Rng& rng;
+};
 // Row i of n-wide rows, as a vector.
 std::vector<double> row(std::span<const double> rows, std::size_t i, std::size_t n);
 // Records a finished frame: previous ← estimate ← result.
 void advance(TrackState& state, std::span<const double> result, double score);
+// The same for a particle filter, which also keeps its particle set and weights.
+void advance(TrackState& state, std::vector<double> particles, std::vector<double> weights, std::span<const double> result,
+             double score);
 
 // exp(beta · (s − max s)) normalised; -inf scores get weight 0.
 std::vector<double> weights_for(std::span<const double> scores, double beta);
