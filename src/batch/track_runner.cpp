@@ -27,24 +27,6 @@ T get_as(const nlohmann::json& value, const std::string& key, const char* what) 
   }
 }
 
-// The background as `track` learns it: the mean of the leading empty frames, or the median of
-// frames spread over the whole clip.
-void learn_background(Tracker& tracker, const std::vector<fs::path>& videos, const TrackerOptions& options, int frame_count) {
-  const int empty = options.empty_frames;
-  if (empty >= frame_count) throw Error(fmt::format("empty-frames {}: the videos have only {} frames", empty, frame_count));
-  const int every = empty > 0 ? 1 : std::max(1, frame_count / options.background_frames);
-  const int last = empty > 0 ? empty : frame_count;
-  std::vector<std::vector<cv::Mat>> picked(videos.size());
-  for (std::size_t v = 0; v < videos.size(); ++v) {
-    VideoReader reader(videos[v]);
-    cv::Mat frame;
-    while (reader.next_index() < last && reader.read(frame))
-      if ((reader.next_index() - 1) % every == 0) picked[v].push_back(frame.clone());
-    if (picked[v].empty()) throw Error(fmt::format("{}: no frames to learn the background from", videos[v].string()));
-  }
-  tracker.initialise_background(picked, empty > 0 ? BackgroundInit::Mean : BackgroundInit::Median);
-}
-
 InitialPose initial_pose(const SequenceSpec& spec) {
   const fs::path skeleton = spec.skeleton.value_or(fs::path());
   if (spec.init_frame >= 0) return initial_pose_from_bvh(fmt::format("{}:{}", spec.init_file.string(), spec.init_frame), skeleton);
@@ -199,7 +181,7 @@ SequenceOutcome run_track_sequence(const SequenceSpec& spec, const std::optional
     done = resume->state.at("frames").get<int>();
     rest.start = resume->next_frame;
   } else {
-    learn_background(tracker, spec.videos, options.tracker, info.frame_count);
+    learn_background(tracker, spec.videos, options.tracker, info.frame_count, "empty-frames");
   }
   const auto jsonl_path = spec.out_dir / "frames.jsonl";
   std::ofstream jsonl(jsonl_path, std::ios::binary | std::ios::app);

@@ -153,6 +153,24 @@ cv::Mat overlay_image(const cv::Mat& image, const cv::Mat& labels) {
   return out;
 }
 
+void learn_background(Tracker& tracker, const std::vector<std::filesystem::path>& videos, const TrackerOptions& options,
+                      int frame_count, std::string_view empty_frames_name) {
+  const int empty = options.empty_frames;
+  if (empty >= frame_count)
+    throw Error(fmt::format("{} {}: the videos have only {} frames", empty_frames_name, empty, frame_count));
+  const int every = empty > 0 ? 1 : std::max(1, frame_count / options.background_frames);
+  const int last = empty > 0 ? empty : frame_count;
+  std::vector<std::vector<cv::Mat>> picked(videos.size());
+  for (std::size_t v = 0; v < videos.size(); ++v) {
+    VideoReader reader(videos[v]);
+    cv::Mat frame;
+    while (reader.next_index() < last && reader.read(frame))
+      if ((reader.next_index() - 1) % every == 0) picked[v].push_back(frame.clone());
+    if (picked[v].empty()) throw Error(fmt::format("{}: no frames to learn the background from", videos[v].string()));
+  }
+  tracker.initialise_background(picked, empty > 0 ? BackgroundInit::Mean : BackgroundInit::Median);
+}
+
 nlohmann::json run_track(const TrackJob& job) {
   const auto start = Clock::now();
   std::vector<Camera> cameras = cameras_for_videos(job.calib, job.videos);
@@ -161,26 +179,8 @@ nlohmann::json run_track(const TrackJob& job) {
   Tracker tracker(job.init, cameras, job.options);
   TempFolder folder(job.out);
 
-  // The background: the mean of the leading empty frames, or the median of frames spread over the
-  // whole clip (the person moves through it).
   const auto bg_start = Clock::now();
-  {
-    const int empty = job.options.empty_frames;
-    if (empty >= info.frame_count)
-      throw Error(fmt::format("--empty-frames {}: the videos have only {} frames", empty, info.frame_count));
-    const int every = empty > 0 ? 1 : std::max(1, info.frame_count / job.options.background_frames);
-    const int last = empty > 0 ? empty : info.frame_count;
-    std::vector<std::vector<cv::Mat>> picked(static_cast<std::size_t>(V));
-    for (int v = 0; v < V; ++v) {
-      VideoReader reader(job.videos[static_cast<std::size_t>(v)]);
-      cv::Mat frame;
-      while (reader.next_index() < last && reader.read(frame))
-        if ((reader.next_index() - 1) % every == 0) picked[static_cast<std::size_t>(v)].push_back(frame.clone());
-      if (picked[static_cast<std::size_t>(v)].empty())
-        throw Error(fmt::format("{}: no frames to learn the background from", job.videos[static_cast<std::size_t>(v)].string()));
-    }
-    tracker.initialise_background(picked, empty > 0 ? BackgroundInit::Mean : BackgroundInit::Median);
-  }
+  learn_background(tracker, job.videos, job.options, info.frame_count, "--empty-frames");
   const double background_ms = std::chrono::duration<double, std::milli>(Clock::now() - bg_start).count();
 
   MultiViewReader reader(job.videos, job.frames);

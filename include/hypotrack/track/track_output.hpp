@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "hypotrack/io/frames.hpp"
@@ -27,6 +28,12 @@ struct TrackJob {
 // Cameras of the calibration fitted to the videos. Errors: a view count that differs from the
 // calibration's, videos of different lengths, a video larger than its camera.
 std::vector<Camera> cameras_for_videos(const std::filesystem::path& calib, const std::vector<std::filesystem::path>& videos);
+
+// The background: the mean of the leading `options.empty_frames` frames, or (none) the median of
+// `options.background_frames` frames spread over the whole clip (the person moves through it).
+// `empty_frames_name` names that option in the error for too many empty frames.
+void learn_background(Tracker& tracker, const std::vector<std::filesystem::path>& videos, const TrackerOptions& options,
+                      int frame_count, std::string_view empty_frames_name);
 
 // Runs the job; returns the summary (what summary.json holds). Throws Error with nothing left at `out`.
 nlohmann::json run_track(const TrackJob& job);
