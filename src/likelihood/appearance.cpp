@@ -117,14 +117,8 @@ void AppearanceModel::collect(Renderer& renderer, const Skeleton& skeleton, cons
                               std::span<const ViewObservation> observations, Observed& out) {
   if (observations.size() != views.size())
     throw Error(fmt::format("appearance model: {} views but {} observations", views.size(), observations.size()));
-  BatchRequest request;
-  request.skeleton = &skeleton;
-  request.body = &body;
-  request.hypotheses = 1;
-  request.poses = frame;
-  request.views = views;
+  BatchRequest request = label_request(skeleton, body, frame, views);
   request.observations = observations;   // validates the sizes against the cameras
-  request.outputs.labels = true;
   renderer.render(request, scratch_);
   const int regions = body.atomic_region_count();
   out.counts.assign(static_cast<std::size_t>(regions) * kColourBins, 0);

@@ -22,15 +22,8 @@ cv::Vec3f base_colour(std::string_view part) {
 SyntheticFrames render_synthetic_frames(Renderer& renderer, const Skeleton& skeleton, const BodyModel& body,
                                         std::span<const double> frame, std::span<const Camera> views,
                                         const SyntheticOptions& options) {
-  BatchRequest request;
-  request.skeleton = &skeleton;
-  request.body = &body;
-  request.hypotheses = 1;
-  request.poses = frame;
-  request.views = views;
-  request.outputs.labels = true;
   BatchResult result;
-  renderer.render(request, result);
+  renderer.render(label_request(skeleton, body, frame, views), result);
 
   SyntheticFrames out;
   cv::RNG rng(options.seed);

@@ -309,15 +309,8 @@ CueTerms Tracker::score_pose(std::span<const double> channels) {
 }
 
 std::vector<cv::Mat> Tracker::labels(std::span<const double> channels) {
-  BatchRequest request;
-  request.skeleton = &init_.skeleton.skeleton;
-  request.body = &body_;
-  request.hypotheses = 1;
-  request.poses = channels;
-  request.views = views_;
-  request.outputs.labels = true;
   BatchResult result;
-  renderer_->render(request, result);
+  renderer_->render(label_request(init_.skeleton.skeleton, body_, channels, views_), result);
   std::vector<cv::Mat> out;
   for (std::size_t v = 0; v < views_.size(); ++v)
     out.push_back(cv::Mat(views_[v].height, views_[v].width, CV_32S,

@@ -64,6 +64,20 @@ struct BatchRequest {
   RenderOutputs outputs;
 };
 
+// One pose's label images over `views`, geometry only: the request behind every single-pose
+// label render. Holds pointers to its arguments.
+inline BatchRequest label_request(const Skeleton& skeleton, const BodyModel& body, std::span<const double> pose,
+                                  std::span<const Camera> views) {
+  BatchRequest request;
+  request.skeleton = &skeleton;
+  request.body = &body;
+  request.hypotheses = 1;
+  request.poses = pose;
+  request.views = views;
+  request.outputs.labels = true;
+  return request;
+}
+
 // Silhouette statistics of one (hypothesis, view); foreground values in 1/255 units, integer
 // so that every backend and thread count gives the same sums.
 struct SilhouetteStats {
