@@ -111,14 +111,8 @@ Workload::Workload(const BvhFile& bvh, const BodyModel& body, const WorkloadOpti
   groups_ = benchmark_groups(body);
   // Render the true pose once: its silhouette makes the foreground map, its histograms the
   // reference appearance.
-  BatchRequest truth;
-  truth.skeleton = &skeleton;
-  truth.body = &body;
-  truth.hypotheses = 1;
-  truth.poses = base;
-  truth.views = cameras_;
+  BatchRequest truth = label_request(skeleton, body, base, cameras_);
   truth.groups = &groups_;
-  truth.outputs.labels = true;
   truth.outputs.histograms = true;
   const std::size_t pixels = static_cast<std::size_t>(width) * height;
   std::vector<std::uint8_t> no_foreground(pixels, 0);
