@@ -162,7 +162,12 @@ void main() {
               d[i] = di;
             }
           }
-          float best = uintBitsToFloat(imageLoad(surface, int(pixel)).y ^ DEPTH_KEY);
+          const uvec2 stored = imageLoad(surface, int(pixel)).xy;
+          float best = uintBitsToFloat(stored.y ^ DEPTH_KEY);
+          // Equal depths go to the lower part (docs/rendering.md §3). Parts run kind by kind, so
+          // a higher part may be stored already (a cone before the head's ellipsoid): this part
+          // then wins a tie, by the next float up as t_max, as Embree's callback does.
+          if (kind != KIND_CONE && (stored.x >> 16u) > p + 1u) best = uintBitsToFloat(floatBitsToUint(best) + 1u);
           uint surface_index = 0u;
           vec3 hit_point = vec3(0.0);
           bool hit;

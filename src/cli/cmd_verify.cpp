@@ -52,6 +52,11 @@ nlohmann::json to_json(const VerifyOptions& o, const VerifyReport& r) {
                  {"bc_max_abs_diff_all", c.bc_max_abs_diff_all},
                  {"silhouette_max_abs_diff", c.silhouette_max_abs_diff},
                  {"silhouette_within_disagreement", c.silhouette_within_disagreement}};
+  if (const PixelDisagreement& d = c.first_disagreement; o.full_path() && d.any)
+    j["full"]["first_disagreement"] = {{"hypothesis", d.hypothesis},   {"view", d.view},
+                                       {"x", d.x},                     {"y", d.y},
+                                       {"reference_label", d.reference_label}, {"test_label", d.test_label},
+                                       {"reference_depth", d.reference_depth}, {"test_depth", d.test_depth}};
   if (o.scores_path())
     j["scores"] = {{"items", c.score_items},
                    {"silhouette_max_abs_diff", c.score_silhouette_max_abs_diff},
@@ -81,6 +86,11 @@ std::string to_text(const VerifyOptions& o, const VerifyReport& r) {
         c.hist_exact_fraction, c.hist_exact_where_labels_agree, c.group_pixels_exact,
         c.group_pixels_exact_where_labels_agree, c.bc_max_abs_diff, c.bc_max_abs_diff_all, c.silhouette_max_abs_diff,
         c.silhouette_within_disagreement);
+  if (const PixelDisagreement& d = c.first_disagreement; o.full_path() && d.any)
+    text += fmt::format(
+        "    first difference  hypothesis {} view {} pixel ({}, {}): label {:#x} / {:#x} (part {} / {}), depth {} / {}\n",
+        d.hypothesis, d.view, d.x, d.y, d.reference_label, d.test_label, label_part(d.reference_label),
+        label_part(d.test_label), d.reference_depth, d.test_depth);
   if (o.scores_path())
     text += fmt::format(
         "  scores path ({} items)\n"

@@ -52,6 +52,7 @@ void VerifyComparison::merge(const VerifyComparison& o) {
   group_pixels_exact_where_labels_agree = group_pixels_exact_where_labels_agree && o.group_pixels_exact_where_labels_agree;
   depth_differing += o.depth_differing;
   group_pixels_exact = group_pixels_exact && o.group_pixels_exact;
+  if (!first_disagreement.any) first_disagreement = o.first_disagreement;
   score_items += o.score_items;
   score_silhouette_max_abs_diff = std::max(score_silhouette_max_abs_diff, o.score_silhouette_max_abs_diff);
   score_group_pixels_max_abs_diff = std::max(score_group_pixels_max_abs_diff, o.score_group_pixels_max_abs_diff);
@@ -98,7 +99,10 @@ VerifyComparison compare_results(const BatchRequest& request, const BatchResult&
     for (int y = 0; y < H; ++y)
       for (int x = 0; x < W; ++x) {
         const std::size_t i = static_cast<std::size_t>(y) * W + x;
-        if (std::bit_cast<std::uint32_t>(da[i]) != std::bit_cast<std::uint32_t>(db[i])) ++out.depth_differing;
+        const bool depth_differs = std::bit_cast<std::uint32_t>(da[i]) != std::bit_cast<std::uint32_t>(db[i]);
+        if (depth_differs) ++out.depth_differing;
+        if ((depth_differs || la[i] != lb[i]) && !out.first_disagreement.any)
+          out.first_disagreement = {true, static_cast<int>(item / V), static_cast<int>(item % V), x, y, la[i], lb[i], da[i], db[i]};
         if (la[i] != lb[i]) {
           ++d;
           for (std::uint32_t l : {la[i], lb[i]})
@@ -362,7 +366,9 @@ VerifyReport run_verify(const VerifyOptions& options) {
     if (options.full_path()) {
       const BatchRequest request = scene.request(h0, count, true);
       timed(request);
-      report.comparison.merge(compare_results(request, a, b));
+      VerifyComparison c = compare_results(request, a, b);
+      c.first_disagreement.hypothesis += h0;
+      report.comparison.merge(c);
     }
     if (options.scores_path()) {
       const BatchRequest request = scene.request(h0, count, false);

@@ -191,16 +191,28 @@ TEST(BuiltinMappings, EmbeddedTextEqualsTheDataFiles) {
   }
 }
 
-TEST(BuiltinMappings, DataFileBuildsTheSameBody) {
+// A mapping file given to build_body_model replaces the built-in one: a copy of the built-in
+// text with the head lengthened builds a body whose head differs and nothing else.
+TEST(BuiltinMappings, AGivenFileReplacesTheBuiltIn) {
   const auto& skel = sample("cmu_01_01_forward_jumps.bvh").skeleton;
+  std::string text(builtin_mappings()[0].text);
+  const std::string head = "kind: ellipsoid, radius0: [0.075, 0.095], length: 0.23,";
+  const auto at = text.find(head);
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, head.size(), "kind: ellipsoid, radius0: [0.075, 0.095], length: 0.31,");
+  const fs::path file = fs::temp_directory_path() / ("hypotrack_long_head_" + std::to_string(::getpid()) + ".yaml");
+  std::ofstream(file) << text;
   const BodyModel a = build_body_model(skel);
-  const BodyModel b = build_body_model(skel, fs::path(HYPOTRACK_DATA_DIR) / "body" / "cgspeed.yaml");
+  const BodyModel b = build_body_model(skel, file);
+  fs::remove(file);
   ASSERT_EQ(a.parts.size(), b.parts.size());
+  const std::size_t head_part = static_cast<std::size_t>(a.find("head"));
   for (std::size_t p = 0; p < a.parts.size(); ++p) {
     EXPECT_EQ(a.parts[p].bone, b.parts[p].bone);
     EXPECT_EQ(a.parts[p].offset, b.parts[p].offset);
-    EXPECT_EQ(a.parts[p].primitive.length, b.parts[p].primitive.length);
+    EXPECT_EQ(a.parts[p].primitive.length, p == head_part ? 0.23 : b.parts[p].primitive.length) << a.parts[p].name;
   }
+  EXPECT_EQ(b.parts[head_part].primitive.length, 0.31);
 }
 
 // YAML → JSON text, numbers as numbers, to check that JSON mappings read the same.

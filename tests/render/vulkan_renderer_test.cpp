@@ -9,6 +9,7 @@
 
 #include "hypotrack/render/verify.hpp"
 #include "render/expect_same_results.hpp"
+#include "render/render_fixtures.hpp"
 #include "render/vulkan/vk_check.hpp"
 #include "render/vulkan/vulkan_renderer.hpp"
 
@@ -108,6 +109,34 @@ TEST(VulkanRenderer, AgreesExactlyWithNaiveLoop) {
   EXPECT_EQ(r.comparison.silhouette_max_abs_diff, 0u);
   EXPECT_LE(r.comparison.bc_max_abs_diff_all, 1e-6);
   EXPECT_TRUE(r.validation_messages.empty());
+}
+
+// Equal depths go to the lower part whatever the kinds (docs/rendering.md §3). The kernel runs
+// cones before boxes and ellipsoids, so a box (part 0) and a cone (part 1) on one frame, whose
+// z = 0 faces coincide and give the very same t, catch a kernel that lets the part rendered
+// first keep a tie (a hand beside a thigh at 2500x2500 did, issue 14).
+TEST(VulkanRenderer, EqualDepthGoesToTheLowerPartWhateverItsKind) {
+  REQUIRE_VULKAN();
+  test::HandScene scene;
+  const glm::dmat4 f = test::frame({0, 0, 2}, {0, 0, 1});
+  scene.body.parts = {test::make_part("box", PrimitiveKind::Box, 0.2, 0.2, 1, 0.3, f),
+                      test::make_part("cone", PrimitiveKind::Cone, 0.1, 0.1, 1, 0.3, f)};
+  scene.views.push_back(test::pinhole(160, 120, 300.0));
+  RendererOptions ro;
+  ro.backend = "vulkan";
+  ro.validation = true;
+  auto vulkan = make_vulkan_renderer(ro);
+  BatchResult v, e, n;
+  vulkan->render(scene.request(), v);
+  make_renderer(test::options("embree"))->render(scene.request(), e);
+  make_renderer(test::options("naive"))->render(scene.request(), n);
+  ASSERT_EQ(v.backend, "vulkan");
+  const std::size_t centre = 60 * 160 + 80;
+  EXPECT_EQ(label_part(e.labels[centre]), 0);
+  EXPECT_EQ(label_region(e.labels[centre]), region_count(scene.body.parts[0]) - 2);   // its z = 0 face
+  test::expect_same_results(e, n);
+  test::expect_same_results(e, v);
+  EXPECT_TRUE(vulkan_validation_messages(*vulkan).empty());
 }
 
 // A batch split over many dispatches gives the same results as one dispatch, and as the same

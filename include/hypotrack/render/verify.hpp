@@ -26,6 +26,15 @@ namespace hypotrack {
 //     group counts agree.
 constexpr double kStrictBcTolerance = 1e-6;
 
+// The first pixel (in item order, then row-major) whose labels or depths differ, so that a
+// failure names a place to look at.
+struct PixelDisagreement {
+  bool any = false;
+  int hypothesis = 0, view = 0, x = 0, y = 0;
+  std::uint32_t reference_label = 0, test_label = 0;
+  float reference_depth = 0.0f, test_depth = 0.0f;
+};
+
 struct VerifyComparison {
   // The full path.
   std::size_t items = 0;               // (hypothesis, view) images compared
@@ -45,6 +54,7 @@ struct VerifyComparison {
   bool silhouette_within_disagreement = true;  // each difference bounded by what the item's disagreeing pixels can change
   bool group_pixels_exact_where_labels_agree = true;
   bool group_pixels_exact = true;      // every (item, group) count identical
+  PixelDisagreement first_disagreement;
 
   // The scores path.
   std::size_t score_items = 0;
