@@ -82,7 +82,7 @@ ItemGpu load_item(usamplerBuffer texels, uint i) {
   return ItemGpu(a.x, a.y, a.z, a.w, b.x, b.y, b.z, b.w);
 }
 
-// batch_setup.hpp's Footprint: the convex hull of a part's projected bounding box, 8 vertices.
+// batch_setup.hpp's Footprint: the convex hull of a part's projected bounding box (cones: frustum), 8 vertices.
 vec2[8] load_footprint(usamplerBuffer texels, uint i) {
   vec2 v[8];
   for (int t = 0; t < 4; ++t) {

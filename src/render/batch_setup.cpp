@@ -79,11 +79,18 @@ void validate_observation(const ViewObservation& obs, const Camera& camera, std:
                             bad - obs.bins.begin(), kColourBins));
 }
 
-// Part-frame bounding box of a primitive.
-void primitive_bounds(const Primitive& prim, glm::dvec3& lo, glm::dvec3& hi) {
-  const double grow = prim.kind == PrimitiveKind::Cone ? std::max(1.0, prim.taper) : 1.0;
-  lo = {-prim.radius0.x * grow, -prim.radius0.y * grow, 0.0};
-  hi = {prim.radius0.x * grow, prim.radius0.y * grow, prim.length};
+// The 8 part-frame corners of a convex solid holding the primitive. A truncated cone is the
+// convex hull of its two end ellipses, so the frustum of the rectangles around them holds it:
+// its far end is `taper` times the near one, where a box would keep the wider end's size.
+std::array<glm::dvec3, 8> primitive_corners(const Primitive& prim) {
+  const double far = prim.kind == PrimitiveKind::Cone ? prim.taper : 1.0;
+  std::array<glm::dvec3, 8> corners;
+  for (int corner = 0; corner < 8; ++corner) {
+    const double s = (corner & 4) ? far : 1.0;
+    corners[corner] = {((corner & 1) ? 1.0 : -1.0) * prim.radius0.x * s, ((corner & 2) ? 1.0 : -1.0) * prim.radius0.y * s,
+                       (corner & 4) ? prim.length : 0.0};
+  }
+  return corners;
 }
 
 void set_empty(PartInstance& inst) { inst.x0 = inst.y0 = inst.x1 = inst.y1 = 0; }
@@ -281,15 +288,13 @@ void prepare_batch(const BatchRequest& request, PreparedBatch& out) {
         for (int r = 0; r < 3; ++r)
           for (int c = 0; c < 4; ++c) inst.camera_to_part[4 * r + c] = static_cast<float>(camera_to_part[c][r]);
 
-        glm::dvec3 lo, hi;
-        primitive_bounds(part.primitive, lo, hi);
+        const std::array<glm::dvec3, 8> corners = primitive_corners(part.primitive);
         glm::dvec3 cmin(1e300), cmax(-1e300);
         glm::dvec2 pmin(1e300), pmax(-1e300);
         std::array<glm::dvec2, 8> projected;
         bool behind = false;
         for (int corner = 0; corner < 8; ++corner) {
-          const glm::dvec3 q((corner & 1) ? hi.x : lo.x, (corner & 2) ? hi.y : lo.y, (corner & 4) ? hi.z : lo.z);
-          const glm::dvec3 c = glm::dvec3(part_to_camera * glm::dvec4(q, 1.0));
+          const glm::dvec3 c = glm::dvec3(part_to_camera * glm::dvec4(corners[corner], 1.0));
           cmin = glm::min(cmin, c);
           cmax = glm::max(cmax, c);
           if (cam.orthographic) {
@@ -327,7 +332,7 @@ void prepare_batch(const BatchRequest& request, PreparedBatch& out) {
           inst.x1 = static_cast<std::int32_t>(std::clamp(x1, 0.0, static_cast<double>(cam.width)));
           inst.y1 = static_cast<std::int32_t>(std::clamp(y1, 0.0, static_cast<double>(cam.height)));
           if (inst.x1 <= inst.x0 || inst.y1 <= inst.y0) set_empty(inst);
-          // The projection of a box wholly in front of the camera is the hull of its projected corners.
+          // The projection of a convex solid wholly in front of the camera is the hull of its corners.
           out.footprints[index] = convex_footprint(projected, 8);
         }
         if (inst.x1 > inst.x0) {

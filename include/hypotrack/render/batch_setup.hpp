@@ -37,7 +37,7 @@ struct PartInstance {
 };
 
 // Where a part can cover pixels, tighter than its bounds for a slanted limb: the convex hull of
-// its projected bounding box, in pixel coordinates (pixel u's centre at u + 0.5), as up to 8
+// its projected bounding box (a cone's: frustum), in pixel coordinates (pixel u's centre at u + 0.5), as up to 8
 // vertices in order, padded by repeating the last. A row's span of it (footprint_span) limits
 // the pixels a backend tests. Mirrored in shaders/ (4 RGBA32 texels).
 struct Footprint {
