@@ -11,6 +11,7 @@
 #include <mutex>
 #include <sys/resource.h>
 #include <thread>
+#include <unistd.h>
 
 #include "hypotrack/batch/checkpoint.hpp"
 #include "hypotrack/batch/report.hpp"
@@ -91,6 +92,20 @@ private:
   Clock::time_point last_ = Clock::time_point{};
 };
 
+// Resident set size now (/proc/self/statm), MiB: memory along a sequence, not just its peak.
+double rss_mb() {
+  std::ifstream statm("/proc/self/statm");
+  long pages = 0, resident = 0;
+  statm >> pages >> resident;
+  return double(resident) * double(::sysconf(_SC_PAGESIZE)) / (1024.0 * 1024.0);
+}
+
+double peak_rss_mb() {
+  rusage usage{};
+  ::getrusage(RUSAGE_SELF, &usage);
+  return double(usage.ru_maxrss) / 1024.0;   // Linux reports KiB
+}
+
 class Sink final : public CheckpointSink {
 public:
   Sink(const BatchOptions& options, CheckpointStore& store, const fs::path& work, std::string fingerprint, Progress& progress,
@@ -100,15 +115,15 @@ public:
 
   int every() const override { return options_.checkpoint_every; }
 
-  void save(Checkpoint c) override {
+  void save(int next_frame, const std::function<nlohmann::json()>& state) override {
     const auto t0 = Clock::now();
     close_interval();
     nlohmann::json envelope = {{"fingerprint", fingerprint_},
-                               {"next_frame", c.next_frame},
+                               {"next_frame", next_frame},
                                {"files", snapshot_files(work_)},
                                {"intervals", intervals_}};
-    envelope["state"] = std::move(c.state);
-    const auto bytes = store_.write(envelope);
+    envelope["state"] = state();
+    const auto bytes = store_.write(std::move(envelope));
     const double s = seconds_since(t0);
     checkpoint_s_ += s;
     checkpoint_s_max_ = std::max(checkpoint_s_max_, s);
@@ -118,12 +133,14 @@ public:
   }
 
   void frame_done(int frame, int total) override {
+    if (rss_mb_first_frame_ < 0) rss_mb_first_frame_ = rss_mb();
     ++interval_frames_;
     progress_.frame(name_, frame, total);
   }
 
-  // [frames, seconds] per stretch between checkpoints, over the whole sequence (a resumed
-  // run starts with the stretches before its checkpoint): the timing plot.
+  // [frames, seconds, RSS MiB at its end] per stretch between checkpoints, over the whole
+  // sequence (a resumed run starts with the stretches before its checkpoint): the timing and
+  // memory plots.
   const nlohmann::json& intervals() {
     close_interval();
     return intervals_;
@@ -132,10 +149,11 @@ public:
   double checkpoint_s_ = 0, checkpoint_s_max_ = 0;
   std::uintmax_t checkpoint_bytes_max_ = 0;
   int checkpoints_ = 0;
+  double rss_mb_first_frame_ = -1;   // after this run's first frame
 
 private:
   void close_interval() {
-    if (interval_frames_ > 0) intervals_.push_back({interval_frames_, seconds_since(interval_start_)});
+    if (interval_frames_ > 0) intervals_.push_back({interval_frames_, seconds_since(interval_start_), rss_mb()});
     interval_frames_ = 0;
     interval_start_ = Clock::now();
   }
@@ -222,7 +240,10 @@ nlohmann::json run_sequence(const Context& ctx, std::size_t index) {
     record["status"] = "done";
     record["skipped"] = false;
     record["frames"] = outcome.frames;
+    if (!outcome.error.is_null()) record["error"] = outcome.error;
     if (!outcome.error_mm.empty()) record["error_mm"] = outcome.error_mm;
+    // This process's: with --jobs > 1 the sequences tracked at once share it.
+    record["memory"] = {{"rss_mb_first_frame", sink.rss_mb_first_frame_}, {"rss_mb_end", rss_mb()}, {"peak_rss_mb", peak_rss_mb()}};
     const double overhead_s = fingerprint_s + sink.checkpoint_s_ + digest_s;
     record["timing"] = {{"track_s", track_s},
                         {"fingerprint_s", fingerprint_s},
@@ -246,12 +267,6 @@ nlohmann::json run_sequence(const Context& ctx, std::size_t index) {
     ctx.progress.finished(spec.name, std::string("FAILED: ") + e.what());
   }
   return record;
-}
-
-double peak_rss_mb() {
-  rusage usage{};
-  ::getrusage(RUSAGE_SELF, &usage);
-  return double(usage.ru_maxrss) / 1024.0;   // Linux reports KiB
 }
 
 }  // namespace

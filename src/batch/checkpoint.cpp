@@ -9,7 +9,6 @@
 #include <fstream>
 #include <map>
 #include <mutex>
-#include <sstream>
 
 #include "hypotrack/batch/sha256.hpp"
 #include "hypotrack/util/atomic_file.hpp"
@@ -24,9 +23,10 @@ constexpr std::string_view k_trailer = "#sha256 ";
 
 std::string read_all(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
+  std::error_code ec;
+  std::string text(fs::file_size(path, ec), '\0');
+  if (ec || !in.read(text.data(), static_cast<std::streamsize>(text.size()))) return {};
+  return text;
 }
 
 }  // namespace
@@ -51,6 +51,7 @@ std::string sequence_fingerprint(const SequenceSpec& spec, const std::string& ru
   files.push_back(fingerprint_file(spec.calib));
   files.push_back(fingerprint_file(spec.init_file));
   if (spec.skeleton) files.push_back(fingerprint_file(*spec.skeleton));
+  if (spec.truth) files.push_back(fingerprint_file(*spec.truth));
   for (const auto& f : spec.more_inputs) files.push_back(fingerprint_file(f));
   const nlohmann::json all = {{"runner", runner_id},        {"inputs", files},
                               {"frames", spec.frames.to_string()}, {"init_frame", spec.init_frame},
@@ -60,16 +61,19 @@ std::string sequence_fingerprint(const SequenceSpec& spec, const std::string& ru
 }
 
 void write_checksummed(const fs::path& path, const std::string& body) {
-  const std::string text = body + "\n";
+  Sha256 sum;
+  sum.update(body);
+  sum.update("\n");
+  const std::string trailer = std::string(k_trailer) + sum.hex() + "\n";
   write_file_atomic(path, [&](std::ostream& out) {
     // Half, then the fault point, then the rest: a kill "during the write" leaves a cut
     // temporary file behind, which the rename-into-place keeps from ever being read.
-    const auto half = text.size() / 2;
-    out.write(text.data(), static_cast<std::streamsize>(half));
+    const auto half = body.size() / 2;
+    out.write(body.data(), static_cast<std::streamsize>(half));
     out.flush();
     fault_point("checkpoint-write");
-    out.write(text.data() + half, static_cast<std::streamsize>(text.size() - half));
-    out << k_trailer << sha256_hex(text) << '\n';
+    out.write(body.data() + half, static_cast<std::streamsize>(body.size() - half));
+    out << '\n' << trailer;
   });
 }
 
@@ -79,18 +83,69 @@ std::optional<std::string> read_checksummed(const fs::path& path, std::string& w
     why = "missing";
     return std::nullopt;
   }
-  const auto text = read_all(path);
+  auto text = read_all(path);
   const auto at = text.rfind(k_trailer);
-  if (at == std::string::npos || text.size() < at + k_trailer.size() + 65 || text.back() != '\n') {
+  if (at == std::string::npos || at == 0 || text.size() != at + k_trailer.size() + 65 || text.back() != '\n') {
     why = "no checksum line (cut short)";
     return std::nullopt;
   }
-  const auto body = text.substr(0, at);
-  if (text.substr(at + k_trailer.size(), 64) != sha256_hex(body)) {
+  const std::string digest = text.substr(at + k_trailer.size(), 64);
+  text.resize(at - 1);   // the body, less the newline before the trailer (both checksummed)
+  Sha256 sum;
+  sum.update(text);
+  sum.update("\n");
+  if (digest != sum.hex()) {
     why = "checksum mismatch";
     return std::nullopt;
   }
+  return text;
+}
+
+// A checkpoint file's body: the envelope as one line of JSON in which every binary value
+// (the background models) is replaced by {"$blob": [offset, size]} into what follows the line,
+// then those bytes as they are (none: no newline either). `head -1` shows the JSON; a blob
+// costs a memcpy, not a number-to-text conversion per float.
+std::string pack_checkpoint(nlohmann::json envelope) {
+  std::vector<nlohmann::json::binary_t> blobs;
+  std::size_t offset = 0;
+  const std::function<void(nlohmann::json&)> extract = [&](nlohmann::json& j) {
+    if (j.is_binary()) {
+      const std::size_t size = j.get_binary().size();
+      blobs.push_back(std::move(j.get_binary()));
+      j = {{"$blob", {offset, size}}};
+      offset += size;
+    } else if (j.is_structured()) {
+      for (auto& child : j) extract(child);
+    }
+  };
+  extract(envelope);
+  std::string body = envelope.dump();
+  if (blobs.empty()) return body;
+  body.reserve(body.size() + 1 + offset);
+  body += '\n';
+  for (const auto& b : blobs) body.append(reinterpret_cast<const char*>(b.data()), b.size());
   return body;
+}
+
+nlohmann::json unpack_checkpoint(std::string_view body) {
+  const auto line_end = body.find('\n');   // none: JSON alone, no blobs
+  auto envelope = nlohmann::json::parse(body.substr(0, line_end));
+  const auto blobs = line_end == std::string_view::npos ? std::string_view() : body.substr(line_end + 1);
+  std::size_t used = 0;
+  const std::function<void(nlohmann::json&)> insert = [&](nlohmann::json& j) {
+    if (j.is_object() && j.size() == 1 && j.contains("$blob")) {
+      const auto offset = j["$blob"].at(0).get<std::size_t>(), size = j["$blob"].at(1).get<std::size_t>();
+      if (offset > blobs.size() || size > blobs.size() - offset) throw Error("a blob lies past the end of the file");
+      const auto* p = reinterpret_cast<const std::uint8_t*>(blobs.data() + offset);
+      j = nlohmann::json::binary({p, p + size});
+      used += size;
+    } else if (j.is_structured()) {
+      for (auto& child : j) insert(child);
+    }
+  };
+  insert(envelope);
+  if (used != blobs.size()) throw Error(fmt::format("{} bytes of blobs, {} referenced", blobs.size(), used));
+  return envelope;
 }
 
 nlohmann::json snapshot_files(const fs::path& dir) {
@@ -134,12 +189,12 @@ std::vector<std::pair<int, fs::path>> CheckpointStore::files() const {
   return out;
 }
 
-std::uintmax_t CheckpointStore::write(const nlohmann::json& envelope) {
+std::uintmax_t CheckpointStore::write(nlohmann::json envelope) {
   fs::create_directories(dir_);
   const auto existing = files();
   const int next = existing.empty() ? 1 : existing.front().first + 1;
   const auto path = dir_ / fmt::format("checkpoint-{:06}.json", next);
-  write_checksummed(path, envelope.dump());
+  write_checksummed(path, pack_checkpoint(std::move(envelope)));
   for (std::size_t i = 1; i < existing.size(); ++i) fs::remove(existing[i].second);
   return fs::file_size(path);
 }
@@ -151,9 +206,9 @@ std::optional<CheckpointStore::Loaded> CheckpointStore::newest_usable(
     const auto body = read_checksummed(path, why);
     if (body) {
       try {
-        auto envelope = nlohmann::json::parse(*body);
+        auto envelope = unpack_checkpoint(*body);
         if (usable(envelope, why)) return Loaded{std::move(envelope), path};
-      } catch (const nlohmann::json::exception& e) {
+      } catch (const std::exception& e) {   // nlohmann's or the blobs' Error
         why = e.what();
       }
     }

@@ -77,6 +77,21 @@ fs::path existing_file(const std::string& text, const fs::path& base, const std:
   return p.lexically_normal();
 }
 
+// Ground truth: a synth folder (its markers.jsonl), a markers .jsonl, or a BVH whose frame k is
+// the videos' frame k.
+fs::path truth_file(const std::string& text, const fs::path& base, const Place& at) {
+  fs::path p = (fs::path(text).is_absolute() ? fs::path(text) : base / text).lexically_normal();
+  if (p.filename().empty()) p = p.parent_path();   // "synth/"
+  std::error_code ec;
+  if (fs::is_directory(p, ec)) {
+    if (!fs::is_regular_file(p / "markers.jsonl", ec)) at.fail("truth", "folder without markers.jsonl: " + p.string());
+    return p / "markers.jsonl";
+  }
+  if (p.extension() != ".bvh" && p.extension() != ".jsonl")
+    at.fail("truth", "'" + text + "': expected a synth folder, a markers .jsonl or a .bvh");
+  return existing_file(text, base, "truth", at);
+}
+
 bool valid_name(const std::string& name) {
   return !name.empty() && name[0] != '.' &&
          std::all_of(name.begin(), name.end(), [](unsigned char c) { return std::isalnum(c) || c == '_' || c == '-' || c == '.'; });
@@ -89,9 +104,9 @@ SequenceSpec parse_sequence(const nlohmann::json& seq, const nlohmann::json& def
   at.where += " (" + spec.name + ")";
   if (!valid_name(spec.name))
     at.fail("name", "'" + spec.name + "' is not a folder name (letters, digits, '_', '-', '.', not starting with '.')");
-  static const std::set<std::string> known = {"name", "videos", "calib", "init", "skeleton", "frames", "options"};
+  static const std::set<std::string> known = {"name", "videos", "calib", "init", "skeleton", "frames", "truth", "options"};
   for (const auto& [key, value] : seq.items())
-    if (!known.contains(key)) at.fail(key, "unknown key (expected name, videos, calib, init, skeleton, frames, options)");
+    if (!known.contains(key)) at.fail(key, "unknown key (expected name, videos, calib, init, skeleton, frames, truth, options)");
   if (!seq.contains("videos")) at.fail("videos", "missing");
   const auto& videos = seq["videos"];
   if (!videos.is_array() || videos.empty()) at.fail("videos", "expected a non-empty list of video files");
@@ -115,6 +130,7 @@ SequenceSpec parse_sequence(const nlohmann::json& seq, const nlohmann::json& def
     at.fail("init", "'" + init + "': expected FILE.bvh:FRAME or a pose .json");
   }
   if (seq.contains("skeleton")) spec.skeleton = existing_file(require_string(seq, "skeleton", at), base, "skeleton", at);
+  if (seq.contains("truth")) spec.truth = truth_file(require_string(seq, "truth", at), base, at);
   if (seq.contains("frames")) {
     if (!seq["frames"].is_string()) at.fail("frames", "expected \"A:B[:STEP]\" (quote it in YAML)");
     try {

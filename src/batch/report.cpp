@@ -78,15 +78,22 @@ nlohmann::json combine_summaries(const std::vector<nlohmann::json>& shards) {
   auto missing = nlohmann::json::array();
   for (int i = 0; i < count; ++i)
     if (!seen.contains(i)) missing.push_back(i);
-  int done = 0, failed = 0, skipped = 0;
-  double track_s = 0, overhead_s = 0, checkpoint_ms_max = 0;
+  int done = 0, failed = 0, skipped = 0, with_truth = 0;
+  double track_s = 0, overhead_s = 0, checkpoint_ms_max = 0, error_sum_mm = 0, pa_error_sum_mm = 0;
+  long truth_frames = 0;
   for (const auto& r : sequences) {
     if (r["status"] == "failed") {
       ++failed;
       continue;
     }
     ++done;
-    if (r.value("skipped", false)) {
+    if (r.contains("error")) {   // MPJPE is a mean over frames: weight each sequence by its frames
+      ++with_truth;
+      truth_frames += r["frames"].get<long>();
+      error_sum_mm += r["error"]["mpjpe_mm"].get<double>() * r["frames"].get<double>();
+      pa_error_sum_mm += r["error"]["pa_mpjpe_mm"].get<double>() * r["frames"].get<double>();
+    }
+    if (r["skipped"] == true) {
       ++skipped;
       continue;
     }
@@ -95,6 +102,12 @@ nlohmann::json combine_summaries(const std::vector<nlohmann::json>& shards) {
     overhead_s += t["overhead_fraction"].get<double>() * t["track_s"].get<double>();
     checkpoint_ms_max = std::max(checkpoint_ms_max, t["checkpoint_ms_max"].get<double>());
   }
+  nlohmann::json error = nullptr;
+  if (with_truth > 0)
+    error = {{"sequences", with_truth},
+             {"frames", truth_frames},
+             {"mpjpe_mm", error_sum_mm / double(truth_frames)},
+             {"pa_mpjpe_mm", pa_error_sum_mm / double(truth_frames)}};
   return {{"manifest", first["manifest"]},
           {"runner", first["runner"]},
           {"shards", count},
@@ -106,6 +119,7 @@ nlohmann::json combine_summaries(const std::vector<nlohmann::json>& shards) {
           {"frames_tracked", frames},
           {"wall_s_max_shard", wall_s},
           {"peak_rss_mb", peak_rss_mb},
+          {"error", error},
           {"overhead", {{"fraction", track_s > 0 ? overhead_s / track_s : 0.0}, {"checkpoint_ms_max", checkpoint_ms_max}}}};
 }
 
@@ -134,29 +148,37 @@ nlohmann::json merge_summary_files(const std::vector<fs::path>& dirs) {
 }
 
 std::string html_report(const nlohmann::json& summary) {
+  const nlohmann::json overall_error = summary.value("error", nlohmann::json());
   std::string rows, plots;
   for (const auto& r : summary["sequences"]) {
     const auto name = escape(r["name"].get<std::string>());
     if (r["status"] == "failed") {
-      rows += fmt::format("<tr class='failed'><td>{}</td><td>failed</td><td colspan='5'>{}</td></tr>\n", name,
+      rows += fmt::format("<tr class='failed'><td>{}</td><td>failed</td><td colspan='7'>{}</td></tr>\n", name,
                           escape(r["reason"].get<std::string>()));
       continue;
     }
     const auto& t = r["timing"];
     const double track_s = t["track_s"].get<double>();
+    const auto cell = [](const nlohmann::json& j, const char* key) {
+      return j.is_object() && j.contains(key) ? fmt::format("{:.1f}", j[key].get<double>()) : std::string("–");
+    };
     rows += fmt::format(
-        "<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.2f}</td><td>{:.1f}</td><td>{:.1f}</td><td>{:.2f}%</td></tr>\n", name,
-        r.value("skipped", false) ? "done (earlier run)" : "done", r["frames"].get<int>(), track_s,
+        "<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.2f}</td><td>{:.1f}</td><td>{:.1f}</td><td>{:.2f}%</td><td>{}</td><td>{}</td>"
+        "</tr>\n",
+        name, r["skipped"] == true ? "done (earlier run)" : "done", r["frames"].get<int>(), track_s,
         track_s > 0 ? r["frames"].get<int>() / track_s : 0.0, t["checkpoint_ms_max"].get<double>(),
-        100 * t["overhead_fraction"].get<double>());
-    std::vector<std::pair<double, double>> rate;
+        100 * t["overhead_fraction"].get<double>(), cell(r.value("error", nlohmann::json()), "mpjpe_mm"),
+        cell(r.value("memory", nlohmann::json()), "rss_mb_end"));
+    std::vector<std::pair<double, double>> rate, rss;
     double frame = 0;
     for (const auto& iv : t["intervals"]) {
       frame += iv[0].get<double>();
       if (iv[1].get<double>() > 0) rate.emplace_back(frame, iv[0].get<double>() / iv[1].get<double>());
+      if (iv.size() > 2) rss.emplace_back(frame, iv[2].get<double>());
     }
     plots += fmt::format("<h3>{}</h3>\n", name);
     if (rate.size() >= 2) plots += svg_line(rate, "frames tracked", "frames/s") + "\n";
+    if (rss.size() >= 2) plots += svg_line(rss, "frames tracked", "RSS (MiB)") + "\n";
     if (r.contains("error_mm") && r["error_mm"].size() >= 2) {
       std::vector<std::pair<double, double>> error;
       for (std::size_t i = 0; i < r["error_mm"].size(); ++i) error.emplace_back(double(i), r["error_mm"][i].get<double>());
@@ -168,12 +190,18 @@ std::string html_report(const nlohmann::json& summary) {
       "<style>body{{font-family:sans-serif}} td,th{{padding:2px 8px;text-align:right}} td:first-child{{text-align:left}}"
       " tr.failed{{color:#b00}}</style></head><body>\n"
       "<h1>hypotrack batch</h1>\n<p>{}: {} done ({} from earlier runs), {} failed, {} frames tracked, peak RSS {:.0f} MiB, "
-      "batch overhead {:.2f}% of tracking time, slowest checkpoint {:.1f} ms.</p>\n"
+      "batch overhead {:.2f}% of tracking time, slowest checkpoint {:.1f} ms.{}</p>\n"
       "<table><tr><th>sequence</th><th>status</th><th>frames</th><th>track s</th><th>frames/s</th>"
-      "<th>checkpoint ms (max)</th><th>overhead</th></tr>\n{}</table>\n{}</body></html>\n",
+      "<th>checkpoint ms (max)</th><th>overhead</th><th>MPJPE mm</th><th>RSS MiB (end)</th></tr>\n{}</table>\n{}</body></html>\n",
       escape(summary["manifest"].get<std::string>()), summary["done"].get<int>(), summary["skipped"].get<int>(),
       summary["failed"].get<int>(), summary["frames_tracked"].get<long>(), summary["peak_rss_mb"].get<double>(),
-      100 * summary["overhead"]["fraction"].get<double>(), summary["overhead"]["checkpoint_ms_max"].get<double>(), rows, plots);
+      100 * summary["overhead"]["fraction"].get<double>(), summary["overhead"]["checkpoint_ms_max"].get<double>(),
+      overall_error.is_null()
+          ? std::string()
+          : fmt::format(" Against ground truth ({} sequences, {} frames): MPJPE {:.1f} mm, PA-MPJPE {:.1f} mm.",
+                        overall_error["sequences"].get<int>(), overall_error["frames"].get<long>(),
+                        overall_error["mpjpe_mm"].get<double>(), overall_error["pa_mpjpe_mm"].get<double>()),
+      rows, plots);
 }
 
 void write_report(const fs::path& dir, const nlohmann::json& summary) {

@@ -33,15 +33,6 @@ InitialPose initial_pose(const SequenceSpec& spec) {
   return initial_pose_from_json(spec.init_file, skeleton);
 }
 
-// frames.jsonl back: one object per tracked frame.
-std::vector<nlohmann::json> read_lines(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) fail_at(path, 0, "cannot read");
-  std::vector<nlohmann::json> lines;
-  for (std::string line; std::getline(in, line);) lines.push_back(nlohmann::json::parse(line));
-  return lines;
-}
-
 // The channel values of a frames.jsonl line: its DOFs (exact: JSON doubles round-trip) through the pose space.
 std::vector<double> channels_of(const nlohmann::json& line, const Tracker& tracker) {
   const auto& names = tracker.search_space().names;
@@ -92,14 +83,16 @@ void write_overlays(Tracker& tracker, const std::vector<Camera>& cameras, const 
   }
 }
 
-// Ground truth, when there is any: synth's markers.jsonl beside the first video.
-fs::path truth_file(const SequenceSpec& spec) { return spec.videos.front().parent_path() / "markers.jsonl"; }
+// Ground truth unless the manifest names it: synth's markers.jsonl beside the first video.
+fs::path default_truth(const SequenceSpec& spec) { return spec.videos.front().parent_path() / "markers.jsonl"; }
 
-// Per-frame MPJPE against the ground truth, over the tracked frames.
+// Per-frame MPJPE against the ground truth (markers, or a BVH whose frame k is video frame k),
+// over the tracked frames.
 std::optional<EvalResult> evaluate_against_truth(const SequenceSpec& spec) {
-  const auto truth_path = truth_file(spec);
-  if (!fs::is_regular_file(truth_path)) return std::nullopt;
-  const MarkerSequence truth = read_marker_sequence(truth_path);
+  if (!spec.truth) return std::nullopt;
+  const auto& truth_path = *spec.truth;
+  const MarkerSequence truth =
+      truth_path.extension() == ".bvh" ? bvh_marker_sequence(read_bvh(truth_path), truth_path.string()) : read_marker_sequence(truth_path);
   const MarkerSequence estimate = read_marker_sequence(spec.out_dir / "frames.jsonl");
   MarkerSequence matched{truth.source, {}, {}};
   for (const int frame : estimate.frames) {
@@ -160,7 +153,7 @@ void resolve_track_options(Manifest& manifest) {
           spec.options[key] = p.string();
           spec.more_inputs.push_back(p);
         }
-      if (const auto truth = truth_file(spec); fs::is_regular_file(truth)) spec.more_inputs.push_back(truth);
+      if (const auto truth = default_truth(spec); !spec.truth && fs::is_regular_file(truth)) spec.truth = truth;
     } catch (const Error& e) {
       throw Error(fmt::format("{}: sequences[{}] ({}).options.{}", manifest.path.string(), i, spec.name, e.what()));
     }
@@ -204,35 +197,38 @@ SequenceOutcome run_track_sequence(const SequenceSpec& spec, const std::optional
       fault_point("frame");
       if (done % sink.every() == 0) {
         flush();
-        Checkpoint checkpoint{index + spec.frames.step, {{"frames", done}}};
-        checkpoint.state["tracker"] = tracker.state();
-        sink.save(std::move(checkpoint));
+        sink.save(index + spec.frames.step, [&] { return nlohmann::json{{"frames", done}, {"tracker", tracker.state()}}; });
       }
     }
   }
   flush();
   jsonl.close();
 
-  // Everything else once, from frames.jsonl.
-  const auto lines = read_lines(jsonl_path);
-  if (lines.empty()) throw Error(fmt::format("{}: no frames tracked in {}", spec.videos.front().string(), spec.frames.to_string()));
+  // Everything else once, from frames.jsonl, read a line at a time: what stays in memory is
+  // the channel values (about 60 doubles a frame), not the parsed lines.
+  std::vector<std::vector<double>> poses;
+  long long hypotheses = 0;
+  {
+    std::ifstream in(jsonl_path, std::ios::binary);
+    if (!in) fail_at(jsonl_path, 0, "cannot read");
+    for (std::string text; std::getline(in, text);) {
+      const auto line = nlohmann::json::parse(text);
+      poses.push_back(channels_of(line, tracker));
+      hypotheses += line.at("hypotheses").get<long long>();
+    }
+  }
+  if (poses.empty()) throw Error(fmt::format("{}: no frames tracked in {}", spec.videos.front().string(), spec.frames.to_string()));
   const double fps = (info.fps > 0 ? info.fps : 30.0) / spec.frames.step;
   BvhFile motion = tracker.skeleton_file();
   motion.motion.frame_time = 1.0 / fps;
   motion.motion.values.clear();
-  std::vector<std::vector<double>> poses;
-  long long hypotheses = 0;
-  for (const auto& line : lines) {
-    poses.push_back(channels_of(line, tracker));
-    motion.motion.values.insert(motion.motion.values.end(), poses.back().begin(), poses.back().end());
-    hypotheses += line.at("hypotheses").get<long long>();
-  }
-  motion.motion.frame_count = static_cast<int>(lines.size());
+  for (const auto& pose : poses) motion.motion.values.insert(motion.motion.values.end(), pose.begin(), pose.end());
+  motion.motion.frame_count = static_cast<int>(poses.size());
   write_bvh(spec.out_dir / "motion.bvh", motion);
   if (options.overlays) write_overlays(tracker, cameras, spec, poses, fps);
 
   const auto& t = options.tracker;
-  nlohmann::json summary = {{"frames", lines.size()},
+  nlohmann::json summary = {{"frames", poses.size()},
                             {"views", tracker.views()},
                             {"frame_range", spec.frames.to_string()},
                             {"init", initial_pose(spec).source},
@@ -247,12 +243,13 @@ SequenceOutcome run_track_sequence(const SequenceSpec& spec, const std::optional
                             {"outputs", nlohmann::json::array({"motion.bvh", "frames.jsonl", "summary.json"})}};
   if (options.overlays)
     for (int v = 0; v < tracker.views(); ++v) summary["outputs"].push_back(fmt::format("overlay_cam{}.mp4", v + 1));
-  SequenceOutcome outcome{static_cast<int>(lines.size()), {}};
+  SequenceOutcome outcome{static_cast<int>(poses.size()), {}, nullptr};
   if (const auto eval = evaluate_against_truth(spec)) {
-    summary["error"] = {{"truth", "markers.jsonl beside the videos"},
-                        {"mpjpe_mm", eval->mpjpe_mm},
-                        {"pa_mpjpe_mm", eval->pa_mpjpe_mm},
-                        {"pck_50mm", eval->pck_50mm}};
+    outcome.error = {{"truth", spec.truth->string()},
+                     {"mpjpe_mm", eval->mpjpe_mm},
+                     {"pa_mpjpe_mm", eval->pa_mpjpe_mm},
+                     {"pck_50mm", eval->pck_50mm}};
+    summary["error"] = outcome.error;
     outcome.error_mm = eval->per_frame_mm;
     for (std::size_t k = 0; options.max_error_mm > 0 && k < eval->per_frame_mm.size(); ++k)
       if (eval->per_frame_mm[k] > options.max_error_mm)

@@ -1,7 +1,9 @@
 #include "hypotrack/observe/background.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstring>
 #include <fmt/format.h>
 #include <vector>
 
@@ -244,6 +246,44 @@ void BackgroundModel::read(const cv::FileNode& node) {
   node["variance"] >> var;
   if (mean.empty() || mean.type() != CV_32FC3 || var.size() != mean.size() || var.type() != CV_32FC3)
     throw Error("background model: the state's mean and variance are missing or inconsistent");
+  mean_ = mean;
+  var_ = var;
+  floor_inverse(var_, inv_var_, options_);
+}
+
+namespace {
+constexpr std::uint32_t kStateMagic = 0x47425448;   // "HTBG" little-endian
+constexpr std::uint32_t kStateVersion = 1;
+static_assert(std::endian::native == std::endian::little, "the background state's byte layout is little-endian");
+}  // namespace
+
+std::vector<std::uint8_t> BackgroundModel::to_bytes() const {
+  const std::uint32_t header[4] = {kStateMagic, kStateVersion, static_cast<std::uint32_t>(mean_.cols),
+                                   static_cast<std::uint32_t>(mean_.rows)};
+  const std::size_t plane = mean_.total() * mean_.elemSize();
+  std::vector<std::uint8_t> out(sizeof(header) + 2 * plane);
+  std::memcpy(out.data(), header, sizeof(header));
+  if (plane == 0) return out;
+  // The model's images are allocated whole (never views), hence continuous.
+  std::memcpy(out.data() + sizeof(header), mean_.ptr(), plane);
+  std::memcpy(out.data() + sizeof(header) + plane, var_.ptr(), plane);
+  return out;
+}
+
+void BackgroundModel::from_bytes(std::span<const std::uint8_t> bytes) {
+  std::uint32_t header[4] = {};
+  if (bytes.size() < sizeof(header)) throw Error("background model: the state is shorter than its header");
+  std::memcpy(header, bytes.data(), sizeof(header));
+  if (header[0] != kStateMagic || header[1] != kStateVersion)
+    throw Error(fmt::format("background model: the state is not a version-{} background model", kStateVersion));
+  const int width = static_cast<int>(header[2]), height = static_cast<int>(header[3]);
+  const std::size_t plane = std::size_t{header[2]} * header[3] * sizeof(cv::Vec3f);
+  if (width <= 0 || height <= 0 || bytes.size() != sizeof(header) + 2 * plane)
+    throw Error(fmt::format("background model: the state holds {} bytes, a {}x{} model needs {}", bytes.size(), width, height,
+                            sizeof(header) + 2 * plane));
+  cv::Mat mean(height, width, CV_32FC3), var(height, width, CV_32FC3);
+  std::memcpy(mean.ptr(), bytes.data() + sizeof(header), plane);
+  std::memcpy(var.ptr(), bytes.data() + sizeof(header) + plane, plane);
   mean_ = mean;
   var_ = var;
   floor_inverse(var_, inv_var_, options_);

@@ -157,6 +157,15 @@ void ViewObserver::write_state(cv::FileStorage& fs) const { background_.write(fs
 
 void ViewObserver::read_state(const cv::FileNode& node) {
   background_.read(node["background"]);
+  check_restored_size();
+}
+
+void ViewObserver::read_state_bytes(std::span<const std::uint8_t> bytes) {
+  background_.from_bytes(bytes);
+  check_restored_size();
+}
+
+void ViewObserver::check_restored_size() const {
   if (background_.size() != work_size())
     throw Error(fmt::format("observer '{}': the saved background is {}x{}, the working size {}x{}", calibrated_.name,
                             background_.size().width, background_.size().height, work_size().width,

@@ -321,7 +321,8 @@ std::vector<cv::Mat> Tracker::labels(std::span<const double> channels) {
 
 nlohmann::json Tracker::state() const {
   nlohmann::json backgrounds = nlohmann::json::array();
-  for (const auto& o : observers_) backgrounds.push_back(storage_text([&](cv::FileStorage& fs) { o->write_state(fs); }));
+  // Raw bytes (JSON binary values): a checkpoint stores them as blobs, not as text.
+  for (const auto& o : observers_) backgrounds.push_back(nlohmann::json::binary(o->state_bytes()));
   return {{"started", started_},
           {"track", state_.to_json()},
           {"appearance", started_ ? storage_text([&](cv::FileStorage& fs) { appearance_.write(fs, "appearance"); }) : ""},
@@ -336,8 +337,8 @@ void Tracker::restore(const nlohmann::json& state) {
   TrackState track = TrackState::from_json(key(state, "track"));
   const bool started = key(state, "started").get<bool>();
   for (std::size_t v = 0; v < observers_.size(); ++v) {
-    cv::FileStorage fs(backgrounds[v].get<std::string>(), cv::FileStorage::READ | cv::FileStorage::MEMORY);
-    observers_[v]->read_state(fs.root());
+    if (!backgrounds[v].is_binary()) throw Error("tracker state: 'backgrounds' must hold binary values");
+    observers_[v]->read_state_bytes(backgrounds[v].get_binary());
   }
   if (started) {
     cv::FileStorage fs(key(state, "appearance").get<std::string>(), cv::FileStorage::READ | cv::FileStorage::MEMORY);

@@ -104,6 +104,15 @@ sequences:
   EXPECT_EQ(m.sequences[0].options, (nlohmann::json{{"iterations", 4}, {"seed", 9}}));
   EXPECT_EQ(m.sequences[1].options, (nlohmann::json{{"iterations", 4}, {"seed", 7}}));
   EXPECT_EQ(m.sequences[1].frames.to_string(), FrameRange{}.to_string());
+  EXPECT_FALSE(m.sequences[0].truth);
+  // Ground truth: a synth folder means its markers.jsonl, and the truth is fingerprinted.
+  fs::create_directories(dir_ / "in" / "synth");
+  spit(dir_ / "in" / "synth" / "markers.jsonl", "{}\n");
+  const auto t = manifest("sequences:\n  - {name: a, videos: [a.avi], calib: calib.yaml, init: pose.json, truth: synth/}\n");
+  EXPECT_EQ(t.sequences[0].truth, dir_ / "in" / "synth" / "markers.jsonl");
+  nlohmann::json inputs;
+  (void)sequence_fingerprint(t.sequences[0], "r", &inputs);
+  EXPECT_EQ(inputs.back()["path"], (dir_ / "in" / "synth" / "markers.jsonl").string());
   // The same manifest as JSON means the same.
   const auto j = parse_manifest(R"({"defaults": {"iterations": 4, "seed": 7}, "sequences": [
       {"name": "walk_b", "videos": ["c.avi"], "calib": "calib.yaml", "init": "pose.json"}]})",
@@ -123,7 +132,13 @@ TEST_F(BatchTest, ManifestErrorsNameSequenceAndKey) {
   EXPECT_EQ(error_of(head + "  - {name: b, videos: [a.avi], calib: calib.yaml, init: walk.bvh}\n"),
             m + ": sequences[1] (b).init: 'walk.bvh': expected FILE.bvh:FRAME or a pose .json");
   EXPECT_EQ(error_of(head + "  - {name: b, videos: [a.avi], calib: calib.yaml, init: pose.json, frame: 3}\n"),
-            m + ": sequences[1] (b).frame: unknown key (expected name, videos, calib, init, skeleton, frames, options)");
+            m + ": sequences[1] (b).frame: unknown key (expected name, videos, calib, init, skeleton, frames, truth, options)");
+  EXPECT_EQ(error_of(head + "  - {name: b, videos: [a.avi], calib: calib.yaml, init: pose.json, truth: .}\n"),
+            m + ": sequences[1] (b).truth: folder without markers.jsonl: " + (dir_ / "in").string());
+  EXPECT_EQ(error_of(head + "  - {name: b, videos: [a.avi], calib: calib.yaml, init: pose.json, truth: a.avi}\n"),
+            m + ": sequences[1] (b).truth: 'a.avi': expected a synth folder, a markers .jsonl or a .bvh");
+  EXPECT_EQ(error_of(head + "  - {name: b, videos: [a.avi], calib: calib.yaml, init: pose.json, truth: t.bvh}\n"),
+            m + ": sequences[1] (b).truth: file not found: " + (dir_ / "in" / "t.bvh").string());
   EXPECT_EQ(error_of(head + "  - {name: b, videos: [a.avi], calib: calib.yaml, init: pose.json, frames: \"9:3\"}\n"),
             m + ": sequences[1] (b).frames: --frames '9:3': the stop must be >= the start");
   EXPECT_EQ(error_of(head + "  - {name: ../b, videos: [a.avi], calib: calib.yaml, init: pose.json}\n"),
@@ -153,17 +168,29 @@ TEST(Shard, SplitIsDeterministicAndCoversEverySequenceOnce) {
 
 TEST_F(BatchTest, CorruptedCheckpointFallsBackToThePreviousOne) {
   CheckpointStore store(dir_ / "ck");
-  for (int i = 1; i <= 4; ++i) store.write({{"n", i}});
+  // Binary values (a background model's bytes) are stored as raw blobs after the JSON line.
+  const auto blob = [](int i) {
+    std::vector<std::uint8_t> bytes(1000 + i);
+    for (std::size_t k = 0; k < bytes.size(); ++k) bytes[k] = static_cast<std::uint8_t>(k * 7 + i);
+    return nlohmann::json::binary(bytes);
+  };
+  for (int i = 1; i <= 4; ++i) store.write({{"n", i}, {"state", {{"a", blob(i)}, {"b", {blob(-i), "text"}}}}});
   EXPECT_FALSE(fs::exists(dir_ / "ck" / "checkpoint-000002.json"));   // the last two are kept
   std::vector<std::string> notes;
   const auto any = [](const nlohmann::json&, std::string&) { return true; };
-  EXPECT_EQ(store.newest_usable(any, notes)->envelope["n"], 4);
+  const auto newest = store.newest_usable(any, notes);
+  ASSERT_TRUE(newest);
+  EXPECT_EQ(newest->envelope, (nlohmann::json{{"n", 4}, {"state", {{"a", blob(4)}, {"b", {blob(-4), "text"}}}}}));
   auto text = slurp(dir_ / "ck" / "checkpoint-000004.json");
-  text[3] ^= 1;
+  EXPECT_EQ(text.find('\n'), nlohmann::json({{"n", 4}, {"state", {{"a", {{"$blob", {0, 1004}}}}, {"b", {{{"$blob", {1004, 996}}}, "text"}}}}})
+                                  .dump()
+                                  .size());   // the JSON line, then 2000 bytes of blobs
+  text[text.find('\n') + 1500] ^= 1;   // inside the second blob
   spit(dir_ / "ck" / "checkpoint-000004.json", text);
   const auto loaded = store.newest_usable(any, notes);
   ASSERT_TRUE(loaded);
   EXPECT_EQ(loaded->envelope["n"], 3);
+  EXPECT_EQ(loaded->envelope["state"]["b"][0], blob(-3));
   EXPECT_EQ(notes, std::vector<std::string>{"checkpoint-000004.json: checksum mismatch"});
   spit(dir_ / "ck" / "checkpoint-000003.json", slurp(dir_ / "ck" / "checkpoint-000003.json").substr(0, 10));
   notes.clear();
@@ -207,10 +234,10 @@ struct CountingRunner {
       sink.frame_done(frame, end);
       if ((frame + 1) % sink.every() == 0) {
         out.flush();
-        sink.save({frame + spec.frames.step, {{"sum", sum}}});
+        sink.save(frame + spec.frames.step, [&] { return nlohmann::json{{"sum", sum}}; });
       }
     }
-    return {end - spec.frames.start, {}};
+    return {end - spec.frames.start, {}, nullptr};
   }
 };
 

@@ -196,6 +196,46 @@ TEST_F(BatchCliTest, TheExampleManifestRuns) {
   EXPECT_EQ(summary["sequences"][0]["error_mm"].size(), 8u);
 }
 
+// Ground truth named by `truth` (a synth folder, or a BVH) gives each sequence the MPJPE that
+// `hypotrack eval` computes from its outputs, the merged summary a frame-weighted mean and the
+// report an error column and plot; a sequence without any ground truth has no error.
+TEST_F(BatchCliTest, TruthKeyGivesErrorsInTheSummaryAndTheReport) {
+  const auto text = slurp(make_manifest(1));
+  fs::create_directories(dir_ / "bare");   // the videos without synth's markers.jsonl beside them
+  for (const char* f : {"cam1.mp4", "cam2.mp4", "calib.yaml", "truth.bvh"}) fs::copy(dir_ / "seq0" / f, dir_ / "bare" / f);
+  const std::string inputs = "videos: [bare/cam1.mp4, bare/cam2.mp4], calib: bare/calib.yaml, init: \"bare/truth.bvh:2\", frames: \"2:\"";
+  const auto manifest = write("truth.yaml", text.substr(0, text.find("sequences:")) + "sequences:\n" +
+                                                "  - {name: folder, " + inputs + ", truth: seq0/}\n" +
+                                                "  - {name: bvh, " + inputs + ", truth: bare/truth.bvh}\n" +
+                                                "  - {name: none, " + inputs + "}\n");
+  const auto summary = run_json("batch " + quoted(manifest) + " --out " + quoted(dir_ / "out") + " --json");
+  const auto& seqs = summary["sequences"];
+  ASSERT_TRUE(seqs[0].contains("error") && seqs[1].contains("error")) << summary.dump();
+  const auto eval = run_json("eval --truth " + quoted(dir_ / "seq0") + " --estimate " + quoted(dir_ / "out" / "folder") +
+                             " --plot " + quoted(dir_ / "eval.png") + " --json");
+  EXPECT_EQ(seqs[0]["error"]["truth"], (dir_ / "seq0" / "markers.jsonl").string());
+  EXPECT_NEAR(seqs[0]["error"]["mpjpe_mm"].get<double>(), eval["mpjpe_mm"].get<double>(), 1e-9);
+  EXPECT_NEAR(seqs[0]["error"]["pa_mpjpe_mm"].get<double>(), eval["pa_mpjpe_mm"].get<double>(), 1e-9);
+  EXPECT_EQ(seqs[0]["error_mm"], eval["per_frame_mm"]);
+  // The same tracking against the BVH synth rendered: its markers are markers.jsonl's (6 decimals).
+  EXPECT_EQ(seqs[1]["error"]["truth"], (dir_ / "bare" / "truth.bvh").string());
+  EXPECT_EQ(slurp(dir_ / "out" / "bvh" / "frames.jsonl"), slurp(dir_ / "out" / "folder" / "frames.jsonl"));
+  ASSERT_EQ(seqs[1]["error_mm"].size(), 10u);
+  for (std::size_t k = 0; k < 10; ++k)
+    EXPECT_NEAR(seqs[1]["error_mm"][k].get<double>(), seqs[0]["error_mm"][k].get<double>(), 0.01) << k;
+  EXPECT_FALSE(seqs[2].contains("error"));
+  EXPECT_FALSE(seqs[2].contains("error_mm"));
+  const auto merged = nlohmann::json::parse(slurp(dir_ / "out" / "summary.json"));
+  EXPECT_EQ(merged["error"]["sequences"], 2);
+  EXPECT_EQ(merged["error"]["frames"], 20);
+  EXPECT_NEAR(merged["error"]["mpjpe_mm"].get<double>(),
+              (seqs[0]["error"]["mpjpe_mm"].get<double>() + seqs[1]["error"]["mpjpe_mm"].get<double>()) / 2, 1e-9);
+  const auto report = slurp(dir_ / "out" / "report.html");
+  EXPECT_NE(report.find("Against ground truth (2 sequences, 20 frames): MPJPE"), std::string::npos);
+  EXPECT_NE(report.find("error (mm)"), std::string::npos);
+  EXPECT_NE(report.find("<th>MPJPE mm</th>"), std::string::npos);
+}
+
 TEST_F(BatchCliTest, ManifestErrorsStopBeforeAnythingIsWritten) {
   const auto manifest = make_manifest(2);
   auto text = slurp(manifest);

@@ -142,6 +142,43 @@ TEST(BackgroundModel, StateRoundTripsAndBadInputIsRefused) {
   EXPECT_THROW(BackgroundModel{bad}, Error);
 }
 
+// The checkpoint form: raw float32 mean and variance behind a header, exact, and refused when
+// cut, lengthened or of another format.
+TEST(BackgroundModel, BinaryStateRoundTripsExactlyAndBadBytesAreRefused) {
+  const cv::Mat scene = textured_scene(64, 48, 12);
+  BackgroundModel model;
+  cv::Mat p, mask;
+  model.apply(scene, p, mask);
+  model.apply(textured_scene(64, 48, 13), p, mask);   // a learned variance, not only the initial one
+  const auto bytes = model.to_bytes();
+  ASSERT_EQ(bytes.size(), 16u + 2u * 64u * 48u * 3u * sizeof(float));
+  BackgroundModel restored;
+  restored.from_bytes(bytes);
+  EXPECT_EQ(restored.size(), model.size());
+  EXPECT_EQ(restored.to_bytes(), bytes);
+  cv::Mat d_a, d_b;
+  model.distance2(scene, d_a);
+  restored.distance2(scene, d_b);
+  EXPECT_EQ(cv::norm(d_a, d_b, cv::NORM_INF), 0.0);
+  // The same model as the FileStorage text holds.
+  cv::FileStorage out(".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
+  model.write(out, "bg");
+  cv::FileStorage in(out.releaseAndGetString(), cv::FileStorage::READ | cv::FileStorage::MEMORY);
+  BackgroundModel from_text;
+  from_text.read(in["bg"]);
+  EXPECT_EQ(from_text.to_bytes(), bytes);
+  auto bad = bytes;
+  bad.pop_back();
+  EXPECT_THROW(restored.from_bytes(bad), Error);
+  bad = bytes;
+  bad.push_back(0);
+  EXPECT_THROW(restored.from_bytes(bad), Error);
+  bad = bytes;
+  bad[0] ^= 1;
+  EXPECT_THROW(restored.from_bytes(bad), Error);
+  EXPECT_THROW(restored.from_bytes(std::span<const std::uint8_t>(bytes.data(), 8)), Error);
+}
+
 // Our mask against cv::BackgroundSubtractorMOG2 on real pedestrians, frame by frame (both
 // opened with a 3x3 kernel). Ours starts from the temporal median of frames 0-59 (every 3rd): a
 // model started from one frame keeps the people of that frame as "ghosts", because it updates

@@ -155,7 +155,7 @@ TEST_F(TrackerTest, StateRestoredMidSequenceContinuesExactly) {
   const FrameRecord expected = whole.track(frames_at(first + 2), first + 2);
 
   Tracker resumed(j.init, cameras, j.options);
-  resumed.restore(nlohmann::json::parse(saved.dump()));   // through text, as a checkpoint file holds it
+  resumed.restore(nlohmann::json::from_cbor(nlohmann::json::to_cbor(saved)));   // serialised: binary values stay binary
   EXPECT_EQ(resumed.state().dump(), saved.dump());
   const FrameRecord got = resumed.track(frames_at(first + 2), first + 2);
   EXPECT_EQ(got.channels, expected.channels);

@@ -23,7 +23,7 @@ nlohmann::json fingerprint_file(const std::filesystem::path& path);
 // a sequence restarts from scratch when this changes. `inputs` receives the per-file records.
 std::string sequence_fingerprint(const SequenceSpec& spec, const std::string& runner_id, nlohmann::json* inputs = nullptr);
 
-// A text file followed by a trailer line "#sha256 <hex of everything before it>", written
+// A file (text or binary) followed by a trailer line "#sha256 <hex of everything before it>", written
 // temp-then-rename. read_checksummed returns nothing (and why) for a missing, cut or altered file.
 void write_checksummed(const std::filesystem::path& path, const std::string& body);
 std::optional<std::string> read_checksummed(const std::filesystem::path& path, std::string& why);
@@ -34,12 +34,15 @@ nlohmann::json snapshot_files(const std::filesystem::path& dir);
 // why) when a file is shorter than recorded or missing, i.e. the outputs cannot be restored.
 bool restore_files(const std::filesystem::path& dir, const nlohmann::json& snapshot, std::string& why);
 
-// Numbered checkpoint files of one sequence (checkpoint-000001.json, ...) in one folder.
+// Numbered checkpoint files of one sequence (checkpoint-000001.json, ...) in one folder. Each is
+// checksummed (write_checksummed): one line of JSON, the envelope with its binary values (JSON
+// binary, e.g. the background models) replaced by {"$blob": [offset, size]}, then those bytes.
 class CheckpointStore {
 public:
   explicit CheckpointStore(std::filesystem::path dir) : dir_(std::move(dir)) {}
   // Writes the next number, then removes all but the newest two; returns the file's bytes.
-  std::uintmax_t write(const nlohmann::json& envelope);
+  // By value: the blobs are moved out of the envelope, not copied.
+  std::uintmax_t write(nlohmann::json envelope);
   struct Loaded {
     nlohmann::json envelope;
     std::filesystem::path file;

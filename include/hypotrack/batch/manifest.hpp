@@ -8,6 +8,7 @@
 //       init: walk.bvh:0        # FILE.bvh:FRAME or a pose .json
 //       skeleton: walk.bvh      # optional
 //       frames: "0:400:1"       # A:B[:STEP], optional (default: every frame)
+//       truth: walk_a/          # optional ground truth: a synth folder, a markers .jsonl or a .bvh
 //       options: {track options overriding the defaults}
 // Everything is validated when read; every error names the manifest, the sequence and the key
 // ("m.yaml: sequences[2] (walk_b).videos[0]: file not found: ..."). Relative paths are

@@ -34,6 +34,7 @@ struct SequenceSpec {
   int init_frame = -1;                             // the BVH frame for a .bvh init, else -1
   std::optional<std::filesystem::path> skeleton;
   FrameRange frames;                               // io/frames.hpp
+  std::optional<std::filesystem::path> truth;      // ground truth: a markers .jsonl (synth's) or a .bvh
   nlohmann::json options = nlohmann::json::object();  // the manifest's defaults, then the sequence's own
   std::vector<std::filesystem::path> more_inputs;  // other files the runner reads (config, prior, ground truth): fingerprinted
   std::filesystem::path out_dir;                   // where the runner writes; renamed to <out>/<name> when done
@@ -48,14 +49,17 @@ class CheckpointSink {
 public:
   virtual ~CheckpointSink() = default;
   virtual int every() const = 0;                   // K: save a checkpoint every K tracked frames
-  // Throws Error when it cannot be written. By value: a state of megabytes is moved, not copied.
-  virtual void save(Checkpoint checkpoint) = 0;
+  // Saves the checkpoint {next_frame, state()}: `state` is called once, inside the batch's
+  // checkpoint timing, so making the state counts as checkpoint time. It may hold JSON binary
+  // values (stored as raw blobs). Throws Error when it cannot be written.
+  virtual void save(int next_frame, const std::function<nlohmann::json()>& state) = 0;
   virtual void frame_done(int frame, int total_frames) = 0;
 };
 
 struct SequenceOutcome {
   int frames = 0;                                  // frames tracked in this run and the ones before it
   std::vector<double> error_mm;                    // per tracked frame, when ground truth exists
+  nlohmann::json error;                            // with ground truth: {truth, mpjpe_mm, pa_mpjpe_mm, pck_50mm}; else null
 };
 
 using SequenceRunner =

@@ -10,8 +10,9 @@
 //   - motion.bvh, the overlays and summary.json are written once, after the last frame, from
 //     frames.jsonl (the overlays by decoding the videos again), so nothing but frames.jsonl
 //     has to survive a resume;
-//   - with ground truth (synth's markers.jsonl beside the first video), the per-frame MPJPE
-//     (eval/eval.hpp) goes into the outcome and summary.json's "error".
+//   - with ground truth (the manifest's `truth`, else synth's markers.jsonl beside the first
+//     video when there is one), the per-frame MPJPE (eval/eval.hpp) goes into the outcome, and
+//     MPJPE, PA-MPJPE and PCK@50mm into the outcome's and summary.json's "error".
 // Checkpoint state: {"frames": tracked so far, "tracker": Tracker::state()} (track state,
 // appearance model, backgrounds, generator).
 #include <filesystem>
@@ -39,7 +40,8 @@ struct TrackRunOptions {
 TrackRunOptions track_run_options(const nlohmann::json& options);
 
 // Checks every sequence's options up front and makes `config` and `prior` absolute (relative
-// to the manifest's folder); they and the ground truth go into more_inputs (fingerprinted).
+// to the manifest's folder) and go into more_inputs (fingerprinted); a sequence without `truth`
+// gets markers.jsonl beside its first video when there is one.
 // Errors name the manifest, the sequence and the key.
 void resolve_track_options(Manifest& manifest);
 

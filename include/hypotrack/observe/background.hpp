@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <opencv2/core.hpp>
 #include <span>
+#include <vector>
 
 namespace hypotrack {
 
@@ -46,6 +47,11 @@ public:
   // State for checkpoints: the whole model under `name`.
   void write(cv::FileStorage& fs, const std::string& name) const;
   void read(const cv::FileNode& node);   // throws Error when the node does not hold a model
+  // The same state as raw bytes, for checkpoints: a 16-byte header ("HTBG", format version,
+  // width, height; little-endian) and the mean and variance as float32 arrays. Exact, a third
+  // the size of the text and a memcpy to write. from_bytes throws Error for a wrong header or size.
+  std::vector<std::uint8_t> to_bytes() const;
+  void from_bytes(std::span<const std::uint8_t> bytes);
 
   // (r, g, I) as CV_32FC3 of a BGR 8-bit frame (black: r = g = 1/3).
   static void features(const cv::Mat& bgr, cv::Mat& out);

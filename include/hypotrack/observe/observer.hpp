@@ -73,9 +73,13 @@ public:
   // The background model for checkpoints (cv::FileStorage, YAML or JSON by extension).
   void write_state(cv::FileStorage& fs) const;
   void read_state(const cv::FileNode& node);
+  // The same as raw bytes (BackgroundModel::to_bytes): what the tracker's checkpoints hold.
+  std::vector<std::uint8_t> state_bytes() const { return background_.to_bytes(); }
+  void read_state_bytes(std::span<const std::uint8_t> bytes);   // throws Error for another working size
 
 private:
   cv::Mat prepare(const cv::Mat& bgr);   // undistort + resize into the working size
+  void check_restored_size() const;      // throws Error when a restored background is not the working size
 
   ObserverOptions options_;
   Camera calibrated_, camera_;
