@@ -11,6 +11,7 @@
 #include <mutex>
 #include <sys/resource.h>
 #include <thread>
+#include <ctime>
 #include <unistd.h>
 
 #include "hypotrack/batch/checkpoint.hpp"
@@ -26,6 +27,13 @@ using Clock = std::chrono::steady_clock;
 namespace {
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// CPU time of the calling thread (user and system): what a step costs, whatever else the machine runs.
+double thread_cpu_s() {
+  timespec t{};
+  ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
 
 std::string duration_text(double s) {
   if (!(s >= 0) || s > 1e7) return "?";
@@ -117,6 +125,7 @@ public:
 
   void save(int next_frame, const std::function<nlohmann::json()>& state) override {
     const auto t0 = Clock::now();
+    const double cpu0 = thread_cpu_s();
     close_interval();
     nlohmann::json envelope = {{"fingerprint", fingerprint_},
                                {"next_frame", next_frame},
@@ -127,6 +136,7 @@ public:
     const double s = seconds_since(t0);
     checkpoint_s_ += s;
     checkpoint_s_max_ = std::max(checkpoint_s_max_, s);
+    checkpoint_cpu_s_max_ = std::max(checkpoint_cpu_s_max_, thread_cpu_s() - cpu0);
     checkpoint_bytes_max_ = std::max(checkpoint_bytes_max_, bytes);
     ++checkpoints_;
     interval_start_ = Clock::now();
@@ -146,7 +156,7 @@ public:
     return intervals_;
   }
 
-  double checkpoint_s_ = 0, checkpoint_s_max_ = 0;
+  double checkpoint_s_ = 0, checkpoint_s_max_ = 0, checkpoint_cpu_s_max_ = 0;
   std::uintmax_t checkpoint_bytes_max_ = 0;
   int checkpoints_ = 0;
   double rss_mb_first_frame_ = -1;   // after this run's first frame
@@ -250,6 +260,7 @@ nlohmann::json run_sequence(const Context& ctx, std::size_t index) {
                         {"digest_s", digest_s},
                         {"checkpoints", sink.checkpoints_},
                         {"checkpoint_ms_max", sink.checkpoint_s_max_ * 1e3},
+                        {"checkpoint_cpu_ms_max", sink.checkpoint_cpu_s_max_ * 1e3},
                         {"checkpoint_bytes_max", sink.checkpoint_bytes_max_},
                         {"checkpoint_ms_mean", sink.checkpoints_ ? sink.checkpoint_s_ * 1e3 / sink.checkpoints_ : 0.0},
                         {"overhead_fraction", track_s > 0 ? overhead_s / track_s : 0.0},

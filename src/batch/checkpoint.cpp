@@ -60,21 +60,40 @@ std::string sequence_fingerprint(const SequenceSpec& spec, const std::string& ru
   return sha256_hex(all.dump());
 }
 
-void write_checksummed(const fs::path& path, const std::string& body) {
+void write_checksummed(const fs::path& path, std::span<const std::string_view> parts) {
   Sha256 sum;
-  sum.update(body);
+  std::size_t total = 0;
+  for (const auto part : parts) {
+    sum.update(part);
+    total += part.size();
+  }
   sum.update("\n");
-  const std::string trailer = std::string(k_trailer) + sum.hex() + "\n";
+  const std::string trailer = "\n" + std::string(k_trailer) + sum.hex() + "\n";
   write_file_atomic(path, [&](std::ostream& out) {
     // Half, then the fault point, then the rest: a kill "during the write" leaves a cut
     // temporary file behind, which the rename-into-place keeps from ever being read.
-    const auto half = body.size() / 2;
-    out.write(body.data(), static_cast<std::streamsize>(half));
-    out.flush();
-    fault_point("checkpoint-write");
-    out.write(body.data() + half, static_cast<std::streamsize>(body.size() - half));
-    out << '\n' << trailer;
+    std::size_t written = 0;
+    bool halfway = false;
+    for (auto part : parts) {
+      if (!halfway && written + part.size() >= total / 2) {
+        const auto n = total / 2 - written;
+        out.write(part.data(), static_cast<std::streamsize>(n));
+        out.flush();
+        fault_point("checkpoint-write");
+        halfway = true;
+        part.remove_prefix(n);
+        written += n;
+      }
+      out.write(part.data(), static_cast<std::streamsize>(part.size()));
+      written += part.size();
+    }
+    out << trailer;
   });
+}
+
+void write_checksummed(const fs::path& path, const std::string& body) {
+  const std::string_view part(body);
+  write_checksummed(path, std::span(&part, 1));
 }
 
 std::optional<std::string> read_checksummed(const fs::path& path, std::string& why) {
@@ -105,13 +124,25 @@ std::optional<std::string> read_checksummed(const fs::path& path, std::string& w
 // (the background models) is replaced by {"$blob": [offset, size]} into what follows the line,
 // then those bytes as they are (none: no newline either). `head -1` shows the JSON; a blob
 // costs a memcpy, not a number-to-text conversion per float.
-std::string pack_checkpoint(nlohmann::json envelope) {
+struct PackedCheckpoint {
+  std::string line;
   std::vector<nlohmann::json::binary_t> blobs;
+  // What write_checksummed writes: the line, then (with blobs) a newline and the blobs.
+  std::vector<std::string_view> parts() const {
+    std::vector<std::string_view> out{line};
+    if (!blobs.empty()) out.emplace_back("\n");
+    for (const auto& b : blobs) out.emplace_back(reinterpret_cast<const char*>(b.data()), b.size());
+    return out;
+  }
+};
+
+PackedCheckpoint pack_checkpoint(nlohmann::json envelope) {
+  PackedCheckpoint packed;
   std::size_t offset = 0;
   const std::function<void(nlohmann::json&)> extract = [&](nlohmann::json& j) {
     if (j.is_binary()) {
       const std::size_t size = j.get_binary().size();
-      blobs.push_back(std::move(j.get_binary()));
+      packed.blobs.push_back(std::move(j.get_binary()));
       j = {{"$blob", {offset, size}}};
       offset += size;
     } else if (j.is_structured()) {
@@ -119,12 +150,8 @@ std::string pack_checkpoint(nlohmann::json envelope) {
     }
   };
   extract(envelope);
-  std::string body = envelope.dump();
-  if (blobs.empty()) return body;
-  body.reserve(body.size() + 1 + offset);
-  body += '\n';
-  for (const auto& b : blobs) body.append(reinterpret_cast<const char*>(b.data()), b.size());
-  return body;
+  packed.line = envelope.dump();
+  return packed;
 }
 
 nlohmann::json unpack_checkpoint(std::string_view body) {
@@ -194,7 +221,8 @@ std::uintmax_t CheckpointStore::write(nlohmann::json envelope) {
   const auto existing = files();
   const int next = existing.empty() ? 1 : existing.front().first + 1;
   const auto path = dir_ / fmt::format("checkpoint-{:06}.json", next);
-  write_checksummed(path, pack_checkpoint(std::move(envelope)));
+  const auto packed = pack_checkpoint(std::move(envelope));
+  write_checksummed(path, packed.parts());
   for (std::size_t i = 1; i < existing.size(); ++i) fs::remove(existing[i].second);
   return fs::file_size(path);
 }

@@ -2,6 +2,11 @@
 
 #include <cstring>
 
+#if defined(__x86_64__)
+#include <cpuid.h>
+#include <immintrin.h>
+#endif
+
 namespace hypotrack::batch {
 namespace {
 
@@ -16,10 +21,70 @@ constexpr std::array<std::uint32_t, 64> k_round = {
 
 constexpr std::uint32_t rotr(std::uint32_t x, int n) { return (x >> n) | (x << (32 - n)); }
 
+#if defined(__x86_64__)
+// The x86 SHA extensions (SHA-NI; Intel's "New Instructions Supporting the Secure Hash
+// Algorithm", 2013): about ten times the portable code, which is what keeps a checkpoint of
+// several MB of background models within its time (docs/batch.md).
+bool cpu_has_sha() {
+  unsigned a = 0, b = 0, c = 0, d = 0;
+  if (!__get_cpuid(1, &a, &b, &c, &d) || !(c & bit_SSSE3) || !(c & bit_SSE4_1)) return false;
+  if (!__get_cpuid_count(7, 0, &a, &b, &c, &d)) return false;
+  return (b & bit_SHA) != 0;
+}
+
+// `count` 64-byte blocks into h (a..h). The state is kept as ABEF and CDGH, the order
+// _mm_sha256rnds2_epu32 works in; each group of 4 message words is scheduled from the last 4.
+__attribute__((target("sha,sse4.1,ssse3"))) void blocks_sha_ni(std::uint32_t* h, const std::uint8_t* p, std::size_t count) {
+  const __m128i byte_swap = _mm_set_epi64x(0x0c0d0e0f08090a0bULL, 0x0405060700010203ULL);
+  __m128i dcba = _mm_shuffle_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(h)), 0xB1);      // CDAB
+  __m128i cdgh = _mm_shuffle_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(h + 4)), 0x1B);  // EFGH
+  __m128i abef = _mm_alignr_epi8(dcba, cdgh, 8);
+  cdgh = _mm_blend_epi16(cdgh, dcba, 0xF0);
+  for (; count > 0; --count, p += 64) {
+    const __m128i abef_in = abef, cdgh_in = cdgh;
+    __m128i w[4];
+    for (int g = 0; g < 16; ++g) {
+      if (g < 4) {
+        w[g] = _mm_shuffle_epi8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 16 * g)), byte_swap);
+      } else {   // W[t..t+3] from W[t-16..t-1]: w[g & 3] holds words t-16.., w[(g + 3) & 3] words t-4..
+        const __m128i t = _mm_add_epi32(_mm_sha256msg1_epu32(w[g & 3], w[(g + 1) & 3]), _mm_alignr_epi8(w[(g + 3) & 3], w[(g + 2) & 3], 4));
+        w[g & 3] = _mm_sha256msg2_epu32(t, w[(g + 3) & 3]);
+      }
+      __m128i k = _mm_add_epi32(w[g & 3], _mm_loadu_si128(reinterpret_cast<const __m128i*>(k_round.data() + 4 * g)));
+      cdgh = _mm_sha256rnds2_epu32(cdgh, abef, k);
+      abef = _mm_sha256rnds2_epu32(abef, cdgh, _mm_shuffle_epi32(k, 0x0E));
+    }
+    abef = _mm_add_epi32(abef, abef_in);
+    cdgh = _mm_add_epi32(cdgh, cdgh_in);
+  }
+  const __m128i feba = _mm_shuffle_epi32(abef, 0x1B);
+  const __m128i dchg = _mm_shuffle_epi32(cdgh, 0xB1);
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(h), _mm_blend_epi16(feba, dchg, 0xF0));   // DCBA
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(h + 4), _mm_alignr_epi8(dchg, feba, 8));  // HGFE
+}
+#endif
+
 }  // namespace
 
-Sha256::Sha256()
-    : h_{0x6a09e667, 0xbb67ae85, 0x3c6ef372, 0xa54ff53a, 0x510e527f, 0x9b05688c, 0x1f83d9ab, 0x5be0cd19} {}
+bool Sha256::hardware_available() {
+#if defined(__x86_64__)
+  static const bool available = cpu_has_sha();
+  return available;
+#else
+  return false;
+#endif
+}
+
+Sha256::Sha256(bool use_hardware)
+    : h_{0x6a09e667, 0xbb67ae85, 0x3c6ef372, 0xa54ff53a, 0x510e527f, 0x9b05688c, 0x1f83d9ab, 0x5be0cd19},
+      hardware_(use_hardware && hardware_available()) {}
+
+void Sha256::blocks(const std::uint8_t* p, std::size_t count) {
+#if defined(__x86_64__)
+  if (hardware_) return blocks_sha_ni(h_.data(), p, count);
+#endif
+  for (; count > 0; --count, p += 64) block(p);
+}
 
 void Sha256::block(const std::uint8_t* p) {
   std::array<std::uint32_t, 64> w{};
@@ -52,9 +117,10 @@ void Sha256::update(const void* data, std::size_t size) {
   total_ += size;
   while (size > 0) {
     if (buffered_ == 0 && size >= 64) {
-      block(p);
-      p += 64;
-      size -= 64;
+      const std::size_t whole = size / 64;
+      blocks(p, whole);
+      p += 64 * whole;
+      size -= 64 * whole;
       continue;
     }
     const std::size_t n = std::min(size, 64 - buffered_);
@@ -63,7 +129,7 @@ void Sha256::update(const void* data, std::size_t size) {
     p += n;
     size -= n;
     if (buffered_ == 64) {
-      block(buffer_.data());
+      blocks(buffer_.data(), 1);
       buffered_ = 0;
     }
   }

@@ -33,10 +33,11 @@ void check_finite(std::span<const double> frame, const Skeleton& skeleton, const
                                 channel_name(joint.channels[c])));
 }
 
-// An OpenCV FileStorage written to memory (JSON), as a string for the state.
+// An OpenCV FileStorage written to memory (JSON), as a string for the state; matrices as base64
+// of their bytes (exact, and no float-to-text conversion per histogram bin).
 template <class Write>
 std::string storage_text(Write&& write) {
-  cv::FileStorage fs(".json", cv::FileStorage::WRITE | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_JSON);
+  cv::FileStorage fs(".json", cv::FileStorage::WRITE_BASE64 | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_JSON);
   write(fs);
   return fs.releaseAndGetString();
 }
@@ -320,13 +321,17 @@ std::vector<cv::Mat> Tracker::labels(std::span<const double> channels) {
 }
 
 nlohmann::json Tracker::state() const {
+  // The models are JSON binary values, which a checkpoint stores as raw blobs: no text
+  // conversion or escaping of megabytes. Moved in, not copied (an initializer list copies).
+  nlohmann::json out = {{"started", started_}, {"track", state_.to_json()}, {"appearance", ""}};
+  if (started_) {
+    const std::string text = storage_text([&](cv::FileStorage& fs) { appearance_.write(fs, "appearance"); });
+    out["appearance"] = nlohmann::json::binary(std::vector<std::uint8_t>(text.begin(), text.end()));
+  }
   nlohmann::json backgrounds = nlohmann::json::array();
-  // Raw bytes (JSON binary values): a checkpoint stores them as blobs, not as text.
   for (const auto& o : observers_) backgrounds.push_back(nlohmann::json::binary(o->state_bytes()));
-  return {{"started", started_},
-          {"track", state_.to_json()},
-          {"appearance", started_ ? storage_text([&](cv::FileStorage& fs) { appearance_.write(fs, "appearance"); }) : ""},
-          {"backgrounds", backgrounds}};
+  out["backgrounds"] = std::move(backgrounds);
+  return out;
 }
 
 void Tracker::restore(const nlohmann::json& state) {
@@ -341,7 +346,10 @@ void Tracker::restore(const nlohmann::json& state) {
     observers_[v]->read_state_bytes(backgrounds[v].get_binary());
   }
   if (started) {
-    cv::FileStorage fs(key(state, "appearance").get<std::string>(), cv::FileStorage::READ | cv::FileStorage::MEMORY);
+    const auto& appearance = key(state, "appearance");
+    if (!appearance.is_binary()) throw Error("tracker state: 'appearance' must be a binary value");
+    const std::string text(appearance.get_binary().begin(), appearance.get_binary().end());
+    cv::FileStorage fs(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);
     appearance_.read(fs["appearance"]);
   }
   state_ = std::move(track);

@@ -74,6 +74,29 @@ TEST(Sha256, KnownVectors) {
   EXPECT_EQ(h.hex(), "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
 }
 
+// The CPU's SHA instructions (where there are any) and the portable code agree at every length
+// around the block size and on megabytes fed in uneven pieces.
+TEST(Sha256, HardwareAndPortableAgree) {
+  if (!Sha256::hardware_available()) GTEST_SKIP() << "this CPU has no SHA instructions: only the portable code runs";
+  std::string data(3 << 20, '\0');
+  for (std::size_t i = 0; i < data.size(); ++i) data[i] = static_cast<char>((i * 2654435761u) >> 11);
+  for (std::size_t n = 0; n <= 200; ++n) {
+    Sha256 hw, sw(false);
+    hw.update(data.data(), n);
+    sw.update(data.data(), n);
+    EXPECT_EQ(hw.hex(), sw.hex()) << n;
+  }
+  Sha256 hw, sw(false);
+  for (std::size_t at = 0, piece = 1; at < data.size(); at += piece, piece = piece * 3 % 100003 + 1) {
+    hw.update(data.data() + at, std::min(piece, data.size() - at));
+    sw.update(data.data() + at, std::min(piece, data.size() - at));
+  }
+  EXPECT_EQ(hw.hex(), sw.hex());
+  Sha256 portable(false);
+  portable.update("abc");
+  EXPECT_EQ(portable.hex(), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+}
+
 TEST_F(BatchTest, FingerprintHashesTheFirstMiBLikeSha256sum) {
   std::string data(3 << 20, '\0');
   for (std::size_t i = 0; i < data.size(); ++i) data[i] = static_cast<char>((i * 2654435761u) >> 13);

@@ -7,6 +7,7 @@
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -26,6 +27,8 @@ std::string sequence_fingerprint(const SequenceSpec& spec, const std::string& ru
 // A file (text or binary) followed by a trailer line "#sha256 <hex of everything before it>", written
 // temp-then-rename. read_checksummed returns nothing (and why) for a missing, cut or altered file.
 void write_checksummed(const std::filesystem::path& path, const std::string& body);
+// The same with the body in parts, written one after another (megabytes are not copied into one string).
+void write_checksummed(const std::filesystem::path& path, std::span<const std::string_view> parts);
 std::optional<std::string> read_checksummed(const std::filesystem::path& path, std::string& why);
 
 // The regular files under `dir` with their sizes, by relative path.

@@ -10,14 +10,18 @@ namespace hypotrack::batch {
 
 class Sha256 {
 public:
-  Sha256();
+  // The CPU's SHA instructions where it has them (x86 SHA-NI), else portable code; the same digest.
+  explicit Sha256(bool use_hardware = true);
+  static bool hardware_available();
   void update(const void* data, std::size_t size);
   void update(std::string_view text) { update(text.data(), text.size()); }
   std::string hex();   // finishes the hash; the object is spent afterwards
 
 private:
-  void block(const std::uint8_t* p);
+  void blocks(const std::uint8_t* p, std::size_t count);
+  void block(const std::uint8_t* p);   // portable
   std::array<std::uint32_t, 8> h_;
+  bool hardware_;
   std::array<std::uint8_t, 64> buffer_{};
   std::size_t buffered_ = 0;
   std::uint64_t total_ = 0;
