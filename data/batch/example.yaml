@@ -22,4 +22,5 @@ sequences:
     init: walk_1/truth.bvh:2
     skeleton: walk_1/truth.bvh
     frames: "2:10:2"
+    truth: walk_1/truth.bvh    # ground truth (a synth folder or a BVH); without it, markers.jsonl beside the videos
     options: {optimizer: c2f, optimizer-options: {samples_per_dof: 2, beam: 1, gradient_iterations: 2}}   # overrides the defaults

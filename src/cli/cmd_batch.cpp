@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <fmt/format.h>
 #include <iostream>
+#include <malloc.h>
 #include <memory>
 #include <opencv2/core/utility.hpp>
 #include <optional>
@@ -37,6 +38,15 @@ std::unique_ptr<tbb::global_control> limit_threads(int threads) {
   ::setenv("LP_NUM_THREADS", std::to_string(threads).c_str(), 0);
   cv::setNumThreads(threads);
   return std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
+}
+
+// Keeps freed megabyte buffers in the heap for the next checkpoint instead of returning them to
+// the kernel: each checkpoint's few MB of background models then reuse mapped pages. On this
+// project's VM a page fault costs ~15 us, so fresh pages made a 4-view 320x240 checkpoint take
+// ~25 ms more CPU (docs/batch.md). The price: up to TRIM bytes of freed heap stay resident.
+void keep_checkpoint_buffers() {
+  ::mallopt(M_MMAP_THRESHOLD, 32 << 20);    // glibc's largest; a view's model is ~2 MB at 320x240
+  ::mallopt(M_TRIM_THRESHOLD, 256 << 20);
 }
 
 std::string shell_quote(const std::string& s) {
@@ -179,6 +189,7 @@ const CommandRegistrar registrar(120, [](CLI::App& app) {
     if (o->manifest.empty()) throw Error("batch: a MANIFEST is needed (or a subcommand: report, slurm)");
     if (o->out.empty()) throw Error("batch: --out is needed");
     const auto threads = limit_threads(o->threads);
+    keep_checkpoint_buffers();
     batch::BatchOptions options;
     options.out = o->out;
     options.jobs = o->jobs;

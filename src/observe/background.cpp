@@ -261,12 +261,18 @@ std::vector<std::uint8_t> BackgroundModel::to_bytes() const {
   const std::uint32_t header[4] = {kStateMagic, kStateVersion, static_cast<std::uint32_t>(mean_.cols),
                                    static_cast<std::uint32_t>(mean_.rows)};
   const std::size_t plane = mean_.total() * mean_.elemSize();
-  std::vector<std::uint8_t> out(sizeof(header) + 2 * plane);
-  std::memcpy(out.data(), header, sizeof(header));
-  if (plane == 0) return out;
+  // Appended, not sized then copied over: zeroing megabytes first would double the cost.
+  std::vector<std::uint8_t> out;
+  out.reserve(sizeof(header) + 2 * plane);
+  const auto append = [&](const void* p, std::size_t n) {
+    out.insert(out.end(), static_cast<const std::uint8_t*>(p), static_cast<const std::uint8_t*>(p) + n);
+  };
+  append(header, sizeof(header));
   // The model's images are allocated whole (never views), hence continuous.
-  std::memcpy(out.data() + sizeof(header), mean_.ptr(), plane);
-  std::memcpy(out.data() + sizeof(header) + plane, var_.ptr(), plane);
+  if (plane > 0) {
+    append(mean_.ptr(), plane);
+    append(var_.ptr(), plane);
+  }
   return out;
 }
 

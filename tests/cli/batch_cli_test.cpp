@@ -193,7 +193,9 @@ TEST_F(BatchCliTest, TheExampleManifestRuns) {
   EXPECT_EQ(summary["sequences"][1]["frames"], 4);
   for (const char* file : {"motion.bvh", "frames.jsonl", "summary.json", "overlay_cam1.mp4", "overlay_cam2.mp4"})
     EXPECT_TRUE(fs::exists(dir_ / "out" / "walk_1_c2f" / file)) << file;
-  EXPECT_EQ(summary["sequences"][0]["error_mm"].size(), 8u);
+  EXPECT_EQ(summary["sequences"][0]["error_mm"].size(), 8u);   // markers.jsonl beside the videos
+  EXPECT_EQ(summary["sequences"][1]["error_mm"].size(), 4u);   // truth: walk_1/truth.bvh
+  EXPECT_NE(summary["sequences"][1]["error"]["truth"].get<std::string>().find("truth.bvh"), std::string::npos);
 }
 
 // Ground truth named by `truth` (a synth folder, or a BVH) gives each sequence the MPJPE that
