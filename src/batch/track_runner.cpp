@@ -46,8 +46,9 @@ std::vector<double> channels_of(const nlohmann::json& line, const Tracker& track
 // overlay_cam<K>.mp4 from the recorded poses: the videos decoded again, each view's working image
 // from a fresh observer with the tracker's options (undistort and downscale do not depend on the
 // background), the model's labels rendered by the tracker.
-void write_overlays(Tracker& tracker, const std::vector<Camera>& cameras, const SequenceSpec& spec,
-                    const std::vector<std::vector<double>>& motion, double fps) {
+void write_overlays(Tracker& tracker, const std::vector<Camera>& cameras, const SequenceSpec& spec, const BvhFile& motion,
+                    double fps) {
+  const auto frames_recorded = static_cast<std::size_t>(motion.motion.frame_count);
   const int V = tracker.views();
   std::vector<std::unique_ptr<ViewObserver>> observers;
   std::vector<cv::VideoWriter> writers;
@@ -62,8 +63,8 @@ void write_overlays(Tracker& tracker, const std::vector<Camera>& cameras, const 
   MultiViewReader reader(spec.videos, spec.frames);
   std::vector<cv::Mat> frames;
   int index = 0;
-  for (std::size_t k = 0; k < motion.size() && reader.read(frames, index); ++k) {
-    const std::vector<cv::Mat> labels = tracker.labels(motion[k]);
+  for (std::size_t k = 0; k < frames_recorded && reader.read(frames, index); ++k) {
+    const std::vector<cv::Mat> labels = tracker.labels(motion.motion.frame(static_cast<int>(k)));
     for (int v = 0; v < V; ++v) {
       auto& observer = *observers[static_cast<std::size_t>(v)];
       if (k == 0) observer.initialise_background(std::span<const cv::Mat>(&frames[static_cast<std::size_t>(v)], 1), BackgroundInit::Mean);
@@ -76,7 +77,7 @@ void write_overlays(Tracker& tracker, const std::vector<Camera>& cameras, const 
   for (int v = 0; v < V; ++v) {
     const auto path = spec.out_dir / fmt::format("overlay_cam{}.mp4", v + 1);
     try {
-      if (probe_video(path).frame_count == static_cast<int>(motion.size())) continue;
+      if (probe_video(path).frame_count == motion.motion.frame_count) continue;
     } catch (const Error&) {
     }
     fail_at(path, 0, "write failed (the overlay video does not read back)");
@@ -205,30 +206,30 @@ SequenceOutcome run_track_sequence(const SequenceSpec& spec, const std::optional
   jsonl.close();
 
   // Everything else once, from frames.jsonl, read a line at a time: what stays in memory is
-  // the channel values (about 60 doubles a frame), not the parsed lines.
-  std::vector<std::vector<double>> poses;
-  long long hypotheses = 0;
-  {
-    std::ifstream in(jsonl_path, std::ios::binary);
-    if (!in) fail_at(jsonl_path, 0, "cannot read");
-    for (std::string text; std::getline(in, text);) {
-      const auto line = nlohmann::json::parse(text);
-      poses.push_back(channels_of(line, tracker));
-      hypotheses += line.at("hypotheses").get<long long>();
-    }
-  }
-  if (poses.empty()) throw Error(fmt::format("{}: no frames tracked in {}", spec.videos.front().string(), spec.frames.to_string()));
+  // each frame's channel values (in the BVH), not the parsed lines.
   const double fps = (info.fps > 0 ? info.fps : 30.0) / spec.frames.step;
   BvhFile motion = tracker.skeleton_file();
   motion.motion.frame_time = 1.0 / fps;
   motion.motion.values.clear();
-  for (const auto& pose : poses) motion.motion.values.insert(motion.motion.values.end(), pose.begin(), pose.end());
-  motion.motion.frame_count = static_cast<int>(poses.size());
+  motion.motion.frame_count = 0;
+  long long hypotheses = 0;
+  {
+    std::ifstream in(jsonl_path, std::ios::binary);
+    if (!in) fail_at(jsonl_path, 0, "cannot read");
+    for (std::string text; std::getline(in, text); ++motion.motion.frame_count) {
+      const auto line = nlohmann::json::parse(text);
+      const auto channels = channels_of(line, tracker);
+      motion.motion.values.insert(motion.motion.values.end(), channels.begin(), channels.end());
+      hypotheses += line.at("hypotheses").get<long long>();
+    }
+  }
+  const int recorded = motion.motion.frame_count;
+  if (recorded == 0) throw Error(fmt::format("{}: no frames tracked in {}", spec.videos.front().string(), spec.frames.to_string()));
   write_bvh(spec.out_dir / "motion.bvh", motion);
-  if (options.overlays) write_overlays(tracker, cameras, spec, poses, fps);
+  if (options.overlays) write_overlays(tracker, cameras, spec, motion, fps);
 
   const auto& t = options.tracker;
-  nlohmann::json summary = {{"frames", poses.size()},
+  nlohmann::json summary = {{"frames", recorded},
                             {"views", tracker.views()},
                             {"frame_range", spec.frames.to_string()},
                             {"init", initial_pose(spec).source},
@@ -243,7 +244,7 @@ SequenceOutcome run_track_sequence(const SequenceSpec& spec, const std::optional
                             {"outputs", nlohmann::json::array({"motion.bvh", "frames.jsonl", "summary.json"})}};
   if (options.overlays)
     for (int v = 0; v < tracker.views(); ++v) summary["outputs"].push_back(fmt::format("overlay_cam{}.mp4", v + 1));
-  SequenceOutcome outcome{static_cast<int>(poses.size()), {}, nullptr};
+  SequenceOutcome outcome{recorded, {}, nullptr};
   if (const auto eval = evaluate_against_truth(spec)) {
     outcome.error = {{"truth", spec.truth->string()},
                      {"mpjpe_mm", eval->mpjpe_mm},
