@@ -17,6 +17,8 @@
 #include "hypotrack/render/throughput.hpp"
 #include "hypotrack/render/verify.hpp"
 #include "hypotrack/render/workload.hpp"
+#include "hypotrack/observe/observer.hpp"
+#include "hypotrack/track/track_bench.hpp"
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
 #include "render/vulkan/vulkan_renderer.hpp"
@@ -53,6 +55,13 @@ struct BenchArgs {
   int frame = 650;
   std::string bvh, plot, out, device, replot;
   bool json = false;
+  // --track: the tracker's speed on a synthetic walk (track/track_bench.hpp).
+  bool track = false;
+  std::vector<int> track_views{4, 1};
+  std::string track_size = "640x480", track_work_size, track_optimizer_options;
+  int track_frames = 6;
+  std::string track_backend = "auto";
+  std::string track_config;
 };
 
 std::string read_first(const char* file, const std::string& key) {
@@ -127,8 +136,48 @@ void replot(const BenchArgs& args) {
   emit(args.json, {{"plot", args.plot}, {"results", report["results"].size()}}, "bench: plot written to " + args.plot);
 }
 
+void run_track_bench(const BenchArgs& args) {
+  TrackBenchOptions o;
+  o.size = parse_work_size(args.track_size);
+  o.frames = args.track_frames;
+  o.tracker.backend = args.track_backend;
+  o.tracker.config = args.track_config;
+  if (!args.track_work_size.empty()) o.tracker.work_size = parse_work_size(args.track_work_size);
+  if (!args.track_optimizer_options.empty()) {
+    try {
+      o.tracker.optimizer_options = nlohmann::json::parse(args.track_optimizer_options);
+    } catch (const nlohmann::json::exception&) {
+      throw Error(fmt::format("bench: --track-optimizer-options '{}' is not JSON", args.track_optimizer_options));
+    }
+  }
+  for (int views : args.track_views) {   // every setting checked before the first (long) run
+    o.views = views;
+    o.validate();
+  }
+  nlohmann::json results = nlohmann::json::array();
+  std::string table = fmt::format("{:>5} {:>9} {:>9} {:>9} {:>9} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}\n", "views", "size",
+                                  "work", "frames/s", "hyp/s", "obs ms", "rend ms", "search", "appear", "other", "MPJPE");
+  for (int views : args.track_views) {
+    o.views = views;
+    std::cerr << fmt::format("bench: track {} view{} {} ...\n", views, views > 1 ? "s" : "", args.track_size);
+    nlohmann::json r = bench_track(o);
+    const auto& ms = r["ms_per_frame"];
+    table += fmt::format("{:>5} {:>9} {:>9} {:>9.2f} {:>9.0f} {:>8.1f} {:>8.1f} {:>8.1f} {:>8.1f} {:>8.1f} {:>6.1f}mm\n", views,
+                         args.track_size, fmt::format("{}x{}", r["work_size"][0].get<int>(), r["work_size"][1].get<int>()),
+                         r["frames_per_second"].get<double>(), r["hypotheses_per_second"].get<double>(),
+                         ms["observation"].get<double>(), ms["rendering"].get<double>(), ms["host_search"].get<double>(),
+                         ms["appearance"].get<double>(), ms["other"].get<double>(), r["mpjpe_mm"].get<double>());
+    results.push_back(std::move(r));
+  }
+  table += fmt::format("peak RSS {:.0f} MiB", results.back()["peak_rss_mib"].get<double>());
+  const nlohmann::json report = {{"machine", machine_info()}, {"track", results}};
+  if (!args.out.empty()) write_file_atomic(args.out, [&](std::ostream& s) { s << report.dump(2) << '\n'; });
+  emit(args.json, report, table);
+}
+
 void run_bench(const BenchArgs& args) {
   if (!args.replot.empty()) return replot(args);
+  if (args.track) return run_track_bench(args);
   std::vector<std::pair<int, int>> sizes;
   if (args.widths.empty() != args.heights.empty()) throw Error("bench: give both --width and --height");
   if (args.widths.empty()) sizes = {{160, 120}, {320, 240}, {640, 480}};
@@ -255,6 +304,15 @@ const CommandRegistrar registrar(60, [](CLI::App& app) {
   cmd->add_option("--plot", args->plot, "Write hypotheses/s against batch size as PNG");
   cmd->add_option("--out", args->out, "Also write the JSON report to this file");
   cmd->add_option("--replot", args->replot, "Measure nothing: redraw --plot from a saved JSON report");
+  cmd->add_flag("--track", args->track, "Measure tracking instead: a synthetic walk tracked in memory, time per stage");
+  cmd->add_option("--track-views", args->track_views, "--track: view counts")->capture_default_str();
+  cmd->add_option("--track-size", args->track_size, "--track: input size WxH")->capture_default_str();
+  cmd->add_option("--track-work-size", args->track_work_size, "--track: working size WxH (default: half the input)");
+  cmd->add_option("--track-frames", args->track_frames, "--track: frames, the first given, the rest searched and timed")
+      ->capture_default_str();
+  cmd->add_option("--track-backend", args->track_backend, "--track: auto, vulkan or embree")->capture_default_str();
+  cmd->add_option("--track-config", args->track_config, "--track: likelihood YAML (default: the built-in defaults)");
+  cmd->add_option("--track-optimizer-options", args->track_optimizer_options, "--track: c2f options as JSON");
   cmd->add_flag("--json", args->json, "Print one JSON object");
   cmd->callback([args] { run_bench(*args); });
 });

@@ -3,6 +3,7 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <fmt/format.h>
@@ -108,6 +109,41 @@ double current_rss_mib() {
   return static_cast<double>(resident) * static_cast<double>(::sysconf(_SC_PAGESIZE)) / (1024.0 * 1024.0);
 }
 
+// Views that lost the person: a warning on stderr when one does (and a note when it finds them
+// again), and the frames each sat out for summary.json.
+class LostViews {
+public:
+  explicit LostViews(const std::vector<Camera>& cameras) : cameras_(cameras), frames_(cameras.size()), lost_(cameras.size(), 0) {}
+  void update(const FrameRecord& record, double threshold) {
+    for (std::size_t v = 0; v < cameras_.size(); ++v) {
+      const bool now =
+          std::find(record.lost_views.begin(), record.lost_views.end(), static_cast<int>(v)) != record.lost_views.end();
+      if (now && !lost_[v])
+        std::cerr << fmt::format("track: warning: frame {}: camera {} ('{}') has lost the person (mean foreground {:.3f} "
+                                 "under the model, below {}); tracking on with {} of {} views\n",
+                                 record.frame, v + 1, cameras_[v].name, record.view_foreground[v], threshold,
+                                 record.views_used, cameras_.size());
+      else if (!now && lost_[v])
+        std::cerr << fmt::format("track: frame {}: camera {} ('{}') sees the person again\n", record.frame, v + 1,
+                                 cameras_[v].name);
+      if (now) frames_[v].push_back(record.frame);
+      lost_[v] = now ? 1 : 0;
+    }
+  }
+  nlohmann::json to_json() const {
+    nlohmann::json out = nlohmann::json::array();
+    for (std::size_t v = 0; v < cameras_.size(); ++v)
+      if (!frames_[v].empty())
+        out.push_back({{"view", fmt::format("cam{}", v + 1)}, {"name", cameras_[v].name}, {"frames", frames_[v]}});
+    return out;
+  }
+
+private:
+  const std::vector<Camera>& cameras_;
+  std::vector<std::vector<int>> frames_;
+  std::vector<char> lost_;
+};
+
 }  // namespace
 
 double peak_rss_mib() {
@@ -208,9 +244,11 @@ nlohmann::json run_track(const TrackJob& job) {
   long long hypotheses = 0;
   double observe_ms = 0, render_ms = 0, search_ms = 0, appearance_ms = 0, output_ms = 0, frame_ms_max = 0;
   double rss_after_first = 0;   // against the RSS at the end: memory stays flat over the sequence
+  LostViews lost(cameras);
   const auto loop_start = Clock::now();
   while (reader.read(frames, index)) {
     const FrameRecord record = tracker.track(frames, index);
+    lost.update(record, job.options.lost_view_foreground);
     const auto out_start = Clock::now();
     jsonl << record.to_json(tracker.search_space()).dump() << '\n';
     motion.motion.values.insert(motion.motion.values.end(), record.channels.begin(), record.channels.end());
@@ -273,6 +311,7 @@ nlohmann::json run_track(const TrackJob& job) {
       {"peak_rss_mib", peak_rss_mib()},
       {"rss_after_first_frame_mib", rss_after_first},
       {"rss_at_end_mib", current_rss_mib()},
+      {"lost_views", lost.to_json()},
       {"outputs", nlohmann::json::array({"motion.bvh", "frames.jsonl", "summary.json"})}};
   for (int v = 0; v < static_cast<int>(overlays.size()); ++v) summary["outputs"].push_back(fmt::format("overlay_cam{}.mp4", v + 1));
   write_file_atomic(folder.path() / "summary.json", [&](std::ostream& s) { s << summary.dump(2) << '\n'; });

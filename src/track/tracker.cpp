@@ -63,6 +63,8 @@ void TrackerOptions::validate() const {
     throw Error(fmt::format("track: --backend '{}' is not one of auto, vulkan, embree", backend));
   if (background_frames < 1) throw Error(fmt::format("track: background_frames {} must be at least 1", background_frames));
   if (empty_frames < 0) throw Error(fmt::format("track: --empty-frames {} must be >= 0", empty_frames));
+  if (!(lost_view_foreground >= 0.0 && lost_view_foreground < 1.0))
+    throw Error(fmt::format("track: lost_view_foreground {} must be in [0, 1)", lost_view_foreground));
   if (!optimizer_options.is_object()) throw Error("track: the optimizer options must be a JSON object");
 }
 
@@ -155,6 +157,8 @@ nlohmann::json FrameRecord::to_json(const SearchSpace& space) const {
   nlohmann::json marker = nlohmann::json::object();
   const auto names = humaneva_marker_names();
   for (std::size_t m = 0; m < markers.size(); ++m) marker[std::string(names[m])] = {markers[m].x, markers[m].y, markers[m].z};
+  nlohmann::json lost = nlohmann::json::array();
+  for (int v : lost_views) lost.push_back(fmt::format("cam{}", v + 1));
   return {{"frame", frame},
           {"dofs", dof},
           {"markers", marker},
@@ -175,6 +179,8 @@ nlohmann::json FrameRecord::to_json(const SearchSpace& space) const {
           {"batches", search.batches},
           {"termination", search.optimizer.empty() ? "initial pose" : search.termination},
           {"views", views_used},
+          {"view_foreground", view_foreground},
+          {"lost_views", lost},
           {"ms",
            {{"observe", observe_ms},
             {"render", render_ms},
@@ -242,8 +248,34 @@ void Tracker::observe(std::span<const cv::Mat> frames, FrameRecord& record) {
     observers_[v]->observe(frames[v]);
     observations_.push_back(observers_[v]->view());
   }
-  record.views_used = static_cast<int>(observers_.size());
   record.observe_ms = ms_since(start);
+}
+
+std::vector<double> Tracker::view_foreground(std::span<const double> channels) {
+  const std::vector<cv::Mat> silhouettes = labels(channels);
+  std::vector<double> seen;
+  for (std::size_t v = 0; v < silhouettes.size(); ++v) {
+    const cv::Mat fg(observations_[v].height, observations_[v].width, CV_8U,
+                     const_cast<std::uint8_t*>(observations_[v].foreground.data()));
+    const cv::Mat model = silhouettes[v] != 0;
+    seen.push_back(cv::countNonZero(model) == 0 ? 0.0 : cv::mean(fg, model)[0] / 255.0);
+  }
+  return seen;
+}
+
+void Tracker::select_views(std::span<const double> channels, FrameRecord& record) {
+  record.view_foreground = view_foreground(channels);
+  active_views_.clear();
+  active_observations_.clear();
+  for (std::size_t v = 0; v < views_.size(); ++v) {
+    if (record.view_foreground[v] < options_.lost_view_foreground) {
+      record.lost_views.push_back(static_cast<int>(v));
+      continue;
+    }
+    active_views_.push_back(views_[v]);
+    active_observations_.push_back(observations_[v]);
+  }
+  record.views_used = static_cast<int>(active_views_.size());
 }
 
 FrameRecord Tracker::track(std::span<const cv::Mat> frames, int index) {
@@ -256,19 +288,35 @@ FrameRecord Tracker::track(std::span<const cv::Mat> frames, int index) {
   const auto n = static_cast<std::size_t>(space_.dims);
 
   if (!started_) {
-    // A view the given pose does not project into could never be tracked in.
+    // A view the given pose does not project into, or whose foreground does not hold the person
+    // there, could never be tracked in (a view that loses the person later is left out instead).
     const std::vector<cv::Mat> silhouettes = labels(init_.frame);
     for (std::size_t v = 0; v < silhouettes.size(); ++v)
       if (cv::countNonZero(silhouettes[v]) == 0)
         throw Error(fmt::format("{}: the initial pose is not in view of camera {} ('{}')", init_.source, v + 1,
                                 views_[v].name));
+    select_views(init_.frame, record);
+    if (!record.lost_views.empty()) {
+      const auto v = static_cast<std::size_t>(record.lost_views.front());
+      throw Error(fmt::format("{}: the person is not visible in camera {} ('{}') at the initial pose: mean foreground "
+                              "{:.3f} under the model, below {}",
+                              init_.source, v + 1, views_[v].name, record.view_foreground[v], options_.lost_view_foreground));
+    }
     // The given pose is this frame's estimate: the appearance model starts from it.
     const auto a = Clock::now();
     appearance_.initialise(*renderer_, skeleton, body_, init_.frame, views_, observations_);
     record.appearance_ms = ms_since(a);
     started_ = true;
   } else {
-    scorer_->set_frame(views_, observations_, appearance_);
+    // Views where the last estimate finds no person (occluded, out of view) sit this frame out.
+    std::vector<double> last(C);
+    pose_.to_frame(state_.estimate, last);
+    select_views(last, record);
+    if (active_views_.empty())
+      throw Error(fmt::format("track: frame {}: the person is lost in every view (mean foreground under the model "
+                              "below {} in all {})",
+                              index, options_.lost_view_foreground, views_.size()));
+    scorer_->set_frame(active_views_, active_observations_, appearance_);
     double render_ms = 0.0;
     const BatchObjective objective = [&](std::span<const double> params, std::span<double> out) {
       frames_scratch_.resize(out.size() * C);
@@ -283,7 +331,7 @@ FrameRecord Tracker::track(std::span<const cv::Mat> frames, int index) {
     std::vector<double> best(C);
     pose_.to_frame(state_.estimate, best);
     const auto a = Clock::now();
-    appearance_.update(*renderer_, skeleton, body_, best, views_, observations_);
+    appearance_.update(*renderer_, skeleton, body_, best, active_views_, active_observations_);
     record.appearance_ms = ms_since(a);
   }
   finish(state_.estimate, record);
@@ -301,7 +349,7 @@ void Tracker::finish(std::span<const double> params, FrameRecord& record) {
 }
 
 CueTerms Tracker::score_pose(std::span<const double> channels) {
-  scorer_->set_frame(views_, observations_, appearance_);
+  scorer_->set_frame(active_views_, active_observations_, appearance_);
   std::vector<CueTerms> terms;
   double ll = 0.0;
   scorer_->score(channels, std::span<double>(&ll, 1), &terms);

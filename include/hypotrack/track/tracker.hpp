@@ -38,6 +38,8 @@ struct TrackerOptions {
   int background_frames = 25;              // frames spread over the clip for the median background
   int empty_frames = 0;                    // > 0: the clip opens with this many frames without the
                                            // person; the background is their mean instead
+  double lost_view_foreground = 0.1;       // a view whose mean p_f under the model (at the last estimate)
+                                           // is below this has lost the person: left out of the frame's search
   void validate() const;                   // throws Error naming the field
 };
 
@@ -64,6 +66,8 @@ struct FrameRecord {
   CueTerms terms;                          // of the estimate
   OptimizerSummary search;                 // empty optimizer name for the first frame (the given pose)
   int views_used = 0;
+  std::vector<double> view_foreground;     // per view: mean p_f under the model at the last estimate (the person seen)
+  std::vector<int> lost_views;             // views left out of this frame (0-based)
   double observe_ms = 0, render_ms = 0, search_ms = 0, appearance_ms = 0, total_ms = 0;
   nlohmann::json to_json(const SearchSpace& space) const;   // one frames.jsonl line
 };
@@ -106,6 +110,10 @@ public:
 
 private:
   void observe(std::span<const cv::Mat> frames, FrameRecord& record);
+  // Mean p_f under the model of `channels` per view of the last observation (0 where it projects into no pixel).
+  std::vector<double> view_foreground(std::span<const double> channels);
+  // The views whose foreground holds the model of `channels` (all but the lost ones) become the active set.
+  void select_views(std::span<const double> channels, FrameRecord& record);
   void finish(std::span<const double> params, FrameRecord& record);
 
   InitialPose init_;
@@ -118,6 +126,8 @@ private:
   std::vector<std::unique_ptr<ViewObserver>> observers_;
   std::vector<Camera> views_;
   std::vector<ViewObservation> observations_;
+  std::vector<Camera> active_views_;             // the views that see the person this frame, and their observations
+  std::vector<ViewObservation> active_observations_;
   AppearanceModel appearance_;
   std::unique_ptr<Scorer> scorer_;
   std::unique_ptr<Optimizer> optimizer_;

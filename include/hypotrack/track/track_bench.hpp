@@ -1,0 +1,28 @@
+#pragma once
+// Tracking speed on a committed default (`hypotrack bench --track`): a short synthetic sequence made
+// on the fly from the committed walk (the tracker's own body with clothing colours over a textured
+// background, likelihood/synthetic), tracked in memory, timed per stage from the tracker's records.
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <string>
+
+#include "hypotrack/track/tracker.hpp"
+
+namespace hypotrack {
+
+struct TrackBenchOptions {
+  int views = 4;
+  cv::Size size{640, 480};         // input frames
+  int frames = 6;                  // the first is the given pose; the rest are searched and timed
+  int first = 700, step = 4;       // frames of the committed walk (120 Hz: step 4 is 30 fps)
+  int empty_frames = 4;            // leading empty frames the background is learned from
+  TrackerOptions tracker;          // work size, optimiser, backend, likelihood config
+  void validate() const;           // throws Error naming the field
+};
+
+// One JSON object: views, sizes, settings, frames/s and hypotheses/s over the searched frames, ms
+// per searched frame by stage (observation, rendering, host search, appearance, other), MPJPE
+// against the walk (a sanity check that the timed search tracks), peak RSS of the process (MiB).
+nlohmann::json bench_track(const TrackBenchOptions& options);
+
+}  // namespace hypotrack

@@ -1,0 +1,102 @@
+#include "hypotrack/track/track_bench.hpp"
+
+#include <fmt/format.h>
+
+#include "hypotrack/io/bvh.hpp"
+#include "hypotrack/likelihood/synthetic.hpp"
+#include "hypotrack/render/framing.hpp"
+#include "hypotrack/render/workload.hpp"
+#include "hypotrack/track/track_output.hpp"
+#include "hypotrack/util/error.hpp"
+
+namespace hypotrack {
+
+void TrackBenchOptions::validate() const {
+  if (views < 1) throw Error(fmt::format("bench --track: views {} must be at least 1", views));
+  if (size.width < 16 || size.height < 16 || size.width > 4096 || size.height > 4096)
+    throw Error(fmt::format("bench --track: size {}x{} must be 16 to 4096 per side", size.width, size.height));
+  if (frames < 2) throw Error(fmt::format("bench --track: frames {} must be at least 2 (one given, one searched)", frames));
+  if (first < 0 || step < 1) throw Error(fmt::format("bench --track: first {} and step {} must be >= 0 and >= 1", first, step));
+  if (empty_frames < 1) throw Error(fmt::format("bench --track: empty_frames {} must be at least 1", empty_frames));
+  tracker.validate();
+}
+
+nlohmann::json bench_track(const TrackBenchOptions& o) {
+  o.validate();
+  const std::filesystem::path motion_path = default_motion_path();
+  const BvhFile walk = read_bvh(motion_path);
+  const int last = o.first + (o.frames - 1) * o.step;
+  if (last >= walk.motion.frame_count)
+    throw Error(fmt::format("bench --track: frames {} to {} are past the end of {} ({} frames)", o.first, last,
+                            motion_path.string(), walk.motion.frame_count));
+  const BvhFile truth = select_frames(walk, o.first, last, o.step, motion_path);
+  const BodyModel body = build_body_model(walk.skeleton);
+
+  // The synthetic sequence, as tests/track/synthetic_sequence.hpp makes it: cameras around the walker.
+  std::vector<Camera> cameras;
+  for (int v = 0; v < o.views; ++v) {
+    Camera c = front_camera(walk.skeleton, body, truth.motion.frame(o.frames / 2), o.size.width, o.size.height, 0.7, 4.0,
+                            0.4 + v * 1.5708);
+    c.name = fmt::format("cam{}", v + 1);
+    cameras.push_back(c);
+  }
+  RendererOptions ro;
+  ro.backend = "embree";
+  const auto synth_renderer = make_renderer(ro);
+  std::vector<std::vector<cv::Mat>> images(static_cast<std::size_t>(o.frames));
+  std::vector<std::vector<cv::Mat>> empty(cameras.size());
+  for (int f = 0; f < o.frames; ++f) {
+    SyntheticFrames s = render_synthetic_frames(*synth_renderer, walk.skeleton, body, truth.motion.frame(f), cameras);
+    if (f == 0)
+      for (std::size_t v = 0; v < cameras.size(); ++v)
+        for (int k = 0; k < o.empty_frames; ++k) empty[v].push_back(s.empty_frames[v][static_cast<std::size_t>(k) % s.empty_frames[v].size()]);
+    images[static_cast<std::size_t>(f)] = std::move(s.images);
+  }
+
+  InitialPose init;
+  init.skeleton = select_frames(truth, 0, 0, 1, motion_path);
+  const auto first = truth.motion.frame(0);
+  init.frame.assign(first.begin(), first.end());
+  init.source = fmt::format("{}:{}", motion_path.filename().string(), o.first);
+  Tracker tracker(init, cameras, o.tracker);
+  tracker.initialise_background(empty, BackgroundInit::Mean);
+
+  double observe = 0, render = 0, search = 0, appearance = 0, total = 0, error = 0;
+  long long hypotheses = 0;
+  for (int f = 0; f < o.frames; ++f) {
+    const FrameRecord r = tracker.track(images[static_cast<std::size_t>(f)], f);
+    error += mpjpe_mm(r.markers, humaneva_markers(walk.skeleton, body, truth.motion.frame(f)));
+    if (f == 0) continue;   // the given pose: no search to time
+    observe += r.observe_ms;
+    render += r.render_ms;
+    search += r.search_ms;
+    appearance += r.appearance_ms;
+    total += r.total_ms;
+    hypotheses += r.search.evaluations;
+  }
+  const double searched = o.frames - 1;
+  const cv::Size work = tracker.observer(0).work_size();
+  return {{"views", o.views},
+          {"size", {o.size.width, o.size.height}},
+          {"work_size", {work.width, work.height}},
+          {"frames_searched", o.frames - 1},
+          {"motion", fmt::format("{} frames {}:{}:{}", motion_path.filename().string(), o.first, last + 1, o.step)},
+          {"optimizer", o.tracker.optimizer},
+          {"optimizer_options", o.tracker.optimizer_options},
+          {"config", o.tracker.config.string()},
+          {"device", tracker.device()},
+          {"frames_per_second", total > 0 ? 1000.0 * searched / total : 0.0},
+          {"hypotheses_per_second", total > 0 ? 1000.0 * static_cast<double>(hypotheses) / total : 0.0},
+          {"hypotheses_per_frame", static_cast<double>(hypotheses) / searched},
+          {"ms_per_frame",
+           {{"observation", observe / searched},
+            {"rendering", render / searched},
+            {"host_search", search / searched},
+            {"appearance", appearance / searched},
+            {"other", (total - observe - render - search - appearance) / searched},
+            {"total", total / searched}}},
+          {"mpjpe_mm", error / o.frames},
+          {"peak_rss_mib", peak_rss_mib()}};
+}
+
+}  // namespace hypotrack
