@@ -14,7 +14,7 @@ namespace {
 
 struct TrackCommandOptions {
   std::vector<std::string> videos;
-  std::string calib, init_bvh, init, skeleton, out, work_size, frames, optimizer_options;
+  std::string calib, init_bvh, init, skeleton, out, work_size, frames, optimizer_options, truth;
   TrackerOptions tracker;
   bool no_overlays = false, png = false;
   bool json = false;
@@ -41,6 +41,10 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
   cmd->add_option("--backend", o->tracker.backend, "auto, vulkan or embree")->capture_default_str();
   cmd->add_option("--config", o->tracker.config, "likelihood configuration YAML (docs/likelihood.md)");
   cmd->add_option("--seed", o->tracker.seed, "seed of the sequence's generator")->capture_default_str();
+  cmd->add_flag("--fit-shape", o->tracker.fit_shape,
+                "fit the primitives' radii to the first frame's silhouettes in all views (docs/tracking.md)");
+  cmd->add_option("--truth", o->truth,
+                  "diagnostics: the true motion (synth's truth.bvh); each frame's truth is scored into frames.jsonl");
   cmd->add_flag("--no-overlays", o->no_overlays, "do not write overlay_cam<K>.mp4");
   cmd->add_flag("--png", o->png, "also write overlay_cam<K>/NNNNNN.png");
   cmd->add_flag("--json", o->json, "print the summary as one JSON object");
@@ -61,6 +65,7 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
         throw Error(fmt::format("track: --optimizer-options '{}' is not JSON", o->optimizer_options));
       }
     }
+    job.truth = o->truth;
     job.overlays = !o->no_overlays;
     job.overlay_png = o->png;
     job.progress = !o->json;

@@ -150,6 +150,23 @@ int AppearanceModel::merge(const BodyModel& body) {
   std::vector<std::vector<int>> members(G);
   for (int r = 0; r < regions; ++r)
     if (groups_.group_of[r] != kNoGroup) members[groups_.group_of[r]].push_back(r);
+  // Table 1 for a pair of regions depends only on their parts (and, on one part, adjacency):
+  // looked up per part pair once, not per region pair (~10^5 pairs, most of the update's time).
+  const int P = static_cast<int>(body.parts.size());
+  std::vector<int> part_of(regions), base(P);
+  for (int p = 0; p < P; ++p) {
+    base[p] = body.region_base(p);
+    for (int r = base[p]; r < base[p] + region_count(body.parts[p]); ++r) part_of[r] = p;
+  }
+  std::vector<double> part_prior(static_cast<std::size_t>(P) * P, 0.0);
+  for (int pa = 0; pa < P; ++pa)
+    for (int pb = 0; pb < P; ++pb)
+      if (pa != pb) part_prior[static_cast<std::size_t>(pa) * P + pb] = prior_(body, base[pa], base[pb]);
+  const auto region_prior = [&](int ra, int rb) {
+    const int pa = part_of[ra], pb = part_of[rb];
+    if (pa != pb) return part_prior[static_cast<std::size_t>(pa) * P + pb];
+    return adjacent_regions(body.parts[pa], ra - base[pa], rb - base[pb]) ? prior_.same_part_adjacent : prior_.same_part;
+  };
   std::vector<double> prior(static_cast<std::size_t>(G) * G, 0.0), sim(static_cast<std::size_t>(G) * G, 0.0);
   std::vector<std::vector<float>> hist(G);
   for (int g = 0; g < G; ++g)
@@ -160,7 +177,7 @@ int AppearanceModel::merge(const BodyModel& body) {
     for (int b = a + 1; b < G; ++b) {
       double p = 0.0;
       for (int ra : members[a])
-        for (int rb : members[b]) p = std::max(p, prior_(body, ra, rb));
+        for (int rb : members[b]) p = std::max(p, region_prior(ra, rb));
       prior[at(a, b)] = prior[at(b, a)] = p;
       sim[at(a, b)] = sim[at(b, a)] = similarity(options_.similarity, hist[a], hist[b]);
     }

@@ -40,6 +40,9 @@ public:
 
     const std::vector<double> predicted = predict(space, state);
     std::vector<Candidate> beam{{predicted, -INFINITY}};
+    // A wrong velocity (a noisy last estimate, a change of direction) sends the prediction away;
+    // the last estimate itself is the no-velocity alternative.
+    if (o_.seed_previous && state.estimate != predicted) beam.push_back({state.estimate, -INFINITY});
     nlohmann::json levels = nlohmann::json::array();
     bool first = true;
     for (const auto& level : space.levels) {
@@ -99,6 +102,13 @@ private:
           }
       space.clamp(probes);
       const std::vector<double> f = eval(probes);
+      // The probes are samples too: a seed moves to its best probe when that beats the line search.
+      std::vector<Candidate> best_probe;
+      for (std::size_t i = 0; i < live.size() && o_.probe_moves; ++i) {
+        const auto first = f.begin() + static_cast<std::ptrdiff_t>(i * 2 * n);
+        const auto k = static_cast<std::size_t>(std::max_element(first, first + static_cast<std::ptrdiff_t>(2 * n)) - f.begin());
+        best_probe.push_back({row(probes, k, n), f[k]});
+      }
       std::vector<double> trials;
       std::vector<std::vector<double>> directions;
       for (std::size_t i = 0; i < live.size(); ++i) {
@@ -128,9 +138,10 @@ private:
         const auto first = t.begin() + static_cast<std::ptrdiff_t>(i * per);
         const auto best = std::max_element(first, first + static_cast<std::ptrdiff_t>(per));
         Candidate& seed = seeds[live[i]];
-        if (*best > seed.score + o_.tolerance) {
+        const double probe = o_.probe_moves ? best_probe[i].score : -INFINITY;
+        if (std::max(*best, probe) > seed.score + o_.tolerance) {
           const auto k = static_cast<std::size_t>(best - t.begin());
-          seed = {row(trials, k, n), *best};
+          seed = *best >= probe ? Candidate{row(trials, k, n), *best} : std::move(best_probe[i]);
         } else {
           active[live[i]] = false;
         }

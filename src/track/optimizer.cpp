@@ -130,6 +130,7 @@ void CoarseToFineOptions::validate() const {
   if (line_search.empty()) bad(o, "line_search", "must list at least one step");
   for (double a : line_search) positive(o, "line_search", a);
   if (!(tolerance >= 0.0)) bad(o, "tolerance", "must not be negative");
+  if (!(damping >= 0.0 && damping <= 1.0)) bad(o, "damping", fmt::format("= {} must be in [0, 1]", damping));
 }
 
 void AnnealedOptions::validate() const {
@@ -166,9 +167,6 @@ std::span<const std::string_view> optimizer_names() {
 
 std::unique_ptr<Optimizer> make_optimizer(std::string_view name, const nlohmann::json& options,
                                           std::shared_ptr<const MotionPrior> prior) {
-  // Condensation's particles carry their own velocity, last frame's noise included; undamped it
-  // accumulates (docs/tracking.md), so its default prior halves it.
-  if (!prior) prior = make_constant_velocity_prior({.damping = name == "condensation" ? 0.5 : 1.0});
   if (name == "c2f") {
     CoarseToFineOptions o;
     OptionReader(options, name)
@@ -179,9 +177,17 @@ std::unique_ptr<Optimizer> make_optimizer(std::string_view name, const nlohmann:
         .field("difference_step", o.difference_step)
         .field("line_search", o.line_search)
         .field("tolerance", o.tolerance)
+        .field("probe_moves", o.probe_moves)
+        .field("seed_previous", o.seed_previous)
+        .field("damping", o.damping)
         .finish();
+    o.validate();
+    if (!prior) prior = make_constant_velocity_prior({.damping = o.damping});
     return make_coarse_to_fine(o, std::move(prior));
   }
+  // Condensation's particles carry their own velocity, last frame's noise included; undamped it
+  // accumulates (docs/tracking.md), so its default prior halves it.
+  if (!prior) prior = make_constant_velocity_prior({.damping = name == "condensation" ? 0.5 : 1.0});
   if (name == "apf") {
     AnnealedOptions o;
     OptionReader(options, name)

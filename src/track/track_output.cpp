@@ -183,6 +183,13 @@ nlohmann::json run_track(const TrackJob& job) {
   learn_background(tracker, job.videos, job.options, info.frame_count, "--empty-frames");
   const double background_ms = std::chrono::duration<double, std::milli>(Clock::now() - bg_start).count();
 
+  BvhFile truth;
+  if (!job.truth.empty()) {
+    truth = read_bvh(job.truth);
+    if (truth.skeleton.channel_count != tracker.skeleton().channel_count)
+      throw Error(fmt::format("{}: --truth has {} channels, the tracked skeleton {}", job.truth.string(),
+                              truth.skeleton.channel_count, tracker.skeleton().channel_count));
+  }
   MultiViewReader reader(job.videos, job.frames);
   const int total = frames_in_range(job.frames, info.frame_count);
   if (total == 0) throw Error(fmt::format("--frames {}: no frame of the videos ({} frames) in range", job.frames.to_string(), info.frame_count));
@@ -210,7 +217,9 @@ nlohmann::json run_track(const TrackJob& job) {
   double rss_after_first = 0;   // against the RSS at the end: memory stays flat over the sequence
   const auto loop_start = Clock::now();
   while (reader.read(frames, index)) {
-    const FrameRecord record = tracker.track(frames, index);
+    if (!job.truth.empty() && index >= truth.motion.frame_count)
+      throw Error(fmt::format("{}: --truth has no frame {} ({} frames)", job.truth.string(), index, truth.motion.frame_count));
+    const FrameRecord record = tracker.track(frames, index, job.truth.empty() ? std::span<const double>{} : truth.motion.frame(index));
     const auto out_start = Clock::now();
     jsonl << record.to_json(tracker.search_space()).dump() << '\n';
     motion.motion.values.insert(motion.motion.values.end(), record.channels.begin(), record.channels.end());
@@ -270,6 +279,7 @@ nlohmann::json run_track(const TrackJob& job) {
         {"per_frame_mean", done > 0 ? loop_s * 1000.0 / done : 0.0},
         {"per_frame_max", frame_ms_max},
         {"total", std::chrono::duration<double, std::milli>(Clock::now() - start).count()}}},
+      {"shape_fit", job.options.fit_shape ? tracker.shape_fit().to_json(tracker.body()) : nlohmann::json(nullptr)},
       {"peak_rss_mib", peak_rss_mib()},
       {"rss_after_first_frame_mib", rss_after_first},
       {"rss_at_end_mib", current_rss_mib()},

@@ -64,6 +64,7 @@ void TrackerOptions::validate() const {
   if (background_frames < 1) throw Error(fmt::format("track: background_frames {} must be at least 1", background_frames));
   if (empty_frames < 0) throw Error(fmt::format("track: --empty-frames {} must be >= 0", empty_frames));
   if (!optimizer_options.is_object()) throw Error("track: the optimizer options must be a JSON object");
+  if (fit_shape) shape_fit.validate();
 }
 
 InitialPose initial_pose_from_bvh(const std::string& file_and_frame, const std::filesystem::path& skeleton) {
@@ -149,38 +150,53 @@ InitialPose initial_pose_from_json(const std::filesystem::path& pose_json, const
   return init;
 }
 
+namespace {
+
+nlohmann::json terms_json(const CueTerms& t) {
+  return {{"dynamic", t.dynamic},
+          {"background", t.background},
+          {"overlap", t.overlap},
+          {"silhouette", t.silhouette},
+          {"edge", t.edge},
+          {"limits", t.limits},
+          {"stabiliser", t.stabiliser},
+          {"collision", t.collision},
+          {"p_dynamic", t.p_dynamic},
+          {"p_background", t.p_background},
+          {"model_pixels", t.model_pixels}};
+}
+
+}  // namespace
+
 nlohmann::json FrameRecord::to_json(const SearchSpace& space) const {
   nlohmann::json dof = nlohmann::json::object();
   for (std::size_t d = 0; d < dofs.size(); ++d) dof[space.names[d]] = dofs[d];
   nlohmann::json marker = nlohmann::json::object();
   const auto names = humaneva_marker_names();
   for (std::size_t m = 0; m < markers.size(); ++m) marker[std::string(names[m])] = {markers[m].x, markers[m].y, markers[m].z};
-  return {{"frame", frame},
-          {"dofs", dof},
-          {"markers", marker},
-          {"score", terms.total},
-          {"terms",
-           {{"dynamic", terms.dynamic},
-            {"background", terms.background},
-            {"overlap", terms.overlap},
-            {"silhouette", terms.silhouette},
-            {"edge", terms.edge},
-            {"limits", terms.limits},
-            {"stabiliser", terms.stabiliser},
-            {"collision", terms.collision},
-            {"p_dynamic", terms.p_dynamic},
-            {"p_background", terms.p_background},
-            {"model_pixels", terms.model_pixels}}},
-          {"hypotheses", search.evaluations},
-          {"batches", search.batches},
-          {"termination", search.optimizer.empty() ? "initial pose" : search.termination},
-          {"views", views_used},
-          {"ms",
-           {{"observe", observe_ms},
-            {"render", render_ms},
-            {"search", search_ms},
-            {"appearance", appearance_ms},
-            {"total", total_ms}}}};
+  nlohmann::json j = {{"frame", frame},
+                      {"dofs", dof},
+                      {"markers", marker},
+                      {"score", terms.total},
+                      {"terms", terms_json(terms)},
+                      {"hypotheses", search.evaluations},
+                      {"batches", search.batches},
+                      {"termination", search.optimizer.empty() ? "initial pose" : search.termination},
+                      {"views", views_used},
+                      {"ms",
+                       {{"observe", observe_ms},
+                        {"render", render_ms},
+                        {"search", search_ms},
+                        {"appearance", appearance_ms},
+                        {"total", total_ms}}}};
+  // The search's best score and the truth's, both against the appearance model before this
+  // frame's update (`score` is after it).
+  if (truth)
+    j["truth"] = {{"score", truth->total},
+                  {"search_score", search.best_score},
+                  {"terms", terms_json(*truth)},
+                  {"estimate_terms", terms_json(*truth_estimate)}};
+  return j;
 }
 
 Tracker::Tracker(InitialPose init, std::vector<Camera> cameras, const TrackerOptions& options)
@@ -188,7 +204,7 @@ Tracker::Tracker(InitialPose init, std::vector<Camera> cameras, const TrackerOpt
   options_.validate();
   if (cameras.empty()) throw Error("track: no views");
   const Skeleton& skeleton = init_.skeleton.skeleton;
-  body_ = build_body_model(skeleton);
+  mapping_body_ = body_ = build_body_model(skeleton);
   pose_ = roberts22_pose_space(body_, init_.frame);
   space_ = roberts_search_space(pose_, skeleton, body_);
   std::vector<double> x(static_cast<std::size_t>(space_.dims));
@@ -246,7 +262,7 @@ void Tracker::observe(std::span<const cv::Mat> frames, FrameRecord& record) {
   record.observe_ms = ms_since(start);
 }
 
-FrameRecord Tracker::track(std::span<const cv::Mat> frames, int index) {
+FrameRecord Tracker::track(std::span<const cv::Mat> frames, int index, std::span<const double> truth) {
   const auto start = Clock::now();
   FrameRecord record;
   record.frame = index;
@@ -262,8 +278,13 @@ FrameRecord Tracker::track(std::span<const cv::Mat> frames, int index) {
       if (cv::countNonZero(silhouettes[v]) == 0)
         throw Error(fmt::format("{}: the initial pose is not in view of camera {} ('{}')", init_.source, v + 1,
                                 views_[v].name));
-    // The given pose is this frame's estimate: the appearance model starts from it.
+    // The given pose is this frame's estimate: the body's radii are fitted at it, then the
+    // appearance model starts from it.
     const auto a = Clock::now();
+    if (options_.fit_shape) {
+      shape_fit_ = fit_shape(*renderer_, skeleton, mapping_body_, init_.frame, views_, observations_, options_.shape_fit);
+      set_shape(shape_fit_.radius_scale);
+    }
     appearance_.initialise(*renderer_, skeleton, body_, init_.frame, views_, observations_);
     record.appearance_ms = ms_since(a);
     started_ = true;
@@ -282,6 +303,10 @@ FrameRecord Tracker::track(std::span<const cv::Mat> frames, int index) {
     record.search_ms = record.search.host_ms;
     std::vector<double> best(C);
     pose_.to_frame(state_.estimate, best);
+    if (!truth.empty()) {
+      record.truth = score_pose(truth);
+      record.truth_estimate = score_pose(best);
+    }
     const auto a = Clock::now();
     appearance_.update(*renderer_, skeleton, body_, best, views_, observations_);
     record.appearance_ms = ms_since(a);
@@ -298,6 +323,14 @@ void Tracker::finish(std::span<const double> params, FrameRecord& record) {
   pose_.to_frame(params, record.channels);
   record.markers = humaneva_markers(skeleton, body_, record.channels);
   record.terms = score_pose(record.channels);
+}
+
+void Tracker::set_shape(std::vector<glm::dvec2> radius_scale) {
+  body_ = scaled_body(mapping_body_, radius_scale);
+  // The scorer's collision capsules come from the radii. The search space keeps the mapping's
+  // steps: they are the search's units, not the model's.
+  scorer_ = std::make_unique<Scorer>(*renderer_, init_.skeleton.skeleton, body_, likelihood_, &pose_);
+  shape_fit_.radius_scale = std::move(radius_scale);
 }
 
 CueTerms Tracker::score_pose(std::span<const double> channels) {
@@ -320,12 +353,15 @@ std::vector<cv::Mat> Tracker::labels(std::span<const double> channels) {
 }
 
 nlohmann::json Tracker::state() const {
+  nlohmann::json radius_scale = nlohmann::json::array();
+  for (const glm::dvec2& s : shape_fit_.radius_scale) radius_scale.push_back({s.x, s.y});
   nlohmann::json backgrounds = nlohmann::json::array();
   for (const auto& o : observers_) backgrounds.push_back(storage_text([&](cv::FileStorage& fs) { o->write_state(fs); }));
   return {{"started", started_},
           {"track", state_.to_json()},
           {"appearance", started_ ? storage_text([&](cv::FileStorage& fs) { appearance_.write(fs, "appearance"); }) : ""},
-          {"backgrounds", backgrounds}};
+          {"backgrounds", backgrounds},
+          {"radius_scale", radius_scale}};
 }
 
 void Tracker::restore(const nlohmann::json& state) {
@@ -342,6 +378,13 @@ void Tracker::restore(const nlohmann::json& state) {
   if (started) {
     cv::FileStorage fs(key(state, "appearance").get<std::string>(), cv::FileStorage::READ | cv::FileStorage::MEMORY);
     appearance_.read(fs["appearance"]);
+  }
+  std::vector<glm::dvec2> radius_scale;
+  if (const auto it = state.find("radius_scale"); it != state.end() && !it->empty()) {
+    if (!it->is_array() || it->size() != body_.parts.size())
+      throw Error(fmt::format("tracker state: 'radius_scale' must hold one [x, y] per part ({})", body_.parts.size()));
+    for (const auto& s : *it) radius_scale.push_back({s.at(0).get<double>(), s.at(1).get<double>()});
+    set_shape(std::move(radius_scale));
   }
   state_ = std::move(track);
   started_ = started;

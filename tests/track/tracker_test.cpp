@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <numeric>
 
 #include "hypotrack/track/track_output.hpp"
@@ -90,6 +91,9 @@ TEST_F(TrackerTest, RecoversTheWalkAndIsDeterministic) {
   EXPECT_LT(e[0], 1e-3);   // the given first pose (to and from the 22 DOFs)
   const double mean = std::accumulate(e.begin(), e.end(), 0.0) / static_cast<double>(e.size());
   RecordProperty("mpjpe_mm", std::to_string(mean));
+  std::cout << "errors (mm):";
+  for (double x : e) std::cout << " " << x;
+  std::cout << "\n";
   EXPECT_LT(mean, 40.0);
   EXPECT_LT(*std::max_element(e.begin(), e.end()), 60.0);
   // The BVH holds the input skeleton with one frame per tracked frame.
@@ -141,8 +145,11 @@ TEST_F(TrackerTest, EmbreeAndVulkanTrackTheSameFrames) {
                    std::to_string(mpjpe_mm(markers_of(t.embree[k]), markers_of(t.vulkan[k]))));
 }
 
-TEST_F(TrackerTest, StateRestoredMidSequenceContinuesExactly) {
-  const TrackJob j = job("unused");
+class TrackerStateTest : public TrackerTest, public ::testing::WithParamInterface<bool> {};
+
+TEST_P(TrackerStateTest, StateRestoredMidSequenceContinuesExactly) {
+  TrackJob j = job("unused");
+  j.options.fit_shape = GetParam();   // the fitted radii are part of the state
   std::vector<Camera> cameras = cameras_for_videos(j.calib, j.videos);
   const auto background = empty_backgrounds(j);
   const auto frames_at = [&](int index) { return frames_of(j, index); };
@@ -163,6 +170,28 @@ TEST_F(TrackerTest, StateRestoredMidSequenceContinuesExactly) {
   EXPECT_EQ(resumed.state().dump(), whole.state().dump());
 
   EXPECT_THROW(resumed.restore(nlohmann::json{{"started", true}}), Error);
+}
+INSTANTIATE_TEST_SUITE_P(FitShape, TrackerStateTest, ::testing::Bool());
+
+// `truth`: the true pose scored against the frame and appearance model the search used. The
+// estimate scored that way must give back the search's own best score.
+TEST_F(TrackerTest, TruthIsScoredAsTheSearchScored) {
+  const TrackJob j = job("unused");
+  std::vector<Camera> cameras = cameras_for_videos(j.calib, j.videos);
+  const BvhFile truth = read_bvh(seq_->truth);
+  const int first = seq_->empty_frames;
+  Tracker t(j.init, cameras, j.options);
+  t.initialise_background(empty_backgrounds(j), BackgroundInit::Mean);
+  for (int k = 0; k < 3; ++k) {
+    const FrameRecord r = t.track(frames_of(j, first + k), first + k, truth.motion.frame(k));
+    ASSERT_EQ(r.truth.has_value(), k > 0) << "frame " << k;   // the first frame is the given pose
+    if (k == 0) continue;
+    EXPECT_EQ(r.truth_estimate->total, r.search.best_score) << "frame " << k;
+    EXPECT_TRUE(std::isfinite(r.truth->total));
+    const nlohmann::json line = r.to_json(t.search_space());
+    EXPECT_EQ(line["truth"]["score"].get<double>(), r.truth->total);
+    std::cout << "frame " << k << ": truth " << r.truth->total << ", search " << r.search.best_score << "\n";
+  }
 }
 
 // The likelihood, not the search, is what the tracker climbs: the true pose of each frame must

@@ -74,6 +74,9 @@ struct CoarseToFineOptions {
   double difference_step = 0.1;   // central-difference step, in steps
   std::vector<double> line_search = {2.0, 1.0, 0.5, 0.25, 0.125};  // largest DOF move per trial, in steps
   double tolerance = 1e-6;        // stop a seed when a step gains less log-likelihood than this
+  bool probe_moves = true;        // a seed may move to its best central-difference probe
+  bool seed_previous = false;     // the first level also searches around the last estimate (no velocity)
+  double damping = 0.5;           // of the default constant-velocity prediction (ignored with a given prior)
   void validate() const;
 };
 

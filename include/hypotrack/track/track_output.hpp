@@ -23,6 +23,8 @@ struct TrackJob {
   bool overlays = true;
   bool overlay_png = false;                    // also overlay_cam<K>/NNNNNN.png (NNNNNN: the video frame)
   bool progress = true;                        // progress bar on stderr
+  std::filesystem::path truth;                 // diagnostics: the true motion (synth's truth.bvh, frame k = video
+                                               // frame k), scored each frame into frames.jsonl's "truth"
 };
 
 // Cameras of the calibration fitted to the videos. Errors: a view count that differs from the

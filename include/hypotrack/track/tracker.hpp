@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <span>
@@ -21,6 +22,7 @@
 #include "hypotrack/likelihood/scorer.hpp"
 #include "hypotrack/observe/observer.hpp"
 #include "hypotrack/track/optimizer.hpp"
+#include "hypotrack/track/shape_fit.hpp"
 
 namespace hypotrack {
 
@@ -38,6 +40,8 @@ struct TrackerOptions {
   int background_frames = 25;              // frames spread over the clip for the median background
   int empty_frames = 0;                    // > 0: the clip opens with this many frames without the
                                            // person; the background is their mean instead
+  bool fit_shape = false;                  // fit the primitives' radii to the first frame's silhouettes
+  ShapeFitOptions shape_fit;
   void validate() const;                   // throws Error naming the field
 };
 
@@ -63,6 +67,8 @@ struct FrameRecord {
   std::vector<glm::dvec3> markers;         // humaneva_markers, metres
   CueTerms terms;                          // of the estimate
   OptimizerSummary search;                 // empty optimizer name for the first frame (the given pose)
+  std::optional<CueTerms> truth;           // diagnostics: a given true pose's terms, scored as the search scored,
+  std::optional<CueTerms> truth_estimate;  // and the estimate's, against the same appearance model
   int views_used = 0;
   double observe_ms = 0, render_ms = 0, search_ms = 0, appearance_ms = 0, total_ms = 0;
   nlohmann::json to_json(const SearchSpace& space) const;   // one frames.jsonl line
@@ -80,8 +86,10 @@ public:
   // through them), or their mean and variance when they are empty of the person.
   void initialise_background(const std::vector<std::vector<cv::Mat>>& frames, BackgroundInit mode = BackgroundInit::Median);
   // One frame of every view (BGR at the calibrated size). The first call initialises the
-  // appearance model from the initial pose and reports that pose; later calls search.
-  FrameRecord track(std::span<const cv::Mat> frames, int index);
+  // appearance model from the initial pose and reports that pose; later calls search. `truth`
+  // (channel values, optional) is scored against the same frame and appearance model as the
+  // search's hypotheses, into record.truth: is the likelihood's peak at the truth?
+  FrameRecord track(std::span<const cv::Mat> frames, int index, std::span<const double> truth = {});
 
   // The terms of a pose (channel values) against the last tracked frame and the appearance model
   // as it is now (diagnostics: the truth's score against the estimate's).
@@ -93,7 +101,8 @@ public:
 
   const Skeleton& skeleton() const { return init_.skeleton.skeleton; }
   const BvhFile& skeleton_file() const { return init_.skeleton; }
-  const BodyModel& body() const { return body_; }
+  const BodyModel& body() const { return body_; }   // with the fitted radii under fit_shape
+  const ShapeFitSummary& shape_fit() const { return shape_fit_; }   // empty scales unless fit_shape
   const SearchSpace& search_space() const { return space_; }
   const PoseSpace& pose_space() const { return pose_; }
   const TrackerOptions& options() const { return options_; }
@@ -107,10 +116,12 @@ public:
 private:
   void observe(std::span<const cv::Mat> frames, FrameRecord& record);
   void finish(std::span<const double> params, FrameRecord& record);
+  void set_shape(std::vector<glm::dvec2> radius_scale);   // body_ and the scorer from the mapping's body
 
   InitialPose init_;
   TrackerOptions options_;
-  BodyModel body_;
+  BodyModel mapping_body_, body_;          // the mapping's, and the one tracked with (radii fitted)
+  ShapeFitSummary shape_fit_;
   PoseSpace pose_;
   SearchSpace space_;
   LikelihoodConfig likelihood_;
