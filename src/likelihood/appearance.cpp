@@ -168,6 +168,10 @@ int AppearanceModel::merge(const BodyModel& body) {
     return adjacent_regions(body.parts[pa], ra - base[pa], rb - base[pb]) ? prior_.same_part_adjacent : prior_.same_part;
   };
   std::vector<double> prior(static_cast<std::size_t>(G) * G, 0.0), sim(static_cast<std::size_t>(G) * G, 0.0);
+  // S ≤ 1, so under the K rule a pair whose prior is at most K can never merge: its similarity
+  // (most of the update's time: most pairs are of unrelated parts) is not needed, and 0 leaves
+  // every choice below as it was.
+  const auto may_merge = [&](double p) { return options_.target_groups > 0 || p > options_.merge_k; };
   std::vector<std::vector<float>> hist(G);
   for (int g = 0; g < G; ++g)
     hist[g].assign(reference_.begin() + static_cast<std::ptrdiff_t>(g) * kColourBins,
@@ -179,7 +183,7 @@ int AppearanceModel::merge(const BodyModel& body) {
       for (int ra : members[a])
         for (int rb : members[b]) p = std::max(p, region_prior(ra, rb));
       prior[at(a, b)] = prior[at(b, a)] = p;
-      sim[at(a, b)] = sim[at(b, a)] = similarity(options_.similarity, hist[a], hist[b]);
+      if (may_merge(p)) sim[at(a, b)] = sim[at(b, a)] = similarity(options_.similarity, hist[a], hist[b]);
     }
   // A group whose regions all split off this frame is gone.
   std::vector<bool> alive(G);
@@ -209,7 +213,8 @@ int AppearanceModel::merge(const BodyModel& body) {
     for (int c = 0; c < G; ++c)
       if (alive[c] && c != best_a) {
         prior[at(best_a, c)] = prior[at(c, best_a)] = std::max(prior[at(best_a, c)], prior[at(best_b, c)]);
-        sim[at(best_a, c)] = sim[at(c, best_a)] = similarity(options_.similarity, hist[best_a], hist[c]);
+        sim[at(best_a, c)] = sim[at(c, best_a)] =
+            may_merge(prior[at(best_a, c)]) ? similarity(options_.similarity, hist[best_a], hist[c]) : 0.0;
       }
   }
   // Renumber the surviving groups densely, in order of their first member.
