@@ -34,7 +34,7 @@ track_test::SyntheticSequence* TrackCli::seq_ = nullptr;
 
 TEST_F(TrackCli, TracksWithJsonSummary) {
   const auto out = dir_ / "out";
-  const auto r = run(args("--optimizer apf --hypotheses 40 --work-size 80x60 --json --out " + quoted(out)));
+  const auto r = run(args("--optimizer apf --hypotheses 40 --work-size 80x60 --fit-shape --json --out " + quoted(out)));
   ASSERT_EQ(r.rc, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["frames"], seq_->frames);
@@ -42,6 +42,8 @@ TEST_F(TrackCli, TracksWithJsonSummary) {
   EXPECT_EQ(j["work_size"], nlohmann::json::array({80, 60}));
   EXPECT_GT(j["hypotheses"].get<long long>(), 0);
   EXPECT_GT(j["peak_rss_mib"].get<double>(), 0.0);
+  EXPECT_EQ(j["shape_fit"]["radius_scale"].size(), 15u);
+  EXPECT_GE(j["shape_fit"]["iou_after"].get<double>(), j["shape_fit"]["iou_before"].get<double>());
   EXPECT_EQ(r.err.find("track ["), std::string::npos) << "no progress bar under --json";
   const auto lines = track_test::read_jsonl(out / "frames.jsonl");
   ASSERT_EQ(static_cast<int>(lines.size()), seq_->frames);
@@ -97,6 +99,10 @@ TEST_F(TrackCli, BadInputIsRefusedWithNoOutput) {
   expect_failure(fmt::format("track --video {} {} --calib {} --init-bvh {}:0 --frames 500:600{}", quoted(seq_->videos[0]),
                              quoted(seq_->videos[1]), quoted(seq_->calib), quoted(seq_->truth), o),
                  out);
+  // A true motion of another skeleton, or without the tracked video frames (its frame k is video frame k).
+  EXPECT_NE(expect_failure(args("--truth " + quoted(sample("cmu_01_01_forward_jumps.bvh")) + o), out).find("another skeleton"),
+            std::string::npos);
+  EXPECT_NE(expect_failure(args("--truth " + quoted(seq_->truth) + o), out).find("has no frame"), std::string::npos);
   std::filesystem::create_directories(out);
   EXPECT_NE(expect_failure(args("--out " + quoted(out))).find("exists already"), std::string::npos);
 }
