@@ -219,6 +219,17 @@ nlohmann::json run_track(const TrackJob& job) {
   learn_background(tracker, job.videos, job.options, info.frame_count, "--empty-frames");
   const double background_ms = std::chrono::duration<double, std::milli>(Clock::now() - bg_start).count();
 
+  BvhFile truth;
+  if (!job.truth.empty()) {
+    truth = read_bvh(job.truth);
+    const Skeleton& own = tracker.skeleton();
+    bool same = truth.skeleton.channel_count == own.channel_count && truth.skeleton.joints.size() == own.joints.size();
+    for (std::size_t j = 0; same && j < own.joints.size(); ++j)
+      same = truth.skeleton.joints[j].name == own.joints[j].name && truth.skeleton.joints[j].channels == own.joints[j].channels;
+    if (!same)
+      throw Error(fmt::format("{}: --truth has another skeleton than the tracked one (joints or channels differ)",
+                              job.truth.string()));
+  }
   MultiViewReader reader(job.videos, job.frames);
   const int total = frames_in_range(job.frames, info.frame_count);
   if (total == 0) throw Error(fmt::format("--frames {}: no frame of the videos ({} frames) in range", job.frames.to_string(), info.frame_count));
@@ -247,7 +258,9 @@ nlohmann::json run_track(const TrackJob& job) {
   LostViews lost(cameras);
   const auto loop_start = Clock::now();
   while (reader.read(frames, index)) {
-    const FrameRecord record = tracker.track(frames, index);
+    if (!job.truth.empty() && index >= truth.motion.frame_count)
+      throw Error(fmt::format("{}: --truth has no frame {} ({} frames)", job.truth.string(), index, truth.motion.frame_count));
+    const FrameRecord record = tracker.track(frames, index, job.truth.empty() ? std::span<const double>{} : truth.motion.frame(index));
     lost.update(record, job.options.lost_view_foreground);
     const auto out_start = Clock::now();
     jsonl << record.to_json(tracker.search_space()).dump() << '\n';
@@ -308,6 +321,7 @@ nlohmann::json run_track(const TrackJob& job) {
         {"per_frame_mean", done > 0 ? loop_s * 1000.0 / done : 0.0},
         {"per_frame_max", frame_ms_max},
         {"total", std::chrono::duration<double, std::milli>(Clock::now() - start).count()}}},
+      {"shape_fit", job.options.fit_shape ? tracker.shape_fit().to_json(tracker.body()) : nlohmann::json(nullptr)},
       {"peak_rss_mib", peak_rss_mib()},
       {"rss_after_first_frame_mib", rss_after_first},
       {"rss_at_end_mib", current_rss_mib()},

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <span>
@@ -21,6 +22,7 @@
 #include "hypotrack/likelihood/scorer.hpp"
 #include "hypotrack/observe/observer.hpp"
 #include "hypotrack/track/optimizer.hpp"
+#include "hypotrack/track/shape_fit.hpp"
 
 namespace hypotrack {
 
@@ -40,6 +42,8 @@ struct TrackerOptions {
                                            // person; the background is their mean instead
   double lost_view_foreground = 0.1;       // a view whose mean p_f under the model (at the last estimate)
                                            // is below this has lost the person: left out of the frame's search
+  bool fit_shape = false;                  // fit the primitives' radii to the first frame's silhouettes
+  ShapeFitOptions shape_fit;
   void validate() const;                   // throws Error naming the field
 };
 
@@ -65,6 +69,8 @@ struct FrameRecord {
   std::vector<glm::dvec3> markers;         // humaneva_markers, metres
   CueTerms terms;                          // of the estimate
   OptimizerSummary search;                 // empty optimizer name for the first frame (the given pose)
+  std::optional<CueTerms> truth;           // diagnostics: a given true pose's terms, scored as the search scored,
+  std::optional<CueTerms> truth_estimate;  // and the estimate's, against the same appearance model
   int views_used = 0;
   std::vector<double> view_foreground;     // per view: mean p_f under the model at the last estimate (the person seen)
   std::vector<int> lost_views;             // views left out of this frame (0-based)
@@ -84,8 +90,10 @@ public:
   // through them), or their mean and variance when they are empty of the person.
   void initialise_background(const std::vector<std::vector<cv::Mat>>& frames, BackgroundInit mode = BackgroundInit::Median);
   // One frame of every view (BGR at the calibrated size). The first call initialises the
-  // appearance model from the initial pose and reports that pose; later calls search.
-  FrameRecord track(std::span<const cv::Mat> frames, int index);
+  // appearance model from the initial pose and reports that pose; later calls search. `truth`
+  // (channel values, optional) is scored against the same frame and appearance model as the
+  // search's hypotheses, into record.truth: is the likelihood's peak at the truth?
+  FrameRecord track(std::span<const cv::Mat> frames, int index, std::span<const double> truth = {});
 
   // The terms of a pose (channel values) against the last tracked frame and the appearance model
   // as it is now (diagnostics: the truth's score against the estimate's).
@@ -97,7 +105,8 @@ public:
 
   const Skeleton& skeleton() const { return init_.skeleton.skeleton; }
   const BvhFile& skeleton_file() const { return init_.skeleton; }
-  const BodyModel& body() const { return body_; }
+  const BodyModel& body() const { return body_; }   // with the fitted radii under fit_shape
+  const ShapeFitSummary& shape_fit() const { return shape_fit_; }   // empty scales unless fit_shape
   const SearchSpace& search_space() const { return space_; }
   const PoseSpace& pose_space() const { return pose_; }
   const TrackerOptions& options() const { return options_; }
@@ -115,10 +124,12 @@ private:
   // The views whose foreground holds the model of `channels` (all but the lost ones) become the active set.
   void select_views(std::span<const double> channels, FrameRecord& record);
   void finish(std::span<const double> params, FrameRecord& record);
+  void set_shape(std::vector<glm::dvec2> radius_scale);   // body_ and the scorer from the mapping's body
 
   InitialPose init_;
   TrackerOptions options_;
-  BodyModel body_;
+  BodyModel mapping_body_, body_;          // the mapping's, and the one tracked with (radii fitted)
+  ShapeFitSummary shape_fit_;
   PoseSpace pose_;
   SearchSpace space_;
   LikelihoodConfig likelihood_;
