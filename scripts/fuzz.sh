@@ -8,7 +8,8 @@
 #   -T SECONDS  the per-input timeout (default 1; libFuzzer counts wall time, so on a machine
 #               whose cores are busy a nice-19 run needs more to report only real hangs)
 #   --save      minimise the corpus the run grew into fuzz/corpus/TARGET (then commit it)
-#   TARGET      bvh calibration qualisys body_mapping (default: all)
+#   TARGET      bvh calibration qualisys body_mapping likelihood_config pose_json manifest checkpoint
+#               (default: all)
 # Each target starts from fuzz/corpus/TARGET (copied, so a run never edits the tree unless --save).
 # An input that crashes, leaks, times out or runs out of memory is left in
 # build-fuzz/artifacts/TARGET/; once fixed, copy it into fuzz/reproducers/TARGET/ so the replay
@@ -22,12 +23,12 @@ while [ $# -gt 0 ]; do
     -n) runs="$2"; seconds=0; shift 2 ;;
     -T) timeout="$2"; shift 2 ;;
     --save) save=1; shift ;;
-    -h|--help) sed -n '2,16p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,17p' "$0"; exit 0 ;;
     -*) echo "fuzz.sh: unknown option $1" >&2; exit 2 ;;
     *) targets+=("$1"); shift ;;
   esac
 done
-[ ${#targets[@]} -gt 0 ] || targets=(bvh calibration qualisys body_mapping)
+[ ${#targets[@]} -gt 0 ] || targets=(bvh calibration qualisys body_mapping likelihood_config pose_json manifest checkpoint)
 
 # The fuzz toolchain is not needed by the normal build, so it is installed here, not by setup.sh.
 for p in clang-14 libclang-rt-14-dev; do
@@ -38,7 +39,8 @@ for p in clang-14 libclang-rt-14-dev; do
 done
 
 nice -n 19 cmake --preset fuzz >/dev/null
-nice -n 19 cmake --build --preset fuzz -j 1 >/dev/null
+# Only the targets asked for: pose_json needs the whole library built with the fuzz flags.
+nice -n 19 cmake --build build-fuzz -j "$(nproc)" --target "${targets[@]/%/_fuzz}" >/dev/null
 
 failed=0
 printf '%-13s %10s %8s %7s %8s %10s %s\n' target executions exec/s seconds corpus bytes result

@@ -190,13 +190,7 @@ nlohmann::json run_sequence(const Context& ctx, std::size_t index) {
     CheckpointStore store(state_dir);
     std::vector<std::string> notes;
     const auto resume = store.newest_usable(
-        [&](const nlohmann::json& envelope, std::string& reason) {
-          if (envelope.value("fingerprint", "") != fingerprint) {
-            reason = "inputs changed since";
-            return false;
-          }
-          return restore_files(work, envelope["files"], reason);
-        },
+        [&](const nlohmann::json& envelope, std::string& reason) { return resumable(envelope, fingerprint, work, reason); },
         notes);
     if (!resume) {
       store.clear();

@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <fmt/format.h>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <sstream>
@@ -103,6 +104,23 @@ nlohmann::json snapshot_files(const fs::path& dir) {
 }
 
 bool restore_files(const fs::path& dir, const nlohmann::json& snapshot, std::string& why) {
+  if (!snapshot.is_object()) {
+    why = "the file list is not an object";
+    return false;
+  }
+  for (const auto& [name, size] : snapshot.items()) {
+    // A name that leaves `dir` (absolute, "..") would truncate or remove a file outside it.
+    const fs::path rel(name);
+    if (name.empty() || rel.is_absolute() || rel.has_root_name() ||
+        std::any_of(rel.begin(), rel.end(), [](const fs::path& part) { return part == ".." || part == "."; })) {
+      why = fmt::format("output name '{}' is not a path inside the output folder", name);
+      return false;
+    }
+    if (!size.is_number_unsigned()) {
+      why = fmt::format("output {} has no size", name);
+      return false;
+    }
+  }
   for (const auto& [name, size] : snapshot.items()) {
     std::error_code ec;
     const auto have = fs::file_size(dir / name, ec);
@@ -119,6 +137,25 @@ bool restore_files(const fs::path& dir, const nlohmann::json& snapshot, std::str
   for (const auto& p : extra) fs::remove(p);
   for (const auto& [name, size] : snapshot.items()) fs::resize_file(dir / name, size.get<std::uintmax_t>());
   return true;
+}
+
+bool resumable(const nlohmann::json& envelope, const std::string& fingerprint, const fs::path& work, std::string& why) {
+  if (!envelope.is_object() || !envelope.contains("fingerprint") || envelope["fingerprint"] != fingerprint) {
+    why = "inputs changed since";
+    return false;
+  }
+  const auto next = envelope.find("next_frame");
+  const auto intervals = envelope.find("intervals");
+  if (next == envelope.end() || !next->is_number_integer() || next->get<std::int64_t>() < 0 ||
+      next->get<std::int64_t>() > std::numeric_limits<int>::max() || !envelope.contains("state") ||
+      !envelope.contains("files") || intervals == envelope.end() || !intervals->is_array() ||
+      !std::all_of(intervals->begin(), intervals->end(), [](const nlohmann::json& iv) {
+        return iv.is_array() && iv.size() == 2 && iv[0].is_number() && iv[1].is_number();
+      })) {
+    why = "not a checkpoint (next_frame, state, files or intervals missing or malformed)";
+    return false;
+  }
+  return restore_files(work, envelope["files"], why);
 }
 
 std::vector<std::pair<int, fs::path>> CheckpointStore::files() const {

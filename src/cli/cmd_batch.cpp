@@ -117,7 +117,7 @@ void add_slurm(CLI::App& parent) {
     const int tasks = o->tasks == 0 ? sequences : std::min(o->tasks, sequences);
     const auto out = fs::absolute(o->out).lexically_normal();
     const auto self = fs::read_symlink("/proc/self/exe");
-    fs::create_directories(out / "slurm");
+    create_output_folder(out / "slurm");
     std::string script = fmt::format(
         "#!/bin/bash\n# Written by `hypotrack batch slurm` for {} ({} sequences in {} array tasks).\n"
         "# Requeued or preempted tasks resume from their checkpoints; finished sequences are skipped.\n"

@@ -139,7 +139,7 @@ const CommandRegistrar registrar(40, [](CLI::App& app) {
             for (int c = 0; c < 3; ++c) overlay.at<cv::Vec3b>(y, x)[c] = static_cast<std::uint8_t>((a[c] + 2 * b[c]) / 3);
           }
     }
-    std::filesystem::create_directories(o->out);
+    create_output_folder(o->out);
     write_image_atomic(o->out / "labels.png", labels);
     write_image_atomic(o->out / "depth.png", depth);
     if (!overlay.empty()) write_image_atomic(o->out / "overlay.png", overlay);

@@ -14,7 +14,7 @@ namespace {
 
 struct TrackCommandOptions {
   std::vector<std::string> videos;
-  std::string calib, init_bvh, init, skeleton, out, work_size, frames, optimizer_options;
+  std::string calib, init_bvh, init, skeleton, out, work_size, frames, optimizer_options, on_bad_frame = "stop";
   TrackerOptions tracker;
   bool no_overlays = false, png = false;
   bool json = false;
@@ -41,6 +41,9 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
   cmd->add_option("--backend", o->tracker.backend, "auto, vulkan or embree")->capture_default_str();
   cmd->add_option("--config", o->tracker.config, "likelihood configuration YAML (docs/likelihood.md)");
   cmd->add_option("--seed", o->tracker.seed, "seed of the sequence's generator")->capture_default_str();
+  cmd->add_option("--on-bad-frame", o->on_bad_frame,
+                  "a corrupt video frame: stop (an error, nothing written) or predict (track through it)")
+      ->capture_default_str();
   cmd->add_flag("--no-overlays", o->no_overlays, "do not write overlay_cam<K>.mp4");
   cmd->add_flag("--png", o->png, "also write overlay_cam<K>/NNNNNN.png");
   cmd->add_flag("--json", o->json, "print the summary as one JSON object");
@@ -50,6 +53,7 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
     job.videos.assign(o->videos.begin(), o->videos.end());
     job.calib = o->calib;
     job.out = o->out;
+    job.on_bad_frame = o->on_bad_frame;
     job.init = o->init.empty() ? initial_pose_from_bvh(o->init_bvh, o->skeleton) : initial_pose_from_json(o->init, o->skeleton);
     if (!o->frames.empty()) job.frames = parse_frame_range(o->frames);
     job.options = o->tracker;

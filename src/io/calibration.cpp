@@ -1,6 +1,7 @@
 #include "hypotrack/io/calibration.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <fmt/format.h>
@@ -400,6 +401,39 @@ Camera convert_qca_camera(const std::filesystem::path& file, const XmlElement& e
   return c;
 }
 
+// OpenCV 4.6's YAML reader spins for ever inside cv::FileStorage::Impl::open when its top-level
+// collection ends before the text does and what follows starts with '-' but is not "---" (its
+// document loop then never advances; found by fuzzing: "--- a: 1\n--\n-", "---\n - a:1\n--\n-",
+// "...%:1\n-"). A calibration is one document whose top-level map starts at the beginning of a
+// line, which then runs to the end (a later line at column 0 is a key of it or a parse error).
+// So the text is refused unless, after the directive line: comments and blank lines aside, an
+// optional lone "---", then a key at column 0; and no later line starts with "---", "..." or "%".
+void check_structure(std::string_view text, const std::filesystem::path& path) {
+  int line = 1;
+  bool marker = false, root = false;
+  for (std::size_t start = text.find('\n'); start != std::string_view::npos; start = text.find('\n', start)) {
+    ++start;
+    ++line;
+    const std::string_view row = text.substr(start, text.find('\n', start) - start);
+    const std::size_t first = row.find_first_not_of(" \t\r");
+    if (first == std::string_view::npos || row[first] == '#') continue;
+    const std::string_view rest = row.substr(first);
+    const auto fail = [&](const char* why) { fail_at(path, line, std::string("malformed OpenCV YAML: ") + why); };
+    if (rest.starts_with('%')) fail("a '%' directive is only allowed on the first line");
+    if (rest.starts_with("...") || (rest.starts_with("---") && (marker || root)))
+      fail("a calibration is one YAML document (no '---' or '...' after it starts)");
+    if (rest.starts_with("---")) {
+      const std::size_t after = rest.find_first_not_of(" \t\r", 3);
+      if (after != std::string_view::npos && rest[after] != '#') fail("nothing may follow '---' on its line");
+      marker = true;
+    } else if (!root) {
+      if (first != 0 || !(std::isalnum(static_cast<unsigned char>(rest[0])) || rest[0] == '_' || rest[0] == '"' || rest[0] == '\''))
+        fail("the top level must be a map with 'cameras', starting at the beginning of a line");
+      root = true;
+    }
+  }
+}
+
 }  // namespace
 
 cv::Matx33d opencv_camera_matrix(const Camera& camera) {
@@ -429,6 +463,7 @@ std::vector<Camera> parse_calibration(std::string_view text_view, const std::fil
   const std::string text(text_view);
   if (!(text.starts_with("%YAML:1.") || text.starts_with("%YAML 1.")))
     fail_at(path, 1, "not an OpenCV YAML calibration: the file must start with \"%YAML:1.0\"");
+  check_structure(text, path);
   cv::FileStorage fs;
   try {
     fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);

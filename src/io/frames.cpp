@@ -149,8 +149,23 @@ bool VideoReader::read(cv::Mat& frame) {
   } else if (!image_.empty()) {
     if (next_ > 0) return false;
     frame = image_.clone();
+  } else if (corrupt_ahead_ > 0) {
+    --corrupt_ahead_;
+    frame.release();
+  } else if (!ahead_.empty()) {
+    frame = std::move(ahead_);
+    ahead_.release();
   } else if (!capture_.read(frame) || frame.empty()) {
-    return false;
+    // FFmpeg drops a packet it cannot decode and goes on with the next one, so a failure before
+    // the container's frame count is a corrupt frame when a later frame decodes, and the file is
+    // cut short when none of the next kMaxCorruptRun does.
+    constexpr int kMaxCorruptRun = 64;
+    int failed = 1;
+    while (next_ + failed < info_.frame_count && failed < kMaxCorruptRun && !(capture_.read(ahead_) && !ahead_.empty()))
+      ++failed;
+    if (ahead_.empty()) return false;
+    corrupt_ahead_ = failed - 1;
+    frame.release();
   }
   ++next_;
   return true;
@@ -168,6 +183,7 @@ cv::Mat read_video_frame(const std::filesystem::path& path, int index) {
   while (reader.next_index() <= index)
     if (!reader.read(frame))
       fail_at(path, 0, fmt::format("frame {} out of range: decoding stopped after {} frames", index, reader.next_index()));
+  if (frame.empty()) fail_at(path, 0, fmt::format("frame {}: cannot decode (a corrupt frame)", index));
   return frame;
 }
 
@@ -181,7 +197,8 @@ std::vector<int> frame_indices(const FrameRange& range, int count, std::string_v
   return out;
 }
 
-MultiViewReader::MultiViewReader(const std::vector<std::filesystem::path>& sources, FrameRange range) : range_(range) {
+MultiViewReader::MultiViewReader(const std::vector<std::filesystem::path>& sources, FrameRange range, bool keep_corrupt)
+    : range_(range), keep_corrupt_(keep_corrupt) {
   if (sources.empty()) throw Error("frames: no video given");
   if (range.start < 0 || range.step < 1 || (range.stop >= 0 && range.stop < range.start))
     throw Error(fmt::format("frames: bad range {}", range.to_string()));
@@ -209,6 +226,9 @@ bool MultiViewReader::read(std::vector<cv::Mat>& frames, int& index) {
       break;
     }
     if (range_.contains(next)) {
+      for (std::size_t v = 0; v < frames.size() && !keep_corrupt_; ++v)
+        if (frames[v].empty())
+          fail_at(readers_[v].path(), 0, fmt::format("frame {}: cannot decode (a corrupt frame; later frames decode)", next));
       index = next;
       return true;
     }

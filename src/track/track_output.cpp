@@ -3,6 +3,7 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <fmt/format.h>
@@ -165,7 +166,7 @@ void learn_background(Tracker& tracker, const std::vector<std::filesystem::path>
     VideoReader reader(videos[v]);
     cv::Mat frame;
     while (reader.next_index() < last && reader.read(frame))
-      if ((reader.next_index() - 1) % every == 0) picked[v].push_back(frame.clone());
+      if ((reader.next_index() - 1) % every == 0 && !frame.empty()) picked[v].push_back(frame.clone());   // corrupt: skipped
     if (picked[v].empty()) throw Error(fmt::format("{}: no frames to learn the background from", videos[v].string()));
   }
   tracker.initialise_background(picked, empty > 0 ? BackgroundInit::Mean : BackgroundInit::Median);
@@ -173,6 +174,8 @@ void learn_background(Tracker& tracker, const std::vector<std::filesystem::path>
 
 nlohmann::json run_track(const TrackJob& job) {
   const auto start = Clock::now();
+  if (job.on_bad_frame != "stop" && job.on_bad_frame != "predict")
+    throw Error(fmt::format("track: --on-bad-frame '{}' is not one of stop, predict", job.on_bad_frame));
   std::vector<Camera> cameras = cameras_for_videos(job.calib, job.videos);
   const int V = static_cast<int>(cameras.size());
   const VideoInfo info = probe_video(job.videos[0]);
@@ -183,7 +186,7 @@ nlohmann::json run_track(const TrackJob& job) {
   learn_background(tracker, job.videos, job.options, info.frame_count, "--empty-frames");
   const double background_ms = std::chrono::duration<double, std::milli>(Clock::now() - bg_start).count();
 
-  MultiViewReader reader(job.videos, job.frames);
+  MultiViewReader reader(job.videos, job.frames, job.on_bad_frame == "predict");
   const int total = frames_in_range(job.frames, info.frame_count);
   if (total == 0) throw Error(fmt::format("--frames {}: no frame of the videos ({} frames) in range", job.frames.to_string(), info.frame_count));
   const double fps = (info.fps > 0 ? info.fps : 30.0) / job.frames.step;
@@ -209,8 +212,16 @@ nlohmann::json run_track(const TrackJob& job) {
   double observe_ms = 0, render_ms = 0, search_ms = 0, appearance_ms = 0, output_ms = 0, frame_ms_max = 0;
   double rss_after_first = 0;   // against the RSS at the end: memory stays flat over the sequence
   const auto loop_start = Clock::now();
+  auto corrupt_frames = nlohmann::json::array();
   while (reader.read(frames, index)) {
-    const FrameRecord record = tracker.track(frames, index);
+    const auto corrupt = std::find_if(frames.begin(), frames.end(), [](const cv::Mat& f) { return f.empty(); });
+    if (corrupt != frames.end()) {
+      const auto& video = job.videos[static_cast<std::size_t>(corrupt - frames.begin())];
+      std::cerr << fmt::format("hypotrack: warning: {}: frame {}: cannot decode (a corrupt frame); predicted from the "
+                               "frames before (--on-bad-frame predict)\n", video.string(), index);
+      corrupt_frames.push_back({{"frame", index}, {"video", video.string()}});
+    }
+    const FrameRecord record = corrupt != frames.end() ? tracker.predict(index) : tracker.track(frames, index);
     const auto out_start = Clock::now();
     jsonl << record.to_json(tracker.search_space()).dump() << '\n';
     motion.motion.values.insert(motion.motion.values.end(), record.channels.begin(), record.channels.end());
@@ -246,6 +257,7 @@ nlohmann::json run_track(const TrackJob& job) {
   const double loop_s = std::chrono::duration<double>(Clock::now() - loop_start).count();
   nlohmann::json summary = {
       {"frames", done},
+      {"corrupt_frames", corrupt_frames},
       {"views", V},
       {"frame_range", job.frames.to_string()},
       {"init", job.init.source},

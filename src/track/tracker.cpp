@@ -5,6 +5,7 @@
 #include <cmath>
 #include <fmt/format.h>
 #include <fstream>
+#include <utility>
 
 #include "hypotrack/util/error.hpp"
 
@@ -286,6 +287,23 @@ FrameRecord Tracker::track(std::span<const cv::Mat> frames, int index) {
     appearance_.update(*renderer_, skeleton, body_, best, views_, observations_);
     record.appearance_ms = ms_since(a);
   }
+  finish(state_.estimate, record);
+  record.total_ms = ms_since(start);
+  return record;
+}
+
+FrameRecord Tracker::predict(int index) {
+  if (!started_) throw Error(fmt::format("frame {}: the first tracked frame cannot be predicted", index));
+  const auto start = Clock::now();
+  FrameRecord record;
+  record.frame = index;
+  std::vector<double> next = state_.estimate;
+  for (std::size_t d = 0; d < next.size(); ++d) next[d] += state_.estimate[d] - state_.previous[d];
+  space_.clamp(next);
+  state_.previous = std::exchange(state_.estimate, std::move(next));
+  ++state_.frame;
+  record.search.optimizer = "predict";
+  record.search.termination = "predicted (corrupt frame)";
   finish(state_.estimate, record);
   record.total_ms = ms_since(start);
   return record;

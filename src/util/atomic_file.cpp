@@ -70,4 +70,12 @@ void write_image_atomic(const std::filesystem::path& target, const cv::Mat& imag
   rename_into_place(tmp, target);
 }
 
+void create_output_folder(const std::filesystem::path& dir) {
+  std::error_code ec;
+  if (std::filesystem::exists(dir, ec) && !std::filesystem::is_directory(dir, ec))
+    fail_at(dir, 0, "cannot create the output folder: a file of that name exists");
+  std::filesystem::create_directories(dir, ec);
+  if (ec) fail_at(dir, 0, "cannot create the output folder: " + ec.message());
+}
+
 }  // namespace hypotrack

@@ -6,6 +6,7 @@
 
 #include <sys/mount.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
@@ -220,8 +221,17 @@ std::vector<BadInput> calib_rows() {
       {"calib-not-opencv-yaml", info, {{"bad.yaml", "cameras: []\n"}}, 1,
        e + ":1: not an OpenCV YAML calibration: the file must start with \"%YAML:1.0\""},
       {"calib-malformed-yaml", info, {{"bad.yaml", "%YAML:1.0\ncameras: [ {name: a\n"}}, 1, e + ": malformed OpenCV YAML: parseValue"},
+      // Each of these made OpenCV's YAML reader loop for ever (found by fuzzing).
+      {"calib-text-after-document-marker", info, {{"bad.yaml", "%YAML:1.0\n--- a: 1\n--\n-\n"}}, 1,
+       e + ":2: malformed OpenCV YAML: nothing may follow '---' on its line"},
+      {"calib-second-document", info, {{"bad.yaml", "%YAML:1.0\n---\ncameras: []\n...%:1\n-\n"}}, 1,
+       e + ":4: malformed OpenCV YAML: a calibration is one YAML document (no '---' or '...' after it starts)"},
+      {"calib-indented-top-level", info, {{"bad.yaml", "%YAML:1.0\n---\n - a:1\n--\n-\n"}}, 1,
+       e + ":3: malformed OpenCV YAML: the top level must be a map with 'cameras', starting at the beginning of a line"},
+      {"calib-directive-inside", info, {{"bad.yaml", "%YAML:1.0\ncameras: []\n%YAML:1.0\n"}}, 1,
+       e + ":3: malformed OpenCV YAML: a '%' directive is only allowed on the first line"},
       {"calib-top-level-not-a-map", info, {{"bad.yaml", "%YAML:1.0\n---\n- 1\n- 2\n"}}, 1,
-       e + ": malformed OpenCV YAML: the top level must be a map with 'cameras'"},
+       e + ":3: malformed OpenCV YAML: the top level must be a map with 'cameras', starting at the beginning of a line"},
       {"calib-no-cameras-key", info, {{"bad.yaml", "%YAML:1.0\n---\nviews: 1\n"}}, 1, e + ": missing key 'cameras'"},
       {"calib-empty-camera-list", info, {{"bad.yaml", "%YAML:1.0\n---\ncameras: []\n"}}, 1, e + ": 'cameras' is empty"},
       {"calib-zero-focal-length", info, {{"bad.yaml", with(calib_yaml(), k, "data: [ 0., 0., 5.3297369384374997e+02, 0.,")}}, 1,
@@ -294,6 +304,8 @@ std::vector<BadInput> render_rows() {
        "hypotrack: error: {data}/frames/pose2sim_cam01_f030.jpg: camera 'cam01': the video (540x960) is larger than the calibrated field of view (500x1920)",
        "{dir}/out"},
       {"render-missing-required", "render --out {dir}/out", {}, 2, "hypotrack: error: --bvh is required", "{dir}/out"},
+      {"render-out-is-a-file", walk + " --width 32 --height 24", {{"out", ""}}, 1,
+       "hypotrack: error: {dir}/out: cannot create the output folder: a file of that name exists"},
   };
 }
 
@@ -317,10 +329,138 @@ std::vector<BadInput> other_rows() {
   };
 }
 
+// walk_0's first video with frame 5 zeroed in the file (bytes 723 to 845: its sample in the
+// MP4's tables, see tests/track/corrupt_frame_test.cpp), which FFmpeg then cannot decode.
+std::string video_with_corrupt_frame() {
+  std::string v = data_file("batch/walk_0/cam1.mp4");
+  std::fill_n(v.begin() + 723, 123, '\0');
+  return v;
+}
+
+std::vector<BadInput> track_rows() {
+  const std::string videos = "track --video {data}/batch/walk_0/cam1.mp4 {data}/batch/walk_0/cam2.mp4 --calib {data}/batch/walk_0/calib.yaml";
+  const std::string walk = videos + " --init-bvh {data}/batch/walk_0/truth.bvh:2 --out {dir}/out";
+  const std::string json = videos + " --skeleton {data}/batch/walk_0/truth.bvh --out {dir}/out --init {dir}/pose.json";
+  const std::string e = "hypotrack: error: ";
+  return {
+      {"track-no-init", videos + " --out {dir}/out", {}, 1, e + "track: give exactly one of --init-bvh FILE:FRAME and --init POSE.json", "{dir}/out"},
+      {"track-init-bvh-no-frame", videos + " --init-bvh {data}/batch/walk_0/truth.bvh --out {dir}/out", {}, 1,
+       e + "--init-bvh '{data}/batch/walk_0/truth.bvh': expected FILE:FRAME", "{dir}/out"},
+      {"track-init-frame-out-of-range", videos + " --init-bvh {data}/batch/walk_0/truth.bvh:500 --out {dir}/out", {}, 1,
+       e + "{data}/batch/walk_0/truth.bvh: frame 500 is out of range (the motion has 10 frames)", "{dir}/out"},
+      {"track-init-json-without-skeleton", videos + " --init {dir}/pose.json --out {dir}/out", {{"pose.json", "{}"}}, 1,
+       e + "{dir}/pose.json: --init POSE.json needs --skeleton FILE.bvh", "{dir}/out"},
+      {"track-init-json-truncated", json, {{"pose.json", "{\"dofs\": \n"}}, 1,
+       e + "{dir}/pose.json: not JSON ([json.exception.parse_error.101] parse error at line 2, column 1: syntax error while parsing value - unexpected end of input; expected '[', '{', or a literal)",
+       "{dir}/out"},
+      {"track-init-json-nan", json, {{"pose.json", "{\"dofs\": {\"LeftKnee.hinge\": NaN}}"}}, 1,
+       e + "{dir}/pose.json: not JSON ([json.exception.parse_error.101] parse error at line 1, column 29: syntax error while parsing value - invalid literal; last read: '\"LeftKnee.hinge\": N')",
+       "{dir}/out"},
+      {"track-init-json-unknown-key", json, {{"pose.json", "{\"pose\": []}"}}, 1, e + "{dir}/pose.json: unknown key 'pose'", "{dir}/out"},
+      {"track-init-json-channel-count", json, {{"pose.json", "{\"channels\": [1, 2, 3]}"}}, 1,
+       e + "{dir}/pose.json: 'channels' must be an array of the skeleton's 96 channel values", "{dir}/out"},
+      {"track-init-json-dof-beyond-limits", json, {{"pose.json", "{\"dofs\": {\"LeftKnee.hinge\": 500}}"}}, 1,
+       e + "{dir}/pose.json: dofs.LeftKnee.hinge = 500 is outside its limits [-10, 160]", "{dir}/out"},
+      {"track-views-mismatch",
+       "track --video {data}/batch/walk_0/cam1.mp4 --calib {data}/batch/walk_0/calib.yaml --init-bvh {data}/batch/walk_0/truth.bvh:2 --out {dir}/out",
+       {}, 1, e + "{data}/batch/walk_0/calib.yaml: the calibration has 2 cameras but 1 videos were given", "{dir}/out"},
+      {"track-out-exists", videos + " --init-bvh {data}/batch/walk_0/truth.bvh:2 --out {data}/batch", {}, 1,
+       e + "{data}/batch: the output folder exists already"},
+      {"track-unknown-backend", walk + " --backend cuda", {}, 1, e + "track: --backend 'cuda' is not one of auto, vulkan, embree", "{dir}/out"},
+      {"track-bad-work-size", walk + " --work-size 0x10", {}, 1,
+       e + "--work-size '0x10': expected WxH with W, H > 0 (e.g. 640x480)", "{dir}/out"},
+      {"track-frames-backwards", walk + " --frames 5:2", {}, 1, e + "--frames '5:2': the stop must be >= the start", "{dir}/out"},
+      {"track-frames-past-end", walk + " --frames 50:60", {}, 1, e + "--frames 50:60:1: no frame of the videos (10 frames) in range", "{dir}/out"},
+      {"track-unknown-optimizer", walk + " --optimizer gradient", {}, 1,
+       e + "track: --optimizer 'gradient' is not one of c2f, apf, condensation, pso", "{dir}/out"},
+      {"track-optimizer-options-not-json", walk + " --optimizer-options '{x'", {}, 1,
+       e + "track: --optimizer-options '{x' is not JSON", "{dir}/out"},
+      {"track-optimizer-options-unknown-field", walk + " --optimizer pso --optimizer-options '{\"wings\": 3}'", {}, 1,
+       e + "pso options: wings is not an option", "{dir}/out"},
+      {"track-negative-hypotheses", walk + " --hypotheses -5", {}, 1, e + "track: --hypotheses -5 must be positive", "{dir}/out"},
+      {"track-too-many-empty-frames", walk + " --empty-frames 100", {}, 1, e + "--empty-frames 100: the videos have only 10 frames", "{dir}/out"},
+      {"track-config-unknown-key", walk + " --config {dir}/c.yaml", {{"c.yaml", "wings: 2\n"}}, 1, e + "{dir}/c.yaml:1: unknown key 'wings'", "{dir}/out"},
+      {"track-config-out-of-range", walk + " --config {dir}/c.yaml", {{"c.yaml", "floor: -1\n"}}, 1,
+       e + "{dir}/c.yaml: likelihood config: floor = -1 is out of range ((0, 1))", "{dir}/out"},
+      {"track-unreadable-video",
+       "track --video {dir}/cam1.mp4 {data}/batch/walk_0/cam2.mp4 --calib {data}/batch/walk_0/calib.yaml --init-bvh {data}/batch/walk_0/truth.bvh:2 --out {dir}/out",
+       {{"cam1.mp4", "not a video\n"}}, 1, e + "{dir}/cam1.mp4: cannot open as a video or image (not a video file, or an unsupported codec)", "{dir}/out"},
+      {"track-truncated-video",
+       "track --video {data}/batch/walk_0/cam1.mp4 {dir}/cam2.mp4 --calib {data}/batch/walk_0/calib.yaml --init-bvh {data}/batch/walk_0/truth.bvh:2 --out {dir}/out",
+       {{"cam2.mp4", data_file("batch/walk_0/cam2.mp4").substr(0, 1500)}}, 1,
+       e + "{dir}/cam2.mp4: cannot open as a video or image (not a video file, or an unsupported codec)", "{dir}/out"},
+      {"track-corrupt-frame",
+       "track --video {dir}/cam1.mp4 {data}/batch/walk_0/cam2.mp4 --calib {data}/batch/walk_0/calib.yaml --init-bvh {data}/batch/walk_0/truth.bvh:5 --frames 5: --out {dir}/out",
+       {{"cam1.mp4", video_with_corrupt_frame()}}, 1, e + "{dir}/cam1.mp4: frame 5: cannot decode (a corrupt frame; later frames decode)", "{dir}/out"},
+      {"track-corrupt-first-frame-predict",
+       "track --video {dir}/cam1.mp4 {data}/batch/walk_0/cam2.mp4 --calib {data}/batch/walk_0/calib.yaml --init-bvh {data}/batch/walk_0/truth.bvh:5 --frames 5: --on-bad-frame predict --out {dir}/out",
+       {{"cam1.mp4", video_with_corrupt_frame()}}, 1, e + "frame 5: the first tracked frame cannot be predicted", "{dir}/out"},
+      {"track-unknown-bad-frame-policy", walk + " --on-bad-frame skip", {}, 1,
+       e + "track: --on-bad-frame 'skip' is not one of stop, predict", "{dir}/out"},
+  };
+}
+
+// Manifest sequences in {dir} whose inputs are walk_0's (absolute paths, since the manifest's
+// folder is the scratch folder).
+std::string manifest_sequence(const std::string& name, const std::string& second_video = "cam2.mp4") {
+  const std::string d = std::string(HYPOTRACK_DATA_DIR) + "/batch/walk_0/";
+  return "  - name: " + name + "\n    videos: [" + d + "cam1.mp4, " + d + second_video + "]\n    calib: " + d +
+         "calib.yaml\n    init: " + d + "truth.bvh:2\n";
+}
+
+std::vector<BadInput> batch_rows() {
+  const std::string run = "batch {dir}/m.yaml --out {dir}/out";
+  const std::string e = "hypotrack: error: ";
+  return {
+      {"batch-missing-manifest", "batch {dir}/none.yaml --out {dir}/out", {}, 1, e + "{dir}/none.yaml: cannot open manifest", "{dir}/out"},
+      {"batch-manifest-not-yaml", run, {{"m.yaml", "sequences: [\n"}}, 1,
+       e + "{dir}/m.yaml: cannot parse: yaml-cpp: error at line 2, column 1: end of sequence flow not found", "{dir}/out"},
+      {"batch-manifest-duplicate-outputs", run, {{"m.yaml", "sequences:\n" + manifest_sequence("a") + manifest_sequence("a")}}, 1,
+       e + "{dir}/m.yaml: sequences[1] (a).name: output folder 'a' is also sequences[0]'s", "{dir}/out"},
+      {"batch-manifest-missing-video", run, {{"m.yaml", "sequences:\n" + manifest_sequence("a", "none.mp4")}}, 1,
+       e + "{dir}/m.yaml: sequences[0] (a).videos[1]: file not found: {data}/batch/walk_0/none.mp4", "{dir}/out"},
+      {"batch-manifest-unknown-key", run, {{"m.yaml", "sequence: []\n"}}, 1,
+       e + "{dir}/m.yaml: sequence: unknown key (expected defaults, sequences)", "{dir}/out"},
+      {"batch-manifest-no-sequences", run, {{"m.yaml", "defaults: {}\n"}}, 1,
+       e + "{dir}/m.yaml: sequences: expected a non-empty list of sequences", "{dir}/out"},
+      {"batch-bad-shard", "batch {data}/batch/example.yaml --out {dir}/out --shard 3/2", {}, 1,
+       e + "--shard '3/2': expected i/n with 0 <= i < n", "{dir}/out"},
+      {"batch-slurm-cpus-zero", "batch slurm {data}/batch/example.yaml --out {dir}/out --cpus 0", {}, 1,
+       e + "--cpus 0: must be at least 1", "{dir}/out"},
+      {"batch-slurm-out-is-a-file", "batch slurm {data}/batch/example.yaml --out {dir}/file", {{"file", ""}}, 1,
+       e + "{dir}/file/slurm: cannot create the output folder: Not a directory"},
+  };
+}
+
+std::vector<BadInput> synth_eval_prior_observe_rows() {
+  const std::string e = "hypotrack: error: ";
+  return {
+      {"synth-missing-bvh", "synth --bvh {dir}/none.bvh --out {dir}/out", {}, 1, e + "{dir}/none.bvh: cannot open file", "{dir}/out"},
+      {"synth-bad-size", "synth --bvh {data}/mocap/cmu_131_01_start_walk_stop.bvh --out {dir}/out --size 0x10", {}, 1,
+       e + "synth: --size 0x10 must be 16..8192 each way", "{dir}/out"},
+      {"synth-frames-past-end", "synth --bvh {data}/mocap/cmu_131_01_start_walk_stop.bvh --out {dir}/out --frames 9000:9010", {}, 1,
+       e + "{data}/mocap/cmu_131_01_start_walk_stop.bvh: --frames runs to 9010 but there are only 994 frames", "{dir}/out"},
+      {"eval-missing-estimate", "eval --estimate {dir}/none.bvh --truth {data}/batch/walk_0/truth.bvh", {}, 1,
+       e + "{dir}/none.bvh: cannot open file"},
+      {"eval-frames-not-in-truth", "eval --estimate {data}/mocap/cmu_131_01_start_walk_stop.bvh --truth {data}/batch/walk_0/truth.bvh", {}, 1,
+       e + "{data}/mocap/cmu_131_01_start_walk_stop.bvh: frame 10 is not in the truth {data}/batch/walk_0/truth.bvh"},
+      {"prior-learn-missing-bvh", "prior learn {dir}/none.bvh --out {dir}/p.yaml", {}, 1, e + "{dir}/none.bvh: cannot open file", "{dir}/p.yaml"},
+      {"observe-missing-video", "observe --video {dir}/none.mp4 --out {dir}/out", {}, 1, e + "{dir}/none.mp4: no such file", "{dir}/out"},
+      {"observe-unreadable-video", "observe --video {dir}/v.mp4 --out {dir}/out", {{"v.mp4", "not a video\n"}}, 1,
+       e + "{dir}/v.mp4: cannot open as a video or image (not a video file, or an unsupported codec)", "{dir}/out"},
+  };
+}
+
 // A section of docs/errors.md per command; later commands add theirs here.
 std::vector<std::pair<std::string, std::vector<BadInput>>> sections() {
-  return {{"bvh", bvh_rows()},       {"body", body_rows()},        {"calib", calib_rows()},
-          {"render", render_rows()}, {"verify, bench and the command line", other_rows()}};
+  return {{"bvh", bvh_rows()},
+          {"body", body_rows()},
+          {"calib", calib_rows()},
+          {"render", render_rows()},
+          {"track", track_rows()},
+          {"batch", batch_rows()},
+          {"synth, eval, prior and observe", synth_eval_prior_observe_rows()},
+          {"verify, bench and the command line", other_rows()}};
 }
 
 std::vector<BadInput> catalogue() {

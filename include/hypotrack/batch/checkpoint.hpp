@@ -33,6 +33,10 @@ nlohmann::json snapshot_files(const std::filesystem::path& dir);
 // Cuts `dir` back to `snapshot`: longer files truncated, files not in it removed. False (and
 // why) when a file is shorter than recorded or missing, i.e. the outputs cannot be restored.
 bool restore_files(const std::filesystem::path& dir, const nlohmann::json& snapshot, std::string& why);
+// Whether a checkpoint's envelope can resume the sequence: its fingerprint is `fingerprint`,
+// next_frame, state and files are there and well-formed, and `work` is cut back to its files.
+bool resumable(const nlohmann::json& envelope, const std::string& fingerprint, const std::filesystem::path& work,
+               std::string& why);
 
 // Numbered checkpoint files of one sequence (checkpoint-000001.json, ...) in one folder.
 class CheckpointStore {

@@ -64,7 +64,10 @@ public:
   explicit VideoReader(const std::filesystem::path& path);   // throws Error like probe_video
   const std::filesystem::path& path() const { return path_; }
   const VideoInfo& info() const { return info_; }
-  // The next frame as BGR into `frame`; false after the last one.
+  // The next frame as BGR into `frame`; false after the last one. A video frame that does not
+  // decode while a later one does (a corrupt frame in the middle) leaves `frame` empty and
+  // returns true; a video whose decoding stops before its container's frame count and never
+  // recovers (cut short) returns false there.
   bool read(cv::Mat& frame);
   int next_index() const { return next_; }
 
@@ -73,6 +76,8 @@ private:
   VideoInfo info_;
   cv::VideoCapture capture_;
   cv::Mat image_;   // the frame of a still image
+  cv::Mat ahead_;   // the frame decoded after a run of corrupt ones, returned once they are
+  int corrupt_ahead_ = 0;   // corrupt frames still to report before ahead_
   std::vector<std::filesystem::path> files_;   // image sequence (folder or pattern)
   int next_ = 0;
 };
@@ -81,9 +86,11 @@ private:
 // of the same index, skipping frames outside the range (decoded, not seeked: exact on every
 // codec). The range ends at the stop, or where the shortest source ends. A source whose decoding
 // stops before its container's frame count is truncated or corrupt: Error naming the file and the frame.
+// A corrupt frame in the middle (VideoReader::read) is an Error naming the file and the frame too,
+// unless `keep_corrupt`: then read() returns with that view's frame left empty.
 class MultiViewReader {
 public:
-  MultiViewReader(const std::vector<std::filesystem::path>& sources, FrameRange range = {});
+  MultiViewReader(const std::vector<std::filesystem::path>& sources, FrameRange range = {}, bool keep_corrupt = false);
   int views() const { return static_cast<int>(readers_.size()); }
   const VideoInfo& info(int view) const { return readers_[view].info(); }
   const std::filesystem::path& path(int view) const { return readers_[view].path(); }
@@ -94,6 +101,7 @@ public:
 private:
   std::vector<VideoReader> readers_;
   FrameRange range_;
+  bool keep_corrupt_ = false;
   bool done_ = false;
 };
 

@@ -23,6 +23,10 @@ struct TrackJob {
   bool overlays = true;
   bool overlay_png = false;                    // also overlay_cam<K>/NNNNNN.png (NNNNNN: the video frame)
   bool progress = true;                        // progress bar on stderr
+  // A corrupt frame in the middle of a video: "stop" (an Error naming the video and the frame,
+  // nothing written) or "predict" (tracked through from the frames before, with a warning;
+  // summary.json lists it under corrupt_frames).
+  std::string on_bad_frame = "stop";
 };
 
 // Cameras of the calibration fitted to the videos. Errors: a view count that differs from the

@@ -82,6 +82,10 @@ public:
   // One frame of every view (BGR at the calibrated size). The first call initialises the
   // appearance model from the initial pose and reports that pose; later calls search.
   FrameRecord track(std::span<const cv::Mat> frames, int index);
+  // Frame `index` without an observation (a corrupt frame): the pose moves on at the last
+  // frame's velocity, within the limits; the observation and appearance model stay as they were.
+  // Throws Error before the first frame, which must be observed.
+  FrameRecord predict(int index);
 
   // The terms of a pose (channel values) against the last tracked frame and the appearance model
   // as it is now (diagnostics: the truth's score against the estimate's).

@@ -15,4 +15,8 @@ void write_file_atomic(const std::filesystem::path& target, const std::function<
 // cv::imwrite through a temporary file (the format follows target's extension).
 void write_image_atomic(const std::filesystem::path& target, const cv::Mat& image);
 
+// Creates the folder `dir` (and its parents) for a command's outputs unless it is there; throws
+// Error naming it when it cannot ("a file of that name exists", "Read-only file system", ...).
+void create_output_folder(const std::filesystem::path& dir);
+
 }  // namespace hypotrack

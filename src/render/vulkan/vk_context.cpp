@@ -212,6 +212,7 @@ Context::Context(const ContextOptions& options) : log_(std::make_unique<MessageL
   if (const char* force = std::getenv("HYPOTRACK_VULKAN_FORCE_FAIL"); force && std::string(force) == "1")
     throw VulkanError(VK_ERROR_INITIALIZATION_FAILED,
                       "Vulkan device creation refused: HYPOTRACK_VULKAN_FORCE_FAIL=1 is set");
+  if (const char* after = std::getenv("HYPOTRACK_FAULT_VULKAN_DEVICE_LOST_AFTER")) lose_after_ = std::atol(after);
   instance_ = create_instance(options.validation, log_.get());
   if (options.validation) {
     auto create = reinterpret_cast<PFN_vkCreateDebugUtilsMessengerEXT>(
@@ -387,6 +388,9 @@ void Submission::wait() {
   const VkResult result = vkWaitForFences(context_->device(), 1, &fence, VK_TRUE, UINT64_MAX);
   done_ = true;   // signalled or lost: either way nothing of ours is still in use
   if (result < 0) throw_vk_error(result, "vkWaitForFences(submission)", __FILE__, __LINE__);
+  if (context_->inject_device_loss())
+    throw_vk_error(VK_ERROR_DEVICE_LOST, "vkWaitForFences(submission) [HYPOTRACK_FAULT_VULKAN_DEVICE_LOST_AFTER]",
+                   __FILE__, __LINE__);
 }
 
 Submission::~Submission() {

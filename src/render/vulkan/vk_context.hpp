@@ -5,6 +5,7 @@
 #include <vulkan/vulkan.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cstdint>
 #include <memory>
 #include <mutex>
@@ -115,6 +116,11 @@ public:
   std::shared_ptr<Buffer> create_buffer(VkDeviceSize size, MemoryUse use) const;
   ShaderModuleObject create_shader(std::span<const std::uint32_t> spirv) const;
 
+  // Testing hook (docs/hardening.md): with HYPOTRACK_FAULT_VULKAN_DEVICE_LOST_AFTER=N set when
+  // the context is made, every submission after its first N reports VK_ERROR_DEVICE_LOST, as a
+  // device lost for good would. True when this wait is one of those.
+  bool inject_device_loss() const { return lose_after_ >= 0 && waits_.fetch_add(1) >= lose_after_; }
+
   // Records into a fresh command buffer and submits it.
   template <typename Record>
   Submission submit(std::vector<std::shared_ptr<const Buffer>> keep_alive, Record&& record) const {
@@ -143,6 +149,8 @@ private:
   CommandPoolObject pool_;
   mutable std::mutex pool_mutex_;
   bool pipeline_statistics_ = false;
+  long lose_after_ = -1;
+  mutable std::atomic<long> waits_{0};
 };
 
 }  // namespace hypotrack::vk

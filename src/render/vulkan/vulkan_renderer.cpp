@@ -13,6 +13,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <iostream>
+#include <limits>
 #include <map>
 
 #include "hypotrack/render/batch_setup.hpp"
@@ -106,6 +107,7 @@ public:
       : vulkan_(vulkan),
         context_(std::make_unique<Context>(ContextOptions{options.device, options.validation})),
         simulate_lost_(force_fail("lost")) {
+    if (const char* k = std::getenv("HYPOTRACK_FAULT_VULKAN_OOM_ITEMS")) oom_items_ = std::strtoull(k, nullptr, 10);
     const VkDevice dev = context_->device();
     std::array<VkDescriptorSetLayoutBinding, kBindingCount> bindings{};
     for (std::uint32_t b = 0; b < kBindingCount; ++b)
@@ -153,6 +155,9 @@ public:
   const std::optional<VulkanKernelInfo>& kernel_info() const { return kernel_info_; }
 
   void render(const BatchRequest& request, BatchResult& result) override;
+  // Items per chunk of the last render (at most its item count), and a lower cap for later ones.
+  std::size_t chunk_items() const { return chunk_items_; }
+  void cap_chunk_items(std::size_t items) { vulkan_.max_chunk_items = items; }
 
 private:
   struct Plan {
@@ -174,6 +179,10 @@ private:
   VulkanOptions vulkan_;
   std::unique_ptr<Context> context_;
   bool simulate_lost_;
+  // Testing hook (docs/hardening.md): HYPOTRACK_FAULT_VULKAN_OOM_ITEMS=K makes a chunk of more
+  // than K items fail as vkAllocateMemory does when the device is out of memory.
+  std::size_t oom_items_ = std::numeric_limits<std::size_t>::max();
+  std::size_t chunk_items_ = 0;
   ShaderModuleObject shader_;
   DescriptorSetLayoutObject set_layout_;
   PipelineLayoutObject pipeline_layout_;
@@ -466,6 +475,7 @@ void VulkanRenderer::render(const BatchRequest& request, BatchResult& result) {
   if (plan.hist_words) max_items = std::min<std::size_t>(max_items, scratch / (sizeof(std::uint32_t) * plan.hist_words));
   if (vulkan_.max_chunk_items) max_items = std::min(max_items, vulkan_.max_chunk_items);
   max_items = std::max<std::size_t>(max_items, 1);
+  chunk_items_ = std::min(max_items, items);
 
   for (std::size_t begin = 0; begin < items;) {
     std::size_t end = begin, pixels = 0;
@@ -485,6 +495,10 @@ void VulkanRenderer::run_chunk(const BatchRequest& request, const Plan& plan, Vk
   auto t0 = Clock::now();
   const int V = prepared_.views, P = prepared_.parts, G = plan.groups;
   const std::size_t n = end - begin;
+  if (n > oom_items_)
+    throw VulkanError(VK_ERROR_OUT_OF_DEVICE_MEMORY,
+                      fmt::format("vkAllocateMemory for a {}-item chunk failed: VK_ERROR_OUT_OF_DEVICE_MEMORY "
+                                  "[HYPOTRACK_FAULT_VULKAN_OOM_ITEMS={}]", n, oom_items_));
   ensure(kItems, sizeof(ItemGpu) * n);
   ensure(kInstances, sizeof(PartInstance) * n * P);
   ensure(kFootprints, sizeof(Footprint) * n * P);
@@ -624,7 +638,7 @@ public:
   void render(const BatchRequest& request, BatchResult& result) override {
     if (vk_) {
       try {
-        vk_->render(request, result);
+        render_splitting(request, result);
         return;
       } catch (const VulkanError& e) {
         // A lost device is recreated once; any other device failure, or a second loss, ends Vulkan.
@@ -659,6 +673,23 @@ public:
   }
 
 private:
+  // Out of device memory: smaller chunks need smaller buffers, so the chunks halve (for this and
+  // every later batch) until they fit; at one item it is a device failure like any other.
+  void render_splitting(const BatchRequest& request, BatchResult& result) {
+    for (;;) {
+      try {
+        vk_->render(request, result);
+        return;
+      } catch (const VulkanError& e) {
+        const std::size_t items = vk_->chunk_items();
+        if (e.result() != VK_ERROR_OUT_OF_DEVICE_MEMORY || items <= 1) throw;
+        std::cerr << "hypotrack: Vulkan out of device memory (" << e.what() << "); splitting the batch into chunks of "
+                  << items / 2 << " items\n";
+        vk_->cap_chunk_items(items / 2);
+      }
+    }
+  }
+
   void retire() {
     if (!vk_) return;
     auto now = vk_->context().messages().messages();

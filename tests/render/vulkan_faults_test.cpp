@@ -1,0 +1,124 @@
+// Device faults injected with the testing hooks (docs/hardening.md), validation layer on:
+// HYPOTRACK_FAULT_VULKAN_DEVICE_LOST_AFTER=N (every submission of a device after its first N
+// reports VK_ERROR_DEVICE_LOST) and HYPOTRACK_FAULT_VULKAN_OOM_ITEMS=K (a chunk of more than K
+// items runs out of device memory).
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <string>
+
+#include "hypotrack/render/verify.hpp"
+#include "render/expect_same_results.hpp"
+#include "render/vulkan/vulkan_renderer.hpp"
+
+namespace hypotrack {
+namespace {
+
+bool have_vulkan_device() {
+  const VulkanSurvey survey = survey_vulkan_devices("");
+  return survey.available && !survey.devices.empty();
+}
+
+VerifyScene scene_of(int batch) {
+  VerifyOptions o;
+  o.bvh = std::string(HYPOTRACK_DATA_DIR) + "/mocap/cmu_131_01_start_walk_stop.bvh";
+  o.frame = 120;
+  o.batch = batch;
+  o.views = 2;
+  return make_verify_scene(o);
+}
+
+RendererOptions vulkan_options() {
+  RendererOptions vk;
+  vk.backend = "vulkan";
+  vk.validation = true;
+  return vk;
+}
+
+// One batch in 2-item chunks (three submissions per try): the second chunk loses the device,
+// the recreated device loses it on its second chunk too, and the whole batch comes from Embree,
+// bit for bit as Embree renders it.
+TEST(VulkanFaults, DeviceLostMidBatchGivesEmbreesResult) {
+  if (!have_vulkan_device()) GTEST_SKIP() << "no Vulkan device on this machine";
+  const VerifyScene scene = scene_of(3);
+  VulkanOptions chunks;
+  chunks.max_chunk_items = 2;
+  setenv("HYPOTRACK_FAULT_VULKAN_DEVICE_LOST_AFTER", "1", 1);
+  testing::internal::CaptureStderr();
+  auto renderer = make_vulkan_renderer(vulkan_options(), chunks);
+  BatchResult lost;
+  renderer->render(scene.request(0, 3), lost);
+  const std::string err = testing::internal::GetCapturedStderr();
+  unsetenv("HYPOTRACK_FAULT_VULKAN_DEVICE_LOST_AFTER");
+  EXPECT_NE(err.find("VK_ERROR_DEVICE_LOST"), std::string::npos) << err;
+  EXPECT_NE(err.find("HYPOTRACK_FAULT_VULKAN_DEVICE_LOST_AFTER"), std::string::npos) << err;
+  EXPECT_NE(err.find("recreating it once"), std::string::npos) << err;
+  EXPECT_NE(err.find("falling back to the Embree renderer"), std::string::npos) << err;
+  EXPECT_EQ(lost.backend, "embree");
+  EXPECT_EQ(renderer->backend(), "embree");
+  const auto messages = vulkan_validation_messages(*renderer);
+  EXPECT_TRUE(messages.empty()) << messages.front();
+
+  RendererOptions embree;
+  embree.backend = "embree";
+  BatchResult ref;
+  make_renderer(embree)->render(scene.request(0, 3), ref);
+  test::expect_same_results(ref, lost);
+}
+
+// Out of device memory for chunks of more than 3 items: the batch of 12 items (6 hypotheses ×
+// 2 views) is split, 12 → 6 → 3 items per chunk, and stays on Vulkan with the results of one
+// whole-batch dispatch, bit for bit; the next batch starts at the smaller chunks.
+TEST(VulkanFaults, OutOfDeviceMemorySplitsTheBatch) {
+  if (!have_vulkan_device()) GTEST_SKIP() << "no Vulkan device on this machine";
+  const VerifyScene scene = scene_of(6);
+  BatchResult whole;
+  make_vulkan_renderer(vulkan_options())->render(scene.request(0, 6), whole);
+  ASSERT_EQ(whole.backend, "vulkan");
+
+  setenv("HYPOTRACK_FAULT_VULKAN_OOM_ITEMS", "3", 1);
+  testing::internal::CaptureStderr();
+  auto renderer = make_vulkan_renderer(vulkan_options());
+  BatchResult split, again;
+  renderer->render(scene.request(0, 6), split);
+  const std::string first = testing::internal::GetCapturedStderr();
+  testing::internal::CaptureStderr();
+  renderer->render(scene.request(0, 6), again);
+  const std::string second = testing::internal::GetCapturedStderr();
+  unsetenv("HYPOTRACK_FAULT_VULKAN_OOM_ITEMS");
+  EXPECT_NE(first.find("VK_ERROR_OUT_OF_DEVICE_MEMORY"), std::string::npos) << first;
+  EXPECT_NE(first.find("splitting the batch into chunks of 6 items"), std::string::npos) << first;
+  EXPECT_NE(first.find("splitting the batch into chunks of 3 items"), std::string::npos) << first;
+  EXPECT_EQ(first.find("falling back"), std::string::npos) << first;
+  EXPECT_EQ(second, "");
+  EXPECT_EQ(split.backend, "vulkan");
+  test::expect_same_results(whole, split);
+  test::expect_same_results(whole, again);
+  const auto messages = vulkan_validation_messages(*renderer);
+  EXPECT_TRUE(messages.empty()) << messages.front();
+}
+
+// Out of memory even for one-item chunks: the device failure ends Vulkan, Embree renders the
+// batch, never a crash.
+TEST(VulkanFaults, OutOfDeviceMemoryForOneItemFallsBackToEmbree) {
+  if (!have_vulkan_device()) GTEST_SKIP() << "no Vulkan device on this machine";
+  const VerifyScene scene = scene_of(2);
+  setenv("HYPOTRACK_FAULT_VULKAN_OOM_ITEMS", "0", 1);
+  testing::internal::CaptureStderr();
+  auto renderer = make_vulkan_renderer(vulkan_options());
+  BatchResult r;
+  renderer->render(scene.request(0, 2), r);
+  const std::string err = testing::internal::GetCapturedStderr();
+  unsetenv("HYPOTRACK_FAULT_VULKAN_OOM_ITEMS");
+  EXPECT_NE(err.find("splitting the batch into chunks of 1 items"), std::string::npos) << err;
+  EXPECT_NE(err.find("falling back to the Embree renderer"), std::string::npos) << err;
+  EXPECT_EQ(r.backend, "embree");
+  RendererOptions embree;
+  embree.backend = "embree";
+  BatchResult ref;
+  make_renderer(embree)->render(scene.request(0, 2), ref);
+  test::expect_same_results(ref, r);
+}
+
+}  // namespace
+}  // namespace hypotrack

@@ -1,0 +1,80 @@
+// Vulkan device loss in the middle of a tracked sequence, injected with the testing hook
+// HYPOTRACK_FAULT_VULKAN_DEVICE_LOST_AFTER=N (every submission of a device after its first N
+// reports VK_ERROR_DEVICE_LOST): the renderer names the error, recreates the device once, loses
+// it again and goes on with Embree; the tracker finishes the sequence with the warning on
+// stderr. The renderer's side is tests/render/vulkan_faults_test.cpp. Validation layer on.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdlib>
+
+#include "hypotrack/track/track_output.hpp"
+#include "render/vulkan/vulkan_renderer.hpp"
+#include "synthetic_sequence.hpp"
+
+namespace hypotrack::track_test {
+namespace {
+
+constexpr const char* kHook = "HYPOTRACK_FAULT_VULKAN_DEVICE_LOST_AFTER";
+
+bool have_vulkan_device() {
+  const VulkanSurvey survey = survey_vulkan_devices("");
+  return survey.available && !survey.devices.empty();
+}
+
+void expect_fell_back(const std::string& err) {
+  EXPECT_NE(err.find("VK_ERROR_DEVICE_LOST"), std::string::npos) << err;
+  EXPECT_NE(err.find(kHook), std::string::npos) << err;
+  EXPECT_NE(err.find("recreating it once"), std::string::npos) << err;
+  EXPECT_NE(err.find("falling back to the Embree renderer"), std::string::npos) << err;
+}
+
+// A tracked sequence whose device is lost after HYPOTRACK_FAULT_VULKAN_DEVICE_LOST_AFTER
+// submissions: every frame is tracked, the summary names the Embree device, the first (given)
+// pose is exact, and every frame is as accurate as the same sequence tracked on Embree alone
+// to within 10 mm (the backends' labels differ at edge pixels, so their tracks may part).
+TEST(DeviceLoss, TrackerContinuesOnEmbree) {
+  if (!have_vulkan_device()) GTEST_SKIP() << "no Vulkan device on this machine";
+  const auto root = std::filesystem::temp_directory_path() / ("hypotrack_device_loss_test_" + std::to_string(::getpid()));
+  const SyntheticSequence seq = make_synthetic_sequence(root / "seq", 2, 3);
+  const auto job = [&](const std::string& out, const std::string& backend) {
+    TrackJob j;
+    j.videos = seq.videos;
+    j.calib = seq.calib;
+    j.init = initial_pose_from_bvh(seq.truth.string() + ":0");
+    j.frames = {seq.empty_frames, seq.empty_frames + seq.frames, 1};
+    j.out = root / out;
+    j.options.backend = backend;
+    j.options.validation = true;
+    j.options.scale = 0.5;
+    j.options.empty_frames = seq.empty_frames;
+    j.overlays = false;
+    j.progress = false;
+    return j;
+  };
+  const TrackJob lost = job("lost", "vulkan"), embree = job("embree", "embree");
+  setenv(kHook, "10", 1);   // lost in the second tracked frame, and again after the recreation
+  testing::internal::CaptureStderr();
+  const nlohmann::json summary = run_track(lost);
+  const std::string err = testing::internal::GetCapturedStderr();
+  unsetenv(kHook);
+  const nlohmann::json reference = run_track(embree);
+  expect_fell_back(err);
+  EXPECT_EQ(summary["frames"], seq.frames);
+  EXPECT_EQ(summary["device"], reference["device"]);
+
+  const auto a = read_jsonl(lost.out / "frames.jsonl"), b = read_jsonl(embree.out / "frames.jsonl");
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_LT(mpjpe_mm(markers_of(a[0]), markers_of(b[0])), 1e-9);
+  for (std::size_t k = 1; k < a.size(); ++k)
+    RecordProperty("lost_vs_embree_mm_" + std::to_string(k), std::to_string(mpjpe_mm(markers_of(a[k]), markers_of(b[k]))));
+  const std::vector<double> e = errors_mm(lost.out / "frames.jsonl", seq.truth);
+  const std::vector<double> ref = errors_mm(embree.out / "frames.jsonl", seq.truth);
+  ASSERT_EQ(e.size(), ref.size());
+  for (std::size_t k = 0; k < e.size(); ++k) EXPECT_LE(e[k], ref[k] + 10.0) << "frame " << k;
+  std::filesystem::remove_all(root);
+}
+
+}  // namespace
+}  // namespace hypotrack::track_test
