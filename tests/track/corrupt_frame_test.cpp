@@ -67,11 +67,9 @@ std::pair<std::size_t, std::size_t> sample_bytes(const std::string& b, std::size
 
 // Overwrites frame `k` of an MP4 with zeros.
 void corrupt_frame(const std::filesystem::path& mp4, int k) {
-  std::string bytes;
-  {
-    std::ifstream in(mp4, std::ios::binary);
-    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-  }
+  std::ostringstream read;
+  read << std::ifstream(mp4, std::ios::binary).rdbuf();
+  std::string bytes = read.str();
   const auto [offset, size] = sample_bytes(bytes, static_cast<std::size_t>(k));
   ASSERT_LE(offset + size, bytes.size());
   std::fill_n(bytes.begin() + static_cast<std::ptrdiff_t>(offset), size, '\0');
