@@ -201,7 +201,7 @@ void learn_background(Tracker& tracker, const std::vector<std::filesystem::path>
     VideoReader reader(videos[v]);
     cv::Mat frame;
     while (reader.next_index() < last && reader.read(frame))
-      if ((reader.next_index() - 1) % every == 0) picked[v].push_back(frame.clone());
+      if ((reader.next_index() - 1) % every == 0 && !frame.empty()) picked[v].push_back(frame.clone());   // corrupt: skipped
     if (picked[v].empty()) throw Error(fmt::format("{}: no frames to learn the background from", videos[v].string()));
   }
   tracker.initialise_background(picked, empty > 0 ? BackgroundInit::Mean : BackgroundInit::Median);
@@ -209,6 +209,8 @@ void learn_background(Tracker& tracker, const std::vector<std::filesystem::path>
 
 nlohmann::json run_track(const TrackJob& job) {
   const auto start = Clock::now();
+  if (job.on_bad_frame != "stop" && job.on_bad_frame != "predict")
+    throw Error(fmt::format("track: --on-bad-frame '{}' is not one of stop, predict", job.on_bad_frame));
   std::vector<Camera> cameras = cameras_for_videos(job.calib, job.videos);
   const int V = static_cast<int>(cameras.size());
   const VideoInfo info = probe_video(job.videos[0]);
@@ -230,7 +232,7 @@ nlohmann::json run_track(const TrackJob& job) {
       throw Error(fmt::format("{}: --truth has another skeleton than the tracked one (joints or channels differ)",
                               job.truth.string()));
   }
-  MultiViewReader reader(job.videos, job.frames);
+  MultiViewReader reader(job.videos, job.frames, job.on_bad_frame == "predict");
   const int total = frames_in_range(job.frames, info.frame_count);
   if (total == 0) throw Error(fmt::format("--frames {}: no frame of the videos ({} frames) in range", job.frames.to_string(), info.frame_count));
   const double fps = (info.fps > 0 ? info.fps : 30.0) / job.frames.step;
@@ -257,11 +259,20 @@ nlohmann::json run_track(const TrackJob& job) {
   double rss_after_first = 0;   // against the RSS at the end: memory stays flat over the sequence
   LostViews lost(cameras);
   const auto loop_start = Clock::now();
+  auto corrupt_frames = nlohmann::json::array();
   while (reader.read(frames, index)) {
     if (!job.truth.empty() && index >= truth.motion.frame_count)
       throw Error(fmt::format("{}: --truth has no frame {} ({} frames)", job.truth.string(), index, truth.motion.frame_count));
-    const FrameRecord record = tracker.track(frames, index, job.truth.empty() ? std::span<const double>{} : truth.motion.frame(index));
-    lost.update(record, job.options.lost_view_foreground);
+    const auto corrupt = std::find_if(frames.begin(), frames.end(), [](const cv::Mat& f) { return f.empty(); });
+    if (corrupt != frames.end()) {
+      const auto& video = job.videos[static_cast<std::size_t>(corrupt - frames.begin())];
+      std::cerr << fmt::format("hypotrack: warning: {}: frame {}: cannot decode (a corrupt frame); predicted from the "
+                               "frames before (--on-bad-frame predict)\n", video.string(), index);
+      corrupt_frames.push_back({{"frame", index}, {"video", video.string()}});
+    }
+    const std::span<const double> true_pose = job.truth.empty() ? std::span<const double>{} : truth.motion.frame(index);
+    const FrameRecord record = corrupt != frames.end() ? tracker.predict(index) : tracker.track(frames, index, true_pose);
+    if (corrupt == frames.end()) lost.update(record, job.options.lost_view_foreground);   // a predicted frame sees nothing
     const auto out_start = Clock::now();
     jsonl << record.to_json(tracker.search_space()).dump() << '\n';
     motion.motion.values.insert(motion.motion.values.end(), record.channels.begin(), record.channels.end());
@@ -297,6 +308,7 @@ nlohmann::json run_track(const TrackJob& job) {
   const double loop_s = std::chrono::duration<double>(Clock::now() - loop_start).count();
   nlohmann::json summary = {
       {"frames", done},
+      {"corrupt_frames", corrupt_frames},
       {"views", V},
       {"frame_range", job.frames.to_string()},
       {"init", job.init.source},

@@ -25,6 +25,10 @@ struct TrackJob {
   bool progress = true;                        // progress bar on stderr
   std::filesystem::path truth;                 // diagnostics: the true motion (synth's truth.bvh, frame k = video
                                                // frame k), scored each frame into frames.jsonl's "truth"
+  // A corrupt frame in the middle of a video: "stop" (an Error naming the video and the frame,
+  // nothing written) or "predict" (tracked through from the frames before, with a warning;
+  // summary.json lists it under corrupt_frames).
+  std::string on_bad_frame = "stop";
 };
 
 // Cameras of the calibration fitted to the videos. Errors: a view count that differs from the

@@ -94,6 +94,10 @@ public:
   // (channel values, optional) is scored against the same frame and appearance model as the
   // search's hypotheses, into record.truth: is the likelihood's peak at the truth?
   FrameRecord track(std::span<const cv::Mat> frames, int index, std::span<const double> truth = {});
+  // Frame `index` without an observation (a corrupt frame): the pose moves on at the last
+  // frame's velocity, within the limits; the observation and appearance model stay as they were.
+  // Throws Error before the first frame, which must be observed.
+  FrameRecord predict(int index);
 
   // The terms of a pose (channel values) against the last tracked frame and the appearance model
   // as it is now (diagnostics: the truth's score against the estimate's).
