@@ -232,7 +232,9 @@ bool resumable(const nlohmann::json& envelope, const std::string& fingerprint, c
       next->get<std::int64_t>() > std::numeric_limits<int>::max() || !envelope.contains("state") ||
       !envelope.contains("files") || intervals == envelope.end() || !intervals->is_array() ||
       !std::all_of(intervals->begin(), intervals->end(), [](const nlohmann::json& iv) {
-        return iv.is_array() && iv.size() == 2 && iv[0].is_number() && iv[1].is_number();
+        // [frames, seconds, RSS MiB] per checkpoint interval
+        return iv.is_array() && iv.size() == 3 &&
+               std::all_of(iv.begin(), iv.end(), [](const nlohmann::json& x) { return x.is_number(); });
       })) {
     why = "not a checkpoint (next_frame, state, files or intervals missing or malformed)";
     return false;
