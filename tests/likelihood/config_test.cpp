@@ -59,6 +59,9 @@ TEST(LikelihoodConfig, ReadsKeysAndRefusesBadOnes) {
   EXPECT_EQ(error_of("similarity: cosine\n"), "test.yaml:1: 'similarity' must be bhattacharyya, intersection or chi2");
   EXPECT_EQ(error_of("edge_sigma: [1, 2]\n"), "test.yaml:1: 'edge_sigma' must be a number");
   EXPECT_NE(error_of("edge_sigma: [1, 2\n"), "");
+  // Found by the likelihood_config fuzzer: a map as a key escaped as yaml-cpp's bad conversion.
+  EXPECT_EQ(error_of("? [a]\n: 1\n"), "test.yaml:1: a key must be a plain name, not a map or a list");
+  EXPECT_EQ(error_of("appearance:\n  ? {a: 1}\n  : 2\n"), "test.yaml:2: a key must be a plain name, not a map or a list");
   EXPECT_THROW(load_likelihood_config("/nonexistent/likelihood.yaml"), Error);
 }
 
