@@ -224,13 +224,7 @@ nlohmann::json run_track(const TrackJob& job) {
   BvhFile truth;
   if (!job.truth.empty()) {
     truth = read_bvh(job.truth);
-    const Skeleton& own = tracker.skeleton();
-    bool same = truth.skeleton.channel_count == own.channel_count && truth.skeleton.joints.size() == own.joints.size();
-    for (std::size_t j = 0; same && j < own.joints.size(); ++j)
-      same = truth.skeleton.joints[j].name == own.joints[j].name && truth.skeleton.joints[j].channels == own.joints[j].channels;
-    if (!same)
-      throw Error(fmt::format("{}: --truth has another skeleton than the tracked one (joints or channels differ)",
-                              job.truth.string()));
+    check_same_skeleton(tracker.skeleton(), truth.skeleton, job.truth.string(), "--truth");
   }
   MultiViewReader reader(job.videos, job.frames, job.on_bad_frame == "predict");
   const int total = frames_in_range(job.frames, info.frame_count);

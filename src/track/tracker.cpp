@@ -15,17 +15,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point start) { return std::chrono::duration<double, std::milli>(Clock::now() - start).count(); }
 
-// The skeleton (joint names, channels) of two files must agree for a pose of one to drive the other.
-void check_same_skeleton(const Skeleton& a, const Skeleton& b, const std::string& where) {
-  if (a.joints.size() != b.joints.size() || a.channel_count != b.channel_count)
-    throw Error(fmt::format("{}: the initial pose has {} joints and {} channels, the skeleton {} and {}", where,
-                            b.joints.size(), b.channel_count, a.joints.size(), a.channel_count));
-  for (std::size_t j = 0; j < a.joints.size(); ++j)
-    if (a.joints[j].name != b.joints[j].name || a.joints[j].channels != b.joints[j].channels)
-      throw Error(fmt::format("{}: joint {} of the initial pose is '{}', of the skeleton '{}' (or their channels differ)",
-                              where, j, b.joints[j].name, a.joints[j].name));
-}
-
 void check_finite(std::span<const double> frame, const Skeleton& skeleton, const std::string& where) {
   for (const Joint& joint : skeleton.joints)
     for (std::size_t c = 0; c < joint.channels.size(); ++c)
@@ -71,6 +60,17 @@ void TrackerOptions::validate() const {
   if (fit_shape) shape_fit.validate();
 }
 
+// The skeleton (joint names, channels) of two files must agree for a motion of one to drive the other.
+void check_same_skeleton(const Skeleton& own, const Skeleton& other, const std::string& where, std::string_view what) {
+  if (own.joints.size() != other.joints.size() || own.channel_count != other.channel_count)
+    throw Error(fmt::format("{}: {} has {} joints and {} channels, the skeleton {} and {}", where, what,
+                            other.joints.size(), other.channel_count, own.joints.size(), own.channel_count));
+  for (std::size_t j = 0; j < own.joints.size(); ++j)
+    if (own.joints[j].name != other.joints[j].name || own.joints[j].channels != other.joints[j].channels)
+      throw Error(fmt::format("{}: joint {} of {} is '{}', of the skeleton '{}' (or their channels differ)", where, j,
+                              what, other.joints[j].name, own.joints[j].name));
+}
+
 InitialPose initial_pose_from_bvh(const std::string& file_and_frame, const std::filesystem::path& skeleton) {
   const auto colon = file_and_frame.rfind(':');
   if (colon == std::string::npos || colon + 1 == file_and_frame.size())
@@ -94,7 +94,7 @@ InitialPose initial_pose_from_bvh(const std::string& file_and_frame, const std::
   init.source = fmt::format("{}:{}", file.string(), frame);
   if (!skeleton.empty()) {
     BvhFile own = read_bvh(skeleton);
-    check_same_skeleton(own.skeleton, bvh.skeleton, init.source);
+    check_same_skeleton(own.skeleton, bvh.skeleton, init.source, "the initial pose");
     bvh = std::move(own);
   }
   check_finite(init.frame, bvh.skeleton, init.source);

@@ -100,7 +100,7 @@ TEST_F(TrackCli, BadInputIsRefusedWithNoOutput) {
                              quoted(seq_->videos[1]), quoted(seq_->calib), quoted(seq_->truth), o),
                  out);
   // A true motion of another skeleton, or without the tracked video frames (its frame k is video frame k).
-  EXPECT_NE(expect_failure(args("--truth " + quoted(sample("cmu_01_01_forward_jumps.bvh")) + o), out).find("another skeleton"),
+  EXPECT_NE(expect_failure(args("--truth " + quoted(sample("cmu_01_01_forward_jumps.bvh")) + o), out).find("of --truth is"),
             std::string::npos);
   EXPECT_NE(expect_failure(args("--truth " + quoted(seq_->truth) + o), out).find("has no frame"), std::string::npos);
   std::filesystem::create_directories(out);

@@ -56,6 +56,9 @@ struct InitialPose {
 // `--init-bvh FILE:FRAME` with an optional `--skeleton FILE.bvh` whose joints and channels must
 // match the init file's. Errors name the file.
 InitialPose initial_pose_from_bvh(const std::string& file_and_frame, const std::filesystem::path& skeleton = {});
+// Throws Error, at `where`, unless `other` (`what`: "the initial pose", "--truth") has the joints and
+// channels of `own`, so that its channel values drive `own`.
+void check_same_skeleton(const Skeleton& own, const Skeleton& other, const std::string& where, std::string_view what);
 // `--init POSE.json` ({"channels": [...]} over all channels of the skeleton, and/or
 // {"dofs": {"<joint>.<channel>": value, ...}} over Roberts' 22 DOFs on top of the skeleton's
 // first frame) with `--skeleton FILE.bvh` (required). Errors name the file and key.
