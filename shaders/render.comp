@@ -77,6 +77,7 @@ uint group_of_label(uint label) {
   return texelFetch(region_table, int(params.parts + dense)).x;
 }
 
+// The CPU backends compute the same terms in src/render/bhattacharyya_fixed.hpp: change both together.
 uint bc_fixed(uint count, uint n, uint bin_index) {
   precise float term = sqrt(float(count) / float(n)) * uintBitsToFloat(texelFetch(sqrt_reference, int(bin_index)).x);
   return uint((term * BC_SCALE) + 0.5);

@@ -1,5 +1,7 @@
 #include "render/cpu_reduction.hpp"
 
+#include "render/bhattacharyya_fixed.hpp"
+
 #include <algorithm>
 #include <cmath>
 
@@ -27,7 +29,7 @@ void ReductionPlan::setup(const BatchRequest& req, const PreparedBatch& prep) {
   const bool observed = !req.observations.empty();
   accumulate_histograms = observed && (req.outputs.histograms || !req.reference.empty());
   sqrt_reference.resize(observed ? req.reference.size() : 0);
-  for (std::size_t i = 0; i < sqrt_reference.size(); ++i) sqrt_reference[i] = std::sqrt(double{req.reference[i]});
+  for (std::size_t i = 0; i < sqrt_reference.size(); ++i) sqrt_reference[i] = std::sqrt(req.reference[i]);
 }
 
 void ReductionScratch::reserve(int groups) {
@@ -113,31 +115,31 @@ void reduce_item(const ReductionPlan& plan, int h, int v, const Roi& area, const
   if (obs != nullptr) s.bg_sum = std::uint64_t{255} * s.model_pixels - s.fg_sum;
   result.silhouettes[item] = s;
 
-  // BC_g = (Σ_b √c_b · √ref_b) / √n in double, bins in ascending order, rounded to float; the
-  // touched-bin words enumerate exactly the non-zero bins in that order.
+  // BC_g in the kernel's fixed point (render/bhattacharyya_fixed.hpp): bit-identical to Vulkan.
+  // The touched-bin words enumerate exactly the non-zero bins.
   float* bc = result.bhattacharyya.data() + item * G;
   std::uint32_t* out_hist = req.outputs.histograms ? result.histograms.data() + item * G * kColourBins : nullptr;
   if (out_hist != nullptr) std::fill_n(out_hist, static_cast<std::size_t>(G) * kColourBins, 0u);
   const bool with_reference = !plan.sqrt_reference.empty();
   for (int g = 0; g < G; ++g) {
-    double sum = 0.0;
+    const std::uint32_t n = group_pixels[g];
+    std::uint32_t sum = 0;
     if (histogram) {
       std::uint32_t* gh = hist + static_cast<std::size_t>(g) * kColourBins;
-      const double* ref = with_reference ? plan.sqrt_reference.data() + static_cast<std::size_t>(g) * kColourBins : nullptr;
+      const float* ref = with_reference ? plan.sqrt_reference.data() + static_cast<std::size_t>(g) * kColourBins : nullptr;
       std::uint64_t* words = touched + static_cast<std::size_t>(g) * kWords;
       for (int w = 0; w < kWords; ++w) {
         for (std::uint64_t bits = words[w]; bits != 0; bits &= bits - 1) {
           const int bin = w * 64 + __builtin_ctzll(bits);
           const std::uint32_t count = gh[bin];
-          if (ref != nullptr) sum += std::sqrt(static_cast<double>(count)) * ref[bin];
+          if (ref != nullptr) sum += bhattacharyya_term_fixed(count, n, ref[bin]);
           if (out_hist != nullptr) out_hist[static_cast<std::size_t>(g) * kColourBins + bin] = count;
           gh[bin] = 0;
         }
         words[w] = 0;
       }
     }
-    const std::uint32_t n = group_pixels[g];
-    bc[g] = (with_reference && n > 0) ? static_cast<float>(sum / std::sqrt(static_cast<double>(n))) : 0.0f;
+    bc[g] = (with_reference && n > 0) ? bhattacharyya_from_fixed(sum) : 0.0f;
   }
 
   if (!result.labels.empty() || !result.depth.empty()) {

@@ -21,7 +21,7 @@ public:
   const std::uint16_t* group_of = nullptr;         // dense region → group
   int groups = 0;
   bool accumulate_histograms = false;              // histograms asked for, or needed for the BC
-  std::vector<double> sqrt_reference;              // [g·kColourBins + b] = √ref, empty without reference
+  std::vector<float> sqrt_reference;               // [g·kColourBins + b] = √ref as the kernel has it, empty without reference
 
 private:
   RegionGroups default_groups_;

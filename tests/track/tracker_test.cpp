@@ -128,7 +128,7 @@ TEST_F(TrackerTest, EmbreeAndVulkanTrackTheSameFrames) {
   for (TrackJob* j : {&e, &v}) {
     j->overlays = false;
     j->options.scale = 0.5;
-    j->frames.stop = seq_->empty_frames + 3;
+    j->frames.stop = seq_->empty_frames + 5;
   }
   BackendTracks t;
   try {
@@ -140,9 +140,12 @@ TEST_F(TrackerTest, EmbreeAndVulkanTrackTheSameFrames) {
   ASSERT_EQ(t.embree.size(), t.vulkan.size());
   EXPECT_NEAR(t.embree[0]["score"].get<double>(), t.vulkan[0]["score"].get<double>(), 0.02);
   EXPECT_LT(mpjpe_mm(markers_of(t.embree[0]), markers_of(t.vulkan[0])), 1e-9);
-  for (std::size_t k = 1; k < t.embree.size(); ++k)
-    RecordProperty("embree_vs_vulkan_mm_" + std::to_string(k),
-                   std::to_string(mpjpe_mm(markers_of(t.embree[k]), markers_of(t.vulkan[k]))));
+  // Issue 11's target is 1 mm; the backends' scores are bit-identical (render/bhattacharyya_fixed.hpp),
+  // so the searches take the same path and the tracks agree exactly.
+  for (std::size_t k = 1; k < t.embree.size(); ++k) {
+    EXPECT_EQ(t.embree[k]["score"].get<double>(), t.vulkan[k]["score"].get<double>()) << "frame " << k;
+    EXPECT_LT(mpjpe_mm(markers_of(t.embree[k]), markers_of(t.vulkan[k])), 1.0) << "frame " << k;
+  }
 }
 
 class TrackerStateTest : public TrackerTest, public ::testing::WithParamInterface<bool> {};

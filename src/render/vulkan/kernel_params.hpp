@@ -60,7 +60,6 @@ enum KernelFlags : std::uint32_t {
   kFlagRowSpans = 128u,
 };
 constexpr std::uint32_t kResultHeader = 8;        // model, outline, fg, bg, edge, high words of fg, bg, edge
-constexpr double kBhattacharyyaScale = 2147483648.0;  // 2^31 fixed point
 constexpr std::uint32_t kDepthKey = 0x7F7FFFFFu;   // the scratch keeps depth bits XOR this: zero reads as FLT_MAX
 constexpr std::uint32_t kWorkgroupSize = 64;     // the smallest; render.comp's local_size_x_id
 constexpr int kMaxParts = 32;                     // the kernel keeps parts in 32-bit masks

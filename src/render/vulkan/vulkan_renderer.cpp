@@ -17,6 +17,7 @@
 #include <map>
 
 #include "hypotrack/render/batch_setup.hpp"
+#include "render/bhattacharyya_fixed.hpp"
 #include "render/vulkan/kernel_params.hpp"
 #include "render/vulkan/vk_check.hpp"
 #include "render/vulkan/vk_context.hpp"
@@ -592,7 +593,7 @@ void VulkanRenderer::run_chunk(const BatchRequest& request, const Plan& plan, Vk
     result.silhouettes[i] = {res[0], res[1], wide(0), wide(1), wide(2)};
     for (int g = 0; g < G; ++g) {
       result.group_pixels[i * G + g] = res[kResultHeader + g];
-      result.bhattacharyya[i * G + g] = static_cast<float>(res[kResultHeader + G + g] / kBhattacharyyaScale);
+      result.bhattacharyya[i * G + g] = render_detail::bhattacharyya_from_fixed(res[kResultHeader + G + g]);
     }
   }
   if (plan.flags & kFlagKeepHistograms)
