@@ -35,6 +35,8 @@ find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(Threads REQUIRED)
 find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
+# xxHash (Debian's libxxhash-dev), used header-only (XXH_INLINE_ALL) for the batch's checksums.
+find_path(XXHASH_INCLUDE_DIR xxhash.h REQUIRED)
 
 # Warnings as an INTERFACE target so consumers of hypotrack::core are not forced to use them.
 add_library(hypotrack_warnings INTERFACE)
@@ -65,6 +67,7 @@ set_target_properties(hypotrack_core PROPERTIES EXPORT_NAME core OUTPUT_NAME hyp
 target_include_directories(hypotrack_core
   PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE ${PROJECT_SOURCE_DIR}/src ${HYPOTRACK_SHADER_INCLUDE_DIR})
+target_include_directories(hypotrack_core SYSTEM PRIVATE ${XXHASH_INCLUDE_DIR})
 target_link_libraries(hypotrack_core
   PUBLIC glm::glm ${OpenCV_LIBS}
   PRIVATE embree TBB::tbb Vulkan::Vulkan nlohmann_json::nlohmann_json yaml-cpp fmt::fmt Threads::Threads

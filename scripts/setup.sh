@@ -5,7 +5,7 @@ packages=(
   build-essential cmake ninja-build ccache git
   libglm-dev libembree-dev libtbb-dev libopencv-dev
   libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers glslang-tools
-  libcli11-dev nlohmann-json3-dev libyaml-cpp-dev libfmt-dev
+  libcli11-dev nlohmann-json3-dev libyaml-cpp-dev libfmt-dev libxxhash-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   slurmctld slurmd slurm-client munge   # the batch test runs a real local Slurm (scripts/slurm-local.sh)
 )

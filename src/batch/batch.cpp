@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <fmt/format.h>
 #include <fstream>
@@ -16,7 +17,6 @@
 
 #include "hypotrack/batch/checkpoint.hpp"
 #include "hypotrack/batch/report.hpp"
-#include "hypotrack/batch/sha256.hpp"
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
 
@@ -41,19 +41,21 @@ std::string duration_text(double s) {
   return total >= 3600 ? fmt::format("{}h{:02}m", total / 3600, total / 60 % 60) : fmt::format("{}m{:02}s", total / 60, total % 60);
 }
 
-// SHA-256 over every output file's relative path and content, in path order: two runs agree
+// XXH3-128 over every output file's relative path and content, in path order: two runs agree
 // on it exactly when their outputs are byte-identical.
 std::string outputs_digest(const fs::path& dir) {
   const auto files = snapshot_files(dir);
   std::vector<std::string> names;
   for (const auto& [name, size] : files.items()) names.push_back(name);
   std::sort(names.begin(), names.end());
-  Sha256 all;
+  Xxh128 all;
+  std::vector<char> buffer(1 << 18);
   for (const auto& name : names) {
     std::ifstream in(dir / name, std::ios::binary);
-    Sha256 one;
-    std::array<char, 1 << 16> buffer{};
-    while (in.read(buffer.data(), buffer.size()) || in.gcount() > 0) one.update(buffer.data(), static_cast<std::size_t>(in.gcount()));
+    if (!in) fail_at(dir / name, 0, "cannot read");
+    Xxh128 one;
+    while (in.read(buffer.data(), static_cast<std::streamsize>(buffer.size())) || in.gcount() > 0)
+      one.update(buffer.data(), static_cast<std::size_t>(in.gcount()));
     all.update(name + '\0' + one.hex() + '\n');
   }
   return all.hex();
@@ -121,9 +123,11 @@ public:
       : options_(options), store_(store), work_(work), fingerprint_(std::move(fingerprint)), progress_(progress), name_(name),
         intervals_(std::move(intervals)) {}
 
-  int every() const override { return options_.checkpoint_every; }
+  bool due() const override {
+    return interval_frames_ >= options_.checkpoint_every && seconds_since(interval_start_) >= options_.checkpoint_seconds;
+  }
 
-  void save(int next_frame, const std::function<nlohmann::json()>& state) override {
+  void save(int next_frame, const std::function<CheckpointState()>& state) override {
     const auto t0 = Clock::now();
     const double cpu0 = thread_cpu_s();
     close_interval();
@@ -131,8 +135,9 @@ public:
                                {"next_frame", next_frame},
                                {"files", snapshot_files(work_)},
                                {"intervals", intervals_}};
-    envelope["state"] = state();
-    const auto bytes = store_.write(std::move(envelope));
+    CheckpointState made = state();
+    envelope["state"] = std::move(made.json);
+    const auto bytes = store_.write(std::move(envelope), made.blobs);
     const double s = seconds_since(t0);
     checkpoint_s_ += s;
     checkpoint_s_max_ = std::max(checkpoint_s_max_, s);
@@ -239,7 +244,7 @@ nlohmann::json run_sequence(const Context& ctx, std::size_t index) {
     const auto outcome = ctx.runner(spec, from, sink);
     const double track_s = seconds_since(t_track) - sink.checkpoint_s_;
     const auto t_digest = Clock::now();
-    record["outputs_sha256"] = outputs_digest(work);
+    record["outputs_digest"] = outputs_digest(work);
     const double digest_s = seconds_since(t_digest);
     record["status"] = "done";
     record["skipped"] = false;
@@ -310,6 +315,8 @@ void BatchOptions::validate() const {
     throw Error(fmt::format("batch options: shard {}/{} is not 0 <= i < n", shard.index, shard.count));
   if (jobs < 1) throw Error(fmt::format("batch options: jobs {} must be at least 1", jobs));
   if (checkpoint_every < 1) throw Error(fmt::format("batch options: checkpoint_every {} must be at least 1", checkpoint_every));
+  if (!(checkpoint_seconds >= 0) || !std::isfinite(checkpoint_seconds))
+    throw Error(fmt::format("batch options: checkpoint_seconds {} must be a number of seconds, 0 or more", checkpoint_seconds));
   if (runner_id.empty()) throw Error("batch options: runner_id is empty");
 }
 

@@ -15,12 +15,17 @@
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
 
+// Header-only (inlined here): nothing to link, and the fuzz build's copy of this file needs nothing more.
+#define XXH_INLINE_ALL
+#include <xxhash.h>
+
 namespace hypotrack::batch {
 namespace fs = std::filesystem;
 namespace {
 
 constexpr std::size_t k_head_bytes = 1 << 20;
-constexpr std::string_view k_trailer = "#sha256 ";
+constexpr std::string_view k_trailer = "#xxh3-128 ";
+constexpr std::string_view k_sha256_trailer = "#sha256 ";   // what files had before XXH3: still read
 
 std::string read_all(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
@@ -61,35 +66,33 @@ std::string sequence_fingerprint(const SequenceSpec& spec, const std::string& ru
   return sha256_hex(all.dump());
 }
 
+struct Xxh128::State {
+  XXH3_state_t xxh;
+};
+
+Xxh128::Xxh128() : state_(std::make_unique<State>()) { XXH3_128bits_reset(&state_->xxh); }
+Xxh128::~Xxh128() = default;
+
+void Xxh128::update(const void* data, std::size_t size) { XXH3_128bits_update(&state_->xxh, data, size); }
+
+std::string Xxh128::hex() const {
+  XXH128_canonical_t canonical;
+  XXH128_canonicalFromHash(&canonical, XXH3_128bits_digest(&state_->xxh));
+  std::string out;
+  for (const unsigned char byte : canonical.digest) out += fmt::format("{:02x}", byte);
+  return out;
+}
+
 void write_checksummed(const fs::path& path, std::span<const std::string_view> parts) {
-  Sha256 sum;
-  std::size_t total = 0;
-  for (const auto part : parts) {
-    sum.update(part);
-    total += part.size();
-  }
+  Xxh128 sum;
+  for (const auto part : parts) sum.update(part);
   sum.update("\n");
   const std::string trailer = "\n" + std::string(k_trailer) + sum.hex() + "\n";
-  write_file_atomic(path, [&](std::ostream& out) {
-    // Half, then the fault point, then the rest: a kill "during the write" leaves a cut
-    // temporary file behind, which the rename-into-place keeps from ever being read.
-    std::size_t written = 0;
-    bool halfway = false;
-    for (auto part : parts) {
-      if (!halfway && written + part.size() >= total / 2) {
-        const auto n = total / 2 - written;
-        out.write(part.data(), static_cast<std::streamsize>(n));
-        out.flush();
-        fault_point("checkpoint-write");
-        halfway = true;
-        part.remove_prefix(n);
-        written += n;
-      }
-      out.write(part.data(), static_cast<std::streamsize>(part.size()));
-      written += part.size();
-    }
-    out << trailer;
-  });
+  std::vector<std::string_view> all(parts.begin(), parts.end());
+  all.emplace_back(trailer);
+  // The fault point half-way: a kill "during the write" leaves a cut temporary file behind,
+  // which the rename-into-place keeps from ever being read.
+  write_parts_atomic(path, all, [] { fault_point("checkpoint-write"); });
 }
 
 void write_checksummed(const fs::path& path, const std::string& body) {
@@ -104,17 +107,30 @@ std::optional<std::string> read_checksummed(const fs::path& path, std::string& w
     return std::nullopt;
   }
   auto text = read_all(path);
-  const auto at = text.rfind(k_trailer);
-  if (at == std::string::npos || at == 0 || text.size() != at + k_trailer.size() + 65 || text.back() != '\n') {
+  // The trailer: "\n#xxh3-128 <32 hex>\n", or the older "\n#sha256 <64 hex>\n". Where it starts, or npos.
+  const auto trailer_at = [&](std::string_view trailer, std::size_t digits) {
+    const std::size_t n = trailer.size() + digits + 1;
+    return text.size() > n && text.compare(text.size() - n, trailer.size(), trailer) == 0 && text[text.size() - n - 1] == '\n' &&
+                   text.back() == '\n'
+               ? text.size() - n
+               : std::string::npos;
+  };
+  const bool sha256 = trailer_at(k_sha256_trailer, 64) != std::string::npos;
+  const auto trailer = sha256 ? k_sha256_trailer : k_trailer;
+  const std::size_t digits = sha256 ? 64 : 32;
+  const auto at = trailer_at(trailer, digits);
+  if (at == std::string::npos) {
     why = "no checksum line (cut short)";
     return std::nullopt;
   }
-  const std::string digest = text.substr(at + k_trailer.size(), 64);
+  const std::string digest = text.substr(at + trailer.size(), digits);
   text.resize(at - 1);   // the body, less the newline before the trailer (both checksummed)
-  Sha256 sum;
-  sum.update(text);
-  sum.update("\n");
-  if (digest != sum.hex()) {
+  const auto digest_of = [&](auto sum) {
+    sum.update(text);
+    sum.update("\n");
+    return sum.hex();
+  };
+  if (digest != (sha256 ? digest_of(Sha256()) : digest_of(Xxh128()))) {
     why = "checksum mismatch";
     return std::nullopt;
   }
@@ -122,33 +138,56 @@ std::optional<std::string> read_checksummed(const fs::path& path, std::string& w
 }
 
 // A checkpoint file's body: the envelope as one line of JSON in which every binary value
-// (the background models) is replaced by {"$blob": [offset, size]} into what follows the line,
-// then those bytes as they are (none: no newline either). `head -1` shows the JSON; a blob
-// costs a memcpy, not a number-to-text conversion per float.
+// (the appearance model) and every {"$ref": i} (the background models, in the runner's memory)
+// is replaced by {"$blob": [offset, size]} into what follows the line, then those bytes as they
+// are (none: no newline either). `head -1` shows the JSON; a blob costs no number-to-text
+// conversion per float, and a referenced one not even a copy.
 struct PackedCheckpoint {
   std::string line;
-  std::vector<nlohmann::json::binary_t> blobs;
+  std::vector<nlohmann::json::binary_t> owned;   // the binary values, moved out of the envelope
+  std::vector<std::string_view> blobs;          // every blob's bytes, in file order
   // What write_checksummed writes: the line, then (with blobs) a newline and the blobs.
   std::vector<std::string_view> parts() const {
     std::vector<std::string_view> out{line};
     if (!blobs.empty()) out.emplace_back("\n");
-    for (const auto& b : blobs) out.emplace_back(reinterpret_cast<const char*>(b.data()), b.size());
+    out.insert(out.end(), blobs.begin(), blobs.end());
     return out;
   }
 };
 
-PackedCheckpoint pack_checkpoint(nlohmann::json envelope) {
+PackedCheckpoint pack_checkpoint(nlohmann::json envelope, std::span<const BlobParts> refs) {
   PackedCheckpoint packed;
+  // Moved binaries must not move again once viewed: reserve for every binary value there is.
+  std::size_t binaries = 0;
+  const std::function<void(const nlohmann::json&)> count = [&](const nlohmann::json& j) {
+    if (j.is_binary()) ++binaries;
+    else if (j.is_structured())
+      for (const auto& child : j) count(child);
+  };
+  count(envelope);
+  packed.owned.reserve(binaries);
   std::size_t offset = 0;
+  const auto bytes = [](const std::uint8_t* p, std::size_t n) { return std::string_view(reinterpret_cast<const char*>(p), n); };
   const std::function<void(nlohmann::json&)> extract = [&](nlohmann::json& j) {
+    std::size_t size = 0;
     if (j.is_binary()) {
-      const std::size_t size = j.get_binary().size();
-      packed.blobs.push_back(std::move(j.get_binary()));
-      j = {{"$blob", {offset, size}}};
-      offset += size;
-    } else if (j.is_structured()) {
-      for (auto& child : j) extract(child);
+      packed.owned.push_back(std::move(j.get_binary()));
+      size = packed.owned.back().size();
+      packed.blobs.push_back(bytes(packed.owned.back().data(), size));
+    } else if (j.is_object() && j.size() == 1 && j.contains("$ref")) {
+      const auto i = j["$ref"].get<std::size_t>();
+      if (i >= refs.size()) throw Error(fmt::format("checkpoint state: $ref {} of {} blobs", i, refs.size()));
+      for (const auto part : refs[i]) {
+        packed.blobs.push_back(bytes(part.data(), part.size()));
+        size += part.size();
+      }
+    } else {
+      if (j.is_structured())
+        for (auto& child : j) extract(child);
+      return;
     }
+    j = {{"$blob", {offset, size}}};
+    offset += size;
   };
   extract(envelope);
   packed.line = envelope.dump();
@@ -255,12 +294,12 @@ std::vector<std::pair<int, fs::path>> CheckpointStore::files() const {
   return out;
 }
 
-std::uintmax_t CheckpointStore::write(nlohmann::json envelope) {
+std::uintmax_t CheckpointStore::write(nlohmann::json envelope, std::span<const BlobParts> blobs) {
   fs::create_directories(dir_);
   const auto existing = files();
   const int next = existing.empty() ? 1 : existing.front().first + 1;
   const auto path = dir_ / fmt::format("checkpoint-{:06}.json", next);
-  const auto packed = pack_checkpoint(std::move(envelope));
+  const auto packed = pack_checkpoint(std::move(envelope), blobs);
   write_checksummed(path, packed.parts());
   for (std::size_t i = 1; i < existing.size(); ++i) fs::remove(existing[i].second);
   return fs::file_size(path);

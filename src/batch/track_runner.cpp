@@ -1,7 +1,9 @@
 #include "hypotrack/batch/track_runner.hpp"
 
 #include <fmt/format.h>
+#include <algorithm>
 #include <fstream>
+#include <iostream>
 #include <map>
 #include <sstream>
 
@@ -46,29 +48,35 @@ std::vector<double> channels_of(const nlohmann::json& line, const Tracker& track
 // overlay_cam<K>.mp4 from the recorded poses: the videos decoded again, each view's working image
 // from a fresh observer with the tracker's options (undistort and downscale do not depend on the
 // background), the model's labels rendered by the tracker.
-void write_overlays(Tracker& tracker, const std::vector<Camera>& cameras, const SequenceSpec& spec, const BvhFile& motion,
-                    double fps) {
+// A corrupt frame (on-bad-frame predict) is observed in no view: its overlays show the frame
+// before with the predicted pose, as track's do.
+void write_overlays(Tracker& tracker, const std::vector<Camera>& cameras, const SequenceSpec& spec, const TrackRunOptions& options,
+                    const BvhFile& motion, double fps) {
   const auto frames_recorded = static_cast<std::size_t>(motion.motion.frame_count);
   const int V = tracker.views();
   std::vector<std::unique_ptr<ViewObserver>> observers;
   std::vector<cv::VideoWriter> writers;
   for (int v = 0; v < V; ++v) {
-    ObserverOptions options = tracker.observer(v).options();
-    options.edges = false;
-    observers.push_back(std::make_unique<ViewObserver>(cameras[static_cast<std::size_t>(v)], options));
+    ObserverOptions observe = tracker.observer(v).options();
+    observe.edges = false;
+    observers.push_back(std::make_unique<ViewObserver>(cameras[static_cast<std::size_t>(v)], observe));
     const auto path = spec.out_dir / fmt::format("overlay_cam{}.mp4", v + 1);
     writers.emplace_back(path.string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps, observers.back()->work_size());
     if (!writers.back().isOpened()) throw Error(fmt::format("{}: cannot open the overlay video for writing", path.string()));
   }
-  MultiViewReader reader(spec.videos, spec.frames);
+  MultiViewReader reader(spec.videos, spec.frames, options.on_bad_frame == "predict");
   std::vector<cv::Mat> frames;
   int index = 0;
   for (std::size_t k = 0; k < frames_recorded && reader.read(frames, index); ++k) {
     const std::vector<cv::Mat> labels = tracker.labels(motion.motion.frame(static_cast<int>(k)));
+    const bool corrupt = std::any_of(frames.begin(), frames.end(), [](const cv::Mat& f) { return f.empty(); });
     for (int v = 0; v < V; ++v) {
       auto& observer = *observers[static_cast<std::size_t>(v)];
-      if (k == 0) observer.initialise_background(std::span<const cv::Mat>(&frames[static_cast<std::size_t>(v)], 1), BackgroundInit::Mean);
-      observer.observe(frames[static_cast<std::size_t>(v)]);
+      if (!corrupt) {
+        if (!observer.background().initialised())
+          observer.initialise_background(std::span<const cv::Mat>(&frames[static_cast<std::size_t>(v)], 1), BackgroundInit::Mean);
+        observer.observe(frames[static_cast<std::size_t>(v)]);
+      }
       writers[static_cast<std::size_t>(v)].write(overlay_image(observer.working_image(), labels[static_cast<std::size_t>(v)]));
     }
   }
@@ -92,7 +100,7 @@ fs::path default_truth(const SequenceSpec& spec) { return spec.videos.front().pa
 std::optional<EvalResult> evaluate_against_truth(const SequenceSpec& spec) {
   if (!spec.truth) return std::nullopt;
   const auto& truth_path = *spec.truth;
-  const MarkerSequence truth =
+  MarkerSequence truth =
       truth_path.extension() == ".bvh" ? bvh_marker_sequence(read_bvh(truth_path), truth_path.string()) : read_marker_sequence(truth_path);
   const MarkerSequence estimate = read_marker_sequence(spec.out_dir / "frames.jsonl");
   MarkerSequence matched{truth.source, {}, {}};
@@ -101,7 +109,7 @@ std::optional<EvalResult> evaluate_against_truth(const SequenceSpec& spec) {
     if (it == truth.frames.end() || *it != frame)
       throw Error(fmt::format("{}: no ground truth for tracked frame {}", truth_path.string(), frame));
     matched.frames.push_back(frame);
-    matched.markers.push_back(truth.markers[static_cast<std::size_t>(it - truth.frames.begin())]);
+    matched.markers.push_back(std::move(truth.markers[static_cast<std::size_t>(it - truth.frames.begin())]));   // each frame once
   }
   return evaluate(matched, estimate);
 }
@@ -128,13 +136,18 @@ TrackRunOptions track_run_options(const nlohmann::json& options) {
     else if (key == "background-frames") t.background_frames = get_as<int>(value, key, "an integer");
     else if (key == "empty-frames") t.empty_frames = get_as<int>(value, key, "an integer");
     else if (key == "overlays") o.overlays = get_as<bool>(value, key, "true or false");
+    else if (key == "on-bad-frame") {
+      o.on_bad_frame = get_as<std::string>(value, key, "stop or predict");
+      if (o.on_bad_frame != "stop" && o.on_bad_frame != "predict")
+        throw Error(fmt::format("{}: '{}' is not one of stop, predict", key, o.on_bad_frame));
+    }
     else if (key == "max-error-mm") {
       o.max_error_mm = get_as<double>(value, key, "a number of millimetres");
       if (!(o.max_error_mm > 0)) throw Error(fmt::format("{}: must be > 0", key));
     }
     else
       throw Error(fmt::format("{}: unknown option (expected optimizer, optimizer-options, hypotheses, work-size, scale, backend, "
-                              "validation, config, prior, seed, background-frames, empty-frames, overlays, max-error-mm)",
+                              "validation, config, prior, seed, background-frames, empty-frames, overlays, max-error-mm, on-bad-frame)",
                               key));
   }
   t.validate();
@@ -170,9 +183,11 @@ SequenceOutcome run_track_sequence(const SequenceSpec& spec, const std::optional
 
   FrameRange rest = spec.frames;
   int done = 0;
+  auto corrupt_frames = nlohmann::json::array();
   if (resume) {
     tracker.restore(resume->state.at("tracker"));
     done = resume->state.at("frames").get<int>();
+    corrupt_frames = resume->state.value("corrupt_frames", nlohmann::json::array());
     rest.start = resume->next_frame;
   } else {
     learn_background(tracker, spec.videos, options.tracker, info.frame_count, "empty-frames");
@@ -184,21 +199,41 @@ SequenceOutcome run_track_sequence(const SequenceSpec& spec, const std::optional
     jsonl.flush();
     if (!jsonl) fail_at(jsonl_path, 0, "write failed");
   };
+  // What a checkpoint's background blobs view: each view's model where the tracker keeps it.
+  std::vector<BackgroundModel::ByteParts> models(static_cast<std::size_t>(tracker.views()));
+  const auto state = [&] {
+    CheckpointState s{{{"frames", done}, {"tracker", tracker.state(false)}, {"corrupt_frames", corrupt_frames}}, {}};
+    auto& backgrounds = s.json["tracker"]["backgrounds"];
+    for (std::size_t v = 0; v < models.size(); ++v) {
+      models[v] = tracker.observer(static_cast<int>(v)).background().byte_parts();
+      const auto parts = models[v].spans();
+      s.blobs.emplace_back(parts.begin(), parts.end());
+      backgrounds.push_back({{"$ref", v}});
+    }
+    return s;
+  };
   // A resume past the last frame (the last checkpoint came after it) tracks nothing more.
   if (rest.stop < 0 || rest.start < rest.stop) {
-    MultiViewReader reader(spec.videos, rest);
+    MultiViewReader reader(spec.videos, rest, options.on_bad_frame == "predict");
     std::vector<cv::Mat> frames;
     int index = 0;
     while (reader.read(frames, index)) {
-      nlohmann::json line = tracker.track(frames, index).to_json(tracker.search_space());
+      const auto corrupt = std::find_if(frames.begin(), frames.end(), [](const cv::Mat& f) { return f.empty(); });
+      if (corrupt != frames.end()) {
+        const auto& video = spec.videos[static_cast<std::size_t>(corrupt - frames.begin())];
+        std::cerr << fmt::format("hypotrack: warning: {}: {}: frame {}: cannot decode (a corrupt frame); predicted from the "
+                                 "frames before (on-bad-frame predict)\n", spec.name, video.string(), index);
+        corrupt_frames.push_back({{"frame", index}, {"video", video.string()}});
+      }
+      nlohmann::json line = (corrupt != frames.end() ? tracker.predict(index) : tracker.track(frames, index)).to_json(tracker.search_space());
       line.erase("ms");   // timings differ run to run: they would break byte-identical resumes
       jsonl << line.dump() << '\n';
       ++done;
       sink.frame_done(done - 1, total);
       fault_point("frame");
-      if (done % sink.every() == 0) {
+      if (sink.due()) {
         flush();
-        sink.save(index + spec.frames.step, [&] { return nlohmann::json{{"frames", done}, {"tracker", tracker.state()}}; });
+        sink.save(index + spec.frames.step, state);
       }
     }
   }
@@ -226,10 +261,11 @@ SequenceOutcome run_track_sequence(const SequenceSpec& spec, const std::optional
   const int recorded = motion.motion.frame_count;
   if (recorded == 0) throw Error(fmt::format("{}: no frames tracked in {}", spec.videos.front().string(), spec.frames.to_string()));
   write_bvh(spec.out_dir / "motion.bvh", motion);
-  if (options.overlays) write_overlays(tracker, cameras, spec, motion, fps);
+  if (options.overlays) write_overlays(tracker, cameras, spec, options, motion, fps);
 
   const auto& t = options.tracker;
   nlohmann::json summary = {{"frames", recorded},
+                            {"corrupt_frames", corrupt_frames},
                             {"views", tracker.views()},
                             {"frame_range", spec.frames.to_string()},
                             {"init", initial_pose(spec).source},

@@ -1,6 +1,7 @@
 // hypotrack batch: many sequences from a manifest, resumable, sharded (Slurm arrays); `batch
 // report` merges shard summaries, `batch slurm` writes (and submits) the sbatch array script.
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <fmt/format.h>
@@ -49,6 +50,35 @@ void keep_checkpoint_buffers() {
   ::mallopt(M_TRIM_THRESHOLD, 256 << 20);
 }
 
+// What `batch` and `batch slurm` share: the manifest, the output folder and the checkpoint
+// interval (the script passes it on to every array task).
+struct RunArgs {
+  std::string manifest, out;
+  int checkpoint_every = 25;
+  double checkpoint_seconds = 10;
+};
+
+void add_run_options(CLI::App& cmd, RunArgs& a, const std::string& out_help) {
+  cmd.add_option("manifest", a.manifest, "batch manifest (YAML or JSON, docs/batch.md)");
+  cmd.add_option("--out", a.out, out_help);
+  cmd.add_option("--checkpoint-every", a.checkpoint_every, "checkpoint after at least this many frames (default 25)");
+  cmd.add_option("--checkpoint-seconds", a.checkpoint_seconds,
+                 "... and at least this many seconds since the last checkpoint (default 10; 0: frames alone)");
+}
+
+// The manifest, validated (with the track options) before anything runs or is written.
+batch::Manifest checked_manifest(const RunArgs& a, const std::string& command) {
+  if (a.manifest.empty())
+    throw Error(fmt::format("{}: a MANIFEST is needed{}", command, command == "batch" ? " (or a subcommand: report, slurm)" : ""));
+  if (a.out.empty()) throw Error(command + ": --out is needed");
+  if (a.checkpoint_every < 1) throw Error(fmt::format("--checkpoint-every {}: must be at least 1", a.checkpoint_every));
+  if (!(a.checkpoint_seconds >= 0) || !std::isfinite(a.checkpoint_seconds))
+    throw Error(fmt::format("--checkpoint-seconds {}: must be 0 or more", a.checkpoint_seconds));
+  auto manifest = batch::read_manifest(a.manifest);
+  batch::resolve_track_options(manifest);
+  return manifest;
+}
+
 std::string shell_quote(const std::string& s) {
   std::string out = "'";
   for (const char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
@@ -63,8 +93,13 @@ std::string summary_text(const nlohmann::json& summary) {
       ++failed;
       text += fmt::format("  {:<24} FAILED  {}\n", r["name"].get<std::string>(), r["reason"].get<std::string>());
     } else {
+      const auto& t = r["timing"];
       text += fmt::format("  {:<24} done    {} frames{}\n", r["name"].get<std::string>(), r["frames"].get<int>(),
-                          r.value("skipped", false) ? " (earlier run)" : "");
+                          r.value("skipped", false)
+                              ? " (earlier run)"
+                              : fmt::format(", {} checkpoints {:.1f} ms mean, {:.1f} ms max; overhead {:.2f} %",
+                                            t["checkpoints"].get<int>(), t["checkpoint_ms_mean"].get<double>(),
+                                            t["checkpoint_ms_max"].get<double>(), 100 * t["overhead_fraction"].get<double>()));
     }
   }
   return fmt::format("batch {} shard {}/{}: {} sequences, {} failed, {} frames tracked in {:.1f} s, peak RSS {:.0f} MiB\n{}",
@@ -100,32 +135,29 @@ void add_report(CLI::App& parent) {
 
 void add_slurm(CLI::App& parent) {
   struct Options {
-    std::string manifest, out, partition, time = "04:00:00";
-    int cpus = 1, tasks = 0, checkpoint_every = 25;
+    RunArgs run;
+    std::string partition, time = "04:00:00";
+    int cpus = 1, tasks = 0;
     bool submit = false, wait = false, json = false;
   };
   auto o = std::make_shared<Options>();
   auto* cmd = parent.add_subcommand("slurm", "Write (and with --submit submit) an sbatch --array script for a manifest");
-  cmd->add_option("manifest", o->manifest, "batch manifest (YAML or JSON)")->required();
-  cmd->add_option("--out", o->out, "the batch's output folder; the script goes to OUT/slurm/batch.sbatch")->required();
+  add_run_options(*cmd, o->run, "the batch's output folder; the script goes to OUT/slurm/batch.sbatch");
   cmd->add_option("--partition", o->partition, "Slurm partition (default: the cluster's default)");
   cmd->add_option("--time", o->time, "time limit per array task (default 04:00:00)");
   cmd->add_option("--cpus", o->cpus, "CPUs per task; threads follow them (default 1)");
   cmd->add_option("--tasks", o->tasks, "array size (default: one task per sequence)");
-  cmd->add_option("--checkpoint-every", o->checkpoint_every, "frames between checkpoints (default 25)");
   cmd->add_flag("--submit", o->submit, "submit the script with sbatch");
   cmd->add_flag("--wait", o->wait, "with --submit: wait for the whole array to finish (sbatch --wait)");
   cmd->add_flag("--json", o->json, "print one JSON object");
   cmd->callback([o] {
-    auto manifest = batch::read_manifest(o->manifest);   // validated before anything is written
-    batch::resolve_track_options(manifest);
+    const auto manifest = checked_manifest(o->run, "batch slurm");
     const int sequences = static_cast<int>(manifest.sequences.size());
     if (o->cpus < 1) throw Error(fmt::format("--cpus {}: must be at least 1", o->cpus));
     if (o->tasks < 0) throw Error(fmt::format("--tasks {}: must be at least 1", o->tasks));
-    if (o->checkpoint_every < 1) throw Error(fmt::format("--checkpoint-every {}: must be at least 1", o->checkpoint_every));
     if (o->wait && !o->submit) throw Error("--wait needs --submit");
     const int tasks = o->tasks == 0 ? sequences : std::min(o->tasks, sequences);
-    const auto out = fs::absolute(o->out).lexically_normal();
+    const auto out = fs::absolute(o->run.out).lexically_normal();
     const auto self = fs::read_symlink("/proc/self/exe");
     create_output_folder(out / "slurm");
     std::string script = fmt::format(
@@ -137,9 +169,9 @@ void add_slurm(CLI::App& parent) {
     script += fmt::format(
         "#SBATCH --output={}/slurm/%A_%a.out\n#SBATCH --open-mode=append\n#SBATCH --requeue\nset -eu\n"
         "export LP_NUM_THREADS=\"${{SLURM_CPUS_PER_TASK:-{}}}\"\n"
-        "exec {} batch {} --out {} --checkpoint-every {}\n",
+        "exec {} batch {} --out {} --checkpoint-every {} --checkpoint-seconds {}\n",
         out.string(), o->cpus, shell_quote(self.string()), shell_quote(manifest.path.string()), shell_quote(out.string()),
-        o->checkpoint_every);
+        o->run.checkpoint_every, o->run.checkpoint_seconds);
     const auto path = out / "slurm" / "batch.sbatch";
     write_file_atomic(path, [&](std::ostream& s) { s << script; });
     fs::permissions(path, fs::perms::owner_exec | fs::perms::group_exec, fs::perm_options::add);
@@ -168,41 +200,38 @@ void add_slurm(CLI::App& parent) {
 
 const CommandRegistrar registrar(120, [](CLI::App& app) {
   struct Options {
-    std::string manifest, out, shard;
-    int jobs = 1, checkpoint_every = 25, threads = 0;
+    RunArgs run;
+    std::string shard;
+    int jobs = 1, threads = 0;
     bool json = false;
   };
   auto o = std::make_shared<Options>();
   auto* cmd = app.add_subcommand("batch", "Many sequences from a manifest: resumable, sharded (Slurm arrays); report, slurm");
   cmd->require_subcommand(0, 1);
-  cmd->add_option("manifest", o->manifest, "batch manifest (YAML or JSON, docs/batch.md)");
-  cmd->add_option("--out", o->out, "output folder: <out>/<name>/ per sequence, summaries, report.html");
+  add_run_options(*cmd, o->run, "output folder: <out>/<name>/ per sequence, summaries, report.html");
   cmd->add_option("--shard", o->shard, "i/n: run every n-th sequence from the i-th (default from SLURM_ARRAY_TASK_*, else 0/1)");
   cmd->add_option("--jobs", o->jobs, "sequences tracked at once (default 1)");
-  cmd->add_option("--checkpoint-every", o->checkpoint_every, "frames between checkpoints (default 25)");
   cmd->add_option("--threads", o->threads, "threads per process (default SLURM_CPUS_PER_TASK, else all)");
   cmd->add_flag("--json", o->json, "print this run's summary as one JSON object");
   add_report(*cmd);
   add_slurm(*cmd);
   cmd->callback([cmd, o] {
     if (!cmd->get_subcommands().empty()) return;
-    if (o->manifest.empty()) throw Error("batch: a MANIFEST is needed (or a subcommand: report, slurm)");
-    if (o->out.empty()) throw Error("batch: --out is needed");
-    const auto threads = limit_threads(o->threads);
-    keep_checkpoint_buffers();
     batch::BatchOptions options;
-    options.out = o->out;
+    options.out = o->run.out;
     options.jobs = o->jobs;
-    options.checkpoint_every = o->checkpoint_every;
+    options.checkpoint_every = o->run.checkpoint_every;
+    options.checkpoint_seconds = o->run.checkpoint_seconds;
     options.runner_id = batch::k_track_runner_id;
     if (!o->shard.empty()) {
       options.shard = batch::parse_shard(o->shard);
     } else if (const auto env = batch::shard_from_environment()) {
       options.shard = *env;
     }
+    const auto manifest = checked_manifest(o->run, "batch");
     options.validate();
-    auto manifest = batch::read_manifest(o->manifest);
-    batch::resolve_track_options(manifest);
+    const auto threads = limit_threads(o->threads);
+    keep_checkpoint_buffers();
     const auto summary = batch::run_batch(manifest, options, batch::run_track_sequence);
     emit(o->json, summary, summary_text(summary));
     int failed = 0;

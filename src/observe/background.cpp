@@ -257,22 +257,21 @@ constexpr std::uint32_t kStateVersion = 1;
 static_assert(std::endian::native == std::endian::little, "the background state's byte layout is little-endian");
 }  // namespace
 
-std::vector<std::uint8_t> BackgroundModel::to_bytes() const {
-  const std::uint32_t header[4] = {kStateMagic, kStateVersion, static_cast<std::uint32_t>(mean_.cols),
-                                   static_cast<std::uint32_t>(mean_.rows)};
+BackgroundModel::ByteParts BackgroundModel::byte_parts() const {
+  // The model's images are allocated whole (never views), hence continuous.
   const std::size_t plane = mean_.total() * mean_.elemSize();
+  const auto bytes = [&](const cv::Mat& m) { return std::span<const std::uint8_t>(plane > 0 ? m.ptr() : nullptr, plane); };
+  return {{kStateMagic, kStateVersion, static_cast<std::uint32_t>(mean_.cols), static_cast<std::uint32_t>(mean_.rows)},
+          bytes(mean_),
+          bytes(var_)};
+}
+
+std::vector<std::uint8_t> BackgroundModel::to_bytes() const {
+  const ByteParts parts = byte_parts();
   // Appended, not sized then copied over: zeroing megabytes first would double the cost.
   std::vector<std::uint8_t> out;
-  out.reserve(sizeof(header) + 2 * plane);
-  const auto append = [&](const void* p, std::size_t n) {
-    out.insert(out.end(), static_cast<const std::uint8_t*>(p), static_cast<const std::uint8_t*>(p) + n);
-  };
-  append(header, sizeof(header));
-  // The model's images are allocated whole (never views), hence continuous.
-  if (plane > 0) {
-    append(mean_.ptr(), plane);
-    append(var_.ptr(), plane);
-  }
+  out.reserve(sizeof(parts.header) + parts.mean.size() + parts.var.size());
+  for (const auto part : parts.spans()) out.insert(out.end(), part.begin(), part.end());
   return out;
 }
 

@@ -419,7 +419,7 @@ std::vector<cv::Mat> Tracker::labels(std::span<const double> channels) {
   return out;
 }
 
-nlohmann::json Tracker::state() const {
+nlohmann::json Tracker::state(bool backgrounds) const {
   // The models are JSON binary values, which a checkpoint stores as raw blobs: no text
   // conversion or escaping of megabytes. Moved in, not copied (an initializer list copies).
   nlohmann::json out = {{"started", started_}, {"track", state_.to_json()}, {"appearance", ""}};
@@ -427,9 +427,10 @@ nlohmann::json Tracker::state() const {
     const std::string text = storage_text([&](cv::FileStorage& fs) { appearance_.write(fs, "appearance"); });
     out["appearance"] = nlohmann::json::binary(std::vector<std::uint8_t>(text.begin(), text.end()));
   }
-  nlohmann::json backgrounds = nlohmann::json::array();
-  for (const auto& o : observers_) backgrounds.push_back(nlohmann::json::binary(o->state_bytes()));
-  out["backgrounds"] = std::move(backgrounds);
+  nlohmann::json models = nlohmann::json::array();
+  for (const auto& o : observers_)
+    if (backgrounds) models.push_back(nlohmann::json::binary(o->state_bytes()));
+  out["backgrounds"] = std::move(models);
   nlohmann::json radius_scale = nlohmann::json::array();
   for (const glm::dvec2& s : shape_fit_.radius_scale) radius_scale.push_back({s.x, s.y});
   out["radius_scale"] = std::move(radius_scale);

@@ -1,12 +1,17 @@
 #include "hypotrack/util/atomic_file.hpp"
 
+#include <algorithm>
 #include <cerrno>
+#include <climits>
 #include <cstring>
 #include <fstream>
 #include <string>
 #include <opencv2/imgcodecs.hpp>
+#include <fcntl.h>
+#include <sys/uio.h>
 #include <system_error>
 #include <unistd.h>
+#include <vector>
 
 #include "hypotrack/util/error.hpp"
 
@@ -34,7 +39,60 @@ std::string with_reason(const char* what) {
   return e != 0 ? std::string(what) + ": " + std::strerror(e) : std::string(what);
 }
 
+// Writes every byte `iov` names, resuming after short writes (a signal, a nearly full disk).
+void write_all(int fd, std::vector<iovec>& iov, const std::filesystem::path& target) {
+  std::size_t i = 0;
+  while (i < iov.size()) {
+    const auto n = static_cast<int>(std::min<std::size_t>(iov.size() - i, IOV_MAX));
+    errno = 0;
+    const ssize_t written = ::writev(fd, iov.data() + i, n);
+    if (written < 0 && errno == EINTR) continue;
+    if (written <= 0) fail_at(target, 0, with_reason("write failed"));
+    auto left = static_cast<std::size_t>(written);
+    for (; i < iov.size() && left >= iov[i].iov_len; ++i) left -= iov[i].iov_len;
+    if (left > 0) {
+      iov[i].iov_base = static_cast<char*>(iov[i].iov_base) + left;
+      iov[i].iov_len -= left;
+    }
+  }
+}
+
 }  // namespace
+
+void write_parts_atomic(const std::filesystem::path& target, std::span<const std::string_view> parts,
+                        const std::function<void()>& halfway) {
+  // Two runs of iovecs, split at the middle byte.
+  std::size_t total = 0;
+  for (const auto part : parts) total += part.size();
+  std::vector<iovec> first, second;
+  std::size_t at = 0;
+  for (const auto part : parts) {
+    const std::size_t head = std::min(part.size(), total / 2 - std::min(total / 2, at));
+    auto* base = const_cast<char*>(part.data());   // iovec is not const; writev only reads
+    if (head > 0) first.push_back({base, head});
+    if (head < part.size()) second.push_back({base + head, part.size() - head});
+    at += part.size();
+  }
+  const auto tmp = temporary_beside(target);
+  errno = 0;
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) fail_at(target, 0, with_reason("cannot open for writing"));
+  bool open = true;
+  try {
+    write_all(fd, first, target);
+    if (halfway) halfway();
+    write_all(fd, second, target);
+    errno = 0;
+    open = false;
+    if (::close(fd) != 0) fail_at(target, 0, with_reason("write failed"));
+  } catch (...) {
+    if (open) ::close(fd);
+    std::error_code ec;
+    std::filesystem::remove(tmp, ec);
+    throw;
+  }
+  rename_into_place(tmp, target);
+}
 
 void write_file_atomic(const std::filesystem::path& target, const std::function<void(std::ostream&)>& write) {
   const auto tmp = temporary_beside(target);

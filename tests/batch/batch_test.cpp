@@ -1,18 +1,21 @@
-// The batch machinery with a deterministic runner defined here (the tracker is not wired in
-// yet): SHA-256 against coreutils' sha256sum, manifests, shards, checksummed checkpoints,
-// resume, failures, fingerprints.
+// The batch machinery with a deterministic runner defined here: SHA-256 against coreutils'
+// sha256sum, XXH3-128 against xxhsum, manifests, shards, checksummed checkpoints (blobs copied or
+// written from where they lie), writes in parts, resume, failures, fingerprints.
 #include <gtest/gtest.h>
 
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <sys/mount.h>
+#include <unistd.h>
 
 #include "hypotrack/batch/batch.hpp"
 #include "hypotrack/batch/checkpoint.hpp"
 #include "hypotrack/batch/manifest.hpp"
 #include "hypotrack/batch/report.hpp"
 #include "hypotrack/batch/sha256.hpp"
+#include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
 
 namespace hypotrack::batch {
@@ -95,6 +98,21 @@ TEST(Sha256, HardwareAndPortableAgree) {
   Sha256 portable(false);
   portable.update("abc");
   EXPECT_EQ(portable.hex(), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+}
+
+// XXH3-128 (checkpoint and result checksums, the outputs' digest) against xxHash's own xxhsum -H2
+// (Debian's xxhash) on megabytes fed in uneven pieces, and the published empty-input value.
+TEST_F(BatchTest, Xxh128AgreesWithXxhsum) {
+  EXPECT_EQ(Xxh128().hex(), "99aa06d3014798d86001c324468d497f");
+  if (std::system("command -v xxhsum >/dev/null") != 0) GTEST_SKIP() << "xxhsum is not installed (Debian: xxhash)";
+  std::string data(3 << 20, '\0');
+  for (std::size_t i = 0; i < data.size(); ++i) data[i] = static_cast<char>((i * 2654435761u) >> 13);
+  for (const std::size_t n : {std::size_t{3}, std::size_t{240}, std::size_t{1000}, data.size()}) {
+    spit(dir_ / "x.bin", data.substr(0, n));
+    Xxh128 h;
+    for (std::size_t at = 0, piece = 1; at < n; at += piece, piece = piece * 3 % 100003 + 1) h.update(data.data() + at, std::min(piece, n - at));
+    EXPECT_EQ(h.hex(), shell("xxhsum -H2 '" + (dir_ / "x.bin").string() + "'").substr(0, 32)) << n;
+  }
 }
 
 TEST_F(BatchTest, FingerprintHashesTheFirstMiBLikeSha256sum) {
@@ -221,6 +239,77 @@ TEST_F(BatchTest, CorruptedCheckpointFallsBackToThePreviousOne) {
   EXPECT_EQ(notes.size(), 2u);
 }
 
+// A blob written from where it lies ({"$ref": i}: the parts of a background model) makes the
+// same file, byte for byte, as the same bytes copied into a JSON binary value; read back it is one.
+TEST_F(BatchTest, ReferencedBlobsAreWrittenAsCopiedOnesAre) {
+  std::vector<std::uint8_t> model(5000), header{1, 2, 3};
+  for (std::size_t k = 0; k < model.size(); ++k) model[k] = static_cast<std::uint8_t>(k * 13);
+  std::vector<std::uint8_t> whole = header;
+  whole.insert(whole.end(), model.begin(), model.end());
+  const auto appearance = nlohmann::json::binary({9, 8, 7});
+  CheckpointStore copied(dir_ / "copied"), referenced(dir_ / "referenced");
+  copied.write({{"n", 1}, {"state", {{"appearance", appearance}, {"backgrounds", {nlohmann::json::binary(whole)}}}}});
+  const std::vector<BlobParts> blobs{{std::span(header), std::span(model).first(2000), std::span(model).subspan(2000)}};
+  referenced.write({{"n", 1}, {"state", {{"appearance", appearance}, {"backgrounds", {{{"$ref", 0}}}}}}}, blobs);
+  const auto a = slurp(dir_ / "copied" / "checkpoint-000001.json"), b = slurp(dir_ / "referenced" / "checkpoint-000001.json");
+  EXPECT_EQ(a.size(), 5003 + 3 + a.find('\n') + 1 + 44);   // line, newline, blobs, "\n#xxh3-128 " + 32 digits + "\n"
+  EXPECT_EQ(a, b);
+  std::vector<std::string> notes;
+  const auto loaded = referenced.newest_usable([](const nlohmann::json&, std::string&) { return true; }, notes);
+  ASSERT_TRUE(loaded);
+  EXPECT_EQ(loaded->envelope["state"]["backgrounds"][0], nlohmann::json::binary(whole));
+  EXPECT_THROW(referenced.write({{"state", {{"$ref", 1}}}}, blobs), Error);   // no such blob
+}
+
+// Files checksummed before XXH3 (a "#sha256" trailer line) still read, and still catch damage.
+TEST_F(BatchTest, OlderSha256ChecksumsStillRead) {
+  const std::string body = "{\"fingerprint\":\"f\"}";
+  spit(dir_ / "old.json", body + "\n#sha256 " + sha256_hex(body + "\n") + "\n");
+  std::string why;
+  EXPECT_EQ(read_checksummed(dir_ / "old.json", why).value_or("unread: " + why), body);
+  spit(dir_ / "old.json", "{\"fingerprint\":\"g\"}\n#sha256 " + sha256_hex(body + "\n") + "\n");
+  EXPECT_FALSE(read_checksummed(dir_ / "old.json", why));
+  EXPECT_EQ(why, "checksum mismatch");
+  write_checksummed(dir_ / "new.json", body);
+  EXPECT_EQ(read_checksummed(dir_ / "new.json", why).value_or("unread: " + why), body);
+  spit(dir_ / "new.json", slurp(dir_ / "new.json").substr(0, body.size() + 20));
+  EXPECT_FALSE(read_checksummed(dir_ / "new.json", why));
+  EXPECT_EQ(why, "no checksum line (cut short)");
+}
+
+// write_parts_atomic: the parts one after another, the hook when half the bytes are in the
+// temporary file; a full disk (a real tmpfs) names the reason, keeps the old file, leaves no temporary one.
+TEST_F(BatchTest, PartsAreWrittenWholeOrNotAtAll) {
+  const std::string a(1000, 'a'), b = "bb", c(3001, 'c');
+  const std::vector<std::string_view> parts{a, "", b, c};
+  const auto target = dir_ / "parts.bin";
+  std::uintmax_t at_halfway = 0;
+  write_parts_atomic(target, parts, [&] {
+    for (const auto& e : fs::directory_iterator(dir_))
+      if (e.path().filename().string().starts_with(".parts.tmp")) at_halfway = e.file_size();
+  });
+  EXPECT_EQ(slurp(target), a + b + c);
+  EXPECT_EQ(at_halfway, (a.size() + b.size() + c.size()) / 2);
+  if (::geteuid() != 0) GTEST_SKIP() << "mounting a small tmpfs needs root";
+  const auto disk = dir_ / "disk";
+  fs::create_directories(disk);
+  if (::mount("tmpfs", disk.c_str(), "tmpfs", 0, "size=64k") != 0) GTEST_SKIP() << "cannot mount a tmpfs here";
+  write_parts_atomic(disk / "f.bin", parts);
+  const std::string big(1 << 20, 'x');
+  std::string what;
+  try {
+    write_parts_atomic(disk / "f.bin", std::vector<std::string_view>{big});
+  } catch (const Error& e) {
+    what = e.what();
+  }
+  const auto kept = slurp(disk / "f.bin");
+  const auto entries = std::distance(fs::directory_iterator(disk), fs::directory_iterator());
+  ::umount(disk.c_str());
+  EXPECT_EQ(what, (disk / "f.bin").string() + ": write failed: No space left on device");
+  EXPECT_EQ(kept, a + b + c);
+  EXPECT_EQ(entries, 1);
+}
+
 TEST_F(BatchTest, RestoreCutsOutputsBackToTheSnapshot) {
   const auto out = dir_ / "out";
   fs::create_directories(out / "sub");
@@ -255,9 +344,9 @@ struct CountingRunner {
       sum += frame * frame;
       out << "{\"frame\":" << frame << ",\"sum\":" << sum << "}\n";
       sink.frame_done(frame, end);
-      if ((frame + 1) % sink.every() == 0) {
+      if (sink.due()) {
         out.flush();
-        sink.save(frame + spec.frames.step, [&] { return nlohmann::json{{"sum", sum}}; });
+        sink.save(frame + spec.frames.step, [&] { return CheckpointState{{{"sum", sum}}, {}}; });
       }
     }
     return {end - spec.frames.start, {}, nullptr};
@@ -274,6 +363,7 @@ sequences:
   BatchOptions reference;
   reference.out = dir_ / "ref";
   reference.checkpoint_every = 4;
+  reference.checkpoint_seconds = 0;
   reference.progress = false;
   const auto ref = run_batch(m, reference, CountingRunner{});
   EXPECT_EQ(ref["sequences"][1]["status"], "failed");
@@ -292,7 +382,7 @@ sequences:
   EXPECT_EQ(second["sequences"][0]["resumed_from"], 16);
   EXPECT_EQ(second["sequences"][2]["skipped"], false);   // `two` failed at 17 as well, then resumed
   for (const char* name : {"one", "two"}) EXPECT_EQ(slurp(dir_ / "run" / name / "track.jsonl"), slurp(dir_ / "ref" / name / "track.jsonl"));
-  EXPECT_EQ(second["sequences"][0]["outputs_sha256"], ref["sequences"][0]["outputs_sha256"]);
+  EXPECT_EQ(second["sequences"][0]["outputs_digest"], ref["sequences"][0]["outputs_digest"]);
 
   calls = 0;
   const auto third = run_batch(m, options, CountingRunner{-1, &calls});
@@ -306,6 +396,28 @@ sequences:
   EXPECT_EQ(fourth["sequences"][2]["skipped"], false);
   EXPECT_TRUE(fourth["sequences"][2]["resumed_from"].is_null());
   EXPECT_NE(fourth["sequences"][2]["fingerprint"], third["sequences"][2]["fingerprint"]);
+}
+
+// A checkpoint needs K frames and S seconds since the last one: with S longer than the run
+// there is none, and a killed run then starts over, to the same outputs.
+TEST_F(BatchTest, CheckpointsWaitForFramesAndSeconds) {
+  const auto m = manifest("sequences:\n  - {name: one, videos: [a.avi], calib: calib.yaml, init: pose.json}\n");
+  BatchOptions options;
+  options.progress = false;
+  options.checkpoint_every = 4;
+  options.out = dir_ / "frames";
+  options.checkpoint_seconds = 0;
+  EXPECT_EQ(run_batch(m, options, CountingRunner{})["sequences"][0]["timing"]["checkpoints"], 7);   // 30 frames
+  options.out = dir_ / "seconds";
+  options.checkpoint_seconds = 3600;
+  EXPECT_EQ(run_batch(m, options, CountingRunner{})["sequences"][0]["timing"]["checkpoints"], 0);
+  options.out = dir_ / "killed";
+  EXPECT_EQ(run_batch(m, options, CountingRunner{17})["sequences"][0]["status"], "failed");
+  const auto again = run_batch(m, options, CountingRunner{});
+  EXPECT_TRUE(again["sequences"][0]["resumed_from"].is_null());
+  EXPECT_EQ(slurp(dir_ / "killed" / "one" / "track.jsonl"), slurp(dir_ / "frames" / "one" / "track.jsonl"));
+  options.checkpoint_seconds = -1;
+  EXPECT_THROW(options.validate(), Error);
 }
 
 TEST_F(BatchTest, ShardSummariesMergeIntoTheWholeBatch) {
@@ -332,7 +444,7 @@ sequences:
   const auto whole = nlohmann::json::parse(slurp(dir_ / "whole" / "summary.json"));
   ASSERT_EQ(merged["sequences"].size(), 3u);
   for (int i = 0; i < 3; ++i)
-    for (const char* key : {"name", "status", "frames", "outputs_sha256", "fingerprint"})
+    for (const char* key : {"name", "status", "frames", "outputs_digest", "fingerprint"})
       EXPECT_EQ(merged["sequences"][i][key], whole["sequences"][i][key]) << i << " " << key;
   EXPECT_EQ(combine_summaries({shards[0]})["missing_shards"], nlohmann::json::array({1}));
   EXPECT_THROW(combine_summaries({shards[0], shards[0]}), Error);

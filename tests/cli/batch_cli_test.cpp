@@ -73,7 +73,7 @@ protected:
 
 TEST_F(BatchCliTest, KilledAnywhereResumesToIdenticalOutputs) {
   const auto manifest = make_manifest(2);
-  const auto ref = run_json("batch " + quoted(manifest) + " --out " + quoted(dir_ / "ref") + " --checkpoint-every 2 --json");
+  const auto ref = run_json("batch " + quoted(manifest) + " --out " + quoted(dir_ / "ref") + " --checkpoint-every 2 --checkpoint-seconds 0 --json");
   ASSERT_EQ(ref["sequences"].size(), 2u);
   EXPECT_EQ(ref["sequences"][0]["frames"], 6);
   EXPECT_EQ(ref["sequences"][1]["frames"], 5);   // 2:12:2
@@ -88,11 +88,11 @@ TEST_F(BatchCliTest, KilledAnywhereResumesToIdenticalOutputs) {
   // (the 4th checksummed write, after its 3 checkpoints), after the last frame before the summary.
   for (const std::string fault : {"frame:3", "frame:8", "checkpoint-write:2", "checkpoint-write:4", "before-summary:1"}) {
     const auto out = dir_ / ("run_" + fault.substr(0, fault.find(':')) + fault.substr(fault.find(':') + 1));
-    const auto args = "batch " + quoted(manifest) + " --out " + quoted(out) + " --checkpoint-every 2 --json";
+    const auto args = "batch " + quoted(manifest) + " --out " + quoted(out) + " --checkpoint-every 2 --checkpoint-seconds 0 --json";
     run_killed(fault, args);
     const auto resumed = run_json(args);
     expect_same_outputs(dir_ / "ref", out, 2);
-    for (int s = 0; s < 2; ++s) EXPECT_EQ(resumed["sequences"][s]["outputs_sha256"], ref["sequences"][s]["outputs_sha256"]) << fault;
+    for (int s = 0; s < 2; ++s) EXPECT_EQ(resumed["sequences"][s]["outputs_digest"], ref["sequences"][s]["outputs_digest"]) << fault;
     if (fault == "frame:3") {
       EXPECT_EQ(resumed["sequences"][0]["resumed_from"], 4);
     }
@@ -104,8 +104,8 @@ TEST_F(BatchCliTest, KilledAnywhereResumesToIdenticalOutputs) {
 
 TEST_F(BatchCliTest, CorruptedCheckpointResumesFromThePreviousGoodOne) {
   const auto manifest = make_manifest(1);
-  const auto args = "batch " + quoted(manifest) + " --out " + quoted(dir_ / "run") + " --checkpoint-every 1 --json";
-  run_json("batch " + quoted(manifest) + " --out " + quoted(dir_ / "ref") + " --checkpoint-every 1 --json");
+  const auto args = "batch " + quoted(manifest) + " --out " + quoted(dir_ / "run") + " --checkpoint-every 1 --checkpoint-seconds 0 --json";
+  run_json("batch " + quoted(manifest) + " --out " + quoted(dir_ / "ref") + " --checkpoint-every 1 --checkpoint-seconds 0 --json");
   run_killed("frame:4", args);   // checkpoints after frames 2, 4 and 6 (the last two kept); killed after frame 8
   const auto newest = dir_ / "run" / ".batch" / "seq0" / "checkpoint-000003.json";
   ASSERT_TRUE(fs::exists(newest));
@@ -147,14 +147,14 @@ TEST_F(BatchCliTest, FailuresAreRecordedAndCountedInTheExitStatus) {
   const auto third = run_json(args);
   EXPECT_EQ(third["sequences"][1]["skipped"], true);
   EXPECT_EQ(third["sequences"][2]["skipped"], false);
-  EXPECT_EQ(third["sequences"][2]["outputs_sha256"], again["sequences"][2]["outputs_sha256"]);
+  EXPECT_EQ(third["sequences"][2]["outputs_digest"], again["sequences"][2]["outputs_digest"]);
 }
 
 // The batch's outputs are `track`'s: the same motion, the same frames.jsonl but for each
 // line's timings, the same overlays.
 TEST_F(BatchCliTest, OutputsAreWhatTrackWrites) {
   const auto manifest = make_manifest(1);
-  run_json("batch " + quoted(manifest) + " --out " + quoted(dir_ / "b") + " --checkpoint-every 2 --json");
+  run_json("batch " + quoted(manifest) + " --out " + quoted(dir_ / "b") + " --checkpoint-every 2 --checkpoint-seconds 0 --json");
   const auto seq = dir_ / "seq0";
   run_json(fmt::format("track --video {} {} --calib {} --init-bvh {}:{} --frames 2:12:2 --empty-frames 2 --backend embree "
                        "--work-size 64x48 --optimizer pso --optimizer-options '{{\"particles\": 8, \"generations\": 2}}' "
@@ -183,6 +183,57 @@ TEST_F(BatchCliTest, ALostTrackFailsTheSequence) {
   const auto reason = nlohmann::json::parse(r.out)["sequences"][0]["reason"].get<std::string>();
   EXPECT_EQ(reason.rfind("lost track: frame ", 0), 0u) << reason;
   EXPECT_FALSE(fs::exists(dir_ / "run" / "seq0"));
+}
+
+// on-bad-frame in a manifest, as `track --on-bad-frame`: walk_0 (data/batch) with its video
+// frame 5 zeroed in the file (its sample in the MP4, as errors_test does), which FFmpeg cannot
+// decode. `predict` (from the defaults) tracks through it to what track writes, also when killed
+// after that frame and resumed; `stop` (the sequence's own option) fails that sequence with the
+// video and frame; a value that is neither is a manifest error naming the key.
+TEST_F(BatchCliTest, OnBadFramePredictsOrStopsAsTrackDoes) {
+  const auto data = fs::path(HYPOTRACK_DATA_DIR) / "batch" / "walk_0";
+  fs::copy(data, dir_ / "bad");
+  std::string video = slurp(data / "cam1.mp4");
+  std::fill_n(video.begin() + 723, 123, '\0');
+  std::ofstream(dir_ / "bad" / "cam1.mp4", std::ios::binary | std::ios::trunc) << video;
+  const std::string sequence =
+      "{{name: {}, videos: [bad/cam1.mp4, bad/cam2.mp4], calib: bad/calib.yaml, init: \"bad/truth.bvh:2\", frames: \"2:\"{}}}";
+  const auto manifest = write("bad.yaml", "defaults: {optimizer: pso, optimizer-options: {particles: 8, generations: 2}, backend: embree,\n"
+                                          "           work-size: 80x60, empty-frames: 2, seed: 3, on-bad-frame: predict}\nsequences:\n  - " +
+                                              fmt::format(fmt::runtime(sequence), "predicted", "") + "\n  - " +
+                                              fmt::format(fmt::runtime(sequence), "stopped", ", options: {on-bad-frame: stop}") + "\n");
+  const std::string every = " --checkpoint-every 1 --checkpoint-seconds 0 --json";
+  const auto r = run("batch " + quoted(manifest) + " --out " + quoted(dir_ / "ref") + every);
+  EXPECT_EQ(r.rc, 1) << r.err;
+  const auto ref = nlohmann::json::parse(r.out);
+  const auto bad = (dir_ / "bad" / "cam1.mp4").string();
+  EXPECT_EQ(ref["sequences"][0]["status"], "done") << ref.dump();
+  EXPECT_EQ(ref["sequences"][0]["frames"], 8);
+  EXPECT_EQ(ref["sequences"][1]["reason"], bad + ": frame 5: cannot decode (a corrupt frame; later frames decode)");
+  EXPECT_NE(r.err.find("warning: predicted: " + bad + ": frame 5: cannot decode"), std::string::npos) << r.err;
+  const auto summary = nlohmann::json::parse(slurp(dir_ / "ref" / "predicted" / "summary.json"));
+  EXPECT_EQ(summary["corrupt_frames"], nlohmann::json::parse(R"([{"frame": 5, "video": ")" + bad + R"("}])"));
+
+  run_json(fmt::format("track --video {} {} --calib {} --init-bvh {}:2 --frames 2: --empty-frames 2 --backend embree --work-size 80x60 "
+                       "--optimizer pso --optimizer-options '{{\"particles\": 8, \"generations\": 2}}' --seed 3 --on-bad-frame predict "
+                       "--out {} --json",
+                       quoted(bad), quoted(dir_ / "bad" / "cam2.mp4"), quoted(dir_ / "bad" / "calib.yaml"),
+                       (dir_ / "bad" / "truth.bvh").string(), quoted(dir_ / "t")));
+  for (const char* file : {"motion.bvh", "overlay_cam1.mp4", "overlay_cam2.mp4"})
+    EXPECT_EQ(slurp(dir_ / "ref" / "predicted" / file), slurp(dir_ / "t" / file)) << file;
+  EXPECT_EQ(nlohmann::json::parse(slurp(dir_ / "t" / "summary.json"))["corrupt_frames"], summary["corrupt_frames"]);
+
+  const auto args = "batch " + quoted(manifest) + " --out " + quoted(dir_ / "run") + every;
+  run_killed("frame:6", args);   // after the predicted frame 5 (the 4th) and two more
+  const auto resumed = nlohmann::json::parse(run(args).out);
+  EXPECT_EQ(resumed["sequences"][0]["resumed_from"], 7);
+  EXPECT_EQ(files_under(dir_ / "run" / "predicted"), files_under(dir_ / "ref" / "predicted"));
+
+  auto text = slurp(manifest);
+  text.replace(text.find("on-bad-frame: stop"), 18, "on-bad-frame: skip");
+  EXPECT_EQ(expect_failure("batch " + quoted(write("skip.yaml", text)) + " --out " + quoted(dir_ / "skip"), dir_ / "skip"),
+            "hypotrack: error: " + (dir_ / "skip.yaml").string() +
+                ": sequences[1] (stopped).options.on-bad-frame: 'skip' is not one of stop, predict\n");
 }
 
 TEST_F(BatchCliTest, TheExampleManifestRuns) {
@@ -256,12 +307,12 @@ TEST_F(BatchCliTest, ManifestErrorsStopBeforeAnythingIsWritten) {
 TEST_F(BatchCliTest, FullDiskFailsThatSequenceAndLosesNothing) {
   if (::geteuid() != 0) GTEST_SKIP() << "mounting a small tmpfs needs root";
   const auto manifest = make_manifest(2);
-  const auto ref = run_json("batch " + quoted(manifest) + " --out " + quoted(dir_ / "ref") + " --checkpoint-every 2 --json");
+  const auto ref = run_json("batch " + quoted(manifest) + " --out " + quoted(dir_ / "ref") + " --checkpoint-every 2 --checkpoint-seconds 0 --json");
   const auto checkpoint = ref["sequences"][1]["timing"]["checkpoint_bytes_max"].get<std::uintmax_t>();
   const auto disk = dir_ / "disk";
   fs::create_directories(disk);
   if (::mount("tmpfs", disk.c_str(), "tmpfs", 0, "size=16m") != 0) GTEST_SKIP() << "cannot mount a tmpfs here";
-  const auto args = "batch " + quoted(manifest) + " --out " + quoted(disk / "out") + " --checkpoint-every 2 --json";
+  const auto args = "batch " + quoted(manifest) + " --out " + quoted(disk / "out") + " --checkpoint-every 2 --checkpoint-seconds 0 --json";
   const auto first = run(args + " --shard 0/2");
   {
     std::ofstream filler(disk / "filler", std::ios::binary);
@@ -296,7 +347,7 @@ TEST_F(BatchCliTest, ShardsMergeIntoTheSingleProcessSummary) {
   EXPECT_EQ(merged["missing_shards"], nlohmann::json::array());
   ASSERT_EQ(merged["sequences"].size(), 3u);
   for (int s = 0; s < 3; ++s)
-    for (const char* key : {"name", "status", "frames", "outputs_sha256", "fingerprint"})
+    for (const char* key : {"name", "status", "frames", "outputs_digest", "fingerprint"})
       EXPECT_EQ(merged["sequences"][s][key], whole["sequences"][s][key]) << s << key;
   EXPECT_TRUE(fs::exists(dir_ / "shards" / "report.html"));
   expect_same_outputs(dir_ / "whole", dir_ / "shards", 3);
@@ -305,14 +356,14 @@ TEST_F(BatchCliTest, ShardsMergeIntoTheSingleProcessSummary) {
 TEST_F(BatchCliTest, SlurmScriptFollowsTheOptions) {
   const auto manifest = make_manifest(3);
   const auto j = run_json("batch slurm " + quoted(manifest) + " --out " + quoted(dir_ / "b") +
-                          " --tasks 2 --cpus 3 --partition gpu --time 01:30:00 --checkpoint-every 10 --json");
+                          " --tasks 2 --cpus 3 --partition gpu --time 01:30:00 --checkpoint-every 10 --checkpoint-seconds 2.5 --json");
   EXPECT_EQ(j["tasks"], 2);
   EXPECT_EQ(j["submitted"], false);
   const auto script = slurp(dir_ / "b" / "slurm" / "batch.sbatch");
   for (const std::string line : {"#SBATCH --array=0-1\n", "#SBATCH --cpus-per-task=3\n", "#SBATCH --partition=gpu\n",
                                  "#SBATCH --time=01:30:00\n", "#SBATCH --requeue\n", "export LP_NUM_THREADS=\"${SLURM_CPUS_PER_TASK:-3}\"\n"})
     EXPECT_NE(script.find(line), std::string::npos) << line << script;
-  EXPECT_NE(script.find(" batch '" + manifest.string() + "' --out '" + (dir_ / "b").string() + "' --checkpoint-every 10\n"),
+  EXPECT_NE(script.find(" batch '" + manifest.string() + "' --out '" + (dir_ / "b").string() + "' --checkpoint-every 10 --checkpoint-seconds 2.5\n"),
             std::string::npos) << script;
   expect_failure("batch slurm " + quoted(dir_ / "nope.yaml") + " --out " + quoted(dir_ / "c"), dir_ / "c");
 }
@@ -344,7 +395,7 @@ TEST_F(BatchCliTest, FourTaskArrayOnARealLocalSlurm) {
   EXPECT_EQ(merged["shards"], 4);
   ASSERT_EQ(merged["sequences"].size(), 4u);
   for (int s = 0; s < 4; ++s)
-    for (const char* key : {"name", "status", "frames", "outputs_sha256", "fingerprint"})
+    for (const char* key : {"name", "status", "frames", "outputs_digest", "fingerprint"})
       EXPECT_EQ(merged["sequences"][s][key], local["sequences"][s][key]) << s << key;
   expect_same_outputs(dir_ / "local", dir_ / "array", 4);
 }

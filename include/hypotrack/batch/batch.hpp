@@ -33,7 +33,10 @@ struct BatchOptions {
   std::filesystem::path out;
   Shard shard;
   int jobs = 1;                      // sequences tracked at once
+  // A checkpoint once K frames and S seconds have passed since the last one: K bounds the frames a
+  // kill loses, S the checkpoints' share of the time for a tracker that is fast per frame.
   int checkpoint_every = 25;         // K frames
+  double checkpoint_seconds = 10;    // S
   std::string runner_id = "unnamed"; // part of every fingerprint: a different runner restarts
   bool progress = true;              // progress lines on stderr
   void validate() const;             // throws Error naming the bad field

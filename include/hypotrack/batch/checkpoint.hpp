@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <span>
@@ -24,10 +25,28 @@ nlohmann::json fingerprint_file(const std::filesystem::path& path);
 // a sequence restarts from scratch when this changes. `inputs` receives the per-file records.
 std::string sequence_fingerprint(const SequenceSpec& spec, const std::string& runner_id, nlohmann::json* inputs = nullptr);
 
-// A file (text or binary) followed by a trailer line "#sha256 <hex of everything before it>", written
-// temp-then-rename. read_checksummed returns nothing (and why) for a missing, cut or altered file.
+// XXH3-128 (xxHash, Debian's libxxhash-dev), streamed: the checksum of checkpoint and result
+// files and the outputs' digest. An integrity check against cut or damaged files at memory speed
+// (SHA-256 here: 0.6 GB/s with SHA-NI), not a cryptographic one; fingerprints stay SHA-256.
+class Xxh128 {
+public:
+  Xxh128();
+  ~Xxh128();
+  Xxh128(const Xxh128&) = delete;
+  Xxh128& operator=(const Xxh128&) = delete;
+  void update(const void* data, std::size_t size);
+  void update(std::string_view bytes) { update(bytes.data(), bytes.size()); }
+  std::string hex() const;   // 32 hex digits, xxHash's canonical (big-endian) order
+private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
+
+// A file (text or binary) followed by a trailer line "#xxh3-128 <hex of everything before it>",
+// written temp-then-rename. read_checksummed returns nothing (and why) for a missing, cut or
+// altered file; it also reads the "#sha256 <hex>" trailer files had before.
 void write_checksummed(const std::filesystem::path& path, const std::string& body);
-// The same with the body in parts, written one after another (megabytes are not copied into one string).
+// The same with the body in parts, written with one writev from where they lie (no copy).
 void write_checksummed(const std::filesystem::path& path, std::span<const std::string_view> parts);
 std::optional<std::string> read_checksummed(const std::filesystem::path& path, std::string& why);
 
@@ -48,8 +67,9 @@ class CheckpointStore {
 public:
   explicit CheckpointStore(std::filesystem::path dir) : dir_(std::move(dir)) {}
   // Writes the next number, then removes all but the newest two; returns the file's bytes.
-  // By value: the blobs are moved out of the envelope, not copied.
-  std::uintmax_t write(nlohmann::json envelope);
+  // By value: the binary values are moved out of the envelope, not copied; its {"$ref": i}
+  // values are `blobs[i]` (CheckpointState), written from where they lie.
+  std::uintmax_t write(nlohmann::json envelope, std::span<const BlobParts> blobs = {});
   struct Loaded {
     nlohmann::json envelope;
     std::filesystem::path file;

@@ -12,13 +12,16 @@
 //  - a Checkpoint's state holds everything the rest of the run depends on (tracker state,
 //    appearance model, RNG state), so resuming from it continues exactly as the uninterrupted
 //    run would; the batch has already cut spec.out_dir back to what it was at that checkpoint;
-//  - it calls sink.frame_done() after each frame (progress, frames/s, ETA);
+//  - it calls sink.frame_done() after each frame (progress, frames/s, ETA), then, when
+//    sink.due(), flushes its files and calls sink.save();
 //  - bad input or a lost track throws hypotrack::Error with the reason; the batch records it
 //    and goes on with the other sequences.
 #include <filesystem>
 #include <functional>
+#include <cstdint>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -45,14 +48,26 @@ struct Checkpoint {
   nlohmann::json state;                            // whatever the runner needs to go on from there
 };
 
+// What a runner hands to a checkpoint. `json` may hold JSON binary values (stored as raw blobs)
+// and values {"$ref": i}, which stand for blobs[i]: the concatenation of its parts, written
+// straight from the runner's memory (megabytes of a model, not copied), so they must stay valid
+// and unchanged until save() returns. Read back, both kinds are JSON binary values.
+using BlobParts = std::vector<std::span<const std::uint8_t>>;
+struct CheckpointState {
+  nlohmann::json json;
+  std::vector<BlobParts> blobs;
+};
+
 class CheckpointSink {
 public:
   virtual ~CheckpointSink() = default;
-  virtual int every() const = 0;                   // K: save a checkpoint every K tracked frames
+  // Whether to checkpoint after the frame just done: K frames and S seconds since the last
+  // checkpoint (or this run's start), the batch's --checkpoint-every and --checkpoint-seconds.
+  virtual bool due() const = 0;
   // Saves the checkpoint {next_frame, state()}: `state` is called once, inside the batch's
-  // checkpoint timing, so making the state counts as checkpoint time. It may hold JSON binary
-  // values (stored as raw blobs). Throws Error when it cannot be written.
-  virtual void save(int next_frame, const std::function<nlohmann::json()>& state) = 0;
+  // checkpoint timing, so making the state counts as checkpoint time. Throws Error when it
+  // cannot be written.
+  virtual void save(int next_frame, const std::function<CheckpointState()>& state) = 0;
   virtual void frame_done(int frame, int total_frames) = 0;
 };
 

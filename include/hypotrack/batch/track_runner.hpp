@@ -13,11 +13,13 @@
 //   - with ground truth (the manifest's `truth`, else synth's markers.jsonl beside the first
 //     video when there is one), the per-frame MPJPE (eval/eval.hpp) goes into the outcome, and
 //     MPJPE, PA-MPJPE and PCK@50mm into the outcome's and summary.json's "error".
-// Checkpoint state: {"frames": tracked so far, "tracker": Tracker::state()} (track state,
-// appearance model, backgrounds, generator).
+// Checkpoint state: {"frames": tracked so far, "tracker": Tracker::state() (track state,
+// appearance model, backgrounds, generator), "corrupt_frames": the frames predicted so far}; the
+// background models are written straight from the tracker's memory (CheckpointState's blobs).
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <string>
 
 #include "hypotrack/batch/manifest.hpp"
 #include "hypotrack/batch/sequence_runner.hpp"
@@ -29,13 +31,16 @@ inline constexpr const char* k_track_runner_id = "track-v1";
 
 // A sequence's `options` map: the `track` options by their flag names without "--"
 // (optimizer, optimizer-options, hypotheses, prior, work-size, empty-frames, backend, config,
-// seed) and the tracker's scale, background-frames and validation, plus `overlays` (default
-// true; false: no overlay_cam<K>.mp4) and `max-error-mm` (with ground truth: a frame's MPJPE
-// above it fails the sequence as a lost track). Throws Error naming the key.
+// seed, on-bad-frame) and the tracker's scale, background-frames and validation, plus `overlays`
+// (default true; false: no overlay_cam<K>.mp4) and `max-error-mm` (with ground truth: a frame's
+// MPJPE above it fails the sequence as a lost track). Throws Error naming the key.
 struct TrackRunOptions {
   TrackerOptions tracker;
   bool overlays = true;
   double max_error_mm = 0;   // 0: no limit
+  // A corrupt frame in a video, as `track --on-bad-frame`: "stop" fails the sequence naming the
+  // video and frame; "predict" tracks through it from the frames before (summary.json's corrupt_frames).
+  std::string on_bad_frame = "stop";
 };
 TrackRunOptions track_run_options(const nlohmann::json& options);
 

@@ -52,6 +52,17 @@ public:
   // the size of the text and a memcpy to write. from_bytes throws Error for a wrong header or size.
   std::vector<std::uint8_t> to_bytes() const;
   void from_bytes(std::span<const std::uint8_t> bytes);
+  // to_bytes() without the copy: the header here, the mean and variance where the model keeps
+  // them (valid until the model next changes), so a checkpoint is written straight from them.
+  struct ByteParts {
+    std::array<std::uint32_t, 4> header;
+    std::span<const std::uint8_t> mean, var;
+    // What to_bytes() holds, in order; the first views `header`, so the struct must stay put.
+    std::array<std::span<const std::uint8_t>, 3> spans() const {
+      return {std::span(reinterpret_cast<const std::uint8_t*>(header.data()), sizeof(header)), mean, var};
+    }
+  };
+  ByteParts byte_parts() const;
 
   // (r, g, I) as CV_32FC3 of a BGR 8-bit frame (black: r = g = 1/3).
   static void features(const cv::Mat& bgr, cv::Mat& out);

@@ -121,7 +121,9 @@ public:
   int frames_tracked() const { return state_.frame + (started_ ? 1 : 0); }
 
   // The whole state between frames: TrackState, appearance model, background models, frame count.
-  nlohmann::json state() const;
+  // Without backgrounds, "backgrounds" is left an empty array for the caller to fill with each
+  // view's observer(v).background() bytes (a checkpoint writes them from the models, uncopied).
+  nlohmann::json state(bool backgrounds = true) const;
   void restore(const nlohmann::json& state);   // throws Error naming the key
 
 private:

@@ -5,12 +5,21 @@
 #include <functional>
 #include <iosfwd>
 #include <opencv2/core/mat.hpp>
+#include <span>
+#include <string_view>
 
 namespace hypotrack {
 
 // Calls write(stream) on a temporary file, then renames it to `target`. Throws Error on failure
 // and removes the temporary file.
 void write_file_atomic(const std::filesystem::path& target, const std::function<void(std::ostream&)>& write);
+
+// The same for bytes that lie in several places (a header, then megabytes of a model's own
+// memory): written with writev straight from where they are, no copy through a stream buffer.
+// `halfway`, when given, runs once the first half of the bytes is in the temporary file (the
+// batch's kill-during-a-write tests).
+void write_parts_atomic(const std::filesystem::path& target, std::span<const std::string_view> parts,
+                        const std::function<void()>& halfway = {});
 
 // cv::imwrite through a temporary file (the format follows target's extension).
 void write_image_atomic(const std::filesystem::path& target, const cv::Mat& image);
