@@ -35,6 +35,14 @@ double thread_cpu_s() {
   return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
 }
 
+// CPU time of the whole process (every thread: the tracker's TBB and OpenCV workers too).
+double process_cpu_s() {
+  rusage usage{};
+  ::getrusage(RUSAGE_SELF, &usage);
+  const auto s = [](const timeval& t) { return double(t.tv_sec) + 1e-6 * double(t.tv_usec); };
+  return s(usage.ru_utime) + s(usage.ru_stime);
+}
+
 std::string duration_text(double s) {
   if (!(s >= 0) || s > 1e7) return "?";
   const auto total = static_cast<long>(s + 0.5);
@@ -141,7 +149,9 @@ public:
     const double s = seconds_since(t0);
     checkpoint_s_ += s;
     checkpoint_s_max_ = std::max(checkpoint_s_max_, s);
-    checkpoint_cpu_s_max_ = std::max(checkpoint_cpu_s_max_, thread_cpu_s() - cpu0);
+    const double cpu = thread_cpu_s() - cpu0;
+    checkpoint_cpu_s_ += cpu;
+    checkpoint_cpu_s_max_ = std::max(checkpoint_cpu_s_max_, cpu);
     checkpoint_bytes_max_ = std::max(checkpoint_bytes_max_, bytes);
     ++checkpoints_;
     interval_start_ = Clock::now();
@@ -161,7 +171,7 @@ public:
     return intervals_;
   }
 
-  double checkpoint_s_ = 0, checkpoint_s_max_ = 0, checkpoint_cpu_s_max_ = 0;
+  double checkpoint_s_ = 0, checkpoint_s_max_ = 0, checkpoint_cpu_s_ = 0, checkpoint_cpu_s_max_ = 0;
   std::uintmax_t checkpoint_bytes_max_ = 0;
   int checkpoints_ = 0;
   double rss_mb_first_frame_ = -1;   // after this run's first frame
@@ -201,9 +211,10 @@ nlohmann::json run_sequence(const Context& ctx, std::size_t index) {
   const auto result_file = state_dir / "result.json";
   nlohmann::json record = {{"index", index}, {"name", spec.name}};
   const auto t0 = Clock::now();
+  const double cpu0 = thread_cpu_s();
   try {
     const auto fingerprint = sequence_fingerprint(spec, ctx.options.runner_id);
-    const double fingerprint_s = seconds_since(t0);
+    const double fingerprint_s = seconds_since(t0), fingerprint_cpu_s = thread_cpu_s() - cpu0;
     record["fingerprint"] = fingerprint;
     fs::create_directories(state_dir);
     std::string why;
@@ -241,11 +252,14 @@ nlohmann::json run_sequence(const Context& ctx, std::size_t index) {
     record["notes"] = notes;
     record["resumed_from"] = from ? nlohmann::json(from->next_frame) : nlohmann::json(nullptr);
     const auto t_track = Clock::now();
+    const double track_cpu0 = process_cpu_s();
     const auto outcome = ctx.runner(spec, from, sink);
     const double track_s = seconds_since(t_track) - sink.checkpoint_s_;
+    const double track_cpu_s = process_cpu_s() - track_cpu0 - sink.checkpoint_cpu_s_;
     const auto t_digest = Clock::now();
+    const double digest_cpu0 = thread_cpu_s();
     record["outputs_digest"] = outputs_digest(work);
-    const double digest_s = seconds_since(t_digest);
+    const double digest_s = seconds_since(t_digest), digest_cpu_s = thread_cpu_s() - digest_cpu0;
     record["status"] = "done";
     record["skipped"] = false;
     record["frames"] = outcome.frames;
@@ -254,9 +268,15 @@ nlohmann::json run_sequence(const Context& ctx, std::size_t index) {
     // This process's: with --jobs > 1 the sequences tracked at once share it.
     record["memory"] = {{"rss_mb_first_frame", sink.rss_mb_first_frame_}, {"rss_mb_end", rss_mb()}, {"peak_rss_mb", peak_rss_mb()}};
     const double overhead_s = fingerprint_s + sink.checkpoint_s_ + digest_s;
+    const double overhead_cpu_s = fingerprint_cpu_s + sink.checkpoint_cpu_s_ + digest_cpu_s;
     record["timing"] = {{"track_s", track_s},
+                        {"track_cpu_s", track_cpu_s},
                         {"fingerprint_s", fingerprint_s},
                         {"digest_s", digest_s},
+                        {"overhead_cpu_s", overhead_cpu_s},
+                        // CPU against CPU: what a loaded machine's scheduling does not change
+                        // (with --jobs above 1 the process's CPU is shared by the sequences at once).
+                        {"overhead_cpu_fraction", track_cpu_s > 0 ? overhead_cpu_s / track_cpu_s : 0.0},
                         {"checkpoints", sink.checkpoints_},
                         {"checkpoint_ms_max", sink.checkpoint_s_max_ * 1e3},
                         {"checkpoint_cpu_ms_max", sink.checkpoint_cpu_s_max_ * 1e3},

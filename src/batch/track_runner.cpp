@@ -225,7 +225,8 @@ SequenceOutcome run_track_sequence(const SequenceSpec& spec, const std::optional
                                  "frames before (on-bad-frame predict)\n", spec.name, video.string(), index);
         corrupt_frames.push_back({{"frame", index}, {"video", video.string()}});
       }
-      nlohmann::json line = (corrupt != frames.end() ? tracker.predict(index) : tracker.track(frames, index)).to_json(tracker.search_space());
+      const FrameRecord record = corrupt != frames.end() ? tracker.predict(index) : tracker.track(frames, index);
+      nlohmann::json line = record.to_json(tracker.search_space());
       line.erase("ms");   // timings differ run to run: they would break byte-identical resumes
       jsonl << line.dump() << '\n';
       ++done;
