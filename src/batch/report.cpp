@@ -80,6 +80,8 @@ nlohmann::json combine_summaries(const std::vector<nlohmann::json>& shards) {
     if (!seen.contains(i)) missing.push_back(i);
   int done = 0, failed = 0, skipped = 0, with_truth = 0;
   double track_s = 0, overhead_s = 0, checkpoint_ms_max = 0, error_sum_mm = 0, pa_error_sum_mm = 0;
+  double track_cpu_s = 0, overhead_cpu_s = 0, checkpoint_ms_sum = 0, checkpoint_cpu_ms_max = 0;
+  long checkpoints = 0;
   long truth_frames = 0;
   for (const auto& r : sequences) {
     if (r["status"] == "failed") {
@@ -101,6 +103,12 @@ nlohmann::json combine_summaries(const std::vector<nlohmann::json>& shards) {
     track_s += t["track_s"].get<double>();
     overhead_s += t["overhead_fraction"].get<double>() * t["track_s"].get<double>();
     checkpoint_ms_max = std::max(checkpoint_ms_max, t["checkpoint_ms_max"].get<double>());
+    // CPU figures: absent from records written before they were (a shard of an older run).
+    track_cpu_s += t.value("track_cpu_s", 0.0);
+    overhead_cpu_s += t.value("overhead_cpu_s", 0.0);
+    checkpoints += t["checkpoints"].get<long>();
+    checkpoint_ms_sum += t["checkpoint_ms_mean"].get<double>() * t["checkpoints"].get<double>();
+    checkpoint_cpu_ms_max = std::max(checkpoint_cpu_ms_max, t["checkpoint_cpu_ms_max"].get<double>());
   }
   nlohmann::json error = nullptr;
   if (with_truth > 0)
@@ -120,7 +128,13 @@ nlohmann::json combine_summaries(const std::vector<nlohmann::json>& shards) {
           {"wall_s_max_shard", wall_s},
           {"peak_rss_mb", peak_rss_mb},
           {"error", error},
-          {"overhead", {{"fraction", track_s > 0 ? overhead_s / track_s : 0.0}, {"checkpoint_ms_max", checkpoint_ms_max}}}};
+          {"overhead",
+           {{"fraction", track_s > 0 ? overhead_s / track_s : 0.0},
+            {"cpu_fraction", track_cpu_s > 0 ? overhead_cpu_s / track_cpu_s : 0.0},
+            {"checkpoints", checkpoints},
+            {"checkpoint_ms_mean", checkpoints > 0 ? checkpoint_ms_sum / double(checkpoints) : 0.0},
+            {"checkpoint_ms_max", checkpoint_ms_max},
+            {"checkpoint_cpu_ms_max", checkpoint_cpu_ms_max}}}};
 }
 
 nlohmann::json merge_summary_files(const std::vector<fs::path>& dirs) {

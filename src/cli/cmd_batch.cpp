@@ -97,9 +97,13 @@ std::string summary_text(const nlohmann::json& summary) {
       text += fmt::format("  {:<24} done    {} frames{}\n", r["name"].get<std::string>(), r["frames"].get<int>(),
                           r.value("skipped", false)
                               ? " (earlier run)"
-                              : fmt::format(", {} checkpoints {:.1f} ms mean, {:.1f} ms max; overhead {:.2f} %",
-                                            t["checkpoints"].get<int>(), t["checkpoint_ms_mean"].get<double>(),
-                                            t["checkpoint_ms_max"].get<double>(), 100 * t["overhead_fraction"].get<double>()));
+                              : fmt::format(", {}; overhead {:.2f} % ({:.2f} % of the CPU)",
+                                            t["checkpoints"] == 0 ? std::string("no checkpoint")
+                                                                  : fmt::format("{} checkpoints, {:.1f} ms mean, {:.1f} ms max",
+                                                                                t["checkpoints"].get<int>(),
+                                                                                t["checkpoint_ms_mean"].get<double>(),
+                                                                                t["checkpoint_ms_max"].get<double>()),
+                                            100 * t["overhead_fraction"].get<double>(), 100 * t["overhead_cpu_fraction"].get<double>()));
     }
   }
   return fmt::format("batch {} shard {}/{}: {} sequences, {} failed, {} frames tracked in {:.1f} s, peak RSS {:.0f} MiB\n{}",
