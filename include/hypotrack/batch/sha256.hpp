@@ -1,5 +1,5 @@
 #pragma once
-// SHA-256 (FIPS 180-4), for input fingerprints, checkpoint checksums and output digests.
+// SHA-256 (FIPS 180-4), for input fingerprints (and reading checksums written before XXH3-128).
 // Small and self-contained: the project has no crypto dependency and needs none beyond this.
 #include <array>
 #include <cstdint>
