@@ -27,9 +27,9 @@ namespace hypotrack::cli {
 namespace {
 
 struct ObserveCommandOptions {
-  std::filesystem::path video, calib, out, appearance, groups_plot;
+  std::filesystem::path video, calib, out, appearance, groups_plot, masks;
   int view = 0;
-  std::string frames, work_size, init = "median", edges = "canny";
+  std::string frames, work_size, init = "median", edges = "canny", foreground_at = "work";
   int init_frames = 30, appearance_start = 0;
   double learning_rate = BackgroundOptions{}.learning_rate;
   double threshold = BackgroundOptions{}.threshold;
@@ -147,6 +147,13 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
   cmd->add_option("--init-frames", o->init_frames, "frames of the range the background starts from")->capture_default_str();
   cmd->add_option("--learning-rate", o->learning_rate, "background update rate")->capture_default_str();
   cmd->add_option("--threshold", o->threshold, "Mahalanobis distance at which p_f = 0.5")->capture_default_str();
+  cmd->add_option("--foreground-at", o->foreground_at,
+                  "p_f at the 'input' size, area-averaged to the working size, or at the 'work' size from the "
+                  "downscaled frame")
+      ->capture_default_str();
+  cmd->add_option("--masks", o->masks,
+                  "true 0/255 masks NNNNNN.png (synth's masks/cam<K>): each frame's soft IoU with the foreground map "
+                  "(the mask area-averaged to the working size)");
   cmd->add_flag("--shadow-robust", o->shadow_robust, "chromaticity distance only where the intensity drops");
   cmd->add_option("--edges", o->edges, "canny or gradient")->capture_default_str();
   cmd->add_flag("--moving-edges", o->moving_edges, "Menezes' moving-edge distance min(I_DT, K I'_DT)");
@@ -167,7 +174,12 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
     if (o->init_frames < 1) throw Error("--init-frames must be >= 1");
     if (o->edges != "canny" && o->edges != "gradient")
       throw Error(fmt::format("--edges '{}': expected canny or gradient", o->edges));
+    if (o->foreground_at != "input" && o->foreground_at != "work")
+      throw Error(fmt::format("--foreground-at '{}': expected input or work", o->foreground_at));
+    if (!o->masks.empty() && !std::filesystem::is_directory(o->masks))
+      throw Error(fmt::format("--masks {}: not a folder", o->masks.string()));
     ObserverOptions options;
+    options.foreground_at_input = o->foreground_at == "input";
     if (!o->work_size.empty()) options.work_size = parse_work_size(o->work_size);
     options.background.learning_rate = o->learning_rate;
     options.background.threshold = o->threshold;
@@ -207,6 +219,8 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
       ObserveTimes sum;
       double fg_fraction = 0.0, iou_sum = 0.0;
       int iou_frames = 0;
+      MaskAgreement truth_sum;
+      int truth_frames = 0;
       nlohmann::json per_frame = nlohmann::json::array();
       cv::Ptr<cv::BackgroundSubtractorMOG2> mog2;
       if (o->mog2) mog2 = cv::createBackgroundSubtractorMOG2(500, 16.0, false);
@@ -234,6 +248,19 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
           if (iou >= 0.0) iou_sum += iou, ++iou_frames;
           cv::imwrite((tmp / "mog2" / frame_name(index)).string(), comparison(observer.working_image(), observer.mask(), theirs));
         }
+        if (!o->masks.empty()) {
+          // Frames without a mask file, and empty masks (no person yet), are not compared.
+          const std::filesystem::path file = o->masks / frame_name(index);
+          const cv::Mat truth = std::filesystem::exists(file) ? cv::imread(file.string(), cv::IMREAD_GRAYSCALE) : cv::Mat();
+          if (!truth.empty() && cv::countNonZero(truth) > 0) {
+            const MaskAgreement a = foreground_agreement(observer.foreground(), truth);
+            record["truth"] = {{"soft_iou", a.soft_iou}, {"foreground_sum", a.foreground_sum}, {"mask_sum", a.mask_sum}};
+            truth_sum.soft_iou += a.soft_iou;
+            truth_sum.foreground_sum += a.foreground_sum;
+            truth_sum.mask_sum += a.mask_sum;
+            ++truth_frames;
+          }
+        }
         if (appearance && index >= o->appearance_start) {
           const AppearanceSummary a = appearance->step(observer, index);
           record["appearance"] = {{"groups", a.groups}, {"merges", a.merges}, {"splits", a.splits},
@@ -257,6 +284,7 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
           {"input_size", {info.width, info.height}},
           {"work_size", {observer.work_size().width, observer.work_size().height}},
           {"init", {{"mode", o->init}, {"frames", o->init_frames}}},
+          {"foreground_at", o->foreground_at},
           {"ms_per_frame", mean(sum.total_ms)},
           {"cpu_ms_per_frame", mean(sum.cpu_ms)},
           {"stages_ms",
@@ -275,6 +303,13 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
         summary["appearance"] = appearance->summary();
         if (!o->groups_plot.empty()) appearance->plot(o->groups_plot);
       }
+      if (!o->masks.empty()) {
+        if (truth_frames == 0) throw Error(fmt::format("--masks {}: no frame of the range has a non-empty mask", o->masks.string()));
+        summary["truth"] = {{"frames_compared", truth_frames},
+                            {"mean_soft_iou", truth_sum.soft_iou / truth_frames},
+                            {"mean_foreground_sum", truth_sum.foreground_sum / truth_frames},
+                            {"mean_mask_sum", truth_sum.mask_sum / truth_frames}};
+      }
       if (mog2) summary["mog2"] = {{"mean_iou", iou_frames > 0 ? iou_sum / iou_frames : 0.0}, {"frames_compared", iou_frames}};
       write_file_atomic(tmp / "summary.json", [&](std::ostream& s) { s << summary.dump(2) << "\n"; });
       std::filesystem::remove_all(out);
@@ -287,6 +322,10 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
                                      mean(sum.undistort_ms), mean(sum.resize_ms), mean(sum.bins_ms),
                                      mean(sum.background_ms), mean(sum.edges_ms), mean(sum.cpu_ms), 100.0 * mean(fg_fraction));
       if (appearance) text += appearance->text();
+      if (!o->masks.empty())
+        text += fmt::format("true masks: mean soft IoU {:.3f} over {} frames (foreground {:.1f} px against mask {:.1f} px a frame)\n",
+                            truth_sum.soft_iou / truth_frames, truth_frames, truth_sum.foreground_sum / truth_frames,
+                            truth_sum.mask_sum / truth_frames);
       if (mog2) text += fmt::format("MOG2 cross-check: mean IoU {:.3f} over {} frames\n", iou_frames > 0 ? iou_sum / iou_frames : 0.0, iou_frames);
       text += fmt::format("wrote {}\n", out.string());
       emit(o->json, brief, text);

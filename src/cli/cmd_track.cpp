@@ -14,7 +14,8 @@ namespace {
 
 struct TrackCommandOptions {
   std::vector<std::string> videos;
-  std::string calib, init_bvh, init, skeleton, out, work_size, frames, optimizer_options, truth, on_bad_frame = "stop";
+  std::string calib, init_bvh, init, skeleton, out, work_size, frames, optimizer_options, truth, on_bad_frame = "stop",
+              foreground_at = "work";
   TrackerOptions tracker;
   bool no_overlays = false, png = false;
   bool json = false;
@@ -34,6 +35,12 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
   cmd->add_option("--hypotheses", o->tracker.hypotheses, "particles of apf, condensation or pso");
   cmd->add_option("--prior", o->tracker.prior, "a PCA motion prior (hypotrack prior learn) instead of constant velocity");
   cmd->add_option("--work-size", o->work_size, "working size WxH (default: half the calibrated size)");
+  cmd->add_option("--foreground-at", o->foreground_at,
+                  "p_f at the 'input' size, area-averaged to the working size, or at the 'work' size")
+      ->capture_default_str();
+  cmd->add_option("--foreground-threshold", o->tracker.foreground_threshold,
+                  "background model: the Mahalanobis distance at which p_f = 1/2 (docs/observation.md)")
+      ->capture_default_str();
   cmd->add_option("--frames", o->frames, "frames A:B[:STEP], half-open");
   cmd->add_option("--empty-frames", o->tracker.empty_frames,
                   "the videos open with N frames without the person (synth --empty-frames): the background's mean")
@@ -61,6 +68,9 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
     job.init = o->init.empty() ? initial_pose_from_bvh(o->init_bvh, o->skeleton) : initial_pose_from_json(o->init, o->skeleton);
     if (!o->frames.empty()) job.frames = parse_frame_range(o->frames);
     job.options = o->tracker;
+    if (o->foreground_at != "input" && o->foreground_at != "work")
+      throw Error(fmt::format("track: --foreground-at '{}': expected input or work", o->foreground_at));
+    job.options.foreground_at_input = o->foreground_at == "input";
     if (!o->work_size.empty()) job.options.work_size = parse_work_size(o->work_size);
     if (!o->optimizer_options.empty()) {
       try {

@@ -65,6 +65,11 @@ void BackgroundOptions::validate() const {
   need(learning_rate >= 0.0 && learning_rate <= 1.0, "learning_rate", learning_rate);
   need(threshold > 0.0 && std::isfinite(threshold), "threshold", threshold);
   need(softness > 0.0 && std::isfinite(softness), "softness", softness);
+  // p_f is tabulated up to d = 16 (kLutMaxD2): beyond it every pixel reads as the table's last
+  // entry, which must be foreground (threshold 16 gave p_f = ½ to every distant pixel).
+  if (threshold + 10.0 * softness > std::sqrt(kLutMaxD2))
+    throw Error(fmt::format("background options: threshold = {} with softness {} is out of range (threshold + 10 softness "
+                            "must be <= {})", threshold, softness, std::sqrt(kLutMaxD2)));
   need(min_chroma_sigma > 0.0 && min_chroma_sigma < 1.0, "min_chroma_sigma", min_chroma_sigma);
   need(min_intensity_sigma > 0.0 && min_intensity_sigma < 255.0, "min_intensity_sigma", min_intensity_sigma);
   need(shadow_ratio > 0.0 && shadow_ratio < 1.0, "shadow_ratio", shadow_ratio);

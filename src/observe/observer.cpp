@@ -78,31 +78,44 @@ ViewObserver::ViewObserver(const Camera& calibrated_camera, const ObserverOption
   camera_.distortion = {};   // the working image is undistorted
 }
 
-cv::Mat ViewObserver::prepare(const cv::Mat& bgr) {
+cv::Mat ViewObserver::undistort(const cv::Mat& bgr) {
   if (bgr.empty() || bgr.type() != CV_8UC3)
     throw Error(fmt::format("observer '{}': need an 8-bit BGR frame", calibrated_.name));
   if (bgr.cols != calibrated_.width || bgr.rows != calibrated_.height)
     throw Error(fmt::format("observer: camera '{}' is {}x{} but the frame is {}x{}", calibrated_.name,
                             calibrated_.width, calibrated_.height, bgr.cols, bgr.rows));
-  auto start = Clock::now();
-  cv::Mat undistorted = options_.undistort ? undistorter_.apply(bgr) : bgr;
+  const auto start = Clock::now();
+  cv::Mat out = options_.undistort ? undistorter_.apply(bgr) : bgr;
   times_.undistort_ms = ms_since(start);
-  start = Clock::now();
-  cv::Mat out;
-  if (undistorted.size() == work_size())
-    out = undistorted;
-  else if (2 * work_size().width <= undistorted.cols)
-    cv::resize(undistorted, out, work_size(), 0, 0, cv::INTER_AREA);   // area: no aliasing in the bins
-  else
-    cv::resize(undistorted, out, work_size(), 0, 0, cv::INTER_LINEAR);   // under 2× linear does not alias; area is costly at non-integer factors
-  times_.resize_ms = ms_since(start);
   return out;
+}
+
+cv::Mat ViewObserver::resize_to_work(const cv::Mat& image) {
+  const auto start = Clock::now();
+  cv::Mat out;
+  if (image.size() == work_size())
+    out = image;
+  else if (2 * work_size().width <= image.cols)
+    cv::resize(image, out, work_size(), 0, 0, cv::INTER_AREA);   // area: no aliasing in the bins
+  else
+    cv::resize(image, out, work_size(), 0, 0, cv::INTER_LINEAR);   // under 2× linear does not alias; area is costly at non-integer factors
+  times_.resize_ms += ms_since(start);
+  return out;
+}
+
+bool ViewObserver::background_at_input() const {
+  return options_.foreground_at_input && work_size() != cv::Size(calibrated_.width, calibrated_.height);
+}
+
+cv::Mat ViewObserver::background_image_of(const cv::Mat& bgr) {
+  const cv::Mat undistorted = undistort(bgr);
+  return background_at_input() ? undistorted : resize_to_work(undistorted);
 }
 
 void ViewObserver::initialise_background(std::span<const cv::Mat> frames, BackgroundInit mode) {
   std::vector<cv::Mat> prepared;
   prepared.reserve(frames.size());
-  for (const cv::Mat& frame : frames) prepared.push_back(prepare(frame));
+  for (const cv::Mat& frame : frames) prepared.push_back(background_image_of(frame));
   background_.initialise(prepared, mode);
 }
 
@@ -110,7 +123,8 @@ void ViewObserver::observe(const cv::Mat& bgr) {
   const auto begin = Clock::now();
   const double cpu_begin = process_cpu_ms();
   times_ = {};
-  working_ = prepare(bgr);
+  const cv::Mat undistorted = undistort(bgr);
+  working_ = resize_to_work(undistorted);
   auto start = Clock::now();
   double cpu = process_cpu_ms();
   const auto stage_done = [&](double& wall_ms, double& cpu_ms) {
@@ -122,7 +136,15 @@ void ViewObserver::observe(const cv::Mat& bgr) {
   };
   colour_bin_image(working_, bins_);
   stage_done(times_.bins_ms, times_.bins_cpu_ms);
-  background_.apply(working_, probability_, mask_);
+  if (background_at_input()) {
+    // The exact area share (INTER_AREA at any factor), so fractional p_f on the person's outline.
+    background_.apply(undistorted, input_probability_, input_mask_);
+    cv::resize(input_probability_, probability_, work_size(), 0, 0, cv::INTER_AREA);
+    cv::resize(input_mask_, mask_, work_size(), 0, 0, cv::INTER_AREA);
+    cv::threshold(mask_, mask_, 127, 255, cv::THRESH_BINARY);
+  } else {
+    background_.apply(working_, probability_, mask_);
+  }
   stage_done(times_.background_ms, times_.background_cpu_ms);
   if (options_.edges) {
     edge_extractor_.apply(working_, edge_map_, edge_distance_);
@@ -149,7 +171,8 @@ ViewObservation ViewObserver::view() const {
 std::size_t ViewObserver::memory_bytes() const {
   std::size_t n = sizeof(*this) + background_.memory_bytes() + edge_extractor_.memory_bytes() +
                   bins_.capacity() * sizeof(std::uint16_t);
-  for (const cv::Mat* m : {&working_, &probability_, &mask_, &edge_map_, &edge_distance_}) n += m->total() * m->elemSize();
+  for (const cv::Mat* m : {&working_, &probability_, &mask_, &edge_map_, &edge_distance_, &input_probability_, &input_mask_})
+    n += m->total() * m->elemSize();
   return n;
 }
 
@@ -166,10 +189,21 @@ void ViewObserver::read_state_bytes(std::span<const std::uint8_t> bytes) {
 }
 
 void ViewObserver::check_restored_size() const {
-  if (background_.size() != work_size())
-    throw Error(fmt::format("observer '{}': the saved background is {}x{}, the working size {}x{}", calibrated_.name,
-                            background_.size().width, background_.size().height, work_size().width,
-                            work_size().height));
+  const cv::Size model = background_at_input() ? cv::Size(calibrated_.width, calibrated_.height) : work_size();
+  if (background_.size() != model)
+    throw Error(fmt::format("observer '{}': the saved background is {}x{}, this observer's model {}x{}", calibrated_.name,
+                            background_.size().width, background_.size().height, model.width, model.height));
+}
+
+MaskAgreement foreground_agreement(const cv::Mat& foreground, const cv::Mat& mask) {
+  if (foreground.empty() || foreground.type() != CV_8U || mask.empty() || mask.type() != CV_8U)
+    throw Error("foreground_agreement: the foreground map and the mask must be 8-bit single-channel images");
+  cv::Mat truth, p;
+  mask.convertTo(truth, CV_32F, 1.0 / 255.0);
+  if (truth.size() != foreground.size()) cv::resize(truth, truth, foreground.size(), 0, 0, cv::INTER_AREA);
+  foreground.convertTo(p, CV_32F, 1.0 / 255.0);
+  const double inter = cv::sum(cv::min(p, truth))[0], uni = cv::sum(cv::max(p, truth))[0];
+  return {uni > 0.0 ? inter / uni : 1.0, cv::sum(p)[0], cv::sum(truth)[0]};
 }
 
 }  // namespace hypotrack

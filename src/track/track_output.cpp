@@ -311,6 +311,8 @@ nlohmann::json run_track(const TrackJob& job) {
       {"hypotheses_option", job.options.hypotheses},
       {"seed", job.options.seed},
       {"empty_frames", job.options.empty_frames},
+      {"foreground_at", job.options.foreground_at_input ? "input" : "work"},
+      {"foreground_threshold", job.options.foreground_threshold},
       {"backend", job.options.backend},
       {"device", tracker.device()},
       {"work_size", {tracker.observer(0).work_size().width, tracker.observer(0).work_size().height}},

@@ -53,6 +53,13 @@ void TrackerOptions::validate() const {
   if (backend != "auto" && backend != "vulkan" && backend != "embree")
     throw Error(fmt::format("track: --backend '{}' is not one of auto, vulkan, embree", backend));
   if (background_frames < 1) throw Error(fmt::format("track: background_frames {} must be at least 1", background_frames));
+  try {
+    BackgroundOptions background;
+    background.threshold = foreground_threshold;
+    background.validate();
+  } catch (const Error& e) {
+    throw Error(fmt::format("track: --foreground-threshold {}: {}", foreground_threshold, e.what()));
+  }
   if (empty_frames < 0) throw Error(fmt::format("track: --empty-frames {} must be >= 0", empty_frames));
   if (!(lost_view_foreground >= 0.0 && lost_view_foreground < 1.0))
     throw Error(fmt::format("track: lost_view_foreground {} must be in [0, 1)", lost_view_foreground));
@@ -232,6 +239,8 @@ Tracker::Tracker(InitialPose init, std::vector<Camera> cameras, const TrackerOpt
   ObserverOptions oo;
   oo.work_size = options_.work_size;
   oo.scale = options_.scale;
+  oo.foreground_at_input = options_.foreground_at_input;
+  oo.background.threshold = options_.foreground_threshold;
   oo.edges = likelihood_.edge_weight > 0.0;
   for (const Camera& camera : cameras) {
     observers_.push_back(std::make_unique<ViewObserver>(camera, oo));

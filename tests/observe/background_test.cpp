@@ -142,6 +142,24 @@ TEST(BackgroundModel, StateRoundTripsAndBadInputIsRefused) {
   EXPECT_THROW(BackgroundModel{bad}, Error);
 }
 
+// p_f is tabulated up to distance 16: a threshold whose logistic is not at 1 there is refused
+// (threshold 16 gave p_f = ½ to every distant pixel), and 12 still gives a distant pixel p_f = 1.
+TEST(BackgroundModel, ThresholdsStayInsideTheTabulatedRange) {
+  BackgroundOptions options;
+  options.threshold = 16.0;
+  EXPECT_THROW(options.validate(), Error);
+  options.threshold = 12.0;
+  BackgroundModel model(options);
+  const cv::Mat scene = textured_scene(64, 48, 3);
+  const cv::Mat leading[1] = {scene};
+  model.initialise(leading, BackgroundInit::Mean);
+  cv::Mat moved = scene.clone(), p, mask;
+  moved(cv::Rect(10, 10, 8, 8)).setTo(cv::Scalar(255, 0, 255));
+  model.apply(moved, p, mask, 0.0);
+  EXPECT_EQ(p.at<std::uint8_t>(14, 14), 255);
+  EXPECT_EQ(mask.at<std::uint8_t>(14, 14), 255);
+}
+
 // The checkpoint form: raw float32 mean and variance behind a header, exact, and refused when
 // cut, lengthened or of another format.
 TEST(BackgroundModel, BinaryStateRoundTripsExactlyAndBadBytesAreRefused) {

@@ -64,6 +64,40 @@ TEST(Observer, ObservesAFrameAtTheWorkingSize) {
   EXPECT_EQ(cv::norm(restored.foreground(), observer.foreground(), cv::NORM_INF), 0.0);
 }
 
+// foreground_at_input: the model runs at 320×240 and p_f is its area share at 160×120, so a box
+// edge on an odd input column gives its working pixel p_f ≈ ½ (the downscaled frame's colour mix
+// gives 0 or 1). The model's state is the input size's, and a working-size state is refused.
+TEST(Observer, ForegroundAtTheInputSizeIsTheAreaShare) {
+  ObserverOptions o;
+  o.work_size = {160, 120};
+  o.foreground_at_input = true;
+  o.undistort = false;   // box edges stay on their columns
+  ViewObserver observer(test_camera(), o);
+  cv::Mat empty(240, 320, CV_8UC3, cv::Scalar(90, 120, 60)), frame = empty.clone();
+  cv::rectangle(frame, cv::Rect(101, 60, 80, 120), cv::Scalar(30, 30, 200), cv::FILLED);   // columns 101..180
+  const cv::Mat leading[2] = {empty, empty};
+  observer.initialise_background(leading, BackgroundInit::Mean);
+  observer.observe(frame);
+  const cv::Mat& p = observer.foreground();
+  ASSERT_EQ(p.size(), cv::Size(160, 120));
+  EXPECT_EQ(p.at<std::uint8_t>(60, 49), 0);
+  EXPECT_NEAR(p.at<std::uint8_t>(60, 50), 128, 1);   // working column 50 = input 100, 101: one of two inside
+  EXPECT_EQ(p.at<std::uint8_t>(60, 51), 255);
+  EXPECT_NEAR(cv::sum(p)[0] / 255.0, 40.0 * 60.0, 1.0);   // the box's area at half scale, exactly
+  cv::FileStorage out(".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
+  observer.write_state(out);
+  cv::FileStorage in(out.releaseAndGetString(), cv::FileStorage::READ | cv::FileStorage::MEMORY);
+  ViewObserver restored(test_camera(), o);
+  restored.read_state(in.root());
+  restored.observe(frame);
+  EXPECT_EQ(cv::norm(restored.foreground(), observer.foreground(), cv::NORM_INF), 0.0);
+  ObserverOptions work = o;
+  work.foreground_at_input = false;
+  ViewObserver other(test_camera(), work);
+  other.initialise_background(leading, BackgroundInit::Mean);
+  EXPECT_THROW(restored.read_state_bytes(other.state_bytes()), Error);
+}
+
 TEST(Observer, RefusesWrongSizesAndBadOptions) {
   ObserverOptions o;
   o.work_size = {160, 120};

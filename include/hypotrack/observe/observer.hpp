@@ -21,6 +21,10 @@ struct ObserverOptions {
   cv::Size work_size{0, 0};   // working size; {0, 0}: from `scale`
   double scale = 1.0;         // working size = round(scale × calibrated size) when work_size is 0
   bool undistort = true;
+  // p_f at the input resolution, area-averaged down to the working size: an edge pixel of the
+  // working image then holds the share of the person it covers, not the 0/1 verdict on a colour
+  // mix. Off by default: it matches true masks better but tracked no better (docs/tracking.md).
+  bool foreground_at_input = false;
   BackgroundOptions background;
   bool edges = true;          // compute the edge distance image
   EdgeOptions edge;
@@ -29,6 +33,14 @@ struct ObserverOptions {
 
 // "WxH" → size; throws Error naming the text otherwise.
 cv::Size parse_work_size(std::string_view text);
+
+// Soft IoU Σ min(p, m) / Σ max(p, m) of a foreground map (p_f × 255, CV_8U) with a true 0/255
+// mask of any size, area-averaged to the map's size first (an edge pixel's share of the person).
+// Also the two sums in pixels. Throws Error on a type mismatch.
+struct MaskAgreement {
+  double soft_iou = 0.0, foreground_sum = 0.0, mask_sum = 0.0;
+};
+MaskAgreement foreground_agreement(const cv::Mat& foreground, const cv::Mat& mask);
 
 // A camera for an image resized to width × height: K scales with the image (pixel centres at
 // u + 0.5 stay centres), extrinsics and distortion stay.
@@ -59,8 +71,8 @@ public:
   bool observed() const { return !working_.empty(); }
 
   const cv::Mat& working_image() const { return working_; }   // undistorted, scaled BGR
-  const cv::Mat& foreground() const { return probability_; }  // p_f × 255, CV_8U
-  const cv::Mat& mask() const { return mask_; }               // 0/255
+  const cv::Mat& foreground() const { return probability_; }  // p_f × 255, CV_8U, working size
+  const cv::Mat& mask() const { return mask_; }               // 0/255, working size (area share ≥ ½ with foreground_at_input)
   const cv::Mat& edges() const { return edge_map_; }          // 0/255
   const cv::Mat& edge_distance() const { return edge_distance_; }
   std::span<const std::uint16_t> bins() const { return bins_; }
@@ -75,10 +87,13 @@ public:
   void read_state(const cv::FileNode& node);
   // The same as raw bytes (BackgroundModel::to_bytes): what the tracker's checkpoints hold.
   std::vector<std::uint8_t> state_bytes() const { return background_.to_bytes(); }
-  void read_state_bytes(std::span<const std::uint8_t> bytes);   // throws Error for another working size
+  void read_state_bytes(std::span<const std::uint8_t> bytes);   // throws Error for another model size
 
 private:
-  cv::Mat prepare(const cv::Mat& bgr);   // undistort + resize into the working size
+  cv::Mat undistort(const cv::Mat& bgr);         // checks the frame; undistorted at the input size
+  cv::Mat resize_to_work(const cv::Mat& image);  // into the working size
+  bool background_at_input() const;              // the background model runs at the input size
+  cv::Mat background_image_of(const cv::Mat& bgr);   // the frame as the background model sees it
   void check_restored_size() const;      // throws Error when a restored background is not the working size
 
   ObserverOptions options_;
@@ -87,6 +102,7 @@ private:
   BackgroundModel background_;
   EdgeExtractor edge_extractor_;
   cv::Mat working_, probability_, mask_, edge_map_, edge_distance_;
+  cv::Mat input_probability_, input_mask_;   // at the input size, with foreground_at_input
   std::vector<std::uint16_t> bins_;
   ObserveTimes times_;
 };

@@ -32,6 +32,8 @@ struct TrackerOptions {
   int hypotheses = 0;                      // > 0: particles of apf / condensation / pso
   cv::Size work_size{0, 0};                // {0, 0}: `scale` × the calibrated size
   double scale = 0.5;
+  bool foreground_at_input = false;        // p_f at the input size, area-averaged (ObserverOptions)
+  double foreground_threshold = BackgroundOptions{}.threshold;   // Mahalanobis distance at which p_f = ½
   std::string backend = "auto";            // auto | vulkan | embree
   bool validation = false;                 // Vulkan validation layer (tests)
   std::filesystem::path config;            // likelihood YAML (docs/likelihood.md); empty: defaults
