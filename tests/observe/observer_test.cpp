@@ -20,6 +20,21 @@ Camera test_camera() {
   return c;
 }
 
+// A new observer restored from the given one's cv::FileStorage state.
+ViewObserver round_trip(const ViewObserver& observer, const ObserverOptions& o) {
+  cv::FileStorage out(".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
+  observer.write_state(out);
+  cv::FileStorage in(out.releaseAndGetString(), cv::FileStorage::READ | cv::FileStorage::MEMORY);
+  ViewObserver restored(test_camera(), o);
+  restored.read_state(in.root());
+  return restored;
+}
+
+cv::Mat observe(ViewObserver& observer, const cv::Mat& frame) {
+  observer.observe(frame);
+  return observer.foreground().clone();
+}
+
 TEST(Observer, ScaledCameraProjectsOntoTheResizedImage) {
   const Camera c = test_camera();
   const Camera half = scaled_camera(c, 160, 120);
@@ -54,14 +69,8 @@ TEST(Observer, ObservesAFrameAtTheWorkingSize) {
   EXPECT_GT(observer.times().total_ms, 0.0);
   EXPECT_GE(observer.times().total_ms, observer.times().background_ms);
   // State round trip through cv::FileStorage.
-  cv::FileStorage out(".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
-  observer.write_state(out);
-  cv::FileStorage in(out.releaseAndGetString(), cv::FileStorage::READ | cv::FileStorage::MEMORY);
-  ViewObserver restored(test_camera(), o);
-  restored.read_state(in.root());
-  restored.observe(frame);
-  observer.observe(frame);   // both from the same saved state now
-  EXPECT_EQ(cv::norm(restored.foreground(), observer.foreground(), cv::NORM_INF), 0.0);
+  ViewObserver restored = round_trip(observer, o);
+  EXPECT_EQ(cv::norm(observe(restored, frame), observe(observer, frame), cv::NORM_INF), 0.0);   // both from the saved state
 }
 
 // foreground_at_input: the model runs at 320×240 and p_f is its area share at 160×120, so a box
@@ -84,13 +93,8 @@ TEST(Observer, ForegroundAtTheInputSizeIsTheAreaShare) {
   EXPECT_NEAR(p.at<std::uint8_t>(60, 50), 128, 1);   // working column 50 = input 100, 101: one of two inside
   EXPECT_EQ(p.at<std::uint8_t>(60, 51), 255);
   EXPECT_NEAR(cv::sum(p)[0] / 255.0, 40.0 * 60.0, 1.0);   // the box's area at half scale, exactly
-  cv::FileStorage out(".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
-  observer.write_state(out);
-  cv::FileStorage in(out.releaseAndGetString(), cv::FileStorage::READ | cv::FileStorage::MEMORY);
-  ViewObserver restored(test_camera(), o);
-  restored.read_state(in.root());
-  restored.observe(frame);
-  EXPECT_EQ(cv::norm(restored.foreground(), observer.foreground(), cv::NORM_INF), 0.0);
+  ViewObserver restored = round_trip(observer, o);
+  EXPECT_EQ(cv::norm(observe(restored, frame), p, cv::NORM_INF), 0.0);
   ObserverOptions work = o;
   work.foreground_at_input = false;
   ViewObserver other(test_camera(), work);
