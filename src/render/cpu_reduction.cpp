@@ -1,6 +1,7 @@
 #include "render/cpu_reduction.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 
 namespace hypotrack::render_detail {
@@ -78,39 +79,76 @@ void reduce_item(const ReductionPlan& plan, int h, int v, const Roi& area, const
   std::uint32_t* hist = scratch.histograms.data();
   std::uint64_t* touched = scratch.touched.data();
 
-  SilhouetteStats s{};
+  // Per row, bit x of a 64-bit word is set when pixel x is a model pixel; a pixel is on the
+  // outline unless its four neighbours' bits are all set (outside the area is background). The
+  // pixel loops then visit only model pixels, without a branch on the label per pixel.
   const int aw = area.width(), ah = area.height();
+  const int words = (aw + 63) / 64;
+  const std::size_t mask_words = static_cast<std::size_t>(ah + 2) * words;
+  if (scratch.masks.size() < mask_words) scratch.masks.resize(mask_words);
+  std::uint64_t* masks = scratch.masks.data() + words;   // row −1 and row ah are all background
+  std::fill_n(masks - words, words, 0u);
+  std::fill_n(masks + static_cast<std::size_t>(ah) * words, words, 0u);
   for (int y = 0; y < ah; ++y) {
     const std::uint32_t* row = labels + static_cast<std::size_t>(y) * aw;
-    const std::uint32_t* up = y > 0 ? row - aw : nullptr;
-    const std::uint32_t* down = y + 1 < ah ? row + aw : nullptr;
+    std::uint64_t* m = masks + static_cast<std::size_t>(y) * words;
+    for (int w = 0; w < words; ++w) {
+      const int x0 = w * 64, n = std::min(64, aw - x0);
+      std::uint64_t bits = 0;
+      for (int i = 0; i < n; ++i) bits |= static_cast<std::uint64_t>(row[x0 + i] != kBackgroundLabel) << i;
+      m[w] = bits;
+    }
+  }
+
+  SilhouetteStats s{};
+  const std::uint32_t* group_base = plan.group_of_label_base.data();
+  const std::uint16_t* group_of = plan.group_of;
+  const std::uint8_t* foreground = obs != nullptr ? obs->foreground.data() : nullptr;
+  const std::uint8_t* edge_distance = edges ? obs->edge_distance.data() : nullptr;
+  const std::uint16_t* bins = histogram ? obs->bins.data() : nullptr;
+  std::uint64_t fg_sum = 0, edge_sum = 0;
+  std::uint32_t model_pixels = 0, outline_pixels = 0;
+  for (int y = 0; y < ah; ++y) {
+    const std::uint32_t* row = labels + static_cast<std::size_t>(y) * aw;
+    const std::uint64_t* m = masks + static_cast<std::size_t>(y) * words;
     const std::size_t pixel0 = static_cast<std::size_t>(area.y0 + y) * width + area.x0;
-    for (int x = 0; x < aw; ++x) {
-      const std::uint32_t label = row[x];
-      if (label == kBackgroundLabel) continue;
-      ++s.model_pixels;
-      // Everything outside `area` is background, and so is everything off the image. Selects
-      // and bitwise ors, not short-circuit branches: the neighbours are unpredictable.
-      const std::uint32_t left = x > 0 ? row[x - 1] : 0u, right = x + 1 < aw ? row[x + 1] : 0u;
-      const std::uint32_t above = up != nullptr ? up[x] : 0u, below = down != nullptr ? down[x] : 0u;
-      const bool outline = (left == 0) | (right == 0) | (above == 0) | (below == 0);
-      s.outline_pixels += outline ? 1u : 0u;
-      const std::size_t pixel = pixel0 + x;
-      if (obs != nullptr) {
-        s.fg_sum += obs->foreground[pixel];   // bg_sum = Σ (255 − fg) follows after the loop
-        if (edges && outline) s.edge_sum += obs->edge_distance[pixel];
-      }
-      const std::uint16_t g = plan.group_of[plan.group_of_label_base[label_part(label)] + label_region(label)];
-      if (g == kNoGroup) continue;
-      ++group_pixels[g];
-      if (histogram) {
-        const unsigned bin = obs->bins[pixel];
-        if (hist[static_cast<std::size_t>(g) * kColourBins + bin]++ == 0)
-          touched[static_cast<std::size_t>(g) * kWords + bin / 64] |= std::uint64_t{1} << (bin % 64);
+    for (int w = 0; w < words; ++w) {
+      const std::uint64_t bits = m[w];
+      if (bits == 0) continue;
+      const std::uint64_t left = (bits << 1) | (w > 0 ? m[w - 1] >> 63 : 0u);
+      const std::uint64_t right = (bits >> 1) | (w + 1 < words ? m[w + 1] << 63 : 0u);
+      const std::uint64_t inner = left & right & m[w - words] & m[w + words];
+      const std::uint64_t outline = bits & ~inner;
+      model_pixels += static_cast<std::uint32_t>(std::popcount(bits));
+      outline_pixels += static_cast<std::uint32_t>(std::popcount(outline));
+      const int x0 = w * 64;
+      if (edge_distance != nullptr)
+        for (std::uint64_t b = outline; b != 0; b &= b - 1) edge_sum += edge_distance[pixel0 + x0 + std::countr_zero(b)];
+      for (std::uint64_t b = bits; b != 0; b &= b - 1) {
+        const int x = x0 + std::countr_zero(b);
+        const std::size_t pixel = pixel0 + x;
+        if (foreground != nullptr) fg_sum += foreground[pixel];   // bg_sum = Σ (255 − fg) follows
+        const std::uint32_t label = row[x];
+        const std::uint16_t g = group_of[group_base[label_part(label)] + label_region(label)];
+        if (g == kNoGroup) continue;
+        if (bins != nullptr) {
+          // group_pixels[g] is the histogram's total, summed below with the BC.
+          const unsigned bin = bins[pixel];
+          if (hist[static_cast<std::size_t>(g) * kColourBins + bin]++ == 0)
+            touched[static_cast<std::size_t>(g) * kWords + bin / 64] |= std::uint64_t{1} << (bin % 64);
+        } else {
+          ++group_pixels[g];
+        }
       }
     }
   }
-  if (obs != nullptr) s.bg_sum = std::uint64_t{255} * s.model_pixels - s.fg_sum;
+  s.model_pixels = model_pixels;
+  s.outline_pixels = outline_pixels;
+  if (obs != nullptr) {
+    s.fg_sum = fg_sum;
+    s.edge_sum = edge_sum;
+    s.bg_sum = std::uint64_t{255} * s.model_pixels - s.fg_sum;
+  }
   result.silhouettes[item] = s;
 
   // BC_g = (Σ_b √c_b · √ref_b) / √n in double, bins in ascending order, rounded to float; the
@@ -129,6 +167,7 @@ void reduce_item(const ReductionPlan& plan, int h, int v, const Roi& area, const
         for (std::uint64_t bits = words[w]; bits != 0; bits &= bits - 1) {
           const int bin = w * 64 + __builtin_ctzll(bits);
           const std::uint32_t count = gh[bin];
+          group_pixels[g] += count;
           if (ref != nullptr) sum += std::sqrt(static_cast<double>(count)) * ref[bin];
           if (out_hist != nullptr) out_hist[static_cast<std::size_t>(g) * kColourBins + bin] = count;
           gh[bin] = 0;

@@ -31,6 +31,7 @@ private:
 struct ReductionScratch {
   std::vector<std::uint32_t> histograms;  // [g·kColourBins + b], all zero between items
   std::vector<std::uint64_t> touched;     // [g·kWords + w] bit set per non-zero bin
+  std::vector<std::uint64_t> masks;       // model-pixel bits per row, with a background row either side
   void reserve(int groups);
 };
 

@@ -302,6 +302,13 @@ void footprint_band_span(const Footprint& footprint, int v0, int v1, int& x0, in
   x1 = lo <= hi ? static_cast<int>(std::floor(std::clamp(hi - 0.5f + kSpanMargin + kSlack, -kFar, kFar))) + 1 : 0;
 }
 
+// Whether all 16 lanes' tfar are below z.
+inline bool nearer_than(const float* tfar, float z) {
+  v4i below = load<v4f>(tfar) < z;
+  for (int i = 4; i < 16; i += 4) below &= load<v4f>(tfar + i) < z;
+  return _mm_movemask_ps(reinterpret_cast<__m128>(below)) == 0xF;
+}
+
 // Casts the rays of ROI rows [row0, row1) into the item's label/depth buffers. Pixel ray
 // coordinates come from per-column and per-row tables (pixel_ray's formula, evaluated once per
 // column and row). Per band of 4 rows each part's footprint gives the columns it may cover:
@@ -338,6 +345,7 @@ void trace_rows(const WorkerScratch& w, const PreparedBatch& prepared, std::size
   float* ray_y = ortho ? packet.ray.org_y : packet.ray.dir_y;
   const PartInstance* parts = prepared.instances.data() + item * prepared.parts;
   const Footprint* footprints = prepared.footprints.data() + item * prepared.parts;
+  const CameraBox* boxes = prepared.boxes.data() + item * prepared.parts;
   const int aw = roi.width();
   // The parts whose footprints meet the current band of rows, and their columns there (all
   // parts by their bounds when there are too many).
@@ -356,9 +364,16 @@ void trace_rows(const WorkerScratch& w, const PreparedBatch& prepared, std::size
         x0 = std::max(x0, static_cast<int>(parts[p].x0));
         x1 = std::min(x1, static_cast<int>(parts[p].x1));
         if (x1 <= x0) continue;
-        band_x0[band_size] = x0;
-        band_x1[band_size] = x1;
-        band[band_size++] = static_cast<std::uint16_t>(p);
+        // Kept in ascending order of the parts' nearest camera depth (insertion).
+        int k = band_size++;
+        for (; k > 0 && boxes[p].lo[2] < boxes[band[k - 1]].lo[2]; --k) {
+          band_x0[k] = band_x0[k - 1];
+          band_x1[k] = band_x1[k - 1];
+          band[k] = band[k - 1];
+        }
+        band_x0[k] = x0;
+        band_x1[k] = x1;
+        band[k] = static_cast<std::uint16_t>(p);
       }
     for (int tx = roi.x0; tx < roi.x1; tx += kTile) {
       const int nx = std::min(kTile, roi.x1 - tx);
@@ -387,18 +402,29 @@ void trace_rows(const WorkerScratch& w, const PreparedBatch& prepared, std::size
         const int i = cy * kTile;
         store(ray_x + i, tile_x);
         store(ray_y + i, ys[std::min(cy, ny - 1) + ty - roi.y0] - v4f{});
-        store(packet.ray.tfar + i, std::numeric_limits<float>::infinity() - v4f{});
         store(packet.hit.geomID + i, v4i{} - 1);
         store(packet.hit.u + i, v4f{});   // label bits 0: background
         if (full) {
+          store(packet.ray.tfar + i, std::numeric_limits<float>::infinity() - v4f{});
           store(valid + i, v4i{} - 1);
         } else {
-          for (int cx = 0; cx < kTile; ++cx) valid[i + cx] = (cx < nx && cy < ny) ? -1 : 0;
+          // Lanes off the tile: invalid, and tfar 0 so they never keep a part from being skipped.
+          for (int cx = 0; cx < kTile; ++cx) {
+            const bool in = cx < nx && cy < ny;
+            valid[i + cx] = in ? -1 : 0;
+            packet.ray.tfar[i + cx] = in ? std::numeric_limits<float>::infinity() : 0.0f;
+          }
         }
       }
       if (use_band) {
+        // Nearest parts first; once every lane has a hit nearer than a part's nearest camera
+        // depth (its box, conservative for every hit: Embree's traversal culled by the same boxes
+        // and tfar), that part and the farther ones cannot change the tile: on equal t a part
+        // could still win, so only strictly nearer hits stop.
         for (int k = 0; k < candidates; ++k) {
-          direct.primID = tile_parts[k];
+          const std::uint16_t p = tile_parts[k];
+          if (k > 0 && nearer_than(packet.ray.tfar, boxes[p].lo[2])) break;
+          direct.primID = p;
           w.callback(&direct);
         }
       } else {
