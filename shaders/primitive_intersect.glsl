@@ -84,10 +84,12 @@ bool intersect_cone(PrimitiveParams prim, vec3 origin, vec3 dir, inout float bes
   precise float len = prim.len;
   bool found = false;
   precise float k = (prim.taper - 1.0) / len;
-  precise float ux = origin[0] / a;
-  precise float uy = origin[1] / b;
-  precise float vx = dir[0] / a;
-  precise float vy = dir[1] / b;
+  precise float inv_a = 1.0 / a;
+  precise float inv_b = 1.0 / b;
+  precise float ux = origin[0] * inv_a;
+  precise float uy = origin[1] * inv_b;
+  precise float vx = dir[0] * inv_a;
+  precise float vy = dir[1] * inv_b;
   precise float s0 = 1.0 + (k * origin[2]);
   precise float sd = k * dir[2];
   precise float A = ((vx * vx) + (vy * vy)) - (sd * sd);
@@ -111,12 +113,13 @@ bool intersect_cone(PrimitiveParams prim, vec3 origin, vec3 dir, inout float bes
     }
   }
   if (dir[2] != 0.0) {
+    precise float inv_dz = 1.0 / dir[2];
     [[unroll]] for (int c = 0; c < 2; ++c) {
       precise float zc = c == 0 ? 0.0 : len;
-      precise float t = (zc - origin[2]) / dir[2];
+      precise float t = (zc - origin[2]) * inv_dz;
       if (t > 0.0 && t < best) {
-        precise float x = (origin[0] + (t * dir[0])) / a;
-        precise float y = (origin[1] + (t * dir[1])) / b;
+        precise float x = (origin[0] + (t * dir[0])) * inv_a;
+        precise float y = (origin[1] + (t * dir[1])) * inv_b;
         precise float rr = c == 0 ? 1.0 : (prim.taper * prim.taper);
         if (((x * x) + (y * y)) <= rr) {
           best = t;
@@ -136,12 +139,15 @@ bool intersect_ellipsoid(PrimitiveParams prim, vec3 origin, vec3 dir, inout floa
   precise float len = prim.len;
   bool found = false;
   precise float c = 0.5 * len;
-  precise float ux = origin[0] / a;
-  precise float uy = origin[1] / b;
-  precise float uz = (origin[2] - c) / c;
-  precise float vx = dir[0] / a;
-  precise float vy = dir[1] / b;
-  precise float vz = dir[2] / c;
+  precise float inv_a = 1.0 / a;
+  precise float inv_b = 1.0 / b;
+  precise float inv_c = 1.0 / c;
+  precise float ux = origin[0] * inv_a;
+  precise float uy = origin[1] * inv_b;
+  precise float uz = (origin[2] - c) * inv_c;
+  precise float vx = dir[0] * inv_a;
+  precise float vy = dir[1] * inv_b;
+  precise float vz = dir[2] * inv_c;
   precise float A = ((vx * vx) + (vy * vy)) + (vz * vz);
   precise float B = ((ux * vx) + (uy * vy)) + (uz * vz);
   precise float C = (((ux * ux) + (uy * uy)) + (uz * uz)) - 1.0;
@@ -175,8 +181,9 @@ bool intersect_box(PrimitiveParams prim, vec3 origin, vec3 dir, inout float best
   int axis_in = -1;
   int axis_out = -1;
   [[unroll]] for (int i = 0; i < 3; ++i) {
-    precise float t0 = (lo[i] - origin[i]) / dir[i];
-    precise float t1 = (hi[i] - origin[i]) / dir[i];
+    precise float inv_d = 1.0 / dir[i];
+    precise float t0 = (lo[i] - origin[i]) * inv_d;
+    precise float t1 = (hi[i] - origin[i]) * inv_d;
     precise float tn = select_min(t0, t1);
     precise float tf = select_max(t0, t1);
     if (tn > t_in) { t_in = tn; axis_in = i; }

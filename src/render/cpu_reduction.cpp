@@ -1,5 +1,7 @@
 #include "render/cpu_reduction.hpp"
 
+#include <emmintrin.h>
+
 #include <algorithm>
 #include <bit>
 #include <cmath>
@@ -83,19 +85,25 @@ void reduce_item(const ReductionPlan& plan, int h, int v, const Roi& area, const
   // outline unless its four neighbours' bits are all set (outside the area is background). The
   // pixel loops then visit only model pixels, without a branch on the label per pixel.
   const int aw = area.width(), ah = area.height();
-  const int words = (aw + 63) / 64;
-  const std::size_t mask_words = static_cast<std::size_t>(ah + 2) * words;
+  const int row_words = (aw + 63) / 64;
+  const std::size_t mask_words = static_cast<std::size_t>(ah + 2) * row_words;
   if (scratch.masks.size() < mask_words) scratch.masks.resize(mask_words);
-  std::uint64_t* masks = scratch.masks.data() + words;   // row −1 and row ah are all background
-  std::fill_n(masks - words, words, 0u);
-  std::fill_n(masks + static_cast<std::size_t>(ah) * words, words, 0u);
+  std::uint64_t* masks = scratch.masks.data() + row_words;   // row −1 and row ah are all background
+  std::fill_n(masks - row_words, row_words, 0u);
+  std::fill_n(masks + static_cast<std::size_t>(ah) * row_words, row_words, 0u);
   for (int y = 0; y < ah; ++y) {
     const std::uint32_t* row = labels + static_cast<std::size_t>(y) * aw;
-    std::uint64_t* m = masks + static_cast<std::size_t>(y) * words;
-    for (int w = 0; w < words; ++w) {
+    std::uint64_t* m = masks + static_cast<std::size_t>(y) * row_words;
+    for (int w = 0; w < row_words; ++w) {
       const int x0 = w * 64, n = std::min(64, aw - x0);
       std::uint64_t bits = 0;
-      for (int i = 0; i < n; ++i) bits |= static_cast<std::uint64_t>(row[x0 + i] != kBackgroundLabel) << i;
+      int i = 0;
+      for (; i + 4 <= n; i += 4) {   // four labels per SSE2 compare
+        const __m128i labels4 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(row + x0 + i));
+        const int background = _mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(labels4, _mm_setzero_si128())));
+        bits |= static_cast<std::uint64_t>(~background & 0xF) << i;
+      }
+      for (; i < n; ++i) bits |= static_cast<std::uint64_t>(row[x0 + i] != kBackgroundLabel) << i;
       m[w] = bits;
     }
   }
@@ -110,14 +118,14 @@ void reduce_item(const ReductionPlan& plan, int h, int v, const Roi& area, const
   std::uint32_t model_pixels = 0, outline_pixels = 0;
   for (int y = 0; y < ah; ++y) {
     const std::uint32_t* row = labels + static_cast<std::size_t>(y) * aw;
-    const std::uint64_t* m = masks + static_cast<std::size_t>(y) * words;
+    const std::uint64_t* m = masks + static_cast<std::size_t>(y) * row_words;
     const std::size_t pixel0 = static_cast<std::size_t>(area.y0 + y) * width + area.x0;
-    for (int w = 0; w < words; ++w) {
+    for (int w = 0; w < row_words; ++w) {
       const std::uint64_t bits = m[w];
       if (bits == 0) continue;
       const std::uint64_t left = (bits << 1) | (w > 0 ? m[w - 1] >> 63 : 0u);
-      const std::uint64_t right = (bits >> 1) | (w + 1 < words ? m[w + 1] << 63 : 0u);
-      const std::uint64_t inner = left & right & m[w - words] & m[w + words];
+      const std::uint64_t right = (bits >> 1) | (w + 1 < row_words ? m[w + 1] << 63 : 0u);
+      const std::uint64_t inner = left & right & m[w - row_words] & m[w + row_words];
       const std::uint64_t outline = bits & ~inner;
       model_pixels += static_cast<std::uint32_t>(std::popcount(bits));
       outline_pixels += static_cast<std::uint32_t>(std::popcount(outline));

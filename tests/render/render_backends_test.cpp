@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <glm/gtc/matrix_transform.hpp>
 #include <limits>
 
 #include "hypotrack/render/batch_setup.hpp"
@@ -35,6 +36,29 @@ TEST(RenderBackends, EmbreeEqualsNaiveOnRealPoses) {
   std::uint64_t pixels = 0;
   for (const auto& s : embree.silhouettes) pixels += s.model_pixels;
   EXPECT_GT(pixels, 12u * 2u * 150u);
+}
+
+// Above 64 parts the Embree backend builds a BVH per item and traces every tile through
+// rtcIntersect16 instead of the per-band candidate masks: five copies of the body, each moved
+// a little, so that copies overlap and tie.
+TEST(RenderBackends, EmbreeEqualsNaiveWithMoreThan64Parts) {
+  test::RealBatch batch(3, 2, 96, 72, 4);
+  const std::vector<Part> parts = batch.body.parts;
+  for (int copy = 1; copy < 5; ++copy)
+    for (Part part : parts) {
+      part.offset = glm::translate(glm::dmat4(1.0), glm::dvec3(0.01 * copy, 0.0, 0.0)) * part.offset;
+      batch.body.parts.push_back(part);
+    }
+  ASSERT_GT(batch.body.parts.size(), 64u);
+  BatchRequest request = batch.request();
+  request.groups = nullptr;   // one group per part
+  request.reference = {};
+  request.outputs = {true, true, true};
+  const BatchResult embree = render_with("embree", request);
+  test::expect_same_results(embree, render_with("naive", request));
+  std::uint64_t far_copy_pixels = 0;   // the last copy wins some pixels
+  for (const std::uint32_t label : embree.labels) far_copy_pixels += label_part(label) >= 60 ? 1 : 0;
+  EXPECT_GT(far_copy_pixels, 0u);
 }
 
 TEST(RenderBackends, DeterministicForAnyThreadCount) {

@@ -4,7 +4,9 @@
 // This file is the reference that shaders/ transcribes line for line, so that the CPU and GPU
 // backends label the same pixels the same way. Rules that keep the two bit-compatible:
 //  - float only, IEEE operations (+ − × ÷ sqrt, comparisons); every expression is written in
-//    its evaluation order with explicit parentheses. GLSL must mark these variables `precise`
+//    its evaluation order with explicit parentheses. Divisions by a radius, a half-length or a
+//    direction component are multiplications by its reciprocal (computed once, then reused:
+//    a division costs several multiplications on CPUs and GPUs alike). GLSL must mark these variables `precise`
 //    (no FMA contraction); C++ is compiled without FMA contraction (x86-64 baseline, ISO mode).
 //  - no library functions whose rounding differs between libm and GLSL (atan2, min/max on
 //    NaN): atan2 is the polynomial turns_of() below; min/max are explicit ternaries.
@@ -102,8 +104,9 @@ inline bool intersect_primitive(const PrimitiveParams& prim, const float origin[
   if (prim.kind == static_cast<std::uint32_t>(PrimitiveKind::Cone)) {
     // (x / (a s))² + (y / (b s))² = 1 with s(z) = 1 + k z, k = (taper − 1) / length.
     const float k = (prim.taper - 1.0f) / len;
-    const float ux = origin[0] / a, uy = origin[1] / b;
-    const float vx = dir[0] / a, vy = dir[1] / b;
+    const float inv_a = 1.0f / a, inv_b = 1.0f / b;
+    const float ux = origin[0] * inv_a, uy = origin[1] * inv_b;
+    const float vx = dir[0] * inv_a, vy = dir[1] * inv_b;
     const float s0 = 1.0f + (k * origin[2]);
     const float sd = k * dir[2];
     const float A = ((vx * vx) + (vy * vy)) - (sd * sd);
@@ -126,12 +129,13 @@ inline bool intersect_primitive(const PrimitiveParams& prim, const float origin[
       }
     }
     if (dir[2] != 0.0f) {
+      const float inv_dz = 1.0f / dir[2];
       for (int c = 0; c < 2; ++c) {
         const float zc = c == 0 ? 0.0f : len;
-        const float t = (zc - origin[2]) / dir[2];
+        const float t = (zc - origin[2]) * inv_dz;
         if (t > 0.0f && t < best) {
-          const float x = (origin[0] + (t * dir[0])) / a;
-          const float y = (origin[1] + (t * dir[1])) / b;
+          const float x = (origin[0] + (t * dir[0])) * inv_a;
+          const float y = (origin[1] + (t * dir[1])) * inv_b;
           const float rr = c == 0 ? 1.0f : (prim.taper * prim.taper);
           if (((x * x) + (y * y)) <= rr) {
             best = t;
@@ -143,8 +147,9 @@ inline bool intersect_primitive(const PrimitiveParams& prim, const float origin[
     }
   } else if (prim.kind == static_cast<std::uint32_t>(PrimitiveKind::Ellipsoid)) {
     const float c = 0.5f * len;
-    const float ux = origin[0] / a, uy = origin[1] / b, uz = (origin[2] - c) / c;
-    const float vx = dir[0] / a, vy = dir[1] / b, vz = dir[2] / c;
+    const float inv_a = 1.0f / a, inv_b = 1.0f / b, inv_c = 1.0f / c;
+    const float ux = origin[0] * inv_a, uy = origin[1] * inv_b, uz = (origin[2] - c) * inv_c;
+    const float vx = dir[0] * inv_a, vy = dir[1] * inv_b, vz = dir[2] * inv_c;
     const float A = ((vx * vx) + (vy * vy)) + (vz * vz);
     const float B = ((ux * vx) + (uy * vy)) + (uz * vz);
     const float C = (((ux * ux) + (uy * uy)) + (uz * uz)) - 1.0f;
@@ -169,8 +174,9 @@ inline bool intersect_primitive(const PrimitiveParams& prim, const float origin[
     float t_in = -3.0e38f, t_out = 3.0e38f;
     int axis_in = -1, axis_out = -1;
     for (int i = 0; i < 3; ++i) {
-      const float t0 = (lo[i] - origin[i]) / dir[i];
-      const float t1 = (hi[i] - origin[i]) / dir[i];
+      const float inv_d = 1.0f / dir[i];
+      const float t0 = (lo[i] - origin[i]) * inv_d;
+      const float t1 = (hi[i] - origin[i]) * inv_d;
       const float tn = detail::select_min(t0, t1);
       const float tf = detail::select_max(t0, t1);
       if (tn > t_in) { t_in = tn; axis_in = i; }

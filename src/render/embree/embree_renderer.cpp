@@ -1,9 +1,9 @@
 // Embree backend. Each worker thread owns one Embree scene holding a single user geometry with
 // one primitive per body part, and casts coherent 4×4 ray packets over the item's region of
-// interest. With up to 256 parts (the body has 15) no BVH is built: per band of four rows the
+// interest. With up to 64 parts (the body has 15) no BVH is built: per band of four rows the
 // parts' footprints give each tile its candidate parts, and the packet goes through their
 // intersection callbacks directly. Rebuilding the BVH for every (hypothesis, view) cost about
-// 7.5 µs an item, and the footprint spans already pick each tile's few candidates. Above 256
+// 7.5 µs an item, and the footprint spans already pick each tile's few candidates. Above 64
 // parts each item rebuilds the BVH and tiles go through rtcIntersect16.
 //
 // Why not Embree instances: an instance makes Embree transform the ray into part space with its
@@ -26,6 +26,7 @@
 #include <fmt/format.h>
 #include <limits>
 #include <mutex>
+#include <vector>
 
 #include "hypotrack/render/batch_setup.hpp"
 #include "hypotrack/render/primitive_intersect.hpp"
@@ -42,7 +43,7 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 constexpr int kTile = 4;  // 4×4 pixels per rtcIntersect16 packet
-constexpr int kMaxBandParts = 256;
+constexpr int kMaxBandParts = 64;   // one bit per band part in a tile's candidate mask
 
 // What the user geometry's callbacks read: the current item's parts.
 struct SceneData {
@@ -351,8 +352,10 @@ void trace_rows(const WorkerScratch& w, const PreparedBatch& prepared, std::size
   // parts by their bounds when there are too many).
   std::array<std::uint16_t, kMaxBandParts> band;
   std::array<std::int32_t, kMaxBandParts> band_x0, band_x1;
-  std::array<std::uint16_t, kMaxBandParts> tile_parts;   // the band's parts that meet the tile
   const bool use_band = prepared.parts <= kMaxBandParts;
+  // Per tile of the band, bit k set when band part k meets it: bits in ascending order are the
+  // tile's candidates nearest first.
+  std::vector<std::uint64_t> tile_masks(use_band ? static_cast<std::size_t>((aw + kTile - 1) / kTile) : 0);
   for (int ty = row0; ty < row1; ty += kTile) {
     const int ny = std::min(kTile, row1 - ty);
     int band_size = 0;
@@ -375,22 +378,29 @@ void trace_rows(const WorkerScratch& w, const PreparedBatch& prepared, std::size
         band_x1[k] = x1;
         band[k] = static_cast<std::uint16_t>(p);
       }
+    if (use_band) {
+      std::fill(tile_masks.begin(), tile_masks.end(), 0u);
+      for (int k = 0; k < band_size; ++k)
+        for (int t = (band_x0[k] - roi.x0) / kTile; t <= (band_x1[k] - 1 - roi.x0) / kTile; ++t)
+          tile_masks[t] |= std::uint64_t{1} << k;
+    }
     for (int tx = roi.x0; tx < roi.x1; tx += kTile) {
       const int nx = std::min(kTile, roi.x1 - tx);
-      int candidates = 0;
-      if (use_band) {
-        for (int k = 0; k < band_size; ++k)
-          if (band_x0[k] < tx + nx && tx < band_x1[k]) tile_parts[candidates++] = band[k];
-      } else {
-        for (int p = 0; p < prepared.parts && candidates < 2; ++p)
-          if (parts[p].x0 < tx + nx && tx < parts[p].x1 && parts[p].y0 < ty + ny && ty < parts[p].y1)
-            candidates = 2;   // always through Embree
-      }
-      if (candidates == 0) {
+      const std::uint64_t candidates = use_band ? tile_masks[(tx - roi.x0) / kTile] : 0;
+      bool traced = candidates != 0;
+      if (!use_band)
+        for (int p = 0; p < prepared.parts && !traced; ++p)
+          traced = parts[p].x0 < tx + nx && tx < parts[p].x1 && parts[p].y0 < ty + ny && ty < parts[p].y1;
+      if (!traced) {
         for (int j = 0; j < ny; ++j) {
           const std::size_t at = static_cast<std::size_t>(ty + j - roi.y0) * aw + (tx - roi.x0);
-          std::fill_n(labels + at, nx, kBackgroundLabel);
-          std::fill_n(depth + at, nx, 0.0f);
+          if (nx == kTile) {
+            store(labels + at, v4i{});
+            store(depth + at, v4f{});
+          } else {
+            std::fill_n(labels + at, nx, kBackgroundLabel);
+            std::fill_n(depth + at, nx, 0.0f);
+          }
         }
         continue;
       }
@@ -421,9 +431,9 @@ void trace_rows(const WorkerScratch& w, const PreparedBatch& prepared, std::size
         // depth (its box, conservative for every hit: Embree's traversal culled by the same boxes
         // and tfar), that part and the farther ones cannot change the tile: on equal t a part
         // could still win, so only strictly nearer hits stop.
-        for (int k = 0; k < candidates; ++k) {
-          const std::uint16_t p = tile_parts[k];
-          if (k > 0 && nearer_than(packet.ray.tfar, boxes[p].lo[2])) break;
+        for (std::uint64_t bits = candidates; bits != 0; bits &= bits - 1) {
+          const std::uint16_t p = band[std::countr_zero(bits)];
+          if (bits != candidates && nearer_than(packet.ray.tfar, boxes[p].lo[2])) break;
           direct.primID = p;
           w.callback(&direct);
         }

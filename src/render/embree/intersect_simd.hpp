@@ -153,8 +153,9 @@ struct Lanes {
 
     if (prim.kind == static_cast<std::uint32_t>(PrimitiveKind::Cone)) {
       const float k = (prim.taper - 1.0f) / len;
-      const O ux = o[0] / a, uy = o[1] / b;
-      const vf vx = d[0] / a, vy = d[1] / b;
+      const float inv_a = 1.0f / a, inv_b = 1.0f / b;
+      const O ux = o[0] * inv_a, uy = o[1] * inv_b;
+      const vf vx = d[0] * inv_a, vy = d[1] * inv_b;
       const O s0 = 1.0f + (k * o[2]);
       const vf sd = k * d[2];
       const vf A = ((vx * vx) + (vy * vy)) - (sd * sd);
@@ -177,12 +178,12 @@ struct Lanes {
       }
       const vi moving = active & (d[2] != zero);
       if (any(moving)) {
-        const vf safe_dz = sel(moving, d[2], splat(1.0f));
+        const vf inv_dz = splat(1.0f) / sel(moving, d[2], splat(1.0f));
         for (int c = 0; c < 2; ++c) {
           const float zc = c == 0 ? 0.0f : len;
-          const vf t = (zc - o[2]) / safe_dz;
-          const vf x = (o[0] + (t * d[0])) / a;
-          const vf y = (o[1] + (t * d[1])) / b;
+          const vf t = (zc - o[2]) * inv_dz;
+          const vf x = (o[0] + (t * d[0])) * inv_a;
+          const vf y = (o[1] + (t * d[1])) * inv_b;
           const float rr = c == 0 ? 1.0f : (prim.taper * prim.taper);
           const vi take = moving & (t > zero) & (t < best) & (((x * x) + (y * y)) <= splat(rr));
           best = sel(take, t, best);
@@ -193,8 +194,9 @@ struct Lanes {
       }
     } else if (prim.kind == static_cast<std::uint32_t>(PrimitiveKind::Ellipsoid)) {
       const float c = 0.5f * len;
-      const O ux = o[0] / a, uy = o[1] / b, uz = (o[2] - c) / c;
-      const vf vx = d[0] / a, vy = d[1] / b, vz = d[2] / c;
+      const float inv_a = 1.0f / a, inv_b = 1.0f / b, inv_c = 1.0f / c;
+      const O ux = o[0] * inv_a, uy = o[1] * inv_b, uz = (o[2] - c) * inv_c;
+      const vf vx = d[0] * inv_a, vy = d[1] * inv_b, vz = d[2] * inv_c;
       const vf A = ((vx * vx) + (vy * vy)) + (vz * vz);
       const vf B = ((ux * vx) + (uy * vy)) + (uz * vz);
       const vf C = vec((((ux * ux) + (uy * uy)) + (uz * uz)) - 1.0f);
@@ -218,8 +220,9 @@ struct Lanes {
       vf t_in = splat(-3.0e38f), t_out_box = splat(3.0e38f);
       vi axis_in = splati(-1), axis_out = splati(-1);
       for (int i = 0; i < 3; ++i) {
-        const vf t0 = (lo[i] - o[i]) / d[i];
-        const vf t1 = (hi[i] - o[i]) / d[i];
+        const vf inv_d = splat(1.0f) / d[i];
+        const vf t0 = (lo[i] - o[i]) * inv_d;
+        const vf t1 = (hi[i] - o[i]) * inv_d;
         const vf tn = sel(t0 < t1, t0, t1);
         const vf tf = sel(t0 > t1, t0, t1);
         const vi in = tn > t_in, out = tf < t_out_box;
