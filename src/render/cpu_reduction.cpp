@@ -24,9 +24,9 @@ void ReductionPlan::setup(const BatchRequest& req, const PreparedBatch& prep) {
   }
   group_of = table->group_of.data();
   groups = table->group_count;
-  group_of_label_base.resize(body.parts.size());
+  group_of_label_base.assign(body.parts.size() + 1, 0u);
   for (std::size_t p = 0; p < body.parts.size(); ++p)
-    group_of_label_base[p] = static_cast<std::uint32_t>(body.region_base(static_cast<int>(p)));
+    group_of_label_base[p + 1] = static_cast<std::uint32_t>(body.region_base(static_cast<int>(p)));
   const bool observed = !req.observations.empty();
   accumulate_histograms = observed && (req.outputs.histograms || !req.reference.empty());
   sqrt_reference.resize(observed ? req.reference.size() : 0);
@@ -127,23 +127,26 @@ void reduce_item(const ReductionPlan& plan, int h, int v, const Roi& area, const
       const std::uint64_t right = (bits >> 1) | (w + 1 < row_words ? m[w + 1] << 63 : 0u);
       const std::uint64_t inner = left & right & m[w - row_words] & m[w + row_words];
       const std::uint64_t outline = bits & ~inner;
-      model_pixels += static_cast<std::uint32_t>(std::popcount(bits));
-      outline_pixels += static_cast<std::uint32_t>(std::popcount(outline));
+      // Counted in the loops (std::popcount is a library call on the x86-64 baseline).
       const int x0 = w * 64;
-      if (edge_distance != nullptr)
-        for (std::uint64_t b = outline; b != 0; b &= b - 1) edge_sum += edge_distance[pixel0 + x0 + std::countr_zero(b)];
+      for (std::uint64_t b = outline; b != 0; b &= b - 1) {
+        ++outline_pixels;
+        if (edge_distance != nullptr) edge_sum += edge_distance[pixel0 + x0 + std::countr_zero(b)];
+      }
       for (std::uint64_t b = bits; b != 0; b &= b - 1) {
+        ++model_pixels;
         const int x = x0 + std::countr_zero(b);
         const std::size_t pixel = pixel0 + x;
         if (foreground != nullptr) fg_sum += foreground[pixel];   // bg_sum = Σ (255 − fg) follows
         const std::uint32_t label = row[x];
-        const std::uint16_t g = group_of[group_base[label_part(label)] + label_region(label)];
+        const std::uint16_t g = group_of[group_base[label >> 16] + label_region(label)];
         if (g == kNoGroup) continue;
         if (bins != nullptr) {
-          // group_pixels[g] is the histogram's total, summed below with the BC.
+          // group_pixels[g] is the histogram's total, summed below with the BC. The touched bit
+          // is set unconditionally: a branch on the bin's first count mispredicts.
           const unsigned bin = bins[pixel];
-          if (hist[static_cast<std::size_t>(g) * kColourBins + bin]++ == 0)
-            touched[static_cast<std::size_t>(g) * kWords + bin / 64] |= std::uint64_t{1} << (bin % 64);
+          ++hist[static_cast<std::size_t>(g) * kColourBins + bin];
+          touched[static_cast<std::size_t>(g) * kWords + bin / 64] |= std::uint64_t{1} << (bin % 64);
         } else {
           ++group_pixels[g];
         }

@@ -17,7 +17,7 @@ public:
 
   const BatchRequest* request = nullptr;
   const PreparedBatch* prepared = nullptr;
-  std::vector<std::uint32_t> group_of_label_base;  // [p]: index of (part p, region 0) in group_of
+  std::vector<std::uint32_t> group_of_label_base;  // [label >> 16 = p + 1]: index of (part p, region 0) in group_of
   const std::uint16_t* group_of = nullptr;         // dense region → group
   int groups = 0;
   bool accumulate_histograms = false;              // histograms asked for, or needed for the BC

@@ -66,17 +66,13 @@ void bounds_callback(const RTCBoundsFunctionArguments* args) {
 
 // Nearest hit wins; on equal t the lower part index wins (the order-independent form of the
 // part loop "strictly nearer replaces" that the other backends run). The hit's u holds the bits
-// of the pixel's label, (part + 1) << 16 | region.
+// of the pixel's label, (part + 1) << 16 | region. Only u, primID and geomID are written: nothing
+// reads v, Ng or instID (Embree's traversal does not, trace_rows reads u, geomID and tfar).
 void record_hit(RTCHitN* hit, unsigned N, unsigned i, unsigned part, std::uint32_t label,
                 const RTCIntersectFunctionNArguments* args) {
   RTCHitN_u(hit, N, i) = std::bit_cast<float>(label);
-  RTCHitN_v(hit, N, i) = 0.0f;
-  RTCHitN_Ng_x(hit, N, i) = 0.0f;
-  RTCHitN_Ng_y(hit, N, i) = 0.0f;
-  RTCHitN_Ng_z(hit, N, i) = -1.0f;
   RTCHitN_primID(hit, N, i) = part;
   RTCHitN_geomID(hit, N, i) = args->geomID;
-  RTCHitN_instID(hit, N, i, 0) = args->context->instID[0];
 }
 
 void intersect_one(const RTCIntersectFunctionNArguments* args, const PrimitiveParams& prim, const float* m,
@@ -159,15 +155,8 @@ __attribute__((always_inline)) inline void intersect_lanes(const RTCIntersectFun
       store(&RTCRayN_tfar(ray, N, g), S::sel(found, t, tfar));
       const vi label = region + static_cast<std::int32_t>(prim.label_base);
       store(&RTCHitN_u(hit, N, g), S::sel(found, reinterpret_cast<vf>(label), load<vf>(&RTCHitN_u(hit, N, g))));
-      store(&RTCHitN_v(hit, N, g), S::sel(found, S::splat(0.0f), load<vf>(&RTCHitN_v(hit, N, g))));
-      store(&RTCHitN_Ng_x(hit, N, g), S::sel(found, S::splat(0.0f), load<vf>(&RTCHitN_Ng_x(hit, N, g))));
-      store(&RTCHitN_Ng_y(hit, N, g), S::sel(found, S::splat(0.0f), load<vf>(&RTCHitN_Ng_y(hit, N, g))));
-      store(&RTCHitN_Ng_z(hit, N, g), S::sel(found, S::splat(-1.0f), load<vf>(&RTCHitN_Ng_z(hit, N, g))));
       store(&RTCHitN_primID(hit, N, g), S::sel(found, S::splati(static_cast<std::int32_t>(part)), prim_ids));
       store(&RTCHitN_geomID(hit, N, g), S::sel(found, S::splati(static_cast<std::int32_t>(args->geomID)), geom));
-      store(&RTCHitN_instID(hit, N, g, 0),
-            S::sel(found, S::splati(static_cast<std::int32_t>(args->context->instID[0])),
-                   load<vi>(&RTCHitN_instID(hit, N, g, 0))));
     } else {
       for (unsigned lanes = S::bits(found); lanes != 0; lanes &= lanes - 1) {
         const unsigned l = static_cast<unsigned>(__builtin_ctz(lanes));
@@ -277,7 +266,8 @@ typedef std::int32_t v4i __attribute__((vector_size(16)));
 // Pixels [x0, x1) that a part's footprint may cover in rows [v0, v1): the hull's x-extent over
 // the pixel centres of those rows, with footprint_span's margin and a little more, so a superset
 // of the union of footprint_span over the rows. x1 <= x0 when none.
-void footprint_band_span(const Footprint& footprint, int v0, int v1, int& x0, int& x1) {
+// `slopes` holds each edge's dx/dy (edge_slopes), so a band needs no division.
+void footprint_band_span(const Footprint& footprint, const float* slopes, int v0, int v1, int& x0, int& x1) {
   const float ya = static_cast<float>(v0) + 0.5f, yb = static_cast<float>(v1 - 1) + 0.5f;
   float lo = 3.0e38f, hi = -3.0e38f;
   for (int k = 0; k < 8; ++k) {
@@ -291,16 +281,24 @@ void footprint_band_span(const Footprint& footprint, int v0, int v1, int& x0, in
       continue;
     }
     for (const float y : {std::max(ya, e0), std::min(yb, e1)}) {
-      const float x = ax + (y - ay) / (by - ay) * (bx - ax);
+      const float x = ax + (y - ay) * slopes[k];
       lo = std::min(lo, x);
       hi = std::max(hi, x);
     }
   }
   // Pixel u may be covered when lo <= u + 0.5 <= hi, widened like footprint_span by kSpanMargin
-  // and by kSlack more for the rounding of the interpolation at other rows than the band's ends.
+  // and by kSlack more for the rounding of the interpolation (here and at the other rows than
+  // the band's ends).
   constexpr float kFar = 16777216.0f, kSlack = 1.0f / 64.0f;
   x0 = lo <= hi ? static_cast<int>(std::ceil(std::clamp(lo - 0.5f - kSpanMargin - kSlack, -kFar, kFar))) : 0;
   x1 = lo <= hi ? static_cast<int>(std::floor(std::clamp(hi - 0.5f + kSpanMargin + kSlack, -kFar, kFar))) + 1 : 0;
+}
+
+void edge_slopes(const Footprint& footprint, float* slopes) {
+  for (int k = 0; k < 8; ++k) {
+    const float ay = footprint.xy[2 * k + 1], by = footprint.xy[(2 * k + 3) % 16];
+    slopes[k] = ay == by ? 0.0f : (footprint.xy[(2 * k + 2) % 16] - footprint.xy[2 * k]) / (by - ay);
+  }
 }
 
 // Whether all 16 lanes' tfar are below z.
@@ -353,6 +351,10 @@ void trace_rows(const WorkerScratch& w, const PreparedBatch& prepared, std::size
   std::array<std::uint16_t, kMaxBandParts> band;
   std::array<std::int32_t, kMaxBandParts> band_x0, band_x1;
   const bool use_band = prepared.parts <= kMaxBandParts;
+  std::array<std::array<float, 8>, kMaxBandParts> slopes;
+  if (use_band)
+    for (int p = 0; p < prepared.parts; ++p)
+      if (parts[p].x0 < parts[p].x1) edge_slopes(footprints[p], slopes[p].data());
   // Per tile of the band, bit k set when band part k meets it: bits in ascending order are the
   // tile's candidates nearest first.
   std::vector<std::uint64_t> tile_masks(use_band ? static_cast<std::size_t>((aw + kTile - 1) / kTile) : 0);
@@ -363,7 +365,7 @@ void trace_rows(const WorkerScratch& w, const PreparedBatch& prepared, std::size
       for (int p = 0; p < prepared.parts; ++p) {
         if (!(parts[p].y0 < ty + ny && ty < parts[p].y1 && parts[p].x0 < parts[p].x1)) continue;
         int x0, x1;
-        footprint_band_span(footprints[p], ty, ty + ny, x0, x1);
+        footprint_band_span(footprints[p], slopes[p].data(), ty, ty + ny, x0, x1);
         x0 = std::max(x0, static_cast<int>(parts[p].x0));
         x1 = std::min(x1, static_cast<int>(parts[p].x1));
         if (x1 <= x0) continue;
