@@ -69,7 +69,11 @@ shared int s_row_lo[ROW_CAP];          // per ROI row: the union of the parts' f
 shared int s_row_hi[ROW_CAP];          // outside which the row is background
 
 const uint WG = gl_WorkGroupSize.x;
-const int ROWS = int(WG / 8u);         // rows walked at once: invocation lid sits at (lid & 7, lid >> 3)
+// Invocations sit in tiles of COLS × ROWS pixels, lid at (lid % COLS, lid / COLS): four across,
+// so that a SIMD device's 8 lanes (lavapipe on AVX2) cover two rows of four pixels and a narrow
+// limb's span (3–6 pixels at 160×120) fills them; vulkan_renderer.cpp's kTileCols matches.
+const int COLS = 4;
+const int ROWS = int(WG) / COLS;       // rows walked at once
 
 uint group_of_label(uint label) {
   uint part = (label >> 16) - 1u;
@@ -112,11 +116,11 @@ void main() {
 
   // ---- 1. render ------------------------------------------------------------------------
   // Every loop over pixels walks ROWS rows at a time with the invocation's fixed place in an
-  // 8 × ROWS tile (lid & 7 across, lid >> 3 down): no per-pixel integer division (scalarised on
+  // COLS × ROWS tile (lid % COLS across, lid / COLS down): no per-pixel integer division (scalarised on
   // CPU devices). The host zero-fills the scratch before the dispatch (vkCmdFillBuffer): zero
   // is background at the largest depth (DEPTH_KEY), one pass over the ROI fewer against
   // lavapipe's loop budget.
-  const int lx0 = int(lid & 7u), ly0 = int(lid >> 3u);
+  const int lx0 = int(lid & uint(COLS - 1)), ly0 = int(lid / uint(COLS));   // COLS a power of two
   memoryBarrierShared();
   barrier();
   uint kind_mask[3] = uint[3](0u, 0u, 0u);
@@ -146,7 +150,7 @@ void main() {
           atomicMin(s_row_lo[py], sx0);
           atomicMax(s_row_hi[py], sx1);
         }
-        for (int px = sx0 + lx0; px < sx1; px += 8) {
+        for (int px = sx0 + lx0; px < sx1; px += COLS) {
           const uint pixel = it.label_base + uint(py * rw + px);
           vec3 co, cd;
           pixel_ray(view, it.x0 + px, it.y0 + py, co, cd);
@@ -197,7 +201,7 @@ void main() {
   uint my_model = 0u, my_outline = 0u, my_fg = 0u, my_bg = 0u, my_edge = 0u;
   // Only where some part's footprint reaches: the rest of the row was never hit.
   for (int ly = ly0; ly < rh; ly += ROWS)
-  for (int lx = (row_spans ? s_row_lo[ly] : 0) + lx0, lx_end = row_spans ? s_row_hi[ly] : rw; lx < lx_end; lx += 8) {
+  for (int lx = (row_spans ? s_row_lo[ly] : 0) + lx0, lx_end = row_spans ? s_row_hi[ly] : rw; lx < lx_end; lx += COLS) {
     const uint i = uint(ly * rw + lx);
     const uint label = imageLoad(surface, int(it.label_base + i)).x;
     if (label == 0u) continue;
@@ -289,7 +293,7 @@ void main() {
       }
     } else {
       for (int ly = ly0; ly < rh; ly += ROWS)
-      for (int lx = (row_spans ? s_row_lo[ly] : 0) + lx0, lx_end = row_spans ? s_row_hi[ly] : rw; lx < lx_end; lx += 8) {
+      for (int lx = (row_spans ? s_row_lo[ly] : 0) + lx0, lx_end = row_spans ? s_row_hi[ly] : rw; lx < lx_end; lx += COLS) {
         const uint i = uint(ly * rw + lx);
         const uint label = imageLoad(surface, int(it.label_base + i)).x;
         if (label == 0u) continue;

@@ -74,23 +74,24 @@ std::uint32_t capacity(int count) {
 // The workgroup grows until its invocations stay under the budget; beyond the largest, the
 // request is refused.
 constexpr std::uint64_t kLlvmpipeLoopBudget = 65535;
+constexpr std::uint64_t kTileCols = 4;   // render.comp's COLS: invocations per tile row
 
 // An upper bound on the loop iterations (each loop's exits counted too) one invocation of
 // render.comp runs for one item with `wg` invocations per workgroup; the loops there, in order.
 std::uint64_t loop_iterations(const Roi& roi, const PartInstance* parts, int P, int G, std::uint32_t wg,
                               std::uint32_t bin_list_cap, bool per_pixel_bc) {
-  const std::uint64_t rows_at_once = wg / 8, rw = roi.width(), rh = roi.height();
+  const std::uint64_t rows_at_once = wg / kTileCols, rw = roi.width(), rh = roi.height();
   auto passes = [](std::uint64_t n, std::uint64_t step) { return (n + step - 1) / step + 1; };
   const std::uint64_t hist = passes(static_cast<std::uint64_t>(G) * kColourBins, wg);
   std::uint64_t n = 2 * passes(G, wg) + hist + passes(rh, wg);           // clearing shared memory, results
-  const std::uint64_t roi_rows = passes(rh, rows_at_once), roi_cols = passes(rw, 8);
+  const std::uint64_t roi_rows = passes(rh, rows_at_once), roi_cols = passes(rw, kTileCols);
   n += (per_pixel_bc ? 2 : 1) * roi_rows * roi_cols;                      // reduce, per-pixel BC
   n += (P + 1) + (P + 3);                                                 // part kinds, part masks
   for (int p = 0; p < P; ++p) {
     const PartInstance& inst = parts[p];
     const std::uint64_t w = std::clamp(std::min(inst.x1, roi.x1) - std::max(inst.x0, roi.x0), 0, roi.width());
     const std::uint64_t h = std::clamp(std::min(inst.y1, roi.y1) - std::max(inst.y0, roi.y0), 0, roi.height());
-    n += passes(h, rows_at_once) * (9 + passes(w, 8));                     // rows, footprint edges, span
+    n += passes(h, rows_at_once) * (9 + passes(w, kTileCols));             // rows, footprint edges, span
   }
   n += 3 * std::max(hist, passes(bin_list_cap, wg));                      // group counts, BC, histogram copy
   return n;
