@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <fmt/format.h>
 #include <fstream>
@@ -16,7 +17,6 @@
 
 #include "hypotrack/batch/checkpoint.hpp"
 #include "hypotrack/batch/report.hpp"
-#include "hypotrack/batch/sha256.hpp"
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
 
@@ -35,25 +35,35 @@ double thread_cpu_s() {
   return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
 }
 
+// CPU time of the whole process (every thread: the tracker's TBB and OpenCV workers too).
+double process_cpu_s() {
+  rusage usage{};
+  ::getrusage(RUSAGE_SELF, &usage);
+  const auto s = [](const timeval& t) { return double(t.tv_sec) + 1e-6 * double(t.tv_usec); };
+  return s(usage.ru_utime) + s(usage.ru_stime);
+}
+
 std::string duration_text(double s) {
   if (!(s >= 0) || s > 1e7) return "?";
   const auto total = static_cast<long>(s + 0.5);
   return total >= 3600 ? fmt::format("{}h{:02}m", total / 3600, total / 60 % 60) : fmt::format("{}m{:02}s", total / 60, total % 60);
 }
 
-// SHA-256 over every output file's relative path and content, in path order: two runs agree
+// XXH3-128 over every output file's relative path and content, in path order: two runs agree
 // on it exactly when their outputs are byte-identical.
 std::string outputs_digest(const fs::path& dir) {
   const auto files = snapshot_files(dir);
   std::vector<std::string> names;
   for (const auto& [name, size] : files.items()) names.push_back(name);
   std::sort(names.begin(), names.end());
-  Sha256 all;
+  Xxh128 all;
+  std::vector<char> buffer(1 << 18);
   for (const auto& name : names) {
     std::ifstream in(dir / name, std::ios::binary);
-    Sha256 one;
-    std::array<char, 1 << 16> buffer{};
-    while (in.read(buffer.data(), buffer.size()) || in.gcount() > 0) one.update(buffer.data(), static_cast<std::size_t>(in.gcount()));
+    if (!in) fail_at(dir / name, 0, "cannot read");
+    Xxh128 one;
+    while (in.read(buffer.data(), static_cast<std::streamsize>(buffer.size())) || in.gcount() > 0)
+      one.update(buffer.data(), static_cast<std::size_t>(in.gcount()));
     all.update(name + '\0' + one.hex() + '\n');
   }
   return all.hex();
@@ -121,9 +131,11 @@ public:
       : options_(options), store_(store), work_(work), fingerprint_(std::move(fingerprint)), progress_(progress), name_(name),
         intervals_(std::move(intervals)) {}
 
-  int every() const override { return options_.checkpoint_every; }
+  bool due() const override {
+    return interval_frames_ >= options_.checkpoint_every && seconds_since(interval_start_) >= options_.checkpoint_seconds;
+  }
 
-  void save(int next_frame, const std::function<nlohmann::json()>& state) override {
+  void save(int next_frame, const std::function<CheckpointState()>& state) override {
     const auto t0 = Clock::now();
     const double cpu0 = thread_cpu_s();
     close_interval();
@@ -131,12 +143,15 @@ public:
                                {"next_frame", next_frame},
                                {"files", snapshot_files(work_)},
                                {"intervals", intervals_}};
-    envelope["state"] = state();
-    const auto bytes = store_.write(std::move(envelope));
+    CheckpointState made = state();
+    envelope["state"] = std::move(made.json);
+    const auto bytes = store_.write(std::move(envelope), made.blobs);
     const double s = seconds_since(t0);
     checkpoint_s_ += s;
     checkpoint_s_max_ = std::max(checkpoint_s_max_, s);
-    checkpoint_cpu_s_max_ = std::max(checkpoint_cpu_s_max_, thread_cpu_s() - cpu0);
+    const double cpu = thread_cpu_s() - cpu0;
+    checkpoint_cpu_s_ += cpu;
+    checkpoint_cpu_s_max_ = std::max(checkpoint_cpu_s_max_, cpu);
     checkpoint_bytes_max_ = std::max(checkpoint_bytes_max_, bytes);
     ++checkpoints_;
     interval_start_ = Clock::now();
@@ -156,7 +171,7 @@ public:
     return intervals_;
   }
 
-  double checkpoint_s_ = 0, checkpoint_s_max_ = 0, checkpoint_cpu_s_max_ = 0;
+  double checkpoint_s_ = 0, checkpoint_s_max_ = 0, checkpoint_cpu_s_ = 0, checkpoint_cpu_s_max_ = 0;
   std::uintmax_t checkpoint_bytes_max_ = 0;
   int checkpoints_ = 0;
   double rss_mb_first_frame_ = -1;   // after this run's first frame
@@ -196,9 +211,10 @@ nlohmann::json run_sequence(const Context& ctx, std::size_t index) {
   const auto result_file = state_dir / "result.json";
   nlohmann::json record = {{"index", index}, {"name", spec.name}};
   const auto t0 = Clock::now();
+  const double cpu0 = thread_cpu_s();
   try {
     const auto fingerprint = sequence_fingerprint(spec, ctx.options.runner_id);
-    const double fingerprint_s = seconds_since(t0);
+    const double fingerprint_s = seconds_since(t0), fingerprint_cpu_s = thread_cpu_s() - cpu0;
     record["fingerprint"] = fingerprint;
     fs::create_directories(state_dir);
     std::string why;
@@ -236,11 +252,14 @@ nlohmann::json run_sequence(const Context& ctx, std::size_t index) {
     record["notes"] = notes;
     record["resumed_from"] = from ? nlohmann::json(from->next_frame) : nlohmann::json(nullptr);
     const auto t_track = Clock::now();
+    const double track_cpu0 = process_cpu_s();
     const auto outcome = ctx.runner(spec, from, sink);
     const double track_s = seconds_since(t_track) - sink.checkpoint_s_;
+    const double track_cpu_s = process_cpu_s() - track_cpu0 - sink.checkpoint_cpu_s_;
     const auto t_digest = Clock::now();
-    record["outputs_sha256"] = outputs_digest(work);
-    const double digest_s = seconds_since(t_digest);
+    const double digest_cpu0 = thread_cpu_s();
+    record["outputs_digest"] = outputs_digest(work);
+    const double digest_s = seconds_since(t_digest), digest_cpu_s = thread_cpu_s() - digest_cpu0;
     record["status"] = "done";
     record["skipped"] = false;
     record["frames"] = outcome.frames;
@@ -249,9 +268,15 @@ nlohmann::json run_sequence(const Context& ctx, std::size_t index) {
     // This process's: with --jobs > 1 the sequences tracked at once share it.
     record["memory"] = {{"rss_mb_first_frame", sink.rss_mb_first_frame_}, {"rss_mb_end", rss_mb()}, {"peak_rss_mb", peak_rss_mb()}};
     const double overhead_s = fingerprint_s + sink.checkpoint_s_ + digest_s;
+    const double overhead_cpu_s = fingerprint_cpu_s + sink.checkpoint_cpu_s_ + digest_cpu_s;
     record["timing"] = {{"track_s", track_s},
+                        {"track_cpu_s", track_cpu_s},
                         {"fingerprint_s", fingerprint_s},
                         {"digest_s", digest_s},
+                        {"overhead_cpu_s", overhead_cpu_s},
+                        // CPU against CPU: what a loaded machine's scheduling does not change
+                        // (with --jobs above 1 the process's CPU is shared by the sequences at once).
+                        {"overhead_cpu_fraction", track_cpu_s > 0 ? overhead_cpu_s / track_cpu_s : 0.0},
                         {"checkpoints", sink.checkpoints_},
                         {"checkpoint_ms_max", sink.checkpoint_s_max_ * 1e3},
                         {"checkpoint_cpu_ms_max", sink.checkpoint_cpu_s_max_ * 1e3},
@@ -310,6 +335,8 @@ void BatchOptions::validate() const {
     throw Error(fmt::format("batch options: shard {}/{} is not 0 <= i < n", shard.index, shard.count));
   if (jobs < 1) throw Error(fmt::format("batch options: jobs {} must be at least 1", jobs));
   if (checkpoint_every < 1) throw Error(fmt::format("batch options: checkpoint_every {} must be at least 1", checkpoint_every));
+  if (!(checkpoint_seconds >= 0) || !std::isfinite(checkpoint_seconds))
+    throw Error(fmt::format("batch options: checkpoint_seconds {} must be a number of seconds, 0 or more", checkpoint_seconds));
   if (runner_id.empty()) throw Error("batch options: runner_id is empty");
 }
 
