@@ -1,9 +1,12 @@
 #include "render/cpu_reduction.hpp"
 
-#include "render/bhattacharyya_fixed.hpp"
+#include <emmintrin.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+
+#include "render/bhattacharyya_fixed.hpp"
 
 namespace hypotrack::render_detail {
 namespace {
@@ -23,9 +26,9 @@ void ReductionPlan::setup(const BatchRequest& req, const PreparedBatch& prep) {
   }
   group_of = table->group_of.data();
   groups = table->group_count;
-  group_of_label_base.resize(body.parts.size());
+  group_of_label_base.assign(body.parts.size() + 1, 0u);
   for (std::size_t p = 0; p < body.parts.size(); ++p)
-    group_of_label_base[p] = static_cast<std::uint32_t>(body.region_base(static_cast<int>(p)));
+    group_of_label_base[p + 1] = static_cast<std::uint32_t>(body.region_base(static_cast<int>(p)));
   const bool observed = !req.observations.empty();
   accumulate_histograms = observed && (req.outputs.histograms || !req.reference.empty());
   sqrt_reference.resize(observed ? req.reference.size() : 0);
@@ -80,39 +83,83 @@ void reduce_item(const ReductionPlan& plan, int h, int v, const Roi& area, const
   std::uint32_t* hist = scratch.histograms.data();
   std::uint64_t* touched = scratch.touched.data();
 
-  SilhouetteStats s{};
+  // Per row, bit x of a 64-bit word is set when pixel x is a model pixel; a pixel is on the
+  // outline unless its four neighbours' bits are all set (outside the area is background). The
+  // pixel loops then visit only model pixels, without a branch on the label per pixel.
   const int aw = area.width(), ah = area.height();
+  const int row_words = (aw + 63) / 64;
+  const std::size_t mask_words = static_cast<std::size_t>(ah + 2) * row_words;
+  if (scratch.masks.size() < mask_words) scratch.masks.resize(mask_words);
+  std::uint64_t* masks = scratch.masks.data() + row_words;   // row −1 and row ah are all background
+  std::fill_n(masks - row_words, row_words, 0u);
+  std::fill_n(masks + static_cast<std::size_t>(ah) * row_words, row_words, 0u);
   for (int y = 0; y < ah; ++y) {
     const std::uint32_t* row = labels + static_cast<std::size_t>(y) * aw;
-    const std::uint32_t* up = y > 0 ? row - aw : nullptr;
-    const std::uint32_t* down = y + 1 < ah ? row + aw : nullptr;
-    const std::size_t pixel0 = static_cast<std::size_t>(area.y0 + y) * width + area.x0;
-    for (int x = 0; x < aw; ++x) {
-      const std::uint32_t label = row[x];
-      if (label == kBackgroundLabel) continue;
-      ++s.model_pixels;
-      // Everything outside `area` is background, and so is everything off the image. Selects
-      // and bitwise ors, not short-circuit branches: the neighbours are unpredictable.
-      const std::uint32_t left = x > 0 ? row[x - 1] : 0u, right = x + 1 < aw ? row[x + 1] : 0u;
-      const std::uint32_t above = up != nullptr ? up[x] : 0u, below = down != nullptr ? down[x] : 0u;
-      const bool outline = (left == 0) | (right == 0) | (above == 0) | (below == 0);
-      s.outline_pixels += outline ? 1u : 0u;
-      const std::size_t pixel = pixel0 + x;
-      if (obs != nullptr) {
-        s.fg_sum += obs->foreground[pixel];   // bg_sum = Σ (255 − fg) follows after the loop
-        if (edges && outline) s.edge_sum += obs->edge_distance[pixel];
+    std::uint64_t* m = masks + static_cast<std::size_t>(y) * row_words;
+    for (int w = 0; w < row_words; ++w) {
+      const int x0 = w * 64, n = std::min(64, aw - x0);
+      std::uint64_t bits = 0;
+      int i = 0;
+      for (; i + 4 <= n; i += 4) {   // four labels per SSE2 compare
+        const __m128i labels4 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(row + x0 + i));
+        const int background = _mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(labels4, _mm_setzero_si128())));
+        bits |= static_cast<std::uint64_t>(~background & 0xF) << i;
       }
-      const std::uint16_t g = plan.group_of[plan.group_of_label_base[label_part(label)] + label_region(label)];
-      if (g == kNoGroup) continue;
-      ++group_pixels[g];
-      if (histogram) {
-        const unsigned bin = obs->bins[pixel];
-        if (hist[static_cast<std::size_t>(g) * kColourBins + bin]++ == 0)
+      for (; i < n; ++i) bits |= static_cast<std::uint64_t>(row[x0 + i] != kBackgroundLabel) << i;
+      m[w] = bits;
+    }
+  }
+
+  SilhouetteStats s{};
+  const std::uint32_t* group_base = plan.group_of_label_base.data();
+  const std::uint16_t* group_of = plan.group_of;
+  const std::uint8_t* foreground = obs != nullptr ? obs->foreground.data() : nullptr;
+  const std::uint8_t* edge_distance = edges ? obs->edge_distance.data() : nullptr;
+  const std::uint16_t* bins = histogram ? obs->bins.data() : nullptr;
+  std::uint64_t fg_sum = 0, edge_sum = 0;
+  std::uint32_t model_pixels = 0, outline_pixels = 0;
+  for (int y = 0; y < ah; ++y) {
+    const std::uint32_t* row = labels + static_cast<std::size_t>(y) * aw;
+    const std::uint64_t* m = masks + static_cast<std::size_t>(y) * row_words;
+    const std::size_t pixel0 = static_cast<std::size_t>(area.y0 + y) * width + area.x0;
+    for (int w = 0; w < row_words; ++w) {
+      const std::uint64_t bits = m[w];
+      if (bits == 0) continue;
+      const std::uint64_t left = (bits << 1) | (w > 0 ? m[w - 1] >> 63 : 0u);
+      const std::uint64_t right = (bits >> 1) | (w + 1 < row_words ? m[w + 1] << 63 : 0u);
+      const std::uint64_t inner = left & right & m[w - row_words] & m[w + row_words];
+      const std::uint64_t outline = bits & ~inner;
+      // Counted in the loops (std::popcount is a library call on the x86-64 baseline).
+      const int x0 = w * 64;
+      for (std::uint64_t b = outline; b != 0; b &= b - 1) {
+        ++outline_pixels;
+        if (edge_distance != nullptr) edge_sum += edge_distance[pixel0 + x0 + std::countr_zero(b)];
+      }
+      for (std::uint64_t b = bits; b != 0; b &= b - 1) {
+        ++model_pixels;
+        const int x = x0 + std::countr_zero(b);
+        const std::size_t pixel = pixel0 + x;
+        if (foreground != nullptr) fg_sum += foreground[pixel];   // bg_sum = Σ (255 − fg) follows
+        const std::uint32_t label = row[x];
+        const std::uint16_t g = group_of[group_base[label >> 16] + label_region(label)];
+        if (g == kNoGroup) continue;
+        ++group_pixels[g];   // before the BC pass: its fixed-point terms need n
+        if (bins != nullptr) {
+          // The touched bit is set unconditionally: a branch on the bin's first count mispredicts.
+          const unsigned bin = bins[pixel];
+          ++hist[static_cast<std::size_t>(g) * kColourBins + bin];
           touched[static_cast<std::size_t>(g) * kWords + bin / 64] |= std::uint64_t{1} << (bin % 64);
+        }
       }
     }
   }
-  if (obs != nullptr) s.bg_sum = std::uint64_t{255} * s.model_pixels - s.fg_sum;
+  s.model_pixels = model_pixels;
+  s.outline_pixels = outline_pixels;
+  if (obs != nullptr) {
+    s.fg_sum = fg_sum;
+    s.edge_sum = edge_sum;
+    s.bg_sum = std::uint64_t{255} * s.model_pixels - s.fg_sum;
+  }
   result.silhouettes[item] = s;
 
   // BC_g in the kernel's fixed point (render/bhattacharyya_fixed.hpp): bit-identical to Vulkan.

@@ -1,9 +1,9 @@
 // Embree backend. Each worker thread owns one Embree scene holding a single user geometry with
 // one primitive per body part, and casts coherent 4×4 ray packets over the item's region of
-// interest. With up to 256 parts (the body has 15) no BVH is built: per band of four rows the
+// interest. With up to 64 parts (the body has 15) no BVH is built: per band of four rows the
 // parts' footprints give each tile its candidate parts, and the packet goes through their
 // intersection callbacks directly. Rebuilding the BVH for every (hypothesis, view) cost about
-// 7.5 µs an item, and the footprint spans already pick each tile's few candidates. Above 256
+// 7.5 µs an item, and the footprint spans already pick each tile's few candidates. Above 64
 // parts each item rebuilds the BVH and tiles go through rtcIntersect16.
 //
 // Why not Embree instances: an instance makes Embree transform the ray into part space with its
@@ -26,6 +26,7 @@
 #include <fmt/format.h>
 #include <limits>
 #include <mutex>
+#include <vector>
 
 #include "hypotrack/render/batch_setup.hpp"
 #include "hypotrack/render/primitive_intersect.hpp"
@@ -42,7 +43,7 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 constexpr int kTile = 4;  // 4×4 pixels per rtcIntersect16 packet
-constexpr int kMaxBandParts = 256;
+constexpr int kMaxBandParts = 64;   // one bit per band part in a tile's candidate mask
 
 // What the user geometry's callbacks read: the current item's parts.
 struct SceneData {
@@ -65,17 +66,13 @@ void bounds_callback(const RTCBoundsFunctionArguments* args) {
 
 // Nearest hit wins; on equal t the lower part index wins (the order-independent form of the
 // part loop "strictly nearer replaces" that the other backends run). The hit's u holds the bits
-// of the pixel's label, (part + 1) << 16 | region.
+// of the pixel's label, (part + 1) << 16 | region. Only u, primID and geomID are written: nothing
+// reads v, Ng or instID (Embree's traversal does not, trace_rows reads u, geomID and tfar).
 void record_hit(RTCHitN* hit, unsigned N, unsigned i, unsigned part, std::uint32_t label,
                 const RTCIntersectFunctionNArguments* args) {
   RTCHitN_u(hit, N, i) = std::bit_cast<float>(label);
-  RTCHitN_v(hit, N, i) = 0.0f;
-  RTCHitN_Ng_x(hit, N, i) = 0.0f;
-  RTCHitN_Ng_y(hit, N, i) = 0.0f;
-  RTCHitN_Ng_z(hit, N, i) = -1.0f;
   RTCHitN_primID(hit, N, i) = part;
   RTCHitN_geomID(hit, N, i) = args->geomID;
-  RTCHitN_instID(hit, N, i, 0) = args->context->instID[0];
 }
 
 void intersect_one(const RTCIntersectFunctionNArguments* args, const PrimitiveParams& prim, const float* m,
@@ -158,15 +155,8 @@ __attribute__((always_inline)) inline void intersect_lanes(const RTCIntersectFun
       store(&RTCRayN_tfar(ray, N, g), S::sel(found, t, tfar));
       const vi label = region + static_cast<std::int32_t>(prim.label_base);
       store(&RTCHitN_u(hit, N, g), S::sel(found, reinterpret_cast<vf>(label), load<vf>(&RTCHitN_u(hit, N, g))));
-      store(&RTCHitN_v(hit, N, g), S::sel(found, S::splat(0.0f), load<vf>(&RTCHitN_v(hit, N, g))));
-      store(&RTCHitN_Ng_x(hit, N, g), S::sel(found, S::splat(0.0f), load<vf>(&RTCHitN_Ng_x(hit, N, g))));
-      store(&RTCHitN_Ng_y(hit, N, g), S::sel(found, S::splat(0.0f), load<vf>(&RTCHitN_Ng_y(hit, N, g))));
-      store(&RTCHitN_Ng_z(hit, N, g), S::sel(found, S::splat(-1.0f), load<vf>(&RTCHitN_Ng_z(hit, N, g))));
       store(&RTCHitN_primID(hit, N, g), S::sel(found, S::splati(static_cast<std::int32_t>(part)), prim_ids));
       store(&RTCHitN_geomID(hit, N, g), S::sel(found, S::splati(static_cast<std::int32_t>(args->geomID)), geom));
-      store(&RTCHitN_instID(hit, N, g, 0),
-            S::sel(found, S::splati(static_cast<std::int32_t>(args->context->instID[0])),
-                   load<vi>(&RTCHitN_instID(hit, N, g, 0))));
     } else {
       for (unsigned lanes = S::bits(found); lanes != 0; lanes &= lanes - 1) {
         const unsigned l = static_cast<unsigned>(__builtin_ctz(lanes));
@@ -276,7 +266,8 @@ typedef std::int32_t v4i __attribute__((vector_size(16)));
 // Pixels [x0, x1) that a part's footprint may cover in rows [v0, v1): the hull's x-extent over
 // the pixel centres of those rows, with footprint_span's margin and a little more, so a superset
 // of the union of footprint_span over the rows. x1 <= x0 when none.
-void footprint_band_span(const Footprint& footprint, int v0, int v1, int& x0, int& x1) {
+// `slopes` holds each edge's dx/dy (edge_slopes), so a band needs no division.
+void footprint_band_span(const Footprint& footprint, const float* slopes, int v0, int v1, int& x0, int& x1) {
   const float ya = static_cast<float>(v0) + 0.5f, yb = static_cast<float>(v1 - 1) + 0.5f;
   float lo = 3.0e38f, hi = -3.0e38f;
   for (int k = 0; k < 8; ++k) {
@@ -290,16 +281,31 @@ void footprint_band_span(const Footprint& footprint, int v0, int v1, int& x0, in
       continue;
     }
     for (const float y : {std::max(ya, e0), std::min(yb, e1)}) {
-      const float x = ax + (y - ay) / (by - ay) * (bx - ax);
+      const float x = ax + (y - ay) * slopes[k];
       lo = std::min(lo, x);
       hi = std::max(hi, x);
     }
   }
   // Pixel u may be covered when lo <= u + 0.5 <= hi, widened like footprint_span by kSpanMargin
-  // and by kSlack more for the rounding of the interpolation at other rows than the band's ends.
+  // and by kSlack more for the rounding of the interpolation (here and at the other rows than
+  // the band's ends).
   constexpr float kFar = 16777216.0f, kSlack = 1.0f / 64.0f;
   x0 = lo <= hi ? static_cast<int>(std::ceil(std::clamp(lo - 0.5f - kSpanMargin - kSlack, -kFar, kFar))) : 0;
   x1 = lo <= hi ? static_cast<int>(std::floor(std::clamp(hi - 0.5f + kSpanMargin + kSlack, -kFar, kFar))) + 1 : 0;
+}
+
+void edge_slopes(const Footprint& footprint, float* slopes) {
+  for (int k = 0; k < 8; ++k) {
+    const float ay = footprint.xy[2 * k + 1], by = footprint.xy[(2 * k + 3) % 16];
+    slopes[k] = ay == by ? 0.0f : (footprint.xy[(2 * k + 2) % 16] - footprint.xy[2 * k]) / (by - ay);
+  }
+}
+
+// Whether all 16 lanes' tfar are below z.
+inline bool nearer_than(const float* tfar, float z) {
+  v4i below = load<v4f>(tfar) < z;
+  for (int i = 4; i < 16; i += 4) below &= load<v4f>(tfar + i) < z;
+  return _mm_movemask_ps(reinterpret_cast<__m128>(below)) == 0xF;
 }
 
 // Casts the rays of ROI rows [row0, row1) into the item's label/depth buffers. Pixel ray
@@ -338,13 +344,20 @@ void trace_rows(const WorkerScratch& w, const PreparedBatch& prepared, std::size
   float* ray_y = ortho ? packet.ray.org_y : packet.ray.dir_y;
   const PartInstance* parts = prepared.instances.data() + item * prepared.parts;
   const Footprint* footprints = prepared.footprints.data() + item * prepared.parts;
+  const CameraBox* boxes = prepared.boxes.data() + item * prepared.parts;
   const int aw = roi.width();
   // The parts whose footprints meet the current band of rows, and their columns there (all
   // parts by their bounds when there are too many).
   std::array<std::uint16_t, kMaxBandParts> band;
   std::array<std::int32_t, kMaxBandParts> band_x0, band_x1;
-  std::array<std::uint16_t, kMaxBandParts> tile_parts;   // the band's parts that meet the tile
   const bool use_band = prepared.parts <= kMaxBandParts;
+  std::array<std::array<float, 8>, kMaxBandParts> slopes;
+  if (use_band)
+    for (int p = 0; p < prepared.parts; ++p)
+      if (parts[p].x0 < parts[p].x1) edge_slopes(footprints[p], slopes[p].data());
+  // Per tile of the band, bit k set when band part k meets it: bits in ascending order are the
+  // tile's candidates nearest first.
+  std::vector<std::uint64_t> tile_masks(use_band ? static_cast<std::size_t>((aw + kTile - 1) / kTile) : 0);
   for (int ty = row0; ty < row1; ty += kTile) {
     const int ny = std::min(kTile, row1 - ty);
     int band_size = 0;
@@ -352,30 +365,44 @@ void trace_rows(const WorkerScratch& w, const PreparedBatch& prepared, std::size
       for (int p = 0; p < prepared.parts; ++p) {
         if (!(parts[p].y0 < ty + ny && ty < parts[p].y1 && parts[p].x0 < parts[p].x1)) continue;
         int x0, x1;
-        footprint_band_span(footprints[p], ty, ty + ny, x0, x1);
+        footprint_band_span(footprints[p], slopes[p].data(), ty, ty + ny, x0, x1);
         x0 = std::max(x0, static_cast<int>(parts[p].x0));
         x1 = std::min(x1, static_cast<int>(parts[p].x1));
         if (x1 <= x0) continue;
-        band_x0[band_size] = x0;
-        band_x1[band_size] = x1;
-        band[band_size++] = static_cast<std::uint16_t>(p);
+        // Kept in ascending order of the parts' nearest camera depth (insertion).
+        int k = band_size++;
+        for (; k > 0 && boxes[p].lo[2] < boxes[band[k - 1]].lo[2]; --k) {
+          band_x0[k] = band_x0[k - 1];
+          band_x1[k] = band_x1[k - 1];
+          band[k] = band[k - 1];
+        }
+        band_x0[k] = x0;
+        band_x1[k] = x1;
+        band[k] = static_cast<std::uint16_t>(p);
       }
+    if (use_band) {
+      std::fill(tile_masks.begin(), tile_masks.end(), 0u);
+      for (int k = 0; k < band_size; ++k)
+        for (int t = (band_x0[k] - roi.x0) / kTile; t <= (band_x1[k] - 1 - roi.x0) / kTile; ++t)
+          tile_masks[t] |= std::uint64_t{1} << k;
+    }
     for (int tx = roi.x0; tx < roi.x1; tx += kTile) {
       const int nx = std::min(kTile, roi.x1 - tx);
-      int candidates = 0;
-      if (use_band) {
-        for (int k = 0; k < band_size; ++k)
-          if (band_x0[k] < tx + nx && tx < band_x1[k]) tile_parts[candidates++] = band[k];
-      } else {
-        for (int p = 0; p < prepared.parts && candidates < 2; ++p)
-          if (parts[p].x0 < tx + nx && tx < parts[p].x1 && parts[p].y0 < ty + ny && ty < parts[p].y1)
-            candidates = 2;   // always through Embree
-      }
-      if (candidates == 0) {
+      const std::uint64_t candidates = use_band ? tile_masks[(tx - roi.x0) / kTile] : 0;
+      bool traced = candidates != 0;
+      if (!use_band)
+        for (int p = 0; p < prepared.parts && !traced; ++p)
+          traced = parts[p].x0 < tx + nx && tx < parts[p].x1 && parts[p].y0 < ty + ny && ty < parts[p].y1;
+      if (!traced) {
         for (int j = 0; j < ny; ++j) {
           const std::size_t at = static_cast<std::size_t>(ty + j - roi.y0) * aw + (tx - roi.x0);
-          std::fill_n(labels + at, nx, kBackgroundLabel);
-          std::fill_n(depth + at, nx, 0.0f);
+          if (nx == kTile) {
+            store(labels + at, v4i{});
+            store(depth + at, v4f{});
+          } else {
+            std::fill_n(labels + at, nx, kBackgroundLabel);
+            std::fill_n(depth + at, nx, 0.0f);
+          }
         }
         continue;
       }
@@ -387,18 +414,29 @@ void trace_rows(const WorkerScratch& w, const PreparedBatch& prepared, std::size
         const int i = cy * kTile;
         store(ray_x + i, tile_x);
         store(ray_y + i, ys[std::min(cy, ny - 1) + ty - roi.y0] - v4f{});
-        store(packet.ray.tfar + i, std::numeric_limits<float>::infinity() - v4f{});
         store(packet.hit.geomID + i, v4i{} - 1);
         store(packet.hit.u + i, v4f{});   // label bits 0: background
         if (full) {
+          store(packet.ray.tfar + i, std::numeric_limits<float>::infinity() - v4f{});
           store(valid + i, v4i{} - 1);
         } else {
-          for (int cx = 0; cx < kTile; ++cx) valid[i + cx] = (cx < nx && cy < ny) ? -1 : 0;
+          // Lanes off the tile: invalid, and tfar 0 so they never keep a part from being skipped.
+          for (int cx = 0; cx < kTile; ++cx) {
+            const bool in = cx < nx && cy < ny;
+            valid[i + cx] = in ? -1 : 0;
+            packet.ray.tfar[i + cx] = in ? std::numeric_limits<float>::infinity() : 0.0f;
+          }
         }
       }
       if (use_band) {
-        for (int k = 0; k < candidates; ++k) {
-          direct.primID = tile_parts[k];
+        // Nearest parts first; once every lane has a hit nearer than a part's nearest camera
+        // depth (its box, conservative for every hit: Embree's traversal culled by the same boxes
+        // and tfar), that part and the farther ones cannot change the tile: on equal t a part
+        // could still win, so only strictly nearer hits stop.
+        for (std::uint64_t bits = candidates; bits != 0; bits &= bits - 1) {
+          const std::uint16_t p = band[std::countr_zero(bits)];
+          if (bits != candidates && nearer_than(packet.ray.tfar, boxes[p].lo[2])) break;
+          direct.primID = p;
           w.callback(&direct);
         }
       } else {
