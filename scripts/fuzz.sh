@@ -6,7 +6,9 @@
 # Usage: scripts/fuzz.sh [-t SECONDS] [-n RUNS] [-T SECONDS] [--save] [TARGET...]
 #   -t SECONDS  time per target (default 60)     -n RUNS  stop each target after RUNS executions
 #   -T SECONDS  the per-input timeout (default 1; libFuzzer counts wall time, so on a machine
-#               whose cores are busy a nice-19 run needs more to report only real hangs)
+#               whose cores are busy a nice-19 run needs more to report only real hangs).
+#               Whatever -T, every input over 1 s of wall time is saved (slow-unit-*) and
+#               replayed alone after the run: one that takes over 1 s of CPU alone fails the run.
 #   --save      minimise the corpus the run grew into fuzz/corpus/TARGET (then commit it)
 #   TARGET      bvh calibration qualisys body_mapping likelihood_config pose_json manifest checkpoint
 #               (default: all)
@@ -23,7 +25,7 @@ while [ $# -gt 0 ]; do
     -n) runs="$2"; seconds=0; shift 2 ;;
     -T) timeout="$2"; shift 2 ;;
     --save) save=1; shift ;;
-    -h|--help) sed -n '2,17p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,19p' "$0"; exit 0 ;;
     -*) echo "fuzz.sh: unknown option $1" >&2; exit 2 ;;
     *) targets+=("$1"); shift ;;
   esac
@@ -47,13 +49,14 @@ printf '%-13s %10s %8s %7s %8s %10s %s\n' target executions exec/s seconds corpu
 for t in "${targets[@]}"; do
   work=build-fuzz/work/$t artifacts=build-fuzz/artifacts/$t
   rm -rf "$work" && mkdir -p "$work" "$artifacts"
+  rm -f "$artifacts"/slow-unit-*
   cp fuzz/corpus/"$t"/* "$work"/
   log=build-fuzz/$t.log
   start=$(date +%s.%N)
   rc=0
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     nice -n 19 build-fuzz/fuzz/${t}_fuzz "$work" -dict=fuzz/dict/$t.dict -timeout="$timeout" -rss_limit_mb=2048 \
-      -max_total_time="$seconds" -runs="$runs" -max_len=8192 -print_final_stats=1 \
+      -max_total_time="$seconds" -runs="$runs" -max_len=8192 -print_final_stats=1 -report_slow_units=1 \
       -artifact_prefix="$artifacts"/ >"$log" 2>&1 || rc=$?
   elapsed=$(echo "$(date +%s.%N) - $start" | bc)
   execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
@@ -62,6 +65,21 @@ for t in "${targets[@]}"; do
   bytes=$(du -sb "$work" | cut -f1)
   result=ok
   if [ "$rc" -ne 0 ]; then result="FAILED (rc $rc, see $log and $artifacts)"; failed=1; fi
+  # Slow under load or slow for real: each input that took over 1 s, replayed alone (its CPU
+  # time, process start included, so an upper bound).
+  slow=0 real=0
+  for f in "$artifacts"/slow-unit-*; do
+    [ -e "$f" ] || continue
+    slow=$((slow + 1))
+    /usr/bin/time -o "$work.time" -f '%U %S' build-fuzz/fuzz/${t}_fuzz "$f" >/dev/null 2>&1 || true
+    cpu=$(awk '{print $1 + $2}' "$work.time")
+    echo "$t: slow input $f: $cpu s of CPU alone" >>"$log"
+    if [ "$(echo "$cpu > 1" | bc)" -eq 1 ]; then real=$((real + 1)); fi
+  done
+  if [ "$slow" -gt 0 ]; then
+    result="$result; $slow inputs over 1 s under load, $real over 1 s of CPU alone (see $log)"
+    [ "$real" -eq 0 ] || failed=1
+  fi
   printf '%-13s %10s %8s %7.0f %8s %10s %s\n' "$t" "${execs:-?}" "${rate:-?}" "$elapsed" "$files" "$bytes" "$result"
   if [ "$save" -eq 1 ] && [ "$rc" -eq 0 ]; then
     # Keep the seeds (real files) and the inputs that add coverage to them, nothing else.

@@ -4,7 +4,7 @@
 #   asan  the whole suite under AddressSanitizer + LeakSanitizer + UBSan (build-asan/;
 #         Vulkan on lavapipe with the validation layer on, as in the normal suite)
 #   tsan  the threaded parts (Embree tile workers, CPU reductions, batch workers (--jobs), the
-#         CLI commands that drive them) under ThreadSanitizer (build-tsan/)
+#         CLI commands that drive them, synth's TBB loops) under ThreadSanitizer (build-tsan/)
 # Each prints ctest's summary and the wall time; any sanitizer report fails its test.
 set -euo pipefail
 cd "$(dirname "$0")/.."

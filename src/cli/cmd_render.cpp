@@ -140,9 +140,10 @@ const CommandRegistrar registrar(40, [](CLI::App& app) {
           }
     }
     create_output_folder(o->out);
-    write_image_atomic(o->out / "labels.png", labels);
-    write_image_atomic(o->out / "depth.png", depth);
-    if (!overlay.empty()) write_image_atomic(o->out / "overlay.png", overlay);
+    // The two or three images appear together or not at all.
+    std::vector<std::pair<std::filesystem::path, cv::Mat>> images = {{o->out / "labels.png", labels}, {o->out / "depth.png", depth}};
+    if (!overlay.empty()) images.emplace_back(o->out / "overlay.png", overlay);
+    write_images_atomic(images);
 
     const std::uint32_t model_pixels = result.silhouettes[0].model_pixels;
     if (model_pixels == 0) std::cerr << "render: warning: the body is not in view of this camera\n";

@@ -11,6 +11,7 @@
 #include "hypotrack/likelihood/similarity.hpp"
 #include "hypotrack/util/error.hpp"
 #include "hypotrack/util/paths.hpp"
+#include "util/yaml_key.hpp"
 
 namespace hypotrack {
 namespace {
@@ -73,7 +74,7 @@ ClothingPrior load_clothing_prior(const std::filesystem::path& yaml) {
   };
   ClothingPrior out;
   for (const auto& item : root) {
-    const std::string key = item.first.as<std::string>();
+    const std::string key = yaml_key(item.first, yaml);
     if (key == "same_part_adjacent") out.same_part_adjacent = prior(item.second, key);
     else if (key == "same_part") out.same_part = prior(item.second, key);
     else if (key == "other") out.other = prior(item.second, key);

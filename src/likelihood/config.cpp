@@ -10,6 +10,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "hypotrack/util/error.hpp"
+#include "util/yaml_key.hpp"
 
 namespace hypotrack {
 namespace {
@@ -127,17 +128,12 @@ LikelihoodConfig parse_likelihood_config(std::string_view text, const std::files
          a.prior_table = (p.is_relative() ? name.parent_path() / p : p).string();
        }},
   };
-  // A key must be a plain scalar: YAML also allows maps and lists as keys (`? [a]: 1`).
-  const auto key_of = [&](const YAML::Node& k) {
-    if (!k.IsScalar()) fail_at(name, k.Mark().line + 1, "a key must be a plain name, not a map or a list");
-    return k.Scalar();
-  };
   for (const auto& item : root) {
-    const std::string key = key_of(item.first);
+    const std::string key = yaml_key(item.first, name);
     if (key == "appearance") {
       if (!item.second.IsMap()) fail_at(name, item.second.Mark().line + 1, "'appearance' must be a map");
       for (const auto& sub : item.second) {
-        const std::string subkey = key_of(sub.first);
+        const std::string subkey = yaml_key(sub.first, name);
         const auto it = appearance.find(subkey);
         if (it == appearance.end())
           fail_at(name, sub.first.Mark().line + 1, fmt::format("unknown key 'appearance.{}'", subkey));

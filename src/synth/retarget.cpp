@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "hypotrack/util/error.hpp"
+#include "util/yaml_key.hpp"
 
 namespace hypotrack {
 namespace {
@@ -42,6 +43,8 @@ RetargetMapping read_retarget_mapping(const std::filesystem::path& file, const s
   } catch (const YAML::Exception& e) {
     throw Error(fmt::format("{}: {}", file.string(), e.what()));
   }
+  // operator[] on a scalar throws yaml-cpp's BadSubscript.
+  if (!root.IsMap()) throw Error(fmt::format("{}: expected a map from skeleton families to mappings", file.string()));
   const YAML::Node f = root[family];
   if (!f) throw Error(fmt::format("{}: no mapping for skeleton family '{}'", file.string(), family));
   RetargetMapping m;
@@ -64,7 +67,7 @@ RetargetMapping read_retarget_mapping(const std::filesystem::path& file, const s
     if (!joints || !joints.IsMap()) throw Error(fmt::format("{}: {}.joints is missing", file.string(), family));
     for (const auto& kv : joints) {
       RetargetJoint j;
-      j.joint = kv.first.as<std::string>();
+      j.joint = yaml_key(kv.first, file);
       const YAML::Node& v = kv.second;
       if (!v["rig"] || !v["rig"].IsSequence())
         throw Error(fmt::format("{}: {}.joints.{}.rig must list rig bones", file.string(), family, j.joint));

@@ -14,6 +14,7 @@
 #include "hypotrack/model/body_model.hpp"
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
+#include "util/yaml_key.hpp"
 
 namespace hypotrack {
 namespace {
@@ -403,7 +404,7 @@ PcaPriorModel read_pca_prior(const std::filesystem::path& path) {
                                            "root_noise_steps", "residual_sigma", "dofs", "mean", "variance",
                                            "step_sigma", "components"};
   for (const auto& kv : root)
-    if (!known.contains(kv.first.as<std::string>())) r.fail(kv.first, kv.first.as<std::string>(), "is not a key of a PCA prior");
+    if (const std::string key = yaml_key(kv.first, path); !known.contains(key)) r.fail(kv.first, key, "is not a key of a PCA prior");
   if (r.scalar<std::string>(root, "type") != "pca") r.fail(root["type"], "type", "must be 'pca'");
   PcaPriorModel m;
   m.family = r.scalar<std::string>(root, "family");

@@ -137,8 +137,8 @@ InitialPose initial_pose_from_json(const std::filesystem::path& pose_json, const
     const PoseSpace pose = roberts22_pose_space(build_body_model(s), init.frame);
     std::vector<double> x(static_cast<std::size_t>(pose.size()));
     pose.from_frame(init.frame, x);
-    for (const auto& [name, value] : it->items()) {
-      const auto d = std::find_if(pose.dofs.begin(), pose.dofs.end(), [&](const Dof& dof) { return dof.name == name; });
+    for (const auto& [name, value] : it->items()) {   // an init-capture: clang 14 cannot capture a binding
+      const auto d = std::find_if(pose.dofs.begin(), pose.dofs.end(), [&key = name](const Dof& dof) { return dof.name == key; });
       if (d == pose.dofs.end()) throw Error(fmt::format("{}: dofs: '{}' is not one of Roberts' 22 DOFs", init.source, name));
       if (!value.is_number()) throw Error(fmt::format("{}: dofs.{} is not a number", init.source, name));
       const double v = value.get<double>();

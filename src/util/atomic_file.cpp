@@ -54,20 +54,25 @@ void write_file_atomic(const std::filesystem::path& target, const std::function<
   rename_into_place(tmp, target);
 }
 
-void write_image_atomic(const std::filesystem::path& target, const cv::Mat& image) {
-  const auto tmp = temporary_beside(target);
-  bool ok = false;
-  try {
-    ok = cv::imwrite(tmp.string(), image);
-  } catch (const cv::Exception& e) {
-    ok = false;
+void write_image_atomic(const std::filesystem::path& target, const cv::Mat& image) { write_images_atomic({{target, image}}); }
+
+void write_images_atomic(const std::vector<std::pair<std::filesystem::path, cv::Mat>>& images) {
+  std::vector<std::filesystem::path> written;
+  for (const auto& [target, image] : images) {
+    written.push_back(temporary_beside(target));
+    bool ok = false;
+    try {
+      ok = cv::imwrite(written.back().string(), image);
+    } catch (const cv::Exception&) {
+      ok = false;
+    }
+    if (!ok) {
+      std::error_code ec;
+      for (const auto& tmp : written) std::filesystem::remove(tmp, ec);
+      fail_at(target, 0, "cannot write image");
+    }
   }
-  if (!ok) {
-    std::error_code ec;
-    std::filesystem::remove(tmp, ec);
-    fail_at(target, 0, "cannot write image");
-  }
-  rename_into_place(tmp, target);
+  for (std::size_t i = 0; i < images.size(); ++i) rename_into_place(written[i], images[i].first);
 }
 
 void create_output_folder(const std::filesystem::path& dir) {

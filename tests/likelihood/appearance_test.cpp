@@ -118,6 +118,14 @@ TEST(Appearance, ClothingPriorTable) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("'same_part' must be a prior in (0, 1]"), std::string::npos) << e.what();
   }
+  // A list as a key: yaml-cpp's own bad conversion used to escape.
+  { std::ofstream(bad) << "same_part: 0.8\n? [a, b]\n: 0.5\n"; }
+  try {
+    load_clothing_prior(bad);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), bad.string() + ":2: a key must be a plain name, not a map or a list");
+  }
   std::filesystem::remove(bad);
 }
 

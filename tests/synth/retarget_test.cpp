@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 #include <map>
 
 #include "hypotrack/io/bvh.hpp"
@@ -127,6 +128,24 @@ TEST(Retarget, UnknownNamesAreErrors) {
   m.joints.front().rig.push_back("no_such_bone");
   EXPECT_THROW(SkinnedBody body(mesh(), bvh.skeleton, m, bvh.motion.frame(0)), Error);
   EXPECT_THROW(read_retarget_mapping(kData / "synth" / "retarget.yaml", "no_such_family"), Error);
+}
+
+// yaml-cpp's own exceptions (a bad conversion, operator[] on a scalar) become one-line Errors.
+TEST(Retarget, MalformedMappingFilesAreErrors) {
+  const auto file = std::filesystem::path(testing::TempDir()) / "hypotrack_bad_retarget.yaml";
+  const auto error_of = [&](const std::string& text) {
+    { std::ofstream(file) << text; }
+    try {
+      read_retarget_mapping(file, "cgspeed");
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(error_of("cgspeed:\n  up: [a, b]\n  lateral: [c, d]\n  joints:\n    ? [x]\n    : {rig: [r]}\n"),
+            file.string() + ":5: a key must be a plain name, not a map or a list");
+  EXPECT_EQ(error_of("5\n"), file.string() + ": expected a map from skeleton families to mappings");
+  std::filesystem::remove(file);
 }
 
 // The mesh's silhouette is not the tracker's primitive body's: same pose, same camera.

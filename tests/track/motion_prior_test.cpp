@@ -152,6 +152,9 @@ TEST_F(PriorFile, YamlRoundTripsAndTheReaderNamesTheKey) {
   };
   EXPECT_THAT([&] { read_pca_prior(write(without("mean"))); }, ThrowsMessage<Error>(HasSubstr("bad.yaml:2: 'mean' is missing")));
   EXPECT_THAT([&] { read_pca_prior(write(text + "colour: red\n")); }, ThrowsMessage<Error>(HasSubstr("'colour' is not a key")));
+  // A list as a key: yaml-cpp's own bad conversion used to escape.
+  EXPECT_THAT([&] { read_pca_prior(write(text + "? [a]\n: 1\n")); },
+              ThrowsMessage<Error>(HasSubstr("a key must be a plain name, not a map or a list")));
   EXPECT_THAT([&] { read_pca_prior(write(without("damping") + "damping: fast\n")); },
               ThrowsMessage<Error>(HasSubstr("'damping' has the wrong type")));
   EXPECT_THAT([&] { read_pca_prior(dir / "none.yaml"); }, ThrowsMessage<Error>(HasSubstr("none.yaml: cannot be read")));

@@ -118,6 +118,26 @@ TEST_F(AtomicFile, DiskFullImageLeavesNothing) {
   EXPECT_EQ(entries(), 0u);
 }
 
+// render --out's images: the second failing (an empty image OpenCV refuses) leaves the first
+// as it was and no temporary file.
+TEST_F(AtomicFile, ImagesAppearTogetherOrNotAtAll) {
+  const cv::Mat old(4, 4, CV_8UC1, cv::Scalar(1)), next(4, 4, CV_8UC1, cv::Scalar(2));
+  write_image_atomic(dir_ / "a.png", old);
+  const std::string before = slurp(dir_ / "a.png");
+  try {
+    write_images_atomic({{dir_ / "a.png", next}, {dir_ / "b.png", cv::Mat()}});
+    FAIL() << "an empty image was written";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), (dir_ / "b.png").string() + ": cannot write image");
+  }
+  EXPECT_EQ(slurp(dir_ / "a.png"), before);
+  EXPECT_EQ(entries(), 1u);
+  write_images_atomic({{dir_ / "a.png", next}, {dir_ / "b.png", old}});
+  EXPECT_NE(slurp(dir_ / "a.png"), before);
+  EXPECT_EQ(slurp(dir_ / "b.png"), before);
+  EXPECT_EQ(entries(), 2u);
+}
+
 TEST_F(AtomicFile, ReadOnlyFolderNamesTheReason) {
   if (!mount_tmpfs("size=16k", MS_RDONLY)) GTEST_SKIP() << "cannot mount a tmpfs here: " << std::strerror(errno);
   try {

@@ -5,6 +5,8 @@
 #include <functional>
 #include <iosfwd>
 #include <opencv2/core/mat.hpp>
+#include <utility>
+#include <vector>
 
 namespace hypotrack {
 
@@ -14,6 +16,10 @@ void write_file_atomic(const std::filesystem::path& target, const std::function<
 
 // cv::imwrite through a temporary file (the format follows target's extension).
 void write_image_atomic(const std::filesystem::path& target, const cv::Mat& image);
+
+// Several images as one unit: every one is encoded to its temporary file first, and only when
+// all were written are they renamed into place; on a failure none is (an Error naming it).
+void write_images_atomic(const std::vector<std::pair<std::filesystem::path, cv::Mat>>& images);
 
 // Creates the folder `dir` (and its parents) for a command's outputs unless it is there; throws
 // Error naming it when it cannot ("a file of that name exists", "Read-only file system", ...).

@@ -23,6 +23,14 @@ namespace hypotrack::simd {
 
 #define HT_INLINE __attribute__((always_inline)) inline
 
+// Clang checks a builtin's target feature where it is written, not where it is inlined, so it
+// refuses the raw AVX builtins below; it takes the SSE path, which gives the same bits.
+#if defined(__clang__)
+inline constexpr bool kAvxBuiltins = false;
+#else
+inline constexpr bool kAvxBuiltins = true;
+#endif
+
 // The vector types per width, spelled out: GCC drops a vector_size that depends on a template
 // parameter inside a class template.
 template <int W>
@@ -51,7 +59,7 @@ struct Lanes {
   // (the intrinsics' target attribute would refuse to inline here): its callers must be
   // compiled for AVX2.
   static HT_INLINE unsigned bits(vi m) {
-    if constexpr (W == 8) {
+    if constexpr (W == 8 && kAvxBuiltins) {
       return static_cast<unsigned>(__builtin_ia32_movmskps256(reinterpret_cast<vf>(m)));
     }
     unsigned r = 0;
@@ -67,7 +75,7 @@ struct Lanes {
   // IEEE square root per lane: one AVX square root for Lanes<8>, else four lanes at a time with
   // SSE (the baseline every clone has).
   static HT_INLINE vf sqrt(vf x) {
-    if constexpr (W == 8) {
+    if constexpr (W == 8 && kAvxBuiltins) {
       return __builtin_ia32_sqrtps256(x);
     }
     vf r;
