@@ -7,6 +7,8 @@
 #include <opencv2/core/mat.hpp>
 #include <span>
 #include <string_view>
+#include <utility>
+#include <vector>
 
 namespace hypotrack {
 
@@ -23,6 +25,10 @@ void write_parts_atomic(const std::filesystem::path& target, std::span<const std
 
 // cv::imwrite through a temporary file (the format follows target's extension).
 void write_image_atomic(const std::filesystem::path& target, const cv::Mat& image);
+
+// Several images as one unit: every one is encoded to its temporary file first, and only when
+// all were written are they renamed into place; on a failure none is (an Error naming it).
+void write_images_atomic(const std::vector<std::pair<std::filesystem::path, cv::Mat>>& images);
 
 // Creates the folder `dir` (and its parents) for a command's outputs unless it is there; throws
 // Error naming it when it cannot ("a file of that name exists", "Read-only file system", ...).
