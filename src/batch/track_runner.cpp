@@ -5,6 +5,8 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <optional>
+#include <span>
 #include <sstream>
 
 #include "hypotrack/batch/checkpoint.hpp"
@@ -45,14 +47,39 @@ std::vector<double> channels_of(const nlohmann::json& line, const Tracker& track
   return channels;
 }
 
+// frames.jsonl read a line at a time from the start, so that the finishing pass holds one
+// frame's record and never the whole motion (memory stays flat however long the sequence).
+class RecordedFrames {
+ public:
+  explicit RecordedFrames(fs::path path) : path_(std::move(path)), in_(path_, std::ios::binary) {
+    if (!in_) fail_at(path_, 0, "cannot read");
+  }
+  // The next line; nullopt at the end.
+  std::optional<nlohmann::json> try_next() {
+    std::string text;
+    if (!std::getline(in_, text)) return std::nullopt;
+    ++line_;
+    return nlohmann::json::parse(text);
+  }
+  nlohmann::json next() {
+    auto line = try_next();
+    if (!line) fail_at(path_, line_, "ends early");
+    return std::move(*line);
+  }
+
+ private:
+  fs::path path_;
+  std::ifstream in_;
+  int line_ = 0;
+};
+
 // overlay_cam<K>.mp4 from the recorded poses: the videos decoded again, each view's working image
 // from a fresh observer with the tracker's options (undistort and downscale do not depend on the
 // background), the model's labels rendered by the tracker.
 // A corrupt frame (on-bad-frame predict) is observed in no view: its overlays show the frame
 // before with the predicted pose, as track's do.
 void write_overlays(Tracker& tracker, const std::vector<Camera>& cameras, const SequenceSpec& spec, const TrackRunOptions& options,
-                    const BvhFile& motion, double fps) {
-  const auto frames_recorded = static_cast<std::size_t>(motion.motion.frame_count);
+                    int frames_recorded, RecordedFrames& recorded, double fps) {
   const int V = tracker.views();
   std::vector<std::unique_ptr<ViewObserver>> observers;
   std::vector<cv::VideoWriter> writers;
@@ -67,8 +94,8 @@ void write_overlays(Tracker& tracker, const std::vector<Camera>& cameras, const 
   MultiViewReader reader(spec.videos, spec.frames, options.on_bad_frame == "predict");
   std::vector<cv::Mat> frames;
   int index = 0;
-  for (std::size_t k = 0; k < frames_recorded && reader.read(frames, index); ++k) {
-    const std::vector<cv::Mat> labels = tracker.labels(motion.motion.frame(static_cast<int>(k)));
+  for (int k = 0; k < frames_recorded && reader.read(frames, index); ++k) {
+    const std::vector<cv::Mat> labels = tracker.labels(channels_of(recorded.next(), tracker));
     const bool corrupt = std::any_of(frames.begin(), frames.end(), [](const cv::Mat& f) { return f.empty(); });
     for (int v = 0; v < V; ++v) {
       auto& observer = *observers[static_cast<std::size_t>(v)];
@@ -85,7 +112,7 @@ void write_overlays(Tracker& tracker, const std::vector<Camera>& cameras, const 
   for (int v = 0; v < V; ++v) {
     const auto path = spec.out_dir / fmt::format("overlay_cam{}.mp4", v + 1);
     try {
-      if (probe_video(path).frame_count == motion.motion.frame_count) continue;
+      if (probe_video(path).frame_count == frames_recorded) continue;
     } catch (const Error&) {
     }
     fail_at(path, 0, "write failed (the overlay video does not read back)");
@@ -241,28 +268,30 @@ SequenceOutcome run_track_sequence(const SequenceSpec& spec, const std::optional
   flush();
   jsonl.close();
 
-  // Everything else once, from frames.jsonl, read a line at a time: what stays in memory is
-  // each frame's channel values (in the BVH), not the parsed lines.
+  // Everything else from frames.jsonl, read a line at a time (a pass to count, one for the BVH,
+  // one for the overlays): what stays in memory does not grow with the sequence.
   const double fps = (info.fps > 0 ? info.fps : 30.0) / spec.frames.step;
   BvhFile motion = tracker.skeleton_file();
   motion.motion.frame_time = 1.0 / fps;
   motion.motion.values.clear();
-  motion.motion.frame_count = 0;
+  int recorded = 0;
   long long hypotheses = 0;
   {
-    std::ifstream in(jsonl_path, std::ios::binary);
-    if (!in) fail_at(jsonl_path, 0, "cannot read");
-    for (std::string text; std::getline(in, text); ++motion.motion.frame_count) {
-      const auto line = nlohmann::json::parse(text);
-      const auto channels = channels_of(line, tracker);
-      motion.motion.values.insert(motion.motion.values.end(), channels.begin(), channels.end());
-      hypotheses += line.at("hypotheses").get<long long>();
-    }
+    RecordedFrames lines(jsonl_path);
+    for (auto line = lines.try_next(); line; line = lines.try_next(), ++recorded) hypotheses += line->at("hypotheses").get<long long>();
   }
-  const int recorded = motion.motion.frame_count;
   if (recorded == 0) throw Error(fmt::format("{}: no frames tracked in {}", spec.videos.front().string(), spec.frames.to_string()));
-  write_bvh(spec.out_dir / "motion.bvh", motion);
-  if (options.overlays) write_overlays(tracker, cameras, spec, options, motion, fps);
+  {
+    RecordedFrames lines(jsonl_path);
+    write_bvh(spec.out_dir / "motion.bvh", motion, recorded, [&](int, std::span<double> values) {
+      const auto channels = channels_of(lines.next(), tracker);
+      std::copy(channels.begin(), channels.end(), values.begin());
+    });
+  }
+  if (options.overlays) {
+    RecordedFrames lines(jsonl_path);
+    write_overlays(tracker, cameras, spec, options, recorded, lines, fps);
+  }
 
   const auto& t = options.tracker;
   nlohmann::json summary = {{"frames", recorded},

@@ -302,9 +302,8 @@ void write_joint(std::string& out, const Skeleton& skeleton, int j, int depth, i
 }
 
 // write_bvh relies on file order being the depth-first order the hierarchy is written in.
-void check_writable(const std::filesystem::path& path, const BvhFile& bvh, int precision) {
-  const auto& s = bvh.skeleton;
-  const auto& m = bvh.motion;
+void check_writable(const std::filesystem::path& path, const BvhFile& header, int frame_count, int precision) {
+  const auto& s = header.skeleton;
   auto bad = [&](std::string_view why) { fail_at(path, 0, fmt::format("cannot write BVH: {}", why)); };
   if (precision < 0 || precision > 17) bad("precision must be 0 to 17");
   if (s.joints.empty() || s.joints[0].parent != -1) bad("the first joint must be the root");
@@ -321,12 +320,9 @@ void check_writable(const std::filesystem::path& path, const BvhFile& bvh, int p
     while (a >= 0 && a != s.joints[j].parent) a = s.joints[static_cast<std::size_t>(a)].parent;
     if (a < 0) bad("joints are not in depth-first order");
   }
-  if (channels != s.channel_count || m.channel_count != channels) bad("channel counts disagree");
-  if (m.frame_count < 0 || m.values.size() != static_cast<std::size_t>(m.frame_count) * static_cast<std::size_t>(channels))
-    bad("motion values do not fill frame_count frames");
-  if (!(m.frame_time > 0.0) || !std::isfinite(m.frame_time)) bad("frame time must be positive");
-  for (double v : m.values)
-    if (!std::isfinite(v)) bad("non-finite motion value");
+  if (channels != s.channel_count || header.motion.channel_count != channels) bad("channel counts disagree");
+  if (frame_count < 0) bad("negative frame count");
+  if (!(header.motion.frame_time > 0.0) || !std::isfinite(header.motion.frame_time)) bad("frame time must be positive");
 }
 
 }  // namespace
@@ -345,21 +341,33 @@ BvhFile read_bvh(const std::filesystem::path& path) {
 }
 
 void write_bvh(const std::filesystem::path& path, const BvhFile& bvh, int precision) {
-  check_writable(path, bvh, precision);
+  const Motion& m = bvh.motion;
+  if (m.frame_count < 0 || m.values.size() != static_cast<std::size_t>(m.frame_count) * static_cast<std::size_t>(m.channel_count))
+    fail_at(path, 0, "cannot write BVH: motion values do not fill frame_count frames");
+  write_bvh(path, bvh, m.frame_count, [&](int k, std::span<double> values) {
+    const auto frame = m.frame(k);
+    std::copy(frame.begin(), frame.end(), values.begin());
+  }, precision);
+}
+
+void write_bvh(const std::filesystem::path& path, const BvhFile& header, int frame_count, const BvhFrameSource& next_frame,
+               int precision) {
+  check_writable(path, header, frame_count, precision);
   // Streamed a few frames at a time: a long motion's text (12.9 MB for 10,000 frames) is never
   // held whole in memory.
   std::string out = "HIERARCHY\n";
-  write_joint(out, bvh.skeleton, 0, 0, precision);
-  out += fmt::format("MOTION\nFrames: {}\nFrame Time: {}\n", bvh.motion.frame_count, bvh.motion.frame_time);
-  const auto n = static_cast<std::size_t>(bvh.motion.channel_count);
+  write_joint(out, header.skeleton, 0, 0, precision);
+  out += fmt::format("MOTION\nFrames: {}\nFrame Time: {}\n", frame_count, header.motion.frame_time);
+  std::vector<double> frame(static_cast<std::size_t>(header.motion.channel_count));
   write_file_atomic(path, [&](std::ostream& os) {
     const auto put = [&] {
       os.write(out.data(), static_cast<std::streamsize>(out.size()));
       out.clear();
     };
-    for (int k = 0; k < bvh.motion.frame_count; ++k) {
-      const auto frame = bvh.motion.frame(k);
-      for (std::size_t c = 0; c < n; ++c) {
+    for (int k = 0; k < frame_count; ++k) {
+      next_frame(k, frame);
+      for (std::size_t c = 0; c < frame.size(); ++c) {
+        if (!std::isfinite(frame[c])) fail_at(path, 0, "cannot write BVH: non-finite motion value");
         if (c) out += ' ';
         put_number(out, frame[c], precision);
       }

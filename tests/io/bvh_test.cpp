@@ -291,6 +291,29 @@ TEST(WriteBvh, RefusesInconsistentInputAndLeavesNoFile) {
   EXPECT_TRUE(std::filesystem::is_empty(dir.path()));
 }
 
+// The streaming overload (batch's finishing pass) writes what the in-memory one writes, and a
+// non-finite value met half-way leaves no file.
+TEST(WriteBvh, FramesFromASourceGiveTheSameFile) {
+  TempDir dir;
+  const auto bvh = parse_bvh(kSmall, "small.bvh");
+  write_bvh(dir.path() / "whole.bvh", bvh, 6);
+  std::vector<int> asked;
+  write_bvh(dir.path() / "streamed.bvh", bvh, bvh.motion.frame_count, [&](int k, std::span<double> values) {
+    asked.push_back(k);
+    const auto frame = bvh.motion.frame(k);
+    std::copy(frame.begin(), frame.end(), values.begin());
+  });
+  EXPECT_EQ(slurp(dir.path() / "streamed.bvh"), slurp(dir.path() / "whole.bvh"));
+  EXPECT_EQ(asked.size(), static_cast<std::size_t>(bvh.motion.frame_count));
+  EXPECT_TRUE(std::is_sorted(asked.begin(), asked.end()));
+  const auto bad = dir.path() / "bad.bvh";
+  EXPECT_THROW(write_bvh(bad, bvh, bvh.motion.frame_count,
+                         [&](int k, std::span<double> values) { std::fill(values.begin(), values.end(), k == 1 ? NAN : 0.0); }),
+               Error);
+  EXPECT_FALSE(std::filesystem::exists(bad));
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir.path()), {}), 2);
+}
+
 TEST(WriteBvh, WritesNegativeZeroAsZero) {
   TempDir dir;
   auto bvh = parse_bvh(kSmall, "small.bvh");

@@ -1,6 +1,7 @@
 #pragma once
 // BVH motion capture: read any hierarchy like the CMU files, write it back.
 #include <filesystem>
+#include <functional>
 #include <span>
 #include <vector>
 
@@ -35,6 +36,13 @@ BvhFile parse_bvh(std::string_view text, const std::filesystem::path& name_for_e
 // decimal places (fixed notation, as BVH files usually are); the frame time exactly. Joints must
 // be in depth-first order (as read_bvh gives them); throws Error otherwise.
 void write_bvh(const std::filesystem::path& path, const BvhFile& bvh, int precision = 6);
+
+// The same for a motion that is not held in memory: `frame_count` frames on `header`'s skeleton
+// and frame time (its motion values are not used), frame k's channel values filled in turn by
+// next_frame(k, values).
+using BvhFrameSource = std::function<void(int k, std::span<double> values)>;
+void write_bvh(const std::filesystem::path& path, const BvhFile& header, int frame_count, const BvhFrameSource& next_frame,
+               int precision = 6);
 
 // Frames start, start + step, ... up to `last` (inclusive); the frame time is multiplied by step.
 // Throws Error naming `name_for_errors` for a range outside the motion or a step below 1.
