@@ -93,17 +93,8 @@ protected:
     delete root_;
   }
   static TrackJob job(const std::string& out, const std::string& on_bad_frame) {
-    TrackJob j;
-    j.videos = seq_->videos;
-    j.calib = seq_->calib;
-    j.init = initial_pose_from_bvh(seq_->truth.string() + ":0");
-    j.frames = {seq_->empty_frames, seq_->empty_frames + seq_->frames, 1};
-    j.out = *root_ / out;
-    j.options.backend = "embree";
+    TrackJob j = sequence_job(*seq_, *root_ / out);
     j.options.scale = 0.5;
-    j.options.empty_frames = seq_->empty_frames;
-    j.overlays = false;
-    j.progress = false;
     j.on_bad_frame = on_bad_frame;
     return j;
   }

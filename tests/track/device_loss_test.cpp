@@ -39,18 +39,9 @@ TEST(DeviceLoss, TrackerContinuesOnEmbree) {
   const auto root = std::filesystem::temp_directory_path() / ("hypotrack_device_loss_test_" + std::to_string(::getpid()));
   const SyntheticSequence seq = make_synthetic_sequence(root / "seq", 2, 3);
   const auto job = [&](const std::string& out, const std::string& backend) {
-    TrackJob j;
-    j.videos = seq.videos;
-    j.calib = seq.calib;
-    j.init = initial_pose_from_bvh(seq.truth.string() + ":0");
-    j.frames = {seq.empty_frames, seq.empty_frames + seq.frames, 1};
-    j.out = root / out;
-    j.options.backend = backend;
+    TrackJob j = sequence_job(seq, root / out, backend);
     j.options.validation = true;
     j.options.scale = 0.5;
-    j.options.empty_frames = seq.empty_frames;
-    j.overlays = false;
-    j.progress = false;
     return j;
   };
   const TrackJob lost = job("lost", "vulkan"), embree = job("embree", "embree");

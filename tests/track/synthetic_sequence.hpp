@@ -19,6 +19,7 @@
 #include "hypotrack/likelihood/synthetic.hpp"
 #include "hypotrack/model/body_model.hpp"
 #include "hypotrack/render/framing.hpp"
+#include "hypotrack/track/track_output.hpp"
 #include "hypotrack/track/tracker.hpp"
 
 namespace hypotrack::track_test {
@@ -74,6 +75,22 @@ inline SyntheticSequence make_synthetic_sequence(const std::filesystem::path& di
     for (int v = 0; v < views; ++v) writers[v].write(s.images[v]);
   }
   return seq;
+}
+
+// A `track` job over the whole sequence from its true first pose into `out`, quiet, without
+// overlays; tests set what they vary (backend, scale, validation, ...).
+inline TrackJob sequence_job(const SyntheticSequence& seq, const std::filesystem::path& out, const std::string& backend = "embree") {
+  TrackJob j;
+  j.videos = seq.videos;
+  j.calib = seq.calib;
+  j.init = initial_pose_from_bvh(seq.truth.string() + ":0");
+  j.frames = {seq.empty_frames, seq.empty_frames + seq.frames, 1};
+  j.out = out;
+  j.options.backend = backend;
+  j.options.empty_frames = seq.empty_frames;
+  j.overlays = false;
+  j.progress = false;
+  return j;
 }
 
 inline std::vector<nlohmann::json> read_jsonl(const std::filesystem::path& path) {

@@ -47,17 +47,10 @@ protected:
   }
 
   static TrackJob job(const std::string& out, const std::string& backend = "embree") {
-    TrackJob j;
-    j.videos = seq_->videos;
-    j.calib = seq_->calib;
-    j.init = initial_pose_from_bvh(seq_->truth.string() + ":0");
-    j.frames = {seq_->empty_frames, seq_->empty_frames + seq_->frames, 1};
-    j.out = *root_ / out;
-    j.options.backend = backend;
+    TrackJob j = sequence_job(*seq_, *root_ / out, backend);
     j.options.validation = true;
     j.options.scale = 1.0;
-    j.options.empty_frames = seq_->empty_frames;
-    j.progress = false;
+    j.overlays = true;
     return j;
   }
 
