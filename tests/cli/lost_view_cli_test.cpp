@@ -4,8 +4,7 @@
 
 #include <opencv2/videoio.hpp>
 
-#include "../track/synthetic_sequence.hpp"
-#include "cli_fixture.hpp"
+#include "sequence_cli_fixture.hpp"
 
 namespace hypotrack::cli_test {
 namespace {
@@ -22,29 +21,16 @@ void empty_from(const std::filesystem::path& video, int from, const std::filesys
   for (std::size_t k = 0; k < frames.size(); ++k) writer.write(static_cast<int>(k) >= from ? frames[0] : frames[k]);
 }
 
-class LostViewCli : public CliTest {
+class LostViewCli : public SequenceCliTest<2, 4> {
 protected:
-  static void SetUpTestSuite() {
-    root_ = new std::filesystem::path(std::filesystem::temp_directory_path() /
-                                      ("hypotrack_lost_view_cli_" + std::to_string(::getpid())));
-    seq_ = new track_test::SyntheticSequence(track_test::make_synthetic_sequence(*root_, 2, 4));
-  }
-  static void TearDownTestSuite() {
-    std::filesystem::remove_all(*root_);
-    delete seq_;
-    delete root_;
-  }
+  static void SetUpTestSuite() { make_sequence("hypotrack_lost_view_cli"); }
   std::string args(const std::filesystem::path& second_video, const std::filesystem::path& out) const {
     return fmt::format("track --video {} {} --calib {} --init-bvh {}:0 --frames {}:{} --empty-frames {} --backend embree "
                        "--work-size 80x60 --no-overlays --json --out {}",
                        quoted(seq_->videos[0]), quoted(second_video), quoted(seq_->calib), quoted(seq_->truth),
                        seq_->empty_frames, seq_->empty_frames + seq_->frames, seq_->empty_frames, quoted(out));
   }
-  static std::filesystem::path* root_;
-  static track_test::SyntheticSequence* seq_;
 };
-std::filesystem::path* LostViewCli::root_ = nullptr;
-track_test::SyntheticSequence* LostViewCli::seq_ = nullptr;
 
 TEST_F(LostViewCli, AViewThatNeverShowsThePersonIsRefused) {
   const auto video = dir_ / "cam2_empty.mp4";

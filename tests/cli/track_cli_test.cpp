@@ -2,35 +2,21 @@
 // refused with a one-line reason and no output folder.
 #include <gtest/gtest.h>
 
-#include "../track/synthetic_sequence.hpp"
-#include "cli_fixture.hpp"
+#include "sequence_cli_fixture.hpp"
 
 namespace hypotrack::cli_test {
 namespace {
 
-class TrackCli : public CliTest {
+class TrackCli : public SequenceCliTest<2, 3> {
 protected:
-  static void SetUpTestSuite() {
-    root_ = new std::filesystem::path(std::filesystem::temp_directory_path() /
-                                      ("hypotrack_track_cli_" + std::to_string(::getpid())));
-    seq_ = new track_test::SyntheticSequence(track_test::make_synthetic_sequence(*root_, 2, 3));
-  }
-  static void TearDownTestSuite() {
-    std::filesystem::remove_all(*root_);
-    delete seq_;
-    delete root_;
-  }
+  static void SetUpTestSuite() { make_sequence("hypotrack_track_cli"); }
   // Everything but the output folder.
   std::string args(const std::string& extra = "") const {
     return fmt::format("track --video {} {} --calib {} --init-bvh {}:0 --frames {}:{} --empty-frames {} --backend embree {}",
                        quoted(seq_->videos[0]), quoted(seq_->videos[1]), quoted(seq_->calib), quoted(seq_->truth),
                        seq_->empty_frames, seq_->empty_frames + seq_->frames, seq_->empty_frames, extra);
   }
-  static std::filesystem::path* root_;
-  static track_test::SyntheticSequence* seq_;
 };
-std::filesystem::path* TrackCli::root_ = nullptr;
-track_test::SyntheticSequence* TrackCli::seq_ = nullptr;
 
 TEST_F(TrackCli, TracksWithJsonSummary) {
   const auto out = dir_ / "out";

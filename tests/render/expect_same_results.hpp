@@ -17,4 +17,13 @@ inline void expect_same_results(const BatchResult& a, const BatchResult& b) {
   EXPECT_EQ(a.depth, b.depth);
 }
 
+// `result` is what the Embree renderer gives for `request`, bit for bit (a fallback's check).
+inline void expect_embree_results(const BatchRequest& request, const BatchResult& result) {
+  RendererOptions embree;
+  embree.backend = "embree";
+  BatchResult ref;
+  make_renderer(embree)->render(request, ref);
+  expect_same_results(ref, result);
+}
+
 }  // namespace hypotrack::test

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <functional>
 #include <string>
 
 #include "hypotrack/render/verify.hpp"
@@ -28,6 +29,16 @@ VerifyScene scene_of(int batch) {
   return make_verify_scene(o);
 }
 
+// What `run` writes to stderr with the testing hook `hook` set to `value` (unset after).
+std::string stderr_with_fault(const char* hook, const char* value, const std::function<void()>& run) {
+  setenv(hook, value, 1);
+  testing::internal::CaptureStderr();
+  run();
+  std::string err = testing::internal::GetCapturedStderr();
+  unsetenv(hook);
+  return err;
+}
+
 RendererOptions vulkan_options() {
   RendererOptions vk;
   vk.backend = "vulkan";
@@ -43,13 +54,12 @@ TEST(VulkanFaults, DeviceLostMidBatchGivesEmbreesResult) {
   const VerifyScene scene = scene_of(3);
   VulkanOptions chunks;
   chunks.max_chunk_items = 2;
-  setenv("HYPOTRACK_FAULT_VULKAN_DEVICE_LOST_AFTER", "1", 1);
-  testing::internal::CaptureStderr();
-  auto renderer = make_vulkan_renderer(vulkan_options(), chunks);
+  std::unique_ptr<Renderer> renderer;
   BatchResult lost;
-  renderer->render(scene.request(0, 3), lost);
-  const std::string err = testing::internal::GetCapturedStderr();
-  unsetenv("HYPOTRACK_FAULT_VULKAN_DEVICE_LOST_AFTER");
+  const std::string err = stderr_with_fault("HYPOTRACK_FAULT_VULKAN_DEVICE_LOST_AFTER", "1", [&] {
+    renderer = make_vulkan_renderer(vulkan_options(), chunks);   // the hooks are read when it is made
+    renderer->render(scene.request(0, 3), lost);
+  });
   EXPECT_NE(err.find("VK_ERROR_DEVICE_LOST"), std::string::npos) << err;
   EXPECT_NE(err.find("HYPOTRACK_FAULT_VULKAN_DEVICE_LOST_AFTER"), std::string::npos) << err;
   EXPECT_NE(err.find("recreating it once"), std::string::npos) << err;
@@ -59,11 +69,7 @@ TEST(VulkanFaults, DeviceLostMidBatchGivesEmbreesResult) {
   const auto messages = vulkan_validation_messages(*renderer);
   EXPECT_TRUE(messages.empty()) << messages.front();
 
-  RendererOptions embree;
-  embree.backend = "embree";
-  BatchResult ref;
-  make_renderer(embree)->render(scene.request(0, 3), ref);
-  test::expect_same_results(ref, lost);
+  test::expect_embree_results(scene.request(0, 3), lost);
 }
 
 // Out of device memory for chunks of more than 3 items: the batch of 12 items (6 hypotheses ×
@@ -76,16 +82,15 @@ TEST(VulkanFaults, OutOfDeviceMemorySplitsTheBatch) {
   make_vulkan_renderer(vulkan_options())->render(scene.request(0, 6), whole);
   ASSERT_EQ(whole.backend, "vulkan");
 
-  setenv("HYPOTRACK_FAULT_VULKAN_OOM_ITEMS", "3", 1);
-  testing::internal::CaptureStderr();
-  auto renderer = make_vulkan_renderer(vulkan_options());
+  std::unique_ptr<Renderer> renderer;
   BatchResult split, again;
-  renderer->render(scene.request(0, 6), split);
-  const std::string first = testing::internal::GetCapturedStderr();
+  const std::string first = stderr_with_fault("HYPOTRACK_FAULT_VULKAN_OOM_ITEMS", "3", [&] {
+    renderer = make_vulkan_renderer(vulkan_options());
+    renderer->render(scene.request(0, 6), split);
+  });
   testing::internal::CaptureStderr();
-  renderer->render(scene.request(0, 6), again);
+  renderer->render(scene.request(0, 6), again);   // starts at the smaller chunks: nothing to say
   const std::string second = testing::internal::GetCapturedStderr();
-  unsetenv("HYPOTRACK_FAULT_VULKAN_OOM_ITEMS");
   EXPECT_NE(first.find("VK_ERROR_OUT_OF_DEVICE_MEMORY"), std::string::npos) << first;
   EXPECT_NE(first.find("splitting the batch into chunks of 6 items"), std::string::npos) << first;
   EXPECT_NE(first.find("splitting the batch into chunks of 3 items"), std::string::npos) << first;
@@ -103,21 +108,16 @@ TEST(VulkanFaults, OutOfDeviceMemorySplitsTheBatch) {
 TEST(VulkanFaults, OutOfDeviceMemoryForOneItemFallsBackToEmbree) {
   if (!have_vulkan_device()) GTEST_SKIP() << "no Vulkan device on this machine";
   const VerifyScene scene = scene_of(2);
-  setenv("HYPOTRACK_FAULT_VULKAN_OOM_ITEMS", "0", 1);
-  testing::internal::CaptureStderr();
-  auto renderer = make_vulkan_renderer(vulkan_options());
+  std::unique_ptr<Renderer> renderer;
   BatchResult r;
-  renderer->render(scene.request(0, 2), r);
-  const std::string err = testing::internal::GetCapturedStderr();
-  unsetenv("HYPOTRACK_FAULT_VULKAN_OOM_ITEMS");
+  const std::string err = stderr_with_fault("HYPOTRACK_FAULT_VULKAN_OOM_ITEMS", "0", [&] {
+    renderer = make_vulkan_renderer(vulkan_options());
+    renderer->render(scene.request(0, 2), r);
+  });
   EXPECT_NE(err.find("splitting the batch into chunks of 1 items"), std::string::npos) << err;
   EXPECT_NE(err.find("falling back to the Embree renderer"), std::string::npos) << err;
   EXPECT_EQ(r.backend, "embree");
-  RendererOptions embree;
-  embree.backend = "embree";
-  BatchResult ref;
-  make_renderer(embree)->render(scene.request(0, 2), ref);
-  test::expect_same_results(ref, r);
+  test::expect_embree_results(scene.request(0, 2), r);
 }
 
 }  // namespace

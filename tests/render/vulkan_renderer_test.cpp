@@ -247,11 +247,7 @@ TEST(VulkanRenderer, ForcedDeviceFailureFallsBackToEmbreeOnce) {
   EXPECT_NE(err.find("HYPOTRACK_VULKAN_FORCE_FAIL"), std::string::npos) << err;
 
   // The fallback gives exactly the Embree renderer's results.
-  RendererOptions embree;
-  embree.backend = "embree";
-  BatchResult ref;
-  make_renderer(embree)->render(scene.request(0, 3), ref);
-  test::expect_same_results(ref, a);
+  test::expect_embree_results(scene.request(0, 3), a);
 }
 
 TEST(VulkanRenderer, LostDeviceIsRecreatedOnceThenEmbree) {
