@@ -44,6 +44,10 @@ nice -n 19 cmake --preset fuzz >/dev/null
 # Only the targets asked for: pose_json needs the whole library built with the fuzz flags.
 nice -n 19 cmake --build build-fuzz -j "$(nproc)" --target "${targets[@]/%/_fuzz}" >/dev/null
 
+# The checkpoint and pose_json targets write their input to scratch files (temp_directory_path):
+# on a RAM-backed /dev/shm those cost microseconds, on the disk milliseconds an input.
+[ -d /dev/shm ] && [ -w /dev/shm ] && export TMPDIR=/dev/shm
+
 failed=0
 printf '%-13s %10s %8s %7s %8s %10s %s\n' target executions exec/s seconds corpus bytes result
 for t in "${targets[@]}"; do
