@@ -47,13 +47,15 @@ add_library(hypotrack_sanitizers INTERFACE)
 if(HYPOTRACK_SANITIZE AND HYPOTRACK_TSAN)
   message(FATAL_ERROR "HYPOTRACK_SANITIZE and HYPOTRACK_TSAN exclude each other")
 endif()
+set(HYPOTRACK_SANITIZER_LINK "")
 if(HYPOTRACK_SANITIZE)
   target_compile_options(hypotrack_sanitizers INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
-  target_link_options(hypotrack_sanitizers INTERFACE -fsanitize=address,undefined)
+  set(HYPOTRACK_SANITIZER_LINK -fsanitize=address,undefined)
 elseif(HYPOTRACK_TSAN)
   target_compile_options(hypotrack_sanitizers INTERFACE -fsanitize=thread -fno-omit-frame-pointer)
-  target_link_options(hypotrack_sanitizers INTERFACE -fsanitize=thread)
+  set(HYPOTRACK_SANITIZER_LINK -fsanitize=thread)
 endif()
+target_link_options(hypotrack_sanitizers INTERFACE ${HYPOTRACK_SANITIZER_LINK})
 
 include(cmake/Shaders.cmake)
 include(cmake/EmbedBodyMappings.cmake)
@@ -72,6 +74,10 @@ target_link_libraries(hypotrack_core
   PUBLIC glm::glm ${OpenCV_LIBS}
   PRIVATE embree TBB::tbb Vulkan::Vulkan nlohmann_json::nlohmann_json yaml-cpp fmt::fmt Threads::Threads
           $<BUILD_INTERFACE:hypotrack_warnings> $<BUILD_INTERFACE:hypotrack_sanitizers>)
+# An installed sanitized library needs the sanitizer's runtime in whatever links it.
+if(HYPOTRACK_SANITIZER_LINK)
+  target_link_options(hypotrack_core INTERFACE $<INSTALL_INTERFACE:${HYPOTRACK_SANITIZER_LINK}>)
+endif()
 target_compile_definitions(hypotrack_core PRIVATE HYPOTRACK_VERSION="${PROJECT_VERSION}"
   HYPOTRACK_SOURCE_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
   HYPOTRACK_INSTALLED_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/hypotrack")

@@ -5,6 +5,7 @@
 #
 # Usage: scripts/fuzz.sh [-t SECONDS] [-n RUNS] [-T SECONDS] [--save] [TARGET...]
 #   -t SECONDS  time per target (default 60)     -n RUNS  stop each target after RUNS executions
+#               (run as fresh processes of at most 100,000 executions each on one growing corpus)
 #   -T SECONDS  the per-input timeout (default 1; libFuzzer counts wall time, so on a machine
 #               whose cores are busy a nice-19 run needs more to report only real hangs).
 #               Whatever -T, every input over 1 s of wall time is saved (slow-unit-*) and
@@ -18,14 +19,14 @@
 # ctest (fuzz_replay_TARGET, normal build) keeps checking it. docs/hardening.md has the figures.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-seconds=60 runs=-1 timeout=1 save=0 targets=()
+seconds=60 runs=-1 timeout=1 save=0 segment=100000 targets=()
 while [ $# -gt 0 ]; do
   case "$1" in
     -t) seconds="$2"; shift 2 ;;
     -n) runs="$2"; seconds=0; shift 2 ;;
     -T) timeout="$2"; shift 2 ;;
     --save) save=1; shift ;;
-    -h|--help) sed -n '2,19p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,20p' "$0"; exit 0 ;;
     -*) echo "fuzz.sh: unknown option $1" >&2; exit 2 ;;
     *) targets+=("$1"); shift ;;
   esac
@@ -56,18 +57,33 @@ for t in "${targets[@]}"; do
   rm -f "$artifacts"/slow-unit-*
   cp fuzz/corpus/"$t"/* "$work"/
   log=build-fuzz/$t.log
+  : >"$log"
   start=$(date +%s.%N)
-  rc=0
-  ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-    nice -n 19 build-fuzz/fuzz/${t}_fuzz "$work" -dict=fuzz/dict/$t.dict -timeout="$timeout" -rss_limit_mb=2048 \
-      -max_total_time="$seconds" -runs="$runs" -max_len=8192 -print_final_stats=1 -report_slow_units=1 \
-      -artifact_prefix="$artifacts"/ >"$log" 2>&1 || rc=$?
+  rc=0 execs=0 peak=0
+  # With -n, the executions run in fresh processes of at most $segment each, on the same growing
+  # corpus: ASan's stack depot keeps every distinct allocation stack, and the YAML readers'
+  # recursion makes new ones without end, so one long process grows to ~1 GB and slows tenfold.
+  left=$runs
+  while :; do
+    this=$left
+    if [ "$runs" -gt 0 ] && [ "$left" -gt "$segment" ]; then this=$segment; fi
+    ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+      nice -n 19 build-fuzz/fuzz/${t}_fuzz "$work" -dict=fuzz/dict/$t.dict -timeout="$timeout" -rss_limit_mb=2048 \
+        -max_total_time="$seconds" -runs="$this" -max_len=8192 -print_final_stats=1 -report_slow_units=1 \
+        -artifact_prefix="$artifacts"/ >>"$log" 2>&1 || rc=$?
+    done_now=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
+    rss=$(sed -n 's/^stat::peak_rss_mb: *//p' "$log" | tail -1)
+    execs=$((execs + ${done_now:-0}))
+    [ "${rss:-0}" -gt "$peak" ] && peak=$rss
+    [ "$rc" -eq 0 ] && [ "$runs" -gt 0 ] || break
+    left=$((runs - execs))
+    [ "$left" -gt 0 ] || break
+  done
   elapsed=$(echo "$(date +%s.%N) - $start" | bc)
-  execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
-  rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log" | tail -1)
+  rate=$(echo "$execs / $elapsed" | bc)
   files=$(find "$work" -type f | wc -l)
   bytes=$(du -sb "$work" | cut -f1)
-  result=ok
+  result="ok, peak RSS $peak MB"
   if [ "$rc" -ne 0 ]; then result="FAILED (rc $rc, see $log and $artifacts)"; failed=1; fi
   # Slow under load or slow for real: each input that took over 1 s, replayed alone (its CPU
   # time, process start included, so an upper bound).
