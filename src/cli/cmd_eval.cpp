@@ -10,6 +10,7 @@
 #include "hypotrack/eval/eval.hpp"
 #include "hypotrack/io/bvh.hpp"
 #include "hypotrack/model/body_model.hpp"
+#include "hypotrack/track/marker_fit.hpp"
 #include "hypotrack/util/error.hpp"
 
 namespace hypotrack::cli {
@@ -17,8 +18,46 @@ namespace {
 
 struct EvalCommandOptions {
   std::filesystem::path truth, estimate, plot;
+  int oracle = -1;
   bool json = false;
 };
+
+struct Oracle {
+  MarkerSequence truth, fitted, unfitted;   // the truth from frame `base` on; its 22-DOF fit; its own 22 values
+};
+
+// The truth's frames from `base` on, each fitted in the body's Roberts 22-DOF space with every
+// other channel at frame `base`'s values (as the tracker holds them), starting from the truth's
+// own values of those DOFs.
+Oracle oracle(const std::filesystem::path& truth_path, int base) {
+  const std::filesystem::path bvh_path = truth_path.extension() == ".bvh" ? truth_path : truth_path / "truth.bvh";
+  const BvhFile bvh = read_bvh(bvh_path);
+  const MarkerSequence truth =
+      truth_path.extension() == ".bvh" ? bvh_marker_sequence(bvh, bvh_path.string()) : read_marker_sequence(truth_path);
+  if (base < 0 || base >= bvh.motion.frame_count)
+    throw Error(fmt::format("{}: --oracle {}: the file has frames 0 to {}", bvh_path.string(), base, bvh.motion.frame_count - 1));
+  const BodyModel body = build_body_model(bvh.skeleton);
+  const PoseSpace pose = roberts22_pose_space(body, bvh.motion.frame(base));
+  Oracle o;
+  o.truth.source = truth.source;
+  o.fitted.source = o.unfitted.source = bvh_path.string() + " (22-DOF oracle)";
+  std::vector<double> own(static_cast<std::size_t>(pose.size())), frame(pose.base.size());
+  for (std::size_t k = 0; k < truth.frames.size(); ++k) {
+    const int f = truth.frames[k];
+    if (f < base) continue;
+    if (f >= bvh.motion.frame_count) throw Error(fmt::format("{}: has no frame {} of {}", bvh_path.string(), f, truth.source));
+    pose.from_frame(bvh.motion.frame(f), own);
+    pose.to_frame(own, frame);
+    const std::vector<double> fit = fit_pose_to_markers(bvh.skeleton, body, pose, truth.markers[k], own);
+    for (MarkerSequence* s : {&o.truth, &o.fitted, &o.unfitted}) s->frames.push_back(f);
+    o.truth.markers.push_back(truth.markers[k]);
+    o.unfitted.markers.push_back(humaneva_markers(bvh.skeleton, body, frame));
+    pose.to_frame(fit, frame);
+    o.fitted.markers.push_back(humaneva_markers(bvh.skeleton, body, frame));
+  }
+  if (o.truth.frames.empty()) throw Error(fmt::format("{}: no frame from --oracle {} on", truth.source, base));
+  return o;
+}
 
 // Marker indices (humaneva_marker_names order) of the plot's joint groups.
 struct JointGroup {
@@ -36,12 +75,24 @@ const CommandRegistrar registrar(80, [](CLI::App& app) {
   auto o = std::make_shared<EvalCommandOptions>();
   auto* cmd = app.add_subcommand("eval", "Accuracy of an estimate against ground truth: MPJPE, PA-MPJPE, PCK on the 15 HumanEva markers");
   cmd->add_option("--truth", o->truth, "synth output folder (markers.jsonl, truth.bvh), or a markers .jsonl / truth .bvh")->required();
-  cmd->add_option("--estimate", o->estimate, "track output folder (frames.jsonl) or markers .jsonl, or a tracked .bvh")->required();
+  auto* estimate_option = cmd->add_option("--estimate", o->estimate, "track output folder (frames.jsonl) or markers .jsonl, or a tracked .bvh");
+  cmd->add_option("--oracle", o->oracle,
+                  "instead of --estimate: the truth (its truth.bvh) fitted to its own markers in Roberts' 22 DOFs, every other "
+                  "channel at this frame's values (the tracker's first frame): the lowest error a 22-DOF tracker can reach")
+      ->excludes(estimate_option);
   cmd->add_option("--plot", o->plot, "PNG of the error over time per joint group (default: eval.png in the estimate's folder)");
   cmd->add_flag("--json", o->json, "print one JSON object");
   cmd->callback([o] {
     MarkerSequence truth, estimate;
-    if (o->estimate.extension() == ".bvh") {
+    nlohmann::json oracle_json;
+    if (o->oracle >= 0) {
+      Oracle fit = oracle(o->truth, o->oracle);
+      oracle_json = {{"base_frame", o->oracle}, {"unfitted_mpjpe_mm", evaluate(fit.truth, fit.unfitted).mpjpe_mm}};
+      truth = std::move(fit.truth);
+      estimate = std::move(fit.fitted);
+    } else if (o->estimate.empty()) {
+      throw Error("eval: give --estimate or --oracle");
+    } else if (o->estimate.extension() == ".bvh") {
       const std::filesystem::path truth_bvh = o->truth.extension() == ".bvh" ? o->truth : o->truth / "truth.bvh";
       const BvhFile t = read_bvh(truth_bvh), e = read_bvh(o->estimate);
       check_same_skeleton(t, e, truth_bvh.string(), o->estimate.string());
@@ -66,12 +117,13 @@ const CommandRegistrar registrar(80, [](CLI::App& app) {
       }
       series.push_back(std::move(s));
     }
-    const std::filesystem::path plot = o->plot.empty() ? default_plot(o->estimate) : o->plot;
+    const std::filesystem::path plot = !o->plot.empty() ? o->plot : o->oracle >= 0 ? default_plot((std::filesystem::is_directory(o->truth) ? o->truth : o->truth.parent_path()) / "oracle.jsonl") : default_plot(o->estimate);
     write_line_plot(plot, {PlotPanel{"error per joint group", std::move(series)}}, "frame", "mm");
 
-    const nlohmann::json json{{"frames", r.frames.size()},   {"mpjpe_mm", r.mpjpe_mm},   {"pa_mpjpe_mm", r.pa_mpjpe_mm},
+    nlohmann::json json{{"frames", r.frames.size()},   {"mpjpe_mm", r.mpjpe_mm},   {"pa_mpjpe_mm", r.pa_mpjpe_mm},
                                       {"pck_50mm", r.pck_50mm},      {"per_joint_mm", per_joint}, {"per_frame_mm", r.per_frame_mm},
                                       {"plot", plot.string()}};
+    if (o->oracle >= 0) json["oracle"] = oracle_json;
     emit(o->json, json,
          fmt::format("eval: {} frames: MPJPE {:.1f} mm, PA-MPJPE {:.1f} mm, PCK@50mm {:.1f} %; plot {}\n", r.frames.size(),
                      r.mpjpe_mm, r.pa_mpjpe_mm, 100.0 * r.pck_50mm, plot.string()));

@@ -17,7 +17,7 @@ struct TrackCommandOptions {
   std::string calib, init_bvh, init, skeleton, out, work_size, frames, optimizer_options, truth, on_bad_frame = "stop",
               foreground_at = "work";
   TrackerOptions tracker;
-  bool no_overlays = false, png = false;
+  bool no_overlays = false, png = false, fit_radii_only = false;
   bool json = false;
 };
 
@@ -49,7 +49,9 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
   cmd->add_option("--config", o->tracker.config, "likelihood configuration YAML (docs/likelihood.md)");
   cmd->add_option("--seed", o->tracker.seed, "seed of the sequence's generator")->capture_default_str();
   cmd->add_flag("--fit-shape", o->tracker.fit_shape,
-                "fit the primitives' radii to the first frame's silhouettes in all views (docs/tracking.md)");
+                "fit the primitives' radii, lengths and placement to the first frame's silhouettes in all views (docs/tracking.md)");
+  cmd->add_flag("--fit-shape-radii-only", o->fit_radii_only,
+                "--fit-shape, but the radii only (lengths and placement as the mapping gives them)");
   cmd->add_option("--truth", o->truth,
                   "diagnostics: the true motion (synth's truth.bvh); each frame's truth is scored into frames.jsonl");
   cmd->add_option("--on-bad-frame", o->on_bad_frame,
@@ -71,6 +73,10 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
     if (o->foreground_at != "input" && o->foreground_at != "work")
       throw Error(fmt::format("track: --foreground-at '{}': expected input or work", o->foreground_at));
     job.options.foreground_at_input = o->foreground_at == "input";
+    if (o->fit_radii_only) {
+      job.options.fit_shape = true;
+      job.options.shape_fit.lengths = false;
+    }
     if (!o->work_size.empty()) job.options.work_size = parse_work_size(o->work_size);
     if (!o->optimizer_options.empty()) {
       try {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <fmt/format.h>
+#include <glm/gtc/matrix_transform.hpp>
 #include <numeric>
 #include <string>
 
@@ -13,16 +14,20 @@ namespace hypotrack {
 void ShapeFitOptions::validate() const {
   if (sweeps < 1) throw Error(fmt::format("fit-shape: sweeps {} must be at least 1", sweeps));
   if (!(step > 0.0 && step < 1.0)) throw Error(fmt::format("fit-shape: step {} must be in (0, 1)", step));
+  if (!(shift_step > 0.0)) throw Error(fmt::format("fit-shape: shift_step {} must be > 0", shift_step));
   if (!(min_scale > 0.0 && min_scale <= 1.0)) throw Error(fmt::format("fit-shape: min_scale {} must be in (0, 1]", min_scale));
   if (!(max_scale >= 1.0)) throw Error(fmt::format("fit-shape: max_scale {} must be at least 1", max_scale));
+  if (!(max_shift >= 0.0)) throw Error(fmt::format("fit-shape: max_shift {} must be >= 0", max_shift));
   if (!(tolerance >= 0.0)) throw Error(fmt::format("fit-shape: tolerance {} must be >= 0", tolerance));
 }
 
 nlohmann::json ShapeFitSummary::to_json(const BodyModel& body) const {
-  nlohmann::json scales = nlohmann::json::object();
-  for (std::size_t p = 0; p < radius_scale.size() && p < body.parts.size(); ++p)
-    scales[body.parts[p].name] = {radius_scale[p].x, radius_scale[p].y};
-  return {{"radius_scale", scales}, {"iou_before", iou_before}, {"iou_after", iou_after}, {"renders", renders}, {"ms", ms}};
+  nlohmann::json parts = nlohmann::json::object();
+  for (std::size_t p = 0; p < shape.size() && p < body.parts.size(); ++p)
+    parts[body.parts[p].name] = {{"radius", {shape[p].radius.x, shape[p].radius.y}},
+                                 {"length", shape[p].length},
+                                 {"shift", {shape[p].shift.x, shape[p].shift.y, shape[p].shift.z}}};
+  return {{"shape", parts}, {"iou_before", iou_before}, {"iou_after", iou_after}, {"renders", renders}, {"ms", ms}};
 }
 
 double soft_iou(const SilhouetteStats& s, double image_fg) {
@@ -30,13 +35,36 @@ double soft_iou(const SilhouetteStats& s, double image_fg) {
   return union_ > 0.0 ? static_cast<double>(s.fg_sum) / union_ : 0.0;
 }
 
-BodyModel scaled_body(const BodyModel& body, std::span<const glm::dvec2> radius_scale) {
-  if (radius_scale.size() != body.parts.size())
-    throw Error(fmt::format("fit-shape: {} radius scales for a body of {} parts", radius_scale.size(), body.parts.size()));
+BodyModel shaped_body(const BodyModel& body, std::span<const PartShape> shape) {
+  if (shape.size() != body.parts.size())
+    throw Error(fmt::format("fit-shape: {} part shapes for a body of {} parts", shape.size(), body.parts.size()));
   BodyModel out = body;
-  for (std::size_t p = 0; p < out.parts.size(); ++p) out.parts[p].primitive.radius0 *= radius_scale[p];
+  for (std::size_t p = 0; p < out.parts.size(); ++p) {
+    Part& part = out.parts[p];
+    part.primitive.radius0 *= shape[p].radius;
+    part.primitive.length *= shape[p].length;
+    part.offset = part.offset * glm::translate(glm::dmat4(1.0), shape[p].shift);
+  }
   return out;
 }
+
+namespace {
+
+// One coordinate of the search: a factor (semi-axis, length) or a shift component of one part and its twin.
+enum class Coordinate { RadiusX, RadiusY, Length, ShiftAlong, ShiftForward };
+
+double& value(PartShape& s, Coordinate c) {
+  switch (c) {
+    case Coordinate::RadiusX: return s.radius.x;
+    case Coordinate::RadiusY: return s.radius.y;
+    case Coordinate::Length: return s.length;
+    case Coordinate::ShiftAlong: return s.shift.z;
+    case Coordinate::ShiftForward: break;
+  }
+  return s.shift.y;
+}
+
+}  // namespace
 
 ShapeFitSummary fit_shape(Renderer& renderer, const Skeleton& skeleton, const BodyModel& body, std::span<const double> pose,
                           std::span<const Camera> views, std::span<const ViewObservation> observations,
@@ -48,10 +76,10 @@ ShapeFitSummary fit_shape(Renderer& renderer, const Skeleton& skeleton, const Bo
     image_fg.push_back(std::accumulate(obs.foreground.begin(), obs.foreground.end(), 0.0));
 
   ShapeFitSummary summary;
-  summary.radius_scale.assign(body.parts.size(), glm::dvec2(1.0));
+  summary.shape.assign(body.parts.size(), PartShape{});
   BatchResult result;
-  const auto mean_iou = [&](std::span<const glm::dvec2> scales) {
-    const BodyModel trial = scaled_body(body, scales);
+  const auto mean_iou = [&](std::span<const PartShape> shape) {
+    const BodyModel trial = shaped_body(body, shape);
     BatchRequest request = label_request(skeleton, trial, pose, views);
     request.observations = observations;
     request.outputs.labels = false;   // the silhouette statistics are all the fit needs
@@ -62,7 +90,7 @@ ShapeFitSummary fit_shape(Renderer& renderer, const Skeleton& skeleton, const Bo
     return sum / static_cast<double>(views.size());
   };
 
-  // A left part and its right twin share their scales: people are near symmetric, and one
+  // A left part and its right twin share their shape: people are near symmetric, and one
   // frame's silhouettes rarely show both sides equally well.
   std::vector<std::vector<std::size_t>> units;
   for (std::size_t p = 0; p < body.parts.size(); ++p) {
@@ -76,28 +104,40 @@ ShapeFitSummary fit_shape(Renderer& renderer, const Skeleton& skeleton, const Bo
   }
   for (std::size_t p = 0; p < body.parts.size(); ++p)   // a right part without a left twin
     if (body.parts[p].name.rfind("right_", 0) == 0 && body.find("left_" + body.parts[p].name.substr(6)) < 0) units.push_back({p});
+  // Every part moves along its bone; the trunk and head also forward and back (their part
+  // frames' y; x is left–right, where the symmetric body has nothing to fit).
+  const auto coordinates = [&](std::size_t part) {
+    std::vector<Coordinate> c{Coordinate::RadiusX, Coordinate::RadiusY};
+    if (!options.lengths) return c;
+    c.insert(c.end(), {Coordinate::Length, Coordinate::ShiftAlong});
+    const std::string& name = body.parts[part].name;
+    if (name == "pelvis" || name == "torso" || name == "head") c.push_back(Coordinate::ShiftForward);
+    return c;
+  };
 
-  double best = summary.iou_before = mean_iou(summary.radius_scale);
-  double step = options.step;
-  for (int sweep = 0; sweep < options.sweeps; ++sweep, step *= 0.5) {
+  double best = summary.iou_before = mean_iou(summary.shape);
+  for (int sweep = 0; sweep < options.sweeps; ++sweep) {
+    const double factor = options.step / static_cast<double>(1 << sweep), shift = options.shift_step / static_cast<double>(1 << sweep);
     for (const auto& unit : units)
-      for (int axis = 0; axis < 2; ++axis) {
+      for (const Coordinate c : coordinates(unit[0])) {
         // Up first, then down: the better of the two is kept if it gains.
-        const double now = summary.radius_scale[unit[0]][axis];
-        const double up = std::clamp(now * (1.0 + step), options.min_scale, options.max_scale);
-        const double down = std::clamp(now * (1.0 - step), options.min_scale, options.max_scale);
-        std::vector<glm::dvec2> pick;
-        for (double value : {up, down}) {
-          if (value == now) continue;
-          std::vector<glm::dvec2> trial = summary.radius_scale;
-          for (std::size_t p : unit) trial[p][axis] = value;
+        const bool is_shift = c == Coordinate::ShiftAlong || c == Coordinate::ShiftForward;
+        const double now = value(summary.shape[unit[0]], c);
+        const double lo = is_shift ? -options.max_shift : options.min_scale, hi = is_shift ? options.max_shift : options.max_scale;
+        const double up = std::clamp(is_shift ? now + shift : now * (1.0 + factor), lo, hi);
+        const double down = std::clamp(is_shift ? now - shift : now * (1.0 - factor), lo, hi);
+        std::vector<PartShape> pick;
+        for (double trial_value : {up, down}) {
+          if (trial_value == now) continue;
+          std::vector<PartShape> trial = summary.shape;
+          for (std::size_t p : unit) value(trial[p], c) = trial_value;
           const double iou = mean_iou(trial);
           if (iou > best + options.tolerance) {
             best = iou;
             pick = std::move(trial);
           }
         }
-        if (!pick.empty()) summary.radius_scale = std::move(pick);
+        if (!pick.empty()) summary.shape = std::move(pick);
       }
   }
   summary.iou_after = best;

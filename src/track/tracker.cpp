@@ -329,12 +329,12 @@ FrameRecord Tracker::track(std::span<const cv::Mat> frames, int index, std::span
                               "{:.3f} under the model, below {}",
                               init_.source, v + 1, views_[v].name, record.view_foreground[v], options_.lost_view_foreground));
     }
-    // The given pose is this frame's estimate: the body's radii are fitted at it, then the
+    // The given pose is this frame's estimate: the body's shape is fitted at it, then the
     // appearance model starts from it.
     const auto a = Clock::now();
     if (options_.fit_shape) {
       shape_fit_ = fit_shape(*renderer_, skeleton, mapping_body_, init_.frame, views_, observations_, options_.shape_fit);
-      set_shape(shape_fit_.radius_scale);
+      set_shape(shape_fit_.shape);
     }
     appearance_.initialise(*renderer_, skeleton, body_, init_.frame, views_, observations_);
     record.appearance_ms = ms_since(a);
@@ -397,16 +397,18 @@ void Tracker::finish(std::span<const double> params, FrameRecord& record) {
   record.dofs.assign(params.begin(), params.end());
   record.channels.resize(static_cast<std::size_t>(skeleton.channel_count));
   pose_.to_frame(params, record.channels);
-  record.markers = humaneva_markers(skeleton, body_, record.channels);
+  // The mapping's markers: a fitted head length must not move the head-top marker, which eval
+  // (and synth's truth) define on the mapping's head.
+  record.markers = humaneva_markers(skeleton, mapping_body_, record.channels);
   record.terms = score_pose(record.channels);
 }
 
-void Tracker::set_shape(std::vector<glm::dvec2> radius_scale) {
-  body_ = scaled_body(mapping_body_, radius_scale);
+void Tracker::set_shape(std::vector<PartShape> shape) {
+  body_ = shaped_body(mapping_body_, shape);
   // The scorer's collision capsules come from the radii. The search space keeps the mapping's
   // steps: they are the search's units, not the model's.
   scorer_ = std::make_unique<Scorer>(*renderer_, init_.skeleton.skeleton, body_, likelihood_, &pose_);
-  shape_fit_.radius_scale = std::move(radius_scale);
+  shape_fit_.shape = std::move(shape);
 }
 
 CueTerms Tracker::score_pose(std::span<const double> channels) {
@@ -440,9 +442,9 @@ nlohmann::json Tracker::state(bool backgrounds) const {
   for (const auto& o : observers_)
     if (backgrounds) models.push_back(nlohmann::json::binary(o->state_bytes()));
   out["backgrounds"] = std::move(models);
-  nlohmann::json radius_scale = nlohmann::json::array();
-  for (const glm::dvec2& s : shape_fit_.radius_scale) radius_scale.push_back({s.x, s.y});
-  out["radius_scale"] = std::move(radius_scale);
+  nlohmann::json shape = nlohmann::json::array();   // per part: radius x, y, length, shift x, y, z
+  for (const PartShape& s : shape_fit_.shape) shape.push_back({s.radius.x, s.radius.y, s.length, s.shift.x, s.shift.y, s.shift.z});
+  out["shape"] = std::move(shape);
   return out;
 }
 
@@ -464,12 +466,15 @@ void Tracker::restore(const nlohmann::json& state) {
     cv::FileStorage fs(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);
     appearance_.read(fs["appearance"]);
   }
-  std::vector<glm::dvec2> radius_scale;
-  if (const auto it = state.find("radius_scale"); it != state.end() && !it->empty()) {
+  if (const auto it = state.find("shape"); it != state.end() && !it->empty()) {
     if (!it->is_array() || it->size() != body_.parts.size())
-      throw Error(fmt::format("tracker state: 'radius_scale' must hold one [x, y] per part ({})", body_.parts.size()));
-    for (const auto& s : *it) radius_scale.push_back({s.at(0).get<double>(), s.at(1).get<double>()});
-    set_shape(std::move(radius_scale));
+      throw Error(fmt::format("tracker state: 'shape' must hold one entry per part ({})", body_.parts.size()));
+    std::vector<PartShape> shape;
+    for (const auto& s : *it) {
+      if (!s.is_array() || s.size() != 6) throw Error("tracker state: 'shape' entries must be [radius x, y, length, shift x, y, z]");
+      shape.push_back({{s[0].get<double>(), s[1].get<double>()}, s[2].get<double>(), {s[3].get<double>(), s[4].get<double>(), s[5].get<double>()}});
+    }
+    set_shape(std::move(shape));
   }
   state_ = std::move(track);
   started_ = started;

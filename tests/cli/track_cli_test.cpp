@@ -28,7 +28,7 @@ TEST_F(TrackCli, TracksWithJsonSummary) {
   EXPECT_EQ(j["work_size"], nlohmann::json::array({80, 60}));
   EXPECT_GT(j["hypotheses"].get<long long>(), 0);
   EXPECT_GT(j["peak_rss_mib"].get<double>(), 0.0);
-  EXPECT_EQ(j["shape_fit"]["radius_scale"].size(), 15u);
+  EXPECT_EQ(j["shape_fit"]["shape"].size(), 15u);
   EXPECT_GE(j["shape_fit"]["iou_after"].get<double>(), j["shape_fit"]["iou_before"].get<double>());
   EXPECT_EQ(r.err.find("track ["), std::string::npos) << "no progress bar under --json";
   const auto lines = track_test::read_jsonl(out / "frames.jsonl");

@@ -44,7 +44,7 @@ struct TrackerOptions {
                                            // person; the background is their mean instead
   double lost_view_foreground = 0.1;       // a view whose mean p_f under the model (at the last estimate)
                                            // is below this has lost the person: left out of the frame's search
-  bool fit_shape = false;                  // fit the primitives' radii to the first frame's silhouettes
+  bool fit_shape = false;                  // fit the primitives' shapes to the first frame's silhouettes
   ShapeFitOptions shape_fit;
   void validate() const;                   // throws Error naming the field
 };
@@ -114,8 +114,8 @@ public:
 
   const Skeleton& skeleton() const { return init_.skeleton.skeleton; }
   const BvhFile& skeleton_file() const { return init_.skeleton; }
-  const BodyModel& body() const { return body_; }   // with the fitted radii under fit_shape
-  const ShapeFitSummary& shape_fit() const { return shape_fit_; }   // empty scales unless fit_shape
+  const BodyModel& body() const { return body_; }   // with the fitted shapes under fit_shape
+  const ShapeFitSummary& shape_fit() const { return shape_fit_; }   // empty shapes unless fit_shape
   const SearchSpace& search_space() const { return space_; }
   const PoseSpace& pose_space() const { return pose_; }
   const TrackerOptions& options() const { return options_; }
@@ -135,11 +135,11 @@ private:
   // The views whose foreground holds the model of `channels` (all but the lost ones) become the active set.
   void select_views(std::span<const double> channels, FrameRecord& record);
   void finish(std::span<const double> params, FrameRecord& record);
-  void set_shape(std::vector<glm::dvec2> radius_scale);   // body_ and the scorer from the mapping's body
+  void set_shape(std::vector<PartShape> shape);   // body_ and the scorer from the mapping's body
 
   InitialPose init_;
   TrackerOptions options_;
-  BodyModel mapping_body_, body_;          // the mapping's, and the one tracked with (radii fitted)
+  BodyModel mapping_body_, body_;          // the mapping's, and the one tracked with (shape fitted)
   ShapeFitSummary shape_fit_;
   PoseSpace pose_;
   SearchSpace space_;
