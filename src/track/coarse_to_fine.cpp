@@ -1,5 +1,6 @@
 // Roberts §3.3: hierarchical grid sampling around the constant-velocity prediction, level by
-// level down the kinematic tree, then a batched gradient search from the best samples.
+// level down the kinematic tree, then a batched gradient search from the best samples; with
+// `passes` > 1 both again around the result, at half the grid spacing each pass.
 #include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
@@ -45,35 +46,41 @@ public:
     if (o_.seed_previous && state.estimate != predicted) beam.push_back({state.estimate, -INFINITY});
     nlohmann::json levels = nlohmann::json::array();
     bool first = true;
-    for (const auto& level : space.levels) {
-      // Every beam candidate with every grid offset of this level's DOFs, in one batch; the
-      // first batch also scores the prediction itself.
-      const std::size_t grid = static_cast<std::size_t>(std::pow(o_.samples_per_dof, static_cast<double>(level.size())));
-      std::vector<double> batch;
-      if (first) batch = predicted;
-      for (const Candidate& c : beam)
-        for (std::size_t g = 0; g < grid; ++g) {
-          std::vector<double> x = c.x;
-          std::size_t code = g;
-          for (int d : level) {
-            const auto j = static_cast<double>(code % static_cast<std::size_t>(o_.samples_per_dof));
-            code /= static_cast<std::size_t>(o_.samples_per_dof);
-            x[static_cast<std::size_t>(d)] += (j - 0.5 * (o_.samples_per_dof - 1)) * o_.spacing * space.step[static_cast<std::size_t>(d)];
+    int iterations = 0;
+    std::string termination;
+    double spacing = o_.spacing;
+    for (int pass = 0; pass < o_.passes; ++pass, spacing *= 0.5) {
+      for (const auto& level : space.levels) {
+        // Every beam candidate with every grid offset of this level's DOFs, in one batch; the
+        // first batch also scores the prediction itself.
+        const std::size_t grid = static_cast<std::size_t>(std::pow(o_.samples_per_dof, static_cast<double>(level.size())));
+        std::vector<double> batch;
+        if (first) batch = predicted;
+        for (const Candidate& c : beam)
+          for (std::size_t g = 0; g < grid; ++g) {
+            std::vector<double> x = c.x;
+            std::size_t code = g;
+            for (int d : level) {
+              const auto j = static_cast<double>(code % static_cast<std::size_t>(o_.samples_per_dof));
+              code /= static_cast<std::size_t>(o_.samples_per_dof);
+              x[static_cast<std::size_t>(d)] += (j - 0.5 * (o_.samples_per_dof - 1)) * spacing * space.step[static_cast<std::size_t>(d)];
+            }
+            batch.insert(batch.end(), x.begin(), x.end());
           }
-          batch.insert(batch.end(), x.begin(), x.end());
-        }
-      space.clamp(batch);
-      const std::vector<double> scores = eval(batch);
-      std::vector<Candidate> all = first ? std::vector<Candidate>{} : beam;
-      for (std::size_t i = 0; i < scores.size(); ++i)
-        all.push_back({row(batch, i, n), scores[i]});
-      if (first) summary.initial_score = scores[0];
-      first = false;
-      beam = best_of(std::move(all), o_.beam);
-      levels.push_back({{"dofs", level.size()}, {"samples", scores.size()}, {"best", beam.front().score}});
+        space.clamp(batch);
+        const std::vector<double> scores = eval(batch);
+        std::vector<Candidate> all = first ? std::vector<Candidate>{} : beam;
+        for (std::size_t i = 0; i < scores.size(); ++i)
+          all.push_back({row(batch, i, n), scores[i]});
+        if (first) summary.initial_score = scores[0];
+        first = false;
+        beam = best_of(std::move(all), o_.beam);
+        levels.push_back({{"dofs", level.size()}, {"samples", scores.size()}, {"best", beam.front().score}});
+      }
+      const auto [it, why] = gradient_search(space, eval, beam);
+      iterations += it;
+      termination = why;
     }
-
-    const auto [iterations, termination] = gradient_search(space, eval, beam);
     const Candidate best = best_of(beam, 1).front();
     summary.details = {{"levels", levels}, {"gradient_iterations", iterations}};
     eval.finish(best.score, termination);

@@ -131,6 +131,7 @@ void CoarseToFineOptions::validate() const {
   for (double a : line_search) positive(o, "line_search", a);
   if (!(tolerance >= 0.0)) bad(o, "tolerance", "must not be negative");
   if (!(damping >= 0.0 && damping <= 1.0)) bad(o, "damping", fmt::format("= {} must be in [0, 1]", damping));
+  if (passes < 1) bad(o, "passes", "must be at least 1");
 }
 
 void AnnealedOptions::validate() const {
@@ -180,6 +181,7 @@ std::unique_ptr<Optimizer> make_optimizer(std::string_view name, const nlohmann:
         .field("probe_moves", o.probe_moves)
         .field("seed_previous", o.seed_previous)
         .field("damping", o.damping)
+        .field("passes", o.passes)
         .finish();
     o.validate();
     if (!prior) prior = make_constant_velocity_prior({.damping = o.damping});

@@ -67,6 +67,32 @@ TEST_F(Optimizers, CoarseToFineFindsThePeakInOneFrameInRobertsBatches) {
   EXPECT_TRUE(objective.all_inside);
 }
 
+TEST_F(Optimizers, CoarseToFineSecondPassSamplesTheLevelsAgainAroundTheResult) {
+  // The decoy mixture, from a start 4 steps off in every DOF (signs alternating).
+  for (std::size_t d = 0; d < start.size(); ++d) start[d] = objective.optimum[d] + (d % 2 ? 4.0 : -4.0) * walk.space.step[d];
+  walk.space.clamp(start);
+  TrackState one = initial_track_state(start, 1), two = one;
+  const OptimizerSummary s1 = make_optimizer("c2f")->step(walk.space, objective.objective(), one);
+  const std::vector<std::size_t> first_pass = objective.batch_sizes;
+  objective.batch_sizes.clear();
+  const OptimizerSummary s2 = make_optimizer("c2f", {{"passes", 2}})->step(walk.space, objective.objective(), two);
+  std::cout << "c2f from 4 steps off: max error " << max_error_steps(walk.space, one.estimate, objective.optimum) << " steps in one pass ("
+            << s1.evaluations << " hypotheses), " << max_error_steps(walk.space, two.estimate, objective.optimum) << " in two ("
+            << s2.evaluations << ")\n";
+  // The first pass is the one-pass search; the second starts with the levels again (no prediction).
+  ASSERT_GT(objective.batch_sizes.size(), first_pass.size() + 10);
+  EXPECT_EQ(std::vector<std::size_t>(objective.batch_sizes.begin(), objective.batch_sizes.begin() + static_cast<std::ptrdiff_t>(first_pass.size())),
+            first_pass);
+  const std::vector<std::size_t> levels{128, 128, 128, 8, 128, 8, 128, 8, 128, 8};
+  EXPECT_EQ(std::vector<std::size_t>(objective.batch_sizes.begin() + static_cast<std::ptrdiff_t>(first_pass.size()),
+                                     objective.batch_sizes.begin() + static_cast<std::ptrdiff_t>(first_pass.size() + 10)),
+            levels);
+  EXPECT_GE(s2.best_score, s1.best_score);
+  EXPECT_LT(max_error_steps(walk.space, two.estimate, objective.optimum), 0.05) << s2.full_report();
+  EXPECT_TRUE(objective.all_inside);
+  EXPECT_THROW(make_optimizer("c2f", {{"passes", 0}}), Error);
+}
+
 TEST_F(Optimizers, AnnealedParticleFilterFindsThePeak) {
   const auto opt = make_optimizer("apf");
   TrackState state = initial_track_state(start, 3);

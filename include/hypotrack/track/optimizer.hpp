@@ -77,6 +77,7 @@ struct CoarseToFineOptions {
   bool probe_moves = true;        // a seed may move to its best central-difference probe
   bool seed_previous = false;     // the first level also searches around the last estimate (no velocity)
   double damping = 0.5;           // of the default constant-velocity prediction (ignored with a given prior)
+  int passes = 1;                 // levels + gradient search, each pass around the last one's beam at half its spacing
   void validate() const;
 };
 
