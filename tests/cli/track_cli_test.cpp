@@ -45,6 +45,25 @@ TEST_F(TrackCli, TracksWithJsonSummary) {
   EXPECT_NE(human.out.find("track: 3 frames"), std::string::npos) << human.out;
 }
 
+// The accuracy floor of the tracker's 22 DOFs (docs/tracking.md, "Round 4"): the truth fitted to
+// its own markers with every other channel at the first tracked frame's values.
+TEST_F(TrackCli, EvalOracleFitsTheTruthInTheTrackersSpace) {
+  const auto plot = dir_ / "oracle.png";
+  // This truth.bvh holds the tracked frames only (the tracks start at its frame 0).
+  const auto r = run(fmt::format("eval --truth {} --oracle 0 --plot {} --json", quoted(seq_->truth), quoted(plot)));
+  ASSERT_EQ(r.rc, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["frames"], seq_->frames);
+  EXPECT_EQ(j["oracle"]["base_frame"], 0);
+  std::cout << "oracle: " << j["mpjpe_mm"] << " mm fitted, " << j["oracle"]["unfitted_mpjpe_mm"] << " mm with the truth's own DOFs\n";
+  EXPECT_LT(j["mpjpe_mm"].get<double>(), 10.0);
+  EXPECT_LE(j["mpjpe_mm"].get<double>(), j["oracle"]["unfitted_mpjpe_mm"].get<double>());
+  EXPECT_TRUE(std::filesystem::exists(plot));
+  EXPECT_NE(expect_failure(fmt::format("eval --truth {} --oracle 9999", quoted(seq_->truth))).find("--oracle 9999"), std::string::npos);
+  expect_failure(fmt::format("eval --truth {} --oracle 0 --estimate {}", quoted(seq_->truth), quoted(seq_->truth)));
+  EXPECT_NE(expect_failure(fmt::format("eval --truth {}", quoted(seq_->truth))).find("--estimate or --oracle"), std::string::npos);
+}
+
 TEST_F(TrackCli, BadInputIsRefusedWithNoOutput) {
   const auto out = dir_ / "out";
   const std::string o = " --out " + quoted(out);
