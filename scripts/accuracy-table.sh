@@ -16,7 +16,7 @@ run() {  # name bvh frames views
   local videos=(); for k in $(seq 1 "$4"); do videos+=("$d/synth/cam$k.mp4"); done
   "$hypotrack" track --video "${videos[@]}" --calib "$d/synth/calib.yaml" --init-bvh "$d/synth/truth.bvh:5" \
     --frames 5: --empty-frames 5 --backend embree --config data/track/likelihood.yaml --optimizer c2f \
-    --optimizer-options '{"samples_per_dof":5,"beam":5,"passes":2}' --fit-shape --no-overlays "${extra[@]}" --out "$d/track" --json > "$d/track.json" 2> /dev/null
+    --optimizer-options '{"samples_per_dof":5,"beam":3,"passes":2}' --fit-shape --no-overlays "${extra[@]}" --out "$d/track" --json > "$d/track.json" 2> /dev/null
   "$hypotrack" eval --truth "$d/synth" --estimate "$d/track" --json | python3 -c "import json,sys; d=json.load(sys.stdin); \
 print('| $1 | $4 | %d | %.1f | %.1f | %.1f |' % (d['frames'], d['mpjpe_mm'], d['pa_mpjpe_mm'], max(d['per_frame_mm'])))"
 }
