@@ -26,8 +26,10 @@ nlohmann::json build_options() {
 #else
   j["optimized"] = false;
 #endif
-#ifdef __SANITIZE_ADDRESS__
+#if defined(__SANITIZE_ADDRESS__)
   j["sanitizers"] = "address,undefined";
+#elif defined(__SANITIZE_THREAD__)
+  j["sanitizers"] = "thread";
 #else
   j["sanitizers"] = "none";
 #endif

@@ -169,8 +169,14 @@ __attribute__((always_inline)) inline void intersect_lanes(const RTCIntersectFun
 
 // The portable callback: four lanes at a time, compiled for AVX2 and baseline SSE2 (target
 // clones). Neither target has FMA, and the library is compiled with -ffp-contract=off anyway, so
-// every lane rounds like the scalar reference.
+// every lane rounds like the scalar reference. Under ThreadSanitizer only the baseline: the
+// clones' ifunc resolver is instrumented too and runs during relocation, before TSan's runtime
+// is up, so every binary linking it crashed at start-up.
+#ifdef __SANITIZE_THREAD__
+void intersect_callback(
+#else
 __attribute__((target_clones("avx2", "default"))) void intersect_callback(
+#endif
     const RTCIntersectFunctionNArguments* args) {
   const auto* data = static_cast<const SceneData*>(args->geometryUserPtr);
   const PrimitiveParams& prim = data->primitives[args->primID];
