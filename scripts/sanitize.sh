@@ -4,7 +4,8 @@
 #   asan  the whole suite under AddressSanitizer + LeakSanitizer + UBSan (build-asan/;
 #         Vulkan on lavapipe with the validation layer on, as in the normal suite)
 #   tsan  the threaded parts (Embree tile workers, CPU reductions, batch workers (--jobs), the
-#         CLI commands that drive them, synth's TBB loops) under ThreadSanitizer (build-tsan/)
+#         CLI commands that drive them, synth's TBB loops) under ThreadSanitizer (build-tsan/),
+#         with Debian's oneTBB source built instrumented (build-tsan/onetbb/) loaded in place
 # Each prints ctest's summary and the wall time; any sanitizer report fails its test.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -23,7 +24,11 @@ instrumented_tbb() {
     version=$(dpkg-query -W -f='${source:Version}' libtbb12)
     if ! grep -rqs "^Types: deb-src\|^deb-src" /etc/apt/sources.list /etc/apt/sources.list.d/; then
       [ "$(id -u)" -eq 0 ] || { echo "sanitize.sh: need root to add Debian's source lists" >&2; exit 1; }
-      sed 's/^Types: deb$/Types: deb-src/' /etc/apt/sources.list.d/debian.sources >/etc/apt/sources.list.d/hypotrack-src.sources
+      if [ -f /etc/apt/sources.list.d/debian.sources ]; then
+        sed 's/^Types: deb$/Types: deb-src/' /etc/apt/sources.list.d/debian.sources >/etc/apt/sources.list.d/hypotrack-src.sources
+      else
+        sed -n 's/^deb /deb-src /p' /etc/apt/sources.list >/etc/apt/sources.list.d/hypotrack-src.list
+      fi
       apt-get update -qq
     fi
     rm -rf "$dir" && mkdir -p "$dir"
