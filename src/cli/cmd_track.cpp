@@ -48,6 +48,9 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
   cmd->add_option("--backend", o->tracker.backend, "auto, vulkan or embree")->capture_default_str();
   cmd->add_option("--config", o->tracker.config, "likelihood configuration YAML (docs/likelihood.md)");
   cmd->add_option("--seed", o->tracker.seed, "seed of the sequence's generator")->capture_default_str();
+  cmd->add_option("--root-pivot", o->tracker.root_pivot,
+                  "turn the root's rotations about this fraction of the torso's axis (0: the pelvis)")
+      ->capture_default_str();
   cmd->add_flag("--fit-shape", o->tracker.fit_shape,
                 "fit the primitives' radii, lengths and placement to the first frame's silhouettes in all views (docs/tracking.md)");
   cmd->add_flag("--fit-shape-radii-only", o->fit_radii_only,

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <glm/gtc/quaternion.hpp>
+#include <fmt/format.h>
 #include <stdexcept>
 
 #include "hypotrack/model/body_model.hpp"
@@ -55,6 +56,14 @@ double hinge_from_frame(const Hinge& h, std::span<const double> frame) {
   return glm::degrees(angle);
 }
 
+// R_root · offset for the root rotation channels' values in `frame` (file axes).
+glm::dvec3 pivot_arm(const RootPivot& pivot, std::span<const double> frame) {
+  glm::dmat3 rot(1.0);
+  for (const auto& [channel, axis] : pivot.rotation)
+    rot = rot * axis_rotation(axis, glm::radians(frame[static_cast<std::size_t>(channel)]));
+  return rot * pivot.offset;
+}
+
 }  // namespace
 
 void PoseSpace::to_frame(std::span<const double> params, std::span<double> frame) const {
@@ -67,6 +76,10 @@ void PoseSpace::to_frame(std::span<const double> params, std::span<double> frame
     else
       frame[static_cast<std::size_t>(dofs[d].channel)] = params[d];
   }
+  if (pivot) {
+    const glm::dvec3 arm = pivot_arm(*pivot, frame);
+    for (int a = 0; a < 3; ++a) frame[static_cast<std::size_t>(pivot->position[a])] -= arm[a];
+  }
 }
 
 void PoseSpace::from_frame(std::span<const double> frame, std::span<double> params) const {
@@ -77,6 +90,44 @@ void PoseSpace::from_frame(std::span<const double> frame, std::span<double> para
   for (std::size_t d = 0; d < dofs.size(); ++d)
     params[d] = dofs[d].hinge ? hinge_from_frame(*dofs[d].hinge, frame)
                               : frame[static_cast<std::size_t>(dofs[d].channel)];
+  if (pivot) {
+    const glm::dvec3 arm = pivot_arm(*pivot, frame);
+    for (std::size_t d = 0; d < dofs.size(); ++d)
+      for (int a = 0; a < 3; ++a)
+        if (!dofs[d].hinge && dofs[d].channel == pivot->position[a]) params[d] += arm[a];
+  }
+}
+
+void set_root_pivot(PoseSpace& space, const Skeleton& skeleton, const BodyModel& body, int part, double fraction,
+                    std::span<const double> frame) {
+  if (part < 0 || part >= static_cast<int>(body.parts.size()))
+    throw Error(fmt::format("root pivot: part {} is not a part of the body ({} parts)", part, body.parts.size()));
+  check_size(frame, static_cast<std::size_t>(skeleton.channel_count), "frame");
+  const Joint& root = skeleton.joints.front();
+  RootPivot pivot;
+  int found = 0;
+  for (std::size_t c = 0; c < root.channels.size(); ++c) {
+    const int channel = root.first_channel + static_cast<int>(c);
+    const int axis = static_cast<int>(root.channels[c]) % 3;   // X, Y, Z of either kind
+    if (is_rotation(root.channels[c])) {
+      pivot.rotation.push_back({channel, axis});
+    } else {
+      pivot.position[static_cast<std::size_t>(axis)] = channel;
+      ++found;
+    }
+  }
+  if (found != 3) throw Error(fmt::format("root pivot: the root joint '{}' has {} position channels, needs 3", root.name, found));
+  // The pivot in metric world coordinates at `frame`, then in the root's own frame and file units:
+  // metric = scale · u · file, so a file-unit offset c in the root's frame is uᵀ R_mᵀ (p − t_m) / scale.
+  std::vector<glm::dmat4> parts(body.parts.size()), joints(skeleton.joints.size());
+  body.part_transforms(skeleton, frame, parts);
+  forward_kinematics_metric(skeleton, frame, joints);
+  const Part& p = body.parts[static_cast<std::size_t>(part)];
+  const glm::dvec3 point(parts[static_cast<std::size_t>(part)] * glm::dvec4(0.0, 0.0, fraction * p.primitive.length, 1.0));
+  const glm::dmat3 r_root(joints.front());
+  const glm::dvec3 local = glm::transpose(r_root) * (point - glm::dvec3(joints.front()[3]));
+  pivot.offset = glm::transpose(skeleton.units.rotation) * local / skeleton.units.scale;
+  space.pivot = std::move(pivot);
 }
 
 double PoseSpace::limit_penalty(std::span<const double> params) const {

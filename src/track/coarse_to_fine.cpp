@@ -5,6 +5,7 @@
 #include <cmath>
 #include <fmt/format.h>
 
+#include "cma_es.hpp"
 #include "search_common.hpp"
 
 namespace hypotrack {
@@ -81,8 +82,15 @@ public:
       iterations += it;
       termination = why;
     }
-    const Candidate best = best_of(beam, 1).front();
+    Candidate best = best_of(beam, 1).front();
     summary.details = {{"levels", levels}, {"gradient_iterations", iterations}};
+    if (o_.cma_generations > 0) {
+      const double before = best.score;
+      track_detail::CmaResult cma = track_detail::cma_search(
+          space, eval, best.x, best.score, {o_.cma_generations, o_.cma_population, o_.cma_sigma}, state.rng);
+      best = {std::move(cma.x), cma.score};
+      summary.details["cma"] = {{"generations", cma.generations}, {"gain", best.score - before}, {"final_sigma", cma.final_sigma}};
+    }
     eval.finish(best.score, termination);
     track_detail::advance(state, best.x, best.score);
     return summary;

@@ -132,6 +132,9 @@ void CoarseToFineOptions::validate() const {
   if (!(tolerance >= 0.0)) bad(o, "tolerance", "must not be negative");
   if (!(damping >= 0.0 && damping <= 1.0)) bad(o, "damping", fmt::format("= {} must be in [0, 1]", damping));
   if (passes < 1) bad(o, "passes", "must be at least 1");
+  if (cma_generations < 0) bad(o, "cma_generations", "must not be negative");
+  if (cma_population < 4) bad(o, "cma_population", "must be at least 4");
+  positive(o, "cma_sigma", cma_sigma);
 }
 
 void AnnealedOptions::validate() const {
@@ -182,6 +185,9 @@ std::unique_ptr<Optimizer> make_optimizer(std::string_view name, const nlohmann:
         .field("seed_previous", o.seed_previous)
         .field("damping", o.damping)
         .field("passes", o.passes)
+        .field("cma_generations", o.cma_generations)
+        .field("cma_population", o.cma_population)
+        .field("cma_sigma", o.cma_sigma)
         .finish();
     o.validate();
     if (!prior) prior = make_constant_velocity_prior({.damping = o.damping});

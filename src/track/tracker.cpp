@@ -64,6 +64,7 @@ void TrackerOptions::validate() const {
   if (!(lost_view_foreground >= 0.0 && lost_view_foreground < 1.0))
     throw Error(fmt::format("track: lost_view_foreground {} must be in [0, 1)", lost_view_foreground));
   if (!optimizer_options.is_object()) throw Error("track: the optimizer options must be a JSON object");
+  if (!(root_pivot >= 0.0 && root_pivot <= 1.0)) throw Error(fmt::format("track: --root-pivot {} must be in [0, 1]", root_pivot));
   if (fit_shape) shape_fit.validate();
 }
 
@@ -204,6 +205,7 @@ nlohmann::json FrameRecord::to_json(const SearchSpace& space) const {
                         {"search", search_ms},
                         {"appearance", appearance_ms},
                         {"total", total_ms}}}};
+  if (!search.details.empty()) j["search"] = search.details;   // the optimiser's own report (levels, layers, ...)
   // The search's best score and the truth's, both against the appearance model before this
   // frame's update (`score` is after it).
   if (truth)
@@ -221,6 +223,11 @@ Tracker::Tracker(InitialPose init, std::vector<Camera> cameras, const TrackerOpt
   const Skeleton& skeleton = init_.skeleton.skeleton;
   mapping_body_ = body_ = build_body_model(skeleton);
   pose_ = roberts22_pose_space(body_, init_.frame);
+  if (options_.root_pivot > 0.0) {
+    const int torso = body_.find("torso");
+    if (torso < 0) throw Error("track: --root-pivot needs a body with a part named 'torso'");
+    set_root_pivot(pose_, skeleton, body_, torso, options_.root_pivot, init_.frame);
+  }
   space_ = roberts_search_space(pose_, skeleton, body_);
   std::vector<double> x(static_cast<std::size_t>(space_.dims));
   pose_.from_frame(init_.frame, x);

@@ -229,6 +229,50 @@ TEST_P(Roberts22, LimitsHoldTheRealMotion) {
   }
 }
 
+// With a root pivot the translation DOFs are the pivot's position (file units): a root rotation
+// leaves that point of the torso where it was, and frames still round-trip.
+TEST_P(Roberts22, RootPivotStaysPutUnderRootRotations) {
+  const auto& bvh = sample(GetParam().file);
+  const BodyModel body = build_body_model(bvh.skeleton);
+  const int torso = body.find("torso");
+  ASSERT_GE(torso, 0);
+  PoseSpace space = roberts22_pose_space(bvh.skeleton, bvh.motion.frame(0));
+  set_root_pivot(space, bvh.skeleton, body, torso, 0.5, bvh.motion.frame(0));
+  const double length = body.parts[static_cast<std::size_t>(torso)].primitive.length;
+  const auto pivot_world = [&](std::span<const double> frame) {
+    std::vector<glm::dmat4> parts(body.parts.size());
+    body.part_transforms(bvh.skeleton, frame, parts);
+    return glm::dvec3(parts[static_cast<std::size_t>(torso)] * glm::dvec4(0.0, 0.0, 0.5 * length, 1.0));
+  };
+  const int frames = bvh.motion.frame_count;
+  std::vector<double> params(22), frame(static_cast<std::size_t>(bvh.skeleton.channel_count)), again(22);
+  for (int k = 0; k < frames; k += std::max(1, frames / 10)) {
+    space.from_frame(bvh.motion.frame(k), params);
+    space.to_frame(params, frame);
+    space.from_frame(frame, again);
+    for (std::size_t i = 0; i < 22; ++i) EXPECT_NEAR(again[i], params[i], 1e-9) << space.dofs[i].name;
+    // The translation DOFs, in metres and world axes, are the pivot's position.
+    const glm::dvec3 at = pivot_world(frame);
+    const glm::dvec3 dofs = bvh.skeleton.units.scale * (bvh.skeleton.units.rotation * glm::dvec3(params[0], params[1], params[2]));
+    EXPECT_LT(glm::length(dofs - at), 1e-9) << "frame " << k;
+    for (std::size_t r = 3; r < 6; ++r) {   // the root's three rotations
+      std::vector<double> turned = params;
+      turned[r] += 10.0;
+      space.to_frame(turned, frame);
+      EXPECT_LT(glm::length(pivot_world(frame) - at), 1e-9) << space.dofs[r].name << " frame " << k;
+    }
+  }
+  // Without the pivot the same turn moves that point by centimetres.
+  PoseSpace plain = roberts22_pose_space(bvh.skeleton, bvh.motion.frame(0));
+  plain.from_frame(bvh.motion.frame(0), params);
+  plain.to_frame(params, frame);
+  const glm::dvec3 before = pivot_world(frame);
+  params[3] += 10.0;
+  plain.to_frame(params, frame);
+  EXPECT_GT(glm::length(pivot_world(frame) - before), 0.02);
+  EXPECT_THROW(set_root_pivot(space, bvh.skeleton, body, 99, 0.5, bvh.motion.frame(0)), Error);
+}
+
 INSTANTIATE_TEST_SUITE_P(Cmu, Roberts22, ::testing::ValuesIn(kHingeSamples), [](const auto& p) {
   std::string name = p.param.file;
   name = name.substr(0, name.find('.'));

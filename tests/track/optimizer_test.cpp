@@ -93,6 +93,54 @@ TEST_F(Optimizers, CoarseToFineSecondPassSamplesTheLevelsAgainAroundTheResult) {
   EXPECT_THROW(make_optimizer("c2f", {{"passes", 0}}), Error);
 }
 
+// A narrow valley across two DOFs (the root's x translation against its first rotation, as a
+// torso tilted about the chest is on the real likelihood), quantised like a likelihood of whole
+// pixels. With the levels and the gradient search switched off (one sample per DOF, no
+// iterations), the CMA-ES stage alone must learn the valley's direction and go down it.
+TEST_F(Optimizers, CoarseToFineCmaStageFollowsACoupledValley) {
+  const std::vector<double> optimum = objective.optimum;
+  std::vector<std::size_t> sizes;
+  const SearchSpace& space = walk.space;
+  const auto valley = [&](std::span<const double> x) {
+    double f = 0.0;
+    std::vector<double> u(x.size());
+    for (std::size_t d = 0; d < x.size(); ++d) u[d] = std::round(4.0 * (x[d] - optimum[d]) / space.step[d]) / 4.0;
+    for (std::size_t d = 1; d < x.size(); ++d)
+      if (d != 3) f += u[d] * u[d];
+    return -(f + 1000.0 * std::pow(u[0] + u[3], 2) + std::pow(u[0] - u[3], 2));
+  };
+  const BatchObjective objective_fn = [&](std::span<const double> params, std::span<double> out) {
+    sizes.push_back(out.size());
+    for (std::size_t i = 0; i < out.size(); ++i) out[i] = valley(params.subspan(i * 22, 22));
+  };
+  std::vector<double> from = optimum;   // 2.3 steps along the valley, off the levels' grid
+  from[0] += 2.3 * space.step[0];
+  from[3] -= 2.3 * space.step[3];
+  space.clamp(from);
+  const nlohmann::json plain_options = {{"samples_per_dof", 1}, {"gradient_iterations", 0}};
+  TrackState plain = initial_track_state(from, 5), cma = plain, again = plain;
+  make_optimizer("c2f", plain_options)->step(space, objective_fn, plain);
+  sizes.clear();
+  nlohmann::json cma_options = plain_options;
+  cma_options.update({{"cma_generations", 40}, {"cma_population", 16}, {"cma_sigma", 0.5}});
+  const OptimizerSummary s = make_optimizer("c2f", cma_options)->step(space, objective_fn, cma);
+  make_optimizer("c2f", cma_options)->step(space, objective_fn, again);
+  const double along_plain = std::abs((plain.estimate[0] - optimum[0]) / space.step[0] - (plain.estimate[3] - optimum[3]) / space.step[3]);
+  const double along_cma = std::abs((cma.estimate[0] - optimum[0]) / space.step[0] - (cma.estimate[3] - optimum[3]) / space.step[3]);
+  std::cout << "valley: start score " << valley(plain.estimate) << " (" << along_plain << " steps along), after CMA-ES "
+            << valley(cma.estimate) << " (" << along_cma << ")\n";
+  EXPECT_GT(valley(cma.estimate), valley(plain.estimate));
+  EXPECT_LT(along_cma, 0.5 * along_plain);
+  // The last 40 batches are the generations, 16 hypotheses each; the report says what it gained.
+  ASSERT_GE(sizes.size(), 40u);
+  EXPECT_EQ(std::vector<std::size_t>(sizes.end() - 40, sizes.end()), std::vector<std::size_t>(40, 16));
+  EXPECT_GT(s.details.at("cma").at("gain").get<double>(), 0.0);
+  EXPECT_DOUBLE_EQ(s.best_score, valley(cma.estimate));
+  EXPECT_EQ(again.estimate, cma.estimate);   // the state's generator: deterministic for a seed
+  EXPECT_THROW(make_optimizer("c2f", {{"cma_population", 2}}), Error);
+  EXPECT_THROW(make_optimizer("c2f", {{"cma_sigma", 0.0}}), Error);
+}
+
 TEST_F(Optimizers, AnnealedParticleFilterFindsThePeak) {
   const auto opt = make_optimizer("apf");
   TrackState state = initial_track_state(start, 3);

@@ -29,11 +29,22 @@ struct Dof {
   std::optional<Hinge> hinge;
 };
 
+// Where the root's rotations turn the body. By default (no pivot) the root's translation DOFs
+// are its position channels, so a rotation swings the torso about the pelvis and a tilt about
+// the chest needs a coupled translation; with a pivot they place a point of the torso instead
+// (root position = value − R_root · offset), so that tilt is one DOF.
+struct RootPivot {
+  glm::dvec3 offset{0.0};                   // the pivot in the root's own frame, file units and axes
+  std::array<int, 3> position{};            // frame indices of the root's X, Y, Z position channels
+  std::vector<std::array<int, 2>> rotation; // the root's rotation channels: {frame index, axis}, listed order
+};
+
 // A pose space maps a parameter vector onto a full frame of channel values: channels not
 // driven by a DOF keep the value of `base` (a reference frame).
 struct PoseSpace {
   std::vector<Dof> dofs;
   std::vector<double> base;   // skeleton.channel_count values
+  std::optional<RootPivot> pivot;   // none: the root's position channels are the DOFs (BVH semantics)
 
   int size() const { return static_cast<int>(dofs.size()); }
   void to_frame(std::span<const double> params, std::span<double> frame) const;
@@ -41,6 +52,13 @@ struct PoseSpace {
   // Roberts' quadratic ramp: Σ over DOFs of (distance outside [lower, upper])², 0 inside.
   double limit_penalty(std::span<const double> params) const;
 };
+
+// Turns `space`'s root rotations about the point at `fraction` of the part's axis (0: its
+// origin, 1: its far end), placed in the root's frame at `frame` (channel values). Throws Error
+// when the root has no position channels or the part index is bad.
+struct BodyModel;
+void set_root_pivot(PoseSpace& space, const Skeleton& skeleton, const BodyModel& body, int part, double fraction,
+                    std::span<const double> frame);
 
 // Every channel of the skeleton as a DOF (rotation limits ±180°, translations unbounded).
 PoseSpace full_pose_space(const Skeleton& skeleton, std::span<const double> base);

@@ -78,6 +78,11 @@ struct CoarseToFineOptions {
   bool seed_previous = false;     // the first level also searches around the last estimate (no velocity)
   double damping = 0.5;           // of the default constant-velocity prediction (ignored with a given prior)
   int passes = 1;                 // levels + gradient search, each pass around the last one's beam at half its spacing
+  // A CMA-ES search from the best pose after the passes (0 generations: none); it moves coupled
+  // DOFs together, which the levels and the steepest ascent do not.
+  int cma_generations = 0;
+  int cma_population = 16;        // hypotheses per generation (one batch)
+  double cma_sigma = 0.5;         // initial spread, in steps
   void validate() const;
 };
 

@@ -44,6 +44,8 @@ struct TrackerOptions {
                                            // person; the background is their mean instead
   double lost_view_foreground = 0.1;       // a view whose mean p_f under the model (at the last estimate)
                                            // is below this has lost the person: left out of the frame's search
+  double root_pivot = 0.0;                 // > 0: the root's rotations turn the body about the point this far
+                                           // up the torso's axis (0..1), not the pelvis (model/pose.hpp RootPivot)
   bool fit_shape = false;                  // fit the primitives' shapes to the first frame's silhouettes
   ShapeFitOptions shape_fit;
   void validate() const;                   // throws Error naming the field

@@ -1,0 +1,32 @@
+#pragma once
+// Hansen's (mu/mu_w, lambda)-CMA-ES as a local search from a given pose: it learns the
+// covariance of the moves that pay, so it can follow the narrow, coupled valleys (the pelvis
+// forward with the torso's tilt and both hips) that one-DOF-at-a-time steps and steepest ascent
+// cross only in zig-zags. Works in step units (x / step), so one sigma means the same motion
+// for every DOF.
+#include <span>
+#include <string>
+#include <vector>
+
+#include "search_common.hpp"
+
+namespace hypotrack::track_detail {
+
+struct CmaSettings {
+  int generations = 0;     // 0: off
+  int population = 16;     // lambda: hypotheses per generation (one batch)
+  double sigma = 0.5;      // initial spread, in steps
+};
+
+struct CmaResult {
+  std::vector<double> x;   // the best pose evaluated (the start when nothing beat it)
+  double score;
+  int generations;         // run
+  double final_sigma;      // in steps
+};
+
+// From `start` (already scored: `start_score`); every generation is one batch of `population`.
+CmaResult cma_search(const SearchSpace& space, Evaluator& eval, std::span<const double> start, double start_score,
+                     const CmaSettings& settings, Rng& rng);
+
+}  // namespace hypotrack::track_detail
