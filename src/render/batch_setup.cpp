@@ -79,26 +79,60 @@ void validate_observation(const ViewObservation& obs, const Camera& camera, std:
                             bad - obs.bins.begin(), kColourBins));
 }
 
-// The 8 part-frame corners of a convex solid holding the primitive. A truncated cone is the
-// convex hull of its two end ellipses, so the frustum of the rectangles around them holds it:
-// its far end is `taper` times the near one, where a box would keep the wider end's size.
-std::array<glm::dvec3, 8> primitive_corners(const Primitive& prim) {
+// The part-frame corners of a convex solid holding the primitive: (±x[s], ±y[s], z[s]) with s = 0
+// at z = 0 and s = 1 at z = length. A truncated cone is the convex hull of its two end ellipses,
+// so the frustum of the rectangles around them holds it: its far end is `taper` times the near
+// one, where a box would keep the wider end's size.
+struct CornerFrame {
+  double x[2], y[2], z[2];
+};
+
+CornerFrame corner_frame(const Primitive& prim) {
   const double far = prim.kind == PrimitiveKind::Cone ? prim.taper : 1.0;
-  std::array<glm::dvec3, 8> corners;
-  for (int corner = 0; corner < 8; ++corner) {
-    const double s = (corner & 4) ? far : 1.0;
-    corners[corner] = {((corner & 1) ? 1.0 : -1.0) * prim.radius0.x * s, ((corner & 2) ? 1.0 : -1.0) * prim.radius0.y * s,
-                       (corner & 4) ? prim.length : 0.0};
+  return {{prim.radius0.x * 1.0, prim.radius0.x * far}, {prim.radius0.y * 1.0, prim.radius0.y * far}, {0.0, prim.length}};
+}
+
+// The 8 corners in camera space, corner k = (k & 1 ? +x : −x, k & 2 ? +y : −y, k & 4 ? far : near),
+// bit for bit glm's `m * dvec4(corner, 1)`: ((m0·x + m1·y) + (m2·z + m3·1)), where m0·(−x) is
+// −(m0·x) exactly, so the products are taken once per end.
+std::array<glm::dvec3, 8> camera_corners(const glm::dmat4& m, const CornerFrame& f) {
+  std::array<glm::dvec3, 8> out;
+  for (int s = 0; s < 2; ++s) {
+    const glm::dvec3 mx = glm::dvec3(m[0]) * f.x[s], my = glm::dvec3(m[1]) * f.y[s];
+    const glm::dvec3 mz = glm::dvec3(m[2]) * f.z[s] + glm::dvec3(m[3]);
+    out[4 * s + 0] = (-mx - my) + mz;
+    out[4 * s + 1] = (mx - my) + mz;
+    out[4 * s + 2] = (-mx + my) + mz;
+    out[4 * s + 3] = (mx + my) + mz;
   }
-  return corners;
+  return out;
 }
 
 void set_empty(PartInstance& inst) { inst.x0 = inst.y0 = inst.x1 = inst.y1 = 0; }
 
+bool lex_less(const glm::dvec2& a, const glm::dvec2& b) { return a.x < b.x || (a.x == b.x && a.y < b.y); }
+
+// Sorts 8 points by lex_less with the 19 compare-exchanges of the optimal sorting network, as
+// selects: std::sort's insertion sort mispredicted a branch per step. Points that compare equal
+// are equal, so the order is std::sort's.
+void sort8(std::array<glm::dvec2, 8>& p) {
+  static constexpr std::array<std::array<int, 2>, 19> kNetwork{{{0, 2}, {1, 3}, {4, 6}, {5, 7}, {0, 4}, {1, 5}, {2, 6},
+                                                                {3, 7}, {0, 1}, {2, 3}, {4, 5}, {6, 7}, {2, 4}, {3, 5},
+                                                                {1, 4}, {3, 6}, {1, 2}, {3, 4}, {5, 6}}};
+  for (const auto& [i, j] : kNetwork) {
+    const bool swap = lex_less(p[j], p[i]);
+    const glm::dvec2 lo = swap ? p[j] : p[i], hi = swap ? p[i] : p[j];
+    p[i] = lo;
+    p[j] = hi;
+  }
+}
+
 // Convex hull (Andrew's monotone chain) of up to 8 points, padded to 8 vertices.
 Footprint convex_footprint(std::array<glm::dvec2, 8> points, int count) {
-  std::sort(points.begin(), points.begin() + count,
-            [](const glm::dvec2& a, const glm::dvec2& b) { return a.x < b.x || (a.x == b.x && a.y < b.y); });
+  if (count == 8)
+    sort8(points);
+  else
+    std::sort(points.begin(), points.begin() + count, lex_less);
   auto cross = [](const glm::dvec2& o, const glm::dvec2& a, const glm::dvec2& b) {
     return (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x);
   };
@@ -265,13 +299,20 @@ void prepare_batch(const BatchRequest& request, PreparedBatch& out) {
   out.rois.resize(items);
   const std::size_t J = skeleton.joints.size();
   out.joint_world.resize(static_cast<std::size_t>(H) * J);
+  out.part_world.resize(static_cast<std::size_t>(H) * P);
 
+  std::vector<CornerFrame> frames(P);   // per part, the same for every item
+  for (int p = 0; p < P; ++p) frames[p] = corner_frame(body.parts[p].primitive);
   const std::size_t channels = static_cast<std::size_t>(skeleton.channel_count);
   tbb::parallel_for(0, H, [&](int h) {
     // BodyModel::part_transforms without its per-call allocation: joint frames into batch
     // storage, then part = joint · offset.
     const std::span<glm::dmat4> joints(out.joint_world.data() + static_cast<std::size_t>(h) * J, J);
     forward_kinematics_metric(skeleton, request.poses.subspan(h * channels, channels), joints);
+    // Part frames in the world, shared by every view.
+    glm::dmat4* part_world = out.part_world.data() + static_cast<std::size_t>(h) * P;
+    for (int p = 0; p < P; ++p)
+      part_world[p] = joints[static_cast<std::size_t>(body.parts[p].bone)] * body.parts[p].offset;
     for (int v = 0; v < V; ++v) {
       const Camera& cam = request.views[v];
       glm::dmat4 extrinsic(cam.R);
@@ -282,19 +323,18 @@ void prepare_batch(const BatchRequest& request, PreparedBatch& out) {
         const std::size_t index = (static_cast<std::size_t>(h) * V + v) * P + p;
         PartInstance& inst = out.instances[index];
         CameraBox& box = out.boxes[index];
-        const Part& part = body.parts[p];
-        const glm::dmat4 part_to_camera = extrinsic * (joints[static_cast<std::size_t>(part.bone)] * part.offset);
+        const glm::dmat4 part_to_camera = extrinsic * part_world[p];
         const glm::dmat4 camera_to_part = glm::affineInverse(part_to_camera);
         for (int r = 0; r < 3; ++r)
           for (int c = 0; c < 4; ++c) inst.camera_to_part[4 * r + c] = static_cast<float>(camera_to_part[c][r]);
 
-        const std::array<glm::dvec3, 8> corners = primitive_corners(part.primitive);
+        const std::array<glm::dvec3, 8> corners = camera_corners(part_to_camera, frames[p]);
         glm::dvec3 cmin(1e300), cmax(-1e300);
         glm::dvec2 pmin(1e300), pmax(-1e300);
         std::array<glm::dvec2, 8> projected;
         bool behind = false;
         for (int corner = 0; corner < 8; ++corner) {
-          const glm::dvec3 c = glm::dvec3(part_to_camera * glm::dvec4(corners[corner], 1.0));
+          const glm::dvec3& c = corners[corner];
           cmin = glm::min(cmin, c);
           cmax = glm::max(cmax, c);
           if (cam.orthographic) {

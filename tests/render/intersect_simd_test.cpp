@@ -13,7 +13,7 @@
 namespace hypotrack {
 namespace {
 
-constexpr int kMaxLanes = 4;
+constexpr int kMaxLanes = 8;
 using Kernel = void (*)(const PrimitiveParams&, const float (*o)[kMaxLanes], const float (*d)[kMaxLanes],
                         const float* t_max, const int* active, int* found, float* t, int* region);
 
@@ -40,6 +40,7 @@ __attribute__((always_inline)) inline void run_lanes(const PrimitiveParams& prim
   }
 KERNEL(lanes4, 4, )
 KERNEL(lanes4_avx2, 4, __attribute__((target("avx2"))))
+KERNEL(lanes8_avx2, 8, __attribute__((target("avx2"))))   // the Embree callback's width on AVX2
 
 void check(Kernel kernel, int W) {
   std::mt19937 rng(2024);
@@ -89,6 +90,10 @@ TEST(IntersectSimd, FourLanes) { check(lanes4, 4); }
 TEST(IntersectSimd, FourLanesAvx2) {
   if (!__builtin_cpu_supports("avx2")) GTEST_SKIP() << "no AVX2";
   check(lanes4_avx2, 4);
+}
+TEST(IntersectSimd, EightLanesAvx2) {
+  if (!__builtin_cpu_supports("avx2")) GTEST_SKIP() << "no AVX2";
+  check(lanes8_avx2, 8);
 }
 
 }  // namespace

@@ -64,6 +64,7 @@ struct PreparedBatch {
   std::vector<Footprint> footprints;         // [(h·V + v)·P + p]
   std::vector<CameraBox> boxes;              // [(h·V + v)·P + p], slightly enlarged
   std::vector<glm::dmat4> joint_world;       // [h·J + j] forward kinematics scratch
+  std::vector<glm::dmat4> part_world;        // [h·P + p] part → world scratch, shared by the views
 
   const PartInstance& instance(int h, int v, int p) const {
     return instances[(static_cast<std::size_t>(h) * views + v) * parts + p];

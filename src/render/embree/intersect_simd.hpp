@@ -51,8 +51,23 @@ struct Lanes {
   using vf = typename Vectors<W>::vf;
   using vi = typename Vectors<W>::vi;
 
-  static HT_INLINE vf splat(float x) { return x - vf{}; }
-  static HT_INLINE vi splati(std::int32_t x) { return x - vi{}; }
+  // Lanes<8> broadcasts with the raw AVX2 builtins: GCC 12 expands `x - vf{}` of a non-constant
+  // x, written outside the AVX2 caller, as a chain of per-lane inserts (5 instructions instead
+  // of 1; a tenth of the callback's samples).
+  static HT_INLINE vf splat(float x) {
+    if constexpr (W == 8 && kAvxBuiltins) {
+      typedef float v4f __attribute__((vector_size(16)));
+      return __builtin_ia32_vbroadcastss_ps256(v4f{x, 0.0f, 0.0f, 0.0f});
+    }
+    return x - vf{};
+  }
+  static HT_INLINE vi splati(std::int32_t x) {
+    if constexpr (W == 8 && kAvxBuiltins) {
+      typedef std::int32_t v4i __attribute__((vector_size(16)));
+      return reinterpret_cast<vi>(__builtin_ia32_pbroadcastd256(v4i{x, 0, 0, 0}));
+    }
+    return x - vi{};
+  }
   static HT_INLINE vf sel(vi m, vf a, vf b) { return m ? a : b; }
   static HT_INLINE vi sel(vi m, vi a, vi b) { return m ? a : b; }
   // Bit l set when lane l of the mask is set (sign bits). Lanes<8> uses the raw AVX builtins
