@@ -8,6 +8,7 @@
 #include <array>
 #include <cmath>
 #include <cstddef>
+#include <cstring>
 #include <fmt/format.h>
 #include <glm/gtc/matrix_inverse.hpp>
 
@@ -104,6 +105,25 @@ std::array<glm::dvec3, 8> camera_corners(const glm::dmat4& m, const CornerFrame&
     out[4 * s + 1] = (mx - my) + mz;
     out[4 * s + 2] = (-mx + my) + mz;
     out[4 * s + 3] = (mx + my) + mz;
+  }
+  return out;
+}
+
+// a · b for 4×4 matrices, bit for bit glm's operator* (column c = ((a0·b_c0 + a1·b_c1) + a2·b_c2) +
+// a3·b_c3, every element rounded alike), on vectors of four doubles and inlined: glm's
+// out-of-line scalar version was a sixth of the batch preparation.
+glm::dmat4 multiply(const glm::dmat4& a, const glm::dmat4& b) {
+  typedef double v4d __attribute__((vector_size(32)));
+  static_assert(sizeof(glm::dmat4) == 4 * sizeof(v4d));
+  v4d ac[4];
+  std::memcpy(ac, &a, sizeof ac);
+  glm::dmat4 out;
+  for (int c = 0; c < 4; ++c) {
+    v4d r = ac[0] * b[c][0];
+    r = r + ac[1] * b[c][1];
+    r = r + ac[2] * b[c][2];
+    r = r + ac[3] * b[c][3];
+    std::memcpy(&out[c], &r, sizeof r);
   }
   return out;
 }
@@ -312,7 +332,7 @@ void prepare_batch(const BatchRequest& request, PreparedBatch& out) {
     // Part frames in the world, shared by every view.
     glm::dmat4* part_world = out.part_world.data() + static_cast<std::size_t>(h) * P;
     for (int p = 0; p < P; ++p)
-      part_world[p] = joints[static_cast<std::size_t>(body.parts[p].bone)] * body.parts[p].offset;
+      part_world[p] = multiply(joints[static_cast<std::size_t>(body.parts[p].bone)], body.parts[p].offset);
     for (int v = 0; v < V; ++v) {
       const Camera& cam = request.views[v];
       glm::dmat4 extrinsic(cam.R);
@@ -323,7 +343,7 @@ void prepare_batch(const BatchRequest& request, PreparedBatch& out) {
         const std::size_t index = (static_cast<std::size_t>(h) * V + v) * P + p;
         PartInstance& inst = out.instances[index];
         CameraBox& box = out.boxes[index];
-        const glm::dmat4 part_to_camera = extrinsic * part_world[p];
+        const glm::dmat4 part_to_camera = multiply(extrinsic, part_world[p]);
         const glm::dmat4 camera_to_part = glm::affineInverse(part_to_camera);
         for (int r = 0; r < 3; ++r)
           for (int c = 0; c < 4; ++c) inst.camera_to_part[4 * r + c] = static_cast<float>(camera_to_part[c][r]);

@@ -48,6 +48,7 @@ constexpr int kMaxBandParts = 64;   // one bit per band part in a tile's candida
 // What the user geometry's callbacks read: the current item's parts.
 struct SceneData {
   const PrimitiveParams* primitives = nullptr;
+  const simd::PrimitiveConstants* constants = nullptr;   // [part], per batch
   const PartInstance* instances = nullptr;
   const CameraBox* boxes = nullptr;
   bool perspective = false;  // every ray starts at the camera centre, origin (0, 0, 0)
@@ -109,7 +110,8 @@ __attribute__((always_inline)) inline void store(void* p, const T& v) {
 // (0, 0, 0) (perspective), so the part-space origin, the same expression on zeros, is one scalar.
 template <int W, bool kFromCentre>
 __attribute__((always_inline)) inline void intersect_lanes(const RTCIntersectFunctionNArguments* args,
-                                                           const PrimitiveParams& prim, const float* m) {
+                                                           const PrimitiveParams& prim,
+                                                           const simd::PrimitiveConstants& pc, const float* m) {
   using S = simd::Lanes<W>;
   using vf = typename S::vf;
   using vi = typename S::vi;
@@ -146,9 +148,9 @@ __attribute__((always_inline)) inline void intersect_lanes(const RTCIntersectFun
     vi region;
     vi found;
     if constexpr (kFromCentre)
-      found = S::intersect(prim, centre, pd, t_max, active, t, region);
+      found = S::intersect(prim, pc, centre, pd, t_max, active, t, region);
     else
-      found = S::intersect(prim, po, pd, t_max, active, t, region);
+      found = S::intersect(prim, pc, po, pd, t_max, active, t, region);
     if constexpr (W >= 8) {
       // Blend the hits into all W lanes (lanes not found keep their values).
       if (!S::any(found)) continue;
@@ -180,10 +182,11 @@ __attribute__((target_clones("avx2", "default"))) void intersect_callback(
     const RTCIntersectFunctionNArguments* args) {
   const auto* data = static_cast<const SceneData*>(args->geometryUserPtr);
   const PrimitiveParams& prim = data->primitives[args->primID];
+  const simd::PrimitiveConstants& pc = data->constants[args->primID];
   const float* m = data->instances[args->primID].camera_to_part;
   const unsigned N = args->N;
   if (N % 4 == 0) {
-    intersect_lanes<4, false>(args, prim, m);
+    intersect_lanes<4, false>(args, prim, pc, m);
   } else {
     for (unsigned i = 0; i < N; ++i)
       if (args->valid[i] == -1) intersect_one(args, prim, m, i);
@@ -197,15 +200,16 @@ __attribute__((target_clones("avx2", "default"))) void intersect_callback(
 __attribute__((target("avx2"))) void intersect_callback_avx2(const RTCIntersectFunctionNArguments* args) {
   const auto* data = static_cast<const SceneData*>(args->geometryUserPtr);
   const PrimitiveParams& prim = data->primitives[args->primID];
+  const simd::PrimitiveConstants& pc = data->constants[args->primID];
   const float* m = data->instances[args->primID].camera_to_part;
   const unsigned N = args->N;
   if (N % 8 == 0) {
     if (data->perspective)
-      intersect_lanes<8, true>(args, prim, m);
+      intersect_lanes<8, true>(args, prim, pc, m);
     else
-      intersect_lanes<8, false>(args, prim, m);
+      intersect_lanes<8, false>(args, prim, pc, m);
   } else if (N % 4 == 0) {
-    intersect_lanes<4, false>(args, prim, m);
+    intersect_lanes<4, false>(args, prim, pc, m);
   } else {
     for (unsigned i = 0; i < N; ++i)
       if (args->valid[i] == -1) intersect_one(args, prim, m, i);
@@ -250,8 +254,10 @@ struct WorkerScratch {
   WorkerScratch(const WorkerScratch&) = delete;
   WorkerScratch& operator=(const WorkerScratch&) = delete;
 
-  void bind(const PreparedBatch& prepared, std::size_t item, bool perspective) {
+  void bind(const PreparedBatch& prepared, const simd::PrimitiveConstants* constants, std::size_t item,
+            bool perspective) {
     data.perspective = perspective;
+    data.constants = constants;
     const unsigned parts = static_cast<unsigned>(prepared.parts);
     if (primitive_count != parts) {
       rtcSetGeometryUserPrimitiveCount(geometry, parts);
@@ -527,7 +533,7 @@ private:
     }
     if (area > 0) {
       const ViewParams& view = prepared_.view(v);
-      w.bind(prepared_, item, view.orthographic == 0);
+      w.bind(prepared_, constants_.data(), item, view.orthographic == 0);
       w.xs.resize(static_cast<std::size_t>(roi.width()));
       w.ys.resize(static_cast<std::size_t>(roi.height()));
       for (int x = roi.x0; x < roi.x1; ++x) w.xs[x - roi.x0] = (static_cast<float>(x) * view.scale_x) + view.offset_x;
@@ -556,6 +562,8 @@ private:
     const auto t0 = Clock::now();
     prepare_batch(request, prepared_);
     plan_.setup(request, prepared_);
+    constants_.resize(prepared_.primitives.size());
+    for (std::size_t p = 0; p < constants_.size(); ++p) constants_[p] = simd::primitive_constants(prepared_.primitives[p]);
     render_detail::prepare_result(plan_, backend(), device(), result);
     result_ = &result;
     for (auto& slot : workers_)
@@ -599,6 +607,7 @@ private:
   int threads_ = 1;
   tbb::enumerable_thread_specific<std::unique_ptr<WorkerScratch>> workers_;
   PreparedBatch prepared_;
+  std::vector<simd::PrimitiveConstants> constants_;   // [part]
   render_detail::ReductionPlan plan_;
   BatchResult* result_ = nullptr;
   std::mutex error_mutex_;

@@ -46,6 +46,26 @@ struct Vectors<8> {
   typedef std::int32_t vi __attribute__((vector_size(32)));
 };
 
+// The per-primitive constants of intersect(), by the scalar reference's float operations: taken
+// once per batch by the caller instead of once per call (three divisions on the critical path
+// of every 16-ray packet).
+struct PrimitiveConstants {
+  float inv_a = 0, inv_b = 0;   // 1 / radius0
+  float k = 0, taper2 = 0;      // cone: (taper − 1) / length, taper²
+  float c = 0, inv_c = 0;       // ellipsoid: the half length and its reciprocal
+};
+
+inline PrimitiveConstants primitive_constants(const PrimitiveParams& prim) {
+  PrimitiveConstants pc;
+  pc.inv_a = 1.0f / prim.radius0[0];
+  pc.inv_b = 1.0f / prim.radius0[1];
+  pc.k = (prim.taper - 1.0f) / prim.length;
+  pc.taper2 = prim.taper * prim.taper;
+  pc.c = 0.5f * prim.length;
+  pc.inv_c = 1.0f / pc.c;
+  return pc;
+}
+
 template <int W>
 struct Lanes {
   using vf = typename Vectors<W>::vf;
@@ -163,6 +183,11 @@ struct Lanes {
   template <typename O>
   static HT_INLINE vi intersect(const PrimitiveParams& prim, const O o[3], const vf d[3], vf t_max, vi active,
                                    vf& t_out, vi& region_out) {
+    return intersect(prim, primitive_constants(prim), o, d, t_max, active, t_out, region_out);
+  }
+  template <typename O>
+  static HT_INLINE vi intersect(const PrimitiveParams& prim, const PrimitiveConstants& pc, const O o[3],
+                                const vf d[3], vf t_max, vi active, vf& t_out, vi& region_out) {
     const vf zero = splat(0.0f);
     const float a = prim.radius0[0];
     const float b = prim.radius0[1];
@@ -175,8 +200,8 @@ struct Lanes {
     vf sx = zero, sy = zero, sz = zero;
 
     if (prim.kind == static_cast<std::uint32_t>(PrimitiveKind::Cone)) {
-      const float k = (prim.taper - 1.0f) / len;
-      const float inv_a = 1.0f / a, inv_b = 1.0f / b;
+      const float k = pc.k;
+      const float inv_a = pc.inv_a, inv_b = pc.inv_b;
       const O ux = o[0] * inv_a, uy = o[1] * inv_b;
       const vf vx = d[0] * inv_a, vy = d[1] * inv_b;
       const O s0 = 1.0f + (k * o[2]);
@@ -207,7 +232,7 @@ struct Lanes {
           const vf t = (zc - o[2]) * inv_dz;
           const vf x = (o[0] + (t * d[0])) * inv_a;
           const vf y = (o[1] + (t * d[1])) * inv_b;
-          const float rr = c == 0 ? 1.0f : (prim.taper * prim.taper);
+          const float rr = c == 0 ? 1.0f : pc.taper2;
           const vi take = moving & (t > zero) & (t < best) & (((x * x) + (y * y)) <= splat(rr));
           best = sel(take, t, best);
           is_side &= ~take;
@@ -216,8 +241,8 @@ struct Lanes {
         }
       }
     } else if (prim.kind == static_cast<std::uint32_t>(PrimitiveKind::Ellipsoid)) {
-      const float c = 0.5f * len;
-      const float inv_a = 1.0f / a, inv_b = 1.0f / b, inv_c = 1.0f / c;
+      const float c = pc.c;
+      const float inv_a = pc.inv_a, inv_b = pc.inv_b, inv_c = pc.inv_c;
       const O ux = o[0] * inv_a, uy = o[1] * inv_b, uz = (o[2] - c) * inv_c;
       const vf vx = d[0] * inv_a, vy = d[1] * inv_b, vz = d[2] * inv_c;
       const vf A = ((vx * vx) + (vy * vy)) + (vz * vz);
