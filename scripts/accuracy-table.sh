@@ -1,22 +1,24 @@
 #!/usr/bin/env bash
-# Held-out accuracy rows for docs/tracking.md: synth (320x240, MakeHuman body, real image
-# background, 5 empty leading frames) -> track (demo settings, Embree) -> eval, per motion and
-# number of views. Usage: scripts/accuracy-table.sh [OUT [TRACK_ARGS...]] (default /tmp/hypotrack-accuracy);
+# Held-out accuracy rows for docs/tracking.md: synth (SIZE, default 640x480 as issue 11 asks;
+# MakeHuman body, real image background, 5 empty leading frames) -> track (the demo's settings,
+# data/track/c2f.json, Embree; working size half the input) -> eval, per motion and number of
+# views. Usage: [SIZE=WxH] scripts/accuracy-table.sh [OUT [TRACK_ARGS...]] (default /tmp/hypotrack-accuracy);
 # TRACK_ARGS go to every track command after the demo settings (e.g. --foreground-at input). HYPOTRACK
 # names another binary (default build/hypotrack).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 hypotrack=${HYPOTRACK:-./build/hypotrack}
 out=${1:-/tmp/hypotrack-accuracy}
+size=${SIZE:-640x480}
 extra=("${@:2}")
 run() {  # name bvh frames views
   local d="$out/$1-$4v"; rm -rf "$d"; mkdir -p "$d"
-  "$hypotrack" synth --bvh "$2" --frames "$3" --cameras "$4" --size 320x240 --empty-frames 5 --noise 2 \
+  "$hypotrack" synth --bvh "$2" --frames "$3" --cameras "$4" --size "$size" --empty-frames 5 --noise 2 \
     --background data/frames/pose2sim_cam01_f030.jpg --out "$d/synth" > /dev/null 2>&1
   local videos=(); for k in $(seq 1 "$4"); do videos+=("$d/synth/cam$k.mp4"); done
   "$hypotrack" track --video "${videos[@]}" --calib "$d/synth/calib.yaml" --init-bvh "$d/synth/truth.bvh:5" \
     --frames 5: --empty-frames 5 --backend embree --config data/track/likelihood.yaml --optimizer c2f \
-    --optimizer-options '{"samples_per_dof":5,"beam":3,"passes":2}' --fit-shape --no-overlays "${extra[@]}" --out "$d/track" --json > "$d/track.json" 2> /dev/null
+    --optimizer-options "$(cat data/track/c2f.json)" --fit-shape --no-overlays "${extra[@]}" --out "$d/track" --json > "$d/track.json" 2> /dev/null
   "$hypotrack" eval --truth "$d/synth" --estimate "$d/track" --json | python3 -c "import json,sys; d=json.load(sys.stdin); \
 print('| $1 | $4 | %d | %.1f | %.1f | %.1f |' % (d['frames'], d['mpjpe_mm'], d['pa_mpjpe_mm'], max(d['per_frame_mm'])))"
 }

@@ -14,7 +14,7 @@ empty=5
   --size 320x240 --empty-frames "$empty" --noise 2 --background data/frames/pose2sim_cam01_f030.jpg --out "$out/synth"
 ./build/hypotrack track --video "$out"/synth/cam{1,2,3,4}.mp4 --calib "$out/synth/calib.yaml" \
   --init-bvh "$out/synth/truth.bvh:$empty" --frames "$empty:" --empty-frames "$empty" \
-  --backend embree --config data/track/likelihood.yaml --optimizer c2f --optimizer-options '{"samples_per_dof":5,"beam":3,"passes":2}' --fit-shape \
+  --backend embree --config data/track/likelihood.yaml --optimizer c2f --optimizer-options "$(cat data/track/c2f.json)" --fit-shape \
   --out "$out/track"
 ./build/hypotrack eval --truth "$out/synth" --estimate "$out/track"
 echo "demo: tracked motion in $out/track (motion.bvh, frames.jsonl, overlay_cam<K>.mp4), error plot $out/track/eval.png"
