@@ -24,7 +24,7 @@
 #include "kernel_types.glsl"
 #include "primitive_intersect.glsl"
 
-// Invocations per workgroup (a multiple of 8, ≤ 1024): 64, more for the largest ROIs, whose
+// Invocations per workgroup (a power of two, 64 to 1024): 64, more for the largest ROIs, whose
 // loops would otherwise exceed lavapipe's per-invocation loop budget (vulkan_renderer.cpp).
 layout(local_size_x_id = 4) in;
 layout(constant_id = 0) const uint GROUP_CAP = 64;        // ≥ group count
@@ -143,7 +143,11 @@ void main() {
       const int by0 = max(inst.y0, it.y0) - it.y0;
       const int bx1 = min(inst.x1, it.x1) - it.x0;
       const int by1 = min(inst.y1, it.y1) - it.y0;
-      for (int py = by0 + ly0; py < by1; py += ROWS) {
+      // Each pixel has one owner, the invocation at (px mod COLS, py mod ROWS) of the tile grid,
+      // whatever the part: no barrier between parts (on lavapipe each barrier switches all the
+      // workgroup's coroutines). The rows and columns walked are still those of the part's span,
+      // so a span of w pixels costs ceil(w / COLS) passes as when anchored at its start.
+      for (int py = by0 + ((ly0 - by0) & (ROWS - 1)); py < by1; py += ROWS) {
         const ivec2 span = footprint_span(footprint, it.y0 + py);
         const int sx0 = max(bx0, span.x - it.x0);
         const int sx1 = min(bx1, span.y - it.x0);
@@ -151,7 +155,7 @@ void main() {
           atomicMin(s_row_lo[py], sx0);
           atomicMax(s_row_hi[py], sx1);
         }
-        for (int px = sx0 + lx0; px < sx1; px += COLS) {
+        for (int px = sx0 + ((lx0 - sx0) & (COLS - 1)); px < sx1; px += COLS) {
           const uint pixel = it.label_base + uint(py * rw + px);
           vec3 co, cd;
           pixel_ray(view, it.x0 + px, it.y0 + py, co, cd);
@@ -187,9 +191,6 @@ void main() {
                        uvec4(prim.label_base + region_of(prim, surface_index, hit_point), floatBitsToUint(best) ^ DEPTH_KEY, 0u, 0u));
         }
       }
-      // The next part's rows are anchored elsewhere: its pixels may belong to other invocations.
-      memoryBarrierImage();
-      barrier();
     }
   }
   memoryBarrierImage();

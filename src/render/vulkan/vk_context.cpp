@@ -237,6 +237,11 @@ Context::Context(const ContextOptions& options) : log_(std::make_unique<MessageL
   queue_family_ = chosen->queue_family;
   vkGetPhysicalDeviceProperties(physical_, &properties_);
   vkGetPhysicalDeviceMemoryProperties(physical_, &memory_);
+  auto subgroup = make_info<VkPhysicalDeviceSubgroupProperties>(VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SUBGROUP_PROPERTIES);
+  auto properties2 = make_info<VkPhysicalDeviceProperties2>(VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2);
+  properties2.pNext = &subgroup;
+  vkGetPhysicalDeviceProperties2(physical_, &properties2);
+  subgroup_size_ = subgroup.subgroupSize;
 
   const float priority = 1.0f;
   auto queue = make_info<VkDeviceQueueCreateInfo>(VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO);

@@ -100,6 +100,8 @@ public:
   VkDevice device() const { return device_.get(); }
   VkPhysicalDevice physical_device() const { return physical_; }
   const VkPhysicalDeviceLimits& limits() const { return properties_.limits; }
+  VkPhysicalDeviceType type() const { return properties_.deviceType; }
+  std::uint32_t subgroup_size() const { return subgroup_size_; }   // invocations a SIMD device runs at once
   const DeviceReport& report() const { return report_; }
   std::string device_name() const { return report_.name; }
   const MessageLog& messages() const { return *log_; }
@@ -142,6 +144,7 @@ private:
   VkPhysicalDevice physical_ = VK_NULL_HANDLE;
   VkPhysicalDeviceProperties properties_{};
   VkPhysicalDeviceMemoryProperties memory_{};
+  std::uint32_t subgroup_size_ = 0;
   DeviceReport report_;
   DeviceHandleObject device_;
   VkQueue queue_ = VK_NULL_HANDLE;

@@ -98,6 +98,15 @@ std::uint64_t loop_iterations(const Roi& roi, const PartInstance* parts, int P, 
   return n;
 }
 
+// The smallest workgroup: kWorkgroupSize invocations on a GPU; one subgroup on a CPU device.
+// lavapipe runs a workgroup's subgroups (8 lanes on AVX2) one after another, so each further
+// subgroup only adds its own masked passes: per part the set-up, at least one pass of each loop
+// and the exits. One subgroup of 8 instead of eight costs 0.7–0.8× the CPU time (docs/vulkan.md).
+std::uint32_t smallest_workgroup(const Context& context) {
+  if (context.type() != VK_PHYSICAL_DEVICE_TYPE_CPU) return kWorkgroupSize;
+  return std::clamp(std::bit_ceil(context.subgroup_size()), static_cast<std::uint32_t>(kTileCols), kWorkgroupSize);
+}
+
 bool force_fail(const char* mode) {
   const char* env = std::getenv("HYPOTRACK_VULKAN_FORCE_FAIL");
   return env != nullptr && std::strcmp(env, mode) == 0;
@@ -251,14 +260,14 @@ std::vector<std::pair<std::string, std::string>> VulkanRenderer::statistics(VkPi
   return out;
 }
 
-// kWorkgroupSize invocations, doubled while some item's loops would exceed llvmpipe's budget;
+// smallest_workgroup() invocations, doubled while some item's loops would exceed llvmpipe's budget;
 // other devices have no such budget, but the same rule keeps them on the same kernels.
 std::uint32_t VulkanRenderer::workgroup_size(int G, std::uint32_t bin_list_cap, bool per_pixel_bc) const {
   const VkPhysicalDeviceLimits& limits = context_->limits();
   const std::uint32_t largest =
       std::min({limits.maxComputeWorkGroupInvocations, limits.maxComputeWorkGroupSize[0], std::uint32_t{1024}});
   const std::size_t items = prepared_.rois.size();
-  std::uint32_t wg = kWorkgroupSize;
+  std::uint32_t wg = smallest_workgroup(*context_);
   std::size_t worst = 0;
   std::uint64_t worst_iterations = 0;
   for (;;) {
