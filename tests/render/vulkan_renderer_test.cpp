@@ -179,6 +179,51 @@ TEST(VulkanRenderer, OverflowingTheBinListDoesNotChangeResults) {
   }
 }
 
+// A GPU runs 64 invocations per workgroup, lavapipe one subgroup (8), the largest ROIs more:
+// the tiling (workgroup / 4 rows at a time, each pixel with one owner across the parts) must
+// give the same results at every size. (lavapipe runs a workgroup's subgroups one after another
+// between barriers, so a race between two owners of a pixel could only show on a GPU.)
+TEST(VulkanRenderer, WorkgroupSizeDoesNotChangeResults) {
+  REQUIRE_VULKAN();
+  VerifyOptions o;
+  o.bvh = mocap("cmu_131_01_start_walk_stop.bvh");
+  o.frame = 200;
+  o.batch = 6;
+  o.views = 2;
+  o.width = 320;
+  o.height = 240;
+  const VerifyScene scene = make_verify_scene(o);
+  RendererOptions ro;
+  ro.backend = "vulkan";
+  ro.validation = true;
+  const BatchRequest request = scene.request(0, o.batch);
+  BatchRequest scores_only = request;
+  scores_only.outputs = {};
+  auto device_default = make_vulkan_renderer(ro);
+  BatchResult a, a_scores;
+  device_default->render(request, a);
+  device_default->render(scores_only, a_scores);
+  ASSERT_EQ(a.backend, "vulkan");
+  for (const std::uint32_t wg : {64u, 256u}) {
+    VulkanOptions v;
+    v.min_workgroup = wg;
+    auto renderer = make_vulkan_renderer(ro, v);
+    BatchResult b, b_scores;
+    renderer->render(request, b);
+    ASSERT_EQ(vulkan_kernel_info(*renderer)->workgroup_size, wg);
+    renderer->render(scores_only, b_scores);
+    test::expect_same_results(a, b);
+    EXPECT_EQ(b_scores.silhouettes, a_scores.silhouettes);
+    EXPECT_EQ(b_scores.group_pixels, a_scores.group_pixels);
+    EXPECT_EQ(b_scores.bhattacharyya, a_scores.bhattacharyya);
+    EXPECT_TRUE(vulkan_validation_messages(*renderer).empty());
+  }
+  EXPECT_TRUE(vulkan_validation_messages(*device_default).empty());
+  VulkanOptions odd;
+  odd.min_workgroup = 12;
+  EXPECT_THROW(make_vulkan_renderer(ro, odd), Error);
+}
+
 TEST(VulkanRenderer, ChunkingDoesNotChangeResults) {
   REQUIRE_VULKAN();
   VerifyOptions o;

@@ -267,7 +267,7 @@ std::uint32_t VulkanRenderer::workgroup_size(int G, std::uint32_t bin_list_cap, 
   const std::uint32_t largest =
       std::min({limits.maxComputeWorkGroupInvocations, limits.maxComputeWorkGroupSize[0], std::uint32_t{1024}});
   const std::size_t items = prepared_.rois.size();
-  std::uint32_t wg = smallest_workgroup(*context_);
+  std::uint32_t wg = vulkan_.min_workgroup ? std::min(vulkan_.min_workgroup, largest) : smallest_workgroup(*context_);
   std::size_t worst = 0;
   std::uint64_t worst_iterations = 0;
   for (;;) {
@@ -731,6 +731,10 @@ std::unique_ptr<Renderer> make_vulkan_renderer(const RendererOptions& options) {
 }
 
 std::unique_ptr<Renderer> make_vulkan_renderer(const RendererOptions& options, const VulkanOptions& vulkan) {
+  if (vulkan.min_workgroup != 0 && (!std::has_single_bit(vulkan.min_workgroup) || vulkan.min_workgroup < vk::kTileCols ||
+                                    vulkan.min_workgroup > 1024))
+    throw Error(fmt::format("VulkanOptions.min_workgroup is {}: it must be 0 or a power of two from {} to 1024",
+                            vulkan.min_workgroup, vk::kTileCols));
   return std::make_unique<vk::VulkanBackend>(options, vulkan);
 }
 
