@@ -24,8 +24,9 @@
 #include "kernel_types.glsl"
 #include "primitive_intersect.glsl"
 
-// Invocations per workgroup (a power of two, 64 to 1024): 64, more for the largest ROIs, whose
-// loops would otherwise exceed lavapipe's per-invocation loop budget (vulkan_renderer.cpp).
+// Invocations per workgroup (a power of two, 8 to 1024): 64 on a GPU, one subgroup (8) on
+// lavapipe, more for the largest ROIs, whose loops would otherwise exceed lavapipe's
+// per-invocation loop budget (vulkan_renderer.cpp).
 layout(local_size_x_id = 4) in;
 layout(constant_id = 0) const uint GROUP_CAP = 64;        // ≥ group count
 layout(constant_id = 1) const uint SHARED_HIST_WORDS = 1; // group count × 1152 when FLAG_SHARED_HIST

@@ -62,6 +62,7 @@ enum KernelFlags : std::uint32_t {
 constexpr std::uint32_t kResultHeader = 8;        // model, outline, fg, bg, edge, high words of fg, bg, edge
 constexpr std::uint32_t kDepthKey = 0x7F7FFFFFu;   // the scratch keeps depth bits XOR this: zero reads as FLT_MAX
 constexpr std::uint32_t kWorkgroupSize = 64;     // the smallest on a GPU (CPU devices: one subgroup); render.comp's local_size_x_id
+constexpr std::uint32_t kMinWorkgroup = 8;       // render.comp clears and writes its 8 silhouette words one per invocation
 constexpr int kMaxParts = 32;                     // the kernel keeps parts in 32-bit masks
 constexpr int kBinBits = 11;                      // packed pixel: bin | fg << 11 | edge << 19
 static_assert(kColourBins <= (1 << kBinBits));

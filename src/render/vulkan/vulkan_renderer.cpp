@@ -104,7 +104,7 @@ std::uint64_t loop_iterations(const Roi& roi, const PartInstance* parts, int P, 
 // and the exits. One subgroup of 8 instead of eight costs 0.7–0.8× the CPU time (docs/vulkan.md).
 std::uint32_t smallest_workgroup(const Context& context) {
   if (context.type() != VK_PHYSICAL_DEVICE_TYPE_CPU) return kWorkgroupSize;
-  return std::clamp(std::bit_ceil(context.subgroup_size()), static_cast<std::uint32_t>(kTileCols), kWorkgroupSize);
+  return std::clamp(std::bit_ceil(context.subgroup_size()), kMinWorkgroup, kWorkgroupSize);
 }
 
 bool force_fail(const char* mode) {
@@ -731,10 +731,10 @@ std::unique_ptr<Renderer> make_vulkan_renderer(const RendererOptions& options) {
 }
 
 std::unique_ptr<Renderer> make_vulkan_renderer(const RendererOptions& options, const VulkanOptions& vulkan) {
-  if (vulkan.min_workgroup != 0 && (!std::has_single_bit(vulkan.min_workgroup) || vulkan.min_workgroup < vk::kTileCols ||
+  if (vulkan.min_workgroup != 0 && (!std::has_single_bit(vulkan.min_workgroup) || vulkan.min_workgroup < vk::kMinWorkgroup ||
                                     vulkan.min_workgroup > 1024))
     throw Error(fmt::format("VulkanOptions.min_workgroup is {}: it must be 0 or a power of two from {} to 1024",
-                            vulkan.min_workgroup, vk::kTileCols));
+                            vulkan.min_workgroup, vk::kMinWorkgroup));
   return std::make_unique<vk::VulkanBackend>(options, vulkan);
 }
 

@@ -27,7 +27,7 @@ struct VulkanOptions {
   // Upper bound on the per-item list of occupied histogram bins; 0 = what shared memory allows,
   // at most 1024. Tests set it to 1 to exercise the fallbacks for items with more bins.
   std::size_t max_bin_list = 0;
-  // The smallest invocations per workgroup, a power of two from 4 to 1024; 0 = the device's
+  // The smallest invocations per workgroup, a power of two from 8 to 1024; 0 = the device's
   // (64 on a GPU, one subgroup on a CPU device). Tests run a GPU's 64 on lavapipe.
   std::uint32_t min_workgroup = 0;
 };
