@@ -148,7 +148,12 @@ void main() {
       // whatever the part: no barrier between parts (on lavapipe each barrier switches all the
       // workgroup's coroutines). The rows and columns walked are still those of the part's span,
       // so a span of w pixels costs ceil(w / COLS) passes as when anchored at its start.
-      for (int py = by0 + ((ly0 - by0) & (ROWS - 1)); py < by1; py += ROWS) {
+      // Both loops test at the bottom: lavapipe leaves a loop only at its end, when no lane is
+      // left, so a `for` whose last lanes finish runs one more, fully masked pass of its body
+      // (here a whole intersection per row) before it exits; the guarding `if` masks the lanes
+      // whose range is empty. 0.78× the CPU time at 160×120 (performance.md, round 5).
+      int py = by0 + ((ly0 - by0) & (ROWS - 1));
+      if (py < by1) do {
         const ivec2 span = footprint_span(footprint, it.y0 + py);
         const int sx0 = max(bx0, span.x - it.x0);
         const int sx1 = min(bx1, span.y - it.x0);
@@ -156,7 +161,8 @@ void main() {
           atomicMin(s_row_lo[py], sx0);
           atomicMax(s_row_hi[py], sx1);
         }
-        for (int px = sx0 + ((lx0 - sx0) & (COLS - 1)); px < sx1; px += COLS) {
+        int px = sx0 + ((lx0 - sx0) & (COLS - 1));
+        if (px < sx1) do {
           const uint pixel = it.label_base + uint(py * rw + px);
           vec3 co, cd;
           pixel_ray(view, it.x0 + px, it.y0 + py, co, cd);
@@ -190,8 +196,10 @@ void main() {
           if (hit)
             imageStore(surface, int(pixel),
                        uvec4(prim.label_base + region_of(prim, surface_index, hit_point), floatBitsToUint(best) ^ DEPTH_KEY, 0u, 0u));
-        }
-      }
+          px += COLS;
+        } while (px < sx1);
+        py += ROWS;
+      } while (py < by1);
     }
   }
   memoryBarrierImage();
