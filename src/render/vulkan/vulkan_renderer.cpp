@@ -101,7 +101,7 @@ std::uint64_t loop_iterations(const Roi& roi, const PartInstance* parts, int P, 
 // The smallest workgroup: kWorkgroupSize invocations on a GPU; one subgroup on a CPU device.
 // lavapipe runs a workgroup's subgroups (8 lanes on AVX2) one after another, so each further
 // subgroup only adds its own masked passes: per part the set-up, at least one pass of each loop
-// and the exits. One subgroup of 8 instead of eight costs 0.7–0.8× the CPU time (docs/vulkan.md).
+// and the exits. One subgroup of 8 instead of eight took 0.64–0.83× the CPU time (docs/performance.md).
 std::uint32_t smallest_workgroup(const Context& context) {
   if (context.type() != VK_PHYSICAL_DEVICE_TYPE_CPU) return kWorkgroupSize;
   return std::clamp(std::bit_ceil(context.subgroup_size()), kMinWorkgroup, kWorkgroupSize);
