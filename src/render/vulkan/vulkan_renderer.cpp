@@ -98,6 +98,15 @@ std::uint64_t loop_iterations(const Roi& roi, const PartInstance* parts, int P, 
   return n;
 }
 
+// The smallest workgroup: kWorkgroupSize invocations on a GPU; one subgroup on a CPU device.
+// lavapipe runs a workgroup's subgroups (8 lanes on AVX2) one after another, so each further
+// subgroup only adds its own masked passes: per part the set-up, at least one pass of each loop
+// and the exits. One subgroup of 8 instead of eight took 0.64–0.83× the CPU time (docs/performance.md).
+std::uint32_t smallest_workgroup(const Context& context) {
+  if (context.type() != VK_PHYSICAL_DEVICE_TYPE_CPU) return kWorkgroupSize;
+  return std::clamp(std::bit_ceil(context.subgroup_size()), kMinWorkgroup, kWorkgroupSize);
+}
+
 bool force_fail(const char* mode) {
   const char* env = std::getenv("HYPOTRACK_VULKAN_FORCE_FAIL");
   return env != nullptr && std::strcmp(env, mode) == 0;
@@ -251,14 +260,14 @@ std::vector<std::pair<std::string, std::string>> VulkanRenderer::statistics(VkPi
   return out;
 }
 
-// kWorkgroupSize invocations, doubled while some item's loops would exceed llvmpipe's budget;
+// smallest_workgroup() invocations, doubled while some item's loops would exceed llvmpipe's budget;
 // other devices have no such budget, but the same rule keeps them on the same kernels.
 std::uint32_t VulkanRenderer::workgroup_size(int G, std::uint32_t bin_list_cap, bool per_pixel_bc) const {
   const VkPhysicalDeviceLimits& limits = context_->limits();
   const std::uint32_t largest =
       std::min({limits.maxComputeWorkGroupInvocations, limits.maxComputeWorkGroupSize[0], std::uint32_t{1024}});
   const std::size_t items = prepared_.rois.size();
-  std::uint32_t wg = kWorkgroupSize;
+  std::uint32_t wg = vulkan_.min_workgroup ? std::min(vulkan_.min_workgroup, largest) : smallest_workgroup(*context_);
   std::size_t worst = 0;
   std::uint64_t worst_iterations = 0;
   for (;;) {
@@ -722,6 +731,10 @@ std::unique_ptr<Renderer> make_vulkan_renderer(const RendererOptions& options) {
 }
 
 std::unique_ptr<Renderer> make_vulkan_renderer(const RendererOptions& options, const VulkanOptions& vulkan) {
+  if (vulkan.min_workgroup != 0 && (!std::has_single_bit(vulkan.min_workgroup) || vulkan.min_workgroup < vk::kMinWorkgroup ||
+                                    vulkan.min_workgroup > 1024))
+    throw Error(fmt::format("VulkanOptions.min_workgroup is {}: it must be 0 or a power of two from {} to 1024",
+                            vulkan.min_workgroup, vk::kMinWorkgroup));
   return std::make_unique<vk::VulkanBackend>(options, vulkan);
 }
 
