@@ -5,17 +5,17 @@
 // cross only in zig-zags. Works in step units (x / step), so one sigma means the same motion
 // for every DOF.
 #include <span>
-#include <string>
 #include <vector>
 
 #include "search_common.hpp"
 
 namespace hypotrack::track_detail {
 
+// The caller's options (defaults: CoarseToFineOptions's cma_* fields).
 struct CmaSettings {
-  int generations = 0;     // 0: off
-  int population = 16;     // lambda: hypotheses per generation (one batch)
-  double sigma = 0.5;      // initial spread, in steps
+  int generations;         // batches; 0 returns the start
+  int population;          // lambda: hypotheses per generation (one batch)
+  double sigma;            // initial spread, in steps
 };
 
 struct CmaResult {

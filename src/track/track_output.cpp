@@ -313,6 +313,7 @@ nlohmann::json run_track(const TrackJob& job) {
       {"empty_frames", job.options.empty_frames},
       {"foreground_at", job.options.foreground_at_input ? "input" : "work"},
       {"foreground_threshold", job.options.foreground_threshold},
+      {"root_pivot", job.options.root_pivot},
       {"backend", job.options.backend},
       {"device", tracker.device()},
       {"work_size", {tracker.observer(0).work_size().width, tracker.observer(0).work_size().height}},

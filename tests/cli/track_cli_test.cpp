@@ -26,6 +26,7 @@ TEST_F(TrackCli, TracksWithJsonSummary) {
   EXPECT_EQ(j["frames"], seq_->frames);
   EXPECT_EQ(j["optimizer"], "apf");
   EXPECT_EQ(j["work_size"], nlohmann::json::array({80, 60}));
+  EXPECT_EQ(j["root_pivot"], 0.0);
   EXPECT_GT(j["hypotheses"].get<long long>(), 0);
   EXPECT_GT(j["peak_rss_mib"].get<double>(), 0.0);
   EXPECT_EQ(j["shape_fit"]["shape"].size(), 15u);
@@ -38,11 +39,17 @@ TEST_F(TrackCli, TracksWithJsonSummary) {
   EXPECT_TRUE(lines[1]["markers"].contains("pelvis"));
   EXPECT_EQ(lines[1]["dofs"].size(), 22u);
   EXPECT_TRUE(std::filesystem::exists(out / "overlay_cam2.mp4"));
-  // The human run shows the progress bar.
-  const auto human = run(args("--optimizer apf --hypotheses 20 --work-size 80x60 --no-overlays --out " + quoted(dir_ / "h")));
+  // The human run shows the progress bar; it also runs c2f's CMA-ES stage with the root pivot.
+  const auto human = run(args("--optimizer c2f --optimizer-options "
+                              "'{\"samples_per_dof\":2,\"beam\":1,\"gradient_iterations\":1,\"cma_generations\":2}' "
+                              "--root-pivot 0.5 --work-size 80x60 --no-overlays --out " + quoted(dir_ / "h")));
   ASSERT_EQ(human.rc, 0) << human.err;
   EXPECT_NE(human.err.find("frames/s"), std::string::npos) << human.err;
   EXPECT_NE(human.out.find("track: 3 frames"), std::string::npos) << human.out;
+  const auto c2f = track_test::read_jsonl(dir_ / "h" / "frames.jsonl");
+  ASSERT_EQ(static_cast<int>(c2f.size()), seq_->frames);
+  EXPECT_EQ(c2f[1]["search"]["cma"]["generations"], 2);
+  EXPECT_GE(c2f[1]["search"]["cma"]["gain"].get<double>(), 0.0);
 }
 
 // The accuracy floor of the tracker's 22 DOFs (docs/tracking.md, "Round 4"): the truth fitted to
@@ -96,6 +103,8 @@ TEST_F(TrackCli, BadInputIsRefusedWithNoOutput) {
             std::string::npos);
   EXPECT_NE(init_json_failure("away.json", R"({"dofs": {"Hips.Xposition": 5000}})").find("not in view of camera 1"),
             std::string::npos);
+  // A root pivot off the torso's axis.
+  EXPECT_NE(expect_failure(args("--root-pivot 1.5" + o), out).find("--root-pivot 1.5 must be in [0, 1]"), std::string::npos);
   // Unknown optimiser, no init, a frame range outside the videos, an output that exists.
   expect_failure(args("--optimizer gradient" + o), out);
   expect_failure(fmt::format("track --video {} {} --calib {}{}", quoted(seq_->videos[0]), quoted(seq_->videos[1]),

@@ -59,6 +59,13 @@ inline RendererOptions options(const std::string& backend, int threads = 0) {
   return o;
 }
 
+// The Vulkan backend with the validation layer on (tests then require zero messages).
+inline RendererOptions validated_vulkan() {
+  RendererOptions o = options("vulkan");
+  o.validation = true;
+  return o;
+}
+
 // Camera at the world origin looking along +z, image x = world x, image y = world y.
 inline Camera pinhole(int w, int h, double f) {
   Camera c;

@@ -10,6 +10,7 @@
 
 #include "hypotrack/render/verify.hpp"
 #include "render/expect_same_results.hpp"
+#include "render/render_fixtures.hpp"
 #include "render/vulkan/vulkan_renderer.hpp"
 
 namespace hypotrack {
@@ -39,13 +40,6 @@ std::string stderr_with_fault(const char* hook, const char* value, const std::fu
   return err;
 }
 
-RendererOptions vulkan_options() {
-  RendererOptions vk;
-  vk.backend = "vulkan";
-  vk.validation = true;
-  return vk;
-}
-
 // One batch in 2-item chunks (three submissions per try): the second chunk loses the device,
 // the recreated device loses it on its second chunk too, and the whole batch comes from Embree,
 // bit for bit as Embree renders it.
@@ -57,7 +51,7 @@ TEST(VulkanFaults, DeviceLostMidBatchGivesEmbreesResult) {
   std::unique_ptr<Renderer> renderer;
   BatchResult lost;
   const std::string err = stderr_with_fault("HYPOTRACK_FAULT_VULKAN_DEVICE_LOST_AFTER", "1", [&] {
-    renderer = make_vulkan_renderer(vulkan_options(), chunks);   // the hooks are read when it is made
+    renderer = make_vulkan_renderer(test::validated_vulkan(), chunks);   // the hooks are read when it is made
     renderer->render(scene.request(0, 3), lost);
   });
   EXPECT_NE(err.find("VK_ERROR_DEVICE_LOST"), std::string::npos) << err;
@@ -79,13 +73,13 @@ TEST(VulkanFaults, OutOfDeviceMemorySplitsTheBatch) {
   if (!have_vulkan_device()) GTEST_SKIP() << "no Vulkan device on this machine";
   const VerifyScene scene = scene_of(6);
   BatchResult whole;
-  make_vulkan_renderer(vulkan_options())->render(scene.request(0, 6), whole);
+  make_vulkan_renderer(test::validated_vulkan())->render(scene.request(0, 6), whole);
   ASSERT_EQ(whole.backend, "vulkan");
 
   std::unique_ptr<Renderer> renderer;
   BatchResult split, again;
   const std::string first = stderr_with_fault("HYPOTRACK_FAULT_VULKAN_OOM_ITEMS", "3", [&] {
-    renderer = make_vulkan_renderer(vulkan_options());
+    renderer = make_vulkan_renderer(test::validated_vulkan());
     renderer->render(scene.request(0, 6), split);
   });
   testing::internal::CaptureStderr();
@@ -111,7 +105,7 @@ TEST(VulkanFaults, OutOfDeviceMemoryForOneItemFallsBackToEmbree) {
   std::unique_ptr<Renderer> renderer;
   BatchResult r;
   const std::string err = stderr_with_fault("HYPOTRACK_FAULT_VULKAN_OOM_ITEMS", "0", [&] {
-    renderer = make_vulkan_renderer(vulkan_options());
+    renderer = make_vulkan_renderer(test::validated_vulkan());
     renderer->render(scene.request(0, 2), r);
   });
   EXPECT_NE(err.find("splitting the batch into chunks of 1 items"), std::string::npos) << err;

@@ -26,6 +26,16 @@ bool have_vulkan_device() {
 
 std::string mocap(const char* name) { return std::string(HYPOTRACK_DATA_DIR) + "/mocap/" + name; }
 
+// The committed walk's verify options: `batch` hypotheses at `frame` in `views` views.
+VerifyOptions walk_options(int frame, int batch, int views = 1) {
+  VerifyOptions o;
+  o.bvh = mocap("cmu_131_01_start_walk_stop.bvh");
+  o.frame = frame;
+  o.batch = batch;
+  o.views = views;
+  return o;
+}
+
 // Sets an environment variable for one scope.
 class ScopedEnv {
 public:
@@ -122,10 +132,7 @@ TEST(VulkanRenderer, EqualDepthGoesToTheLowerPartWhateverItsKind) {
   scene.body.parts = {test::make_part("box", PrimitiveKind::Box, 0.2, 0.2, 1, 0.3, f),
                       test::make_part("cone", PrimitiveKind::Cone, 0.1, 0.1, 1, 0.3, f)};
   scene.views.push_back(test::pinhole(160, 120, 300.0));
-  RendererOptions ro;
-  ro.backend = "vulkan";
-  ro.validation = true;
-  auto vulkan = make_vulkan_renderer(ro);
+  auto vulkan = make_vulkan_renderer(test::validated_vulkan());
   BatchResult v, e, n;
   vulkan->render(scene.request(), v);
   make_renderer(test::options("embree"))->render(scene.request(), e);
@@ -150,16 +157,10 @@ TEST(VulkanRenderer, OverflowingTheBinListDoesNotChangeResults) {
   // too little of lavapipe's 32 KiB for the per-row spans unless the list is cut to 1 entry
   // (so the two renderers also compare the reduction with and without row spans).
   for (const int groups : {0, 4, 6}) {
-    VerifyOptions o;
-    o.bvh = mocap("cmu_131_01_start_walk_stop.bvh");
-    o.frame = 300;
-    o.batch = 6;
-    o.views = 2;
+    VerifyOptions o = walk_options(300, 6, 2);
     o.groups = groups;
     const VerifyScene scene = make_verify_scene(o);
-    RendererOptions ro;
-    ro.backend = "vulkan";
-    ro.validation = true;
+    const RendererOptions ro = test::validated_vulkan();
     VulkanOptions tiny_list;
     tiny_list.max_bin_list = 1;
     auto listed = make_vulkan_renderer(ro);
@@ -185,17 +186,11 @@ TEST(VulkanRenderer, OverflowingTheBinListDoesNotChangeResults) {
 // between barriers, so a race between two owners of a pixel could only show on a GPU.)
 TEST(VulkanRenderer, WorkgroupSizeDoesNotChangeResults) {
   REQUIRE_VULKAN();
-  VerifyOptions o;
-  o.bvh = mocap("cmu_131_01_start_walk_stop.bvh");
-  o.frame = 200;
-  o.batch = 6;
-  o.views = 2;
+  VerifyOptions o = walk_options(200, 6, 2);
   o.width = 320;
   o.height = 240;
   const VerifyScene scene = make_verify_scene(o);
-  RendererOptions ro;
-  ro.backend = "vulkan";
-  ro.validation = true;
+  const RendererOptions ro = test::validated_vulkan();
   const BatchRequest request = scene.request(0, o.batch);
   BatchRequest scores_only = request;
   scores_only.outputs = {};
@@ -226,15 +221,9 @@ TEST(VulkanRenderer, WorkgroupSizeDoesNotChangeResults) {
 
 TEST(VulkanRenderer, ChunkingDoesNotChangeResults) {
   REQUIRE_VULKAN();
-  VerifyOptions o;
-  o.bvh = mocap("cmu_131_01_start_walk_stop.bvh");
-  o.frame = 120;
-  o.batch = 12;
-  o.views = 2;
+  const VerifyOptions o = walk_options(120, 12, 2);
   const VerifyScene scene = make_verify_scene(o);
-  RendererOptions ro;
-  ro.backend = "vulkan";
-  ro.validation = true;
+  const RendererOptions ro = test::validated_vulkan();
   VulkanOptions one_chunk, small_chunks;
   small_chunks.max_chunk_items = 5;   // 24 items → 5 dispatches
   auto whole = make_vulkan_renderer(ro, one_chunk);
@@ -272,10 +261,7 @@ TEST(VulkanRenderer, ChunkingDoesNotChangeResults) {
 }
 
 TEST(VulkanRenderer, ForcedDeviceFailureFallsBackToEmbreeOnce) {
-  VerifyOptions o;
-  o.bvh = mocap("cmu_131_01_start_walk_stop.bvh");
-  o.batch = 3;
-  const VerifyScene scene = make_verify_scene(o);
+  const VerifyScene scene = make_verify_scene(walk_options(0, 3));
   ScopedEnv env("HYPOTRACK_VULKAN_FORCE_FAIL", "1");
   testing::internal::CaptureStderr();
   auto renderer = make_vulkan_renderer(RendererOptions{});
@@ -297,10 +283,7 @@ TEST(VulkanRenderer, ForcedDeviceFailureFallsBackToEmbreeOnce) {
 
 TEST(VulkanRenderer, LostDeviceIsRecreatedOnceThenEmbree) {
   REQUIRE_VULKAN();
-  VerifyOptions o;
-  o.bvh = mocap("cmu_131_01_start_walk_stop.bvh");
-  o.batch = 2;
-  const VerifyScene scene = make_verify_scene(o);
+  const VerifyScene scene = make_verify_scene(walk_options(0, 2));
   ScopedEnv env("HYPOTRACK_VULKAN_FORCE_FAIL", "lost");
   testing::internal::CaptureStderr();
   RendererOptions vulkan;
@@ -364,10 +347,7 @@ TEST(VulkanCheck, ErrorNamesResultExpressionAndPlace) {
 
 TEST(VulkanRenderer, BadRequestIsAnErrorNotAFallback) {
   REQUIRE_VULKAN();
-  VerifyOptions o;
-  o.bvh = mocap("cmu_131_01_start_walk_stop.bvh");
-  o.batch = 1;
-  const VerifyScene scene = make_verify_scene(o);
+  const VerifyScene scene = make_verify_scene(walk_options(0, 1));
   auto renderer = make_vulkan_renderer(RendererOptions{});
   BatchRequest bad = scene.request(0, 1);
   bad.hypotheses = 2;   // more hypotheses than poses
