@@ -32,6 +32,8 @@ layout(constant_id = 0) const uint GROUP_CAP = 64;        // ≥ group count
 layout(constant_id = 1) const uint SHARED_HIST_WORDS = 1; // group count × 1152 when FLAG_SHARED_HIST
 layout(constant_id = 2) const uint BIN_LIST_CAP = 1;      // occupied (group, bin) pairs kept for the Bhattacharyya pass
 layout(constant_id = 3) const uint ROW_CAP = 1;           // ≥ ROI height when FLAG_ROW_SPANS
+// false: render only, the host reduces the (label, depth) scratch (CPU devices, vulkan_renderer.cpp).
+layout(constant_id = 5) const bool REDUCE = true;
 
 layout(push_constant) uniform Params {
   uint item_count;
@@ -101,20 +103,22 @@ void main() {
   const bool want_hist = (params.flags & FLAG_HISTOGRAMS) != 0u;
   const uint hist_base = item * G * COLOUR_BINS;
 
-  for (uint g = lid; g < G; g += WG) {
-    s_group_pixels[g] = 0u;
-    s_bc[g] = 0u;
-  }
-  if (lid < 8u) s_stats[lid] = 0u;
-  if (lid == 0u) s_bin_count = 0u;
-  if (shared_hist)
-    for (uint j = lid; j < G * COLOUR_BINS; j += WG) s_hist[j] = 0u;
-  const bool row_spans = (params.flags & FLAG_ROW_SPANS) != 0u;
-  if (row_spans)
-    for (int r = int(lid); r < rh; r += int(WG)) {
-      s_row_lo[r] = rw;
-      s_row_hi[r] = 0;
+  const bool row_spans = REDUCE && (params.flags & FLAG_ROW_SPANS) != 0u;
+  if (REDUCE) {
+    for (uint g = lid; g < G; g += WG) {
+      s_group_pixels[g] = 0u;
+      s_bc[g] = 0u;
     }
+    if (lid < 8u) s_stats[lid] = 0u;
+    if (lid == 0u) s_bin_count = 0u;
+    if (shared_hist)
+      for (uint j = lid; j < G * COLOUR_BINS; j += WG) s_hist[j] = 0u;
+    if (row_spans)
+      for (int r = int(lid); r < rh; r += int(WG)) {
+        s_row_lo[r] = rw;
+        s_row_hi[r] = 0;
+      }
+  }
 
   // ---- 1. render ------------------------------------------------------------------------
   // Every loop over pixels walks ROWS rows at a time with the invocation's fixed place in an
@@ -202,6 +206,7 @@ void main() {
       } while (py < by1);
     }
   }
+  if (!REDUCE) return;
   memoryBarrierImage();
   memoryBarrierBuffer();
   barrier();

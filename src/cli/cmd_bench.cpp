@@ -254,6 +254,7 @@ void run_bench(const BenchArgs& args) {
           if (kernel) {
             r["kernel"] = {{"workgroup_size", kernel->workgroup_size}, {"workgroup_limit", kernel->workgroup_limit},
                            {"shared_bytes", kernel->shared_bytes}, {"shared_limit", kernel->shared_limit},
+                           {"reductions", kernel->host_reductions ? "host" : "kernel"},
                            {"statistics", nlohmann::json::object()}};
             for (const auto& [key, value] : kernel->statistics) r["kernel"]["statistics"][key] = value;
           }

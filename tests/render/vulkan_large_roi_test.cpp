@@ -38,11 +38,13 @@ void roll_cameras(VerifyScene& scene) {
 }
 
 // Both kernel paths of `test` against `reference`, strict rule.
-void expect_identical(const VerifyScene& scene, const std::string& reference_backend) {
+void expect_identical(const VerifyScene& scene, const std::string& reference_backend, bool host_reductions) {
   RendererOptions vk;
   vk.backend = "vulkan";
   vk.validation = true;
-  auto test = make_vulkan_renderer(vk);
+  VulkanOptions where;
+  where.reductions = host_reductions ? VulkanOptions::Reductions::Host : VulkanOptions::Reductions::Kernel;
+  auto test = make_vulkan_renderer(vk, where);
   RendererOptions ro;
   ro.backend = reference_backend;
   auto reference = make_renderer(ro);
@@ -73,13 +75,13 @@ void expect_identical(const VerifyScene& scene, const std::string& reference_bac
   EXPECT_TRUE(messages.empty()) << messages.front();
 }
 
-// (width, height, views, wide, reference)
-using Case = std::tuple<int, int, int, bool, const char*>;
+// (width, height, views, wide, reference, reductions on the host)
+using Case = std::tuple<int, int, int, bool, const char*, bool>;
 class LargeRoi : public testing::TestWithParam<Case> {};
 
 TEST_P(LargeRoi, IdenticalToTheReference) {
   if (!have_vulkan_device()) GTEST_SKIP() << "no Vulkan device on this machine";
-  const auto [width, height, views, wide, reference] = GetParam();
+  const auto [width, height, views, wide, reference, host] = GetParam();
   VerifyOptions o;
   o.bvh = mocap("cmu_131_01_start_walk_stop.bvh");
   o.frame = 200;
@@ -90,23 +92,25 @@ TEST_P(LargeRoi, IdenticalToTheReference) {
   o.seed = 5;
   VerifyScene scene = make_verify_scene(o);
   if (wide) roll_cameras(scene);
-  expect_identical(scene, reference);
+  expect_identical(scene, reference, host);
 }
 
 std::string case_name(const testing::TestParamInfo<Case>& info) {
-  const auto [width, height, views, wide, reference] = info.param;
+  const auto [width, height, views, wide, reference, host] = info.param;
   return std::to_string(width) + "x" + std::to_string(height) + "_views" + std::to_string(views) +
-         (wide ? "_wide" : "") + "_" + reference;
+         (wide ? "_wide" : "") + "_" + reference + (host ? "_host" : "_kernel");
 }
 
 // The failing sizes (2500² and 3000²), a tall and a wide ROI, the largest image (8192²:
-// a 2414×6558 ROI) and 16 views.
+// a 2414×6558 ROI) and 16 views, with the reductions in the kernel (whose loops lavapipe
+// budgets); with lavapipe's default, on the host, the square and the 16 views.
 INSTANTIATE_TEST_SUITE_P(
     Sizes, LargeRoi,
-    testing::Values(Case{2500, 2500, 1, false, "embree"}, Case{2500, 2500, 1, false, "naive"},
-                    Case{3000, 3000, 1, false, "embree"}, Case{2048, 8192, 1, false, "embree"},
-                    Case{8192, 2560, 1, true, "embree"}, Case{8192, 8192, 1, false, "embree"},
-                    Case{1024, 1024, 16, false, "embree"}),
+    testing::Values(Case{2500, 2500, 1, false, "embree", false}, Case{2500, 2500, 1, false, "naive", false},
+                    Case{3000, 3000, 1, false, "embree", false}, Case{2048, 8192, 1, false, "embree", false},
+                    Case{8192, 2560, 1, true, "embree", false}, Case{8192, 8192, 1, false, "embree", false},
+                    Case{1024, 1024, 16, false, "embree", false}, Case{2500, 2500, 1, false, "naive", true},
+                    Case{1024, 1024, 16, false, "embree", true}),
     case_name);
 
 }  // namespace

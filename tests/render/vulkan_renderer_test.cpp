@@ -67,6 +67,7 @@ void expect_targets(const VerifyReport& r) {
 using Case = std::tuple<const char*, int, int, int, int, int, int>;
 class VulkanVerify : public testing::TestWithParam<Case> {};
 
+// Both placements of the reductions: in the kernel (a GPU's) and on the host (lavapipe's default).
 TEST_P(VulkanVerify, MatchesEmbree) {
   REQUIRE_VULKAN();
   const auto [file, frame, width, height, views, batch, groups] = GetParam();
@@ -80,7 +81,11 @@ TEST_P(VulkanVerify, MatchesEmbree) {
   o.groups = groups;
   o.seed = 11 + frame;
   o.validation = true;
-  expect_targets(run_verify(o));
+  for (const char* where : {"kernel", "host"}) {
+    SCOPED_TRACE(where);
+    const ScopedEnv env("HYPOTRACK_VULKAN_REDUCE", where);
+    expect_targets(run_verify(o));
+  }
 }
 
 std::string case_name(const testing::TestParamInfo<Case>& info) {
@@ -161,9 +166,10 @@ TEST(VulkanRenderer, OverflowingTheBinListDoesNotChangeResults) {
     o.groups = groups;
     const VerifyScene scene = make_verify_scene(o);
     const RendererOptions ro = test::validated_vulkan();
-    VulkanOptions tiny_list;
+    VulkanOptions in_kernel, tiny_list;
+    in_kernel.reductions = tiny_list.reductions = VulkanOptions::Reductions::Kernel;
     tiny_list.max_bin_list = 1;
-    auto listed = make_vulkan_renderer(ro);
+    auto listed = make_vulkan_renderer(ro, in_kernel);
     auto overflowing = make_vulkan_renderer(ro, tiny_list);
     for (const bool with_histograms : {true, false}) {
       BatchRequest request = scene.request(0, o.batch);
@@ -194,13 +200,15 @@ TEST(VulkanRenderer, WorkgroupSizeDoesNotChangeResults) {
   const BatchRequest request = scene.request(0, o.batch);
   BatchRequest scores_only = request;
   scores_only.outputs = {};
-  auto device_default = make_vulkan_renderer(ro);
+  VulkanOptions in_kernel;
+  in_kernel.reductions = VulkanOptions::Reductions::Kernel;
+  auto device_default = make_vulkan_renderer(ro, in_kernel);
   BatchResult a, a_scores;
   device_default->render(request, a);
   device_default->render(scores_only, a_scores);
   ASSERT_EQ(a.backend, "vulkan");
   for (const std::uint32_t wg : {64u, 256u}) {
-    VulkanOptions v;
+    VulkanOptions v = in_kernel;
     v.min_workgroup = wg;
     auto renderer = make_vulkan_renderer(ro, v);
     BatchResult b, b_scores;
@@ -219,12 +227,57 @@ TEST(VulkanRenderer, WorkgroupSizeDoesNotChangeResults) {
   EXPECT_THROW(make_vulkan_renderer(ro, odd), Error);
 }
 
+// The reductions in the kernel (a GPU's placement) and on the host (a CPU device's: the kernel
+// only renders, cpu_reduction.cpp reduces the mapped scratch and re-zeroes it) give identical
+// results on both kernel paths, with histograms in global and in shared memory, in chunks, and
+// when a larger batch grows the scratch after a smaller one (its new part must be filled) or a
+// scores call follows one that returned labels.
+TEST(VulkanRenderer, HostAndKernelReductionsAgree) {
+  REQUIRE_VULKAN();
+  for (const int groups : {0, 4}) {
+    VerifyOptions o = walk_options(250, 8, 2);
+    o.groups = groups;
+    const VerifyScene scene = make_verify_scene(o);
+    const RendererOptions ro = test::validated_vulkan();
+    VulkanOptions kernel, host;
+    kernel.reductions = VulkanOptions::Reductions::Kernel;
+    host.reductions = VulkanOptions::Reductions::Host;
+    host.max_chunk_items = 5;
+    auto in_kernel = make_vulkan_renderer(ro, kernel);
+    auto on_host = make_vulkan_renderer(ro, host);
+    for (const int batch : {3, 8})
+      for (const bool full : {false, true, false}) {
+        const BatchRequest request = scene.request(0, batch, full);
+        BatchResult a, b;
+        in_kernel->render(request, a);
+        on_host->render(request, b);
+        ASSERT_EQ(b.backend, "vulkan");
+        test::expect_same_results(a, b);
+      }
+    EXPECT_FALSE(vulkan_kernel_info(*in_kernel)->host_reductions);
+    EXPECT_TRUE(vulkan_kernel_info(*on_host)->host_reductions);
+    EXPECT_TRUE(vulkan_validation_messages(*in_kernel).empty());
+    EXPECT_TRUE(vulkan_validation_messages(*on_host).empty());
+  }
+  // lavapipe's default is the host; an unknown placement in the environment is an error.
+  const VulkanSurvey survey = survey_vulkan_devices("");
+  auto automatic = make_vulkan_renderer(test::validated_vulkan());
+  BatchResult r;
+  automatic->render(make_verify_scene(walk_options(250, 1)).request(0, 1, false), r);
+  bool cpu = false;
+  for (const VulkanDeviceInfo& d : survey.devices) cpu |= d.chosen && d.type == "cpu";
+  EXPECT_EQ(vulkan_kernel_info(*automatic)->host_reductions, cpu);
+  const ScopedEnv env("HYPOTRACK_VULKAN_REDUCE", "gpu");
+  EXPECT_THROW(make_vulkan_renderer(test::validated_vulkan()), Error);
+}
+
 TEST(VulkanRenderer, ChunkingDoesNotChangeResults) {
   REQUIRE_VULKAN();
   const VerifyOptions o = walk_options(120, 12, 2);
   const VerifyScene scene = make_verify_scene(o);
   const RendererOptions ro = test::validated_vulkan();
   VulkanOptions one_chunk, small_chunks;
+  one_chunk.reductions = small_chunks.reductions = VulkanOptions::Reductions::Kernel;
   small_chunks.max_chunk_items = 5;   // 24 items → 5 dispatches
   auto whole = make_vulkan_renderer(ro, one_chunk);
   auto chunked = make_vulkan_renderer(ro, small_chunks);

@@ -16,8 +16,13 @@
 #include <limits>
 #include <map>
 
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
 #include "hypotrack/render/batch_setup.hpp"
 #include "render/bhattacharyya_fixed.hpp"
+#include "render/cpu_reduction.hpp"
 #include "render/vulkan/kernel_params.hpp"
 #include "render/vulkan/vk_check.hpp"
 #include "render/vulkan/vk_context.hpp"
@@ -36,6 +41,11 @@ constexpr VkDeviceSize kScratchBudget = VkDeviceSize{128} << 20;
 // The surface scratch holds a (label, depth bits) pair per ROI pixel: one access moves both.
 constexpr VkDeviceSize kSurfaceBytesPerPixel = 2 * sizeof(std::uint32_t);
 constexpr std::size_t kMaxBinList = 1024;   // the benchmark workload occupies about 170 (160×120) to 330 (640×480)
+
+// render.comp's specialisation constants: group capacity, shared histogram words, bin-list
+// capacity, row capacity, workgroup size, whether the kernel reduces (VkBool32).
+constexpr std::uint32_t kSpecConstants = 6;
+using SpecConstants = std::array<std::uint32_t, kSpecConstants>;
 
 enum Binding : std::uint32_t {
   kPrimitives, kInstances, kFootprints, kItems, kViews, kPixels, kRegionTable, kSqrtReference, kSurface, kHistograms,
@@ -78,22 +88,24 @@ constexpr std::uint64_t kLlvmpipeLoopBudget = 65535;
 constexpr std::uint64_t kTileCols = 4;   // render.comp's COLS: invocations per tile row
 
 // An upper bound on the loop iterations (each loop's exits counted too) one invocation of
-// render.comp runs for one item with `wg` invocations per workgroup; the loops there, in order.
+// render.comp runs for one item with `wg` invocations per workgroup; the loops there, in order
+// (without `reduce`, the kernel's REDUCE = false, only the render's).
 std::uint64_t loop_iterations(const Roi& roi, const PartInstance* parts, int P, int G, std::uint32_t wg,
-                              std::uint32_t bin_list_cap, bool per_pixel_bc) {
+                              std::uint32_t bin_list_cap, bool per_pixel_bc, bool reduce) {
   const std::uint64_t rows_at_once = wg / kTileCols, rw = roi.width(), rh = roi.height();
   auto passes = [](std::uint64_t n, std::uint64_t step) { return (n + step - 1) / step + 1; };
-  const std::uint64_t hist = passes(static_cast<std::uint64_t>(G) * kColourBins, wg);
-  std::uint64_t n = 2 * passes(G, wg) + hist + passes(rh, wg);           // clearing shared memory, results
-  const std::uint64_t roi_rows = passes(rh, rows_at_once), roi_cols = passes(rw, kTileCols);
-  n += (per_pixel_bc ? 2 : 1) * roi_rows * roi_cols;                      // reduce, per-pixel BC
-  n += (P + 1) + (P + 3);                                                 // part kinds, part masks
+  std::uint64_t n = (P + 1) + (P + 3);                                    // part kinds, part masks
   for (int p = 0; p < P; ++p) {
     const PartInstance& inst = parts[p];
     const std::uint64_t w = std::clamp(std::min(inst.x1, roi.x1) - std::max(inst.x0, roi.x0), 0, roi.width());
     const std::uint64_t h = std::clamp(std::min(inst.y1, roi.y1) - std::max(inst.y0, roi.y0), 0, roi.height());
     n += passes(h, rows_at_once) * (9 + passes(w, kTileCols));             // rows, footprint edges, span
   }
+  if (!reduce) return n;
+  const std::uint64_t hist = passes(static_cast<std::uint64_t>(G) * kColourBins, wg);
+  n += 2 * passes(G, wg) + hist + passes(rh, wg);                         // clearing shared memory, results
+  const std::uint64_t roi_rows = passes(rh, rows_at_once), roi_cols = passes(rw, kTileCols);
+  n += (per_pixel_bc ? 2 : 1) * roi_rows * roi_cols;                      // reduce, per-pixel BC
   n += 3 * std::max(hist, passes(bin_list_cap, wg));                      // group counts, BC, histogram copy
   return n;
 }
@@ -107,6 +119,14 @@ std::uint32_t smallest_workgroup(const Context& context) {
   return std::clamp(std::bit_ceil(context.subgroup_size()), kMinWorkgroup, kWorkgroupSize);
 }
 
+// VulkanOptions::reductions with Automatic resolved: the host on a CPU device. lavapipe compiles
+// every atomic and shared-memory access to a scalar loop over its 8 lanes, while the CPU
+// backends' reduction (cpu_reduction.cpp) works on row bit masks.
+bool reduce_on_host(VulkanOptions::Reductions choice, const Context& context) {
+  if (choice == VulkanOptions::Reductions::Automatic) return context.type() == VK_PHYSICAL_DEVICE_TYPE_CPU;
+  return choice == VulkanOptions::Reductions::Host;
+}
+
 bool force_fail(const char* mode) {
   const char* env = std::getenv("HYPOTRACK_VULKAN_FORCE_FAIL");
   return env != nullptr && std::strcmp(env, mode) == 0;
@@ -117,7 +137,9 @@ public:
   VulkanRenderer(const RendererOptions& options, const VulkanOptions& vulkan)
       : vulkan_(vulkan),
         context_(std::make_unique<Context>(ContextOptions{options.device, options.validation})),
-        simulate_lost_(force_fail("lost")) {
+        simulate_lost_(force_fail("lost")),
+        host_reduce_(reduce_on_host(vulkan.reductions, *context_)),
+        arena_(options.threads > 0 ? options.threads : tbb::task_arena::automatic) {
     if (const char* k = std::getenv("HYPOTRACK_FAULT_VULKAN_OOM_ITEMS")) oom_items_ = std::strtoull(k, nullptr, 10);
     const VkDevice dev = context_->device();
     std::array<VkDescriptorSetLayoutBinding, kBindingCount> bindings{};
@@ -176,11 +198,14 @@ private:
     int groups = 0;
     std::uint32_t result_stride = 0;
     std::size_t hist_words = 0;   // per item, in the global scratch (0: none there)
+    bool host_reduce = false;     // the kernel only renders; reduce_item runs on the host
   };
+  void reduce_chunk_on_host(const BatchRequest& request, std::size_t begin, std::size_t end,
+                            const std::uint32_t* surface, std::uint32_t* rezero, BatchResult& result);
 
-  VkPipeline pipeline(const std::array<std::uint32_t, 5>& constants);
+  VkPipeline pipeline(const SpecConstants& constants);
   std::vector<std::pair<std::string, std::string>> statistics(VkPipeline pipe) const;
-  std::uint32_t workgroup_size(int G, std::uint32_t bin_list_cap, bool per_pixel_bc) const;
+  std::uint32_t workgroup_size(int G, std::uint32_t bin_list_cap, bool per_pixel_bc, bool reduce) const;
   void ensure(std::uint32_t binding, VkDeviceSize bytes);
   void update_descriptors();
   void upload_frame(const BatchRequest& request, const RegionGroups& groups);
@@ -190,6 +215,7 @@ private:
   VulkanOptions vulkan_;
   std::unique_ptr<Context> context_;
   bool simulate_lost_;
+  bool host_reduce_;   // reduce_on_host(): the kernel only renders
   // Testing hook (docs/hardening.md): HYPOTRACK_FAULT_VULKAN_OOM_ITEMS=K makes a chunk of more
   // than K items fail as vkAllocateMemory does when the device is out of memory.
   std::size_t oom_items_ = std::numeric_limits<std::size_t>::max();
@@ -199,24 +225,34 @@ private:
   PipelineLayoutObject pipeline_layout_;
   DescriptorPoolObject pool_;
   VkDescriptorSet set_ = VK_NULL_HANDLE;
-  std::map<std::array<std::uint32_t, 5>, PipelineObject> pipelines_;   // by specialisation constants
-  std::map<std::array<std::uint32_t, 5>, std::vector<std::pair<std::string, std::string>>> pipeline_statistics_;
+  std::map<SpecConstants, PipelineObject> pipelines_;   // by specialisation constants
+  std::map<SpecConstants, std::vector<std::pair<std::string, std::string>>> pipeline_statistics_;
   std::array<std::shared_ptr<Buffer>, kBindingCount> buffers_;
   std::array<BufferViewObject, kBindingCount> views_;   // texel bindings only
   std::shared_ptr<Buffer> staging_;     // readback of device buffers that cannot be mapped
   bool descriptors_dirty_ = true;
   bool histograms_dirty_ = true;        // the global histogram scratch is not known to be zero
+  std::size_t surface_zero_pixels_ = 0;  // leading pixels of the (label, depth) scratch known to be zero
   PreparedBatch prepared_;
   std::vector<std::uint32_t> item_label_base_;
   std::optional<VulkanKernelInfo> kernel_info_;   // of the last render
+  render_detail::ReductionPlan host_plan_;
+  struct HostScratch {
+    std::vector<std::uint32_t> labels;
+    std::vector<float> depth;
+    render_detail::ReductionScratch reduction;
+  };
+  tbb::enumerable_thread_specific<HostScratch> host_scratch_;
+  tbb::task_arena arena_;
 };
 
 // Specialisation constants: group capacity, shared histogram words, bin-list capacity, row
 // capacity, workgroup size.
-VkPipeline VulkanRenderer::pipeline(const std::array<std::uint32_t, 5>& values) {
+VkPipeline VulkanRenderer::pipeline(const SpecConstants& values) {
   if (auto it = pipelines_.find(values); it != pipelines_.end()) return it->second.get();
-  const std::array<VkSpecializationMapEntry, 5> entries{{{0, 0, 4}, {1, 4, 4}, {2, 8, 4}, {3, 12, 4}, {4, 16, 4}}};
-  VkSpecializationInfo spec{5, entries.data(), sizeof(values), values.data()};
+  std::array<VkSpecializationMapEntry, kSpecConstants> entries{};
+  for (std::uint32_t k = 0; k < kSpecConstants; ++k) entries[k] = {k, 4 * k, 4};
+  VkSpecializationInfo spec{kSpecConstants, entries.data(), sizeof(values), values.data()};
   auto info = make_info<VkComputePipelineCreateInfo>(VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO);
   info.stage = make_info<VkPipelineShaderStageCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO);
   info.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
@@ -262,7 +298,7 @@ std::vector<std::pair<std::string, std::string>> VulkanRenderer::statistics(VkPi
 
 // smallest_workgroup() invocations, doubled while some item's loops would exceed llvmpipe's budget;
 // other devices have no such budget, but the same rule keeps them on the same kernels.
-std::uint32_t VulkanRenderer::workgroup_size(int G, std::uint32_t bin_list_cap, bool per_pixel_bc) const {
+std::uint32_t VulkanRenderer::workgroup_size(int G, std::uint32_t bin_list_cap, bool per_pixel_bc, bool reduce) const {
   const VkPhysicalDeviceLimits& limits = context_->limits();
   const std::uint32_t largest =
       std::min({limits.maxComputeWorkGroupInvocations, limits.maxComputeWorkGroupSize[0], std::uint32_t{1024}});
@@ -274,7 +310,7 @@ std::uint32_t VulkanRenderer::workgroup_size(int G, std::uint32_t bin_list_cap, 
     worst_iterations = 0;
     for (std::size_t i = 0; i < items; ++i) {
       const std::uint64_t n = loop_iterations(prepared_.rois[i], prepared_.instances.data() + i * prepared_.parts,
-                                              prepared_.parts, G, wg, bin_list_cap, per_pixel_bc);
+                                              prepared_.parts, G, wg, bin_list_cap, per_pixel_bc, reduce);
       if (n > worst_iterations) worst_iterations = n, worst = i;
     }
     if (worst_iterations <= kLlvmpipeLoopBudget || wg * 2 > largest) break;
@@ -295,6 +331,7 @@ void VulkanRenderer::ensure(std::uint32_t binding, VkDeviceSize bytes) {
   buffers_[binding] = context_->create_buffer(std::max(bytes, buffers_[binding]->size * 3 / 2), binding_use(binding));
   descriptors_dirty_ = true;
   if (binding == kHistograms) histograms_dirty_ = true;
+  if (binding == kSurface) surface_zero_pixels_ = 0;
 }
 
 void VulkanRenderer::update_descriptors() {
@@ -436,17 +473,28 @@ void VulkanRenderer::render(const BatchRequest& request, BatchResult& result) {
     plan.flags |= kFlagRowSpans;
   else
     row_cap = 1;
-  const std::array<std::uint32_t, 5> constants{group_cap, shared_hist ? static_cast<std::uint32_t>(hist_words) : 1u,
-                                                bin_list_cap, row_cap,
-                                                workgroup_size(G, bin_list_cap, reference && !shared_hist && !keep_hist)};
+  plan.host_reduce = host_reduce_;
+  if (plan.host_reduce) {
+    plan.flags &= ~kFlagRowSpans;
+    plan.hist_words = 0;
+  }
+  const SpecConstants constants{group_cap, shared_hist ? static_cast<std::uint32_t>(hist_words) : 1u,
+                                bin_list_cap, row_cap,
+                                workgroup_size(G, bin_list_cap, reference && !shared_hist && !keep_hist,
+                                               !plan.host_reduce),
+                                plan.host_reduce ? 0u : 1u};
   VkPipeline pipe = pipeline(constants);
   kernel_info_ = VulkanKernelInfo{
       constants[4], limits.maxComputeWorkGroupInvocations,
       shared_used + bin_list_cap * sizeof(std::uint32_t) + (plan.flags & kFlagRowSpans ? 2 * row_cap * sizeof(std::int32_t) : 0),
-      limits.maxComputeSharedMemorySize, pipeline_statistics_[constants]};
+      limits.maxComputeSharedMemorySize, plan.host_reduce, pipeline_statistics_[constants]};
 
   upload_frame(request, groups);
 
+  if (plan.host_reduce) {
+    host_plan_.setup(request, prepared_);
+    render_detail::prepare_result(host_plan_, "vulkan", context_->device_name(), result);
+  } else {
   result.backend = "vulkan";
   result.device = context_->device_name();
   result.hypotheses = H;
@@ -469,6 +517,7 @@ void VulkanRenderer::render(const BatchRequest& request, BatchResult& result) {
   if (request.outputs.labels) std::fill(result.labels.begin(), result.labels.end(), 0u);
   if (request.outputs.depth) std::fill(result.depth.begin(), result.depth.end(), 0.0f);
   result.stages = {};
+  }
   result.stages.upload_ms = ms_since(t0);
 
   // Chunk size from the device limits: every binding within maxStorageBufferRange (texel
@@ -520,7 +569,9 @@ void VulkanRenderer::run_chunk(const BatchRequest& request, const Plan& plan, Vk
 
   ItemGpu* item = buffers_[kItems]->data<ItemGpu>();
   std::uint32_t label_base = 0;
+  item_label_base_.resize(n);
   for (std::size_t i = begin; i < end; ++i, ++item) {
+    item_label_base_[i - begin] = label_base;
     const Roi& roi = prepared_.rois[i];
     *item = {roi.x0, roi.y0, roi.x1, roi.y1, static_cast<std::uint32_t>(i % V), static_cast<std::uint32_t>((i - begin) * P),
              label_base, 0};
@@ -530,7 +581,7 @@ void VulkanRenderer::run_chunk(const BatchRequest& request, const Plan& plan, Vk
   std::memcpy(buffers_[kFootprints]->mapped, prepared_.footprints.data() + begin * P, sizeof(Footprint) * n * P);
 
   // Device buffers the host must read but cannot map go through one staging buffer.
-  const bool want_labels = request.outputs.labels || request.outputs.depth;
+  const bool want_labels = plan.host_reduce || request.outputs.labels || request.outputs.depth;
   struct Readback { std::uint32_t binding; VkDeviceSize bytes; VkDeviceSize staging_offset; };
   std::vector<Readback> readbacks;
   VkDeviceSize staging_bytes = 0;
@@ -553,10 +604,18 @@ void VulkanRenderer::run_chunk(const BatchRequest& request, const Plan& plan, Vk
   if (staging_bytes) keep.push_back(staging_);
   result.stages.upload_ms += ms_since(t0);
 
+  // Host reduction of a mapped scratch leaves it zeroed; anything else leaves labels in it.
+  const bool rezero = plan.host_reduce && buffers_[kSurface]->mapped != nullptr;
+  const std::size_t zero_pixels = rezero ? surface_zero_pixels_ : 0;
+  surface_zero_pixels_ = 0;   // until the host has re-zeroed it (an exception leaves it unknown)
+
   t0 = Clock::now();
   Submission submission = context_->submit(std::move(keep), [&](VkCommandBuffer cmd) {
     // The (label, depth) scratch starts at zero: background at the largest depth (kDepthKey).
-    if (pixels) vkCmdFillBuffer(cmd, buffers_[kSurface]->buffer.get(), 0, kSurfaceBytesPerPixel * pixels, 0);
+    // (Reducing on the host re-zeroes what it has read, so only a grown part needs the fill.)
+    if (pixels > zero_pixels)
+      vkCmdFillBuffer(cmd, buffers_[kSurface]->buffer.get(), kSurfaceBytesPerPixel * zero_pixels,
+                      kSurfaceBytesPerPixel * (pixels - zero_pixels), 0);
     // The histogram scratch must start at zero: after an allocation, after a call that
     // returned histograms (the kernel then leaves counts in place), and for every chunk of such a call.
     if (clear_hist) vkCmdFillBuffer(cmd, buffers_[kHistograms]->buffer.get(), 0, hist_bytes, 0);
@@ -597,6 +656,13 @@ void VulkanRenderer::run_chunk(const BatchRequest& request, const Plan& plan, Vk
       if (r.binding == b) return static_cast<const std::uint8_t*>(staging_->mapped) + r.staging_offset;
     return nullptr;
   };
+  if (plan.host_reduce) {
+    reduce_chunk_on_host(request, begin, end, reinterpret_cast<const std::uint32_t*>(host_view(kSurface)),
+                         rezero ? buffers_[kSurface]->data<std::uint32_t>() : nullptr, result);
+    if (rezero) surface_zero_pixels_ = std::max(zero_pixels, pixels);
+    result.stages.reduce_ms += ms_since(t0);
+    return;
+  }
   const std::uint32_t* res = buffers_[kResults]->data<std::uint32_t>();
   for (std::size_t i = begin; i < end; ++i, res += plan.result_stride) {
     auto wide = [&](int k) { return std::uint64_t{res[2 + k]} | std::uint64_t{res[5 + k]} << 32; };
@@ -630,6 +696,37 @@ void VulkanRenderer::run_chunk(const BatchRequest& request, const Plan& plan, Vk
     }
   }
   result.stages.download_ms += ms_since(t0);
+}
+
+// reduce_item (the CPU backends' reduction) per item, in parallel, from each item's ROI of the
+// (label, depth bits) scratch; a non-null `rezero` (the same scratch, mapped) is then cleared
+// item by item while still in cache, which spares the next chunk's fill.
+void VulkanRenderer::reduce_chunk_on_host(const BatchRequest& request, std::size_t begin, std::size_t end,
+                                          const std::uint32_t* surface, std::uint32_t* rezero, BatchResult& result) {
+  const int V = prepared_.views;
+  const bool want_depth = request.outputs.depth;
+  arena_.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(begin, end, 4), [&](const tbb::blocked_range<std::size_t>& r) {
+      HostScratch& s = host_scratch_.local();
+      s.reduction.reserve(host_plan_.groups);
+      for (std::size_t i = r.begin(); i < r.end(); ++i) {
+        const Roi& roi = prepared_.rois[i];
+        const std::size_t area = roi.area();
+        const std::size_t base = 2 * std::size_t{item_label_base_[i - begin]};
+        const std::uint32_t* src = surface + base;
+        if (s.labels.size() < area) s.labels.resize(area);
+        for (std::size_t k = 0; k < area; ++k) s.labels[k] = src[2 * k];
+        if (want_depth) {
+          if (s.depth.size() < area) s.depth.resize(area);
+          for (std::size_t k = 0; k < area; ++k)
+            s.depth[k] = src[2 * k] != 0 ? std::bit_cast<float>(src[2 * k + 1] ^ kDepthKey) : 0.0f;
+        }
+        if (rezero) std::memset(rezero + base, 0, kSurfaceBytesPerPixel * area);
+        render_detail::reduce_item(host_plan_, static_cast<int>(i) / V, static_cast<int>(i) % V, roi, s.labels.data(),
+                                   s.depth.data(), s.reduction, result);
+      }
+    });
+  });
 }
 
 // Runs on Vulkan while it works, else on Embree; see the header.
@@ -735,7 +832,17 @@ std::unique_ptr<Renderer> make_vulkan_renderer(const RendererOptions& options, c
                                     vulkan.min_workgroup > 1024))
     throw Error(fmt::format("VulkanOptions.min_workgroup is {}: it must be 0 or a power of two from {} to 1024",
                             vulkan.min_workgroup, vk::kMinWorkgroup));
-  return std::make_unique<vk::VulkanBackend>(options, vulkan);
+  VulkanOptions resolved = vulkan;
+  if (const char* env = std::getenv("HYPOTRACK_VULKAN_REDUCE");
+      env != nullptr && resolved.reductions == VulkanOptions::Reductions::Automatic) {
+    if (std::strcmp(env, "kernel") == 0)
+      resolved.reductions = VulkanOptions::Reductions::Kernel;
+    else if (std::strcmp(env, "host") == 0)
+      resolved.reductions = VulkanOptions::Reductions::Host;
+    else
+      throw Error(fmt::format("HYPOTRACK_VULKAN_REDUCE is '{}': it must be 'kernel' or 'host'", env));
+  }
+  return std::make_unique<vk::VulkanBackend>(options, resolved);
 }
 
 std::optional<VulkanKernelInfo> vulkan_kernel_info(const Renderer& renderer) {

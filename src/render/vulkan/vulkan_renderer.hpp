@@ -30,6 +30,14 @@ struct VulkanOptions {
   // The smallest invocations per workgroup, a power of two from 8 to 1024; 0 = the device's
   // (64 on a GPU, one subgroup on a CPU device). Tests run a GPU's 64 on lavapipe.
   std::uint32_t min_workgroup = 0;
+  // Where the reductions (silhouettes, histograms, Bhattacharyya) run. Automatic: in the kernel
+  // on a GPU; on a CPU device (lavapipe) the kernel only renders and the host reduces the mapped
+  // (label, depth) scratch with the CPU backends' code, since lavapipe turns the kernel's
+  // per-pixel atomics into scalar loops (docs/vulkan.md; 0.63x the CPU time at 160x120). The
+  // environment variable HYPOTRACK_VULKAN_REDUCE=kernel|host overrides Automatic (verify,
+  // bench, scripts/gpu-check.sh); tests run both on lavapipe.
+  enum class Reductions { Automatic, Kernel, Host };
+  Reductions reductions = Reductions::Automatic;
 };
 
 std::unique_ptr<Renderer> make_vulkan_renderer(const RendererOptions& options);
@@ -46,6 +54,7 @@ std::vector<std::string> vulkan_validation_messages(const Renderer& renderer);
 struct VulkanKernelInfo {
   std::uint32_t workgroup_size = 0, workgroup_limit = 0;
   std::size_t shared_bytes = 0, shared_limit = 0;
+  bool host_reductions = false;   // the kernel only rendered; the host reduced (VulkanOptions::reductions)
   std::vector<std::pair<std::string, std::string>> statistics;   // name, value as the driver reports them
 };
 std::optional<VulkanKernelInfo> vulkan_kernel_info(const Renderer& renderer);
