@@ -4,6 +4,7 @@
 #include "render/vulkan/vulkan_renderer.hpp"
 
 #include <fmt/format.h>
+#include <xmmintrin.h>
 
 #include <algorithm>
 #include <array>
@@ -125,6 +126,17 @@ std::uint32_t smallest_workgroup(const Context& context) {
 bool reduce_on_host(VulkanOptions::Reductions choice, const Context& context) {
   if (choice == VulkanOptions::Reductions::Automatic) return context.type() == VK_PHYSICAL_DEVICE_TYPE_CPU;
   return choice == VulkanOptions::Reductions::Host;
+}
+
+// The labels of `area` (label, depth bits) pairs, four at a time (the even words of two SSE loads).
+void split_labels(const std::uint32_t* pairs, std::size_t area, std::uint32_t* labels) {
+  std::size_t k = 0;
+  for (; k + 4 <= area; k += 4) {
+    const __m128 a = _mm_loadu_ps(reinterpret_cast<const float*>(pairs + 2 * k));
+    const __m128 b = _mm_loadu_ps(reinterpret_cast<const float*>(pairs + 2 * k + 4));
+    _mm_storeu_ps(reinterpret_cast<float*>(labels + k), _mm_shuffle_ps(a, b, _MM_SHUFFLE(2, 0, 2, 0)));
+  }
+  for (; k < area; ++k) labels[k] = pairs[2 * k];
 }
 
 bool force_fail(const char* mode) {
@@ -715,7 +727,7 @@ void VulkanRenderer::reduce_chunk_on_host(const BatchRequest& request, std::size
         const std::size_t base = 2 * std::size_t{item_label_base_[i - begin]};
         const std::uint32_t* src = surface + base;
         if (s.labels.size() < area) s.labels.resize(area);
-        for (std::size_t k = 0; k < area; ++k) s.labels[k] = src[2 * k];
+        split_labels(src, area, s.labels.data());
         if (want_depth) {
           if (s.depth.size() < area) s.depth.resize(area);
           for (std::size_t k = 0; k < area; ++k)
