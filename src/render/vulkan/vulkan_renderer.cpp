@@ -248,7 +248,7 @@ private:
   PreparedBatch prepared_;
   std::vector<std::uint32_t> item_label_base_;
   std::optional<VulkanKernelInfo> kernel_info_;   // of the last render
-  render_detail::ReductionPlan host_plan_;
+  render_detail::ReductionPlan reduction_plan_;   // the result layout; the host reductions
   struct HostScratch {
     std::vector<std::uint32_t> labels;
     std::vector<float> depth;
@@ -258,8 +258,7 @@ private:
   tbb::task_arena arena_;
 };
 
-// Specialisation constants: group capacity, shared histogram words, bin-list capacity, row
-// capacity, workgroup size.
+// One pipeline per combination of specialisation constants (SpecConstants).
 VkPipeline VulkanRenderer::pipeline(const SpecConstants& values) {
   if (auto it = pipelines_.find(values); it != pipelines_.end()) return it->second.get();
   std::array<VkSpecializationMapEntry, kSpecConstants> entries{};
@@ -503,32 +502,12 @@ void VulkanRenderer::render(const BatchRequest& request, BatchResult& result) {
 
   upload_frame(request, groups);
 
-  if (plan.host_reduce) {
-    host_plan_.setup(request, prepared_);
-    render_detail::prepare_result(host_plan_, "vulkan", context_->device_name(), result);
-  } else {
-  result.backend = "vulkan";
-  result.device = context_->device_name();
-  result.hypotheses = H;
-  result.views = V;
-  result.groups = G;
-  result.rois = prepared_.rois;
-  result.silhouettes.resize(items);
-  result.group_pixels.resize(items * G);
-  result.bhattacharyya.resize(items * G);
-  result.histograms.resize(keep_hist ? items * hist_words : 0);
-  result.image_offsets.resize(items);
-  std::size_t image_total = 0;
-  for (std::size_t i = 0; i < items; ++i) {
-    result.image_offsets[i] = image_total;
-    const ViewParams& view = prepared_.view(static_cast<int>(i % V));
-    image_total += static_cast<std::size_t>(view.width) * static_cast<std::size_t>(view.height);
-  }
-  result.labels.resize(request.outputs.labels ? image_total : 0);
-  result.depth.resize(request.outputs.depth ? image_total : 0);
-  if (request.outputs.labels) std::fill(result.labels.begin(), result.labels.end(), 0u);
-  if (request.outputs.depth) std::fill(result.depth.begin(), result.depth.end(), 0.0f);
-  result.stages = {};
+  // Sized as the CPU backends size it; the host reductions fill it in as they do.
+  reduction_plan_.setup(request, prepared_);
+  render_detail::prepare_result(reduction_plan_, "vulkan", context_->device_name(), result);
+  if (!plan.host_reduce) {   // the kernel's path writes only the ROIs of the images
+    std::fill(result.labels.begin(), result.labels.end(), 0u);
+    std::fill(result.depth.begin(), result.depth.end(), 0.0f);
   }
   result.stages.upload_ms = ms_since(t0);
 
@@ -720,7 +699,7 @@ void VulkanRenderer::reduce_chunk_on_host(const BatchRequest& request, std::size
   arena_.execute([&] {
     tbb::parallel_for(tbb::blocked_range<std::size_t>(begin, end, 4), [&](const tbb::blocked_range<std::size_t>& r) {
       HostScratch& s = host_scratch_.local();
-      s.reduction.reserve(host_plan_.groups);
+      s.reduction.reserve(reduction_plan_.groups);
       for (std::size_t i = r.begin(); i < r.end(); ++i) {
         const Roi& roi = prepared_.rois[i];
         const std::size_t area = roi.area();
@@ -734,7 +713,7 @@ void VulkanRenderer::reduce_chunk_on_host(const BatchRequest& request, std::size
             s.depth[k] = src[2 * k] != 0 ? std::bit_cast<float>(src[2 * k + 1] ^ kDepthKey) : 0.0f;
         }
         if (rezero) std::memset(rezero + base, 0, kSurfaceBytesPerPixel * area);
-        render_detail::reduce_item(host_plan_, static_cast<int>(i) / V, static_cast<int>(i) % V, roi, s.labels.data(),
+        render_detail::reduce_item(reduction_plan_, static_cast<int>(i) / V, static_cast<int>(i) % V, roi, s.labels.data(),
                                    s.depth.data(), s.reduction, result);
       }
     });
