@@ -1,6 +1,6 @@
 #version 460
 // One workgroup per (hypothesis, view) of a chunk: it ray-casts the item's region of interest,
-// then reduces it. Keeping a whole item in one workgroup keeps its scratch hot in cache
+// then reduces it (on a CPU device, REDUCE is false and the host reduces the scratch instead). Keeping a whole item in one workgroup keeps its scratch hot in cache
 // (lavapipe) and lets every reduction finish in shared memory with no cross-workgroup atomics;
 // a batch has thousands of items, enough to fill any device. docs/vulkan.md explains the design.
 //   1. render, part by part (parts outermost): each part visits only its footprint's span on

@@ -33,7 +33,7 @@ struct VulkanOptions {
   // Where the reductions (silhouettes, histograms, Bhattacharyya) run. Automatic: in the kernel
   // on a GPU; on a CPU device (lavapipe) the kernel only renders and the host reduces the mapped
   // (label, depth) scratch with the CPU backends' code, since lavapipe turns the kernel's
-  // per-pixel atomics into scalar loops (docs/vulkan.md; 0.63x the CPU time at 160x120). The
+  // per-pixel atomics into scalar loops (docs/vulkan.md; 0.60-0.68x the CPU time at 160x120). The
   // environment variable HYPOTRACK_VULKAN_REDUCE=kernel|host overrides Automatic (verify,
   // bench, scripts/gpu-check.sh); tests run both on lavapipe.
   enum class Reductions { Automatic, Kernel, Host };
