@@ -11,7 +11,7 @@ rm -rf "$out/synth" "$out/track"
 mkdir -p "$out"
 empty=5
 ./build/hypotrack synth --bvh data/mocap/cmu_131_01_start_walk_stop.bvh --frames 600:660:4 --cameras 4 \
-  --size 320x240 --empty-frames "$empty" --noise 2 --background data/frames/pose2sim_cam01_f030.jpg --out "$out/synth"
+  --size 640x480 --empty-frames "$empty" --noise 2 --background data/frames/pose2sim_cam01_f030.jpg --out "$out/synth"
 ./build/hypotrack track --video "$out"/synth/cam{1,2,3,4}.mp4 --calib "$out/synth/calib.yaml" \
   --init-bvh "$out/synth/truth.bvh:$empty" --frames "$empty:" --empty-frames "$empty" \
   --backend embree --config data/track/likelihood.yaml --optimizer c2f --optimizer-options "$(cat data/track/c2f.json)" --fit-shape \

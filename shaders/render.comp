@@ -2,7 +2,8 @@
 // One workgroup per (hypothesis, view) of a chunk: it ray-casts the item's region of interest,
 // then reduces it (on a CPU device REDUCE is false and the host reduces the scratch instead).
 // Keeping a whole item in one workgroup keeps its scratch hot in cache (lavapipe) and lets
-// every reduction finish in shared memory with no cross-workgroup atomics; a batch has thousands of items, enough to fill any device. docs/vulkan.md explains the design.
+// every reduction finish in shared memory with no cross-workgroup atomics; a batch has
+// thousands of items, enough to fill any device. docs/vulkan.md explains the design.
 //   1. render, part by part (parts outermost): each part visits only its footprint's span on
 //      each row of its screen bounds within the ROI, and every pixel there keeps the hit if it is
 //      strictly nearer than the depth stored so far (first hit per pixel centre). Parts
