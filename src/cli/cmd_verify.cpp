@@ -22,6 +22,7 @@ nlohmann::json to_json(const VerifyOptions& o, const VerifyReport& r) {
   nlohmann::json j = {{"backend", r.backend},
                       {"device", r.device},
                       {"reference", r.reference_backend},
+                      {"reductions", r.reductions},
                       {"rule", o.tolerant ? "tolerant" : "strict"},
                       {"path", o.path},
                       {"bvh", o.bvh.string()},
@@ -69,8 +70,9 @@ nlohmann::json to_json(const VerifyOptions& o, const VerifyReport& r) {
 
 std::string to_text(const VerifyOptions& o, const VerifyReport& r) {
   const VerifyComparison& c = r.comparison;
-  std::string text = fmt::format("verify: {} ({}) against {} — {} hypotheses x {} views at {}x{}, {} rule\n", r.device,
-                                 r.backend, r.reference_backend, o.batch, o.views, o.width, o.height,
+  std::string text = fmt::format("verify: {} ({}{}) against {} — {} hypotheses x {} views at {}x{}, {} rule\n", r.device,
+                                 r.backend, r.reductions.empty() ? "" : ", reductions on the " + r.reductions,
+                                 r.reference_backend, o.batch, o.views, o.width, o.height,
                                  o.tolerant ? "tolerant" : "strict");
   if (o.full_path())
     text += fmt::format(

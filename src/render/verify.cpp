@@ -381,6 +381,8 @@ VerifyReport run_verify(const VerifyOptions& options) {
   report.reference_backend = a.backend;
   report.reference_device = a.device;
   report.validation_messages = vulkan_validation_messages(*test);
+  if (const auto kernel = vulkan_kernel_info(*test); kernel && b.backend == "vulkan")
+    report.reductions = kernel->host_reductions ? "host" : "kernel";
   return report;
 }
 

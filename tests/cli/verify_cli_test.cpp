@@ -3,6 +3,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cstdlib>
+
 #include "cli/cli_fixture.hpp"
 
 namespace hypotrack {
@@ -65,6 +67,26 @@ TEST_F(VerifyCli, PathAndRuleAreReported) {
   EXPECT_FALSE(j.contains("full"));
   EXPECT_EQ(j["scores"]["items"].get<long>(), 2);
   EXPECT_TRUE(j["meets_targets"].get<bool>());
+}
+
+// verify says where the Vulkan reductions ran: the host on a CPU device, the kernel on a GPU, and
+// HYPOTRACK_VULKAN_REDUCE=kernel checks the kernel's own on a CPU device too.
+TEST_F(VerifyCli, ReportsWhereTheReductionsRan) {
+  const auto info = run_json("info --json");
+  if (!info["vulkan"]["available"].get<bool>()) GTEST_SKIP() << "no Vulkan device";
+  std::string type;
+  for (const auto& d : info["vulkan"]["devices"])
+    if (d["chosen"].get<bool>()) type = d["type"].get<std::string>();
+  const std::string args = "verify --batch 3 --views 2 --width 80 --height 60 --seed 3 --json";
+  const auto automatic = run_json(args);
+  EXPECT_EQ(automatic["reductions"], type == "cpu" ? "host" : "kernel");
+  EXPECT_TRUE(automatic["meets_targets"].get<bool>());
+  ::setenv("HYPOTRACK_VULKAN_REDUCE", "kernel", 1);
+  const auto kernel = run_json(args);
+  ::unsetenv("HYPOTRACK_VULKAN_REDUCE");
+  EXPECT_EQ(kernel["reductions"], "kernel");
+  EXPECT_TRUE(kernel["meets_targets"].get<bool>());
+  EXPECT_EQ(kernel["full"]["disagreeing_pixels"].get<long>(), 0);
 }
 
 TEST_F(VerifyCli, BadOptionsFailWithOneLine) {

@@ -123,6 +123,9 @@ struct VerifyReport {
   std::string backend;           // what produced the test results ("vulkan", or "embree" after a fallback)
   std::string device;
   std::string reference_backend, reference_device;
+  // Where the Vulkan side's reductions ran ("kernel", or "host" on a CPU device:
+  // VulkanOptions::reductions); empty after a fallback to Embree.
+  std::string reductions;
   VerifyComparison comparison;
   std::vector<std::string> validation_messages;
   double test_ms = 0.0, reference_ms = 0.0;
