@@ -100,10 +100,9 @@ TEST_F(TrackerTest, RecoversTheWalkAndIsDeterministic) {
   EXPECT_EQ(without_timings(a.out / "frames.jsonl"), without_timings(b.out / "frames.jsonl"));
 }
 
-// Both backends track the same frames; the first (given) pose scores the same on both to within
-// the scorer test's tolerance, and the tracks are compared. The issue's 1 mm target between the
-// two tracks is NOT met (docs/tracking.md): the backends' labels differ at a few edge pixels, the
-// log-likelihoods by ~1e-3, and c2f's argmax over near-equal grid samples picks different ones.
+// Both backends track the same frames, and the tracks are compared (docs/tracking.md, "Embree
+// against Vulkan"): their labels, counts and fixed-point Bhattacharyya coefficients agree to the
+// bit, so every optimiser makes the same choices on both.
 struct BackendTracks {
   std::vector<nlohmann::json> embree, vulkan;
 };
