@@ -9,6 +9,7 @@
 
 #include "cli/cli_fixture.hpp"
 #include "hypotrack/io/bvh.hpp"
+#include "scoped_env.hpp"
 
 namespace hypotrack::cli_test {
 namespace {
@@ -57,9 +58,10 @@ protected:
   // A run killed by HYPOTRACK_FAULT (inherited through popen): a SIGKILL, so no exit status
   // (or the shell's 128 + 9 for it).
   void run_killed(const std::string& fault, const std::string& args) const {
-    ::setenv("HYPOTRACK_FAULT", fault.c_str(), 1);
-    const auto r = run(args);
-    ::unsetenv("HYPOTRACK_FAULT");
+    const auto r = [&] {
+      const test::ScopedEnv env("HYPOTRACK_FAULT", fault.c_str());
+      return run(args);
+    }();
     ASSERT_TRUE(r.rc == -1 || r.rc == 128 + SIGKILL) << fault << " did not kill the run (exit " << r.rc << ")\n" << r.err;
   }
   void expect_same_outputs(const fs::path& a, const fs::path& b, int sequences) {
@@ -381,7 +383,8 @@ TEST_F(BatchCliTest, FourTaskArrayOnARealLocalSlurm) {
     std::system((env + " bash '" + script + "' stop").c_str());
     FAIL() << "the local Slurm did not start; logs in " << cluster;
   }
-  ::setenv("SLURM_CONF", (cluster / "slurm.conf").c_str(), 1);
+  const std::string slurm_conf = (cluster / "slurm.conf").string();
+  const test::ScopedEnv slurm_env("SLURM_CONF", slurm_conf.c_str());
   const auto manifest = make_manifest(4);
   const auto local = run_json("batch " + quoted(manifest) + " --out " + quoted(dir_ / "local") + " --json");
   const auto submitted = run("batch slurm " + quoted(manifest) + " --out " + quoted(dir_ / "array") + " --cpus 1 --time 00:05:00 --submit --wait --json");

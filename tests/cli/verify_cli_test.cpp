@@ -3,9 +3,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include <cstdlib>
-
 #include "cli/cli_fixture.hpp"
+#include "scoped_env.hpp"
 
 namespace hypotrack {
 namespace {
@@ -81,9 +80,10 @@ TEST_F(VerifyCli, ReportsWhereTheReductionsRan) {
   const auto automatic = run_json(args);
   EXPECT_EQ(automatic["reductions"], type == "cpu" ? "host" : "kernel");
   EXPECT_TRUE(automatic["meets_targets"].get<bool>());
-  ::setenv("HYPOTRACK_VULKAN_REDUCE", "kernel", 1);
-  const auto kernel = run_json(args);
-  ::unsetenv("HYPOTRACK_VULKAN_REDUCE");
+  const auto kernel = [&] {
+    const test::ScopedEnv env("HYPOTRACK_VULKAN_REDUCE", "kernel");
+    return run_json(args);
+  }();
   EXPECT_EQ(kernel["reductions"], "kernel");
   EXPECT_TRUE(kernel["meets_targets"].get<bool>());
   EXPECT_EQ(kernel["full"]["disagreeing_pixels"].get<long>(), 0);

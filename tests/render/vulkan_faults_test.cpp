@@ -12,6 +12,7 @@
 #include "render/expect_same_results.hpp"
 #include "render/render_fixtures.hpp"
 #include "render/vulkan/vulkan_renderer.hpp"
+#include "scoped_env.hpp"
 
 namespace hypotrack {
 namespace {
@@ -32,12 +33,10 @@ VerifyScene scene_of(int batch) {
 
 // What `run` writes to stderr with the testing hook `hook` set to `value` (unset after).
 std::string stderr_with_fault(const char* hook, const char* value, const std::function<void()>& run) {
-  setenv(hook, value, 1);
+  const test::ScopedEnv env(hook, value);
   testing::internal::CaptureStderr();
   run();
-  std::string err = testing::internal::GetCapturedStderr();
-  unsetenv(hook);
-  return err;
+  return testing::internal::GetCapturedStderr();
 }
 
 // One batch in 2-item chunks (three submissions per try): the second chunk loses the device,

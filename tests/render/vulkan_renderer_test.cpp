@@ -12,6 +12,7 @@
 #include "render/render_fixtures.hpp"
 #include "render/vulkan/vk_check.hpp"
 #include "render/vulkan/vulkan_renderer.hpp"
+#include "scoped_env.hpp"
 
 namespace hypotrack {
 namespace {
@@ -36,17 +37,7 @@ VerifyOptions walk_options(int frame, int batch, int views = 1) {
   return o;
 }
 
-// Sets an environment variable for one scope.
-class ScopedEnv {
-public:
-  ScopedEnv(const char* name, const char* value) : name_(name) { setenv(name, value, 1); }
-  ~ScopedEnv() { unsetenv(name_); }
-  ScopedEnv(const ScopedEnv&) = delete;
-  ScopedEnv& operator=(const ScopedEnv&) = delete;
-
-private:
-  const char* name_;
-};
+using test::ScopedEnv;
 
 void expect_targets(const VerifyReport& r) {
   const VerifyComparison& c = r.comparison;
