@@ -154,6 +154,7 @@ TrackRunOptions track_run_options(const nlohmann::json& options) {
       t.optimizer_options = value;
     } else if (key == "hypotheses") t.hypotheses = get_as<int>(value, key, "an integer");
     else if (key == "work-size") t.work_size = parse_work_size(get_as<std::string>(value, key, "\"WxH\""));
+    else if (key == "coarse-work-size") t.coarse_work_size = parse_work_size(get_as<std::string>(value, key, "\"WxH\""));
     else if (key == "scale") t.scale = get_as<double>(value, key, "a number");
     else if (key == "backend") t.backend = get_as<std::string>(value, key, "auto, vulkan or embree");
     else if (key == "validation") t.validation = get_as<bool>(value, key, "true or false");
@@ -173,7 +174,7 @@ TrackRunOptions track_run_options(const nlohmann::json& options) {
       if (!(o.max_error_mm > 0)) throw Error(fmt::format("{}: must be > 0", key));
     }
     else
-      throw Error(fmt::format("{}: unknown option (expected optimizer, optimizer-options, hypotheses, work-size, scale, backend, "
+      throw Error(fmt::format("{}: unknown option (expected optimizer, optimizer-options, hypotheses, work-size, coarse-work-size, scale, backend, "
                               "validation, config, prior, seed, background-frames, empty-frames, overlays, max-error-mm, on-bad-frame)",
                               key));
   }
@@ -306,6 +307,7 @@ SequenceOutcome run_track_sequence(const SequenceSpec& spec, const std::optional
                             {"empty_frames", t.empty_frames},
                             {"backend", t.backend},
                             {"work_size", {tracker.observer(0).work_size().width, tracker.observer(0).work_size().height}},
+                            {"coarse_work_size", coarse_size_json(tracker)},
                             {"hypotheses", hypotheses},
                             {"outputs", nlohmann::json::array({"motion.bvh", "frames.jsonl", "summary.json"})}};
   if (options.overlays)

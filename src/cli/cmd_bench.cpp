@@ -58,7 +58,7 @@ struct BenchArgs {
   // --track: the tracker's speed on a synthetic walk (track/track_bench.hpp).
   bool track = false;
   std::vector<int> track_views{4, 1};
-  std::string track_size = "640x480", track_work_size, track_optimizer_options;
+  std::string track_size = "640x480", track_work_size, track_coarse_work_size, track_optimizer_options;
   int track_frames = 6;
   std::string track_backend = "auto";
   std::string track_config;
@@ -143,6 +143,7 @@ void run_track_bench(const BenchArgs& args) {
   o.tracker.backend = args.track_backend;
   o.tracker.config = args.track_config;
   if (!args.track_work_size.empty()) o.tracker.work_size = parse_work_size(args.track_work_size);
+  if (!args.track_coarse_work_size.empty()) o.tracker.coarse_work_size = parse_work_size(args.track_coarse_work_size);
   if (!args.track_optimizer_options.empty()) {
     try {
       o.tracker.optimizer_options = nlohmann::json::parse(args.track_optimizer_options);
@@ -309,6 +310,8 @@ const CommandRegistrar registrar(60, [](CLI::App& app) {
   cmd->add_option("--track-views", args->track_views, "--track: view counts")->capture_default_str();
   cmd->add_option("--track-size", args->track_size, "--track: input size WxH")->capture_default_str();
   cmd->add_option("--track-work-size", args->track_work_size, "--track: working size WxH (default: half the input)");
+  cmd->add_option("--track-coarse-work-size", args->track_coarse_work_size,
+                  "--track: c2f's coarse stages at this size WxH (track --coarse-work-size)");
   cmd->add_option("--track-frames", args->track_frames, "--track: frames, the first given, the rest searched and timed")
       ->capture_default_str();
   cmd->add_option("--track-backend", args->track_backend, "--track: auto, vulkan or embree")->capture_default_str();

@@ -14,7 +14,7 @@ namespace {
 
 struct TrackCommandOptions {
   std::vector<std::string> videos;
-  std::string calib, init_bvh, init, skeleton, out, work_size, frames, optimizer_options, truth, on_bad_frame = "stop",
+  std::string calib, init_bvh, init, skeleton, out, work_size, coarse_work_size, frames, optimizer_options, truth, on_bad_frame = "stop",
               foreground_at = "work";
   TrackerOptions tracker;
   bool no_overlays = false, png = false, fit_radii_only = false;
@@ -35,6 +35,8 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
   cmd->add_option("--hypotheses", o->tracker.hypotheses, "particles of apf, condensation or pso");
   cmd->add_option("--prior", o->tracker.prior, "a PCA motion prior (hypotrack prior learn) instead of constant velocity");
   cmd->add_option("--work-size", o->work_size, "working size WxH (default: half the calibrated size)");
+  cmd->add_option("--coarse-work-size", o->coarse_work_size,
+                  "c2f: score the sampling levels and gradient search at this smaller size WxH, the CMA-ES stage at the working size");
   cmd->add_option("--foreground-at", o->foreground_at,
                   "p_f at the 'input' size, area-averaged to the working size, or at the 'work' size")
       ->capture_default_str();
@@ -81,6 +83,7 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
       job.options.shape_fit.lengths = false;
     }
     if (!o->work_size.empty()) job.options.work_size = parse_work_size(o->work_size);
+    if (!o->coarse_work_size.empty()) job.options.coarse_work_size = parse_work_size(o->coarse_work_size);
     if (!o->optimizer_options.empty()) {
       try {
         job.options.optimizer_options = nlohmann::json::parse(o->optimizer_options);

@@ -206,4 +206,26 @@ MaskAgreement foreground_agreement(const cv::Mat& foreground, const cv::Mat& mas
   return {uni > 0.0 ? inter / uni : 1.0, cv::sum(p)[0], cv::sum(truth)[0]};
 }
 
+CoarseObservation::CoarseObservation(const Camera& working_camera, cv::Size size)
+    : camera_(scaled_camera(working_camera, size.width, size.height)), size_(size) {
+  if (size.width <= 0 || size.height <= 0 || size.width > working_camera.width || size.height > working_camera.height)
+    throw Error(fmt::format("observer: coarse size {}x{} is not within the working size {}x{}", size.width, size.height,
+                            working_camera.width, working_camera.height));
+}
+
+void CoarseObservation::update(const ViewObserver& observer) {
+  cv::resize(observer.working_image(), image_, size_, 0, 0, cv::INTER_AREA);
+  cv::resize(observer.foreground(), foreground_, size_, 0, 0, cv::INTER_AREA);
+  colour_bin_image(image_, bins_);
+}
+
+ViewObservation CoarseObservation::view() const {
+  ViewObservation v;
+  v.width = size_.width;
+  v.height = size_.height;
+  v.bins = bins_;
+  v.foreground = {foreground_.ptr<std::uint8_t>(), foreground_.total()};
+  return v;
+}
+
 }  // namespace hypotrack

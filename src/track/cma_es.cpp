@@ -8,7 +8,7 @@
 namespace hypotrack::track_detail {
 
 CmaResult cma_search(const SearchSpace& space, Evaluator& eval, std::span<const double> start, double start_score,
-                     const CmaSettings& settings, Rng& rng) {
+                     const CmaSettings& settings, Rng& rng, Evaluator* coarse) {
   const int n = space.dims;
   const auto un = static_cast<std::size_t>(n);
   const int lambda = settings.population;
@@ -34,7 +34,17 @@ CmaResult cma_search(const SearchSpace& space, Evaluator& eval, std::span<const 
 
   std::vector<double> batch(static_cast<std::size_t>(lambda) * un);
   cv::Mat Y(lambda, n, CV_64F);    // each sample's step from m, in step units, before sigma
+  const int coarse_generations = coarse != nullptr ? settings.coarse_generations : 0;
+  // After the coarse generations: the start and the best so far rescored with `eval`, the better kept.
+  const auto to_fine = [&] {
+    std::vector<double> pair(start.begin(), start.end());
+    pair.insert(pair.end(), best.x.begin(), best.x.end());
+    const std::vector<double> f = eval(pair);
+    if (f[0] >= f[1]) best.x.assign(start.begin(), start.end());
+    best.score = std::max(f[0], f[1]);
+  };
   for (int g = 0; g < settings.generations; ++g) {
+    if (g > 0 && g == coarse_generations) to_fine();
     for (int k = 0; k < lambda; ++k) {
       cv::Mat z(n, 1, CV_64F);
       for (int d = 0; d < n; ++d) z.at<double>(d) = D.at<double>(d) * rng.normal();
@@ -45,7 +55,7 @@ CmaResult cma_search(const SearchSpace& space, Evaluator& eval, std::span<const 
       }
     }
     space.clamp(batch);
-    const std::vector<double> f = eval(batch);
+    const std::vector<double> f = g < coarse_generations ? (*coarse)(batch) : eval(batch);
     // The clamped samples are what was scored: the update learns from those.
     for (int k = 0; k < lambda; ++k)
       for (int d = 0; d < n; ++d) {
@@ -88,6 +98,7 @@ CmaResult cma_search(const SearchSpace& space, Evaluator& eval, std::span<const 
     best.generations = g + 1;
     best.final_sigma = sigma;
   }
+  if (coarse_generations > 0 && coarse_generations == settings.generations) to_fine();
   return best;
 }
 

@@ -16,6 +16,7 @@ struct CmaSettings {
   int generations;         // batches; 0 returns the start
   int population;          // lambda: hypotheses per generation (one batch)
   double sigma;            // initial spread, in steps
+  int coarse_generations = 0;   // the first ones score with the coarse evaluator
 };
 
 struct CmaResult {
@@ -26,7 +27,9 @@ struct CmaResult {
 };
 
 // From `start` (already scored: `start_score`); every generation is one batch of `population`.
+// With `coarse`, the first settings.coarse_generations score with it; the start and the best so
+// far are then rescored with `eval` before the rest (start_score is `coarse`'s then).
 CmaResult cma_search(const SearchSpace& space, Evaluator& eval, std::span<const double> start, double start_score,
-                     const CmaSettings& settings, Rng& rng);
+                     const CmaSettings& settings, Rng& rng, Evaluator* coarse = nullptr);
 
 }  // namespace hypotrack::track_detail

@@ -36,8 +36,16 @@ public:
   using OptimizerWith::OptimizerWith;
 
   OptimizerSummary step(const SearchSpace& space, const BatchObjective& objective, TrackState& state) override {
+    return step_with_coarse(space, objective, objective, state);
+  }
+  // The levels, the gradient search and the first cma_coarse_generations score with `coarse`;
+  // the beam (or CMA-ES's start and best) is then rescored with `objective`, which the rest use.
+  OptimizerSummary step_with_coarse(const SearchSpace& space, const BatchObjective& objective,
+                                    const BatchObjective& coarse, TrackState& state) override {
     OptimizerSummary summary = track_detail::begin_step(*this, space, state);
     Evaluator eval(objective, space.dims, summary);
+    Evaluator coarse_eval(coarse, space.dims, summary);
+    const bool two_levels = &coarse != &objective;
     const auto n = static_cast<std::size_t>(space.dims);
 
     const std::vector<double> predicted = predict(space, state);
@@ -69,7 +77,7 @@ public:
             batch.insert(batch.end(), x.begin(), x.end());
           }
         space.clamp(batch);
-        const std::vector<double> scores = eval(batch);
+        const std::vector<double> scores = two_levels ? coarse_eval(batch) : eval(batch);
         std::vector<Candidate> all = first ? std::vector<Candidate>{} : beam;
         for (std::size_t i = 0; i < scores.size(); ++i)
           all.push_back({row(batch, i, n), scores[i]});
@@ -78,16 +86,25 @@ public:
         beam = best_of(std::move(all), o_.beam);
         levels.push_back({{"dofs", level.size()}, {"samples", scores.size()}, {"best", beam.front().score}});
       }
-      const auto [it, why] = gradient_search(space, eval, beam);
+      const auto [it, why] = gradient_search(space, two_levels ? coarse_eval : eval, beam);
       iterations += it;
       termination = why;
+    }
+    // The beam rescored with the fine objective, unless CMA-ES starts with coarse generations.
+    if (two_levels && !(o_.cma_generations > 0 && o_.cma_coarse_generations > 0)) {
+      std::vector<double> batch;
+      for (const Candidate& c : beam) batch.insert(batch.end(), c.x.begin(), c.x.end());
+      const std::vector<double> scores = eval(batch);
+      for (std::size_t i = 0; i < beam.size(); ++i) beam[i].score = scores[i];
     }
     Candidate best = best_of(beam, 1).front();
     summary.details = {{"levels", levels}, {"gradient_iterations", iterations}};
     if (o_.cma_generations > 0) {
       const double before = best.score;
       track_detail::CmaResult cma = track_detail::cma_search(
-          space, eval, best.x, best.score, {o_.cma_generations, o_.cma_population, o_.cma_sigma}, state.rng);
+          space, eval, best.x, best.score,
+          {o_.cma_generations, o_.cma_population, o_.cma_sigma, o_.cma_coarse_generations}, state.rng,
+          two_levels ? &coarse_eval : nullptr);
       best = {std::move(cma.x), cma.score};
       summary.details["cma"] = {{"generations", cma.generations}, {"gain", best.score - before}, {"final_sigma", cma.final_sigma}};
     }

@@ -135,6 +135,8 @@ void CoarseToFineOptions::validate() const {
   if (cma_generations < 0) bad(o, "cma_generations", "must not be negative");
   if (cma_population < 4) bad(o, "cma_population", "must be at least 4");
   positive(o, "cma_sigma", cma_sigma);
+  if (cma_coarse_generations < 0 || cma_coarse_generations > cma_generations)
+    bad(o, "cma_coarse_generations", "must be within 0..cma_generations");
 }
 
 void AnnealedOptions::validate() const {
@@ -188,6 +190,7 @@ std::unique_ptr<Optimizer> make_optimizer(std::string_view name, const nlohmann:
         .field("cma_generations", o.cma_generations)
         .field("cma_population", o.cma_population)
         .field("cma_sigma", o.cma_sigma)
+        .field("cma_coarse_generations", o.cma_coarse_generations)
         .finish();
     o.validate();
     if (!prior) prior = make_constant_velocity_prior({.damping = o.damping});

@@ -79,6 +79,7 @@ nlohmann::json bench_track(const TrackBenchOptions& o) {
   return {{"views", o.views},
           {"size", {o.size.width, o.size.height}},
           {"work_size", {work.width, work.height}},
+          {"coarse_work_size", coarse_size_json(tracker)},
           {"frames_searched", o.frames - 1},
           {"motion", fmt::format("{} frames {}:{}:{}", motion_path.filename().string(), o.first, last + 1, o.step)},
           {"optimizer", o.tracker.optimizer},

@@ -317,6 +317,7 @@ nlohmann::json run_track(const TrackJob& job) {
       {"backend", job.options.backend},
       {"device", tracker.device()},
       {"work_size", {tracker.observer(0).work_size().width, tracker.observer(0).work_size().height}},
+      {"coarse_work_size", coarse_size_json(tracker)},
       {"hypotheses", hypotheses},
       {"frames_per_second", loop_s > 0 ? done / loop_s : 0.0},
       {"hypotheses_per_second", loop_s > 0 ? hypotheses / loop_s : 0.0},

@@ -49,6 +49,10 @@ void TrackerOptions::validate() const {
     throw Error("track: --hypotheses sets the particles of apf, condensation and pso; c2f's samples follow its options");
   if (work_size.width < 0 || work_size.height < 0 || (work_size.width == 0) != (work_size.height == 0))
     throw Error(fmt::format("track: --work-size {}x{} must be positive", work_size.width, work_size.height));
+  if (coarse_work_size.width < 0 || coarse_work_size.height < 0 ||
+      (coarse_work_size.width == 0) != (coarse_work_size.height == 0))
+    throw Error(fmt::format("track: --coarse-work-size {}x{} must be positive", coarse_work_size.width,
+                            coarse_work_size.height));
   if (!(scale > 0.0 && scale <= 1.0)) throw Error(fmt::format("track: scale {} must be in (0, 1]", scale));
   if (backend != "auto" && backend != "vulkan" && backend != "embree")
     throw Error(fmt::format("track: --backend '{}' is not one of auto, vulkan, embree", backend));
@@ -180,6 +184,11 @@ nlohmann::json terms_json(const CueTerms& t) {
 
 }  // namespace
 
+nlohmann::json coarse_size_json(const Tracker& tracker) {
+  const cv::Size s = tracker.coarse_work_size();
+  return s.width > 0 ? nlohmann::json{s.width, s.height} : nlohmann::json(nullptr);
+}
+
 nlohmann::json FrameRecord::to_json(const SearchSpace& space) const {
   nlohmann::json dof = nlohmann::json::object();
   for (std::size_t d = 0; d < dofs.size(); ++d) dof[space.names[d]] = dofs[d];
@@ -253,7 +262,17 @@ Tracker::Tracker(InitialPose init, std::vector<Camera> cameras, const TrackerOpt
     observers_.push_back(std::make_unique<ViewObserver>(camera, oo));
     views_.push_back(observers_.back()->camera());
   }
-  scorer_ = std::make_unique<Scorer>(*renderer_, skeleton, body_, likelihood_, &pose_);
+  if (const cv::Size coarse = options_.coarse_work_size; coarse.width > 0) {
+    if (options_.optimizer != "c2f")
+      throw Error(fmt::format("track: --coarse-work-size is for c2f only (the optimizer is {})", options_.optimizer));
+    if (likelihood_.edge_weight > 0.0) throw Error("track: --coarse-work-size does not support the edge cue (edge_weight > 0)");
+    const Camera& work = views_.front();
+    if (coarse.width > work.width || coarse.height > work.height)
+      throw Error(fmt::format("track: --coarse-work-size {}x{} is larger than the working size {}x{}", coarse.width,
+                              coarse.height, work.width, work.height));
+    for (const Camera& view : views_) coarse_.emplace_back(view, options_.coarse_work_size);
+  }
+  set_shape({});
 
   nlohmann::json opt = options_.optimizer_options;
   if (options_.hypotheses > 0) opt["particles"] = options_.hypotheses;
@@ -281,6 +300,7 @@ void Tracker::observe(std::span<const cv::Mat> frames, FrameRecord& record) {
   for (std::size_t v = 0; v < observers_.size(); ++v) {
     observers_[v]->observe(frames[v]);
     observations_.push_back(observers_[v]->view());
+    if (!coarse_.empty()) coarse_[v].update(*observers_[v]);
   }
   record.observe_ms = ms_since(start);
 }
@@ -301,6 +321,8 @@ void Tracker::select_views(std::span<const double> channels, FrameRecord& record
   record.view_foreground = view_foreground(channels);
   active_views_.clear();
   active_observations_.clear();
+  active_coarse_views_.clear();
+  active_coarse_observations_.clear();
   for (std::size_t v = 0; v < views_.size(); ++v) {
     if (record.view_foreground[v] < options_.lost_view_foreground) {
       record.lost_views.push_back(static_cast<int>(v));
@@ -308,6 +330,10 @@ void Tracker::select_views(std::span<const double> channels, FrameRecord& record
     }
     active_views_.push_back(views_[v]);
     active_observations_.push_back(observations_[v]);
+    if (!coarse_.empty()) {
+      active_coarse_views_.push_back(coarse_[v].camera());
+      active_coarse_observations_.push_back(coarse_[v].view());
+    }
   }
   record.views_used = static_cast<int>(active_views_.size());
 }
@@ -357,14 +383,22 @@ FrameRecord Tracker::track(std::span<const cv::Mat> frames, int index, std::span
                               index, options_.lost_view_foreground, views_.size()));
     scorer_->set_frame(active_views_, active_observations_, appearance_);
     double render_ms = 0.0;
-    const BatchObjective objective = [&](std::span<const double> params, std::span<double> out) {
-      frames_scratch_.resize(out.size() * C);
-      for (std::size_t i = 0; i < out.size(); ++i)
-        pose_.to_frame(params.subspan(i * n, n), std::span<double>(frames_scratch_).subspan(i * C, C));
-      scorer_->score(frames_scratch_, out);
-      render_ms += scorer_->times().render_ms;
+    const auto objective_of = [&](Scorer& scorer) -> BatchObjective {
+      return [&](std::span<const double> params, std::span<double> out) {
+        frames_scratch_.resize(out.size() * C);
+        for (std::size_t i = 0; i < out.size(); ++i)
+          pose_.to_frame(params.subspan(i * n, n), std::span<double>(frames_scratch_).subspan(i * C, C));
+        scorer.score(frames_scratch_, out);
+        render_ms += scorer.times().render_ms;
+      };
     };
-    record.search = optimizer_->step(space_, objective, state_);
+    const BatchObjective objective = objective_of(*scorer_);
+    if (coarse_scorer_) {
+      coarse_scorer_->set_frame(active_coarse_views_, active_coarse_observations_, appearance_);
+      record.search = optimizer_->step_with_coarse(space_, objective, objective_of(*coarse_scorer_), state_);
+    } else {
+      record.search = optimizer_->step(space_, objective, state_);
+    }
     record.render_ms = render_ms;
     record.search_ms = record.search.host_ms;
     std::vector<double> best(C);
@@ -411,10 +445,12 @@ void Tracker::finish(std::span<const double> params, FrameRecord& record) {
 }
 
 void Tracker::set_shape(std::vector<PartShape> shape) {
-  body_ = shaped_body(mapping_body_, shape);
+  body_ = shape.empty() ? mapping_body_ : shaped_body(mapping_body_, shape);
   // The scorer's collision capsules come from the radii. The search space keeps the mapping's
   // steps: they are the search's units, not the model's.
   scorer_ = std::make_unique<Scorer>(*renderer_, init_.skeleton.skeleton, body_, likelihood_, &pose_);
+  if (!coarse_.empty())
+    coarse_scorer_ = std::make_unique<Scorer>(*renderer_, init_.skeleton.skeleton, body_, likelihood_, &pose_);
   shape_fit_.shape = std::move(shape);
 }
 

@@ -141,6 +141,46 @@ TEST_F(Optimizers, CoarseToFineCmaStageFollowsACoupledValley) {
   EXPECT_THROW(make_optimizer("c2f", {{"cma_sigma", 0.0}}), Error);
 }
 
+// step_with_coarse: the levels, the gradient search and the first cma_coarse_generations go to
+// the coarse objective (here the same peak, moved by half a step in every DOF, as a smaller
+// working size moves it), the rest of the CMA-ES and the final score to the fine one.
+TEST_F(Optimizers, CoarseToFineScoresItsEarlyStagesWithTheCoarseObjective) {
+  PeakObjective coarse = objective;
+  for (std::size_t d = 0; d < coarse.optimum.size(); ++d) coarse.optimum[d] += 0.5 * walk.space.step[d];
+  walk.space.clamp(coarse.optimum);
+  coarse.decoy = coarse.optimum;
+  const nlohmann::json options = {{"cma_generations", 10}, {"cma_population", 16}, {"cma_coarse_generations", 6}};
+  TrackState state = initial_track_state(start, 3);
+  const OptimizerSummary s =
+      make_optimizer("c2f", options)->step_with_coarse(walk.space, objective.objective(), coarse.objective(), state);
+  // Fine: the switch's rescoring of the CMA-ES start and best so far, then the last 4 generations.
+  EXPECT_EQ(objective.batch_sizes, (std::vector<std::size_t>{2, 16, 16, 16, 16}));
+  // Coarse: the 10 levels first (as on the fine objective alone), the CMA-ES's first 6 generations last.
+  ASSERT_GT(coarse.batch_sizes.size(), 16u);
+  EXPECT_EQ(coarse.batch_sizes.front(), 65u);
+  EXPECT_EQ(std::vector<std::size_t>(coarse.batch_sizes.end() - 6, coarse.batch_sizes.end()), std::vector<std::size_t>(6, 16));
+  EXPECT_EQ(s.batches, static_cast<int>(objective.batch_sizes.size() + coarse.batch_sizes.size()));
+  EXPECT_DOUBLE_EQ(s.best_score, objective.score(state.estimate));   // the estimate's fine score
+  EXPECT_LT(max_error_steps(walk.space, state.estimate, objective.optimum), 1.0) << s.full_report();
+
+  // Without coarse CMA-ES generations, the beam is rescored once and CMA-ES runs on the fine objective.
+  objective.batch_sizes.clear();
+  TrackState plain = initial_track_state(start, 3);
+  make_optimizer("c2f", {{"cma_generations", 3}, {"cma_population", 16}})
+      ->step_with_coarse(walk.space, objective.objective(), coarse.objective(), plain);
+  EXPECT_EQ(objective.batch_sizes, (std::vector<std::size_t>{2, 16, 16, 16}));   // beam 2, then 3 generations
+
+  // Every other optimiser ignores the coarse objective.
+  objective.batch_sizes.clear();
+  coarse.batch_sizes.clear();
+  TrackState pso = initial_track_state(start, 3);
+  make_optimizer("pso")->step_with_coarse(walk.space, objective.objective(), coarse.objective(), pso);
+  EXPECT_TRUE(coarse.batch_sizes.empty());
+  EXPECT_FALSE(objective.batch_sizes.empty());
+  EXPECT_THAT([] { make_optimizer("c2f", {{"cma_generations", 4}, {"cma_coarse_generations", 5}}); },
+              ::testing::ThrowsMessage<Error>(::testing::HasSubstr("cma_coarse_generations")));
+}
+
 TEST_F(Optimizers, AnnealedParticleFilterFindsThePeak) {
   const auto opt = make_optimizer("apf");
   TrackState state = initial_track_state(start, 3);

@@ -100,6 +100,52 @@ TEST_F(TrackerTest, RecoversTheWalkAndIsDeterministic) {
   EXPECT_EQ(without_timings(a.out / "frames.jsonl"), without_timings(b.out / "frames.jsonl"));
 }
 
+// c2f's levels and gradient search at a smaller size (120 × 90 of the 160 × 120 views: 56 % of the pixels),
+// CMA-ES and the estimate's score at the working size: it still tracks the walk, deterministically,
+// and the summary says which sizes it scored at.
+TEST_F(TrackerTest, TracksWithCoarseStagesAtASmallerWorkingSize) {
+  const auto coarse_job = [](const std::string& out) {
+    TrackJob j = job(out);
+    j.overlays = false;
+    j.options.coarse_work_size = {120, 90};
+    j.options.optimizer_options = {{"cma_generations", 6}, {"cma_population", 16}, {"cma_sigma", 0.1}, {"cma_coarse_generations", 3}};
+    return j;
+  };
+  const TrackJob a = coarse_job("coarse_a");
+  const nlohmann::json summary = run_track(a);
+  EXPECT_EQ(summary["work_size"], nlohmann::json({160, 120}));
+  EXPECT_EQ(summary["coarse_work_size"], nlohmann::json({120, 90}));
+  const std::vector<double> e = errors_mm(a.out / "frames.jsonl", seq_->truth);
+  const double mean = std::accumulate(e.begin(), e.end(), 0.0) / static_cast<double>(e.size());
+  std::cout << "coarse stages: MPJPE " << mean << " mm\n";
+  // The full-size search is at about 33 mm here; a coarse camera off by 3 pixels loses the track
+  // (95 mm mean).
+  EXPECT_LT(mean, 45.0);
+  EXPECT_LT(*std::max_element(e.begin(), e.end()), 80.0);
+  const TrackJob b = coarse_job("coarse_b");
+  run_track(b);
+  EXPECT_EQ(slurp(a.out / "motion.bvh"), slurp(b.out / "motion.bvh"));
+
+  TrackJob larger = coarse_job("coarse_larger");
+  larger.options.coarse_work_size = {320, 240};
+  EXPECT_THROW(
+      {
+        try {
+          run_track(larger);
+        } catch (const Error& err) {
+          EXPECT_NE(std::string(err.what()).find("--coarse-work-size 320x240 is larger than the working size 160x120"),
+                    std::string::npos) << err.what();
+          throw;
+        }
+      },
+      Error);
+  EXPECT_FALSE(std::filesystem::exists(larger.out));
+  TrackJob apf = coarse_job("coarse_apf");
+  apf.options.optimizer = "apf";
+  apf.options.optimizer_options = nlohmann::json::object();
+  EXPECT_THROW(run_track(apf), Error);
+}
+
 // Both backends track the same frames, and the tracks are compared (docs/tracking.md, "Embree
 // against Vulkan"): their labels, counts and fixed-point Bhattacharyya coefficients agree to the
 // bit, so every optimiser makes the same choices on both.

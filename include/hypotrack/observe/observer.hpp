@@ -107,4 +107,21 @@ private:
   ObserveTimes times_;
 };
 
+// A view's observation at a smaller size, derived from its observer's working images (area
+// averaging: the colour bins of the averaged colours, the averaged p_f): the coarse-to-fine
+// search scores its early stages against it, with cameras scaled the same way.
+class CoarseObservation {
+public:
+  CoarseObservation(const Camera& working_camera, cv::Size size);
+  void update(const ViewObserver& observer);   // after each observe()
+  const Camera& camera() const { return camera_; }
+  ViewObservation view() const;
+
+private:
+  Camera camera_;
+  cv::Size size_;
+  cv::Mat image_, foreground_;
+  std::vector<std::uint16_t> bins_;
+};
+
 }  // namespace hypotrack

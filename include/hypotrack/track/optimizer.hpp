@@ -62,6 +62,15 @@ public:
   // (previous ← estimate, estimate ← result, frame + 1). Throws Error for a state that does not
   // fit the space or a poses outside its limits.
   virtual OptimizerSummary step(const SearchSpace& space, const BatchObjective& objective, TrackState& state) = 0;
+  // The same with a cheaper approximation of the objective (the likelihood at a smaller working
+  // size) that an optimiser may use for its early, exploratory stages; the estimate and its score
+  // still come from `objective`. c2f uses it (levels, gradient search, cma_coarse_generations);
+  // the others ignore it.
+  virtual OptimizerSummary step_with_coarse(const SearchSpace& space, const BatchObjective& objective,
+                                            const BatchObjective& coarse, TrackState& state) {
+    (void)coarse;
+    return step(space, objective, state);
+  }
 };
 
 // Roberts §3.3: constant-velocity prediction, hierarchical grid sampling level by level, then a
@@ -83,6 +92,9 @@ struct CoarseToFineOptions {
   int cma_generations = 0;
   int cma_population = 16;        // hypotheses per generation (one batch)
   double cma_sigma = 0.5;         // initial spread, in steps
+  // Of cma_generations, how many come first and score with the coarse objective (step_with_coarse;
+  // ignored without one); the start and the best so far are then rescored with the fine one.
+  int cma_coarse_generations = 0;
   void validate() const;
 };
 

@@ -31,6 +31,9 @@ struct TrackerOptions {
   nlohmann::json optimizer_options = nlohmann::json::object();   // the Options fields (optimizer.hpp)
   int hypotheses = 0;                      // > 0: particles of apf / condensation / pso
   cv::Size work_size{0, 0};                // {0, 0}: `scale` × the calibrated size
+  // > 0: c2f's levels and gradient search score at this smaller size (CoarseObservation), its
+  // CMA-ES stage at the working size; {0, 0}: everything at the working size.
+  cv::Size coarse_work_size{0, 0};
   double scale = 0.5;
   bool foreground_at_input = false;        // p_f at the input size, area-averaged (ObserverOptions)
   double foreground_threshold = BackgroundOptions{}.threshold;   // Mahalanobis distance at which p_f = ½
@@ -112,6 +115,8 @@ public:
   // Model labels of a pose (channel values) in every view at the working size, for overlays.
   std::vector<cv::Mat> labels(std::span<const double> channels);
   const ViewObserver& observer(int view) const { return *observers_[static_cast<std::size_t>(view)]; }
+  // The size c2f's coarse stages score at (TrackerOptions::coarse_work_size); {0, 0} when none.
+  cv::Size coarse_work_size() const { return options_.coarse_work_size; }
   int views() const { return static_cast<int>(observers_.size()); }
 
   const Skeleton& skeleton() const { return init_.skeleton.skeleton; }
@@ -152,6 +157,10 @@ private:
   std::vector<ViewObservation> observations_;
   std::vector<Camera> active_views_;             // the views that see the person this frame, and their observations
   std::vector<ViewObservation> active_observations_;
+  std::vector<CoarseObservation> coarse_;        // per view, with coarse_work_size
+  std::vector<Camera> active_coarse_views_;
+  std::vector<ViewObservation> active_coarse_observations_;
+  std::unique_ptr<Scorer> coarse_scorer_;
   AppearanceModel appearance_;
   std::unique_ptr<Scorer> scorer_;
   std::unique_ptr<Optimizer> optimizer_;
@@ -159,6 +168,9 @@ private:
   bool started_ = false;
   std::vector<double> frames_scratch_;
 };
+
+// A summary's "coarse_work_size": [W, H], or null when the tracker has none.
+nlohmann::json coarse_size_json(const Tracker& tracker);
 
 // Mean per-joint position error (mm) between two sets of the 15 markers.
 double mpjpe_mm(std::span<const glm::dvec3> a, std::span<const glm::dvec3> b);
