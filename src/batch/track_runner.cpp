@@ -153,8 +153,8 @@ TrackRunOptions track_run_options(const nlohmann::json& options) {
       if (!value.is_object()) throw Error(fmt::format("{}: expected a map of the optimiser's Options fields", key));
       t.optimizer_options = value;
     } else if (key == "hypotheses") t.hypotheses = get_as<int>(value, key, "an integer");
-    else if (key == "work-size") t.work_size = parse_work_size(get_as<std::string>(value, key, "\"WxH\""));
-    else if (key == "coarse-work-size") t.coarse_work_size = parse_work_size(get_as<std::string>(value, key, "\"WxH\""));
+    else if (key == "work-size") t.work_size = parse_work_size(get_as<std::string>(value, key, "\"WxH\""), key);
+    else if (key == "coarse-work-size") t.coarse_work_size = parse_work_size(get_as<std::string>(value, key, "\"WxH\""), key);
     else if (key == "scale") t.scale = get_as<double>(value, key, "a number");
     else if (key == "backend") t.backend = get_as<std::string>(value, key, "auto, vulkan or embree");
     else if (key == "validation") t.validation = get_as<bool>(value, key, "true or false");

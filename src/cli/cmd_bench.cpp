@@ -138,12 +138,12 @@ void replot(const BenchArgs& args) {
 
 void run_track_bench(const BenchArgs& args) {
   TrackBenchOptions o;
-  o.size = parse_work_size(args.track_size);
+  o.size = parse_work_size(args.track_size, "--track-size");
   o.frames = args.track_frames;
   o.tracker.backend = args.track_backend;
   o.tracker.config = args.track_config;
-  if (!args.track_work_size.empty()) o.tracker.work_size = parse_work_size(args.track_work_size);
-  if (!args.track_coarse_work_size.empty()) o.tracker.coarse_work_size = parse_work_size(args.track_coarse_work_size);
+  if (!args.track_work_size.empty()) o.tracker.work_size = parse_work_size(args.track_work_size, "--track-work-size");
+  if (!args.track_coarse_work_size.empty()) o.tracker.coarse_work_size = parse_work_size(args.track_coarse_work_size, "--track-coarse-work-size");
   if (!args.track_optimizer_options.empty()) {
     try {
       o.tracker.optimizer_options = nlohmann::json::parse(args.track_optimizer_options);

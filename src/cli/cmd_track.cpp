@@ -83,7 +83,7 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
       job.options.shape_fit.lengths = false;
     }
     if (!o->work_size.empty()) job.options.work_size = parse_work_size(o->work_size);
-    if (!o->coarse_work_size.empty()) job.options.coarse_work_size = parse_work_size(o->coarse_work_size);
+    if (!o->coarse_work_size.empty()) job.options.coarse_work_size = parse_work_size(o->coarse_work_size, "--coarse-work-size");
     if (!o->optimizer_options.empty()) {
       try {
         job.options.optimizer_options = nlohmann::json::parse(o->optimizer_options);

@@ -42,7 +42,7 @@ void ObserverOptions::validate() const {
   edge.validate();
 }
 
-cv::Size parse_work_size(std::string_view text) {
+cv::Size parse_work_size(std::string_view text, std::string_view option) {
   const std::size_t x = text.find('x');
   int w = 0, h = 0;
   const auto parse = [](std::string_view s, int& v) {
@@ -50,7 +50,7 @@ cv::Size parse_work_size(std::string_view text) {
     return ec == std::errc() && end == s.data() + s.size() && v > 0;
   };
   if (x == std::string_view::npos || !parse(text.substr(0, x), w) || !parse(text.substr(x + 1), h))
-    throw Error(fmt::format("--work-size '{}': expected WxH with W, H > 0 (e.g. 640x480)", text));
+    throw Error(fmt::format("{} '{}': expected WxH with W, H > 0 (e.g. 640x480)", option, text));
   return {w, h};
 }
 

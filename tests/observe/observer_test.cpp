@@ -2,6 +2,7 @@
 // and refused input.
 #include "hypotrack/observe/observer.hpp"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <iostream>
@@ -118,6 +119,8 @@ TEST(Observer, RefusesWrongSizesAndBadOptions) {
   EXPECT_EQ(parse_work_size("640x480"), cv::Size(640, 480));
   EXPECT_THROW(parse_work_size("640"), Error);
   EXPECT_THROW(parse_work_size("0x480"), Error);
+  EXPECT_THAT([] { parse_work_size("abc", "--coarse-work-size"); },
+              ::testing::ThrowsMessage<Error>(::testing::HasSubstr("--coarse-work-size 'abc': expected WxH")));
 }
 
 // Issue target: observation state for 4 views at 640 × 480 under 200 MiB (with the appearance

@@ -31,8 +31,8 @@ struct ObserverOptions {
   void validate() const;      // throws Error naming the bad field
 };
 
-// "WxH" → size; throws Error naming the text otherwise.
-cv::Size parse_work_size(std::string_view text);
+// "WxH" → size; throws Error naming the option and the text otherwise.
+cv::Size parse_work_size(std::string_view text, std::string_view option = "--work-size");
 
 // Soft IoU Σ min(p, m) / Σ max(p, m) of a foreground map (p_f × 255, CV_8U) with a true 0/255
 // mask of any size, area-averaged to the map's size first (an edge pixel's share of the person).
