@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Held-out accuracy rows for docs/tracking.md: synth (SIZE, default 640x480 as issue 11 asks;
 # MakeHuman body, real image background, 5 empty leading frames) -> track (the demo's settings,
-# data/track/c2f.json, Embree; working size half the input, c2f's coarse stages at a quarter) -> eval, per motion and number of
+# data/track/c2f.json, Embree; working size half the input, c2f's coarse stages at 0.45 of it) -> eval, per motion and number of
 # views. Every motion is sampled at 30 frames/s of its true rate, 15 frames (0.5 s): the 120 Hz
 # files every 4th frame, the 60 Hz ones (the CC_Base walk; the salsa, whose header says 120 Hz) every
 # 2nd; FPS=15 samples every motion at 15 frames/s (every 8th / 4th frame: 1 s, twice the motion
@@ -14,7 +14,7 @@ cd "$(dirname "$0")/.."
 hypotrack=${HYPOTRACK:-./build/hypotrack}
 out=${1:-/tmp/hypotrack-accuracy}
 size=${SIZE:-640x480}
-coarse="$((${size%x*} / 4))x$((${size#*x} / 4))"
+coarse="$((${size%x*} * 9 / 40))x$((${size#*x} * 9 / 40))"   # 0.45 of the working size: 144x108 at 640x480
 case ${FPS:-30} in 30) s120=4 s60=2 ;; 15) s120=8 s60=4 ;; *) echo "accuracy-table: FPS must be 30 or 15" >&2; exit 2 ;; esac
 extra=("${@:2}")
 run() {  # name bvh frames views

@@ -15,7 +15,7 @@ empty=5
 ./build/hypotrack track --video "$out"/synth/cam{1,2,3,4}.mp4 --calib "$out/synth/calib.yaml" \
   --init-bvh "$out/synth/truth.bvh:$empty" --frames "$empty:" --empty-frames "$empty" \
   --backend embree --config data/track/likelihood.yaml --optimizer c2f --optimizer-options "$(cat data/track/c2f.json)" \
-  --coarse-work-size 160x120 --fit-shape \
+  --coarse-work-size 144x108 --fit-shape \
   --out "$out/track"
 ./build/hypotrack eval --truth "$out/synth" --estimate "$out/track"
 echo "demo: tracked motion in $out/track (motion.bvh, frames.jsonl, overlay_cam<K>.mp4), error plot $out/track/eval.png"
