@@ -30,7 +30,7 @@ CmaResult cma_search(const SearchSpace& space, Evaluator& eval, std::span<const 
   cv::Mat m = cv::Mat::zeros(n, 1, CV_64F), p_sigma = m.clone(), p_c = m.clone();
   cv::Mat C = cv::Mat::eye(n, n, CV_64F), B = C.clone(), D = cv::Mat::ones(n, 1, CV_64F);
   double sigma = settings.sigma;
-  CmaResult best{std::vector<double>(start.begin(), start.end()), start_score, 0, sigma};
+  CmaResult best{std::vector<double>(start.begin(), start.end()), start_score, start_score, 0, sigma};
 
   std::vector<double> batch(static_cast<std::size_t>(lambda) * un);
   cv::Mat Y(lambda, n, CV_64F);    // each sample's step from m, in step units, before sigma
@@ -40,6 +40,7 @@ CmaResult cma_search(const SearchSpace& space, Evaluator& eval, std::span<const 
     std::vector<double> pair(start.begin(), start.end());
     pair.insert(pair.end(), best.x.begin(), best.x.end());
     const std::vector<double> f = eval(pair);
+    best.start_score = f[0];
     if (f[0] >= f[1]) best.x.assign(start.begin(), start.end());
     best.score = std::max(f[0], f[1]);
   };

@@ -22,6 +22,7 @@ struct CmaSettings {
 struct CmaResult {
   std::vector<double> x;   // the best pose evaluated (the start when nothing beat it)
   double score;
+  double start_score;      // the start's score on the objective `score` is on (rescored after coarse generations)
   int generations;         // run
   double final_sigma;      // in steps
 };

@@ -44,7 +44,7 @@ public:
                                     const BatchObjective& coarse, TrackState& state) override {
     OptimizerSummary summary = track_detail::begin_step(*this, space, state);
     Evaluator eval(objective, space.dims, summary);
-    Evaluator coarse_eval(coarse, space.dims, summary);
+    Evaluator coarse_eval(coarse, space.dims, summary);   // the levels and gradient search: `objective` itself from step()
     const bool two_levels = &coarse != &objective;
     const auto n = static_cast<std::size_t>(space.dims);
 
@@ -77,16 +77,16 @@ public:
             batch.insert(batch.end(), x.begin(), x.end());
           }
         space.clamp(batch);
-        const std::vector<double> scores = two_levels ? coarse_eval(batch) : eval(batch);
+        const std::vector<double> scores = coarse_eval(batch);
         std::vector<Candidate> all = first ? std::vector<Candidate>{} : beam;
         for (std::size_t i = 0; i < scores.size(); ++i)
           all.push_back({row(batch, i, n), scores[i]});
-        if (first) summary.initial_score = scores[0];
+        if (first) summary.initial_score = two_levels ? NAN : scores[0];   // the prediction's, on `objective` only
         first = false;
         beam = best_of(std::move(all), o_.beam);
         levels.push_back({{"dofs", level.size()}, {"samples", scores.size()}, {"best", beam.front().score}});
       }
-      const auto [it, why] = gradient_search(space, two_levels ? coarse_eval : eval, beam);
+      const auto [it, why] = gradient_search(space, coarse_eval, beam);
       iterations += it;
       termination = why;
     }
@@ -100,13 +100,12 @@ public:
     Candidate best = best_of(beam, 1).front();
     summary.details = {{"levels", levels}, {"gradient_iterations", iterations}};
     if (o_.cma_generations > 0) {
-      const double before = best.score;
       track_detail::CmaResult cma = track_detail::cma_search(
           space, eval, best.x, best.score,
           {o_.cma_generations, o_.cma_population, o_.cma_sigma, o_.cma_coarse_generations}, state.rng,
           two_levels ? &coarse_eval : nullptr);
       best = {std::move(cma.x), cma.score};
-      summary.details["cma"] = {{"generations", cma.generations}, {"gain", best.score - before}, {"final_sigma", cma.final_sigma}};
+      summary.details["cma"] = {{"generations", cma.generations}, {"gain", best.score - cma.start_score}, {"final_sigma", cma.final_sigma}};
     }
     eval.finish(best.score, termination);
     track_detail::advance(state, best.x, best.score);

@@ -5,6 +5,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <iostream>
 
 #include "hypotrack/util/error.hpp"
@@ -161,6 +162,10 @@ TEST_F(Optimizers, CoarseToFineScoresItsEarlyStagesWithTheCoarseObjective) {
   EXPECT_EQ(std::vector<std::size_t>(coarse.batch_sizes.end() - 6, coarse.batch_sizes.end()), std::vector<std::size_t>(6, 16));
   EXPECT_EQ(s.batches, static_cast<int>(objective.batch_sizes.size() + coarse.batch_sizes.size()));
   EXPECT_DOUBLE_EQ(s.best_score, objective.score(state.estimate));   // the estimate's fine score
+  // Scores of one objective only: no initial score (the prediction was scored coarse), and the
+  // CMA-ES gain against its start's fine score (never negative: the best is at least the start).
+  EXPECT_TRUE(std::isnan(s.initial_score));
+  EXPECT_GE(s.details.at("cma").at("gain").get<double>(), 0.0);
   EXPECT_LT(max_error_steps(walk.space, state.estimate, objective.optimum), 1.0) << s.full_report();
 
   // Without coarse CMA-ES generations, the beam is rescored once and CMA-ES runs on the fine objective.
