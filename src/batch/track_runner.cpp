@@ -31,6 +31,18 @@ T get_as(const nlohmann::json& value, const std::string& key, const char* what) 
   }
 }
 
+// `cameras: [cam1, 3]`: names or 1-based numbers (select_cameras), YAML's numbers as their text.
+std::vector<std::string> camera_selection(const nlohmann::json& value, const std::string& key) {
+  if (!value.is_array() || value.empty()) throw Error(fmt::format("{}: expected a list of camera names or numbers", key));
+  std::vector<std::string> out;
+  for (const auto& c : value) {
+    if (c.is_string()) out.push_back(c.get<std::string>());
+    else if (c.is_number_integer()) out.push_back(std::to_string(c.get<long long>()));
+    else throw Error(fmt::format("{}: expected a list of camera names or numbers", key));
+  }
+  return out;
+}
+
 InitialPose initial_pose(const SequenceSpec& spec) {
   const fs::path skeleton = spec.skeleton.value_or(fs::path());
   if (spec.init_frame >= 0) return initial_pose_from_bvh(fmt::format("{}:{}", spec.init_file.string(), spec.init_frame), skeleton);
@@ -163,6 +175,7 @@ TrackRunOptions track_run_options(const nlohmann::json& options) {
     else if (key == "seed") t.seed = get_as<std::uint64_t>(value, key, "a non-negative integer");
     else if (key == "background-frames") t.background_frames = get_as<int>(value, key, "an integer");
     else if (key == "empty-frames") t.empty_frames = get_as<int>(value, key, "an integer");
+    else if (key == "cameras") o.cameras = camera_selection(value, key);
     else if (key == "overlays") o.overlays = get_as<bool>(value, key, "true or false");
     else if (key == "on-bad-frame") {
       o.on_bad_frame = get_as<std::string>(value, key, "stop or predict");
@@ -175,7 +188,7 @@ TrackRunOptions track_run_options(const nlohmann::json& options) {
     }
     else
       throw Error(fmt::format("{}: unknown option (expected optimizer, optimizer-options, hypotheses, work-size, coarse-work-size, scale, backend, "
-                              "validation, config, prior, seed, background-frames, empty-frames, overlays, max-error-mm, on-bad-frame)",
+                              "validation, config, prior, seed, background-frames, empty-frames, cameras, overlays, max-error-mm, on-bad-frame)",
                               key));
   }
   t.validate();
@@ -204,7 +217,7 @@ void resolve_track_options(Manifest& manifest) {
 
 SequenceOutcome run_track_sequence(const SequenceSpec& spec, const std::optional<Checkpoint>& resume, CheckpointSink& sink) {
   const TrackRunOptions options = track_run_options(spec.options);
-  const std::vector<Camera> cameras = cameras_for_videos(spec.calib, spec.videos);
+  const std::vector<Camera> cameras = cameras_for_videos(spec.calib, spec.videos, options.cameras);
   const VideoInfo info = probe_video(spec.videos.front());
   const int total = static_cast<int>(frame_indices(spec.frames, info.frame_count, "frames").size());
   Tracker tracker(initial_pose(spec), cameras, options.tracker);
@@ -298,6 +311,7 @@ SequenceOutcome run_track_sequence(const SequenceSpec& spec, const std::optional
   nlohmann::json summary = {{"frames", recorded},
                             {"corrupt_frames", corrupt_frames},
                             {"views", tracker.views()},
+                            {"cameras", camera_names(cameras)},
                             {"frame_range", spec.frames.to_string()},
                             {"init", initial_pose(spec).source},
                             {"optimizer", t.optimizer},

@@ -13,7 +13,7 @@ namespace hypotrack::cli {
 namespace {
 
 struct TrackCommandOptions {
-  std::vector<std::string> videos;
+  std::vector<std::string> videos, cameras;
   std::string calib, init_bvh, init, skeleton, out, work_size, coarse_work_size, frames, optimizer_options, truth, on_bad_frame = "stop",
               foreground_at = "work";
   TrackerOptions tracker;
@@ -26,6 +26,10 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
   auto* cmd = app.add_subcommand("track", "Track one sequence of calibrated views from a given first pose");
   cmd->add_option("--video", o->videos, "videos (or image folders), one per camera of the calibration")->required();
   cmd->add_option("--calib", o->calib, "calibration (OpenCV YAML, or Qualisys .qca.txt)")->required();
+  cmd->add_option("--cameras", o->cameras,
+                  "track with these cameras of the calibration only (names or 1-based numbers, e.g. cam1,cam3), "
+                  "one --video each in this order (default: all)")
+      ->delimiter(',');
   cmd->add_option("--init-bvh", o->init_bvh, "first pose: FILE.bvh:FRAME");
   cmd->add_option("--init", o->init, "first pose: POSE.json (docs/tracking.md), needs --skeleton");
   cmd->add_option("--skeleton", o->skeleton, "skeleton BVH (default: the --init-bvh file's)");
@@ -70,6 +74,7 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
     TrackJob job;
     job.videos.assign(o->videos.begin(), o->videos.end());
     job.calib = o->calib;
+    job.cameras = o->cameras;
     job.out = o->out;
     job.on_bad_frame = o->on_bad_frame;
     job.init = o->init.empty() ? initial_pose_from_bvh(o->init_bvh, o->skeleton) : initial_pose_from_json(o->init, o->skeleton);

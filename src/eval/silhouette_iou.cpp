@@ -79,6 +79,20 @@ cv::Mat touching_components(const cv::Mat& model, const cv::Mat& foreground) {
 
 cv::Mat binary(const cv::Mat& m) { return m != 0; }
 
+// The cameras a track used, as its summary.json lists them (track --cameras); empty (all the
+// calibration's) for a folder without that list.
+std::vector<std::string> tracked_cameras(const std::filesystem::path& summary_json) {
+  std::ifstream in(summary_json);
+  if (!in) return {};
+  try {
+    const nlohmann::json j = nlohmann::json::parse(in);
+    if (!j.contains("cameras")) return {};
+    return j.at("cameras").get<std::vector<std::string>>();
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(fmt::format("{}: not a track summary ({})", summary_json.string(), e.what()));
+  }
+}
+
 std::vector<int> tracked_frames(const std::filesystem::path& jsonl) {
   std::ifstream in(jsonl);
   if (!in) throw Error(fmt::format("{}: cannot open (is it a hypotrack track folder?)", jsonl.string()));
@@ -161,7 +175,7 @@ SilhouetteIouReport evaluate_silhouette_iou(const std::filesystem::path& track_d
     throw Error(fmt::format("{}: {} frames, but frames.jsonl has {} lines", (track_dir / "motion.bvh").string(),
                             motion.motion.frame_count, report.frames.size()));
   const BodyModel body = body_file.empty() ? build_body_model(motion.skeleton) : build_body_model(motion.skeleton, body_file);
-  const std::vector<Camera> calibrated = cameras_for_videos(calib, videos);
+  const std::vector<Camera> calibrated = cameras_for_videos(calib, videos, tracked_cameras(track_dir / "summary.json"));
   const VideoInfo info = probe_video(videos[0]);
   if (report.frames.back() >= info.frame_count)
     throw Error(fmt::format("{}: frame {} is tracked, but {} has {} frames", (track_dir / "frames.jsonl").string(),

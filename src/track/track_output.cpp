@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <fmt/format.h>
@@ -152,11 +153,49 @@ double peak_rss_mib() {
   return static_cast<double>(usage.ru_maxrss) / 1024.0;   // Linux: KiB
 }
 
-std::vector<Camera> cameras_for_videos(const std::filesystem::path& calib, const std::vector<std::filesystem::path>& videos) {
-  std::vector<Camera> cameras = load_cameras(calib);
+nlohmann::json camera_names(const std::vector<Camera>& cameras) {
+  nlohmann::json names = nlohmann::json::array();
+  for (const Camera& c : cameras) names.push_back(c.name);
+  return names;
+}
+
+std::vector<Camera> select_cameras(std::vector<Camera> cameras, std::span<const std::string> selection,
+                                   const std::filesystem::path& calib) {
+  if (selection.empty()) return cameras;
+  std::vector<Camera> out;
+  std::vector<bool> taken(cameras.size(), false);
+  for (const std::string& entry : selection) {
+    std::size_t k = cameras.size();
+    for (std::size_t c = 0; c < cameras.size() && k == cameras.size(); ++c)
+      if (cameras[c].name == entry) k = c;
+    int number = 0;
+    const auto [end, ec] = std::from_chars(entry.data(), entry.data() + entry.size(), number);
+    if (k == cameras.size() && ec == std::errc() && end == entry.data() + entry.size() && number >= 1 &&
+        static_cast<std::size_t>(number) <= cameras.size())
+      k = static_cast<std::size_t>(number - 1);
+    if (k == cameras.size()) {
+      std::string names;
+      for (const Camera& c : cameras) names += (names.empty() ? "" : ", ") + c.name;
+      throw Error(fmt::format("{}: no camera '{}' (its cameras: {}; or a number 1 to {})", calib.string(), entry, names,
+                              cameras.size()));
+    }
+    if (taken[k]) throw Error(fmt::format("{}: camera '{}' is selected twice", calib.string(), cameras[k].name));
+    taken[k] = true;
+    out.push_back(cameras[k]);
+  }
+  return out;
+}
+
+std::vector<Camera> cameras_for_videos(const std::filesystem::path& calib, const std::vector<std::filesystem::path>& videos,
+                                       std::span<const std::string> selection) {
+  const std::vector<Camera> all = load_cameras(calib);
+  std::vector<Camera> cameras = select_cameras(all, selection, calib);
   if (videos.size() != cameras.size())
-    throw Error(fmt::format("{}: the calibration has {} cameras but {} videos were given", calib.string(), cameras.size(),
-                            videos.size()));
+    throw Error(selection.empty()
+                    ? fmt::format("{}: the calibration has {} cameras but {} videos were given", calib.string(),
+                                  cameras.size(), videos.size())
+                    : fmt::format("{}: {} cameras selected but {} videos were given", calib.string(), cameras.size(),
+                                  videos.size()));
   int length = -1;
   for (std::size_t v = 0; v < videos.size(); ++v) {
     const VideoInfo info = probe_video(videos[v]);
@@ -211,7 +250,7 @@ nlohmann::json run_track(const TrackJob& job) {
   const auto start = Clock::now();
   if (job.on_bad_frame != "stop" && job.on_bad_frame != "predict")
     throw Error(fmt::format("track: --on-bad-frame '{}' is not one of stop, predict", job.on_bad_frame));
-  std::vector<Camera> cameras = cameras_for_videos(job.calib, job.videos);
+  std::vector<Camera> cameras = cameras_for_videos(job.calib, job.videos, job.cameras);
   const int V = static_cast<int>(cameras.size());
   const VideoInfo info = probe_video(job.videos[0]);
   Tracker tracker(job.init, cameras, job.options);
@@ -304,6 +343,7 @@ nlohmann::json run_track(const TrackJob& job) {
       {"frames", done},
       {"corrupt_frames", corrupt_frames},
       {"views", V},
+      {"cameras", camera_names(cameras)},
       {"frame_range", job.frames.to_string()},
       {"init", job.init.source},
       {"optimizer", job.options.optimizer},

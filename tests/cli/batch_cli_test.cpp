@@ -177,6 +177,27 @@ TEST_F(BatchCliTest, OutputsAreWhatTrackWrites) {
     EXPECT_EQ(slurp(dir_ / "b" / "seq0" / file), slurp(dir_ / "t" / file)) << file;
 }
 
+// `cameras` as `track --cameras`: one view of a 2-camera calibration, by number in the YAML; a
+// value that is no list is a manifest error naming the key.
+TEST_F(BatchCliTest, CamerasSelectsViewsAsTrackDoes) {
+  auto text = slurp(make_manifest(1));
+  text.replace(text.find("[seq0/cam1.mp4, seq0/cam2.mp4]"), 30, "[seq0/cam2.mp4]");
+  text.replace(text.find("\"2:12:2\""), 8, "\"2:12:2\", options: {cameras: [2]}");
+  run_json("batch " + quoted(write("one.yaml", text)) + " --out " + quoted(dir_ / "b") + " --json");
+  const auto seq = dir_ / "seq0";
+  run_json(fmt::format("track --video {} --calib {} --cameras cam2 --init-bvh {}:{} --frames 2:12:2 --empty-frames 2 "
+                       "--backend embree --work-size 64x48 --optimizer pso --optimizer-options '{{\"particles\": 8, \"generations\": 2}}' "
+                       "--seed 3 --no-overlays --out {} --json",
+                       quoted(seq / "cam2.mp4"), quoted(seq / "calib.yaml"), (seq / "truth.bvh").string(), k_empty,
+                       quoted(dir_ / "t")));
+  EXPECT_EQ(slurp(dir_ / "b" / "seq0" / "motion.bvh"), slurp(dir_ / "t" / "motion.bvh"));
+  EXPECT_EQ(nlohmann::json::parse(slurp(dir_ / "b" / "seq0" / "summary.json"))["cameras"], nlohmann::json::array({"cam2"}));
+  text.replace(text.find("cameras: [2]"), 12, "cameras: 2");
+  EXPECT_NE(expect_failure("batch " + quoted(write("bad.yaml", text)) + " --out " + quoted(dir_ / "bad"), dir_ / "bad")
+                .find("options.cameras: expected a list of camera names or numbers"),
+            std::string::npos);
+}
+
 TEST_F(BatchCliTest, ALostTrackFailsTheSequence) {
   auto text = slurp(make_manifest(1));
   text.replace(text.find("\"2:12:2\""), 8, "\"2:12:2\", options: {max-error-mm: 0.5}");

@@ -52,6 +52,46 @@ TEST_F(TrackCli, TracksWithJsonSummary) {
   EXPECT_GE(c2f[1]["search"]["cma"]["gain"].get<double>(), 0.0);
 }
 
+// --cameras: a subset of the calibration, by name or number, one video each; silhouette-iou reads
+// the subset back from summary.json.
+TEST_F(TrackCli, TracksASubsetOfTheCalibrationsCameras) {
+  const auto track = [&](const std::string& cameras, const std::filesystem::path& out) {
+    return run(fmt::format("track --video {} --calib {} --cameras {} --init-bvh {}:0 --frames {}:{} --empty-frames {} "
+                           "--backend embree --optimizer pso --hypotheses 8 --work-size 80x60 --json --out {}",
+                           quoted(seq_->videos[1]), quoted(seq_->calib), cameras, quoted(seq_->truth), seq_->empty_frames,
+                           seq_->empty_frames + seq_->frames, seq_->empty_frames, quoted(out)));
+  };
+  const auto by_name = track("cam2", dir_ / "by_name");
+  ASSERT_EQ(by_name.rc, 0) << by_name.err;
+  const auto j = nlohmann::json::parse(by_name.out);
+  EXPECT_EQ(j["views"], 1);
+  EXPECT_EQ(j["cameras"], nlohmann::json::array({"cam2"}));
+  EXPECT_TRUE(std::filesystem::exists(dir_ / "by_name" / "overlay_cam1.mp4"));
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "by_name" / "overlay_cam2.mp4"));
+  // The same camera by number tracks the same: camera 2's video against camera 2's calibration.
+  const auto by_number = track("2", dir_ / "by_number");
+  ASSERT_EQ(by_number.rc, 0) << by_number.err;
+  EXPECT_EQ(slurp(dir_ / "by_name" / "motion.bvh"), slurp(dir_ / "by_number" / "motion.bvh"));
+  // Camera 1's calibration with camera 2's video is another track (the selection is not ignored).
+  ASSERT_EQ(track("1", dir_ / "wrong").rc, 0);
+  EXPECT_NE(slurp(dir_ / "by_name" / "motion.bvh"), slurp(dir_ / "wrong" / "motion.bvh"));
+  const auto iou = run(fmt::format("silhouette-iou --track {} --video {} --calib {} --work-size 80x60 --json",
+                                   quoted(dir_ / "by_name"), quoted(seq_->videos[1]), quoted(seq_->calib)));
+  ASSERT_EQ(iou.rc, 0) << iou.err;
+  const auto views = nlohmann::json::parse(iou.out)["views"];
+  ASSERT_EQ(views.size(), 1u);
+  EXPECT_EQ(views[0]["name"], "cam2");
+  // Refused with one line and nothing left: no such camera, a camera twice, a video count that
+  // does not match the selection.
+  const auto out = dir_ / "refused";
+  EXPECT_NE(expect_failure(args("--cameras cam7 --out " + quoted(out)), out).find("no camera 'cam7' (its cameras: cam1, cam2"),
+            std::string::npos);
+  EXPECT_NE(expect_failure(args("--cameras 2,cam2 --out " + quoted(out)), out).find("camera 'cam2' is selected twice"),
+            std::string::npos);
+  EXPECT_NE(expect_failure(args("--cameras 1 --out " + quoted(out)), out).find("1 cameras selected but 2 videos"),
+            std::string::npos);
+}
+
 // The accuracy floor of the tracker's 22 DOFs (docs/tracking.md, "Round 4"): the truth fitted to
 // its own markers with every other channel at the first tracked frame's values.
 TEST_F(TrackCli, EvalOracleFitsTheTruthInTheTrackersSpace) {

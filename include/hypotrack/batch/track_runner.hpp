@@ -20,6 +20,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "hypotrack/batch/manifest.hpp"
 #include "hypotrack/batch/sequence_runner.hpp"
@@ -36,6 +37,7 @@ inline constexpr const char* k_track_runner_id = "track-v1";
 // MPJPE above it fails the sequence as a lost track). Throws Error naming the key.
 struct TrackRunOptions {
   TrackerOptions tracker;
+  std::vector<std::string> cameras;   // the calibration's cameras, one video each (track --cameras); empty: all
   bool overlays = true;
   double max_error_mm = 0;   // 0: no limit
   // A corrupt frame in a video, as `track --on-bad-frame`: "stop" fails the sequence naming the

@@ -50,6 +50,8 @@ struct SilhouetteIouReport {
 };
 
 // A `hypotrack track` output folder (motion.bvh, frames.jsonl) against its videos and calibration.
+// The videos are those of the cameras the track used (summary.json's "cameras", all the
+// calibration's when it has none), in that order.
 // `body` is a mapping file (empty: the skeleton family's built-in one). With `pictures` non-empty,
 // writes pictures/cam<K>/NNNNNN.png there. Errors name the file.
 SilhouetteIouReport evaluate_silhouette_iou(const std::filesystem::path& track_dir,

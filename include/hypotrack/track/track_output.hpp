@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -14,8 +15,10 @@
 namespace hypotrack {
 
 struct TrackJob {
-  std::vector<std::filesystem::path> videos;   // one per calibrated camera, in calibration order
+  std::vector<std::filesystem::path> videos;   // one per camera used, in that order
   std::filesystem::path calib;                 // OpenCV YAML, or Qualisys .qca(.txt)
+  std::vector<std::string> cameras;            // the calibration's cameras to use (names or 1-based
+                                               // numbers, select_cameras); empty: all, in calibration order
   InitialPose init;
   FrameRange frames;
   std::filesystem::path out;                   // must not exist yet
@@ -31,9 +34,18 @@ struct TrackJob {
   std::string on_bad_frame = "stop";
 };
 
-// Cameras of the calibration fitted to the videos. Errors: a view count that differs from the
-// calibration's, videos of different lengths, a video larger than its camera.
-std::vector<Camera> cameras_for_videos(const std::filesystem::path& calib, const std::vector<std::filesystem::path>& videos);
+// The cameras `selection` names, in its order: each entry a camera's name or its 1-based number
+// in the calibration (e.g. {"cam1", "3"}); empty: all of them. Errors (naming `calib`): an entry
+// that is no camera of the calibration, a camera named twice.
+std::vector<Camera> select_cameras(std::vector<Camera> cameras, std::span<const std::string> selection,
+                                   const std::filesystem::path& calib);
+// The cameras' names, as summary.json lists the views (overlay_cam<K> is the K-th of them).
+nlohmann::json camera_names(const std::vector<Camera>& cameras);
+// The selected cameras of the calibration (select_cameras), fitted to the videos, one video per
+// camera. Errors: a video count that differs from the camera count, videos of different lengths, a
+// video larger than its camera.
+std::vector<Camera> cameras_for_videos(const std::filesystem::path& calib, const std::vector<std::filesystem::path>& videos,
+                                       std::span<const std::string> selection = {});
 
 // The background: the mean of the leading `options.empty_frames` frames, or (none) the median of
 // `options.background_frames` frames spread over the whole clip (the person moves through it).
