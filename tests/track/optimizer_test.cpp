@@ -187,19 +187,34 @@ TEST_F(Optimizers, CoarseToFineScoresItsEarlyStagesWithTheCoarseObjective) {
 }
 
 TEST_F(Optimizers, AnnealedParticleFilterFindsThePeak) {
+  // A wide first layer (1 step, the default before Round 10): 1000 hypotheses per frame in 22
+  // DOFs land within a step of the peak (RMS) from 1.5 steps off in the first frame, and stay.
+  {
+    const auto opt = make_optimizer("apf", {{"noise_steps", 1.0}});
+    TrackState state = initial_track_state(start, 3);
+    for (int f = 0; f < 3; ++f) {
+      objective.batch_sizes.clear();
+      const OptimizerSummary s = opt->step(walk.space, objective.objective(), state);
+      EXPECT_EQ(objective.batch_sizes, (std::vector<std::size_t>{200, 200, 200, 200, 200, 1})) << s.full_report();
+      const double error = rms_error_steps(walk.space, state.estimate, objective.optimum);
+      std::cout << "apf (noise_steps 1) frame " << f << ": RMS error " << error << " steps\n";
+      EXPECT_LT(error, 1.0);
+    }
+    EXPECT_EQ(state.weights.size(), 200u);
+  }
+  // The default first layer (0.2 steps) is for tracking from a known pose, where a frame moves
+  // little: from 1.5 steps off it closes in over frames and is within a step from the third on.
   const auto opt = make_optimizer("apf");
   TrackState state = initial_track_state(start, 3);
-  for (int f = 0; f < 3; ++f) {
-    objective.batch_sizes.clear();
-    const OptimizerSummary s = opt->step(walk.space, objective.objective(), state);
-    EXPECT_EQ(objective.batch_sizes, (std::vector<std::size_t>{200, 200, 200, 200, 200, 1})) << s.full_report();
-    // 1000 hypotheses per frame in 22 DOFs: the estimate lands within a step of the peak (RMS),
-    // from 1.5 steps off, and stays there.
+  double last = rms_error_steps(walk.space, state.estimate, objective.optimum);
+  for (int f = 0; f < 5; ++f) {
+    opt->step(walk.space, objective.objective(), state);
     const double error = rms_error_steps(walk.space, state.estimate, objective.optimum);
-    std::cout << "apf frame " << f << ": RMS error " << error << " steps\n";
-    EXPECT_LT(error, 1.0);
+    std::cout << "apf (defaults) frame " << f << ": RMS error " << error << " steps\n";
+    if (f < 2) EXPECT_LT(error, last);
+    if (f >= 2) EXPECT_LT(error, 1.0);
+    last = error;
   }
-  EXPECT_EQ(state.weights.size(), 200u);
   EXPECT_TRUE(objective.all_inside);
 }
 
