@@ -125,7 +125,7 @@ struct SwarmOptions {
   int generations = 20;
   double cognitive = 2.8;         // c1
   double social = 1.3;            // c2 (c1 + c2 > 4 for the constriction factor)
-  double init_spread_steps = 2.0; // particles start uniformly within ± this around the prediction
+  double init_spread_steps = 0.5; // particles start uniformly within ± this around the prediction (2 before Round 10)
   void validate() const;
 };
 
