@@ -188,8 +188,7 @@ std::vector<Camera> select_cameras(std::vector<Camera> cameras, std::span<const 
 
 std::vector<Camera> cameras_for_videos(const std::filesystem::path& calib, const std::vector<std::filesystem::path>& videos,
                                        std::span<const std::string> selection) {
-  const std::vector<Camera> all = load_cameras(calib);
-  std::vector<Camera> cameras = select_cameras(all, selection, calib);
+  std::vector<Camera> cameras = select_cameras(load_cameras(calib), selection, calib);
   if (videos.size() != cameras.size())
     throw Error(selection.empty()
                     ? fmt::format("{}: the calibration has {} cameras but {} videos were given", calib.string(),

@@ -211,8 +211,11 @@ TEST_F(Optimizers, AnnealedParticleFilterFindsThePeak) {
     opt->step(walk.space, objective.objective(), state);
     const double error = rms_error_steps(walk.space, state.estimate, objective.optimum);
     std::cout << "apf (defaults) frame " << f << ": RMS error " << error << " steps\n";
-    if (f < 2) EXPECT_LT(error, last);
-    if (f >= 2) EXPECT_LT(error, 1.0);
+    if (f < 2) {
+      EXPECT_LT(error, last);
+    } else {
+      EXPECT_LT(error, 1.0);
+    }
     last = error;
   }
   EXPECT_TRUE(objective.all_inside);

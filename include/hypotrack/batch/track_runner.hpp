@@ -31,8 +31,8 @@ namespace hypotrack::batch {
 inline constexpr const char* k_track_runner_id = "track-v1";
 
 // A sequence's `options` map: the `track` options by their flag names without "--"
-// (optimizer, optimizer-options, hypotheses, prior, work-size, coarse-work-size, empty-frames, backend, config,
-// seed, on-bad-frame) and the tracker's scale, background-frames and validation, plus `overlays`
+// (optimizer, optimizer-options, hypotheses, prior, work-size, coarse-work-size, cameras, empty-frames, backend,
+// config, seed, on-bad-frame) and the tracker's scale, background-frames and validation, plus `overlays`
 // (default true; false: no overlay_cam<K>.mp4) and `max-error-mm` (with ground truth: a frame's
 // MPJPE above it fails the sequence as a lost track). Throws Error naming the key.
 struct TrackRunOptions {

@@ -67,8 +67,7 @@ public:
   // still come from `objective`. c2f uses it (levels, gradient search, cma_coarse_generations);
   // the others ignore it.
   virtual OptimizerSummary step_with_coarse(const SearchSpace& space, const BatchObjective& objective,
-                                            const BatchObjective& coarse, TrackState& state) {
-    (void)coarse;
+                                            const BatchObjective& /*coarse*/, TrackState& state) {
     return step(space, objective, state);
   }
 };
