@@ -7,8 +7,10 @@
 # 2nd; FPS=15 samples every motion at 15 frames/s (every 8th / 4th frame: 1 s, twice the motion
 # between frames). Each motion is synthesised once with 4 cameras on a ring (synth --cameras 4) and
 # tracked from each camera set of VIEWS (default "1,2,3,4 1,2 1": all four views, two at right
-# angles, one; track --cameras), so every row sees the same images.
-# Usage: [SIZE=WxH] [VIEWS="1,2,3,4 1,2 1"] scripts/accuracy-table.sh [OUT [TRACK_ARGS...]] (default /tmp/hypotrack-accuracy);
+# angles, one; track --cameras), so every row sees the same images. SEEDS (default "1") tracks each
+# camera set once per tracker seed (track --seed; the images stay the same) and, for more than
+# one, adds a row of the mean MPJPE and PA-MPJPE, the worst frame of all and the mean frames/s.
+# Usage: [SIZE=WxH] [VIEWS="1,2,3,4 1,2 1"] [SEEDS="1 2 3"] scripts/accuracy-table.sh [OUT [TRACK_ARGS...]] (default /tmp/hypotrack-accuracy);
 # TRACK_ARGS go to every track command after the demo settings (e.g. --foreground-at input). HYPOTRACK
 # names another binary (default build/hypotrack).
 set -euo pipefail
@@ -19,25 +21,36 @@ size=${SIZE:-640x480}
 coarse="$((${size%x*} * 9 / 40))x$((${size#*x} * 9 / 40))"   # 0.45 of the working size: 144x108 at 640x480
 case ${FPS:-30} in 30) s120=4 s60=2 ;; 15) s120=8 s60=4 ;; *) echo "accuracy-table: FPS must be 30 or 15" >&2; exit 2 ;; esac
 read -r -a camera_sets <<< "${VIEWS:-1,2,3,4 1,2 1}"
+read -r -a seeds <<< "${SEEDS:-1}"
 extra=("${@:2}")
 run() {  # name bvh frames
   local d="$out/$1"; rm -rf "$d"; mkdir -p "$d"
   "$hypotrack" synth --bvh "$2" --frames "$3" --cameras 4 --size "$size" --empty-frames 5 --noise 2 \
     --background data/frames/pose2sim_cam01_f030.jpg --out "$d/synth" > /dev/null 2>&1
-  local cameras
+  local cameras seed frames mpjpe pa worst fps
   for cameras in "${camera_sets[@]}"; do
-    local videos=() k t="$d/track-cam${cameras//,/}"
+    local videos=() k rows=()
     for k in ${cameras//,/ }; do videos+=("$d/synth/cam$k.mp4"); done
-    "$hypotrack" track --video "${videos[@]}" --calib "$d/synth/calib.yaml" --cameras "$cameras" --init-bvh "$d/synth/truth.bvh:5" \
-      --frames 5: --empty-frames 5 --backend embree --config data/track/likelihood.yaml --optimizer c2f \
-      --optimizer-options "$(cat data/track/c2f.json)" --coarse-work-size "$coarse" --fit-shape --no-overlays "${extra[@]}" --out "$t" --json > "$t.json" 2> /dev/null
-    "$hypotrack" eval --truth "$d/synth" --estimate "$t" --json | python3 -c "import json,sys; d=json.load(sys.stdin); \
+    for seed in "${seeds[@]}"; do
+      local t="$d/track-cam${cameras//,/}-seed$seed"
+      "$hypotrack" track --video "${videos[@]}" --calib "$d/synth/calib.yaml" --cameras "$cameras" --init-bvh "$d/synth/truth.bvh:5" \
+        --frames 5: --empty-frames 5 --backend embree --config data/track/likelihood.yaml --optimizer c2f \
+        --optimizer-options "$(cat data/track/c2f.json)" --coarse-work-size "$coarse" --fit-shape --no-overlays --seed "$seed" \
+        "${extra[@]}" --out "$t" --json > "$t.json" 2> /dev/null
+      rows+=("$("$hypotrack" eval --truth "$d/synth" --estimate "$t" --json | python3 -c "import json,sys; d=json.load(sys.stdin); \
 s=json.load(open('$t/summary.json')); \
-print('| $1 | $cameras | %d | %.1f | %.1f | %.1f | %.2f |' % (d['frames'], d['mpjpe_mm'], d['pa_mpjpe_mm'], max(d['per_frame_mm']), s['frames_per_second']))"
+print('%d %.1f %.1f %.1f %.2f' % (d['frames'], d['mpjpe_mm'], d['pa_mpjpe_mm'], max(d['per_frame_mm']), s['frames_per_second']))")")
+      read -r frames mpjpe pa worst fps <<< "${rows[-1]}"
+      echo "| $1 | $cameras | $seed | $frames | $mpjpe | $pa | $worst | $fps |"
+    done
+    if (( ${#seeds[@]} > 1 )); then
+      printf '%s\n' "${rows[@]}" | python3 -c "import sys; r=[list(map(float, l.split())) for l in sys.stdin]; n=len(r); \
+print('| $1 | $cameras | mean of %d | %d | %.1f | %.1f | %.1f | %.2f |' % (n, r[0][0], sum(x[1] for x in r)/n, sum(x[2] for x in r)/n, max(x[3] for x in r), sum(x[4] for x in r)/n))"
+    fi
   done
 }
-echo "| motion | cameras | frames | MPJPE mm | PA-MPJPE mm | worst frame mm | frames/s |"
-echo "|---|---|---|---|---|---|---|"
+echo "| motion | cameras | seed | frames | MPJPE mm | PA-MPJPE mm | worst frame mm | frames/s |"
+echo "|---|---|---|---|---|---|---|---|"
 run salsa data/mocap/cmu_60_12_salsa_lead_scaled.bvh "400:$((400 + 15 * s60)):$s60"
 run jumps data/mocap/cmu_01_01_forward_jumps.bvh "300:$((300 + 15 * s120)):$s120"
 run walk_iclone data/mocap/cmu_02_01_walk_iclone.bvh "40:$((40 + 15 * s60)):$s60"
