@@ -290,6 +290,7 @@ void Tracker::initialise_background(const std::vector<std::vector<cv::Mat>>& fra
   if (frames.size() != observers_.size())
     throw Error(fmt::format("track: background frames for {} views, the tracker has {}", frames.size(), observers_.size()));
   for (std::size_t v = 0; v < observers_.size(); ++v) observers_[v]->initialise_background(frames[v], mode);
+  median_start_ = mode == BackgroundInit::Median;
 }
 
 void Tracker::observe(std::span<const cv::Mat> frames, FrameRecord& record) {
@@ -359,8 +360,11 @@ FrameRecord Tracker::track(std::span<const cv::Mat> frames, int index, std::span
     if (!record.lost_views.empty()) {
       const auto v = static_cast<std::size_t>(record.lost_views.front());
       throw Error(fmt::format("{}: the person is not visible in camera {} ('{}') at the initial pose: mean foreground "
-                              "{:.3f} under the model, below {}",
-                              init_.source, v + 1, views_[v].name, record.view_foreground[v], options_.lost_view_foreground));
+                              "{:.3f} under the model, below {}{}",
+                              init_.source, v + 1, views_[v].name, record.view_foreground[v], options_.lost_view_foreground,
+                              median_start_ ? " (the background started from the clip's temporal median, which holds a "
+                                              "person who stays: give --empty-frames N if the clip opens without them)"
+                                            : ""));
     }
     // The given pose is this frame's estimate: the body's shape is fitted at it, then the
     // appearance model starts from it.

@@ -39,6 +39,7 @@ TEST_F(LostViewCli, AViewThatNeverShowsThePersonIsRefused) {
   const auto r = run(args(video, out));
   EXPECT_NE(r.rc, 0);
   EXPECT_NE(r.err.find("the person is not visible in camera 2 ('cam2') at the initial pose"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("temporal median"), std::string::npos) << "the background had empty frames: " << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << "one line: " << r.err;
   EXPECT_FALSE(std::filesystem::exists(out));
 }

@@ -111,6 +111,40 @@ TEST_F(TrackCli, EvalOracleFitsTheTruthInTheTrackersSpace) {
   EXPECT_NE(expect_failure(fmt::format("eval --truth {}", quoted(seq_->truth))).find("--estimate or --oracle"), std::string::npos);
 }
 
+// Without --empty-frames the background starts from the clip's temporal median. Over the suite's
+// clip, which opens with empty frames, that median is the empty scene: no warning. A clip with
+// the person in every frame makes the median hold them, and the first pose's silhouette is then
+// mostly not foreground: one warning that says why and what to give.
+TEST_F(TrackCli, WarnsWhenTheMedianBackgroundHoldsThePerson) {
+  const auto median = [&](const track_test::SyntheticSequence& s, int first, const std::string& out) {
+    return run(fmt::format("track --video {} {} --calib {} --init-bvh {}:0 --frames {}:{} --backend embree --work-size 80x60 "
+                           "--optimizer c2f --optimizer-options '{{\"samples_per_dof\":2,\"beam\":1,\"gradient_iterations\":1}}' "
+                           "--no-overlays --json --out {}",
+                           quoted(s.videos[0]), quoted(s.videos[1]), quoted(s.calib), quoted(s.truth), first,
+                           first + s.frames, quoted(dir_ / out)));
+  };
+  const std::string warning = "little of the model is foreground";
+  const auto clean = median(*seq_, seq_->empty_frames, "clean");
+  ASSERT_EQ(clean.rc, 0) << clean.err;
+  EXPECT_EQ(clean.err.find(warning), std::string::npos) << clean.err;
+
+  const auto held = track_test::make_synthetic_sequence(dir_ / "held", 2, 5, 160, 120, 700, 4, 0);
+  const auto r = median(held, 0, "held_out");
+  ASSERT_EQ(r.rc, 0) << r.err;
+  EXPECT_NE(r.err.find(warning), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--empty-frames N"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find(warning), r.err.rfind(warning)) << "one warning: " << r.err;
+
+  // A person who hardly moves (three frames 1/120 s apart) is all median: the first frame's
+  // one-line refusal says why.
+  const auto still = track_test::make_synthetic_sequence(dir_ / "still", 2, 3, 160, 120, 700, 1, 0);
+  const auto refused = median(still, 0, "still_out");
+  EXPECT_NE(refused.rc, 0);
+  EXPECT_NE(refused.err.find("is not visible in camera"), std::string::npos) << refused.err;
+  EXPECT_NE(refused.err.find("temporal median, which holds a person who stays"), std::string::npos) << refused.err;
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "still_out"));
+}
+
 TEST_F(TrackCli, BadInputIsRefusedWithNoOutput) {
   const auto out = dir_ / "out";
   const std::string o = " --out " + quoted(out);

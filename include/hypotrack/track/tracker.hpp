@@ -166,6 +166,7 @@ private:
   std::unique_ptr<Optimizer> optimizer_;
   TrackState state_;
   bool started_ = false;
+  bool median_start_ = false;   // the backgrounds started from a temporal median: for the first frame's error
   std::vector<double> frames_scratch_;
 };
 
