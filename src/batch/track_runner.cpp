@@ -267,6 +267,9 @@ SequenceOutcome run_track_sequence(const SequenceSpec& spec, const std::optional
         corrupt_frames.push_back({{"frame", index}, {"video", video.string()}});
       }
       const FrameRecord record = corrupt != frames.end() ? tracker.predict(index) : tracker.track(frames, index);
+      if (!resume && done == 0 && options.tracker.empty_frames == 0)
+        if (const std::string w = median_start_warning(record, tracker); !w.empty())
+          std::cerr << fmt::format("hypotrack: warning: {}: {}\n", spec.name, w);
       nlohmann::json line = record.to_json(tracker.search_space());
       line.erase("ms");   // timings differ run to run: they would break byte-identical resumes
       jsonl << line.dump() << '\n';

@@ -110,23 +110,6 @@ double current_rss_mib() {
   return static_cast<double>(resident) * static_cast<double>(::sysconf(_SC_PAGESIZE)) / (1024.0 * 1024.0);
 }
 
-// Without --empty-frames each view's background starts from the clip's temporal median, which
-// holds a person who stays (docs/tracking.md, Round 11). Where the given first pose's silhouette
-// is then mostly not foreground, one warning names the views.
-void warn_median_start(const FrameRecord& first, const std::vector<Camera>& cameras) {
-  constexpr double kWeakForeground = 0.6;   // the synthetic clips with empty frames give 0.82–0.90
-  std::string weak;
-  for (std::size_t v = 0; v < cameras.size() && v < first.view_foreground.size(); ++v)
-    if (first.view_foreground[v] < kWeakForeground)
-      weak += fmt::format("{}camera {} ('{}') {:.2f}", weak.empty() ? "" : ", ", v + 1, cameras[v].name,
-                          first.view_foreground[v]);
-  if (!weak.empty())
-    std::cerr << fmt::format("track: warning: at the first pose little of the model is foreground ({}; below {}): the "
-                             "background starts from the clip's temporal median, which holds a person who stays; give "
-                             "--empty-frames N if the clip opens without the person (docs/tracking.md, Round 11)\n",
-                             weak, kWeakForeground);
-}
-
 // Views that lost the person: a warning on stderr when one does (and a note when it finds them
 // again), and the frames each sat out for summary.json.
 class LostViews {
@@ -262,6 +245,21 @@ void learn_background(Tracker& tracker, const std::vector<std::filesystem::path>
   tracker.initialise_background(picked, empty > 0 ? BackgroundInit::Mean : BackgroundInit::Median);
 }
 
+std::string median_start_warning(const FrameRecord& first, const Tracker& tracker) {
+  constexpr double kWeakForeground = 0.6;   // the synthetic clips with empty frames give 0.82–0.90
+  std::string weak;
+  for (int v = 0; v < tracker.views() && v < static_cast<int>(first.view_foreground.size()); ++v) {
+    const double fg = first.view_foreground[static_cast<std::size_t>(v)];
+    if (fg < kWeakForeground)
+      weak += fmt::format("{}camera {} ('{}') {:.2f}", weak.empty() ? "" : ", ", v + 1, tracker.observer(v).camera().name, fg);
+  }
+  if (weak.empty()) return {};
+  return fmt::format("at the first pose little of the model is foreground ({}; below {}): the background starts from "
+                     "the clip's temporal median, which holds a person who stays; give empty frames (--empty-frames N) "
+                     "if the clip opens without the person (docs/tracking.md, Round 11)",
+                     weak, kWeakForeground);
+}
+
 nlohmann::json run_track(const TrackJob& job) {
   const auto start = Clock::now();
   if (job.on_bad_frame != "stop" && job.on_bad_frame != "predict")
@@ -322,7 +320,8 @@ nlohmann::json run_track(const TrackJob& job) {
     const std::span<const double> true_pose = job.truth.empty() ? std::span<const double>{} : truth.motion.frame(index);
     const FrameRecord record = corrupt != frames.end() ? tracker.predict(index) : tracker.track(frames, index, true_pose);
     if (corrupt == frames.end()) lost.update(record, job.options.lost_view_foreground);   // a predicted frame sees nothing
-    if (done == 0 && job.options.empty_frames == 0) warn_median_start(record, cameras);
+    if (done == 0 && job.options.empty_frames == 0)
+      if (const std::string w = median_start_warning(record, tracker); !w.empty()) std::cerr << "track: warning: " << w << '\n';
     const auto out_start = Clock::now();
     jsonl << record.to_json(tracker.search_space()).dump() << '\n';
     motion.motion.values.insert(motion.motion.values.end(), record.channels.begin(), record.channels.end());

@@ -293,6 +293,12 @@ void Tracker::initialise_background(const std::vector<std::vector<cv::Mat>>& fra
   median_start_ = mode == BackgroundInit::Median;
 }
 
+std::string Tracker::median_hint() const {
+  return median_start_ ? " (the background started from the clip's temporal median, which holds a person who stays: "
+                         "give empty frames, --empty-frames N, if the clip opens without them)"
+                       : std::string();
+}
+
 void Tracker::observe(std::span<const cv::Mat> frames, FrameRecord& record) {
   if (frames.size() != observers_.size())
     throw Error(fmt::format("track: {} frames for {} views", frames.size(), observers_.size()));
@@ -362,9 +368,7 @@ FrameRecord Tracker::track(std::span<const cv::Mat> frames, int index, std::span
       throw Error(fmt::format("{}: the person is not visible in camera {} ('{}') at the initial pose: mean foreground "
                               "{:.3f} under the model, below {}{}",
                               init_.source, v + 1, views_[v].name, record.view_foreground[v], options_.lost_view_foreground,
-                              median_start_ ? " (the background started from the clip's temporal median, which holds a "
-                                              "person who stays: give --empty-frames N if the clip opens without them)"
-                                            : ""));
+                              median_hint()));
     }
     // The given pose is this frame's estimate: the body's shape is fitted at it, then the
     // appearance model starts from it.
@@ -373,7 +377,11 @@ FrameRecord Tracker::track(std::span<const cv::Mat> frames, int index, std::span
       shape_fit_ = fit_shape(*renderer_, skeleton, mapping_body_, init_.frame, views_, observations_, options_.shape_fit);
       set_shape(shape_fit_.shape);
     }
-    appearance_.initialise(*renderer_, skeleton, body_, init_.frame, views_, observations_);
+    try {
+      appearance_.initialise(*renderer_, skeleton, body_, init_.frame, views_, observations_);
+    } catch (const Error& e) {
+      throw Error(std::string(e.what()) + median_hint());
+    }
     record.appearance_ms = ms_since(a);
     started_ = true;
   } else {

@@ -198,6 +198,21 @@ TEST_F(BatchCliTest, CamerasSelectsViewsAsTrackDoes) {
             std::string::npos);
 }
 
+// As `track` does: with the sequence's empty frames, no median warning; without them the median
+// start holds the small, slow walker entirely, and the sequence fails with that reason.
+TEST_F(BatchCliTest, AMedianStartThatHoldsThePersonSaysSo) {
+  const auto manifest = make_manifest(1);
+  const auto with_empty = run("batch " + quoted(manifest) + " --out " + quoted(dir_ / "a") + " --json");
+  ASSERT_EQ(with_empty.rc, 0) << with_empty.err;
+  EXPECT_EQ(with_empty.err.find("temporal median"), std::string::npos) << with_empty.err;
+  auto text = slurp(manifest);
+  text.replace(text.find("empty-frames: 2"), 15, "empty-frames: 0");
+  const auto median = run("batch " + quoted(write("median.yaml", text)) + " --out " + quoted(dir_ / "b") + " --json");
+  EXPECT_NE(median.rc, 0);
+  EXPECT_NE(median.err.find("seq0 FAILED"), std::string::npos) << median.err;
+  EXPECT_NE(median.err.find("the background started from the clip's temporal median"), std::string::npos) << median.err;
+}
+
 TEST_F(BatchCliTest, ALostTrackFailsTheSequence) {
   auto text = slurp(make_manifest(1));
   text.replace(text.find("\"2:12:2\""), 8, "\"2:12:2\", options: {max-error-mm: 0.5}");

@@ -56,6 +56,11 @@ void learn_background(Tracker& tracker, const std::vector<std::filesystem::path>
 // Runs the job; returns the summary (what summary.json holds). Throws Error with nothing left at `out`.
 nlohmann::json run_track(const TrackJob& job);
 
+// Without empty frames each view's background starts from the clip's temporal median, which
+// holds a person who stays (docs/tracking.md, Round 11). For the first frame's record: a warning
+// naming the views where the given pose's silhouette is mostly not foreground, or "" if none.
+std::string median_start_warning(const FrameRecord& first, const Tracker& tracker);
+
 // The model's part colours blended over `image` and its outline drawn, from a label image (CV_32S).
 cv::Mat overlay_image(const cv::Mat& image, const cv::Mat& labels);
 

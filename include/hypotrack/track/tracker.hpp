@@ -166,7 +166,8 @@ private:
   std::unique_ptr<Optimizer> optimizer_;
   TrackState state_;
   bool started_ = false;
-  bool median_start_ = false;   // the backgrounds started from a temporal median: for the first frame's error
+  bool median_start_ = false;   // the backgrounds started from a temporal median: for the first frame's errors
+  std::string median_hint() const;   // " (the background started from ...)" after a median start, else ""
   std::vector<double> frames_scratch_;
 };
 
