@@ -193,8 +193,8 @@ std::vector<Camera> cameras_for_videos(const std::filesystem::path& calib, const
     throw Error(selection.empty()
                     ? fmt::format("{}: the calibration has {} cameras but {} videos were given", calib.string(),
                                   cameras.size(), videos.size())
-                    : fmt::format("{}: {} cameras selected but {} videos were given", calib.string(), cameras.size(),
-                                  videos.size()));
+                    : fmt::format("{}: {} camera{} selected but {} videos were given", calib.string(), cameras.size(),
+                                  cameras.size() == 1 ? "" : "s", videos.size()));
   int length = -1;
   for (std::size_t v = 0; v < videos.size(); ++v) {
     const VideoInfo info = probe_video(videos[v]);
@@ -254,10 +254,8 @@ std::string median_start_warning(const FrameRecord& first, const Tracker& tracke
       weak += fmt::format("{}camera {} ('{}') {:.2f}", weak.empty() ? "" : ", ", v + 1, tracker.observer(v).camera().name, fg);
   }
   if (weak.empty()) return {};
-  return fmt::format("at the first pose little of the model is foreground ({}; below {}): the background starts from "
-                     "the clip's temporal median, which holds a person who stays; give empty frames (--empty-frames N) "
-                     "if the clip opens without the person (docs/tracking.md, Round 11)",
-                     weak, kWeakForeground);
+  return fmt::format("at the first pose little of the model is foreground ({}; below {}): {} (docs/tracking.md, Round 11)",
+                     weak, kWeakForeground, k_median_start_reason);
 }
 
 nlohmann::json run_track(const TrackJob& job) {

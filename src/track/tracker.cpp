@@ -294,9 +294,7 @@ void Tracker::initialise_background(const std::vector<std::vector<cv::Mat>>& fra
 }
 
 std::string Tracker::median_hint() const {
-  return median_start_ ? " (the background started from the clip's temporal median, which holds a person who stays: "
-                         "give empty frames, --empty-frames N, if the clip opens without them)"
-                       : std::string();
+  return median_start_ ? fmt::format(" ({})", k_median_start_reason) : std::string();
 }
 
 void Tracker::observe(std::span<const cv::Mat> frames, FrameRecord& record) {

@@ -378,7 +378,7 @@ std::vector<BadInput> track_rows() {
       {"track-camera-twice", walk + " --cameras 1,cam1", {}, 1,
        e + "{data}/batch/walk_0/calib.yaml: camera 'cam1' is selected twice", "{dir}/out"},
       {"track-cameras-videos-mismatch", walk + " --cameras 2", {}, 1,
-       e + "{data}/batch/walk_0/calib.yaml: 1 cameras selected but 2 videos were given", "{dir}/out"},
+       e + "{data}/batch/walk_0/calib.yaml: 1 camera selected but 2 videos were given", "{dir}/out"},
       {"track-frames-backwards", walk + " --frames 5:2", {}, 1, e + "--frames '5:2': the stop must be >= the start", "{dir}/out"},
       {"track-frames-past-end", walk + " --frames 50:60", {}, 1, e + "--frames 50:60:1: no frame of the videos (10 frames) in range", "{dir}/out"},
       {"track-unknown-optimizer", walk + " --optimizer gradient", {}, 1,

@@ -88,7 +88,7 @@ TEST_F(TrackCli, TracksASubsetOfTheCalibrationsCameras) {
             std::string::npos);
   EXPECT_NE(expect_failure(args("--cameras 2,cam2 --out " + quoted(out)), out).find("camera 'cam2' is selected twice"),
             std::string::npos);
-  EXPECT_NE(expect_failure(args("--cameras 1 --out " + quoted(out)), out).find("1 cameras selected but 2 videos"),
+  EXPECT_NE(expect_failure(args("--cameras 1 --out " + quoted(out)), out).find("1 camera selected but 2 videos"),
             std::string::npos);
 }
 

@@ -88,6 +88,12 @@ struct FrameRecord {
   nlohmann::json to_json(const SearchSpace& space) const;   // one frames.jsonl line
 };
 
+// Why a first frame shows little of the person after a median background start, and what to
+// give: the one wording of the tracker's refusals and of track's and batch's warning.
+inline constexpr const char* k_median_start_reason =
+    "the background started from the clip's temporal median, which holds a person who stays: give empty frames "
+    "(--empty-frames N) if the clip opens without the person";
+
 class Tracker {
 public:
   // `cameras` are the calibrated cameras, already fitted to the videos (fit_to_video).
