@@ -43,10 +43,10 @@ std::vector<std::string> camera_selection(const nlohmann::json& value, const std
   return out;
 }
 
-InitialPose initial_pose(const SequenceSpec& spec) {
+InitialPose initial_pose(const SequenceSpec& spec, const fs::path& body) {
   const fs::path skeleton = spec.skeleton.value_or(fs::path());
   if (spec.init_frame >= 0) return initial_pose_from_bvh(fmt::format("{}:{}", spec.init_file.string(), spec.init_frame), skeleton);
-  return initial_pose_from_json(spec.init_file, skeleton);
+  return initial_pose_from_json(spec.init_file, skeleton, body);
 }
 
 // The channel values of a frames.jsonl line: its DOFs (exact: JSON doubles round-trip) through the pose space.
@@ -172,6 +172,7 @@ TrackRunOptions track_run_options(const nlohmann::json& options) {
     else if (key == "validation") t.validation = get_as<bool>(value, key, "true or false");
     else if (key == "config") t.config = get_as<std::string>(value, key, "a file name");
     else if (key == "prior") t.prior = get_as<std::string>(value, key, "a file name");
+    else if (key == "body") t.body = get_as<std::string>(value, key, "a file name");
     else if (key == "seed") t.seed = get_as<std::uint64_t>(value, key, "a non-negative integer");
     else if (key == "background-frames") t.background_frames = get_as<int>(value, key, "an integer");
     else if (key == "empty-frames") t.empty_frames = get_as<int>(value, key, "an integer");
@@ -188,7 +189,7 @@ TrackRunOptions track_run_options(const nlohmann::json& options) {
     }
     else
       throw Error(fmt::format("{}: unknown option (expected optimizer, optimizer-options, hypotheses, work-size, coarse-work-size, scale, backend, "
-                              "validation, config, prior, seed, background-frames, empty-frames, cameras, overlays, max-error-mm, on-bad-frame)",
+                              "validation, config, prior, body, seed, background-frames, empty-frames, cameras, overlays, max-error-mm, on-bad-frame)",
                               key));
   }
   t.validate();
@@ -201,7 +202,7 @@ void resolve_track_options(Manifest& manifest) {
     auto& spec = manifest.sequences[i];
     try {
       (void)track_run_options(spec.options);
-      for (const char* key : {"config", "prior"})
+      for (const char* key : {"config", "prior", "body"})
         if (spec.options.contains(key)) {
           const fs::path p = (base / spec.options[key].get<std::string>()).lexically_normal();
           if (!fs::is_regular_file(p)) throw Error(fmt::format("{}: file not found: {}", key, p.string()));
@@ -220,7 +221,9 @@ SequenceOutcome run_track_sequence(const SequenceSpec& spec, const std::optional
   const std::vector<Camera> cameras = cameras_for_videos(spec.calib, spec.videos, options.cameras);
   const VideoInfo info = probe_video(spec.videos.front());
   const int total = static_cast<int>(frame_indices(spec.frames, info.frame_count, "frames").size());
-  Tracker tracker(initial_pose(spec), cameras, options.tracker);
+  InitialPose init = initial_pose(spec, options.tracker.body);
+  const std::string init_source = init.source;
+  Tracker tracker(std::move(init), cameras, options.tracker);
 
   FrameRange rest = spec.frames;
   int done = 0;
@@ -316,7 +319,8 @@ SequenceOutcome run_track_sequence(const SequenceSpec& spec, const std::optional
                             {"views", tracker.views()},
                             {"cameras", camera_names(cameras)},
                             {"frame_range", spec.frames.to_string()},
-                            {"init", initial_pose(spec).source},
+                            {"init", init_source},
+                            {"body", t.body.empty() ? nlohmann::json(nullptr) : nlohmann::json(t.body.string())},
                             {"optimizer", t.optimizer},
                             {"optimizer_options", t.optimizer_options},
                             {"hypotheses_option", t.hypotheses},

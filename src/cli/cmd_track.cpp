@@ -53,6 +53,8 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--backend", o->tracker.backend, "auto, vulkan or embree")->capture_default_str();
   cmd->add_option("--config", o->tracker.config, "likelihood configuration YAML (docs/likelihood.md)");
+  cmd->add_option("--body", o->tracker.body,
+                  "body mapping YAML: parts, radii, DOFs and limits (default: the skeleton family's built-in; docs/body_model.md)");
   cmd->add_option("--seed", o->tracker.seed, "seed of the sequence's generator")->capture_default_str();
   cmd->add_option("--root-pivot", o->tracker.root_pivot,
                   "turn the root's rotations about this fraction of the torso's axis (0: the pelvis)")
@@ -77,7 +79,7 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
     job.cameras = o->cameras;
     job.out = o->out;
     job.on_bad_frame = o->on_bad_frame;
-    job.init = o->init.empty() ? initial_pose_from_bvh(o->init_bvh, o->skeleton) : initial_pose_from_json(o->init, o->skeleton);
+    job.init = o->init.empty() ? initial_pose_from_bvh(o->init_bvh, o->skeleton) : initial_pose_from_json(o->init, o->skeleton, o->tracker.body);
     if (!o->frames.empty()) job.frames = parse_frame_range(o->frames);
     job.options = o->tracker;
     if (o->foreground_at != "input" && o->foreground_at != "work")

@@ -360,6 +360,7 @@ nlohmann::json run_track(const TrackJob& job) {
       {"cameras", camera_names(cameras)},
       {"frame_range", job.frames.to_string()},
       {"init", job.init.source},
+      {"body", job.options.body.empty() ? nlohmann::json(nullptr) : nlohmann::json(job.options.body.string())},
       {"optimizer", job.options.optimizer},
       {"optimizer_options", job.options.optimizer_options},
       {"hypotheses_option", job.options.hypotheses},

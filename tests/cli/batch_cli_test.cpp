@@ -198,6 +198,29 @@ TEST_F(BatchCliTest, CamerasSelectsViewsAsTrackDoes) {
             std::string::npos);
 }
 
+// `body` as `track --body`, the file relative to the manifest: the same motion, summary.json
+// naming the file; a file that is not there is a manifest error naming the key.
+TEST_F(BatchCliTest, BodySetsTheMappingAsTrackDoes) {
+  std::string mapping = slurp(fs::path(HYPOTRACK_DATA_DIR) / "body" / "3dsmax.yaml");
+  mapping.replace(mapping.find("radius0: [0.15, 0.10]"), 21, "radius0: [0.20, 0.14]");
+  const auto body = write("wide.yaml", mapping);
+  auto text = slurp(make_manifest(1));
+  text.replace(text.find("\"2:12:2\""), 8, "\"2:12:2\", options: {body: wide.yaml}");
+  run_json("batch " + quoted(write("wide_manifest.yaml", text)) + " --out " + quoted(dir_ / "b") + " --json");
+  const auto seq = dir_ / "seq0";
+  run_json(fmt::format("track --video {} {} --calib {} --init-bvh {}:{} --frames 2:12:2 --empty-frames 2 --backend embree "
+                       "--work-size 64x48 --optimizer pso --optimizer-options '{{\"particles\": 8, \"generations\": 2}}' "
+                       "--seed 3 --body {} --no-overlays --out {} --json",
+                       quoted(seq / "cam1.mp4"), quoted(seq / "cam2.mp4"), quoted(seq / "calib.yaml"), (seq / "truth.bvh").string(),
+                       k_empty, quoted(body), quoted(dir_ / "t")));
+  EXPECT_EQ(slurp(dir_ / "b" / "seq0" / "motion.bvh"), slurp(dir_ / "t" / "motion.bvh"));
+  EXPECT_EQ(nlohmann::json::parse(slurp(dir_ / "b" / "seq0" / "summary.json"))["body"], body.lexically_normal().string());
+  text.replace(text.find("body: wide.yaml"), 15, "body: thin.yaml");
+  EXPECT_NE(expect_failure("batch " + quoted(write("bad.yaml", text)) + " --out " + quoted(dir_ / "bad"), dir_ / "bad")
+                .find("options.body: file not found"),
+            std::string::npos);
+}
+
 // As `track` does: with the sequence's empty frames, no median warning; without them the median
 // start holds the small, slow walker entirely, and the sequence fails with that reason.
 TEST_F(BatchCliTest, AMedianStartThatHoldsThePersonSaysSo) {

@@ -145,6 +145,49 @@ TEST_F(TrackCli, WarnsWhenTheMedianBackgroundHoldsThePerson) {
   EXPECT_FALSE(std::filesystem::exists(dir_ / "still_out"));
 }
 
+// --body: the tracker's parts, radii, DOFs and limits from a mapping file. The built-in mapping
+// given as a file tracks to the same bytes; fatter primitives change what the scorer sees; the
+// file's limits bound an --init POSE.json; a file that is no mapping is refused with no output.
+TEST_F(TrackCli, TracksWithTheBodyMappingGiven) {
+  const std::string builtin = slurp(std::filesystem::path(HYPOTRACK_DATA_DIR) / "body" / "3dsmax.yaml");
+  const auto edited = [&](const std::string& from, const std::string& to) {
+    std::string text = builtin;
+    const auto at = text.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    return at == std::string::npos ? text : text.replace(at, from.size(), to);
+  };
+  const std::string common = "--optimizer pso --hypotheses 8 --work-size 80x60 --no-overlays --json --out ";
+  const auto plain = run(args(common + quoted(dir_ / "plain")));
+  const auto same = run(args("--body " + quoted(write("same.yaml", builtin)) + " " + common + quoted(dir_ / "same")));
+  const auto wide = run(args("--body " + quoted(write("wide.yaml", edited("radius0: [0.15, 0.10]", "radius0: [0.30, 0.20]"))) + " " +
+                             common + quoted(dir_ / "wide")));
+  ASSERT_EQ(plain.rc, 0) << plain.err;
+  ASSERT_EQ(same.rc, 0) << same.err;
+  ASSERT_EQ(wide.rc, 0) << wide.err;
+  EXPECT_TRUE(nlohmann::json::parse(plain.out)["body"].is_null());
+  EXPECT_EQ(nlohmann::json::parse(same.out)["body"], (dir_ / "same.yaml").string());
+  EXPECT_EQ(slurp(dir_ / "same" / "motion.bvh"), slurp(dir_ / "plain" / "motion.bvh"));
+  // The given first pose's record: the doubled torso covers more pixels (measured 631 against 553).
+  const auto first = [&](const char* run_dir) { return track_test::read_jsonl(dir_ / run_dir / "frames.jsonl").front(); };
+  EXPECT_GT(first("wide")["terms"]["model_pixels"].get<double>(), 1.1 * first("plain")["terms"]["model_pixels"].get<double>());
+
+  const auto stiff = write("stiff.yaml", edited("{joint: LeftKnee, hinge: [0.939693, 0.342020, 0], limits: [-10, 160]}",
+                                                "{joint: LeftKnee, hinge: [0.939693, 0.342020, 0], limits: [-10, 5]}"));
+  const auto bent = write("bent.json", R"({"dofs": {"LeftKnee.hinge": 20}})");
+  const auto from_json = [&](const std::filesystem::path& body, const std::filesystem::path& out) {
+    return fmt::format("track --video {} {} --calib {} --init {} --skeleton {} --body {} --frames {}:{} --empty-frames {} "
+                       "--backend embree {}{}",
+                       quoted(seq_->videos[0]), quoted(seq_->videos[1]), quoted(seq_->calib), quoted(bent), quoted(seq_->truth),
+                       quoted(body), seq_->empty_frames, seq_->empty_frames + 1, seq_->empty_frames, common, quoted(out));
+  };
+  EXPECT_EQ(run(from_json(dir_ / "same.yaml", dir_ / "bent_ok")).rc, 0);
+  EXPECT_NE(expect_failure(from_json(stiff, dir_ / "bent"), dir_ / "bent").find("LeftKnee.hinge = 20 is outside its limits [-10, 5]"),
+            std::string::npos);
+  EXPECT_NE(expect_failure(args("--body " + quoted(write("bad.yaml", "parts: 3\n")) + " --out " + quoted(dir_ / "bad")), dir_ / "bad")
+                .find("bad.yaml"),
+            std::string::npos);
+}
+
 TEST_F(TrackCli, BadInputIsRefusedWithNoOutput) {
   const auto out = dir_ / "out";
   const std::string o = " --out " + quoted(out);

@@ -40,6 +40,7 @@ struct TrackerOptions {
   std::string backend = "auto";            // auto | vulkan | embree
   bool validation = false;                 // Vulkan validation layer (tests)
   std::filesystem::path config;            // likelihood YAML (docs/likelihood.md); empty: defaults
+  std::filesystem::path body;              // body mapping YAML (docs/body_model.md); empty: the family's built-in
   std::filesystem::path prior;             // PCA prior YAML (prior learn); empty: constant velocity
   std::uint64_t seed = 1;
   int background_frames = 25;              // frames spread over the clip for the median background
@@ -68,8 +69,10 @@ InitialPose initial_pose_from_bvh(const std::string& file_and_frame, const std::
 void check_same_skeleton(const Skeleton& own, const Skeleton& other, const std::string& where, std::string_view what);
 // `--init POSE.json` ({"channels": [...]} over all channels of the skeleton, and/or
 // {"dofs": {"<joint>.<channel>": value, ...}} over Roberts' 22 DOFs on top of the skeleton's
-// first frame) with `--skeleton FILE.bvh` (required). Errors name the file and key.
-InitialPose initial_pose_from_json(const std::filesystem::path& pose_json, const std::filesystem::path& skeleton);
+// first frame) with `--skeleton FILE.bvh` (required). Errors name the file and key. The DOFs and
+// their limits are those of `body` (a mapping file; empty: the skeleton family's built-in).
+InitialPose initial_pose_from_json(const std::filesystem::path& pose_json, const std::filesystem::path& skeleton,
+                                   const std::filesystem::path& body = {});
 
 // One tracked frame.
 struct FrameRecord {
