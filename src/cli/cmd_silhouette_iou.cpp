@@ -30,7 +30,7 @@ const CommandRegistrar registrar(85, [](CLI::App& app) {
   cmd->add_option("--track", o->track, "hypotrack track output folder (motion.bvh, frames.jsonl)")->required();
   cmd->add_option("--video", o->videos, "the videos that were tracked, one per camera")->required();
   cmd->add_option("--calib", o->calib, "their calibration (OpenCV YAML, or Qualisys .qca.txt)")->required();
-  cmd->add_option("--body", o->body, "body mapping file (default: the built-in mapping of the skeleton's family)");
+  cmd->add_option("--body", o->body, "body mapping file (default: the track's, from its summary.json, else the skeleton family's built-in)");
   cmd->add_option("--method", o->iou.method, "median or mog2")->capture_default_str();
   cmd->add_option("--work-size", o->work_size, "size compared at, WxH (default: a quarter of the calibrated size)");
   cmd->add_option("--median-frames", o->iou.median_frames, "median: frames spread over the clip")->capture_default_str();
@@ -63,8 +63,8 @@ const CommandRegistrar registrar(85, [](CLI::App& app) {
     if (!temp.empty()) std::filesystem::rename(temp, o->pictures);
 
     nlohmann::json views = nlohmann::json::array();
-    std::string text = fmt::format("silhouette-iou ({}, {}x{}): {} frames\n", o->iou.method, r.work_size.width,
-                                   r.work_size.height, r.frames.size());
+    std::string text = fmt::format("silhouette-iou ({}, {}x{}): {} frames, body {}{}\n", o->iou.method, r.work_size.width,
+                                   r.work_size.height, r.frames.size(), r.body, r.fitted_shape ? " with the fitted shape" : "");
     for (std::size_t v = 0; v < r.views.size(); ++v) {
       const auto worst = std::min_element(r.iou[v].begin(), r.iou[v].end()) - r.iou[v].begin();
       views.push_back({{"name", r.views[v]}, {"min", r.min[v]}, {"mean", r.mean[v]},
@@ -76,6 +76,8 @@ const CommandRegistrar registrar(85, [](CLI::App& app) {
                         r.overall_mean, r.below_threshold, r.frames.size() * r.views.size(), r.threshold);
     const nlohmann::json json{{"method", o->iou.method},
                               {"work_size", {r.work_size.width, r.work_size.height}},
+                              {"body", r.body},
+                              {"fitted_shape", r.fitted_shape},
                               {"frames", r.frames},
                               {"views", views},
                               {"min", r.overall_min},

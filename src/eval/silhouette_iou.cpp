@@ -12,6 +12,7 @@
 #include "hypotrack/model/body_model.hpp"
 #include "hypotrack/observe/observer.hpp"
 #include "hypotrack/render/renderer.hpp"
+#include "hypotrack/track/shape_fit.hpp"
 #include "hypotrack/track/track_output.hpp"
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
@@ -79,18 +80,50 @@ cv::Mat touching_components(const cv::Mat& model, const cv::Mat& foreground) {
 
 cv::Mat binary(const cv::Mat& m) { return m != 0; }
 
-// The cameras a track used, as its summary.json lists them (track --cameras); empty (all the
-// calibration's) for a folder without that list.
-std::vector<std::string> tracked_cameras(const std::filesystem::path& summary_json) {
+// What a track's summary.json says about how it tracked: the cameras (track --cameras; empty: all
+// the calibration's), the body mapping file (track --body; empty: the built-in one) and the
+// fitted shape per part name (track --fit-shape; null without). A folder without summary.json
+// gives none of them.
+struct TrackedSetup {
+  std::vector<std::string> cameras;
+  std::filesystem::path body;
+  nlohmann::json shape;
+};
+
+TrackedSetup tracked_setup(const std::filesystem::path& summary_json) {
+  TrackedSetup setup;
   std::ifstream in(summary_json);
-  if (!in) return {};
+  if (!in) return setup;
   try {
     const nlohmann::json j = nlohmann::json::parse(in);
-    if (!j.contains("cameras")) return {};
-    return j.at("cameras").get<std::vector<std::string>>();
+    if (j.contains("cameras")) setup.cameras = j.at("cameras").get<std::vector<std::string>>();
+    if (j.contains("body") && j.at("body").is_string()) setup.body = j.at("body").get<std::string>();
+    if (j.contains("shape_fit") && j.at("shape_fit").is_object()) setup.shape = j.at("shape_fit").at("shape");
   } catch (const nlohmann::json::exception& e) {
     throw Error(fmt::format("{}: not a track summary ({})", summary_json.string(), e.what()));
   }
+  return setup;
+}
+
+// The body the track scored with: the mapping with the fitted shape applied, part by part.
+BodyModel tracked_body(const Skeleton& skeleton, const std::filesystem::path& mapping, const nlohmann::json& shape,
+                       const std::filesystem::path& summary_json) {
+  BodyModel body = mapping.empty() ? build_body_model(skeleton) : build_body_model(skeleton, mapping);
+  if (shape.is_null()) return body;
+  std::vector<PartShape> parts(body.parts.size());
+  try {
+    for (std::size_t p = 0; p < body.parts.size(); ++p) {
+      const auto it = shape.find(body.parts[p].name);
+      if (it == shape.end()) continue;
+      const auto r = it->at("radius").get<std::vector<double>>();
+      const auto t = it->at("shift").get<std::vector<double>>();
+      if (r.size() != 2 || t.size() != 3) throw Error("radius needs 2 values and shift 3");
+      parts[p] = {{r[0], r[1]}, it->at("length").get<double>(), {t[0], t[1], t[2]}};
+    }
+  } catch (const std::exception& e) {
+    throw Error(fmt::format("{}: shape_fit.shape: {}", summary_json.string(), e.what()));
+  }
+  return shaped_body(body, parts);
 }
 
 std::vector<int> tracked_frames(const std::filesystem::path& jsonl) {
@@ -174,8 +207,12 @@ SilhouetteIouReport evaluate_silhouette_iou(const std::filesystem::path& track_d
   if (static_cast<int>(report.frames.size()) != motion.motion.frame_count)
     throw Error(fmt::format("{}: {} frames, but frames.jsonl has {} lines", (track_dir / "motion.bvh").string(),
                             motion.motion.frame_count, report.frames.size()));
-  const BodyModel body = body_file.empty() ? build_body_model(motion.skeleton) : build_body_model(motion.skeleton, body_file);
-  const std::vector<Camera> calibrated = cameras_for_videos(calib, videos, tracked_cameras(track_dir / "summary.json"));
+  const TrackedSetup setup = tracked_setup(track_dir / "summary.json");
+  const std::filesystem::path mapping = body_file.empty() ? setup.body : body_file;
+  const BodyModel body = tracked_body(motion.skeleton, mapping, setup.shape, track_dir / "summary.json");
+  report.body = mapping.empty() ? "built-in" : mapping.string();
+  report.fitted_shape = !setup.shape.is_null();
+  const std::vector<Camera> calibrated = cameras_for_videos(calib, videos, setup.cameras);
   const VideoInfo info = probe_video(videos[0]);
   if (report.frames.back() >= info.frame_count)
     throw Error(fmt::format("{}: frame {} is tracked, but {} has {} frames", (track_dir / "frames.jsonl").string(),

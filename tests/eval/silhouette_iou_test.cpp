@@ -16,6 +16,8 @@
 namespace hypotrack {
 namespace {
 
+std::filesystem::path data_body_file() { return std::filesystem::path(HYPOTRACK_DATA_DIR) / "body" / "3dsmax.yaml"; }
+
 TEST(SilhouetteIou, MaskArithmetic) {
   cv::Mat model = cv::Mat::zeros(40, 60, CV_8U), fg = cv::Mat::zeros(40, 60, CV_8U);
   model(cv::Rect(10, 10, 10, 20)).setTo(1);   // 200 pixels
@@ -112,6 +114,33 @@ TEST(SilhouetteIou, TruePosesAgreeAndShiftedOnesDoNot) {
   }
   EXPECT_EQ(good.below_threshold, 0);
   EXPECT_TRUE(std::filesystem::exists(dir / "pictures" / "cam2" / fmt::format("{:06}.png", seq.empty_frames)));
+  // The model is the body the track scored with: a fitted shape in summary.json (a torso twice
+  // as wide) lowers the true poses' IoU, and the same torso from a mapping file named by
+  // summary.json's "body" (track --body) gives the same; an explicit body overrides it.
+  const auto with_summary = [&](const char* name, const nlohmann::json& summary) {
+    std::filesystem::copy(dir / "true", dir / name, std::filesystem::copy_options::recursive);
+    std::ofstream(dir / name / "summary.json") << summary.dump();
+    return dir / name;
+  };
+  const nlohmann::json wide_torso = {{"torso", {{"radius", {2.0, 2.0}}, {"length", 1.0}, {"shift", {0, 0, 0}}}}};
+  const auto fitted = evaluate_silhouette_iou(with_summary("fitted", {{"shape_fit", {{"shape", wide_torso}}}}), seq.videos,
+                                              seq.calib, {}, o);
+  std::ifstream builtin(data_body_file());
+  std::string mapping{std::istreambuf_iterator<char>(builtin), {}};
+  mapping.replace(mapping.find("radius0: [0.15, 0.10]"), 21, "radius0: [0.30, 0.20]");
+  std::ofstream(dir / "wide.yaml") << mapping;
+  const auto mapped = with_summary("mapped", {{"body", (dir / "wide.yaml").string()}, {"shape_fit", nullptr}});
+  const auto by_file = evaluate_silhouette_iou(mapped, seq.videos, seq.calib, {}, o);
+  const auto overridden = evaluate_silhouette_iou(mapped, seq.videos, seq.calib, data_body_file(), o);
+  EXPECT_TRUE(fitted.fitted_shape);
+  EXPECT_EQ(fitted.body, "built-in");
+  EXPECT_FALSE(by_file.fitted_shape);
+  EXPECT_EQ(by_file.body, (dir / "wide.yaml").string());
+  for (std::size_t v = 0; v < 2; ++v) {
+    EXPECT_LT(fitted.mean[v], good.mean[v] - 0.03) << v << ": " << fitted.mean[v] << " against " << good.mean[v];
+    EXPECT_NEAR(by_file.mean[v], fitted.mean[v], 0.005) << v;
+    EXPECT_DOUBLE_EQ(overridden.mean[v], good.mean[v]) << v;
+  }
   // A track folder without its files.
   EXPECT_THROW(evaluate_silhouette_iou(dir / "missing", seq.videos, seq.calib, {}, o), Error);
   std::filesystem::remove_all(dir);

@@ -47,12 +47,16 @@ struct SilhouetteIouReport {
   int below_threshold = 0;                  // (view, frame) pairs under `threshold`
   double threshold = 0.7;
   cv::Size work_size;
+  std::string body;                         // the mapping rendered: "built-in" or its file
+  bool fitted_shape = false;                // with the track's fitted shape (summary.json's shape_fit)
 };
 
 // A `hypotrack track` output folder (motion.bvh, frames.jsonl) against its videos and calibration.
 // The videos are those of the cameras the track used (summary.json's "cameras", all the
 // calibration's when it has none), in that order.
-// `body` is a mapping file (empty: the skeleton family's built-in one). With `pictures` non-empty,
+// The model is the body the track scored with: the mapping `body` (empty: summary.json's "body",
+// else the skeleton family's built-in one) with summary.json's fitted shape, when the track had
+// one (track --fit-shape), applied to its parts. With `pictures` non-empty,
 // writes pictures/cam<K>/NNNNNN.png there. Errors name the file.
 SilhouetteIouReport evaluate_silhouette_iou(const std::filesystem::path& track_dir,
                                             const std::vector<std::filesystem::path>& videos,
