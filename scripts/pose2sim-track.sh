@@ -2,7 +2,9 @@
 # Tracks all 100 frames of the 4-camera Pose2Sim clip from the committed skeleton and first pose
 # (data/pose2sim/, docs/pose2sim.md) and leaves the `hypotrack track` outputs in OUT (motion.bvh,
 # frames.jsonl, overlay_cam<K>.mp4, summary.json), then scores the model's silhouette against an
-# independent foreground (OUT/silhouette_iou.json). Run after scripts/setup.sh and scripts/build.sh.
+# independent foreground (OUT/silhouette_iou.json). The settings are the synthetic demo's
+# (data/track/c2f.json, --fit-shape, a coarse size of a fifth of the pixels). Run after
+# scripts/setup.sh and scripts/build.sh.
 # The clip: $POSE2SIM_DIR, default ../shared/data/video/pose2sim_single beside the checkout.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -12,8 +14,8 @@ hypotrack=${HYPOTRACK:-./build/hypotrack}
 videos=("$clip"/cam0{1,2,3,4}.mp4)
 "$hypotrack" track --video "${videos[@]}" --calib data/calib/pose2sim.yaml \
   --skeleton data/pose2sim/athlete.bvh --init data/pose2sim/first_pose.json \
-  --work-size 180x320 --backend embree --config data/track/likelihood.yaml --optimizer c2f \
-  --out "$out"
+  --work-size 180x320 --coarse-work-size 81x144 --backend embree --config data/track/likelihood.yaml \
+  --optimizer c2f --optimizer-options "$(cat data/track/c2f.json)" --fit-shape --out "$out"
 "$hypotrack" silhouette-iou --track "$out" --video "${videos[@]}" --calib data/calib/pose2sim.yaml \
   --method median --json > "$out/silhouette_iou.json"
 "$hypotrack" silhouette-iou --track "$out" --video "${videos[@]}" --calib data/calib/pose2sim.yaml --method mog2

@@ -234,15 +234,16 @@ void learn_background(Tracker& tracker, const std::vector<std::filesystem::path>
     throw Error(fmt::format("{} {}: the videos have only {} frames", empty_frames_name, empty, frame_count));
   const int every = empty > 0 ? 1 : std::max(1, frame_count / options.background_frames);
   const int last = empty > 0 ? empty : frame_count;
-  std::vector<std::vector<cv::Mat>> picked(videos.size());
+  // One view at a time: the frames are held at the input size (25 of 1080 × 1920 are 155 MB).
   for (std::size_t v = 0; v < videos.size(); ++v) {
+    std::vector<cv::Mat> picked;
     VideoReader reader(videos[v]);
     cv::Mat frame;
     while (reader.next_index() < last && reader.read(frame))
-      if ((reader.next_index() - 1) % every == 0 && !frame.empty()) picked[v].push_back(frame.clone());   // corrupt: skipped
-    if (picked[v].empty()) throw Error(fmt::format("{}: no frames to learn the background from", videos[v].string()));
+      if ((reader.next_index() - 1) % every == 0 && !frame.empty()) picked.push_back(frame.clone());   // corrupt: skipped
+    if (picked.empty()) throw Error(fmt::format("{}: no frames to learn the background from", videos[v].string()));
+    tracker.initialise_background(static_cast<int>(v), picked, empty > 0 ? BackgroundInit::Mean : BackgroundInit::Median);
   }
-  tracker.initialise_background(picked, empty > 0 ? BackgroundInit::Mean : BackgroundInit::Median);
 }
 
 std::string median_start_warning(const FrameRecord& first, const Tracker& tracker) {

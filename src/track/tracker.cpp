@@ -290,7 +290,13 @@ std::string Tracker::device() const { return renderer_->device(); }
 void Tracker::initialise_background(const std::vector<std::vector<cv::Mat>>& frames, BackgroundInit mode) {
   if (frames.size() != observers_.size())
     throw Error(fmt::format("track: background frames for {} views, the tracker has {}", frames.size(), observers_.size()));
-  for (std::size_t v = 0; v < observers_.size(); ++v) observers_[v]->initialise_background(frames[v], mode);
+  for (std::size_t v = 0; v < observers_.size(); ++v) initialise_background(static_cast<int>(v), frames[v], mode);
+}
+
+void Tracker::initialise_background(int view, std::span<const cv::Mat> frames, BackgroundInit mode) {
+  if (view < 0 || view >= static_cast<int>(observers_.size()))
+    throw Error(fmt::format("track: background frames for view {}, the tracker has {}", view + 1, observers_.size()));
+  observers_[static_cast<std::size_t>(view)]->initialise_background(frames, mode);
   median_start_ = mode == BackgroundInit::Median;
 }
 
