@@ -55,6 +55,16 @@ protected:
     return write("batch.yaml", yaml);
   }
 
+  // `track` on seq0 of make_manifest(1) as the manifest's defaults run it, with the `videos`
+  // given (quoted) and `extra` options, into `out`.
+  void track_as_manifest(const std::string& videos, const std::string& extra, const fs::path& out) {
+    const auto seq = dir_ / "seq0";
+    run_json(fmt::format("track --video {} --calib {} --init-bvh {}:{} --frames 2:12:2 --empty-frames 2 --backend embree "
+                         "--work-size 64x48 --optimizer pso --optimizer-options '{{\"particles\": 8, \"generations\": 2}}' "
+                         "--seed 3 {} --out {} --json",
+                         videos, quoted(seq / "calib.yaml"), (seq / "truth.bvh").string(), k_empty, extra, quoted(out)));
+  }
+
   // A run killed by HYPOTRACK_FAULT (inherited through popen): a SIGKILL, so no exit status
   // (or the shell's 128 + 9 for it).
   void run_killed(const std::string& fault, const std::string& args) const {
@@ -158,11 +168,7 @@ TEST_F(BatchCliTest, OutputsAreWhatTrackWrites) {
   const auto manifest = make_manifest(1);
   run_json("batch " + quoted(manifest) + " --out " + quoted(dir_ / "b") + " --checkpoint-every 2 --checkpoint-seconds 0 --json");
   const auto seq = dir_ / "seq0";
-  run_json(fmt::format("track --video {} {} --calib {} --init-bvh {}:{} --frames 2:12:2 --empty-frames 2 --backend embree "
-                       "--work-size 64x48 --optimizer pso --optimizer-options '{{\"particles\": 8, \"generations\": 2}}' "
-                       "--seed 3 --out {} --json",
-                       quoted(seq / "cam1.mp4"), quoted(seq / "cam2.mp4"), quoted(seq / "calib.yaml"), (seq / "truth.bvh").string(),
-                       k_empty, quoted(dir_ / "t")));
+  track_as_manifest(quoted(seq / "cam1.mp4") + " " + quoted(seq / "cam2.mp4"), "", dir_ / "t");
   EXPECT_EQ(slurp(dir_ / "b" / "seq0" / "motion.bvh"), slurp(dir_ / "t" / "motion.bvh"));
   std::istringstream batch_lines(slurp(dir_ / "b" / "seq0" / "frames.jsonl")), track_lines(slurp(dir_ / "t" / "frames.jsonl"));
   int lines = 0;
@@ -184,12 +190,7 @@ TEST_F(BatchCliTest, CamerasSelectsViewsAsTrackDoes) {
   text.replace(text.find("[seq0/cam1.mp4, seq0/cam2.mp4]"), 30, "[seq0/cam2.mp4]");
   text.replace(text.find("\"2:12:2\""), 8, "\"2:12:2\", options: {cameras: [2]}");
   run_json("batch " + quoted(write("one.yaml", text)) + " --out " + quoted(dir_ / "b") + " --json");
-  const auto seq = dir_ / "seq0";
-  run_json(fmt::format("track --video {} --calib {} --cameras cam2 --init-bvh {}:{} --frames 2:12:2 --empty-frames 2 "
-                       "--backend embree --work-size 64x48 --optimizer pso --optimizer-options '{{\"particles\": 8, \"generations\": 2}}' "
-                       "--seed 3 --no-overlays --out {} --json",
-                       quoted(seq / "cam2.mp4"), quoted(seq / "calib.yaml"), (seq / "truth.bvh").string(), k_empty,
-                       quoted(dir_ / "t")));
+  track_as_manifest(quoted(dir_ / "seq0" / "cam2.mp4"), "--cameras cam2 --no-overlays", dir_ / "t");
   EXPECT_EQ(slurp(dir_ / "b" / "seq0" / "motion.bvh"), slurp(dir_ / "t" / "motion.bvh"));
   EXPECT_EQ(nlohmann::json::parse(slurp(dir_ / "b" / "seq0" / "summary.json"))["cameras"], nlohmann::json::array({"cam2"}));
   text.replace(text.find("cameras: [2]"), 12, "cameras: 2");
@@ -208,11 +209,7 @@ TEST_F(BatchCliTest, BodySetsTheMappingAsTrackDoes) {
   text.replace(text.find("\"2:12:2\""), 8, "\"2:12:2\", options: {body: wide.yaml}");
   run_json("batch " + quoted(write("wide_manifest.yaml", text)) + " --out " + quoted(dir_ / "b") + " --json");
   const auto seq = dir_ / "seq0";
-  run_json(fmt::format("track --video {} {} --calib {} --init-bvh {}:{} --frames 2:12:2 --empty-frames 2 --backend embree "
-                       "--work-size 64x48 --optimizer pso --optimizer-options '{{\"particles\": 8, \"generations\": 2}}' "
-                       "--seed 3 --body {} --no-overlays --out {} --json",
-                       quoted(seq / "cam1.mp4"), quoted(seq / "cam2.mp4"), quoted(seq / "calib.yaml"), (seq / "truth.bvh").string(),
-                       k_empty, quoted(body), quoted(dir_ / "t")));
+  track_as_manifest(quoted(seq / "cam1.mp4") + " " + quoted(seq / "cam2.mp4"), "--body " + quoted(body) + " --no-overlays", dir_ / "t");
   EXPECT_EQ(slurp(dir_ / "b" / "seq0" / "motion.bvh"), slurp(dir_ / "t" / "motion.bvh"));
   EXPECT_EQ(nlohmann::json::parse(slurp(dir_ / "b" / "seq0" / "summary.json"))["body"], body.lexically_normal().string());
   text.replace(text.find("body: wide.yaml"), 15, "body: thin.yaml");
