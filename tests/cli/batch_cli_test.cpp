@@ -8,6 +8,7 @@
 #include <sys/mount.h>
 
 #include "cli/cli_fixture.hpp"
+#include "track/synthetic_sequence.hpp"
 #include "hypotrack/io/bvh.hpp"
 #include "scoped_env.hpp"
 
@@ -219,7 +220,8 @@ TEST_F(BatchCliTest, BodySetsTheMappingAsTrackDoes) {
 }
 
 // As `track` does: with the sequence's empty frames, no median warning; without them the median
-// start holds the small, slow walker entirely, and the sequence fails with that reason.
+// start holds the small, slow walker entirely, and the sequence fails with that reason; a walker
+// who moves more is tracked with the warning.
 TEST_F(BatchCliTest, AMedianStartThatHoldsThePersonSaysSo) {
   const auto manifest = make_manifest(1);
   const auto with_empty = run("batch " + quoted(manifest) + " --out " + quoted(dir_ / "a") + " --json");
@@ -231,6 +233,20 @@ TEST_F(BatchCliTest, AMedianStartThatHoldsThePersonSaysSo) {
   EXPECT_NE(median.rc, 0);
   EXPECT_NE(median.err.find("seq0 FAILED"), std::string::npos) << median.err;
   EXPECT_NE(median.err.find("the background started from the clip's temporal median"), std::string::npos) << median.err;
+
+  // A walker in every frame but moving (track's case in TrackCli.WarnsWhenTheMedianBackgroundHoldsThePerson):
+  // the sequence is tracked, with one warning naming it.
+  const auto held = track_test::make_synthetic_sequence(dir_ / "held", 2, 5, 160, 120, 700, 4, 0);
+  const auto manifest_held = write(
+      "held.yaml", fmt::format("defaults: {{optimizer: c2f, optimizer-options: {{samples_per_dof: 2, beam: 1, gradient_iterations: 1}},\n"
+                               "           backend: embree, work-size: 80x60, overlays: false}}\n"
+                               "sequences:\n  - {{name: held, videos: ['{}', '{}'], calib: '{}', init: '{}:0', frames: '0:5'}}\n",
+                               held.videos[0].string(), held.videos[1].string(), held.calib.string(), held.truth.string()));
+  const auto warned = run("batch " + quoted(manifest_held) + " --out " + quoted(dir_ / "c") + " --json");
+  ASSERT_EQ(warned.rc, 0) << warned.err;
+  const std::string warning = "hypotrack: warning: held: at the first pose little of the model is foreground";
+  EXPECT_NE(warned.err.find(warning), std::string::npos) << warned.err;
+  EXPECT_EQ(warned.err.find(warning), warned.err.rfind(warning)) << "one warning: " << warned.err;
 }
 
 TEST_F(BatchCliTest, ALostTrackFailsTheSequence) {
