@@ -177,6 +177,11 @@ TrackRunOptions track_run_options(const nlohmann::json& options) {
     else if (key == "background-frames") t.background_frames = get_as<int>(value, key, "an integer");
     else if (key == "empty-frames") t.empty_frames = get_as<int>(value, key, "an integer");
     else if (key == "cameras") o.cameras = camera_selection(value, key);
+    else if (key == "background") {
+      if (!value.is_array() || value.empty()) throw Error(fmt::format("{}: expected a list of file names, one per video", key));
+      t.background.clear();
+      for (const auto& f : value) t.background.push_back(get_as<std::string>(f, key, "a list of file names, one per video"));
+    }
     else if (key == "overlays") o.overlays = get_as<bool>(value, key, "true or false");
     else if (key == "on-bad-frame") {
       o.on_bad_frame = get_as<std::string>(value, key, "stop or predict");
@@ -189,7 +194,7 @@ TrackRunOptions track_run_options(const nlohmann::json& options) {
     }
     else
       throw Error(fmt::format("{}: unknown option (expected optimizer, optimizer-options, hypotheses, work-size, coarse-work-size, scale, backend, "
-                              "validation, config, prior, body, seed, background-frames, empty-frames, cameras, overlays, max-error-mm, on-bad-frame)",
+                              "validation, config, prior, body, seed, background-frames, empty-frames, background, cameras, overlays, max-error-mm, on-bad-frame)",
                               key));
   }
   t.validate();
@@ -202,13 +207,16 @@ void resolve_track_options(Manifest& manifest) {
     auto& spec = manifest.sequences[i];
     try {
       (void)track_run_options(spec.options);
+      const auto resolve = [&](nlohmann::json& name, const char* key) {
+        const fs::path p = (base / name.get<std::string>()).lexically_normal();
+        if (!fs::is_regular_file(p)) throw Error(fmt::format("{}: file not found: {}", key, p.string()));
+        name = p.string();
+        spec.more_inputs.push_back(p);
+      };
       for (const char* key : {"config", "prior", "body"})
-        if (spec.options.contains(key)) {
-          const fs::path p = (base / spec.options[key].get<std::string>()).lexically_normal();
-          if (!fs::is_regular_file(p)) throw Error(fmt::format("{}: file not found: {}", key, p.string()));
-          spec.options[key] = p.string();
-          spec.more_inputs.push_back(p);
-        }
+        if (spec.options.contains(key)) resolve(spec.options[key], key);
+      if (spec.options.contains("background"))
+        for (auto& name : spec.options["background"]) resolve(name, "background");
       if (const auto truth = default_truth(spec); !spec.truth && fs::is_regular_file(truth)) spec.truth = truth;
     } catch (const Error& e) {
       throw Error(fmt::format("{}: sequences[{}] ({}).options.{}", manifest.path.string(), i, spec.name, e.what()));
@@ -270,7 +278,7 @@ SequenceOutcome run_track_sequence(const SequenceSpec& spec, const std::optional
         corrupt_frames.push_back({{"frame", index}, {"video", video.string()}});
       }
       const FrameRecord record = corrupt != frames.end() ? tracker.predict(index) : tracker.track(frames, index);
-      if (!resume && done == 0 && options.tracker.empty_frames == 0)
+      if (!resume && done == 0 && tracker.median_start())
         if (const std::string w = median_start_warning(record, tracker); !w.empty())
           std::cerr << fmt::format("hypotrack: warning: {}: {}\n", spec.name, w);
       nlohmann::json line = record.to_json(tracker.search_space());
@@ -326,6 +334,7 @@ SequenceOutcome run_track_sequence(const SequenceSpec& spec, const std::optional
                             {"hypotheses_option", t.hypotheses},
                             {"seed", t.seed},
                             {"empty_frames", t.empty_frames},
+                            {"background", paths_json(t.background)},
                             {"backend", t.backend},
                             {"work_size", {tracker.observer(0).work_size().width, tracker.observer(0).work_size().height}},
                             {"coarse_work_size", coarse_size_json(tracker)},

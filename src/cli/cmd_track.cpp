@@ -48,6 +48,8 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
                   "background model: the Mahalanobis distance at which p_f = 1/2 (docs/observation.md)")
       ->capture_default_str();
   cmd->add_option("--frames", o->frames, "frames A:B[:STEP], half-open");
+  cmd->add_option("--background", o->tracker.background,
+                  "the empty scene, one per --video in its order: a video, image, or image folder or pattern (not with --empty-frames)");
   cmd->add_option("--empty-frames", o->tracker.empty_frames,
                   "the videos open with N frames without the person (synth --empty-frames): the background's mean")
       ->capture_default_str();

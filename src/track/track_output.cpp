@@ -159,6 +159,13 @@ nlohmann::json camera_names(const std::vector<Camera>& cameras) {
   return names;
 }
 
+nlohmann::json paths_json(std::span<const std::filesystem::path> paths) {
+  if (paths.empty()) return nullptr;
+  nlohmann::json out = nlohmann::json::array();
+  for (const auto& p : paths) out.push_back(p.string());
+  return out;
+}
+
 std::vector<Camera> select_cameras(std::vector<Camera> cameras, std::span<const std::string> selection,
                                    const std::filesystem::path& calib) {
   if (selection.empty()) return cameras;
@@ -229,6 +236,27 @@ cv::Mat overlay_image(const cv::Mat& image, const cv::Mat& labels) {
 
 void learn_background(Tracker& tracker, const std::vector<std::filesystem::path>& videos, const TrackerOptions& options,
                       int frame_count, std::string_view empty_frames_name) {
+  if (!options.background.empty()) {
+    // The empty scene, per view: the mean of up to background_frames of its frames, spread over it.
+    if (options.background.size() != videos.size())
+      throw Error(fmt::format("--background: {} empty-scene source{} for {} views (one per --video, in their order)",
+                              options.background.size(), options.background.size() == 1 ? "" : "s", videos.size()));
+    for (std::size_t v = 0; v < videos.size(); ++v) {
+      VideoReader reader(options.background[v]);
+      const int every = std::max(1, reader.info().frame_count / options.background_frames);
+      std::vector<cv::Mat> picked;
+      cv::Mat frame;
+      while (static_cast<int>(picked.size()) < options.background_frames && reader.read(frame))
+        if ((reader.next_index() - 1) % every == 0 && !frame.empty()) picked.push_back(frame.clone());
+      if (picked.empty()) throw Error(fmt::format("{}: no frames to learn the background from", options.background[v].string()));
+      try {
+        tracker.initialise_background(static_cast<int>(v), picked, BackgroundInit::Mean);
+      } catch (const Error& e) {
+        throw Error(fmt::format("--background {}: {}", options.background[v].string(), e.what()));
+      }
+    }
+    return;
+  }
   const int empty = options.empty_frames;
   if (empty >= frame_count)
     throw Error(fmt::format("{} {}: the videos have only {} frames", empty_frames_name, empty, frame_count));
@@ -319,7 +347,7 @@ nlohmann::json run_track(const TrackJob& job) {
     const std::span<const double> true_pose = job.truth.empty() ? std::span<const double>{} : truth.motion.frame(index);
     const FrameRecord record = corrupt != frames.end() ? tracker.predict(index) : tracker.track(frames, index, true_pose);
     if (corrupt == frames.end()) lost.update(record, job.options.lost_view_foreground);   // a predicted frame sees nothing
-    if (done == 0 && job.options.empty_frames == 0)
+    if (done == 0 && tracker.median_start())
       if (const std::string w = median_start_warning(record, tracker); !w.empty()) std::cerr << "track: warning: " << w << '\n';
     const auto out_start = Clock::now();
     jsonl << record.to_json(tracker.search_space()).dump() << '\n';
@@ -367,6 +395,7 @@ nlohmann::json run_track(const TrackJob& job) {
       {"hypotheses_option", job.options.hypotheses},
       {"seed", job.options.seed},
       {"empty_frames", job.options.empty_frames},
+      {"background", paths_json(job.options.background)},
       {"foreground_at", job.options.foreground_at_input ? "input" : "work"},
       {"foreground_threshold", job.options.foreground_threshold},
       {"root_pivot", job.options.root_pivot},

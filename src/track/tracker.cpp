@@ -65,6 +65,8 @@ void TrackerOptions::validate() const {
     throw Error(fmt::format("track: --foreground-threshold {}: {}", foreground_threshold, e.what()));
   }
   if (empty_frames < 0) throw Error(fmt::format("track: --empty-frames {} must be >= 0", empty_frames));
+  if (empty_frames > 0 && !background.empty())
+    throw Error("track: give --empty-frames or --background (the empty scene), not both");
   if (!(lost_view_foreground >= 0.0 && lost_view_foreground < 1.0))
     throw Error(fmt::format("track: lost_view_foreground {} must be in [0, 1)", lost_view_foreground));
   if (!optimizer_options.is_object()) throw Error("track: the optimizer options must be a JSON object");

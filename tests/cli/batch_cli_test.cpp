@@ -7,7 +7,10 @@
 #include <sstream>
 #include <sys/mount.h>
 
+#include <opencv2/imgcodecs.hpp>
+
 #include "cli/cli_fixture.hpp"
+#include "hypotrack/io/frames.hpp"
 #include "track/synthetic_sequence.hpp"
 #include "hypotrack/io/bvh.hpp"
 #include "scoped_env.hpp"
@@ -58,12 +61,12 @@ protected:
 
   // `track` on seq0 of make_manifest(1) as the manifest's defaults run it, with the `videos`
   // given (quoted) and `extra` options, into `out`.
-  void track_as_manifest(const std::string& videos, const std::string& extra, const fs::path& out) {
+  void track_as_manifest(const std::string& videos, const std::string& extra, const fs::path& out, int empty = k_empty) {
     const auto seq = dir_ / "seq0";
-    run_json(fmt::format("track --video {} --calib {} --init-bvh {}:{} --frames 2:12:2 --empty-frames 2 --backend embree "
+    run_json(fmt::format("track --video {} --calib {} --init-bvh {}:{} --frames 2:12:2 --empty-frames {} --backend embree "
                          "--work-size 64x48 --optimizer pso --optimizer-options '{{\"particles\": 8, \"generations\": 2}}' "
                          "--seed 3 {} --out {} --json",
-                         videos, quoted(seq / "calib.yaml"), (seq / "truth.bvh").string(), k_empty, extra, quoted(out)));
+                         videos, quoted(seq / "calib.yaml"), (seq / "truth.bvh").string(), k_empty, empty, extra, quoted(out)));
   }
 
   // A run killed by HYPOTRACK_FAULT (inherited through popen): a SIGKILL, so no exit status
@@ -216,6 +219,30 @@ TEST_F(BatchCliTest, BodySetsTheMappingAsTrackDoes) {
   text.replace(text.find("body: wide.yaml"), 15, "body: thin.yaml");
   EXPECT_NE(expect_failure("batch " + quoted(write("bad.yaml", text)) + " --out " + quoted(dir_ / "bad"), dir_ / "bad")
                 .find("options.body: file not found"),
+            std::string::npos);
+}
+
+// `background` as `track --background`: one empty-scene file per video, relative to the manifest
+// (here each view's first empty frame as an image); a file that is not there is a manifest error.
+TEST_F(BatchCliTest, BackgroundTakesTheEmptySceneAsTrackDoes) {
+  auto text = slurp(make_manifest(1));
+  std::string scenes;
+  for (int v = 1; v <= 2; ++v) {
+    VideoReader reader(dir_ / "seq0" / fmt::format("cam{}.mp4", v));
+    cv::Mat frame;
+    ASSERT_TRUE(reader.read(frame));
+    ASSERT_TRUE(cv::imwrite((dir_ / fmt::format("scene{}.png", v)).string(), frame));
+  }
+  text.replace(text.find("\"2:12:2\""), 8, "\"2:12:2\", options: {empty-frames: 0, background: [scene1.png, scene2.png]}");
+  run_json("batch " + quoted(write("scene.yaml", text)) + " --out " + quoted(dir_ / "b") + " --json");
+  const auto seq = dir_ / "seq0";
+  track_as_manifest(quoted(seq / "cam1.mp4") + " " + quoted(seq / "cam2.mp4"),
+                    "--background " + quoted(dir_ / "scene1.png") + " " + quoted(dir_ / "scene2.png") + " --no-overlays", dir_ / "t", 0);
+  EXPECT_EQ(slurp(dir_ / "b" / "seq0" / "motion.bvh"), slurp(dir_ / "t" / "motion.bvh"));
+  EXPECT_EQ(nlohmann::json::parse(slurp(dir_ / "b" / "seq0" / "summary.json"))["background"].size(), 2u);
+  text.replace(text.find("scene2.png"), 10, "scene3.png");
+  EXPECT_NE(expect_failure("batch " + quoted(write("bad.yaml", text)) + " --out " + quoted(dir_ / "bad"), dir_ / "bad")
+                .find("options.background: file not found"),
             std::string::npos);
 }
 

@@ -2,6 +2,9 @@
 // refused with a one-line reason and no output folder.
 #include <gtest/gtest.h>
 
+#include <opencv2/imgcodecs.hpp>
+
+#include "hypotrack/io/frames.hpp"
 #include "sequence_cli_fixture.hpp"
 
 namespace hypotrack::cli_test {
@@ -185,6 +188,48 @@ TEST_F(TrackCli, TracksWithTheBodyMappingGiven) {
             std::string::npos);
   EXPECT_NE(expect_failure(args("--body " + quoted(write("bad.yaml", "parts: 3\n")) + " --out " + quoted(dir_ / "bad")), dir_ / "bad")
                 .find("bad.yaml"),
+            std::string::npos);
+}
+
+// --background: the empty scene from separate sources, one per view. The clip's own empty frames
+// written out as one image folder per view give the background --empty-frames learns from them,
+// so the same motion; no median warning; the wrong count, both options, or an image of another
+// size are refused in one line with no output.
+TEST_F(TrackCli, LearnsTheBackgroundFromTheEmptySceneGiven) {
+  std::vector<std::string> scenes;
+  for (std::size_t v = 0; v < seq_->videos.size(); ++v) {
+    const auto folder = dir_ / fmt::format("scene{}", v + 1);
+    std::filesystem::create_directories(folder);
+    VideoReader reader(seq_->videos[v]);
+    cv::Mat frame;
+    while (reader.next_index() < seq_->empty_frames && reader.read(frame))
+      ASSERT_TRUE(cv::imwrite((folder / fmt::format("{:03}.png", reader.next_index() - 1)).string(), frame));
+    scenes.push_back(quoted(folder));
+  }
+  const auto track = [&](const std::string& background, const std::string& out_name) {
+    return fmt::format("track --video {} {} --calib {} --init-bvh {}:0 --frames {}:{} --backend embree {} "
+                       "--optimizer pso --hypotheses 8 --work-size 80x60 --no-overlays --json --out {}",
+                       quoted(seq_->videos[0]), quoted(seq_->videos[1]), quoted(seq_->calib), quoted(seq_->truth),
+                       seq_->empty_frames, seq_->empty_frames + seq_->frames, background, quoted(dir_ / out_name));
+  };
+  const auto empty = run(track(fmt::format("--empty-frames {}", seq_->empty_frames), "empty"));
+  const auto scene = run(track("--background " + scenes[0] + " " + scenes[1], "scene"));
+  ASSERT_EQ(empty.rc, 0) << empty.err;
+  ASSERT_EQ(scene.rc, 0) << scene.err;
+  EXPECT_EQ(slurp(dir_ / "scene" / "motion.bvh"), slurp(dir_ / "empty" / "motion.bvh"));
+  EXPECT_EQ(scene.err.find("temporal median"), std::string::npos) << scene.err;
+  EXPECT_EQ(nlohmann::json::parse(scene.out)["background"].size(), 2u);
+  EXPECT_TRUE(nlohmann::json::parse(empty.out)["background"].is_null());
+
+  EXPECT_NE(expect_failure(track("--background " + scenes[0], "one"), dir_ / "one").find("1 empty-scene source for 2 views"),
+            std::string::npos);
+  EXPECT_NE(expect_failure(track("--empty-frames 2 --background " + scenes[0] + " " + scenes[1], "both"), dir_ / "both")
+                .find("not both"),
+            std::string::npos);
+  const auto small = dir_ / "small.png";
+  ASSERT_TRUE(cv::imwrite(small.string(), cv::Mat(10, 10, CV_8UC3, cv::Scalar(90, 90, 90))));
+  EXPECT_NE(expect_failure(track("--background " + scenes[0] + " " + quoted(small), "small"), dir_ / "small")
+                .find("--background " + small.string()),
             std::string::npos);
 }
 

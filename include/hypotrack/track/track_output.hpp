@@ -41,6 +41,8 @@ std::vector<Camera> select_cameras(std::vector<Camera> cameras, std::span<const 
                                    const std::filesystem::path& calib);
 // The cameras' names, as summary.json lists the views (overlay_cam<K> is the K-th of them).
 nlohmann::json camera_names(const std::vector<Camera>& cameras);
+// File names as a JSON list; null for none (summary.json's "background").
+nlohmann::json paths_json(std::span<const std::filesystem::path> paths);
 // The selected cameras of the calibration (select_cameras), fitted to the videos, one video per
 // camera. Errors: a video count that differs from the camera count, videos of different lengths, a
 // video larger than its camera.
@@ -48,7 +50,8 @@ std::vector<Camera> cameras_for_videos(const std::filesystem::path& calib, const
                                        std::span<const std::string> selection = {});
 
 // The background: the mean of the leading `options.empty_frames` frames, or (none) the median of
-// `options.background_frames` frames spread over the whole clip (the person moves through it).
+// `options.background_frames` frames spread over the whole clip (the person moves through it);
+// with `options.background`, the mean of each view's empty-scene source instead.
 // `empty_frames_name` names that option in the error for too many empty frames.
 void learn_background(Tracker& tracker, const std::vector<std::filesystem::path>& videos, const TrackerOptions& options,
                       int frame_count, std::string_view empty_frames_name);

@@ -46,6 +46,10 @@ struct TrackerOptions {
   int background_frames = 25;              // frames spread over the clip for the median background
   int empty_frames = 0;                    // > 0: the clip opens with this many frames without the
                                            // person; the background is their mean instead
+  // Per view, in the videos' order: a video, image, or image folder or pattern of the empty
+  // scene; the background is the mean of up to `background_frames` of its frames. Not with
+  // empty_frames.
+  std::vector<std::filesystem::path> background;
   double lost_view_foreground = 0.1;       // a view whose mean p_f under the model (at the last estimate)
                                            // is below this has lost the person: left out of the frame's search
   double root_pivot = 0.0;                 // > 0: the root's rotations turn the body about the point this far
@@ -126,6 +130,8 @@ public:
   // Model labels of a pose (channel values) in every view at the working size, for overlays.
   std::vector<cv::Mat> labels(std::span<const double> channels);
   const ViewObserver& observer(int view) const { return *observers_[static_cast<std::size_t>(view)]; }
+  // Whether the backgrounds started from the clip's temporal median (no empty frames or scene given).
+  bool median_start() const { return median_start_; }
   // The size c2f's coarse stages score at (TrackerOptions::coarse_work_size); {0, 0} when none.
   cv::Size coarse_work_size() const { return options_.coarse_work_size; }
   int views() const { return static_cast<int>(observers_.size()); }
