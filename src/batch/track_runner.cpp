@@ -197,6 +197,7 @@ TrackRunOptions track_run_options(const nlohmann::json& options) {
                               "validation, config, prior, body, seed, background-frames, empty-frames, background, cameras, overlays, max-error-mm, on-bad-frame)",
                               key));
   }
+  if (!t.background.empty()) t.foreground_threshold = TrackerOptions::k_scene_foreground_threshold;   // as track's default
   t.validate();
   return o;
 }

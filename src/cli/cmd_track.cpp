@@ -44,9 +44,10 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
   cmd->add_option("--foreground-at", o->foreground_at,
                   "p_f at the 'input' size, area-averaged to the working size, or at the 'work' size")
       ->capture_default_str();
-  cmd->add_option("--foreground-threshold", o->tracker.foreground_threshold,
-                  "background model: the Mahalanobis distance at which p_f = 1/2 (docs/observation.md)")
-      ->capture_default_str();
+  auto* threshold = cmd->add_option("--foreground-threshold", o->tracker.foreground_threshold,
+                                     "background model: the Mahalanobis distance at which p_f = 1/2 (docs/observation.md; "
+                                     "5.5 with --background)")
+                        ->capture_default_str();
   cmd->add_option("--frames", o->frames, "frames A:B[:STEP], half-open");
   cmd->add_option("--background", o->tracker.background,
                   "the empty scene, one per --video in its order: a video, image, or image folder or pattern (not with --empty-frames)");
@@ -73,7 +74,9 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
   cmd->add_flag("--no-overlays", o->no_overlays, "do not write overlay_cam<K>.mp4");
   cmd->add_flag("--png", o->png, "also write overlay_cam<K>/NNNNNN.png");
   cmd->add_flag("--json", o->json, "print the summary as one JSON object");
-  cmd->callback([o] {
+  cmd->callback([o, threshold] {
+    if (!o->tracker.background.empty() && threshold->count() == 0)
+      o->tracker.foreground_threshold = TrackerOptions::k_scene_foreground_threshold;
     if (o->init_bvh.empty() == o->init.empty()) throw Error("track: give exactly one of --init-bvh FILE:FRAME and --init POSE.json");
     TrackJob job;
     job.videos.assign(o->videos.begin(), o->videos.end());

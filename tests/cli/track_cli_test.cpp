@@ -193,8 +193,9 @@ TEST_F(TrackCli, TracksWithTheBodyMappingGiven) {
 
 // --background: the empty scene from separate sources, one per view. The clip's own empty frames
 // written out as one image folder per view give the background --empty-frames learns from them,
-// so the same motion; no median warning; the wrong count, both options, or an image of another
-// size are refused in one line with no output.
+// so the same motion at the same threshold; no median warning; the threshold defaults to
+// k_scene_foreground_threshold; the wrong count, both options, or an image of another size are
+// refused in one line with no output.
 TEST_F(TrackCli, LearnsTheBackgroundFromTheEmptySceneGiven) {
   std::vector<std::string> scenes;
   for (std::size_t v = 0; v < seq_->videos.size(); ++v) {
@@ -212,14 +213,20 @@ TEST_F(TrackCli, LearnsTheBackgroundFromTheEmptySceneGiven) {
                        quoted(seq_->videos[0]), quoted(seq_->videos[1]), quoted(seq_->calib), quoted(seq_->truth),
                        seq_->empty_frames, seq_->empty_frames + seq_->frames, background, quoted(dir_ / out_name));
   };
+  const std::string both_scenes = "--background " + scenes[0] + " " + scenes[1];
   const auto empty = run(track(fmt::format("--empty-frames {}", seq_->empty_frames), "empty"));
-  const auto scene = run(track("--background " + scenes[0] + " " + scenes[1], "scene"));
+  const auto scene = run(track(both_scenes + " --foreground-threshold 3.5", "scene"));
+  const auto scene_default = run(track(both_scenes, "scene_default"));
   ASSERT_EQ(empty.rc, 0) << empty.err;
   ASSERT_EQ(scene.rc, 0) << scene.err;
-  EXPECT_EQ(slurp(dir_ / "scene" / "motion.bvh"), slurp(dir_ / "empty" / "motion.bvh"));
+  ASSERT_EQ(scene_default.rc, 0) << scene_default.err;
+  EXPECT_TRUE(slurp(dir_ / "scene" / "motion.bvh") == slurp(dir_ / "empty" / "motion.bvh")) << "same background, same track";
   EXPECT_EQ(scene.err.find("temporal median"), std::string::npos) << scene.err;
   EXPECT_EQ(nlohmann::json::parse(scene.out)["background"].size(), 2u);
   EXPECT_TRUE(nlohmann::json::parse(empty.out)["background"].is_null());
+  // A scene recorded apart gets the higher threshold unless one is given.
+  EXPECT_EQ(nlohmann::json::parse(scene_default.out)["foreground_threshold"], TrackerOptions::k_scene_foreground_threshold);
+  EXPECT_EQ(nlohmann::json::parse(empty.out)["foreground_threshold"], 3.5);
 
   EXPECT_NE(expect_failure(track("--background " + scenes[0], "one"), dir_ / "one").find("1 empty-scene source for 2 views"),
             std::string::npos);
