@@ -217,7 +217,13 @@ void resolve_track_options(Manifest& manifest) {
       for (const char* key : {"config", "prior", "body"})
         if (spec.options.contains(key)) resolve(spec.options[key], key);
       if (spec.options.contains("background"))
-        for (auto& name : spec.options["background"]) resolve(name, "background");
+        for (auto& name : spec.options["background"]) {   // FILE or FILE:A:B: the file resolved, the range kept
+          const auto [file, range] = scene_source(name.get<std::string>());
+          const std::string suffix = name.get<std::string>().substr(file.string().size());
+          nlohmann::json resolved = file.string();
+          resolve(resolved, "background");
+          name = resolved.get<std::string>() + suffix;
+        }
       if (const auto truth = default_truth(spec); !spec.truth && fs::is_regular_file(truth)) spec.truth = truth;
     } catch (const Error& e) {
       throw Error(fmt::format("{}: sequences[{}] ({}).options.{}", manifest.path.string(), i, spec.name, e.what()));

@@ -234,6 +234,12 @@ cv::Mat overlay_image(const cv::Mat& image, const cv::Mat& labels) {
   return out;
 }
 
+std::pair<std::filesystem::path, FrameRange> scene_source(const std::string& entry) {
+  const auto colon = entry.find(':', entry.rfind('/') + 1);
+  if (std::filesystem::exists(entry) || colon == std::string::npos) return {entry, FrameRange{}};
+  return {entry.substr(0, colon), parse_frame_range(std::string_view(entry).substr(colon + 1))};
+}
+
 void learn_background(Tracker& tracker, const std::vector<std::filesystem::path>& videos, const TrackerOptions& options,
                       int frame_count, std::string_view empty_frames_name) {
   if (!options.background.empty()) {
@@ -242,17 +248,25 @@ void learn_background(Tracker& tracker, const std::vector<std::filesystem::path>
       throw Error(fmt::format("--background: {} empty-scene source{} for {} views (one per --video, in their order)",
                               options.background.size(), options.background.size() == 1 ? "" : "s", videos.size()));
     for (std::size_t v = 0; v < videos.size(); ++v) {
-      VideoReader reader(options.background[v]);
-      const int every = std::max(1, reader.info().frame_count / options.background_frames);
-      std::vector<cv::Mat> picked;
-      cv::Mat frame;
-      while (static_cast<int>(picked.size()) < options.background_frames && reader.read(frame))
-        if ((reader.next_index() - 1) % every == 0 && !frame.empty()) picked.push_back(frame.clone());
-      if (picked.empty()) throw Error(fmt::format("{}: no frames to learn the background from", options.background[v].string()));
+      const std::string entry = options.background[v].string();
       try {
+        const auto [file, range] = scene_source(entry);
+        VideoReader reader(file);
+        const int count = reader.info().frame_count, stop = range.stop < 0 ? count : range.stop;
+        if (stop > count) throw Error(fmt::format("the range runs to frame {}, but the source has {} frames", stop, count));
+        std::vector<int> all;
+        for (int k = range.start; k < stop; k += range.step) all.push_back(k);
+        const std::size_t every = std::max<std::size_t>(1, all.size() / static_cast<std::size_t>(options.background_frames));
+        std::vector<cv::Mat> picked;
+        cv::Mat frame;
+        for (std::size_t k = 0; k < all.size() && static_cast<int>(picked.size()) < options.background_frames; k += every) {
+          while (reader.next_index() <= all[k] && reader.read(frame)) {}
+          if (reader.next_index() == all[k] + 1 && !frame.empty()) picked.push_back(frame.clone());   // corrupt: skipped
+        }
+        if (picked.empty()) throw Error("no frames to learn the background from");
         tracker.initialise_background(static_cast<int>(v), picked, BackgroundInit::Mean);
       } catch (const Error& e) {
-        throw Error(fmt::format("--background {}: {}", options.background[v].string(), e.what()));
+        throw Error(fmt::format("--background {}: {}", entry, e.what()));
       }
     }
     return;

@@ -222,25 +222,26 @@ TEST_F(BatchCliTest, BodySetsTheMappingAsTrackDoes) {
             std::string::npos);
 }
 
-// `background` as `track --background`: one empty-scene file per video, relative to the manifest
-// (here each view's first empty frame as an image); a file that is not there is a manifest error.
+// `background` as `track --background`: one empty-scene source per video, relative to the manifest
+// (here view 1's first empty frame as an image, and view 2's empty frames as FILE:A:B of its own
+// video); a file that is not there is a manifest error.
 TEST_F(BatchCliTest, BackgroundTakesTheEmptySceneAsTrackDoes) {
   auto text = slurp(make_manifest(1));
-  std::string scenes;
-  for (int v = 1; v <= 2; ++v) {
-    VideoReader reader(dir_ / "seq0" / fmt::format("cam{}.mp4", v));
-    cv::Mat frame;
-    ASSERT_TRUE(reader.read(frame));
-    ASSERT_TRUE(cv::imwrite((dir_ / fmt::format("scene{}.png", v)).string(), frame));
-  }
-  text.replace(text.find("\"2:12:2\""), 8, "\"2:12:2\", options: {empty-frames: 0, background: [scene1.png, scene2.png]}");
-  run_json("batch " + quoted(write("scene.yaml", text)) + " --out " + quoted(dir_ / "b") + " --json");
   const auto seq = dir_ / "seq0";
+  VideoReader reader(seq / "cam1.mp4");
+  cv::Mat frame;
+  ASSERT_TRUE(reader.read(frame));
+  ASSERT_TRUE(cv::imwrite((dir_ / "scene1.png").string(), frame));
+  text.replace(text.find("\"2:12:2\""), 8,
+               fmt::format("\"2:12:2\", options: {{empty-frames: 0, background: [scene1.png, \"seq0/cam2.mp4:0:{}\"]}}", k_empty));
+  run_json("batch " + quoted(write("scene.yaml", text)) + " --out " + quoted(dir_ / "b") + " --json");
   track_as_manifest(quoted(seq / "cam1.mp4") + " " + quoted(seq / "cam2.mp4"),
-                    "--background " + quoted(dir_ / "scene1.png") + " " + quoted(dir_ / "scene2.png") + " --no-overlays", dir_ / "t", 0);
+                    fmt::format("--background {} {}:0:{} --no-overlays", quoted(dir_ / "scene1.png"), (seq / "cam2.mp4").string(), k_empty),
+                    dir_ / "t", 0);
   EXPECT_EQ(slurp(dir_ / "b" / "seq0" / "motion.bvh"), slurp(dir_ / "t" / "motion.bvh"));
-  EXPECT_EQ(nlohmann::json::parse(slurp(dir_ / "b" / "seq0" / "summary.json"))["background"].size(), 2u);
-  text.replace(text.find("scene2.png"), 10, "scene3.png");
+  const auto summary = nlohmann::json::parse(slurp(dir_ / "b" / "seq0" / "summary.json"));
+  EXPECT_EQ(summary["background"][1], fmt::format("{}:0:{}", (seq / "cam2.mp4").lexically_normal().string(), k_empty));
+  text.replace(text.find("scene1.png"), 10, "scene3.png");
   EXPECT_NE(expect_failure("batch " + quoted(write("bad.yaml", text)) + " --out " + quoted(dir_ / "bad"), dir_ / "bad")
                 .find("options.background: file not found"),
             std::string::npos);

@@ -193,7 +193,7 @@ TEST_F(TrackCli, TracksWithTheBodyMappingGiven) {
 
 // --background: the empty scene from separate sources, one per view. The clip's own empty frames
 // written out as one image folder per view give the background --empty-frames learns from them,
-// so the same motion at the same threshold; no median warning; the threshold defaults to
+// so the same motion at the same threshold, as do the clip's videos with FILE:A:B; no median warning; the threshold defaults to
 // k_scene_foreground_threshold; the wrong count, both options, or an image of another size are
 // refused in one line with no output.
 TEST_F(TrackCli, LearnsTheBackgroundFromTheEmptySceneGiven) {
@@ -221,6 +221,15 @@ TEST_F(TrackCli, LearnsTheBackgroundFromTheEmptySceneGiven) {
   ASSERT_EQ(scene.rc, 0) << scene.err;
   ASSERT_EQ(scene_default.rc, 0) << scene_default.err;
   EXPECT_TRUE(slurp(dir_ / "scene" / "motion.bvh") == slurp(dir_ / "empty" / "motion.bvh")) << "same background, same track";
+  // FILE:A:B takes those frames of a video: here the clip's own empty frames again.
+  const auto ranged = run(track(fmt::format("--background {0}:0:{2} {1}:0:{2} --foreground-threshold 3.5", seq_->videos[0].string(),
+                                            seq_->videos[1].string(), seq_->empty_frames),
+                                "ranged"));
+  ASSERT_EQ(ranged.rc, 0) << ranged.err;
+  EXPECT_TRUE(slurp(dir_ / "ranged" / "motion.bvh") == slurp(dir_ / "empty" / "motion.bvh")) << "FILE:A:B";
+  EXPECT_NE(expect_failure(track(fmt::format("--background {0}:0:500 {0}:0:500", seq_->videos[0].string()), "past"), dir_ / "past")
+                .find("--background " + seq_->videos[0].string() + ":0:500: the range runs to frame 500, but the source has"),
+            std::string::npos);
   EXPECT_EQ(scene.err.find("temporal median"), std::string::npos) << scene.err;
   EXPECT_EQ(nlohmann::json::parse(scene.out)["background"].size(), 2u);
   EXPECT_TRUE(nlohmann::json::parse(empty.out)["background"].is_null());

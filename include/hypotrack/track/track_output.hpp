@@ -49,6 +49,10 @@ nlohmann::json paths_json(std::span<const std::filesystem::path> paths);
 std::vector<Camera> cameras_for_videos(const std::filesystem::path& calib, const std::vector<std::filesystem::path>& videos,
                                        std::span<const std::string> selection = {});
 
+// A --background entry: FILE (all its frames), or FILE:A:B[:STEP] for those frames of it, e.g. a
+// clip that opens or ends without the person. A FILE that exists as named is taken whole.
+std::pair<std::filesystem::path, FrameRange> scene_source(const std::string& entry);
+
 // The background: the mean of the leading `options.empty_frames` frames, or (none) the median of
 // `options.background_frames` frames spread over the whole clip (the person moves through it);
 // with `options.background`, the mean of each view's empty-scene source instead.
