@@ -217,12 +217,12 @@ void resolve_track_options(Manifest& manifest) {
       for (const char* key : {"config", "prior", "body"})
         if (spec.options.contains(key)) resolve(spec.options[key], key);
       if (spec.options.contains("background"))
-        for (auto& name : spec.options["background"]) {   // FILE or FILE:A:B: the file resolved, the range kept
-          const auto [file, range] = scene_source(name.get<std::string>());
-          const std::string suffix = name.get<std::string>().substr(file.string().size());
-          nlohmann::json resolved = file.string();
-          resolve(resolved, "background");
-          name = resolved.get<std::string>() + suffix;
+        for (auto& name : spec.options["background"]) {   // FILE or FILE:A:B, relative to the manifest
+          const std::string entry = (base / name.get<std::string>()).lexically_normal().string();
+          const fs::path file = scene_source(entry).first;
+          if (!fs::is_regular_file(file)) throw Error(fmt::format("background: file not found: {}", file.string()));
+          spec.more_inputs.push_back(file);
+          name = entry;
         }
       if (const auto truth = default_truth(spec); !spec.truth && fs::is_regular_file(truth)) spec.truth = truth;
     } catch (const Error& e) {

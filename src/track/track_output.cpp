@@ -240,10 +240,26 @@ std::pair<std::filesystem::path, FrameRange> scene_source(const std::string& ent
   return {entry.substr(0, colon), parse_frame_range(std::string_view(entry).substr(colon + 1))};
 }
 
+namespace {
+
+// The frames of `reader` at `indices` (increasing), decoded in order; corrupt ones are skipped.
+std::vector<cv::Mat> read_frames(VideoReader& reader, const std::vector<int>& indices) {
+  std::vector<cv::Mat> out;
+  cv::Mat frame;
+  for (const int index : indices) {
+    while (reader.next_index() <= index && reader.read(frame)) {}
+    if (reader.next_index() == index + 1 && !frame.empty()) out.push_back(frame.clone());
+  }
+  return out;
+}
+
+}  // namespace
+
 void learn_background(Tracker& tracker, const std::vector<std::filesystem::path>& videos, const TrackerOptions& options,
                       int frame_count, std::string_view empty_frames_name) {
+  // One view at a time: the frames are held at the input size (25 of 1080 × 1920 are 155 MB).
   if (!options.background.empty()) {
-    // The empty scene, per view: the mean of up to background_frames of its frames, spread over it.
+    // The empty scene, per view: the mean of up to background_frames of its frames, evenly spread.
     if (options.background.size() != videos.size())
       throw Error(fmt::format("--background: {} empty-scene source{} for {} views (one per --video, in their order)",
                               options.background.size(), options.background.size() == 1 ? "" : "s", videos.size()));
@@ -256,13 +272,10 @@ void learn_background(Tracker& tracker, const std::vector<std::filesystem::path>
         if (stop > count) throw Error(fmt::format("the range runs to frame {}, but the source has {} frames", stop, count));
         std::vector<int> all;
         for (int k = range.start; k < stop; k += range.step) all.push_back(k);
-        const std::size_t every = std::max<std::size_t>(1, all.size() / static_cast<std::size_t>(options.background_frames));
-        std::vector<cv::Mat> picked;
-        cv::Mat frame;
-        for (std::size_t k = 0; k < all.size() && static_cast<int>(picked.size()) < options.background_frames; k += every) {
-          while (reader.next_index() <= all[k] && reader.read(frame)) {}
-          if (reader.next_index() == all[k] + 1 && !frame.empty()) picked.push_back(frame.clone());   // corrupt: skipped
-        }
+        const std::size_t n = std::min(all.size(), static_cast<std::size_t>(options.background_frames));
+        std::vector<int> wanted;
+        for (std::size_t k = 0; k < n; ++k) wanted.push_back(all[k * all.size() / n]);
+        const std::vector<cv::Mat> picked = read_frames(reader, wanted);
         if (picked.empty()) throw Error("no frames to learn the background from");
         tracker.initialise_background(static_cast<int>(v), picked, BackgroundInit::Mean);
       } catch (const Error& e) {
@@ -274,15 +287,13 @@ void learn_background(Tracker& tracker, const std::vector<std::filesystem::path>
   const int empty = options.empty_frames;
   if (empty >= frame_count)
     throw Error(fmt::format("{} {}: the videos have only {} frames", empty_frames_name, empty, frame_count));
+  // The leading empty frames, or every `every`-th frame of the clip for the median.
   const int every = empty > 0 ? 1 : std::max(1, frame_count / options.background_frames);
-  const int last = empty > 0 ? empty : frame_count;
-  // One view at a time: the frames are held at the input size (25 of 1080 × 1920 are 155 MB).
+  std::vector<int> wanted;
+  for (int k = 0; k < (empty > 0 ? empty : frame_count); k += every) wanted.push_back(k);
   for (std::size_t v = 0; v < videos.size(); ++v) {
-    std::vector<cv::Mat> picked;
     VideoReader reader(videos[v]);
-    cv::Mat frame;
-    while (reader.next_index() < last && reader.read(frame))
-      if ((reader.next_index() - 1) % every == 0 && !frame.empty()) picked.push_back(frame.clone());   // corrupt: skipped
+    const std::vector<cv::Mat> picked = read_frames(reader, wanted);
     if (picked.empty()) throw Error(fmt::format("{}: no frames to learn the background from", videos[v].string()));
     tracker.initialise_background(static_cast<int>(v), picked, empty > 0 ? BackgroundInit::Mean : BackgroundInit::Median);
   }

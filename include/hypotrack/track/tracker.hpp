@@ -102,7 +102,7 @@ struct FrameRecord {
 // give: the one wording of the tracker's refusals and of track's and batch's warning.
 inline constexpr const char* k_median_start_reason =
     "the background started from the clip's temporal median, which holds a person who stays: give empty frames "
-    "(--empty-frames N) if the clip opens without the person";
+    "(--empty-frames N) if the clip opens without the person, or the empty scene (--background)";
 
 class Tracker {
 public:
