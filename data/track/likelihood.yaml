@@ -5,5 +5,5 @@ overlap_weight: 1.0
 # No self-collision prior: the primitives are fatter than the MakeHuman body, so real contact
 # poses intersect (the committed walk's stop puts a hand 7 cm into the pelvis primitive), and
 # without it the tracker is no worse on 4 views, and on 1 view within the spread between
-# near-equal settings (docs/tracking.md, Round 8).
+# near-equal settings (docs/tracking-rounds.md, Round 8).
 collision_weight: 0.0

@@ -95,7 +95,7 @@ TEST_F(TrackCli, TracksASubsetOfTheCalibrationsCameras) {
             std::string::npos);
 }
 
-// The accuracy floor of the tracker's 22 DOFs (docs/tracking.md, "Round 4"): the truth fitted to
+// The accuracy floor of the tracker's 22 DOFs (docs/tracking-rounds.md, "Round 4"): the truth fitted to
 // its own markers with every other channel at the first tracked frame's values.
 TEST_F(TrackCli, EvalOracleFitsTheTruthInTheTrackersSpace) {
   const auto plot = dir_ / "oracle.png";

@@ -23,7 +23,7 @@ struct ObserverOptions {
   bool undistort = true;
   // p_f at the input resolution, area-averaged down to the working size: an edge pixel of the
   // working image then holds the share of the person it covers, not the 0/1 verdict on a colour
-  // mix. Off by default: it matches true masks better but tracked no better (docs/tracking.md).
+  // mix. Off by default: it matches true masks better but tracked no better (docs/tracking-rounds.md, Round 3).
   bool foreground_at_input = false;
   BackgroundOptions background;
   bool edges = true;          // compute the edge distance image

@@ -102,7 +102,7 @@ struct AnnealedOptions {
   int particles = 200;
   int layers = 5;
   double survival = 0.5;          // share of the particles surviving each layer (sets beta per layer)
-  double noise_steps = 0.2;       // diffusion of the first layer, in steps (docs/tracking.md, Round 10)
+  double noise_steps = 0.2;       // diffusion of the first layer, in steps (docs/tracking-rounds.md, Round 10)
   double noise_shrink = 0.6;      // each later layer's noise is this times the one before
   void validate() const;
 };

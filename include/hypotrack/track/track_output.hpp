@@ -64,7 +64,7 @@ void learn_background(Tracker& tracker, const std::vector<std::filesystem::path>
 nlohmann::json run_track(const TrackJob& job);
 
 // Without empty frames each view's background starts from the clip's temporal median, which
-// holds a person who stays (docs/tracking.md, Round 11). For the first frame's record: a warning
+// holds a person who stays (docs/tracking-rounds.md, Round 11). For the first frame's record: a warning
 // naming the views where the given pose's silhouette is mostly not foreground, or "" if none.
 std::string median_start_warning(const FrameRecord& first, const Tracker& tracker);
 
