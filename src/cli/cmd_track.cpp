@@ -68,6 +68,9 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
                 "--fit-shape, but the radii only (lengths and placement as the mapping gives them)");
   cmd->add_option("--truth", o->truth,
                   "diagnostics: the true motion (synth's truth.bvh); each frame's truth is scored into frames.jsonl");
+  cmd->add_flag("--search-from-truth", o->tracker.search_from_truth,
+                "diagnostics, with --truth: start every frame's search from its true pose, no velocity (how far the "
+                "likelihood's peak lies from the truth)");
   cmd->add_option("--on-bad-frame", o->on_bad_frame,
                   "a corrupt video frame: stop (an error, nothing written) or predict (track through it)")
       ->capture_default_str();

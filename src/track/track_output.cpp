@@ -319,6 +319,8 @@ nlohmann::json run_track(const TrackJob& job) {
   std::vector<Camera> cameras = cameras_for_videos(job.calib, job.videos, job.cameras);
   const int V = static_cast<int>(cameras.size());
   const VideoInfo info = probe_video(job.videos[0]);
+  if (job.options.search_from_truth && job.truth.empty())
+    throw Error("track: --search-from-truth starts each frame's search from the true pose: give it with --truth BVH");
   Tracker tracker(job.init, cameras, job.options);
   TempFolder folder(job.out);
 
@@ -424,6 +426,7 @@ nlohmann::json run_track(const TrackJob& job) {
       {"foreground_at", job.options.foreground_at_input ? "input" : "work"},
       {"foreground_threshold", job.options.foreground_threshold},
       {"root_pivot", job.options.root_pivot},
+      {"search_from_truth", job.options.search_from_truth},
       {"backend", job.options.backend},
       {"device", tracker.device()},
       {"work_size", {tracker.observer(0).work_size().width, tracker.observer(0).work_size().height}},

@@ -401,6 +401,14 @@ FrameRecord Tracker::track(std::span<const cv::Mat> frames, int index, std::span
                               "below {} in all {})",
                               index, options_.lost_view_foreground, views_.size()));
     scorer_->set_frame(active_views_, active_observations_, appearance_);
+    if (options_.search_from_truth) {
+      if (truth.empty()) throw Error(fmt::format("track: frame {}: search_from_truth needs the frame's true pose", index));
+      std::vector<double> from(n);
+      pose_.from_frame(truth, from);
+      space_.clamp(from);
+      state_.previous = from;   // no velocity: the prediction is the truth
+      state_.estimate = std::move(from);
+    }
     double render_ms = 0.0;
     const auto objective_of = [&](Scorer& scorer) -> BatchObjective {
       return [&](std::span<const double> params, std::span<double> out) {

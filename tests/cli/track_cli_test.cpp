@@ -30,6 +30,7 @@ TEST_F(TrackCli, TracksWithJsonSummary) {
   EXPECT_EQ(j["optimizer"], "apf");
   EXPECT_EQ(j["work_size"], nlohmann::json::array({80, 60}));
   EXPECT_EQ(j["root_pivot"], 0.0);
+  EXPECT_EQ(j["search_from_truth"], false);
   EXPECT_GT(j["hypotheses"].get<long long>(), 0);
   EXPECT_GT(j["peak_rss_mib"].get<double>(), 0.0);
   EXPECT_EQ(j["shape_fit"]["shape"].size(), 15u);
@@ -93,6 +94,25 @@ TEST_F(TrackCli, TracksASubsetOfTheCalibrationsCameras) {
             std::string::npos);
   EXPECT_NE(expect_failure(args("--cameras 1 --out " + quoted(out)), out).find("1 camera selected but 2 videos"),
             std::string::npos);
+}
+
+// --search-from-truth with --truth (frame k of the file = video frame k): summary.json says so,
+// and every searched frame scores the truth; without --truth it is refused (docs/errors.md).
+TEST_F(TrackCli, SearchesFromTheTruthWhenAsked) {
+  BvhFile truth = read_bvh(seq_->truth);   // the tracked frames only: pad it with the empty frames'
+  const std::vector<double> first(truth.motion.frame(0).begin(), truth.motion.frame(0).end());
+  for (int k = 0; k < seq_->empty_frames; ++k) truth.motion.values.insert(truth.motion.values.begin(), first.begin(), first.end());
+  truth.motion.frame_count += seq_->empty_frames;
+  const auto padded = dir_ / "truth_by_video_frame.bvh";
+  write_bvh(padded, truth);
+  const auto out = dir_ / "from_truth";
+  const auto r = run(args("--optimizer pso --hypotheses 8 --work-size 80x60 --search-from-truth --truth " + quoted(padded) +
+                          " --json --out " + quoted(out)));
+  ASSERT_EQ(r.rc, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["search_from_truth"], true);
+  const auto lines = track_test::read_jsonl(out / "frames.jsonl");
+  ASSERT_EQ(static_cast<int>(lines.size()), seq_->frames);
+  for (std::size_t k = 1; k < lines.size(); ++k) EXPECT_TRUE(lines[k].contains("truth")) << "frame " << k;
 }
 
 // The accuracy floor of the tracker's 22 DOFs (docs/tracking-rounds.md, "Round 4"): the truth fitted to

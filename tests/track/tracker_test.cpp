@@ -235,6 +235,54 @@ TEST_F(TrackerTest, TruthIsScoredAsTheSearchScored) {
   }
 }
 
+// search_from_truth (track --search-from-truth): every searched frame's search starts from that
+// frame's true pose with no velocity. The start is among the poses the search scores, so the
+// estimate scores at least as high as the truth (here exactly representable in the search DOFs)
+// as the search scored it; and since no frame inherits the last one's error, the errors stay at
+// one frame's search from the truth instead of building up as a track's do.
+TEST_F(TrackerTest, SearchFromTruthStartsEveryFrameAtTheTruth) {
+  TrackJob j = job("unused");
+  std::vector<Camera> cameras = cameras_for_videos(j.calib, j.videos);
+  const BvhFile truth = read_bvh(seq_->truth);
+  const int first = seq_->empty_frames;
+  // Mean marker error (mm) of the searched frames, tracked as usual or from the truth.
+  const auto run = [&](bool from_truth) {
+    TrackerOptions options = j.options;
+    options.search_from_truth = from_truth;
+    Tracker t(j.init, cameras, options);
+    t.initialise_background(empty_backgrounds(j), BackgroundInit::Mean);
+    const PoseSpace& pose = t.pose_space();
+    double total = 0.0;
+    for (int k = 0; k < seq_->frames; ++k) {
+      // The truth as the search space holds it: its DOFs' values, the other channels at the base.
+      std::vector<double> x(static_cast<std::size_t>(t.search_space().dims));
+      std::vector<double> start(static_cast<std::size_t>(t.skeleton().channel_count));
+      pose.from_frame(truth.motion.frame(k), x);
+      t.search_space().clamp(x);
+      pose.to_frame(x, start);
+      const FrameRecord r = t.track(frames_of(j, first + k), first + k, start);
+      if (k == 0) continue;
+      if (from_truth) EXPECT_GE(r.search.best_score, r.truth->total) << "frame " << k;
+      const std::vector<glm::dvec3> true_markers = humaneva_markers(t.skeleton(), t.body(), truth.motion.frame(k));
+      double sum = 0.0;
+      for (std::size_t m = 0; m < true_markers.size(); ++m) sum += glm::length(r.markers[m] - true_markers[m]);
+      total += 1000.0 * sum / static_cast<double>(true_markers.size());
+    }
+    return total / (seq_->frames - 1);
+  };
+  const double tracked = run(false), from_truth = run(true);
+  std::cout << "mean error of the searched frames: tracked " << tracked << " mm, searched from the truth " << from_truth
+            << " mm\n";
+  EXPECT_LT(from_truth, 0.6 * tracked);
+
+  j.options.search_from_truth = true;
+
+  Tracker without(j.init, cameras, j.options);
+  without.initialise_background(empty_backgrounds(j), BackgroundInit::Mean);
+  without.track(frames_of(j, first), first);
+  EXPECT_THROW(without.track(frames_of(j, first + 1), first + 1), Error);
+}
+
 // The likelihood, not the search, is what the tracker climbs: the true pose of each frame must
 // outscore the pose the search starts from (the previous frame's).
 TEST_F(TrackerTest, TruePoseOutscoresThePreviousPose) {

@@ -57,6 +57,10 @@ struct TrackerOptions {
                                            // is below this has lost the person: left out of the frame's search
   double root_pivot = 0.0;                 // > 0: the root's rotations turn the body about the point this far
                                            // up the torso's axis (0..1), not the pelvis (model/pose.hpp RootPivot)
+  // Diagnostics: every searched frame's search starts from that frame's true pose (its values of
+  // the search DOFs, no velocity) instead of the last estimate, so a frame's error is how far the
+  // likelihood's peak lies from the truth within the search's reach. Needs the truth per frame.
+  bool search_from_truth = false;
   bool fit_shape = false;                  // fit the primitives' shapes to the first frame's silhouettes
   ShapeFitOptions shape_fit;
   void validate() const;                   // throws Error naming the field
@@ -120,7 +124,8 @@ public:
   // One frame of every view (BGR at the calibrated size). The first call initialises the
   // appearance model from the initial pose and reports that pose; later calls search. `truth`
   // (channel values, optional) is scored against the same frame and appearance model as the
-  // search's hypotheses, into record.truth: is the likelihood's peak at the truth?
+  // search's hypotheses, into record.truth: is the likelihood's peak at the truth? With
+  // `search_from_truth` the search starts from it (Error without it on a searched frame).
   FrameRecord track(std::span<const cv::Mat> frames, int index, std::span<const double> truth = {});
   // Frame `index` without an observation (a corrupt frame): the pose moves on at the last
   // frame's velocity, within the limits; the observation and appearance model stay as they were.
