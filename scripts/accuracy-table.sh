@@ -10,7 +10,9 @@
 # angles, one; track --cameras), so every row sees the same images. SEEDS (default "1") tracks each
 # camera set once per tracker seed (track --seed; the images stay the same) and, for more than
 # one, adds a row of the mean MPJPE and PA-MPJPE, the worst frame of all and the mean frames/s.
-# Usage: [SIZE=WxH] [VIEWS="1,2,3,4 1,2 1"] [SEEDS="1 2 3"] scripts/accuracy-table.sh [OUT [TRACK_ARGS...]] (default /tmp/hypotrack-accuracy);
+# FROM_TRUTH=1 starts every frame's search from its true pose (track --search-from-truth --truth):
+# the rows are then how far the likelihood's peak lies from the truth (docs/tracking.md).
+# Usage: [SIZE=WxH] [VIEWS="1,2,3,4 1,2 1"] [SEEDS="1 2 3"] [FROM_TRUTH=1] scripts/accuracy-table.sh [OUT [TRACK_ARGS...]] (default /tmp/hypotrack-accuracy);
 # TRACK_ARGS go to every track command after the demo settings (e.g. --foreground-at input). HYPOTRACK
 # names another binary (default build/hypotrack).
 set -euo pipefail
@@ -27,7 +29,8 @@ run() {  # name bvh frames
   local d="$out/$1"; rm -rf "$d"; mkdir -p "$d"
   "$hypotrack" synth --bvh "$2" --frames "$3" --cameras 4 --size "$size" --empty-frames 5 --noise 2 \
     --background data/frames/pose2sim_cam01_f030.jpg --out "$d/synth" > /dev/null 2>&1
-  local cameras seed frames mpjpe pa worst fps
+  local cameras seed frames mpjpe pa worst fps from_truth=()
+  [[ ${FROM_TRUTH:-0} == 1 ]] && from_truth=(--truth "$d/synth/truth.bvh" --search-from-truth)
   for cameras in "${camera_sets[@]}"; do
     local videos=() k rows=()
     for k in ${cameras//,/ }; do videos+=("$d/synth/cam$k.mp4"); done
@@ -36,7 +39,7 @@ run() {  # name bvh frames
       "$hypotrack" track --video "${videos[@]}" --calib "$d/synth/calib.yaml" --cameras "$cameras" --init-bvh "$d/synth/truth.bvh:5" \
         --frames 5: --empty-frames 5 --backend embree --config data/track/likelihood.yaml --optimizer c2f \
         --optimizer-options "$(cat data/track/c2f.json)" --coarse-work-size "$coarse" --fit-shape --no-overlays --seed "$seed" \
-        "${extra[@]}" --out "$t" --json > "$t.json" 2> /dev/null
+        "${from_truth[@]}" "${extra[@]}" --out "$t" --json > "$t.json" 2> /dev/null
       rows+=("$("$hypotrack" eval --truth "$d/synth" --estimate "$t" --json | python3 -c "import json,sys; d=json.load(sys.stdin); \
 s=json.load(open('$t/summary.json')); \
 print('%d %.1f %.1f %.1f %.2f' % (d['frames'], d['mpjpe_mm'], d['pa_mpjpe_mm'], max(d['per_frame_mm']), s['frames_per_second']))")")
