@@ -9,15 +9,18 @@
 #include "cli/plot.hpp"
 #include "hypotrack/eval/eval.hpp"
 #include "hypotrack/io/bvh.hpp"
+#include "hypotrack/io/calibration.hpp"
 #include "hypotrack/model/body_model.hpp"
 #include "hypotrack/track/marker_fit.hpp"
+#include "hypotrack/track/track_output.hpp"
 #include "hypotrack/util/error.hpp"
 
 namespace hypotrack::cli {
 namespace {
 
 struct EvalCommandOptions {
-  std::filesystem::path truth, estimate, plot;
+  std::filesystem::path truth, estimate, plot, calib;
+  std::string camera;
   int oracle = -1;
   bool json = false;
 };
@@ -80,6 +83,11 @@ const CommandRegistrar registrar(80, [](CLI::App& app) {
                   "instead of --estimate: the truth (its truth.bvh) fitted to its own markers in Roberts' 22 DOFs, every other "
                   "channel at this frame's values (the tracker's first frame): the lowest error a 22-DOF tracker can reach")
       ->excludes(estimate_option);
+  auto* camera_option = cmd->add_option(
+      "--camera", o->camera,
+      "also split the pelvis error along and across this camera's line of sight (a name or 1-based number of --calib)");
+  cmd->add_option("--calib", o->calib, "the calibration --camera names (default: the truth folder's calib.yaml)")
+      ->needs(camera_option);
   cmd->add_option("--plot", o->plot, "PNG of the error over time per joint group (default: eval.png in the estimate's folder)");
   cmd->add_flag("--json", o->json, "print one JSON object");
   cmd->callback([o] {
@@ -103,6 +111,26 @@ const CommandRegistrar registrar(80, [](CLI::App& app) {
       estimate = read_marker_sequence(o->estimate);
     }
     const EvalResult r = evaluate(truth, estimate);
+    // Before anything is written: a bad --camera leaves no plot.
+    std::string ray_line;
+    nlohmann::json camera_json;
+    if (!o->camera.empty()) {
+      const std::filesystem::path calib = !o->calib.empty() ? o->calib
+                                          : std::filesystem::is_directory(o->truth) ? o->truth / "calib.yaml"
+                                                                                     : std::filesystem::path{};
+      if (calib.empty()) throw Error("eval: --camera needs --calib FILE when --truth is not a synth folder");
+      const std::vector<std::string> selection{o->camera};
+      const Camera camera = select_cameras(read_calibration(calib), selection, calib).front();
+      const RaySplit s = pelvis_ray_split(truth, estimate, camera.centre());
+      camera_json = {{"name", camera.name},
+                     {"pelvis_along_ray_mm", s.mean_along_mm},
+                     {"pelvis_abs_along_ray_mm", s.mean_abs_along_mm},
+                     {"pelvis_across_ray_mm", s.mean_across_mm},
+                     {"per_frame_along_ray_mm", s.along_mm},
+                     {"per_frame_across_ray_mm", s.across_mm}};
+      ray_line = fmt::format("; pelvis along {}'s line of sight {:+.1f} mm (mean |.| {:.1f}), across it {:.1f} mm",
+                             camera.name, s.mean_along_mm, s.mean_abs_along_mm, s.mean_across_mm);
+    }
 
     const auto names = humaneva_marker_names();
     nlohmann::json per_joint;
@@ -121,12 +149,15 @@ const CommandRegistrar registrar(80, [](CLI::App& app) {
     write_line_plot(plot, {PlotPanel{"error per joint group", std::move(series)}}, "frame", "mm");
 
     nlohmann::json json{{"frames", r.frames.size()},   {"mpjpe_mm", r.mpjpe_mm},   {"pa_mpjpe_mm", r.pa_mpjpe_mm},
+                                      {"root_aligned_mpjpe_mm", r.root_aligned_mpjpe_mm},
                                       {"pck_50mm", r.pck_50mm},      {"per_joint_mm", per_joint}, {"per_frame_mm", r.per_frame_mm},
                                       {"plot", plot.string()}};
     if (o->oracle >= 0) json["oracle"] = oracle_json;
+    if (!camera_json.is_null()) json["camera"] = camera_json;
     emit(o->json, json,
-         fmt::format("eval: {} frames: MPJPE {:.1f} mm, PA-MPJPE {:.1f} mm, PCK@50mm {:.1f} %; plot {}\n", r.frames.size(),
-                     r.mpjpe_mm, r.pa_mpjpe_mm, 100.0 * r.pck_50mm, plot.string()));
+         fmt::format("eval: {} frames: MPJPE {:.1f} mm, root-aligned {:.1f} mm, PA-MPJPE {:.1f} mm, PCK@50mm {:.1f} %{}; plot {}\n",
+                     r.frames.size(), r.mpjpe_mm, r.root_aligned_mpjpe_mm, r.pa_mpjpe_mm, 100.0 * r.pck_50mm, ray_line,
+                     plot.string()));
   });
 });
 

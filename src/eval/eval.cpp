@@ -14,6 +14,7 @@ namespace hypotrack {
 namespace {
 
 constexpr double kPckThresholdMm = 50.0;
+constexpr std::size_t kPelvis = 0, kNeck = 13;   // in humaneva_marker_names() order
 
 double median(std::vector<double> v) {
   std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
@@ -23,7 +24,7 @@ double median(std::vector<double> v) {
 // Pelvis (0) to neck (13) per frame: the unit check's yardstick.
 double median_trunk(const MarkerSequence& s) {
   std::vector<double> d;
-  for (const auto& m : s.markers) d.push_back(glm::length(m[13] - m[0]));
+  for (const auto& m : s.markers) d.push_back(glm::length(m[kNeck] - m[kPelvis]));
   return median(std::move(d));
 }
 
@@ -151,24 +152,50 @@ EvalResult evaluate(const MarkerSequence& truth, const MarkerSequence& estimate)
     const auto& t = truth.markers[k];
     const auto& e = estimate.markers[k];   // same frame numbers, same order
     const auto aligned = procrustes_align(e, t);
+    const glm::dvec3 root_shift = t[kPelvis] - e[kPelvis];
     std::vector<double> err(markers);
-    double sum = 0, sum_pa = 0;
+    double sum = 0, sum_pa = 0, sum_root = 0;
     for (std::size_t m = 0; m < markers; ++m) {
       err[m] = 1000.0 * glm::length(e[m] - t[m]);
       sum += err[m];
       sum_pa += 1000.0 * glm::length(aligned[m] - t[m]);
+      sum_root += 1000.0 * glm::length(e[m] + root_shift - t[m]);
       r.per_joint_mm[m] += err[m];
       if (err[m] < kPckThresholdMm) ++below;
     }
     r.per_frame_mm.push_back(sum / static_cast<double>(markers));
     r.per_frame_pa_mm.push_back(sum_pa / static_cast<double>(markers));
+    r.per_frame_root_aligned_mm.push_back(sum_root / static_cast<double>(markers));
     r.errors_mm.push_back(std::move(err));
   }
   const double n = static_cast<double>(truth.frames.size());
   for (auto& j : r.per_joint_mm) j /= n;
-  for (std::size_t k = 0; k < r.per_frame_mm.size(); ++k) r.mpjpe_mm += r.per_frame_mm[k] / n, r.pa_mpjpe_mm += r.per_frame_pa_mm[k] / n;
+  for (std::size_t k = 0; k < r.per_frame_mm.size(); ++k) {
+    r.mpjpe_mm += r.per_frame_mm[k] / n;
+    r.pa_mpjpe_mm += r.per_frame_pa_mm[k] / n;
+    r.root_aligned_mpjpe_mm += r.per_frame_root_aligned_mm[k] / n;
+  }
   r.pck_50mm = static_cast<double>(below) / (n * static_cast<double>(markers));
   return r;
+}
+
+RaySplit pelvis_ray_split(const MarkerSequence& truth, const MarkerSequence& estimate, const glm::dvec3& camera_centre) {
+  RaySplit s;
+  for (std::size_t k = 0; k < truth.frames.size(); ++k) {
+    const glm::dvec3 t = truth.markers[k][kPelvis], e = estimate.markers[k][kPelvis];
+    const glm::dvec3 ray = glm::normalize(t - camera_centre);
+    const glm::dvec3 d = e - t;
+    const double along = glm::dot(d, ray);
+    s.along_mm.push_back(1000.0 * along);
+    s.across_mm.push_back(1000.0 * glm::length(d - along * ray));
+  }
+  const double n = static_cast<double>(s.along_mm.size());
+  for (std::size_t k = 0; k < s.along_mm.size(); ++k) {
+    s.mean_along_mm += s.along_mm[k] / n;
+    s.mean_abs_along_mm += std::abs(s.along_mm[k]) / n;
+    s.mean_across_mm += s.across_mm[k] / n;
+  }
+  return s;
 }
 
 }  // namespace hypotrack

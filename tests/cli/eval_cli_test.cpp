@@ -32,6 +32,8 @@ TEST_F(EvalCli, TruthAgainstItselfIsZero) {
   EXPECT_EQ(json["frames"], 10);
   EXPECT_EQ(json["mpjpe_mm"], 0.0);
   EXPECT_LT(json["pa_mpjpe_mm"].get<double>(), 1e-6);
+  EXPECT_EQ(json["root_aligned_mpjpe_mm"], 0.0);
+  EXPECT_FALSE(json.contains("camera"));
   EXPECT_EQ(json["pck_50mm"], 1.0);
   EXPECT_EQ(json["per_joint_mm"].size(), 15u);
   EXPECT_EQ(json["per_frame_mm"].size(), 10u);
@@ -41,6 +43,20 @@ TEST_F(EvalCli, TruthAgainstItselfIsZero) {
   const auto bvh = run_json("eval --truth " + quoted(truth) + " --estimate " + quoted(truth / "truth.bvh") + " --plot " +
                             quoted(plot) + " --json");
   EXPECT_EQ(bvh["mpjpe_mm"], 0.0);
+
+  // --camera: the pelvis error along and across that camera's line of sight (the folder's calib.yaml).
+  const auto ray = run_json("eval --truth " + quoted(truth) + " --estimate " + quoted(truth / "markers.jsonl") + " --plot " +
+                            quoted(plot) + " --camera 1 --json");
+  EXPECT_EQ(ray["camera"]["name"], "cam1");
+  EXPECT_EQ(ray["camera"]["pelvis_along_ray_mm"], 0.0);
+  EXPECT_EQ(ray["camera"]["per_frame_along_ray_mm"].size(), 10u);
+  EXPECT_NE(expect_failure("eval --truth " + quoted(truth) + " --estimate " + quoted(truth / "markers.jsonl") + " --camera 2")
+                .find("no camera '2'"),
+            std::string::npos);
+  EXPECT_NE(expect_failure("eval --truth " + quoted(truth / "markers.jsonl") + " --estimate " + quoted(truth / "markers.jsonl") +
+                           " --camera 1")
+                .find("--camera needs --calib"),
+            std::string::npos);
 }
 
 TEST_F(EvalCli, MismatchesAreOneLineErrors) {

@@ -39,12 +39,47 @@ TEST(Eval, ConstantOffsetGivesThatError) {
   const EvalResult r = evaluate(t, e);
   EXPECT_NEAR(r.mpjpe_mm, 50.0, 1e-9);
   EXPECT_NEAR(r.pa_mpjpe_mm, 0.0, 1e-6);   // a translation is aligned away
+  EXPECT_NEAR(r.root_aligned_mpjpe_mm, 0.0, 1e-9);   // and so by moving the pelvis onto the truth's
   for (double f : r.per_frame_mm) EXPECT_NEAR(f, 50.0, 1e-9);
   for (double j : r.per_joint_mm) EXPECT_NEAR(j, 50.0, 1e-9);
 
   for (auto& frame : e.markers)
     for (auto& m : frame) m -= glm::dvec3(0.0, 0.0, 0.04 + 0.01);   // now 30 mm sideways, 10 mm back: ≈ 31.6 mm
   EXPECT_EQ(evaluate(t, e).pck_50mm, 1.0);
+}
+
+// Root alignment takes out the pelvis's error only: a pose error relative to the pelvis stays.
+TEST(Eval, RootAlignmentKeepsThePoseError) {
+  const MarkerSequence t = truth_sequence();
+  MarkerSequence e = t;
+  for (auto& frame : e.markers) {
+    for (auto& m : frame) m += glm::dvec3(0.2, 0.0, 0.0);
+    frame[11] += glm::dvec3(0.0, 0.15, 0.0);   // the left wrist 150 mm up besides
+  }
+  const EvalResult r = evaluate(t, e);
+  EXPECT_NEAR(r.root_aligned_mpjpe_mm, 150.0 / 15.0, 1e-9);
+  for (double f : r.per_frame_root_aligned_mm) EXPECT_NEAR(f, 10.0, 1e-9);
+  EXPECT_GT(r.mpjpe_mm, 200.0);
+}
+
+// The pelvis error split along a camera's line of sight and across it, signed along it.
+TEST(Eval, PelvisRaySplitOnAKnownGeometry) {
+  MarkerSequence t, e;
+  t.frames = e.frames = {0, 1};
+  t.markers.assign(2, std::vector<glm::dvec3>(15, glm::dvec3(0.0, 1.0, 4.0)));
+  e.markers = t.markers;
+  e.markers[0][0] += glm::dvec3(0.03, 0.0, 0.04);    // 40 mm farther from a camera at the origin, 30 mm across
+  e.markers[1][0] += glm::dvec3(0.0, 0.0, -0.02);    // 20 mm nearer
+  const glm::dvec3 camera(0.0, 1.0, 0.0);
+  const RaySplit s = pelvis_ray_split(t, e, camera);
+  ASSERT_EQ(s.along_mm.size(), 2u);
+  EXPECT_NEAR(s.along_mm[0], 40.0, 1e-9);
+  EXPECT_NEAR(s.across_mm[0], 30.0, 1e-9);
+  EXPECT_NEAR(s.along_mm[1], -20.0, 1e-9);
+  EXPECT_NEAR(s.across_mm[1], 0.0, 1e-9);
+  EXPECT_NEAR(s.mean_along_mm, 10.0, 1e-9);
+  EXPECT_NEAR(s.mean_abs_along_mm, 30.0, 1e-9);
+  EXPECT_NEAR(s.mean_across_mm, 15.0, 1e-9);
 }
 
 TEST(Eval, ProcrustesRemovesAKnownSimilarityTransform) {

@@ -1,6 +1,8 @@
 #pragma once
 // Accuracy against ground truth on the 15 HumanEva markers (model/body_model.hpp): MPJPE,
-// PA-MPJPE (after a per-frame similarity Procrustes alignment) and PCK at 50 mm.
+// root-aligned MPJPE (the estimate's pelvis moved onto the truth's), PA-MPJPE (after a per-frame
+// similarity Procrustes alignment), PCK at 50 mm, and the pelvis error split along and across a
+// camera's line of sight.
 #include <filesystem>
 #include <glm/glm.hpp>
 #include <string>
@@ -32,16 +34,28 @@ void check_same_skeleton(const BvhFile& truth, const BvhFile& estimate, const st
 struct EvalResult {
   std::vector<int> frames;
   double mpjpe_mm = 0, pa_mpjpe_mm = 0;
+  double root_aligned_mpjpe_mm = 0;           // each frame's estimate translated so its pelvis is the truth's
   double pck_50mm = 0;                        // fraction of marker errors below 50 mm
   std::vector<double> per_joint_mm;           // 15, mean over frames
   std::vector<double> per_frame_mm;           // mean over markers
   std::vector<double> per_frame_pa_mm;
+  std::vector<double> per_frame_root_aligned_mm;
   std::vector<std::vector<double>> errors_mm; // [frame][marker]
 };
 
 // The estimate must hold exactly the truth's frames, in metres like the truth (a pelvis-to-neck
 // distance off by more than ×2 is a unit mismatch); each is a one-line Error otherwise.
 EvalResult evaluate(const MarkerSequence& truth, const MarkerSequence& estimate);
+
+// The pelvis error of each frame split along the ray from a camera's centre through the true pelvis
+// (signed: + is farther from the camera) and across it, mm. From one view the silhouette's scale is
+// all that tells depth along that ray, so a monocular track's error shows there first. Frames as
+// evaluate() checks them.
+struct RaySplit {
+  std::vector<double> along_mm, across_mm;     // per frame
+  double mean_along_mm = 0, mean_abs_along_mm = 0, mean_across_mm = 0;
+};
+RaySplit pelvis_ray_split(const MarkerSequence& truth, const MarkerSequence& estimate, const glm::dvec3& camera_centre);
 
 // The similarity transform (scale, rotation, translation) of `from` best fitting `to` in least
 // squares (Umeyama), applied to `from`.
