@@ -9,7 +9,7 @@
 # tracked from each camera set of VIEWS (default "1,2,3,4 1,2 1": all four views, two at right
 # angles, one; track --cameras), so every row sees the same images. SEEDS (default "1") tracks each
 # camera set once per tracker seed (track --seed; the images stay the same) and, for more than
-# one, adds a row of the mean MPJPE and PA-MPJPE, the worst frame of all and the mean frames/s.
+# one, adds a row of the mean MPJPE, root-aligned MPJPE and PA-MPJPE, the worst frame of all and the mean frames/s.
 # FROM_TRUTH=1 starts every frame's search from its true pose (track --search-from-truth --truth):
 # the rows are then how far the likelihood's peak lies from the truth (docs/tracking.md).
 # Usage: [SIZE=WxH] [VIEWS="1,2,3,4 1,2 1"] [SEEDS="1 2 3"] [FROM_TRUTH=1] scripts/accuracy-table.sh [OUT [TRACK_ARGS...]] (default /tmp/hypotrack-accuracy);
@@ -42,18 +42,18 @@ run() {  # name bvh frames
         "${from_truth[@]}" "${extra[@]}" --out "$t" --json > "$t.json" 2> /dev/null
       rows+=("$("$hypotrack" eval --truth "$d/synth" --estimate "$t" --json | python3 -c "import json,sys; d=json.load(sys.stdin); \
 s=json.load(open('$t/summary.json')); \
-print('%d %.1f %.1f %.1f %.2f' % (d['frames'], d['mpjpe_mm'], d['pa_mpjpe_mm'], max(d['per_frame_mm']), s['frames_per_second']))")")
-      read -r frames mpjpe pa worst fps <<< "${rows[-1]}"
-      echo "| $1 | $cameras | $seed | $frames | $mpjpe | $pa | $worst | $fps |"
+print('%d %.1f %.1f %.1f %.1f %.2f' % (d['frames'], d['mpjpe_mm'], d['root_aligned_mpjpe_mm'], d['pa_mpjpe_mm'], max(d['per_frame_mm']), s['frames_per_second']))")")
+      read -r frames mpjpe root pa worst fps <<< "${rows[-1]}"
+      echo "| $1 | $cameras | $seed | $frames | $mpjpe | $root | $pa | $worst | $fps |"
     done
     if (( ${#seeds[@]} > 1 )); then
       printf '%s\n' "${rows[@]}" | python3 -c "import sys; r=[list(map(float, l.split())) for l in sys.stdin]; n=len(r); \
-print('| $1 | $cameras | mean of %d | %d | %.1f | %.1f | %.1f | %.2f |' % (n, r[0][0], sum(x[1] for x in r)/n, sum(x[2] for x in r)/n, max(x[3] for x in r), sum(x[4] for x in r)/n))"
+print('| $1 | $cameras | mean of %d | %d | %.1f | %.1f | %.1f | %.1f | %.2f |' % (n, r[0][0], sum(x[1] for x in r)/n, sum(x[2] for x in r)/n, sum(x[3] for x in r)/n, max(x[4] for x in r), sum(x[5] for x in r)/n))"
     fi
   done
 }
-echo "| motion | cameras | seed | frames | MPJPE mm | PA-MPJPE mm | worst frame mm | frames/s |"
-echo "|---|---|---|---|---|---|---|---|"
+echo "| motion | cameras | seed | frames | MPJPE mm | root-aligned mm | PA-MPJPE mm | worst frame mm | frames/s |"
+echo "|---|---|---|---|---|---|---|---|---|"
 run salsa data/mocap/cmu_60_12_salsa_lead_scaled.bvh "400:$((400 + 15 * s60)):$s60"
 run jumps data/mocap/cmu_01_01_forward_jumps.bvh "300:$((300 + 15 * s120)):$s120"
 run walk_iclone data/mocap/cmu_02_01_walk_iclone.bvh "40:$((40 + 15 * s60)):$s60"
