@@ -148,10 +148,14 @@ const CommandRegistrar registrar(80, [](CLI::App& app) {
     const std::filesystem::path plot = !o->plot.empty() ? o->plot : o->oracle >= 0 ? default_plot((std::filesystem::is_directory(o->truth) ? o->truth : o->truth.parent_path()) / "oracle.jsonl") : default_plot(o->estimate);
     write_line_plot(plot, {PlotPanel{"error per joint group", std::move(series)}}, "frame", "mm");
 
-    nlohmann::json json{{"frames", r.frames.size()},   {"mpjpe_mm", r.mpjpe_mm},   {"pa_mpjpe_mm", r.pa_mpjpe_mm},
-                                      {"root_aligned_mpjpe_mm", r.root_aligned_mpjpe_mm},
-                                      {"pck_50mm", r.pck_50mm},      {"per_joint_mm", per_joint}, {"per_frame_mm", r.per_frame_mm},
-                                      {"plot", plot.string()}};
+    nlohmann::json json{{"frames", r.frames.size()},
+                        {"mpjpe_mm", r.mpjpe_mm},
+                        {"pa_mpjpe_mm", r.pa_mpjpe_mm},
+                        {"root_aligned_mpjpe_mm", r.root_aligned_mpjpe_mm},
+                        {"pck_50mm", r.pck_50mm},
+                        {"per_joint_mm", per_joint},
+                        {"per_frame_mm", r.per_frame_mm},
+                        {"plot", plot.string()}};
     if (o->oracle >= 0) json["oracle"] = oracle_json;
     if (!camera_json.is_null()) json["camera"] = camera_json;
     emit(o->json, json,
