@@ -39,7 +39,7 @@ void add_body(CLI::App& app) {
     if (o->frame < 0 || o->frame >= bvh.motion.frame_count)
       fail_at(o->file, 0, fmt::format("--frame {} is outside frames 0..{}", o->frame, bvh.motion.frame_count - 1));
     const Skeleton& s = bvh.skeleton;
-    const BodyModel body = o->mapping.empty() ? build_body_model(s) : build_body_model(s, o->mapping);
+    const BodyModel body = build_body_model(s, o->mapping);
     const auto markers = humaneva_markers(s, body, bvh.motion.frame(o->frame));
 
     nlohmann::json parts = nlohmann::json::array();

@@ -147,7 +147,7 @@ const CommandRegistrar registrar(80, [](CLI::App& app) {
     if (o->frame < 0 || o->frame >= bvh.motion.frame_count)
       throw Error(fmt::format("{}: frame {} is out of range (the motion has {} frames)", o->bvh.string(), o->frame,
                               bvh.motion.frame_count));
-    const BodyModel body = o->body.empty() ? build_body_model(bvh.skeleton) : build_body_model(bvh.skeleton, o->body);
+    const BodyModel body = build_body_model(bvh.skeleton, o->body);
     const std::vector<double> pose(bvh.motion.frame(o->frame).begin(), bvh.motion.frame(o->frame).end());
     const PoseSpace space = roberts22_pose_space(body, pose);
     const int d1 = find_dof(space, o->dof), d2 = o->dof2.empty() ? -1 : find_dof(space, o->dof2);

@@ -74,7 +74,7 @@ const CommandRegistrar registrar(40, [](CLI::App& app) {
     if (o->frame < 0 || o->frame >= bvh.motion.frame_count)
       throw Error(fmt::format("{}: frame {} is out of range (the motion has {} frames)", o->bvh.string(), o->frame,
                               bvh.motion.frame_count));
-    const BodyModel body = o->body.empty() ? build_body_model(bvh.skeleton) : build_body_model(bvh.skeleton, o->body);
+    const BodyModel body = build_body_model(bvh.skeleton, o->body);
     const auto frame = bvh.motion.frame(o->frame);
 
     cv::Mat image;

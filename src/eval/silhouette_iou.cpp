@@ -108,7 +108,7 @@ TrackedSetup tracked_setup(const std::filesystem::path& summary_json) {
 // The body the track scored with: the mapping with the fitted shape applied, part by part.
 BodyModel tracked_body(const Skeleton& skeleton, const std::filesystem::path& mapping, const nlohmann::json& shape,
                        const std::filesystem::path& summary_json) {
-  BodyModel body = mapping.empty() ? build_body_model(skeleton) : build_body_model(skeleton, mapping);
+  BodyModel body = build_body_model(skeleton, mapping);
   if (shape.is_null()) return body;
   std::vector<PartShape> parts(body.parts.size());
   try {

@@ -442,6 +442,7 @@ BodyModel parse_body_mapping(const Skeleton& skeleton, std::string_view text,
 }
 
 BodyModel build_body_model(const Skeleton& skeleton, const std::filesystem::path& mapping_file) {
+  if (mapping_file.empty()) return build_body_model(skeleton);
   std::ifstream in(mapping_file, std::ios::binary);
   if (!in) fail_at(mapping_file, 0, "cannot open the body mapping file");
   std::ostringstream text;

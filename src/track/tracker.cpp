@@ -149,7 +149,7 @@ InitialPose initial_pose_from_json(const std::filesystem::path& pose_json, const
   }
   if (const auto it = j.find("dofs"); it != j.end()) {
     if (!it->is_object()) throw Error(fmt::format("{}: 'dofs' must be an object of DOF name: value", init.source));
-    const PoseSpace pose = roberts22_pose_space(body.empty() ? build_body_model(s) : build_body_model(s, body), init.frame);
+    const PoseSpace pose = roberts22_pose_space(build_body_model(s, body), init.frame);
     std::vector<double> x(static_cast<std::size_t>(pose.size()));
     pose.from_frame(init.frame, x);
     for (const auto& [name, value] : it->items()) {   // an init-capture: clang 14 cannot capture a binding
@@ -233,7 +233,7 @@ Tracker::Tracker(InitialPose init, std::vector<Camera> cameras, const TrackerOpt
   options_.validate();
   if (cameras.empty()) throw Error("track: no views");
   const Skeleton& skeleton = init_.skeleton.skeleton;
-  mapping_body_ = body_ = options_.body.empty() ? build_body_model(skeleton) : build_body_model(skeleton, options_.body);
+  mapping_body_ = body_ = build_body_model(skeleton, options_.body);
   pose_ = roberts22_pose_space(body_, init_.frame);
   if (options_.root_pivot > 0.0) {
     const int torso = body_.find("torso");

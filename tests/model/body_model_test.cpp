@@ -213,6 +213,10 @@ TEST(BuiltinMappings, AGivenFileReplacesTheBuiltIn) {
     EXPECT_EQ(a.parts[p].primitive.length, p == head_part ? 0.23 : b.parts[p].primitive.length) << a.parts[p].name;
   }
   EXPECT_EQ(b.parts[head_part].primitive.length, 0.31);
+  // No file (every --body option's default) is the built-in mapping.
+  const BodyModel c = build_body_model(skel, fs::path());
+  EXPECT_EQ(c.parts[head_part].primitive.length, 0.23);
+  EXPECT_EQ(c.parts.size(), a.parts.size());
 }
 
 // YAML → JSON text, numbers as numbers, to check that JSON mappings read the same.

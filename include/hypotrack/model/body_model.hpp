@@ -84,8 +84,9 @@ struct BodyModel {
 // left/right lower arm, left/right hand, left/right upper leg, left/right lower leg, left/right foot.
 std::span<const std::string_view> standard_part_names();
 
-// Builds a body model from a skeleton by a mapping file (YAML or JSON, docs/body_model.md).
-// Errors name the file, the line and the key.
+// Builds a body model from a skeleton by a mapping file (YAML or JSON, docs/body_model.md); an
+// empty path means the built-in mapping of the skeleton's family (below), as every --body
+// option defaults. Errors name the file, the line and the key.
 BodyModel build_body_model(const Skeleton& skeleton, const std::filesystem::path& mapping_file);
 // The same from mapping text; `name_for_errors` stands for the file in messages.
 BodyModel parse_body_mapping(const Skeleton& skeleton, std::string_view text,
