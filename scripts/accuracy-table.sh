@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Held-out accuracy rows for docs/tracking.md: synth (SIZE, default 640x480 as issue 11 asks;
-# MakeHuman body, real image background, 5 empty leading frames) -> track (the demo's settings,
-# data/track/c2f.json, Embree; working size half the input, c2f's coarse stages at 0.45 of it) -> eval, per motion and number of
+# MakeHuman body, real image background, 5 empty leading frames) -> track (its defaults, as the
+# demo) -> eval, per motion and number of
 # views. Every motion is sampled at 30 frames/s of its true rate, 15 frames (0.5 s): the 120 Hz
 # files every 4th frame, the 60 Hz ones (the CC_Base walk; the salsa, whose header says 120 Hz) every
 # 2nd; FPS=15 samples every motion at 15 frames/s (every 8th / 4th frame: 1 s, twice the motion
@@ -13,14 +13,13 @@
 # FROM_TRUTH=1 starts every frame's search from its true pose (track --search-from-truth --truth):
 # the rows are then how far the likelihood's peak lies from the truth (docs/tracking.md).
 # Usage: [SIZE=WxH] [VIEWS="1,2,3,4 1,2 1"] [SEEDS="1 2 3"] [FROM_TRUTH=1] scripts/accuracy-table.sh [OUT [TRACK_ARGS...]] (default /tmp/hypotrack-accuracy);
-# TRACK_ARGS go to every track command after the demo settings (e.g. --foreground-at input). HYPOTRACK
+# TRACK_ARGS go to every track command (e.g. --foreground-at input). HYPOTRACK
 # names another binary (default build/hypotrack).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 hypotrack=${HYPOTRACK:-./build/hypotrack}
 out=${1:-/tmp/hypotrack-accuracy}
 size=${SIZE:-640x480}
-coarse="$((${size%x*} * 9 / 40))x$((${size#*x} * 9 / 40))"   # 0.45 of the working size: 144x108 at 640x480
 case ${FPS:-30} in 30) s120=4 s60=2 ;; 15) s120=8 s60=4 ;; *) echo "accuracy-table: FPS must be 30 or 15" >&2; exit 2 ;; esac
 read -r -a camera_sets <<< "${VIEWS:-1,2,3,4 1,2 1}"
 read -r -a seeds <<< "${SEEDS:-1}"
@@ -37,8 +36,7 @@ run() {  # name bvh frames
     for seed in "${seeds[@]}"; do
       local t="$d/track-cam${cameras//,/}-seed$seed"
       "$hypotrack" track --video "${videos[@]}" --calib "$d/synth/calib.yaml" --cameras "$cameras" --init-bvh "$d/synth/truth.bvh:5" \
-        --frames 5: --empty-frames 5 --backend embree --config data/track/likelihood.yaml --optimizer c2f \
-        --optimizer-options "$(cat data/track/c2f.json)" --coarse-work-size "$coarse" --fit-shape --no-overlays --seed "$seed" \
+        --frames 5: --empty-frames 5 --no-overlays --seed "$seed" \
         "${from_truth[@]}" "${extra[@]}" --out "$t" --json > "$t.json" 2> /dev/null
       rows+=("$("$hypotrack" eval --truth "$d/synth" --estimate "$t" --json | python3 -c "import json,sys; d=json.load(sys.stdin); \
 s=json.load(open('$t/summary.json')); \

@@ -26,8 +26,7 @@ done
 # The body fitted at the first frame with the clean background (40 empty frames), for both clips:
 # the same person in the same poses, so only the reference differs between them.
 "$hypotrack" track --video "$out"/clip_e40/cam{1,2,3,4}.mp4 --calib "$out/clip_e40/calib.yaml" \
-  --init-bvh "$out/clip_e40/truth.bvh:40" --frames 40:41 --empty-frames 40 --backend embree \
-  --config data/track/likelihood.yaml --fit-shape --no-overlays --out "$out/fit" --json > /dev/null 2>&1
+  --init-bvh "$out/clip_e40/truth.bvh:40" --frames 40:41 --empty-frames 40 --no-overlays --out "$out/fit" --json > /dev/null 2>&1
 cp "$out/fit/summary.json" "$out/truth_e40/summary.json"
 cp "$out/fit/summary.json" "$out/truth_e0/summary.json"
 echo "| empty frames | reference | IoU per view: mean (min) | view-frames below 0.7 |"

@@ -5,7 +5,7 @@
 dynamic_weight: 1.0        # p_dynamic, Roberts eq. (6): visibility-weighted region similarity
 similarity: bhattacharyya  # S in eq. (6): bhattacharyya | intersection | chi2
 background_weight: 1.0     # p_background, Roberts eq. (11): Σ_V p_f / Σ_I p_f
-overlap_weight: 0.0        # Crombag eq. (5.1): 1 − Σ_V (1 − p_f) / |V|
+overlap_weight: 1.0        # Crombag eq. (5.1): 1 − Σ_V (1 − p_f) / |V|
 silhouette_weight: 0.0     # Jaeggli eqs. (8)-(9): exp(−ln(BC)² / 2σ²) on foreground maps
 silhouette_sigma: 0.3
 edge_weight: 0.0           # Menezes §2.1: exp(−λ D² / 2σ²), D = mean edge distance on the outline (pixels)
@@ -16,7 +16,8 @@ floor: 1.0e-6              # probabilities are clamped here before the log
 # Priors (need a pose space)
 limit_weight: 0.01         # Roberts' quadratic ramp: − w Σ (degrees past a limit)²
 stabiliser_weight: 0.0     # Menezes §2.4: − λ_st ||x_def − x||² (degrees, metres)
-collision_weight: 1.0e4    # − λ_co Σ penetration² (metres²) of capsules of non-adjacent parts
+collision_weight: 0.0      # − λ_co Σ penetration² (metres²) of capsules of non-adjacent parts (off: the
+                           # primitives are fatter than a real body, so real contact poses intersect)
 
 appearance:
   similarity: bhattacharyya   # S in the grouping, eqs. (8)-(9)

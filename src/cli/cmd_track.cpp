@@ -40,7 +40,11 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
   cmd->add_option("--prior", o->tracker.prior, "a PCA motion prior (hypotrack prior learn) instead of constant velocity");
   cmd->add_option("--work-size", o->work_size, "working size WxH (default: half the calibrated size)");
   cmd->add_option("--coarse-work-size", o->coarse_work_size,
-                  "c2f: score the sampling levels and gradient search at this smaller size WxH, the CMA-ES stage at the working size");
+                  "c2f: score the sampling levels, gradient search and first CMA-ES generations at this smaller size WxH "
+                  "(default: --coarse-work-fraction of the working size)");
+  cmd->add_option("--coarse-work-fraction", o->tracker.coarse_work_fraction,
+                  "c2f: the coarse size as this fraction of the working size, when no --coarse-work-size (0: none)")
+      ->capture_default_str();
   cmd->add_option("--foreground-at", o->foreground_at,
                   "p_f at the 'input' size, area-averaged to the working size, or at the 'work' size")
       ->capture_default_str();
@@ -62,8 +66,9 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
   cmd->add_option("--root-pivot", o->tracker.root_pivot,
                   "turn the root's rotations about this fraction of the torso's axis (0: the pelvis)")
       ->capture_default_str();
-  cmd->add_flag("--fit-shape", o->tracker.fit_shape,
-                "fit the primitives' radii, lengths and placement to the first frame's silhouettes in all views (docs/tracking.md)");
+  cmd->add_flag("--fit-shape,!--no-fit-shape", o->tracker.fit_shape,
+                "fit the primitives' radii, lengths and placement to the first frame's silhouettes in all views "
+                "(the default; docs/tracking.md)");
   cmd->add_flag("--fit-shape-radii-only", o->fit_radii_only,
                 "--fit-shape, but the radii only (lengths and placement as the mapping gives them)");
   cmd->add_option("--truth", o->truth,

@@ -192,6 +192,12 @@ std::unique_ptr<Optimizer> make_optimizer(std::string_view name, const nlohmann:
         .field("cma_sigma", o.cma_sigma)
         .field("cma_coarse_generations", o.cma_coarse_generations)
         .finish();
+    // Options given without a coarse share keep the default's (60 of 80): {"cma_generations": 8}
+    // scores 6 coarse, not an error for exceeding 8.
+    if (options.contains("cma_generations") && !options.contains("cma_coarse_generations")) {
+      const CoarseToFineOptions d;
+      o.cma_coarse_generations = d.cma_generations == 0 ? 0 : o.cma_generations * d.cma_coarse_generations / d.cma_generations;
+    }
     o.validate();
     if (!prior) prior = make_constant_velocity_prior({.damping = o.damping});
     return make_coarse_to_fine(o, std::move(prior));

@@ -70,6 +70,8 @@ void TrackerOptions::validate() const {
   if (!(lost_view_foreground >= 0.0 && lost_view_foreground < 1.0))
     throw Error(fmt::format("track: lost_view_foreground {} must be in [0, 1)", lost_view_foreground));
   if (!optimizer_options.is_object()) throw Error("track: the optimizer options must be a JSON object");
+  if (!(coarse_work_fraction >= 0.0 && coarse_work_fraction <= 1.0))
+    throw Error(fmt::format("track: coarse-work-fraction {} must be in [0, 1]", coarse_work_fraction));
   if (!(root_pivot >= 0.0 && root_pivot <= 1.0)) throw Error(fmt::format("track: --root-pivot {} must be in [0, 1]", root_pivot));
   if (fit_shape) shape_fit.validate();
 }
@@ -265,7 +267,15 @@ Tracker::Tracker(InitialPose init, std::vector<Camera> cameras, const TrackerOpt
     observers_.push_back(std::make_unique<ViewObserver>(camera, oo));
     views_.push_back(observers_.back()->camera());
   }
-  if (const cv::Size coarse = options_.coarse_work_size; coarse.width > 0) {
+  cv::Size coarse = options_.coarse_work_size;
+  if (coarse.width == 0 && options_.coarse_work_fraction > 0.0 && options_.optimizer == "c2f" && likelihood_.edge_weight == 0.0) {
+    const Camera& work = views_.front();
+    const cv::Size scaled{static_cast<int>(std::lround(options_.coarse_work_fraction * work.width)),
+                          static_cast<int>(std::lround(options_.coarse_work_fraction * work.height))};
+    if (scaled.area() >= TrackerOptions::k_min_coarse_pixels && scaled != cv::Size(work.width, work.height)) coarse = scaled;
+  }
+  options_.coarse_work_size = coarse;
+  if (coarse.width > 0) {
     if (options_.optimizer != "c2f")
       throw Error(fmt::format("track: --coarse-work-size is for c2f only (the optimizer is {})", options_.optimizer));
     if (likelihood_.edge_weight > 0.0) throw Error("track: --coarse-work-size does not support the edge cue (edge_weight > 0)");
@@ -273,7 +283,7 @@ Tracker::Tracker(InitialPose init, std::vector<Camera> cameras, const TrackerOpt
     if (coarse.width > work.width || coarse.height > work.height)
       throw Error(fmt::format("track: --coarse-work-size {}x{} is larger than the working size {}x{}", coarse.width,
                               coarse.height, work.width, work.height));
-    for (const Camera& view : views_) coarse_.emplace_back(view, options_.coarse_work_size);
+    for (const Camera& view : views_) coarse_.emplace_back(view, coarse);
   }
   set_shape({});
 

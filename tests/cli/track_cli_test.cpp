@@ -179,7 +179,8 @@ TEST_F(TrackCli, TracksWithTheBodyMappingGiven) {
     EXPECT_NE(at, std::string::npos) << from;
     return at == std::string::npos ? text : text.replace(at, from.size(), to);
   };
-  const std::string common = "--optimizer pso --hypotheses 8 --work-size 80x60 --no-overlays --json --out ";
+  // The mapping's own shapes (no fit to the first frame, which would make both bodies the same).
+  const std::string common = "--optimizer pso --hypotheses 8 --work-size 80x60 --no-fit-shape --no-overlays --json --out ";
   const auto plain = run(args(common + quoted(dir_ / "plain")));
   const auto same = run(args("--body " + quoted(write("same.yaml", builtin)) + " " + common + quoted(dir_ / "same")));
   const auto wide = run(args("--body " + quoted(write("wide.yaml", edited("radius0: [0.15, 0.10]", "radius0: [0.30, 0.20]"))) + " " +

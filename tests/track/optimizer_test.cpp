@@ -43,8 +43,19 @@ protected:
   std::vector<double> start;
 };
 
+// Roberts' own coarse-to-fine search: one pass, a beam of 2, no CMA-ES stage (the tracker's
+// defaults add a second pass, a wider beam and CMA-ES on top of it).
+namespace {
+const nlohmann::json k_roberts_c2f = {{"beam", 2}, {"passes", 1}, {"cma_generations", 0}, {"cma_coarse_generations", 0}};
+nlohmann::json roberts_c2f(const nlohmann::json& overrides) {
+  nlohmann::json options = k_roberts_c2f;
+  options.update(overrides);
+  return options;
+}
+}  // namespace
+
 TEST_F(Optimizers, CoarseToFineFindsThePeakInOneFrameInRobertsBatches) {
-  const auto opt = make_optimizer("c2f");
+  const auto opt = make_optimizer("c2f", k_roberts_c2f);
   TrackState state = initial_track_state(start, 1);
   const OptimizerSummary s = opt->step(walk.space, objective.objective(), state);
   std::cout << "c2f: max error " << max_error_steps(walk.space, state.estimate, objective.optimum) << " steps, "
@@ -73,10 +84,10 @@ TEST_F(Optimizers, CoarseToFineSecondPassSamplesTheLevelsAgainAroundTheResult) {
   for (std::size_t d = 0; d < start.size(); ++d) start[d] = objective.optimum[d] + (d % 2 ? 4.0 : -4.0) * walk.space.step[d];
   walk.space.clamp(start);
   TrackState one = initial_track_state(start, 1), two = one;
-  const OptimizerSummary s1 = make_optimizer("c2f")->step(walk.space, objective.objective(), one);
+  const OptimizerSummary s1 = make_optimizer("c2f", k_roberts_c2f)->step(walk.space, objective.objective(), one);
   const std::vector<std::size_t> first_pass = objective.batch_sizes;
   objective.batch_sizes.clear();
-  const OptimizerSummary s2 = make_optimizer("c2f", {{"passes", 2}})->step(walk.space, objective.objective(), two);
+  const OptimizerSummary s2 = make_optimizer("c2f", roberts_c2f({{"passes", 2}}))->step(walk.space, objective.objective(), two);
   std::cout << "c2f from 4 steps off: max error " << max_error_steps(walk.space, one.estimate, objective.optimum) << " steps in one pass ("
             << s1.evaluations << " hypotheses), " << max_error_steps(walk.space, two.estimate, objective.optimum) << " in two ("
             << s2.evaluations << ")\n";
@@ -118,7 +129,7 @@ TEST_F(Optimizers, CoarseToFineCmaStageFollowsACoupledValley) {
   from[0] += 2.3 * space.step[0];
   from[3] -= 2.3 * space.step[3];
   space.clamp(from);
-  const nlohmann::json plain_options = {{"samples_per_dof", 1}, {"gradient_iterations", 0}};
+  const nlohmann::json plain_options = roberts_c2f({{"samples_per_dof", 1}, {"gradient_iterations", 0}});
   TrackState plain = initial_track_state(from, 5), cma = plain, again = plain;
   make_optimizer("c2f", plain_options)->step(space, objective_fn, plain);
   sizes.clear();
@@ -150,7 +161,7 @@ TEST_F(Optimizers, CoarseToFineScoresItsEarlyStagesWithTheCoarseObjective) {
   for (std::size_t d = 0; d < coarse.optimum.size(); ++d) coarse.optimum[d] += 0.5 * walk.space.step[d];
   walk.space.clamp(coarse.optimum);
   coarse.decoy = coarse.optimum;
-  const nlohmann::json options = {{"cma_generations", 10}, {"cma_population", 16}, {"cma_coarse_generations", 6}};
+  const nlohmann::json options = roberts_c2f({{"cma_generations", 10}, {"cma_population", 16}, {"cma_coarse_generations", 6}});
   TrackState state = initial_track_state(start, 3);
   const OptimizerSummary s =
       make_optimizer("c2f", options)->step_with_coarse(walk.space, objective.objective(), coarse.objective(), state);
@@ -171,7 +182,7 @@ TEST_F(Optimizers, CoarseToFineScoresItsEarlyStagesWithTheCoarseObjective) {
   // Without coarse CMA-ES generations, the beam is rescored once and CMA-ES runs on the fine objective.
   objective.batch_sizes.clear();
   TrackState plain = initial_track_state(start, 3);
-  make_optimizer("c2f", {{"cma_generations", 3}, {"cma_population", 16}})
+  make_optimizer("c2f", roberts_c2f({{"cma_generations", 3}, {"cma_population", 16}}))
       ->step_with_coarse(walk.space, objective.objective(), coarse.objective(), plain);
   EXPECT_EQ(objective.batch_sizes, (std::vector<std::size_t>{2, 16, 16, 16}));   // beam 2, then 3 generations
 

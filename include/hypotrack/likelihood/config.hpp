@@ -28,7 +28,7 @@ struct LikelihoodConfig {
   double dynamic_weight = 1.0;     // p_dynamic, eq. (6)
   Similarity similarity = Similarity::Bhattacharyya;   // S in eq. (6)
   double background_weight = 1.0;  // p_background, eq. (11)
-  double overlap_weight = 0.0;     // Crombag eq. (5.1): 1 − Σ_V (1 − fg) / |V|
+  double overlap_weight = 1.0;     // Crombag eq. (5.1): 1 − Σ_V (1 − fg) / |V|
   double silhouette_weight = 0.0;  // Jaeggli eqs. (8)–(9): exp(−ln(BC)² / 2σ²)
   double silhouette_sigma = 0.3;
   double edge_weight = 0.0;        // Menezes §2.1: exp(−λ D² / 2σ²), D = mean edge distance on the outline
@@ -38,7 +38,8 @@ struct LikelihoodConfig {
   // Priors (need a pose space; in log units).
   double limit_weight = 0.01;      // − w Σ (degrees past the limit)²: Roberts' quadratic ramp
   double stabiliser_weight = 0.0;  // − λ_st ||x_def − x||² (Menezes §2.4), degrees and metres
-  double collision_weight = 1e4;   // − λ_co Σ penetration² (metres) of non-adjacent capsules
+  double collision_weight = 0.0;   // − λ_co Σ penetration² (metres) of non-adjacent capsules (off: the
+                                   // primitives are fatter than a real body, so real contact poses intersect)
   AppearanceOptions appearance;
   void validate() const;           // throws Error naming the key
 };

@@ -77,7 +77,7 @@ public:
 struct CoarseToFineOptions {
   int samples_per_dof = 4;        // grid points per DOF of a level (4 for Roberts' 64 per upper arm)
   double spacing = 2.0;           // grid spacing in steps (two half limb widths)
-  int beam = 2;                   // candidates kept per level; each seeds a gradient search
+  int beam = 3;                   // candidates kept per level; each seeds a gradient search
   int gradient_iterations = 10;   // at most, per seed
   double difference_step = 0.1;   // central-difference step, in steps
   std::vector<double> line_search = {2.0, 1.0, 0.5, 0.25, 0.125};  // largest DOF move per trial, in steps
@@ -85,15 +85,16 @@ struct CoarseToFineOptions {
   bool probe_moves = true;        // a seed may move to its best central-difference probe
   bool seed_previous = false;     // the first level also searches around the last estimate (no velocity)
   double damping = 0.5;           // of the default constant-velocity prediction (ignored with a given prior)
-  int passes = 1;                 // levels + gradient search, each pass around the last one's beam at half its spacing
+  int passes = 2;                 // levels + gradient search, each pass around the last one's beam at half its spacing
   // A CMA-ES search from the best pose after the passes (0 generations: none); it moves coupled
   // DOFs together, which the levels and the steepest ascent do not.
-  int cma_generations = 0;
-  int cma_population = 16;        // hypotheses per generation (one batch)
-  double cma_sigma = 0.5;         // initial spread, in steps
+  int cma_generations = 80;
+  int cma_population = 96;        // hypotheses per generation (one batch)
+  double cma_sigma = 0.1;         // initial spread, in steps
   // Of cma_generations, how many come first and score with the coarse objective (step_with_coarse;
   // ignored without one); the start and the best so far are then rescored with the fine one.
-  int cma_coarse_generations = 0;
+  // Options that set cma_generations alone keep this share of them (make_optimizer).
+  int cma_coarse_generations = 60;
   void validate() const;
 };
 

@@ -31,9 +31,15 @@ struct TrackerOptions {
   nlohmann::json optimizer_options = nlohmann::json::object();   // the Options fields (optimizer.hpp)
   int hypotheses = 0;                      // > 0: particles of apf / condensation / pso
   cv::Size work_size{0, 0};                // {0, 0}: `scale` × the calibrated size
-  // > 0: c2f's levels and gradient search score at this smaller size (CoarseObservation), its
-  // CMA-ES stage at the working size; {0, 0}: everything at the working size.
+  // c2f's levels, gradient search and first CMA-ES generations score at a smaller size
+  // (CoarseObservation), the last generations at the working size: coarse_work_size when given,
+  // else coarse_work_fraction × the working size (0: everything at the working size). The
+  // fraction applies only where a coarse stage can run (c2f, no edge cue) and leaves at least
+  // k_min_coarse_pixels (smaller, the coarse stages lose the person: a 72×54 coarse image of a
+  // 160×120 test walk doubled its error); a given size elsewhere is an error.
   cv::Size coarse_work_size{0, 0};
+  double coarse_work_fraction = 0.45;
+  static constexpr int k_min_coarse_pixels = 10000;
   double scale = 0.5;
   bool foreground_at_input = false;        // p_f at the input size, area-averaged (ObserverOptions)
   double foreground_threshold = BackgroundOptions{}.threshold;   // Mahalanobis distance at which p_f = ½
@@ -61,7 +67,7 @@ struct TrackerOptions {
   // the search DOFs, no velocity) instead of the last estimate, so a frame's error is how far the
   // likelihood's peak lies from the truth within the search's reach. Needs the truth per frame.
   bool search_from_truth = false;
-  bool fit_shape = false;                  // fit the primitives' shapes to the first frame's silhouettes
+  bool fit_shape = true;                   // fit the primitives' shapes to the first frame's silhouettes
   ShapeFitOptions shape_fit;
   void validate() const;                   // throws Error naming the field
 };
