@@ -81,7 +81,7 @@ const CommandRegistrar registrar(10, [](CLI::App& app) {
     text += fmt::format("build: {}\n", options.dump());
     nlohmann::json out{{"version", HYPOTRACK_VERSION},
                        {"vulkan", {{"available", survey.available}, {"error", survey.error}, {"devices", devices},
-                                   {"chosen", chosen}, {"force_fail", std::getenv("HYPOTRACK_VULKAN_FORCE_FAIL") != nullptr}}},
+                                   {"chosen", chosen}}},
                        {"auto_backend", choice.backend},
                        {"auto", to_json(choice)},
                        {"embree", {{"version", RTC_VERSION_STRING}}},

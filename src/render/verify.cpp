@@ -380,7 +380,7 @@ VerifyReport run_verify(const VerifyOptions& options) {
   report.device = b.device;
   report.reference_backend = a.backend;
   report.reference_device = a.device;
-  report.validation_messages = vulkan_validation_messages(*test);
+  report.validation_messages = test->validation_messages();
   if (const auto kernel = vulkan_kernel_info(*test); kernel && b.backend == "vulkan")
     report.reductions = kernel->host_reductions ? "host" : "kernel";
   return report;

@@ -253,6 +253,7 @@ Tracker::Tracker(InitialPose init, std::vector<Camera> cameras, const TrackerOpt
   RendererOptions ro;
   ro.backend = options_.backend;
   ro.validation = options_.validation;
+  ro.faults = options_.faults;
   renderer_ = make_renderer(ro);
 
   ObserverOptions oo;

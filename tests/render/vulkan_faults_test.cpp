@@ -1,10 +1,9 @@
-// Device faults injected with the testing hooks (docs/hardening.md), validation layer on:
-// HYPOTRACK_FAULT_VULKAN_DEVICE_LOST_AFTER=N (every submission of a device after its first N
-// reports VK_ERROR_DEVICE_LOST) and HYPOTRACK_FAULT_VULKAN_OOM_ITEMS=K (a chunk of more than K
-// items runs out of device memory).
+// Device faults injected through RendererOptions::faults (docs/hardening.md), validation layer
+// on: lost_after_submissions = N (every submission of a device after its first N reports
+// VK_ERROR_DEVICE_LOST) and out_of_memory_above_items = K (a chunk of more than K items runs
+// out of device memory).
 #include <gtest/gtest.h>
 
-#include <cstdlib>
 #include <functional>
 #include <string>
 
@@ -12,7 +11,6 @@
 #include "render/expect_same_results.hpp"
 #include "render/render_fixtures.hpp"
 #include "render/vulkan/vulkan_renderer.hpp"
-#include "scoped_env.hpp"
 
 namespace hypotrack {
 namespace {
@@ -31,9 +29,15 @@ VerifyScene scene_of(int batch) {
   return make_verify_scene(o);
 }
 
-// What `run` writes to stderr with the testing hook `hook` set to `value` (unset after).
-std::string stderr_with_fault(const char* hook, const char* value, const std::function<void()>& run) {
-  const test::ScopedEnv env(hook, value);
+// Validated Vulkan with the faults `set` injects.
+RendererOptions with_faults(const std::function<void(DeviceFaults&)>& set) {
+  RendererOptions o = test::validated_vulkan();
+  set(o.faults);
+  return o;
+}
+
+// What `run` writes to stderr.
+std::string stderr_of(const std::function<void()>& run) {
   testing::internal::CaptureStderr();
   run();
   return testing::internal::GetCapturedStderr();
@@ -49,17 +53,17 @@ TEST(VulkanFaults, DeviceLostMidBatchGivesEmbreesResult) {
   chunks.max_chunk_items = 2;
   std::unique_ptr<Renderer> renderer;
   BatchResult lost;
-  const std::string err = stderr_with_fault("HYPOTRACK_FAULT_VULKAN_DEVICE_LOST_AFTER", "1", [&] {
-    renderer = make_vulkan_renderer(test::validated_vulkan(), chunks);   // the hooks are read when it is made
+  const std::string err = stderr_of([&] {
+    renderer = make_vulkan_renderer(with_faults([](DeviceFaults& f) { f.lost_after_submissions = 1; }), chunks);
     renderer->render(scene.request(0, 3), lost);
   });
   EXPECT_NE(err.find("VK_ERROR_DEVICE_LOST"), std::string::npos) << err;
-  EXPECT_NE(err.find("HYPOTRACK_FAULT_VULKAN_DEVICE_LOST_AFTER"), std::string::npos) << err;
+  EXPECT_NE(err.find("an injected fault: DeviceFaults::lost_after_submissions"), std::string::npos) << err;
   EXPECT_NE(err.find("recreating it once"), std::string::npos) << err;
   EXPECT_NE(err.find("falling back to the Embree renderer"), std::string::npos) << err;
   EXPECT_EQ(lost.backend, "embree");
   EXPECT_EQ(renderer->backend(), "embree");
-  const auto messages = vulkan_validation_messages(*renderer);
+  const auto messages = renderer->validation_messages();
   EXPECT_TRUE(messages.empty()) << messages.front();
 
   test::expect_embree_results(scene.request(0, 3), lost);
@@ -77,14 +81,15 @@ TEST(VulkanFaults, OutOfDeviceMemorySplitsTheBatch) {
 
   std::unique_ptr<Renderer> renderer;
   BatchResult split, again;
-  const std::string first = stderr_with_fault("HYPOTRACK_FAULT_VULKAN_OOM_ITEMS", "3", [&] {
-    renderer = make_vulkan_renderer(test::validated_vulkan());
+  const std::string first = stderr_of([&] {
+    renderer = make_vulkan_renderer(with_faults([](DeviceFaults& f) { f.out_of_memory_above_items = 3; }));
     renderer->render(scene.request(0, 6), split);
   });
   testing::internal::CaptureStderr();
   renderer->render(scene.request(0, 6), again);   // starts at the smaller chunks: nothing to say
   const std::string second = testing::internal::GetCapturedStderr();
   EXPECT_NE(first.find("VK_ERROR_OUT_OF_DEVICE_MEMORY"), std::string::npos) << first;
+  EXPECT_NE(first.find("an injected fault: DeviceFaults::out_of_memory_above_items = 3"), std::string::npos) << first;
   EXPECT_NE(first.find("splitting the batch into chunks of 6 items"), std::string::npos) << first;
   EXPECT_NE(first.find("splitting the batch into chunks of 3 items"), std::string::npos) << first;
   EXPECT_EQ(first.find("falling back"), std::string::npos) << first;
@@ -92,7 +97,7 @@ TEST(VulkanFaults, OutOfDeviceMemorySplitsTheBatch) {
   EXPECT_EQ(split.backend, "vulkan");
   test::expect_same_results(whole, split);
   test::expect_same_results(whole, again);
-  const auto messages = vulkan_validation_messages(*renderer);
+  const auto messages = renderer->validation_messages();
   EXPECT_TRUE(messages.empty()) << messages.front();
 }
 
@@ -103,8 +108,8 @@ TEST(VulkanFaults, OutOfDeviceMemoryForOneItemFallsBackToEmbree) {
   const VerifyScene scene = scene_of(2);
   std::unique_ptr<Renderer> renderer;
   BatchResult r;
-  const std::string err = stderr_with_fault("HYPOTRACK_FAULT_VULKAN_OOM_ITEMS", "0", [&] {
-    renderer = make_vulkan_renderer(test::validated_vulkan());
+  const std::string err = stderr_of([&] {
+    renderer = make_vulkan_renderer(with_faults([](DeviceFaults& f) { f.out_of_memory_above_items = 0; }));
     renderer->render(scene.request(0, 2), r);
   });
   EXPECT_NE(err.find("splitting the batch into chunks of 1 items"), std::string::npos) << err;

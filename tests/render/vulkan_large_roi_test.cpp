@@ -71,7 +71,7 @@ void expect_identical(const VerifyScene& scene, const std::string& reference_bac
   EXPECT_EQ(c.score_group_pixels_max_abs_diff, 0u);
   EXPECT_LE(c.score_bc_max_abs_diff_all, kStrictBcTolerance);
   EXPECT_TRUE(c.meets_targets(true));
-  const auto messages = vulkan_validation_messages(*test);
+  const auto messages = test->validation_messages();
   EXPECT_TRUE(messages.empty()) << messages.front();
 }
 

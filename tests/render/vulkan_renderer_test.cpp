@@ -139,7 +139,7 @@ TEST(VulkanRenderer, EqualDepthGoesToTheLowerPartWhateverItsKind) {
   EXPECT_EQ(label_region(e.labels[centre]), region_count(scene.body.parts[0]) - 2);   // its z = 0 face
   test::expect_same_results(e, n);
   test::expect_same_results(e, v);
-  EXPECT_TRUE(vulkan_validation_messages(*vulkan).empty());
+  EXPECT_TRUE(vulkan->validation_messages().empty());
 }
 
 // A batch split over many dispatches gives the same results as one dispatch, and as the same
@@ -172,8 +172,8 @@ TEST(VulkanRenderer, OverflowingTheBinListDoesNotChangeResults) {
       ASSERT_EQ(b.backend, "vulkan");
       test::expect_same_results(a, b);
     }
-    EXPECT_TRUE(vulkan_validation_messages(*listed).empty());
-    EXPECT_TRUE(vulkan_validation_messages(*overflowing).empty());
+    EXPECT_TRUE(listed->validation_messages().empty());
+    EXPECT_TRUE(overflowing->validation_messages().empty());
   }
 }
 
@@ -210,9 +210,9 @@ TEST(VulkanRenderer, WorkgroupSizeDoesNotChangeResults) {
     EXPECT_EQ(b_scores.silhouettes, a_scores.silhouettes);
     EXPECT_EQ(b_scores.group_pixels, a_scores.group_pixels);
     EXPECT_EQ(b_scores.bhattacharyya, a_scores.bhattacharyya);
-    EXPECT_TRUE(vulkan_validation_messages(*renderer).empty());
+    EXPECT_TRUE(renderer->validation_messages().empty());
   }
-  EXPECT_TRUE(vulkan_validation_messages(*device_default).empty());
+  EXPECT_TRUE(device_default->validation_messages().empty());
   VulkanOptions odd;
   odd.min_workgroup = 12;
   EXPECT_THROW(make_vulkan_renderer(ro, odd), Error);
@@ -247,8 +247,8 @@ TEST(VulkanRenderer, HostAndKernelReductionsAgree) {
       }
     EXPECT_FALSE(vulkan_kernel_info(*in_kernel)->host_reductions);
     EXPECT_TRUE(vulkan_kernel_info(*on_host)->host_reductions);
-    EXPECT_TRUE(vulkan_validation_messages(*in_kernel).empty());
-    EXPECT_TRUE(vulkan_validation_messages(*on_host).empty());
+    EXPECT_TRUE(in_kernel->validation_messages().empty());
+    EXPECT_TRUE(on_host->validation_messages().empty());
   }
   // lavapipe's default is the host; an unknown placement in the environment is an error.
   const VulkanSurvey survey = survey_vulkan_devices("");
@@ -300,15 +300,16 @@ TEST(VulkanRenderer, ChunkingDoesNotChangeResults) {
       EXPECT_EQ(part.silhouettes[i], a.silhouettes[j]);
       for (int g = 0; g < G; ++g) EXPECT_EQ(part.bhattacharyya[i * G + g], a.bhattacharyya[j * G + g]);
     }
-  EXPECT_TRUE(vulkan_validation_messages(*whole).empty());
-  EXPECT_TRUE(vulkan_validation_messages(*chunked).empty());
+  EXPECT_TRUE(whole->validation_messages().empty());
+  EXPECT_TRUE(chunked->validation_messages().empty());
 }
 
 TEST(VulkanRenderer, ForcedDeviceFailureFallsBackToEmbreeOnce) {
   const VerifyScene scene = make_verify_scene(walk_options(0, 3));
-  ScopedEnv env("HYPOTRACK_VULKAN_FORCE_FAIL", "1");
+  RendererOptions refused;
+  refused.faults.fail_creation = true;
   testing::internal::CaptureStderr();
-  auto renderer = make_vulkan_renderer(RendererOptions{});
+  auto renderer = make_vulkan_renderer(refused);
   BatchResult a, b;
   renderer->render(scene.request(0, 3), a);
   renderer->render(scene.request(0, 3), b);
@@ -319,7 +320,7 @@ TEST(VulkanRenderer, ForcedDeviceFailureFallsBackToEmbreeOnce) {
   const std::string message = "falling back to the Embree renderer";
   ASSERT_NE(err.find(message), std::string::npos) << err;
   EXPECT_EQ(err.find(message), err.rfind(message)) << "said more than once: " << err;
-  EXPECT_NE(err.find("HYPOTRACK_VULKAN_FORCE_FAIL"), std::string::npos) << err;
+  EXPECT_NE(err.find("an injected fault (DeviceFaults::fail_creation)"), std::string::npos) << err;
 
   // The fallback gives exactly the Embree renderer's results.
   test::expect_embree_results(scene.request(0, 3), a);
@@ -328,10 +329,10 @@ TEST(VulkanRenderer, ForcedDeviceFailureFallsBackToEmbreeOnce) {
 TEST(VulkanRenderer, LostDeviceIsRecreatedOnceThenEmbree) {
   REQUIRE_VULKAN();
   const VerifyScene scene = make_verify_scene(walk_options(0, 2));
-  ScopedEnv env("HYPOTRACK_VULKAN_FORCE_FAIL", "lost");
   testing::internal::CaptureStderr();
   RendererOptions vulkan;
   vulkan.backend = "vulkan";
+  vulkan.faults.lost_after_submissions = 0;   // every submission
   auto renderer = make_vulkan_renderer(vulkan);
   EXPECT_EQ(renderer->backend(), "vulkan");
   BatchResult a;

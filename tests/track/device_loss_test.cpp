@@ -1,13 +1,12 @@
-// Vulkan device loss in the middle of a tracked sequence, injected with the testing hook
-// HYPOTRACK_FAULT_VULKAN_DEVICE_LOST_AFTER=N (every submission of a device after its first N
-// reports VK_ERROR_DEVICE_LOST): the renderer names the error, recreates the device once, loses
+// Vulkan device loss in the middle of a tracked sequence, injected through the tracker's
+// TrackerOptions::faults.lost_after_submissions = N (every submission of a device after its
+// first N reports VK_ERROR_DEVICE_LOST): the renderer names the error, recreates the device once, loses
 // it again and goes on with Embree; the tracker finishes the sequence with the warning on
 // stderr. The renderer's side is tests/render/vulkan_faults_test.cpp. Validation layer on.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <algorithm>
-#include <cstdlib>
 
 #include "hypotrack/track/track_output.hpp"
 #include "render/vulkan/vulkan_renderer.hpp"
@@ -16,8 +15,6 @@
 namespace hypotrack::track_test {
 namespace {
 
-constexpr const char* kHook = "HYPOTRACK_FAULT_VULKAN_DEVICE_LOST_AFTER";
-
 bool have_vulkan_device() {
   const VulkanSurvey survey = survey_vulkan_devices("");
   return survey.available && !survey.devices.empty();
@@ -25,13 +22,12 @@ bool have_vulkan_device() {
 
 void expect_fell_back(const std::string& err) {
   EXPECT_NE(err.find("VK_ERROR_DEVICE_LOST"), std::string::npos) << err;
-  EXPECT_NE(err.find(kHook), std::string::npos) << err;
+  EXPECT_NE(err.find("an injected fault: DeviceFaults::lost_after_submissions"), std::string::npos) << err;
   EXPECT_NE(err.find("recreating it once"), std::string::npos) << err;
   EXPECT_NE(err.find("falling back to the Embree renderer"), std::string::npos) << err;
 }
 
-// A tracked sequence whose device is lost after HYPOTRACK_FAULT_VULKAN_DEVICE_LOST_AFTER
-// submissions: every frame is tracked, the summary names the Embree device, the first (given)
+// A tracked sequence whose device is lost after `lost_after_submissions` submissions: every frame is tracked, the summary names the Embree device, the first (given)
 // pose is exact, and every frame is as accurate as the same sequence tracked on Embree alone
 // to within 10 mm (the backends' labels differ at edge pixels, so their tracks may part).
 TEST(DeviceLoss, TrackerContinuesOnEmbree) {
@@ -44,12 +40,12 @@ TEST(DeviceLoss, TrackerContinuesOnEmbree) {
     j.options.scale = 0.5;
     return j;
   };
-  const TrackJob lost = job("lost", "vulkan"), embree = job("embree", "embree");
-  setenv(kHook, "10", 1);   // lost in the second tracked frame, and again after the recreation
+  TrackJob lost = job("lost", "vulkan");
+  const TrackJob embree = job("embree", "embree");
+  lost.options.faults.lost_after_submissions = 10;   // in the second tracked frame, and again after the recreation
   testing::internal::CaptureStderr();
   const nlohmann::json summary = run_track(lost);
   const std::string err = testing::internal::GetCapturedStderr();
-  unsetenv(kHook);
   const nlohmann::json reference = run_track(embree);
   expect_fell_back(err);
   EXPECT_EQ(summary["frames"], seq.frames);

@@ -13,7 +13,7 @@
 #include "hypotrack/model/camera.hpp"
 #include "hypotrack/observe/background.hpp"
 #include "hypotrack/observe/edges.hpp"
-#include "hypotrack/render/renderer.hpp"
+#include "hypotrack/observe/view_observation.hpp"
 
 namespace hypotrack {
 

@@ -14,6 +14,8 @@
 #include "hypotrack/model/camera.hpp"
 #include "hypotrack/model/skeleton.hpp"
 #include "hypotrack/observe/colour_feature.hpp"
+#include "hypotrack/observe/view_observation.hpp"
+#include "hypotrack/render/device_faults.hpp"
 
 namespace hypotrack {
 
@@ -27,15 +29,6 @@ struct Roi {
   bool empty() const { return width() == 0 || height() == 0; }
   std::size_t area() const { return static_cast<std::size_t>(width()) * static_cast<std::size_t>(height()); }
   bool operator==(const Roi&) const = default;
-};
-
-// One view's observation of the current frame. Images are row-major, width × height.
-struct ViewObservation {
-  int width = 0;
-  int height = 0;
-  std::span<const std::uint16_t> bins;          // colour bin 0..1151 per pixel (observe/colour_bins)
-  std::span<const std::uint8_t> foreground;     // foreground probability × 255 per pixel
-  std::span<const std::uint8_t> edge_distance;  // optional (empty): distance to the nearest edge, pixels, saturated at 255
 };
 
 // The split/merge grouping: dense atomic region index (BodyModel::dense_region) → group.
@@ -118,6 +111,9 @@ public:
   virtual std::string device() const = 0;
   // Throws Error on a bad request (validate_request); fills `result` completely.
   virtual void render(const BatchRequest& request, BatchResult& result) = 0;
+  // Every warning and error the Vulkan validation layer reported (RendererOptions::validation)
+  // on the devices this renderer used; empty for the CPU backends. Tests fail on any.
+  virtual std::vector<std::string> validation_messages() const { return {}; }
 };
 
 struct RendererOptions {
@@ -125,6 +121,7 @@ struct RendererOptions {
   std::string device;             // Vulkan device name substring or index; empty = best
   bool validation = false;        // Vulkan validation layer (tests turn it on)
   int threads = 0;                // CPU backends: 0 = all cores
+  DeviceFaults faults;            // Vulkan faults to simulate (tests)
 };
 
 std::unique_ptr<Renderer> make_renderer(const RendererOptions& options);

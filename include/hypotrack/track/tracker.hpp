@@ -21,6 +21,7 @@
 #include "hypotrack/likelihood/config.hpp"
 #include "hypotrack/likelihood/scorer.hpp"
 #include "hypotrack/observe/observer.hpp"
+#include "hypotrack/render/device_faults.hpp"
 #include "hypotrack/track/optimizer.hpp"
 #include "hypotrack/track/shape_fit.hpp"
 
@@ -39,6 +40,7 @@ struct TrackerOptions {
   double foreground_threshold = BackgroundOptions{}.threshold;   // Mahalanobis distance at which p_f = ½
   std::string backend = "auto";            // auto | vulkan | embree
   bool validation = false;                 // Vulkan validation layer (tests)
+  DeviceFaults faults;                     // Vulkan faults to simulate (tests; RendererOptions::faults)
   std::filesystem::path config;            // likelihood YAML (docs/likelihood.md); empty: defaults
   std::filesystem::path body;              // body mapping YAML (docs/body_model.md); empty: the family's built-in
   std::filesystem::path prior;             // PCA prior YAML (prior learn); empty: constant velocity

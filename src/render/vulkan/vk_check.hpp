@@ -5,14 +5,16 @@
 
 #include <string_view>
 
-#include "hypotrack/util/error.hpp"
+#include "hypotrack/render/device_faults.hpp"
 
 namespace hypotrack::vk {
 
-// Carries the VkResult so callers can tell a lost device (recreate once) from other failures.
-class VulkanError : public Error {
+// A device failure (FallbackRenderer recovers from it) carrying the VkResult, so that the
+// backend can tell running out of device memory (smaller chunks) from other failures.
+class VulkanError : public DeviceError {
 public:
-  VulkanError(VkResult result, const std::string& message) : Error(message), result_(result) {}
+  VulkanError(VkResult result, const std::string& message)
+      : DeviceError(message, result == VK_ERROR_DEVICE_LOST), result_(result) {}
   VkResult result() const { return result_; }
 
 private:

@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <cctype>
-#include <cstdlib>
 #include <cstring>
 #include <iostream>
 #include <tuple>
@@ -208,11 +207,11 @@ std::vector<DeviceReport> survey_devices(const ContextOptions& options) {
   return out;
 }
 
-Context::Context(const ContextOptions& options) : log_(std::make_unique<MessageLog>()) {
-  if (const char* force = std::getenv("HYPOTRACK_VULKAN_FORCE_FAIL"); force && std::string(force) == "1")
+Context::Context(const ContextOptions& options)
+    : log_(std::make_unique<MessageLog>()), lose_after_(options.faults.lost_after_submissions) {
+  if (options.faults.fail_creation)
     throw VulkanError(VK_ERROR_INITIALIZATION_FAILED,
-                      "Vulkan device creation refused: HYPOTRACK_VULKAN_FORCE_FAIL=1 is set");
-  if (const char* after = std::getenv("HYPOTRACK_FAULT_VULKAN_DEVICE_LOST_AFTER")) lose_after_ = std::atol(after);
+                      "Vulkan device creation refused: an injected fault (DeviceFaults::fail_creation)");
   instance_ = create_instance(options.validation, log_.get());
   if (options.validation) {
     auto create = reinterpret_cast<PFN_vkCreateDebugUtilsMessengerEXT>(
@@ -394,8 +393,9 @@ void Submission::wait() {
   done_ = true;   // signalled or lost: either way nothing of ours is still in use
   if (result < 0) throw_vk_error(result, "vkWaitForFences(submission)", __FILE__, __LINE__);
   if (context_->inject_device_loss())
-    throw_vk_error(VK_ERROR_DEVICE_LOST, "vkWaitForFences(submission) [HYPOTRACK_FAULT_VULKAN_DEVICE_LOST_AFTER]",
-                   __FILE__, __LINE__);
+    throw_vk_error(VK_ERROR_DEVICE_LOST,
+                   "vkWaitForFences(submission) [an injected fault: DeviceFaults::lost_after_submissions]", __FILE__,
+                   __LINE__);
 }
 
 Submission::~Submission() {

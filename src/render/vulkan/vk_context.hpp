@@ -9,10 +9,12 @@
 #include <cstdint>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
 
+#include "hypotrack/render/device_faults.hpp"
 #include "render/vulkan/vk_objects.hpp"
 
 namespace hypotrack::vk {
@@ -20,6 +22,7 @@ namespace hypotrack::vk {
 struct ContextOptions {
   std::string device;       // name substring (case-insensitive) or index; empty = best by type
   bool validation = false;  // Khronos validation layer + a messenger that records every message
+  DeviceFaults faults;      // to simulate (tests): creation refused, lost submissions
 };
 
 // One physical device as seen by selection.
@@ -118,10 +121,10 @@ public:
   std::shared_ptr<Buffer> create_buffer(VkDeviceSize size, MemoryUse use) const;
   ShaderModuleObject create_shader(std::span<const std::uint32_t> spirv) const;
 
-  // Testing hook (docs/hardening.md): with HYPOTRACK_FAULT_VULKAN_DEVICE_LOST_AFTER=N set when
-  // the context is made, every submission after its first N reports VK_ERROR_DEVICE_LOST, as a
-  // device lost for good would. True when this wait is one of those.
-  bool inject_device_loss() const { return lose_after_ >= 0 && waits_.fetch_add(1) >= lose_after_; }
+  // The injected fault DeviceFaults::lost_after_submissions = N: every submission after the
+  // first N reports VK_ERROR_DEVICE_LOST, as a device lost for good would. True when this wait
+  // is one of those.
+  bool inject_device_loss() const { return lose_after_ && waits_.fetch_add(1) >= *lose_after_; }
 
   // Records into a fresh command buffer and submits it.
   template <typename Record>
@@ -152,7 +155,7 @@ private:
   CommandPoolObject pool_;
   mutable std::mutex pool_mutex_;
   bool pipeline_statistics_ = false;
-  long lose_after_ = -1;
+  std::optional<long> lose_after_;
   mutable std::atomic<long> waits_{0};
 };
 

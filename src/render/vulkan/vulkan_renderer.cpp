@@ -1,6 +1,7 @@
 // The Vulkan compute renderer: host-side batch preparation (batch_setup, shared with Embree, so
-// both ray-cast the same floats), chunking by device limits, one dispatch of render.comp per
-// chunk, and the fallback to Embree. docs/vulkan.md explains the design.
+// both ray-cast the same floats), chunking by device limits (dispatch_plan), one dispatch of
+// render.comp per chunk; make_vulkan_renderer puts it in front of Embree (FallbackRenderer).
+// docs/vulkan.md explains the design.
 #include "render/vulkan/vulkan_renderer.hpp"
 
 #include <fmt/format.h>
@@ -14,7 +15,6 @@
 #include <cstdlib>
 #include <cstring>
 #include <iostream>
-#include <limits>
 #include <map>
 
 #include <tbb/enumerable_thread_specific.h>
@@ -22,8 +22,10 @@
 #include <tbb/task_arena.h>
 
 #include "hypotrack/render/batch_setup.hpp"
+#include "hypotrack/render/fallback_renderer.hpp"
 #include "render/bhattacharyya_fixed.hpp"
 #include "render/cpu_reduction.hpp"
+#include "render/vulkan/dispatch_plan.hpp"
 #include "render/vulkan/kernel_params.hpp"
 #include "render/vulkan/vk_check.hpp"
 #include "render/vulkan/vk_context.hpp"
@@ -36,11 +38,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
-// Scratch buffers (labels, depth, histograms) are capped at this size each, whatever the device
-// allows, so that the largest batch stays far below 2 GiB: never rely on allocation failure.
-constexpr VkDeviceSize kScratchBudget = VkDeviceSize{128} << 20;
-// The surface scratch holds a (label, depth bits) pair per ROI pixel: one access moves both.
-constexpr VkDeviceSize kSurfaceBytesPerPixel = 2 * sizeof(std::uint32_t);
 constexpr std::size_t kMaxBinList = 1024;   // the benchmark workload occupies about 170 (160×120) to 330 (640×480)
 
 // render.comp's specialisation constants: group capacity, shared histogram words, bin-list
@@ -139,20 +136,14 @@ void split_labels(const std::uint32_t* pairs, std::size_t area, std::uint32_t* l
   for (; k < area; ++k) labels[k] = pairs[2 * k];
 }
 
-bool force_fail(const char* mode) {
-  const char* env = std::getenv("HYPOTRACK_VULKAN_FORCE_FAIL");
-  return env != nullptr && std::strcmp(env, mode) == 0;
-}
-
 class VulkanRenderer final : public Renderer {
 public:
   VulkanRenderer(const RendererOptions& options, const VulkanOptions& vulkan)
       : vulkan_(vulkan),
-        context_(std::make_unique<Context>(ContextOptions{options.device, options.validation})),
-        simulate_lost_(force_fail("lost")),
+        context_(std::make_unique<Context>(ContextOptions{options.device, options.validation, options.faults})),
         host_reduce_(reduce_on_host(vulkan.reductions, *context_)),
+        oom_items_(options.faults.out_of_memory_above_items),
         arena_(options.threads > 0 ? options.threads : tbb::task_arena::automatic) {
-    if (const char* k = std::getenv("HYPOTRACK_FAULT_VULKAN_OOM_ITEMS")) oom_items_ = std::strtoull(k, nullptr, 10);
     const VkDevice dev = context_->device();
     std::array<VkDescriptorSetLayoutBinding, kBindingCount> bindings{};
     for (std::uint32_t b = 0; b < kBindingCount; ++b)
@@ -196,13 +187,10 @@ public:
 
   std::string_view backend() const override { return "vulkan"; }
   std::string device() const override { return context_->device_name(); }
-  const Context& context() const { return *context_; }
+  std::vector<std::string> validation_messages() const override { return context_->messages().messages(); }
   const std::optional<VulkanKernelInfo>& kernel_info() const { return kernel_info_; }
 
   void render(const BatchRequest& request, BatchResult& result) override;
-  // Items per chunk of the last render (at most its item count), and a lower cap for later ones.
-  std::size_t chunk_items() const { return chunk_items_; }
-  void cap_chunk_items(std::size_t items) { vulkan_.max_chunk_items = items; }
 
 private:
   struct Plan {
@@ -212,6 +200,7 @@ private:
     std::size_t hist_words = 0;   // per item, in the global scratch (0: none there)
     bool host_reduce = false;     // the kernel only renders; reduce_item runs on the host
   };
+  void render_chunks(const BatchRequest& request, BatchResult& result);
   void reduce_chunk_on_host(const BatchRequest& request, std::size_t begin, std::size_t end,
                             const std::uint32_t* surface, std::uint32_t* rezero, BatchResult& result);
 
@@ -226,12 +215,11 @@ private:
 
   VulkanOptions vulkan_;
   std::unique_ptr<Context> context_;
-  bool simulate_lost_;
   bool host_reduce_;   // reduce_on_host(): the kernel only renders
-  // Testing hook (docs/hardening.md): HYPOTRACK_FAULT_VULKAN_OOM_ITEMS=K makes a chunk of more
-  // than K items fail as vkAllocateMemory does when the device is out of memory.
-  std::size_t oom_items_ = std::numeric_limits<std::size_t>::max();
-  std::size_t chunk_items_ = 0;
+  // The injected fault DeviceFaults::out_of_memory_above_items = K: a chunk of more than K items
+  // fails as vkAllocateMemory does when the device is out of memory.
+  std::optional<std::size_t> oom_items_;
+  std::size_t chunk_items_ = 0;   // items per chunk of the last render, at most its item count
   ShaderModuleObject shader_;
   DescriptorSetLayoutObject set_layout_;
   PipelineLayoutObject pipeline_layout_;
@@ -428,7 +416,23 @@ void VulkanRenderer::upload_frame(const BatchRequest& request, const RegionGroup
   }
 }
 
+// Out of device memory: smaller chunks need smaller buffers, so the chunks halve (for this and
+// every later batch) until they fit; at one item it is a device failure like any other.
 void VulkanRenderer::render(const BatchRequest& request, BatchResult& result) {
+  for (;;) {
+    try {
+      render_chunks(request, result);
+      return;
+    } catch (const VulkanError& e) {
+      if (e.result() != VK_ERROR_OUT_OF_DEVICE_MEMORY || chunk_items_ <= 1) throw;
+      std::cerr << "hypotrack: Vulkan out of device memory (" << e.what() << "); splitting the batch into chunks of "
+                << chunk_items_ / 2 << " items\n";
+      vulkan_.max_chunk_items = chunk_items_ / 2;
+    }
+  }
+}
+
+void VulkanRenderer::render_chunks(const BatchRequest& request, BatchResult& result) {
   auto t0 = Clock::now();
   prepare_batch(request, prepared_);
   const RegionGroups default_groups = request.groups ? RegionGroups{} : groups_per_part(*request.body);
@@ -511,34 +515,18 @@ void VulkanRenderer::render(const BatchRequest& request, BatchResult& result) {
   }
   result.stages.upload_ms = ms_since(t0);
 
-  // Chunk size from the device limits: every binding within maxStorageBufferRange (texel
-  // bindings within maxTexelBufferElements), the
-  // dispatch within maxComputeWorkGroupCount, the scratch within kScratchBudget.
-  const VkDeviceSize range = limits.maxStorageBufferRange;
-  const VkDeviceSize scratch = std::min(range, kScratchBudget);
-  std::size_t max_pixels = static_cast<std::size_t>(scratch / kSurfaceBytesPerPixel);
-  max_pixels = std::min<std::size_t>(max_pixels, limits.maxTexelBufferElements);
-  if (vulkan_.max_chunk_pixels) max_pixels = std::min(max_pixels, vulkan_.max_chunk_pixels);
-  std::size_t max_items = limits.maxComputeWorkGroupCount[0];
-  max_items = std::min<std::size_t>(max_items, range / (sizeof(PartInstance) * P));
-  max_items = std::min<std::size_t>(max_items, limits.maxTexelBufferElements / (sizeof(PartInstance) / 16 * P));
-  max_items = std::min<std::size_t>(max_items, range / (sizeof(std::uint32_t) * plan.result_stride));
-  if (plan.hist_words) max_items = std::min<std::size_t>(max_items, scratch / (sizeof(std::uint32_t) * plan.hist_words));
-  if (vulkan_.max_chunk_items) max_items = std::min(max_items, vulkan_.max_chunk_items);
-  max_items = std::max<std::size_t>(max_items, 1);
-  chunk_items_ = std::min(max_items, items);
-
-  for (std::size_t begin = 0; begin < items;) {
-    std::size_t end = begin, pixels = 0;
-    while (end < items && end - begin < max_items && pixels + prepared_.rois[end].area() <= max_pixels)
-      pixels += prepared_.rois[end++].area();
-    if (end == begin)
-      throw Error(fmt::format("Vulkan renderer: the region of interest of item {} has {} pixels, more than the "
-                              "label scratch of {} pixels that device {} allows",
-                              begin, prepared_.rois[begin].area(), max_pixels, context_->device_name()));
-    run_chunk(request, plan, pipe, begin, end, pixels, result);
-    begin = end;
-  }
+  const DispatchLimits dispatch_limits{limits.maxStorageBufferRange, limits.maxTexelBufferElements,
+                                       limits.maxComputeWorkGroupCount[0]};
+  const DispatchSizes sizes{P, plan.result_stride, plan.hist_words, vulkan_.max_chunk_items, vulkan_.max_chunk_pixels};
+  const DispatchPlan dispatch = plan_dispatches(dispatch_limits, sizes, prepared_.rois);
+  if (dispatch.too_large)
+    throw Error(fmt::format("Vulkan renderer: the region of interest of item {} has {} pixels, more than the "
+                            "label scratch of {} pixels that device {} allows",
+                            *dispatch.too_large, prepared_.rois[*dispatch.too_large].area(), dispatch.max_pixels,
+                            context_->device_name()));
+  chunk_items_ = std::min(dispatch.max_items, items);
+  for (const DispatchChunk& chunk : dispatch.chunks)
+    run_chunk(request, plan, pipe, chunk.begin, chunk.end, chunk.pixels, result);
 }
 
 void VulkanRenderer::run_chunk(const BatchRequest& request, const Plan& plan, VkPipeline pipe, std::size_t begin,
@@ -546,10 +534,11 @@ void VulkanRenderer::run_chunk(const BatchRequest& request, const Plan& plan, Vk
   auto t0 = Clock::now();
   const int V = prepared_.views, P = prepared_.parts, G = plan.groups;
   const std::size_t n = end - begin;
-  if (n > oom_items_)
+  if (oom_items_ && n > *oom_items_)
     throw VulkanError(VK_ERROR_OUT_OF_DEVICE_MEMORY,
                       fmt::format("vkAllocateMemory for a {}-item chunk failed: VK_ERROR_OUT_OF_DEVICE_MEMORY "
-                                  "[HYPOTRACK_FAULT_VULKAN_OOM_ITEMS={}]", n, oom_items_));
+                                  "[an injected fault: DeviceFaults::out_of_memory_above_items = {}]",
+                                  n, *oom_items_));
   ensure(kItems, sizeof(ItemGpu) * n);
   ensure(kInstances, sizeof(PartInstance) * n * P);
   ensure(kFootprints, sizeof(Footprint) * n * P);
@@ -635,8 +624,6 @@ void VulkanRenderer::run_chunk(const BatchRequest& request, const Plan& plan, Vk
     }
   });
   submission.wait();
-  if (simulate_lost_)
-    throw VulkanError(VK_ERROR_DEVICE_LOST, "simulated VK_ERROR_DEVICE_LOST (HYPOTRACK_VULKAN_FORCE_FAIL=lost)");
   if (plan.hist_words) histograms_dirty_ = (plan.flags & kFlagKeepHistograms) != 0;
   result.stages.render_ms += ms_since(t0);
 
@@ -720,97 +707,6 @@ void VulkanRenderer::reduce_chunk_on_host(const BatchRequest& request, std::size
   });
 }
 
-// Runs on Vulkan while it works, else on Embree; see the header.
-class VulkanBackend final : public Renderer {
-public:
-  VulkanBackend(const RendererOptions& options, const VulkanOptions& vulkan) : options_(options), vulkan_(vulkan) {
-    try {
-      vk_ = std::make_unique<VulkanRenderer>(options_, vulkan_);
-    } catch (const Error& e) {
-      fall_back(e.what());
-    }
-  }
-
-  std::string_view backend() const override { return vk_ ? vk_->backend() : fallback_->backend(); }
-  std::string device() const override { return vk_ ? vk_->device() : fallback_->device(); }
-
-  void render(const BatchRequest& request, BatchResult& result) override {
-    if (vk_) {
-      try {
-        render_splitting(request, result);
-        return;
-      } catch (const VulkanError& e) {
-        // A lost device is recreated once; any other device failure, or a second loss, ends Vulkan.
-        if (e.result() == VK_ERROR_DEVICE_LOST && !recreated_) {
-          recreated_ = true;
-          std::cerr << "hypotrack: Vulkan device lost (" << e.what() << "); recreating it once\n";
-          retire();
-          try {
-            vk_ = std::make_unique<VulkanRenderer>(options_, vulkan_);
-            vk_->render(request, result);
-            return;
-          } catch (const VulkanError& again) {
-            fall_back(std::string("after recreating the device: ") + again.what());
-          }
-        } else {
-          fall_back(e.what());
-        }
-      }
-    }
-    fallback_->render(request, result);
-  }
-
-  std::optional<VulkanKernelInfo> kernel_info() const { return vk_ ? vk_->kernel_info() : std::nullopt; }
-
-  std::vector<std::string> messages() const {
-    std::vector<std::string> out = retired_messages_;
-    if (vk_) {
-      auto now = vk_->context().messages().messages();
-      out.insert(out.end(), now.begin(), now.end());
-    }
-    return out;
-  }
-
-private:
-  // Out of device memory: smaller chunks need smaller buffers, so the chunks halve (for this and
-  // every later batch) until they fit; at one item it is a device failure like any other.
-  void render_splitting(const BatchRequest& request, BatchResult& result) {
-    for (;;) {
-      try {
-        vk_->render(request, result);
-        return;
-      } catch (const VulkanError& e) {
-        const std::size_t items = vk_->chunk_items();
-        if (e.result() != VK_ERROR_OUT_OF_DEVICE_MEMORY || items <= 1) throw;
-        std::cerr << "hypotrack: Vulkan out of device memory (" << e.what() << "); splitting the batch into chunks of "
-                  << items / 2 << " items\n";
-        vk_->cap_chunk_items(items / 2);
-      }
-    }
-  }
-
-  void retire() {
-    if (!vk_) return;
-    auto now = vk_->context().messages().messages();
-    retired_messages_.insert(retired_messages_.end(), now.begin(), now.end());
-    vk_.reset();
-  }
-  void fall_back(const std::string& why) {
-    retire();
-    std::cerr << "hypotrack: Vulkan renderer unavailable (" << why << "); falling back to the Embree renderer\n";
-    RendererOptions embree = options_;
-    embree.backend = "embree";
-    fallback_ = make_renderer(embree);
-  }
-
-  RendererOptions options_;
-  VulkanOptions vulkan_;
-  std::unique_ptr<VulkanRenderer> vk_;
-  std::unique_ptr<Renderer> fallback_;
-  bool recreated_ = false;
-  std::vector<std::string> retired_messages_;
-};
-
 }  // namespace
 }  // namespace vk
 
@@ -833,23 +729,24 @@ std::unique_ptr<Renderer> make_vulkan_renderer(const RendererOptions& options, c
     else
       throw Error(fmt::format("HYPOTRACK_VULKAN_REDUCE is '{}': it must be 'kernel' or 'host'", env));
   }
-  return std::make_unique<vk::VulkanBackend>(options, resolved);
+  RendererOptions embree = options;
+  embree.backend = "embree";
+  return std::make_unique<FallbackRenderer>(
+      RendererFactory{"Vulkan", [options, resolved] { return std::make_unique<vk::VulkanRenderer>(options, resolved); }},
+      RendererFactory{"Embree", [embree] { return make_renderer(embree); }});
 }
 
 std::optional<VulkanKernelInfo> vulkan_kernel_info(const Renderer& renderer) {
-  if (const auto* backend = dynamic_cast<const vk::VulkanBackend*>(&renderer)) return backend->kernel_info();
+  const Renderer* primary = &renderer;
+  if (const auto* fallback = dynamic_cast<const FallbackRenderer*>(&renderer)) primary = fallback->primary();
+  if (const auto* vulkan = dynamic_cast<const vk::VulkanRenderer*>(primary)) return vulkan->kernel_info();
   return std::nullopt;
-}
-
-std::vector<std::string> vulkan_validation_messages(const Renderer& renderer) {
-  if (const auto* backend = dynamic_cast<const vk::VulkanBackend*>(&renderer)) return backend->messages();
-  return {};
 }
 
 VulkanSurvey survey_vulkan_devices(const std::string& preference) {
   VulkanSurvey survey;
   try {
-    for (const vk::DeviceReport& r : vk::survey_devices({preference, false}))
+    for (const vk::DeviceReport& r : vk::survey_devices({preference, false, {}}))
       survey.devices.push_back({r.index, r.name, r.type, r.api_version, r.driver, r.chosen, r.reason,
                                 static_cast<std::size_t>(r.max_storage_buffer_range), r.max_shared_memory,
                                 r.max_workgroup_count_x});

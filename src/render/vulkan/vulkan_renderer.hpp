@@ -1,11 +1,9 @@
 #pragma once
-// The Vulkan compute backend (docs/vulkan.md). make_vulkan_renderer returns a renderer that
-// runs on the selected Vulkan device and falls back to Embree — saying so once on stderr —
-// when no device works, device creation fails, or the device is lost twice (it is recreated
-// once). Results name the backend that produced them.
-//
-// Forcing failure for tests: HYPOTRACK_VULKAN_FORCE_FAIL=1 makes device creation fail;
-// HYPOTRACK_VULKAN_FORCE_FAIL=lost makes every submission report VK_ERROR_DEVICE_LOST.
+// The Vulkan compute backend (docs/vulkan.md). make_vulkan_renderer returns a FallbackRenderer
+// (fallback_renderer.hpp) that runs on the selected Vulkan device and falls back to Embree —
+// saying so once on stderr — when no device works, device creation fails, a render fails with a
+// Vulkan error, or the device is lost twice (it is recreated once). Results name the backend
+// that produced them. Tests simulate those failures with RendererOptions::faults.
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -42,10 +40,6 @@ struct VulkanOptions {
 
 std::unique_ptr<Renderer> make_vulkan_renderer(const RendererOptions& options);
 std::unique_ptr<Renderer> make_vulkan_renderer(const RendererOptions& options, const VulkanOptions& vulkan);
-
-// Validation messages recorded on a renderer made by make_vulkan_renderer (empty when the
-// validation layer is off, or for any other renderer).
-std::vector<std::string> vulkan_validation_messages(const Renderer& renderer);
 
 // The kernel configuration of a renderer's last Vulkan dispatch against the device's limits
 // (bench, scripts/gpu-check.sh): invocations per workgroup, shared memory, and the driver's own
