@@ -13,8 +13,8 @@ namespace hypotrack {
 std::unique_ptr<Renderer> make_renderer(const RendererOptions& options) {
   if (options.backend == "embree") return make_embree_renderer(options);
   if (options.backend == "naive") return make_naive_renderer(options);
-  // A named device must exist; past that, the Vulkan renderer itself falls back to Embree when
-  // the device fails.
+  // A named device must exist; past that, make_vulkan_renderer's FallbackRenderer falls back to
+  // Embree when the device fails.
   if (options.backend == "vulkan") {
     require_vulkan_device(options.device);
     return make_vulkan_renderer(options);
