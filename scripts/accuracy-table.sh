@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Held-out accuracy rows for docs/tracking.md: synth (SIZE, default 640x480 as issue 11 asks;
+# Held-out accuracy rows for docs/tracking.md: synth (SIZE, default 640x480;
 # MakeHuman body, real image background, 5 empty leading frames) -> track (its defaults, as the
 # demo) -> eval, per motion and number of
 # views. Every motion is sampled at 30 frames/s of its true rate, 15 frames (0.5 s): the 120 Hz

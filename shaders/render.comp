@@ -156,7 +156,7 @@ void main() {
       // Both loops test at the bottom: lavapipe leaves a loop only at its end, when no lane is
       // left, so a `for` whose last lanes finish runs one more, fully masked pass of its body
       // (here a whole intersection per row) before it exits; the guarding `if` masks the lanes
-      // whose range is empty. 0.78× the CPU time at 160×120 (performance.md, round 5).
+      // whose range is empty. 0.78× the CPU time at 160×120 (docs/performance.md).
       int py = by0 + ((ly0 - by0) & (ROWS - 1));
       if (py < by1) do {
         const ivec2 span = footprint_span(footprint, it.y0 + py);

@@ -1,5 +1,5 @@
 // hypotrack bench: hypotheses per second of every backend against the naive reference loop,
-// measured side by side in one run (BRIEF §5, docs/performance.md).
+// measured side by side in one run (docs/performance.md).
 #include <algorithm>
 #include <cmath>
 #include <fmt/format.h>

@@ -1,6 +1,6 @@
 #pragma once
 // The Bhattacharyya coefficient exactly as every backend computes it, so that their scores agree
-// bit for bit and a tracker takes the same path on each (issue 11: tracks within 1 mm).
+// bit for bit and a tracker takes the same path on each (so Embree and Vulkan track to within 1 mm).
 // BC_g = Σ_b √(c_b / n) · √ref_b, each term in float (no contraction: the library is built with
 // -ffp-contract=off, the kernel's expression is `precise`), rounded to 2^-31 fixed point and
 // summed as integers, so the order of the sum (atomics on the GPU) does not matter.

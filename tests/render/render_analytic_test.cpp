@@ -1,4 +1,4 @@
-// Analytic cases (issue 3), run on both CPU backends: projected areas, occlusion, region ids.
+// Analytic cases, run on both CPU backends: projected areas, occlusion, region ids.
 #include <gtest/gtest.h>
 
 #include <cmath>

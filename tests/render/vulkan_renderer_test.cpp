@@ -120,7 +120,7 @@ TEST(VulkanRenderer, AgreesExactlyWithNaiveLoop) {
 // Equal depths go to the lower part whatever the kinds (docs/rendering.md §3). The kernel runs
 // cones before boxes and ellipsoids, so a box (part 0) and a cone (part 1) on one frame, whose
 // z = 0 faces coincide and give the very same t, catch a kernel that lets the part rendered
-// first keep a tie (a hand beside a thigh at 2500x2500 did, issue 14).
+// first keep a tie (a hand beside a thigh at 2500x2500 did).
 TEST(VulkanRenderer, EqualDepthGoesToTheLowerPartWhateverItsKind) {
   REQUIRE_VULKAN();
   test::HandScene scene;

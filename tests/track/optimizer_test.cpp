@@ -198,7 +198,7 @@ TEST_F(Optimizers, CoarseToFineScoresItsEarlyStagesWithTheCoarseObjective) {
 }
 
 TEST_F(Optimizers, AnnealedParticleFilterFindsThePeak) {
-  // A wide first layer (1 step, the default before Round 10): 1000 hypotheses per frame in 22
+  // A wide first layer (1 step, wider than the default): 1000 hypotheses per frame in 22
   // DOFs land within a step of the peak (RMS) from 1.5 steps off in the first frame, and stay.
   {
     const auto opt = make_optimizer("apf", {{"noise_steps", 1.0}});

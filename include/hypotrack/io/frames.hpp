@@ -1,6 +1,6 @@
 #pragma once
 // Frames from videos and images, and their undistortion: hypotrack renders with K only, so
-// every observed frame is undistorted first (BRIEF §3).
+// every observed frame is undistorted first.
 #include <filesystem>
 #include <opencv2/core/mat.hpp>
 #include <opencv2/videoio.hpp>

@@ -1,5 +1,5 @@
 #pragma once
-// THE batched scoring function (BRIEF §8): a whole batch of poses in, one log-likelihood per
+// THE batched scoring function: a whole batch of poses in, one log-likelihood per
 // hypothesis out, one renderer call for all of them. log L = Σ_views Σ_cues w_cue log p_cue
 // + log priors, with the cues and weights of a LikelihoodConfig.
 #include <cstdint>

@@ -1,5 +1,5 @@
 #pragma once
-// Roberts' colour feature (BRIEF §3): chromaticity r = R/(R+G+B), g = G/(R+G+B) in 12 bins each
+// Roberts' colour feature: chromaticity r = R/(R+G+B), g = G/(R+G+B) in 12 bins each
 // over [0, 1], intensity I = (R+G+B)/3 in 8 bins over [0, 256);
 // bin = (r_bin·12 + g_bin)·8 + i_bin, 0..1151. Black (R+G+B = 0) counts as r = g = 1/3.
 //

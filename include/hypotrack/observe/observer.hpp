@@ -1,5 +1,5 @@
 #pragma once
-// One view's observation pipeline (BRIEF §2): undistort with the view's calibration, downscale to
+// One view's observation pipeline: undistort with the view's calibration, downscale to
 // the working size, colour bins, background model and foreground p_f, edge distance. One object
 // per view, fed frame by frame; view() hands the renderer spans into this object's buffers.
 #include <cstdint>
@@ -23,7 +23,7 @@ struct ObserverOptions {
   bool undistort = true;
   // p_f at the input resolution, area-averaged down to the working size: an edge pixel of the
   // working image then holds the share of the person it covers, not the 0/1 verdict on a colour
-  // mix. Off by default: it matches true masks better but tracked no better (docs/tracking-rounds.md, Round 3).
+  // mix. Off by default: it matches true masks better but tracked no better (docs/observation.md).
   bool foreground_at_input = false;
   BackgroundOptions background;
   bool edges = true;          // compute the edge distance image

@@ -1,5 +1,5 @@
 #pragma once
-// The search layer's one interface (BRIEF §8): optimisers over a batched objective. Every
+// The search layer's one interface: optimisers over a batched objective. Every
 // optimiser hands a whole step (a sampling level, a gradient, an annealing layer, a swarm
 // generation, a particle set) to the objective as ONE call, never one hypothesis at a time.
 #include <functional>
@@ -103,7 +103,7 @@ struct AnnealedOptions {
   int particles = 200;
   int layers = 5;
   double survival = 0.5;          // share of the particles surviving each layer (sets beta per layer)
-  double noise_steps = 0.2;       // diffusion of the first layer, in steps (docs/tracking-rounds.md, Round 10)
+  double noise_steps = 0.2;       // diffusion of the first layer, in steps (1 step tracked worse: docs/tracking.md)
   double noise_shrink = 0.6;      // each later layer's noise is this times the one before
   void validate() const;
 };
@@ -125,7 +125,7 @@ struct SwarmOptions {
   int generations = 20;
   double cognitive = 2.8;         // c1
   double social = 1.3;            // c2 (c1 + c2 > 4 for the constriction factor)
-  double init_spread_steps = 0.5; // particles start uniformly within ± this around the prediction (2 before Round 10)
+  double init_spread_steps = 0.5; // particles start uniformly within ± this around the prediction (2 tracked worse)
   void validate() const;
 };
 

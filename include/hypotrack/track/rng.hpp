@@ -1,5 +1,5 @@
 #pragma once
-// The one seeded generator of a sequence (BRIEF §8): a 64-bit Mersenne Twister with its own
+// The one seeded generator of a sequence: a 64-bit Mersenne Twister with its own
 // uniform and normal draws, so the stream is the same on every standard library and the whole
 // state is plain data that a checkpoint can save and restore exactly.
 #include <cstdint>

@@ -1,6 +1,6 @@
 #pragma once
 // Output files appear whole or not at all: everything is written to a temporary file beside
-// the target and renamed into place only when writing succeeded (BRIEF §7).
+// the target and renamed into place only when writing succeeded.
 #include <filesystem>
 #include <functional>
 #include <iosfwd>
