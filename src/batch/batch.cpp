@@ -17,6 +17,7 @@
 
 #include "hypotrack/batch/checkpoint.hpp"
 #include "hypotrack/batch/report.hpp"
+#include "hypotrack/track/track_output.hpp"
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
 
@@ -110,20 +111,6 @@ private:
   Clock::time_point last_ = Clock::time_point{};
 };
 
-// Resident set size now (/proc/self/statm), MiB: memory along a sequence, not just its peak.
-double rss_mb() {
-  std::ifstream statm("/proc/self/statm");
-  long pages = 0, resident = 0;
-  statm >> pages >> resident;
-  return double(resident) * double(::sysconf(_SC_PAGESIZE)) / (1024.0 * 1024.0);
-}
-
-double peak_rss_mb() {
-  rusage usage{};
-  ::getrusage(RUSAGE_SELF, &usage);
-  return double(usage.ru_maxrss) / 1024.0;   // Linux reports KiB
-}
-
 class Sink final : public CheckpointSink {
 public:
   Sink(const BatchOptions& options, CheckpointStore& store, const fs::path& work, std::string fingerprint, Progress& progress,
@@ -157,8 +144,8 @@ public:
     interval_start_ = Clock::now();
   }
 
-  void frame_done(int frame, int total) override {
-    if (rss_mb_first_frame_ < 0) rss_mb_first_frame_ = rss_mb();
+  void frame_done(int frame, int total, int, long long) override {
+    if (rss_after_first_mib_ < 0) rss_after_first_mib_ = current_rss_mib();
     ++interval_frames_;
     progress_.frame(name_, frame, total);
   }
@@ -174,11 +161,11 @@ public:
   double checkpoint_s_ = 0, checkpoint_s_max_ = 0, checkpoint_cpu_s_ = 0, checkpoint_cpu_s_max_ = 0;
   std::uintmax_t checkpoint_bytes_max_ = 0;
   int checkpoints_ = 0;
-  double rss_mb_first_frame_ = -1;   // after this run's first frame
+  double rss_after_first_mib_ = -1;   // after this run's first frame
 
 private:
   void close_interval() {
-    if (interval_frames_ > 0) intervals_.push_back({interval_frames_, seconds_since(interval_start_), rss_mb()});
+    if (interval_frames_ > 0) intervals_.push_back({interval_frames_, seconds_since(interval_start_), current_rss_mib()});
     interval_frames_ = 0;
     interval_start_ = Clock::now();
   }
@@ -266,7 +253,7 @@ nlohmann::json run_sequence(const Context& ctx, std::size_t index) {
     if (!outcome.error.is_null()) record["error"] = outcome.error;
     if (!outcome.error_mm.empty()) record["error_mm"] = outcome.error_mm;
     // This process's: with --jobs > 1 the sequences tracked at once share it.
-    record["memory"] = {{"rss_mb_first_frame", sink.rss_mb_first_frame_}, {"rss_mb_end", rss_mb()}, {"peak_rss_mb", peak_rss_mb()}};
+    record["memory"] = {{"rss_after_first_frame_mib", sink.rss_after_first_mib_}, {"rss_at_end_mib", current_rss_mib()}, {"peak_rss_mib", peak_rss_mib()}};
     const double overhead_s = fingerprint_s + sink.checkpoint_s_ + digest_s;
     const double overhead_cpu_s = fingerprint_cpu_s + sink.checkpoint_cpu_s_ + digest_cpu_s;
     record["timing"] = {{"track_s", track_s},
@@ -371,7 +358,7 @@ nlohmann::json run_batch(const Manifest& manifest, const BatchOptions& options, 
                             {"frames_tracked", frames},
                             {"wall_s", wall_s},
                             {"frames_per_s", wall_s > 0 ? double(frames) / wall_s : 0.0},
-                            {"peak_rss_mb", peak_rss_mb()}};
+                            {"peak_rss_mib", peak_rss_mib()}};
   write_file_atomic(options.out / fmt::format("summary-{}-of-{}.json", options.shard.index, options.shard.count),
                     [&](std::ostream& out) { out << summary.dump(2) << '\n'; });
   if (options.shard.count == 1) write_report(options.out, combine_summaries({summary}));

@@ -60,7 +60,7 @@ nlohmann::json combine_summaries(const std::vector<nlohmann::json>& shards) {
   const int count = first["shard"]["count"].get<int>();
   std::set<int> seen;
   std::vector<nlohmann::json> sequences;
-  double wall_s = 0, peak_rss_mb = 0;
+  double wall_s = 0, peak_rss_mib = 0;
   long frames = 0;
   for (const auto& s : shards) {
     if (s["manifest"] != first["manifest"] || s["runner"] != first["runner"] || s["shard"]["count"].get<int>() != count)
@@ -71,7 +71,7 @@ nlohmann::json combine_summaries(const std::vector<nlohmann::json>& shards) {
       throw Error(fmt::format("batch report: shard {}/{} given twice", s["shard"]["index"].get<int>(), count));
     for (const auto& r : s["sequences"]) sequences.push_back(r);
     wall_s = std::max(wall_s, s["wall_s"].get<double>());
-    peak_rss_mb = std::max(peak_rss_mb, s["peak_rss_mb"].get<double>());
+    peak_rss_mib = std::max(peak_rss_mib, s["peak_rss_mib"].get<double>());
     frames += s["frames_tracked"].get<long>();
   }
   std::sort(sequences.begin(), sequences.end(), [](const auto& a, const auto& b) { return a["index"] < b["index"]; });
@@ -126,7 +126,7 @@ nlohmann::json combine_summaries(const std::vector<nlohmann::json>& shards) {
           {"skipped", skipped},
           {"frames_tracked", frames},
           {"wall_s_max_shard", wall_s},
-          {"peak_rss_mb", peak_rss_mb},
+          {"peak_rss_mib", peak_rss_mib},
           {"error", error},
           {"overhead",
            {{"fraction", track_s > 0 ? overhead_s / track_s : 0.0},
@@ -182,7 +182,7 @@ std::string html_report(const nlohmann::json& summary) {
         name, r["skipped"] == true ? "done (earlier run)" : "done", r["frames"].get<int>(), track_s,
         track_s > 0 ? r["frames"].get<int>() / track_s : 0.0, t["checkpoint_ms_max"].get<double>(),
         100 * t["overhead_fraction"].get<double>(), cell(r.value("error", nlohmann::json()), "mpjpe_mm"),
-        cell(r.value("memory", nlohmann::json()), "rss_mb_end"));
+        cell(r.value("memory", nlohmann::json()), "rss_at_end_mib"));
     std::vector<std::pair<double, double>> rate, rss;
     double frame = 0;
     for (const auto& iv : t["intervals"]) {
@@ -208,7 +208,7 @@ std::string html_report(const nlohmann::json& summary) {
       "<table><tr><th>sequence</th><th>status</th><th>frames</th><th>track s</th><th>frames/s</th>"
       "<th>checkpoint ms (max)</th><th>overhead</th><th>MPJPE mm</th><th>RSS MiB (end)</th></tr>\n{}</table>\n{}</body></html>\n",
       escape(summary["manifest"].get<std::string>()), summary["done"].get<int>(), summary["skipped"].get<int>(),
-      summary["failed"].get<int>(), summary["frames_tracked"].get<long>(), summary["peak_rss_mb"].get<double>(),
+      summary["failed"].get<int>(), summary["frames_tracked"].get<long>(), summary["peak_rss_mib"].get<double>(),
       100 * summary["overhead"]["fraction"].get<double>(), summary["overhead"]["checkpoint_ms_max"].get<double>(),
       overall_error.is_null()
           ? std::string()

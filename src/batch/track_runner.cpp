@@ -2,12 +2,14 @@
 
 #include <fmt/format.h>
 #include <algorithm>
+#include <chrono>
 #include <fstream>
 #include <iostream>
-#include <map>
+#include <opencv2/videoio.hpp>
 #include <optional>
+#include <set>
 #include <span>
-#include <sstream>
+#include <utility>
 
 #include "hypotrack/batch/checkpoint.hpp"
 #include "hypotrack/eval/eval.hpp"
@@ -22,31 +24,18 @@ namespace hypotrack::batch {
 namespace fs = std::filesystem;
 namespace {
 
-template <typename T>
-T get_as(const nlohmann::json& value, const std::string& key, const char* what) {
-  try {
-    return value.get<T>();
-  } catch (const nlohmann::json::exception&) {
-    throw Error(fmt::format("{}: expected {}", key, what));
-  }
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+// A warning on stderr: `track`'s, or naming the batch's sequence.
+void warn(const TrackJob& job, const std::string& text) {
+  std::cerr << (job.name.empty() ? "track: warning: " + text : fmt::format("hypotrack: warning: {}: {}", job.name, text)) << '\n';
 }
 
-// `cameras: [cam1, 3]`: names or 1-based numbers (select_cameras), YAML's numbers as their text.
-std::vector<std::string> camera_selection(const nlohmann::json& value, const std::string& key) {
-  if (!value.is_array() || value.empty()) throw Error(fmt::format("{}: expected a list of camera names or numbers", key));
-  std::vector<std::string> out;
-  for (const auto& c : value) {
-    if (c.is_string()) out.push_back(c.get<std::string>());
-    else if (c.is_number_integer()) out.push_back(std::to_string(c.get<long long>()));
-    else throw Error(fmt::format("{}: expected a list of camera names or numbers", key));
-  }
-  return out;
-}
-
-InitialPose initial_pose(const SequenceSpec& spec, const fs::path& body) {
-  const fs::path skeleton = spec.skeleton.value_or(fs::path());
-  if (spec.init_frame >= 0) return initial_pose_from_bvh(fmt::format("{}:{}", spec.init_file.string(), spec.init_frame), skeleton);
-  return initial_pose_from_json(spec.init_file, skeleton, body);
+// How many frames of the range the videos hold (the shortest source's count).
+int frames_in_range(const FrameRange& range, int frame_count) {
+  const int stop = range.stop < 0 ? frame_count : std::min(range.stop, frame_count);
+  return stop > range.start ? (stop - range.start + range.step - 1) / range.step : 0;
 }
 
 // The channel values of a frames.jsonl line: its DOFs (exact: JSON doubles round-trip) through the pose space.
@@ -59,7 +48,7 @@ std::vector<double> channels_of(const nlohmann::json& line, const Tracker& track
   return channels;
 }
 
-// frames.jsonl read a line at a time from the start, so that the finishing pass holds one
+// frames.jsonl read a line at a time from the start, so that the finishing passes hold one
 // frame's record and never the whole motion (memory stays flat however long the sequence).
 class RecordedFrames {
  public:
@@ -85,12 +74,62 @@ class RecordedFrames {
   int line_ = 0;
 };
 
-// overlay_cam<K>.mp4 from the recorded poses: the videos decoded again, each view's working image
-// from a fresh observer with the tracker's options (undistort and downscale do not depend on the
-// background), the model's labels rendered by the tracker.
+// A view that loses the person: a warning when it does, and a note when it finds them again.
+class LostViewWarnings {
+public:
+  LostViewWarnings(const TrackJob& job, const std::vector<Camera>& cameras) : job_(job), cameras_(cameras), lost_(cameras.size(), 0) {}
+  void update(const FrameRecord& record) {
+    for (std::size_t v = 0; v < cameras_.size(); ++v) {
+      const bool now =
+          std::find(record.lost_views.begin(), record.lost_views.end(), static_cast<int>(v)) != record.lost_views.end();
+      if (now && !lost_[v])
+        warn(job_, fmt::format("frame {}: camera {} ('{}') has lost the person (mean foreground {:.3f} under the model, below "
+                               "{}); tracking on with {} of {} views",
+                               record.frame, v + 1, cameras_[v].name, record.view_foreground[v], job_.options.lost_view_foreground,
+                               record.views_used, cameras_.size()));
+      else if (!now && lost_[v])
+        std::cerr << fmt::format("{}frame {}: camera {} ('{}') sees the person again\n", job_.name.empty() ? "track: " : job_.name + ": ",
+                                 record.frame, v + 1, cameras_[v].name);
+      lost_[v] = now ? 1 : 0;
+    }
+  }
+
+private:
+  const TrackJob& job_;
+  const std::vector<Camera>& cameras_;
+  std::vector<char> lost_;
+};
+
+// What the finishing pass gathers from frames.jsonl.
+struct Recorded {
+  int frames = 0;
+  long long hypotheses = 0;
+  nlohmann::json lost_views = nlohmann::json::array();   // summary.json's: per view that sat frames out, those frames
+};
+
+Recorded read_recorded(const fs::path& jsonl, const std::vector<Camera>& cameras, const nlohmann::json& corrupt_frames) {
+  std::set<int> predicted;   // a predicted frame sees nothing, so it loses no view
+  for (const auto& c : corrupt_frames) predicted.insert(c.at("frame").get<int>());
+  Recorded r;
+  std::vector<std::vector<int>> lost(cameras.size());
+  RecordedFrames lines(jsonl);
+  for (auto line = lines.try_next(); line; line = lines.try_next(), ++r.frames) {
+    r.hypotheses += line->at("hypotheses").get<long long>();
+    const int frame = line->at("frame").get<int>();
+    if (predicted.count(frame)) continue;
+    for (const auto& view : line->at("lost_views")) lost.at(std::stoul(view.get<std::string>().substr(3)) - 1).push_back(frame);
+  }
+  for (std::size_t v = 0; v < cameras.size(); ++v)
+    if (!lost[v].empty()) r.lost_views.push_back({{"view", fmt::format("cam{}", v + 1)}, {"name", cameras[v].name}, {"frames", lost[v]}});
+  return r;
+}
+
+// overlay_cam<K>.mp4 (and with png its frames) from the recorded poses: the videos decoded again,
+// each view's working image from a fresh observer with the tracker's options (undistort and
+// downscale do not depend on the background), the model's labels rendered by the tracker.
 // A corrupt frame (on-bad-frame predict) is observed in no view: its overlays show the frame
-// before with the predicted pose, as track's do.
-void write_overlays(Tracker& tracker, const std::vector<Camera>& cameras, const SequenceSpec& spec, const TrackRunOptions& options,
+// before with the predicted pose.
+void write_overlays(Tracker& tracker, const std::vector<Camera>& cameras, const TrackJob& job, const fs::path& out_dir,
                     int frames_recorded, RecordedFrames& recorded, double fps) {
   const int V = tracker.views();
   std::vector<std::unique_ptr<ViewObserver>> observers;
@@ -99,11 +138,12 @@ void write_overlays(Tracker& tracker, const std::vector<Camera>& cameras, const 
     ObserverOptions observe = tracker.observer(v).options();
     observe.edges = false;
     observers.push_back(std::make_unique<ViewObserver>(cameras[static_cast<std::size_t>(v)], observe));
-    const auto path = spec.out_dir / fmt::format("overlay_cam{}.mp4", v + 1);
+    const auto path = out_dir / fmt::format("overlay_cam{}.mp4", v + 1);
     writers.emplace_back(path.string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps, observers.back()->work_size());
     if (!writers.back().isOpened()) throw Error(fmt::format("{}: cannot open the overlay video for writing", path.string()));
+    if (job.overlay_png) fs::create_directories(out_dir / fmt::format("overlay_cam{}", v + 1));
   }
-  MultiViewReader reader(spec.videos, spec.frames, options.on_bad_frame == "predict");
+  MultiViewReader reader(job.videos, job.frames, job.on_bad_frame == "predict");
   std::vector<cv::Mat> frames;
   int index = 0;
   for (int k = 0; k < frames_recorded && reader.read(frames, index); ++k) {
@@ -116,13 +156,15 @@ void write_overlays(Tracker& tracker, const std::vector<Camera>& cameras, const 
           observer.initialise_background(std::span<const cv::Mat>(&frames[static_cast<std::size_t>(v)], 1), BackgroundInit::Mean);
         observer.observe(frames[static_cast<std::size_t>(v)]);
       }
-      writers[static_cast<std::size_t>(v)].write(overlay_image(observer.working_image(), labels[static_cast<std::size_t>(v)]));
+      const cv::Mat image = overlay_image(observer.working_image(), labels[static_cast<std::size_t>(v)]);
+      writers[static_cast<std::size_t>(v)].write(image);
+      if (job.overlay_png) write_image_atomic(out_dir / fmt::format("overlay_cam{}", v + 1) / fmt::format("{:06}.png", index), image);
     }
   }
   for (auto& w : writers) w.release();
   // VideoWriter reports no write errors (a full disk): read each overlay back.
   for (int v = 0; v < V; ++v) {
-    const auto path = spec.out_dir / fmt::format("overlay_cam{}.mp4", v + 1);
+    const auto path = out_dir / fmt::format("overlay_cam{}.mp4", v + 1);
     try {
       if (probe_video(path).frame_count == frames_recorded) continue;
     } catch (const Error&) {
@@ -131,17 +173,14 @@ void write_overlays(Tracker& tracker, const std::vector<Camera>& cameras, const 
   }
 }
 
-// Ground truth unless the manifest names it: synth's markers.jsonl beside the first video.
-fs::path default_truth(const SequenceSpec& spec) { return spec.videos.front().parent_path() / "markers.jsonl"; }
-
 // Per-frame MPJPE against the ground truth (markers, or a BVH whose frame k is video frame k),
 // over the tracked frames.
-std::optional<EvalResult> evaluate_against_truth(const SequenceSpec& spec) {
-  if (!spec.truth) return std::nullopt;
-  const auto& truth_path = *spec.truth;
+std::optional<EvalResult> evaluate_against_truth(const TrackJob& job, const fs::path& out_dir) {
+  if (!job.truth) return std::nullopt;
+  const auto& truth_path = *job.truth;
   MarkerSequence truth =
       truth_path.extension() == ".bvh" ? bvh_marker_sequence(read_bvh(truth_path), truth_path.string()) : read_marker_sequence(truth_path);
-  const MarkerSequence estimate = read_marker_sequence(spec.out_dir / "frames.jsonl");
+  const MarkerSequence estimate = read_marker_sequence(out_dir / "frames.jsonl");
   MarkerSequence matched{truth.source, {}, {}};
   for (const int frame : estimate.frames) {
     const auto it = std::lower_bound(truth.frames.begin(), truth.frames.end(), frame);
@@ -153,53 +192,242 @@ std::optional<EvalResult> evaluate_against_truth(const SequenceSpec& spec) {
   return evaluate(matched, estimate);
 }
 
+// `track`'s sink: never a checkpoint; the progress bar after every frame.
+class ProgressSink final : public CheckpointSink {
+public:
+  explicit ProgressSink(bool on) : on_(on) {}
+  ~ProgressSink() override {
+    if (bar_) bar_->end();
+  }
+  bool due() const override { return false; }
+  void save(int, const std::function<CheckpointState()>&) override {}
+  void frame_done(int frame, int total, int index, long long hypotheses) override {
+    if (!bar_) bar_.emplace(on_, total);
+    hypotheses_ += hypotheses;
+    bar_->update(frame + 1, index, std::chrono::duration<double>(Clock::now() - start_).count(), hypotheses_);
+  }
+
+private:
+  bool on_;
+  std::optional<ProgressBar> bar_;
+  long long hypotheses_ = 0;
+  const Clock::time_point start_ = Clock::now();
+};
+
+InitialPose initial_pose(const SequenceSpec& spec, const fs::path& body) {
+  const fs::path skeleton = spec.skeleton.value_or(fs::path());
+  if (spec.init_frame >= 0) return initial_pose_from_bvh(fmt::format("{}:{}", spec.init_file.string(), spec.init_frame), skeleton);
+  return initial_pose_from_json(spec.init_file, skeleton, body);
+}
+
+// Ground truth unless the manifest names it: synth's markers.jsonl beside the first video.
+fs::path default_truth(const SequenceSpec& spec) { return spec.videos.front().parent_path() / "markers.jsonl"; }
+
 }  // namespace
 
-TrackRunOptions track_run_options(const nlohmann::json& options) {
-  if (!options.is_object()) throw Error("options: expected a map of track options");
-  TrackRunOptions o;
-  TrackerOptions& t = o.tracker;
-  for (const auto& [key, value] : options.items()) {
-    if (key == "optimizer") t.optimizer = get_as<std::string>(value, key, "c2f, apf, condensation or pso");
-    else if (key == "optimizer-options") {
-      if (!value.is_object()) throw Error(fmt::format("{}: expected a map of the optimiser's Options fields", key));
-      t.optimizer_options = value;
-    } else if (key == "hypotheses") t.hypotheses = get_as<int>(value, key, "an integer");
-    else if (key == "work-size") t.work_size = parse_work_size(get_as<std::string>(value, key, "\"WxH\""), key);
-    else if (key == "coarse-work-size") t.coarse_work_size = parse_work_size(get_as<std::string>(value, key, "\"WxH\""), key);
-    else if (key == "scale") t.scale = get_as<double>(value, key, "a number");
-    else if (key == "backend") t.backend = get_as<std::string>(value, key, "auto, vulkan or embree");
-    else if (key == "validation") t.validation = get_as<bool>(value, key, "true or false");
-    else if (key == "config") t.config = get_as<std::string>(value, key, "a file name");
-    else if (key == "prior") t.prior = get_as<std::string>(value, key, "a file name");
-    else if (key == "body") t.body = get_as<std::string>(value, key, "a file name");
-    else if (key == "seed") t.seed = get_as<std::uint64_t>(value, key, "a non-negative integer");
-    else if (key == "background-frames") t.background_frames = get_as<int>(value, key, "an integer");
-    else if (key == "empty-frames") t.empty_frames = get_as<int>(value, key, "an integer");
-    else if (key == "cameras") o.cameras = camera_selection(value, key);
-    else if (key == "background") {
-      if (!value.is_array() || value.empty()) throw Error(fmt::format("{}: expected a list of file names, one per video", key));
-      t.background.clear();
-      for (const auto& f : value) t.background.push_back(get_as<std::string>(f, key, "a list of file names, one per video"));
-    }
-    else if (key == "overlays") o.overlays = get_as<bool>(value, key, "true or false");
-    else if (key == "on-bad-frame") {
-      o.on_bad_frame = get_as<std::string>(value, key, "stop or predict");
-      if (o.on_bad_frame != "stop" && o.on_bad_frame != "predict")
-        throw Error(fmt::format("{}: '{}' is not one of stop, predict", key, o.on_bad_frame));
-    }
-    else if (key == "max-error-mm") {
-      o.max_error_mm = get_as<double>(value, key, "a number of millimetres");
-      if (!(o.max_error_mm > 0)) throw Error(fmt::format("{}: must be > 0", key));
-    }
-    else
-      throw Error(fmt::format("{}: unknown option (expected optimizer, optimizer-options, hypotheses, work-size, coarse-work-size, scale, backend, "
-                              "validation, config, prior, body, seed, background-frames, empty-frames, background, cameras, overlays, max-error-mm, on-bad-frame)",
-                              key));
-  }
-  if (!t.background.empty()) t.foreground_threshold = TrackerOptions::k_scene_foreground_threshold;   // as track's default
-  t.validate();
+void RunOptions::validate() const {
+  options.validate();
+  visit_run_options(*this, [](const OptionField& f, const auto& v) { check_option(f, v); });
+}
+
+RunOptions run_options(const nlohmann::json& given) {
+  RunOptions o;
+  read_options(given, [&](auto&& visit) { visit_run_options(o, visit); });
+  o.validate();
   return o;
+}
+
+TrackResult track_sequence(const TrackJob& job, const fs::path& out_dir, const std::optional<Checkpoint>& resume,
+                           CheckpointSink& sink, bool timings) {
+  const auto start = Clock::now();
+  job.validate();
+  const std::vector<Camera> cameras = cameras_for_videos(job.calib, job.videos, job.cameras);
+  const VideoInfo info = probe_video(job.videos.front());
+  const int total = frames_in_range(job.frames, info.frame_count);
+  if (total == 0)
+    throw Error(fmt::format("frames {}: no frame of the videos ({} frames) in range", job.frames.to_string(), info.frame_count));
+  if (job.options.search_from_truth && job.truth_motion.empty())
+    throw Error("search-from-truth: starts each frame's search from the true pose: give the true motion (track --truth BVH)");
+  Tracker tracker(job.init, cameras, job.options);
+  BvhFile truth;
+  if (!job.truth_motion.empty()) {
+    truth = read_bvh(job.truth_motion);
+    check_same_skeleton(tracker.skeleton(), truth.skeleton, job.truth_motion.string(), "--truth");
+  }
+
+  FrameRange rest = job.frames;
+  int done = 0;
+  auto corrupt_frames = nlohmann::json::array();
+  nlohmann::json shape_fit = nullptr;
+  double background_ms = 0;
+  if (resume) {
+    tracker.restore(resume->state.at("tracker"));
+    done = resume->state.at("frames").get<int>();
+    corrupt_frames = resume->state.value("corrupt_frames", nlohmann::json::array());
+    shape_fit = resume->state.value("shape_fit", nlohmann::json(nullptr));
+    rest.start = resume->next_frame;
+  } else {
+    const auto t0 = Clock::now();
+    learn_background(tracker, job.videos, job.options, info.frame_count);
+    background_ms = ms_since(t0);
+  }
+  const auto jsonl_path = out_dir / "frames.jsonl";
+  std::ofstream jsonl(jsonl_path, std::ios::binary | std::ios::app);
+  if (!jsonl) fail_at(jsonl_path, 0, "cannot open for writing");
+  const auto flush = [&] {
+    jsonl.flush();
+    if (!jsonl) fail_at(jsonl_path, 0, "write failed");
+  };
+  // What a checkpoint's background blobs view: each view's model where the tracker keeps it.
+  std::vector<BackgroundModel::ByteParts> models(static_cast<std::size_t>(tracker.views()));
+  const auto state = [&] {
+    CheckpointState s{{{"frames", done}, {"tracker", tracker.state(false)}, {"corrupt_frames", corrupt_frames}, {"shape_fit", shape_fit}},
+                      {}};
+    auto& backgrounds = s.json["tracker"]["backgrounds"];
+    for (std::size_t v = 0; v < models.size(); ++v) {
+      models[v] = tracker.observer(static_cast<int>(v)).background().byte_parts();
+      const auto parts = models[v].spans();
+      s.blobs.emplace_back(parts.begin(), parts.end());
+      backgrounds.push_back({{"$ref", v}});
+    }
+    return s;
+  };
+  LostViewWarnings lost(job, cameras);
+  double observe_ms = 0, render_ms = 0, search_ms = 0, appearance_ms = 0, output_ms = 0, frame_ms_max = 0, rss_after_first = 0;
+  const auto loop_start = Clock::now();
+  // A resume past the last frame (the last checkpoint came after it) tracks nothing more.
+  if (rest.stop < 0 || rest.start < rest.stop) {
+    MultiViewReader reader(job.videos, rest, job.on_bad_frame == "predict");
+    std::vector<cv::Mat> frames;
+    int index = 0;
+    while (reader.read(frames, index)) {
+      if (!job.truth_motion.empty() && index >= truth.motion.frame_count)
+        throw Error(fmt::format("{}: --truth has no frame {} ({} frames)", job.truth_motion.string(), index,
+                                truth.motion.frame_count));
+      const auto corrupt = std::find_if(frames.begin(), frames.end(), [](const cv::Mat& f) { return f.empty(); });
+      if (corrupt != frames.end()) {
+        const auto& video = job.videos[static_cast<std::size_t>(corrupt - frames.begin())];
+        warn(job, fmt::format("{}: frame {}: cannot decode (a corrupt frame); predicted from the frames before (on-bad-frame predict)",
+                              video.string(), index));
+        corrupt_frames.push_back({{"frame", index}, {"video", video.string()}});
+      }
+      const std::span<const double> true_pose = job.truth_motion.empty() ? std::span<const double>{} : truth.motion.frame(index);
+      const FrameRecord record = corrupt != frames.end() ? tracker.predict(index) : tracker.track(frames, index, true_pose);
+      if (corrupt == frames.end()) lost.update(record);   // a predicted frame sees nothing
+      if (done == 0) {
+        if (tracker.median_start())
+          if (const std::string w = median_start_warning(record, tracker); !w.empty()) warn(job, w);
+        if (tracker.options().fits_shape()) {
+          shape_fit = tracker.shape_fit().to_json(tracker.body());
+          if (!timings) shape_fit.erase("ms");
+        }
+      }
+      const auto out_start = Clock::now();
+      nlohmann::json line = record.to_json(tracker.search_space());
+      if (!timings) line.erase("ms");   // timings differ run to run: they would break byte-identical resumes
+      jsonl << line.dump() << '\n';
+      output_ms += ms_since(out_start);
+      if (++done == 1) rss_after_first = current_rss_mib();
+      observe_ms += record.observe_ms;
+      render_ms += record.render_ms;
+      search_ms += record.search_ms;
+      appearance_ms += record.appearance_ms;
+      frame_ms_max = std::max(frame_ms_max, record.total_ms);
+      sink.frame_done(done - 1, total, index, record.search.evaluations);
+      fault_point("frame");
+      if (sink.due()) {
+        flush();
+        sink.save(index + job.frames.step, state);
+      }
+    }
+  }
+  flush();
+  jsonl.close();
+  const double loop_s = std::chrono::duration<double>(Clock::now() - loop_start).count();
+
+  // Everything else from frames.jsonl, read a line at a time (a pass to count, one for the BVH,
+  // one for the overlays): what stays in memory does not grow with the sequence.
+  const auto out_start = Clock::now();
+  const double fps = (info.fps > 0 ? info.fps : 30.0) / job.frames.step;
+  const Recorded recorded = read_recorded(jsonl_path, cameras, corrupt_frames);
+  if (recorded.frames == 0)
+    throw Error(fmt::format("{}: no frames tracked in {}", job.videos.front().string(), job.frames.to_string()));
+  {
+    BvhFile motion = tracker.skeleton_file();
+    motion.motion.frame_time = 1.0 / fps;
+    motion.motion.values.clear();
+    RecordedFrames lines(jsonl_path);
+    write_bvh(out_dir / "motion.bvh", motion, recorded.frames, [&](int, std::span<double> values) {
+      const auto channels = channels_of(lines.next(), tracker);
+      std::copy(channels.begin(), channels.end(), values.begin());
+    });
+  }
+  if (job.overlays) {
+    RecordedFrames lines(jsonl_path);
+    write_overlays(tracker, cameras, job, out_dir, recorded.frames, lines, fps);
+  }
+  output_ms += ms_since(out_start);
+
+  // Every option as the run used it (the threshold and the shape fit resolved), then what
+  // the run resolved or measured.
+  RunOptions used = job;
+  used.options.foreground_threshold = tracker.options().foreground_threshold_used();
+  used.options.fit_shape = tracker.options().fits_shape();
+  nlohmann::json summary = options_json([&](auto&& visit) { visit_run_options(std::as_const(used), visit); });
+  summary.update({{"frames", recorded.frames},
+                  {"corrupt_frames", corrupt_frames},
+                  {"views", tracker.views()},
+                  {"cameras", camera_names(cameras)},
+                  {"frame_range", job.frames.to_string()},
+                  {"init", job.init.source},
+                  {"work_size", {tracker.observer(0).work_size().width, tracker.observer(0).work_size().height}},
+                  {"coarse_work_size", coarse_size_json(tracker)},
+                  {"hypotheses", recorded.hypotheses},
+                  {"shape_fit", shape_fit},
+                  {"lost_views", recorded.lost_views},
+                  {"outputs", nlohmann::json::array({"motion.bvh", "frames.jsonl", "summary.json"})}});
+  if (job.overlays)
+    for (int v = 0; v < tracker.views(); ++v) summary["outputs"].push_back(fmt::format("overlay_cam{}.mp4", v + 1));
+  if (timings)
+    summary.update({{"device", tracker.device()},
+                    {"frames_per_second", loop_s > 0 ? done / loop_s : 0.0},
+                    {"hypotheses_per_second", loop_s > 0 ? recorded.hypotheses / loop_s : 0.0},
+                    {"ms",
+                     {{"background_init", background_ms},
+                      {"observation", observe_ms},
+                      {"rendering", render_ms},
+                      {"host_search", search_ms},
+                      {"appearance", appearance_ms},
+                      {"output", output_ms},
+                      {"per_frame_mean", done > 0 ? loop_s * 1000.0 / done : 0.0},
+                      {"per_frame_max", frame_ms_max},
+                      {"total", ms_since(start)}}},
+                    {"peak_rss_mib", peak_rss_mib()},
+                    {"rss_after_first_frame_mib", rss_after_first},
+                    {"rss_at_end_mib", current_rss_mib()}});
+  SequenceOutcome outcome{recorded.frames, {}, nullptr};
+  if (const auto eval = evaluate_against_truth(job, out_dir)) {
+    outcome.error = {{"truth", job.truth->string()},
+                     {"mpjpe_mm", eval->mpjpe_mm},
+                     {"pa_mpjpe_mm", eval->pa_mpjpe_mm},
+                     {"pck_50mm", eval->pck_50mm}};
+    summary["error"] = outcome.error;
+    outcome.error_mm = eval->per_frame_mm;
+    for (std::size_t k = 0; job.max_error_mm > 0 && k < eval->per_frame_mm.size(); ++k)
+      if (eval->per_frame_mm[k] > job.max_error_mm)
+        throw Error(fmt::format("lost track: frame {} is {:.0f} mm from the ground truth (max-error-mm {})", eval->frames[k],
+                                eval->per_frame_mm[k], job.max_error_mm));
+  }
+  write_file_atomic(out_dir / "summary.json", [&](std::ostream& s) { s << summary.dump(2) << '\n'; });
+  return {outcome, summary};
+}
+
+nlohmann::json run_track(const TrackJob& job) {
+  TempFolder folder(job.out);
+  ProgressSink sink(job.progress);
+  TrackResult result = track_sequence(job, folder.path(), std::nullopt, sink, true);
+  folder.commit();
+  return std::move(result.summary);
 }
 
 void resolve_track_options(Manifest& manifest) {
@@ -207,7 +435,7 @@ void resolve_track_options(Manifest& manifest) {
   for (std::size_t i = 0; i < manifest.sequences.size(); ++i) {
     auto& spec = manifest.sequences[i];
     try {
-      (void)track_run_options(spec.options);
+      (void)run_options(spec.options);
       const auto resolve = [&](nlohmann::json& name, const char* key) {
         const fs::path p = (base / name.get<std::string>()).lexically_normal();
         if (!fs::is_regular_file(p)) throw Error(fmt::format("{}: file not found: {}", key, p.string()));
@@ -232,138 +460,17 @@ void resolve_track_options(Manifest& manifest) {
 }
 
 SequenceOutcome run_track_sequence(const SequenceSpec& spec, const std::optional<Checkpoint>& resume, CheckpointSink& sink) {
-  const TrackRunOptions options = track_run_options(spec.options);
-  const std::vector<Camera> cameras = cameras_for_videos(spec.calib, spec.videos, options.cameras);
-  const VideoInfo info = probe_video(spec.videos.front());
-  const int total = static_cast<int>(frame_indices(spec.frames, info.frame_count, "frames").size());
-  InitialPose init = initial_pose(spec, options.tracker.body);
-  const std::string init_source = init.source;
-  Tracker tracker(std::move(init), cameras, options.tracker);
-
-  FrameRange rest = spec.frames;
-  int done = 0;
-  auto corrupt_frames = nlohmann::json::array();
-  if (resume) {
-    tracker.restore(resume->state.at("tracker"));
-    done = resume->state.at("frames").get<int>();
-    corrupt_frames = resume->state.value("corrupt_frames", nlohmann::json::array());
-    rest.start = resume->next_frame;
-  } else {
-    learn_background(tracker, spec.videos, options.tracker, info.frame_count, "empty-frames");
-  }
-  const auto jsonl_path = spec.out_dir / "frames.jsonl";
-  std::ofstream jsonl(jsonl_path, std::ios::binary | std::ios::app);
-  if (!jsonl) fail_at(jsonl_path, 0, "cannot open for writing");
-  const auto flush = [&] {
-    jsonl.flush();
-    if (!jsonl) fail_at(jsonl_path, 0, "write failed");
-  };
-  // What a checkpoint's background blobs view: each view's model where the tracker keeps it.
-  std::vector<BackgroundModel::ByteParts> models(static_cast<std::size_t>(tracker.views()));
-  const auto state = [&] {
-    CheckpointState s{{{"frames", done}, {"tracker", tracker.state(false)}, {"corrupt_frames", corrupt_frames}}, {}};
-    auto& backgrounds = s.json["tracker"]["backgrounds"];
-    for (std::size_t v = 0; v < models.size(); ++v) {
-      models[v] = tracker.observer(static_cast<int>(v)).background().byte_parts();
-      const auto parts = models[v].spans();
-      s.blobs.emplace_back(parts.begin(), parts.end());
-      backgrounds.push_back({{"$ref", v}});
-    }
-    return s;
-  };
-  // A resume past the last frame (the last checkpoint came after it) tracks nothing more.
-  if (rest.stop < 0 || rest.start < rest.stop) {
-    MultiViewReader reader(spec.videos, rest, options.on_bad_frame == "predict");
-    std::vector<cv::Mat> frames;
-    int index = 0;
-    while (reader.read(frames, index)) {
-      const auto corrupt = std::find_if(frames.begin(), frames.end(), [](const cv::Mat& f) { return f.empty(); });
-      if (corrupt != frames.end()) {
-        const auto& video = spec.videos[static_cast<std::size_t>(corrupt - frames.begin())];
-        std::cerr << fmt::format("hypotrack: warning: {}: {}: frame {}: cannot decode (a corrupt frame); predicted from the "
-                                 "frames before (on-bad-frame predict)\n", spec.name, video.string(), index);
-        corrupt_frames.push_back({{"frame", index}, {"video", video.string()}});
-      }
-      const FrameRecord record = corrupt != frames.end() ? tracker.predict(index) : tracker.track(frames, index);
-      if (!resume && done == 0 && tracker.median_start())
-        if (const std::string w = median_start_warning(record, tracker); !w.empty())
-          std::cerr << fmt::format("hypotrack: warning: {}: {}\n", spec.name, w);
-      nlohmann::json line = record.to_json(tracker.search_space());
-      line.erase("ms");   // timings differ run to run: they would break byte-identical resumes
-      jsonl << line.dump() << '\n';
-      ++done;
-      sink.frame_done(done - 1, total);
-      fault_point("frame");
-      if (sink.due()) {
-        flush();
-        sink.save(index + spec.frames.step, state);
-      }
-    }
-  }
-  flush();
-  jsonl.close();
-
-  // Everything else from frames.jsonl, read a line at a time (a pass to count, one for the BVH,
-  // one for the overlays): what stays in memory does not grow with the sequence.
-  const double fps = (info.fps > 0 ? info.fps : 30.0) / spec.frames.step;
-  BvhFile motion = tracker.skeleton_file();
-  motion.motion.frame_time = 1.0 / fps;
-  motion.motion.values.clear();
-  int recorded = 0;
-  long long hypotheses = 0;
-  {
-    RecordedFrames lines(jsonl_path);
-    for (auto line = lines.try_next(); line; line = lines.try_next(), ++recorded) hypotheses += line->at("hypotheses").get<long long>();
-  }
-  if (recorded == 0) throw Error(fmt::format("{}: no frames tracked in {}", spec.videos.front().string(), spec.frames.to_string()));
-  {
-    RecordedFrames lines(jsonl_path);
-    write_bvh(spec.out_dir / "motion.bvh", motion, recorded, [&](int, std::span<double> values) {
-      const auto channels = channels_of(lines.next(), tracker);
-      std::copy(channels.begin(), channels.end(), values.begin());
-    });
-  }
-  if (options.overlays) {
-    RecordedFrames lines(jsonl_path);
-    write_overlays(tracker, cameras, spec, options, recorded, lines, fps);
-  }
-
-  const auto& t = options.tracker;
-  nlohmann::json summary = {{"frames", recorded},
-                            {"corrupt_frames", corrupt_frames},
-                            {"views", tracker.views()},
-                            {"cameras", camera_names(cameras)},
-                            {"frame_range", spec.frames.to_string()},
-                            {"init", init_source},
-                            {"body", t.body.empty() ? nlohmann::json(nullptr) : nlohmann::json(t.body.string())},
-                            {"optimizer", t.optimizer},
-                            {"optimizer_options", t.optimizer_options},
-                            {"hypotheses_option", t.hypotheses},
-                            {"seed", t.seed},
-                            {"empty_frames", t.empty_frames},
-                            {"background", paths_json(t.background)},
-                            {"backend", t.backend},
-                            {"work_size", {tracker.observer(0).work_size().width, tracker.observer(0).work_size().height}},
-                            {"coarse_work_size", coarse_size_json(tracker)},
-                            {"hypotheses", hypotheses},
-                            {"outputs", nlohmann::json::array({"motion.bvh", "frames.jsonl", "summary.json"})}};
-  if (options.overlays)
-    for (int v = 0; v < tracker.views(); ++v) summary["outputs"].push_back(fmt::format("overlay_cam{}.mp4", v + 1));
-  SequenceOutcome outcome{recorded, {}, nullptr};
-  if (const auto eval = evaluate_against_truth(spec)) {
-    outcome.error = {{"truth", spec.truth->string()},
-                     {"mpjpe_mm", eval->mpjpe_mm},
-                     {"pa_mpjpe_mm", eval->pa_mpjpe_mm},
-                     {"pck_50mm", eval->pck_50mm}};
-    summary["error"] = outcome.error;
-    outcome.error_mm = eval->per_frame_mm;
-    for (std::size_t k = 0; options.max_error_mm > 0 && k < eval->per_frame_mm.size(); ++k)
-      if (eval->per_frame_mm[k] > options.max_error_mm)
-        throw Error(fmt::format("lost track: frame {} is {:.0f} mm from the ground truth (max-error-mm {})", eval->frames[k],
-                                eval->per_frame_mm[k], options.max_error_mm));
-  }
-  write_file_atomic(spec.out_dir / "summary.json", [&](std::ostream& s) { s << summary.dump(2) << '\n'; });
-  return outcome;
+  TrackJob job;
+  static_cast<RunOptions&>(job) = run_options(spec.options);
+  job.name = spec.name;
+  job.videos = spec.videos;
+  job.calib = spec.calib;
+  job.init = initial_pose(spec, job.options.body);
+  job.frames = spec.frames;
+  job.truth = spec.truth;
+  // search-from-truth takes the true motion from a BVH ground truth.
+  if (job.options.search_from_truth && spec.truth && spec.truth->extension() == ".bvh") job.truth_motion = *spec.truth;
+  return track_sequence(job, spec.out_dir, resume, sink, false).outcome;
 }
 
 }  // namespace hypotrack::batch

@@ -110,7 +110,7 @@ std::string summary_text(const nlohmann::json& summary) {
                      summary["manifest"].get<std::string>(), summary["shard"]["index"].get<int>(),
                      summary["shard"]["count"].get<int>(), summary["sequences"].size(), failed,
                      summary["frames_tracked"].get<long>(), summary["wall_s"].get<double>(),
-                     summary["peak_rss_mb"].get<double>(), text);
+                     summary["peak_rss_mib"].get<double>(), text);
 }
 
 void add_report(CLI::App& parent) {

@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "cli/command.hpp"
+#include "cli/schema_options.hpp"
 #include "cli/plot.hpp"
 #include "hypotrack/io/bvh.hpp"
 #include "hypotrack/model/body_model.hpp"
@@ -18,6 +19,7 @@
 #include "hypotrack/render/verify.hpp"
 #include "hypotrack/render/workload.hpp"
 #include "hypotrack/observe/observer.hpp"
+#include "hypotrack/track/options_schema.hpp"
 #include "hypotrack/track/track_bench.hpp"
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
@@ -58,10 +60,9 @@ struct BenchArgs {
   // --track: the tracker's speed on a synthetic walk (track/track_bench.hpp).
   bool track = false;
   std::vector<int> track_views{4, 1};
-  std::string track_size = "640x480", track_work_size, track_coarse_work_size, track_optimizer_options;
+  std::string track_size = "640x480";
   int track_frames = 6;
-  std::string track_backend = "auto";
-  std::string track_config;
+  std::shared_ptr<SchemaFlags> track_options;   // the tracker's options as --track-<key>
 };
 
 std::string read_first(const char* file, const std::string& key) {
@@ -140,17 +141,7 @@ void run_track_bench(const BenchArgs& args) {
   TrackBenchOptions o;
   o.size = parse_work_size(args.track_size, "--track-size");
   o.frames = args.track_frames;
-  o.tracker.backend = args.track_backend;
-  o.tracker.config = args.track_config;
-  if (!args.track_work_size.empty()) o.tracker.work_size = parse_work_size(args.track_work_size, "--track-work-size");
-  if (!args.track_coarse_work_size.empty()) o.tracker.coarse_work_size = parse_work_size(args.track_coarse_work_size, "--track-coarse-work-size");
-  if (!args.track_optimizer_options.empty()) {
-    try {
-      o.tracker.optimizer_options = nlohmann::json::parse(args.track_optimizer_options);
-    } catch (const nlohmann::json::exception&) {
-      throw Error(fmt::format("bench: --track-optimizer-options '{}' is not JSON", args.track_optimizer_options));
-    }
-  }
+  o.tracker = tracker_options(args.track_options->given());
   for (int views : args.track_views) {   // every setting checked before the first (long) run
     o.views = views;
     o.validate();
@@ -309,14 +300,9 @@ const CommandRegistrar registrar(60, [](CLI::App& app) {
   cmd->add_flag("--track", args->track, "Measure tracking instead: a synthetic walk tracked in memory, time per stage");
   cmd->add_option("--track-views", args->track_views, "--track: view counts")->capture_default_str();
   cmd->add_option("--track-size", args->track_size, "--track: input size WxH")->capture_default_str();
-  cmd->add_option("--track-work-size", args->track_work_size, "--track: working size WxH (default: half the input)");
-  cmd->add_option("--track-coarse-work-size", args->track_coarse_work_size,
-                  "--track: c2f's coarse stages at this size WxH (track --coarse-work-size)");
   cmd->add_option("--track-frames", args->track_frames, "--track: frames, the first given, the rest searched and timed")
       ->capture_default_str();
-  cmd->add_option("--track-backend", args->track_backend, "--track: auto, vulkan or embree")->capture_default_str();
-  cmd->add_option("--track-config", args->track_config, "--track: likelihood YAML (default: the built-in defaults)");
-  cmd->add_option("--track-optimizer-options", args->track_optimizer_options, "--track: c2f options as JSON");
+  args->track_options = SchemaFlags::bench(*cmd);
   cmd->add_flag("--json", args->json, "Print one JSON object");
   cmd->callback([args] { run_bench(*args); });
 });

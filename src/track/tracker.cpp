@@ -7,6 +7,7 @@
 #include <fstream>
 #include <utility>
 
+#include "hypotrack/track/options_schema.hpp"
 #include "hypotrack/util/error.hpp"
 
 namespace hypotrack {
@@ -41,37 +42,28 @@ const nlohmann::json& key(const nlohmann::json& j, const char* name) {
 }  // namespace
 
 void TrackerOptions::validate() const {
-  const auto names = optimizer_names();
-  if (std::find(names.begin(), names.end(), optimizer) == names.end())
-    throw Error(fmt::format("track: --optimizer '{}' is not one of c2f, apf, condensation, pso", optimizer));
-  if (hypotheses < 0) throw Error(fmt::format("track: --hypotheses {} must be positive", hypotheses));
+  visit_tracker_options(*this, [](const OptionField& f, const auto& v) { check_option(f, v); });
   if (hypotheses > 0 && optimizer == "c2f")
-    throw Error("track: --hypotheses sets the particles of apf, condensation and pso; c2f's samples follow its options");
-  if (work_size.width < 0 || work_size.height < 0 || (work_size.width == 0) != (work_size.height == 0))
-    throw Error(fmt::format("track: --work-size {}x{} must be positive", work_size.width, work_size.height));
-  if (coarse_work_size.width < 0 || coarse_work_size.height < 0 ||
-      (coarse_work_size.width == 0) != (coarse_work_size.height == 0))
-    throw Error(fmt::format("track: --coarse-work-size {}x{} must be positive", coarse_work_size.width,
-                            coarse_work_size.height));
-  if (!(scale > 0.0 && scale <= 1.0)) throw Error(fmt::format("track: scale {} must be in (0, 1]", scale));
-  if (backend != "auto" && backend != "vulkan" && backend != "embree")
-    throw Error(fmt::format("track: --backend '{}' is not one of auto, vulkan, embree", backend));
-  if (background_frames < 1) throw Error(fmt::format("track: background_frames {} must be at least 1", background_frames));
+    throw Error("hypotheses: sets the particles of apf, condensation and pso; c2f's samples follow its options");
+  for (const auto& [size, key] : {std::pair{work_size, "work-size"}, std::pair{coarse_work_size, "coarse-work-size"}})
+    if (size.width < 0 || size.height < 0 || (size.width == 0) != (size.height == 0))
+      throw Error(fmt::format("{}: {}x{} must be positive", key, size.width, size.height));
+  if (coarse_work_size.width > 0 && optimizer != "c2f")
+    throw Error(fmt::format("coarse-work-size: for c2f only (the optimizer is {})", optimizer));
   try {
-    BackgroundOptions background;
-    background.threshold = foreground_threshold;
-    background.validate();
+    BackgroundOptions model;
+    model.threshold = foreground_threshold_used();
+    model.validate();
   } catch (const Error& e) {
-    throw Error(fmt::format("track: --foreground-threshold {}: {}", foreground_threshold, e.what()));
+    throw Error(fmt::format("foreground-threshold: {}: {}", foreground_threshold_used(), e.what()));
   }
-  if (empty_frames < 0) throw Error(fmt::format("track: --empty-frames {} must be >= 0", empty_frames));
-  if (empty_frames > 0 && !background.empty())
-    throw Error("track: give --empty-frames or --background (the empty scene), not both");
-  if (!(lost_view_foreground >= 0.0 && lost_view_foreground < 1.0))
-    throw Error(fmt::format("track: lost_view_foreground {} must be in [0, 1)", lost_view_foreground));
-  if (!optimizer_options.is_object()) throw Error("track: the optimizer options must be a JSON object");
-  if (!(root_pivot >= 0.0 && root_pivot <= 1.0)) throw Error(fmt::format("track: --root-pivot {} must be in [0, 1]", root_pivot));
-  if (fit_shape) shape_fit.validate();
+  if (empty_frames > 0 && !background.empty()) throw Error("empty-frames: give empty-frames or background (the empty scene), not both");
+  if (!optimizer_options.is_object()) throw Error("optimizer-options: must be a JSON object");
+  if (fits_shape()) shape_fit.validate();
+}
+
+double TrackerOptions::foreground_threshold_used() const {
+  return foreground_threshold.value_or(background.empty() ? BackgroundOptions{}.threshold : k_scene_foreground_threshold);
 }
 
 // The skeleton (joint names, channels) of two files must agree for a motion of one to drive the other.
@@ -237,7 +229,7 @@ Tracker::Tracker(InitialPose init, std::vector<Camera> cameras, const TrackerOpt
   pose_ = roberts22_pose_space(body_, init_.frame);
   if (options_.root_pivot > 0.0) {
     const int torso = body_.find("torso");
-    if (torso < 0) throw Error("track: --root-pivot needs a body with a part named 'torso'");
+    if (torso < 0) throw Error("root-pivot: needs a body with a part named 'torso'");
     set_root_pivot(pose_, skeleton, body_, torso, options_.root_pivot, init_.frame);
   }
   space_ = roberts_search_space(pose_, skeleton, body_);
@@ -258,20 +250,18 @@ Tracker::Tracker(InitialPose init, std::vector<Camera> cameras, const TrackerOpt
   ObserverOptions oo;
   oo.work_size = options_.work_size;
   oo.scale = options_.scale;
-  oo.foreground_at_input = options_.foreground_at_input;
-  oo.background.threshold = options_.foreground_threshold;
+  oo.foreground_at_input = options_.foreground_at == "input";
+  oo.background.threshold = options_.foreground_threshold_used();
   oo.edges = likelihood_.edge_weight > 0.0;
   for (const Camera& camera : cameras) {
     observers_.push_back(std::make_unique<ViewObserver>(camera, oo));
     views_.push_back(observers_.back()->camera());
   }
   if (const cv::Size coarse = options_.coarse_work_size; coarse.width > 0) {
-    if (options_.optimizer != "c2f")
-      throw Error(fmt::format("track: --coarse-work-size is for c2f only (the optimizer is {})", options_.optimizer));
-    if (likelihood_.edge_weight > 0.0) throw Error("track: --coarse-work-size does not support the edge cue (edge_weight > 0)");
+    if (likelihood_.edge_weight > 0.0) throw Error("coarse-work-size: does not support the edge cue (edge_weight > 0)");
     const Camera& work = views_.front();
     if (coarse.width > work.width || coarse.height > work.height)
-      throw Error(fmt::format("track: --coarse-work-size {}x{} is larger than the working size {}x{}", coarse.width,
+      throw Error(fmt::format("coarse-work-size: {}x{} is larger than the working size {}x{}", coarse.width,
                               coarse.height, work.width, work.height));
     for (const Camera& view : views_) coarse_.emplace_back(view, options_.coarse_work_size);
   }
@@ -380,7 +370,7 @@ FrameRecord Tracker::track(std::span<const cv::Mat> frames, int index, std::span
     // The given pose is this frame's estimate: the body's shape is fitted at it, then the
     // appearance model starts from it.
     const auto a = Clock::now();
-    if (options_.fit_shape) {
+    if (options_.fits_shape()) {
       shape_fit_ = fit_shape(*renderer_, skeleton, mapping_body_, init_.frame, views_, observations_, options_.shape_fit);
       set_shape(shape_fit_.shape);
     }

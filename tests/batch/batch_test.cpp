@@ -343,7 +343,7 @@ struct CountingRunner {
       if (frame == interrupt_at && !resume) throw Error("interrupted");
       sum += frame * frame;
       out << "{\"frame\":" << frame << ",\"sum\":" << sum << "}\n";
-      sink.frame_done(frame, end);
+      sink.frame_done(frame, end, frame, 0);
       if (sink.due()) {
         out.flush();
         sink.save(frame + spec.frames.step, [&] { return CheckpointState{{{"sum", sum}}, {}}; });

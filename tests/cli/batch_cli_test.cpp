@@ -222,6 +222,32 @@ TEST_F(BatchCliTest, BodySetsTheMappingAsTrackDoes) {
             std::string::npos);
 }
 
+// A manifest and `track` given the same settings run with the same options: every field of the
+// options schema agrees in the two summary.json files, and so does the motion.
+TEST_F(BatchCliTest, ManifestAndTrackGivenTheSameOptionsAgree) {
+  auto text = slurp(make_manifest(1));
+  text.replace(text.find("\"2:12:2\""), 8,
+               "\"2:12:2\", options: {foreground-threshold: 4.5, foreground-at: input, root-pivot: 0.25, fit-shape-radii-only: true, "
+               "lost-view-foreground: 0.05, background-frames: 9, overlays: false, max-error-mm: 5000}");
+  run_json("batch " + quoted(write("same.yaml", text)) + " --out " + quoted(dir_ / "b") + " --json");
+  const auto seq = dir_ / "seq0";
+  track_as_manifest(quoted(seq / "cam1.mp4") + " " + quoted(seq / "cam2.mp4"),
+                    "--foreground-threshold 4.5 --foreground-at input --root-pivot 0.25 --fit-shape-radii-only "
+                    "--lost-view-foreground 0.05 --background-frames 9 --no-overlays --max-error-mm 5000",
+                    dir_ / "t");
+  const auto b = nlohmann::json::parse(slurp(dir_ / "b" / "seq0" / "summary.json"));
+  const auto t = nlohmann::json::parse(slurp(dir_ / "t" / "summary.json"));
+  const batch::RunOptions defaults;
+  batch::visit_run_options(defaults, [&](const OptionField& f, const auto&) {
+    ASSERT_TRUE(b.contains(f.summary_key()) && t.contains(f.summary_key())) << f.summary_key();
+    EXPECT_EQ(b[f.summary_key()], t[f.summary_key()]) << f.summary_key();
+  });
+  EXPECT_EQ(t["foreground_threshold"], 4.5);
+  EXPECT_EQ(t["fit_shape"], true);
+  EXPECT_EQ(b["shape_fit"], t["shape_fit"].is_object() ? [&] { auto s = t["shape_fit"]; s.erase("ms"); return s; }() : t["shape_fit"]);
+  EXPECT_EQ(slurp(dir_ / "b" / "seq0" / "motion.bvh"), slurp(dir_ / "t" / "motion.bvh"));
+}
+
 // `background` as `track --background`: one empty-scene source per video, relative to the manifest
 // (here view 1's first empty frame as an image, and view 2's empty frames as FILE:A:B of its own
 // video); a file that is not there is a manifest error.

@@ -2,8 +2,12 @@
 // refused with a one-line reason and no output folder.
 #include <gtest/gtest.h>
 
+#include <cstring>
+#include <fmt/format.h>
+#include <fstream>
 #include <opencv2/imgcodecs.hpp>
 
+#include "hypotrack/batch/track_runner.hpp"
 #include "hypotrack/io/frames.hpp"
 #include "sequence_cli_fixture.hpp"
 
@@ -33,6 +37,10 @@ TEST_F(TrackCli, TracksWithJsonSummary) {
   EXPECT_EQ(j["search_from_truth"], false);
   EXPECT_GT(j["hypotheses"].get<long long>(), 0);
   EXPECT_GT(j["peak_rss_mib"].get<double>(), 0.0);
+  const batch::RunOptions defaults;
+  batch::visit_run_options(defaults, [&](const OptionField& f, const auto&) {
+    EXPECT_TRUE(j.contains(f.summary_key())) << "summary.json lacks " << f.summary_key();
+  });
   EXPECT_EQ(j["shape_fit"]["shape"].size(), 15u);
   EXPECT_GE(j["shape_fit"]["iou_after"].get<double>(), j["shape_fit"]["iou_before"].get<double>());
   EXPECT_EQ(r.err.find("track ["), std::string::npos) << "no progress bar under --json";
@@ -248,7 +256,7 @@ TEST_F(TrackCli, LearnsTheBackgroundFromTheEmptySceneGiven) {
   ASSERT_EQ(ranged.rc, 0) << ranged.err;
   EXPECT_TRUE(slurp(dir_ / "ranged" / "motion.bvh") == slurp(dir_ / "empty" / "motion.bvh")) << "FILE:A:B";
   EXPECT_NE(expect_failure(track(fmt::format("--background {0}:0:500 {0}:0:500", seq_->videos[0].string()), "past"), dir_ / "past")
-                .find("--background " + seq_->videos[0].string() + ":0:500: the range runs to frame 500, but the source has"),
+                .find("background: " + seq_->videos[0].string() + ":0:500: the range runs to frame 500, but the source has"),
             std::string::npos);
   EXPECT_EQ(scene.err.find("temporal median"), std::string::npos) << scene.err;
   EXPECT_EQ(nlohmann::json::parse(scene.out)["background"].size(), 2u);
@@ -265,7 +273,7 @@ TEST_F(TrackCli, LearnsTheBackgroundFromTheEmptySceneGiven) {
   const auto small = dir_ / "small.png";
   ASSERT_TRUE(cv::imwrite(small.string(), cv::Mat(10, 10, CV_8UC3, cv::Scalar(90, 90, 90))));
   EXPECT_NE(expect_failure(track("--background " + scenes[0] + " " + quoted(small), "small"), dir_ / "small")
-                .find("--background " + small.string()),
+                .find("background: " + small.string()),
             std::string::npos);
 }
 
@@ -302,7 +310,7 @@ TEST_F(TrackCli, BadInputIsRefusedWithNoOutput) {
   EXPECT_NE(init_json_failure("away.json", R"({"dofs": {"Hips.Xposition": 5000}})").find("not in view of camera 1"),
             std::string::npos);
   // A root pivot off the torso's axis.
-  EXPECT_NE(expect_failure(args("--root-pivot 1.5" + o), out).find("--root-pivot 1.5 must be in [0, 1]"), std::string::npos);
+  EXPECT_NE(expect_failure(args("--root-pivot 1.5" + o), out).find("root-pivot: 1.5 must be in [0, 1]"), std::string::npos);
   // Unknown optimiser, no init, a frame range outside the videos, an output that exists.
   expect_failure(args("--optimizer gradient" + o), out);
   expect_failure(fmt::format("track --video {} {} --calib {}{}", quoted(seq_->videos[0]), quoted(seq_->videos[1]),
@@ -317,6 +325,63 @@ TEST_F(TrackCli, BadInputIsRefusedWithNoOutput) {
   EXPECT_NE(expect_failure(args("--truth " + quoted(seq_->truth) + o), out).find("has no frame"), std::string::npos);
   std::filesystem::create_directories(out);
   EXPECT_NE(expect_failure(args("--out " + quoted(out))).find("exists already"), std::string::npos);
+}
+
+// Every option of the schema is a flag of track (a bool also as --no-KEY), and every one bench
+// takes is a --track-KEY of bench.
+TEST_F(TrackCli, TakesEveryOptionOfTheSchema) {
+  const auto track = run("track --help"), bench = run("bench --help");
+  ASSERT_EQ(track.rc, 0) << track.err;
+  ASSERT_EQ(bench.rc, 0) << bench.err;
+  const auto has = [](const std::string& help, const std::string& flag) {
+    return help.find("  " + flag + " ") != std::string::npos || help.find("," + flag + " ") != std::string::npos ||
+           help.find("  " + flag + ",") != std::string::npos || help.find("," + flag + ",") != std::string::npos;
+  };
+  const batch::RunOptions defaults;
+  batch::visit_run_options(defaults, [&](const OptionField& f, const auto& v) {
+    const std::string key(f.key);
+    EXPECT_TRUE(has(track.out, "--" + key)) << key << "\n" << track.out;
+    if (option_value(v).is_boolean()) EXPECT_TRUE(has(track.out, "--no-" + key)) << key;
+    if (f.bench) EXPECT_TRUE(has(bench.out, "--track-" + key)) << key << "\n" << bench.out;
+  });
+}
+
+// The options tables of docs/tracking.md (flags) and docs/batch.md (manifest keys), as the
+// schema makes them: each option, its default and what it takes.
+std::string options_table(bool flags) {
+  std::string out = "| option | default | what |\n|---|---|---|\n";
+  const batch::RunOptions defaults;
+  batch::visit_run_options(defaults, [&](const OptionField& f, const auto& v) {
+    const nlohmann::json d = option_value(v);
+    const std::string shown = d.is_null() ? "none" : d.is_boolean() ? (d.get<bool>() ? "on" : "off")
+                              : d.is_string() ? "`" + d.get<std::string>() + "`" : "`" + d.dump() + "`";
+    std::string takes;
+    if (!f.choices.empty()) takes = fmt::format("; one of {}", fmt::join(f.choices, ", "));
+    const std::string name = flags ? (d.is_boolean() ? fmt::format("`--{0}`, `--no-{0}`", f.key) : fmt::format("`--{}`", f.key))
+                                   : fmt::format("`{}`", f.key);
+    out += fmt::format("| {} | {} | {}{} |\n", name, shown, f.help, takes);
+  });
+  return out;
+}
+
+// HYPOTRACK_OPTIONS_TABLE=1 rewrites the tables in place (after a change to the schema or a default).
+TEST(OptionsDoc, ListsEveryOptionAsTheSchemaHasIt) {
+  const char* begin = "<!-- options table: generated from the schema by tests/cli/track_cli_test.cpp -->\n";
+  const char* end = "<!-- end of the options table -->";
+  for (const auto& [file, flags] : {std::pair{"tracking.md", true}, std::pair{"batch.md", false}}) {
+    const auto path = std::filesystem::path(HYPOTRACK_DATA_DIR) / ".." / "docs" / file;
+    std::string doc = slurp(path);
+    const auto a = doc.find(begin), b = doc.find(end);
+    ASSERT_TRUE(a != std::string::npos && b != std::string::npos && a < b) << file << " has no options table";
+    const std::string table = options_table(flags);
+    if (std::getenv("HYPOTRACK_OPTIONS_TABLE")) {
+      doc.replace(a + std::strlen(begin), b - a - std::strlen(begin), table);
+      std::ofstream(path, std::ios::binary) << doc;
+      continue;
+    }
+    EXPECT_EQ(doc.substr(a + std::strlen(begin), b - a - std::strlen(begin)), table)
+        << file << ": regenerate with HYPOTRACK_OPTIONS_TABLE=1 " << "track_cli_test --gtest_filter=OptionsDoc.*";
+  }
 }
 
 }  // namespace

@@ -191,7 +191,7 @@ TEST_F(CorruptFrameTest, TrackPredictsThroughIt) {
 }
 
 TEST_F(CorruptFrameTest, UnknownPolicyIsAnError) {
-  EXPECT_EQ(error_of([&] { run_track(job("x", "skip")); }), "track: --on-bad-frame 'skip' is not one of stop, predict");
+  EXPECT_EQ(error_of([&] { run_track(job("x", "skip")); }), "on-bad-frame: 'skip' is not one of stop, predict");
 }
 
 }  // namespace

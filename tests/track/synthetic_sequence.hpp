@@ -19,10 +19,15 @@
 #include "hypotrack/likelihood/synthetic.hpp"
 #include "hypotrack/model/body_model.hpp"
 #include "hypotrack/render/framing.hpp"
+#include "hypotrack/batch/track_runner.hpp"
 #include "hypotrack/track/track_output.hpp"
 #include "hypotrack/track/tracker.hpp"
 
 namespace hypotrack::track_test {
+
+// `track`'s run of one sequence (batch/track_runner.hpp).
+using batch::run_track;
+using batch::TrackJob;
 
 struct SyntheticSequence {
   std::filesystem::path dir;

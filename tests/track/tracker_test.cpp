@@ -133,7 +133,7 @@ TEST_F(TrackerTest, TracksWithCoarseStagesAtASmallerWorkingSize) {
         try {
           run_track(larger);
         } catch (const Error& err) {
-          EXPECT_NE(std::string(err.what()).find("--coarse-work-size 320x240 is larger than the working size 160x120"),
+          EXPECT_NE(std::string(err.what()).find("coarse-work-size: 320x240 is larger than the working size 160x120"),
                     std::string::npos) << err.what();
           throw;
         }

@@ -68,7 +68,9 @@ public:
   // checkpoint timing, so making the state counts as checkpoint time. Throws Error when it
   // cannot be written.
   virtual void save(int next_frame, const std::function<CheckpointState()>& state) = 0;
-  virtual void frame_done(int frame, int total_frames) = 0;
+  // After each frame: `frame` counts from 0 over the sequence, `index` is the video frame,
+  // `hypotheses` the frame's scored hypotheses.
+  virtual void frame_done(int frame, int total_frames, int index, long long hypotheses) = 0;
 };
 
 struct SequenceOutcome {

@@ -1,21 +1,24 @@
 #pragma once
-// The SequenceRunner `hypotrack batch` uses: the real Tracker (track/tracker.hpp), frame by frame,
-// checkpointing Tracker::state() every K frames. A finished sequence's folder holds what
-// `hypotrack track` writes (motion.bvh, frames.jsonl, overlay_cam<K>.mp4, summary.json), with
-// what a timer or the machine decides left out so that a killed-and-resumed run is
-// byte-identical to an uninterrupted one: frames.jsonl lines carry no "ms" object and
-// summary.json no timings, memory or device (its thread count follows the Slurm task), which
-// the batch's summary holds instead.
-//   - frames.jsonl is appended frame by frame (cut back to the checkpoint on resume);
+// The one implementation of tracking a sequence: `hypotrack track` runs it on one sequence
+// without checkpoints (run_track: a CheckpointSink that never checkpoints and prints the
+// progress bar), `hypotrack batch` as its SequenceRunner on every sequence of a manifest
+// (run_track_sequence), checkpointing Tracker::state() every K frames. Frame reading, corrupt
+// frames, warnings, the outputs and summary.json are the same for both:
+//   - frames.jsonl is appended frame by frame (a resumed batch cuts it back to the checkpoint);
 //   - motion.bvh, the overlays and summary.json are written once, after the last frame, from
 //     frames.jsonl (the overlays by decoding the videos again), so nothing but frames.jsonl
-//     has to survive a resume;
-//   - with ground truth (the manifest's `truth`, else synth's markers.jsonl beside the first
-//     video when there is one), the per-frame MPJPE (eval/eval.hpp) goes into the outcome, and
-//     MPJPE, PA-MPJPE and PCK@50mm into the outcome's and summary.json's "error".
+//     has to survive a resume and memory stays flat however long the sequence.
+// With `timings` (track) frames.jsonl's lines carry their "ms" and summary.json the timings,
+// memory (peak_rss_mib) and device; without (batch) what a timer or the machine decides is
+// left out, so that a killed-and-resumed run is byte-identical to an uninterrupted one (the
+// batch's summary has those figures instead).
+// With ground truth (a batch sequence's `truth`, else synth's markers.jsonl beside the first
+// video when there is one), the per-frame MPJPE (eval/eval.hpp) goes into the outcome, and
+// MPJPE, PA-MPJPE and PCK@50mm into the outcome's and summary.json's "error".
 // Checkpoint state: {"frames": tracked so far, "tracker": Tracker::state() (track state,
-// appearance model, backgrounds, generator), "corrupt_frames": the frames predicted so far}; the
-// background models are written straight from the tracker's memory (CheckpointState's blobs).
+// appearance model, backgrounds, generator), "corrupt_frames": the frames predicted so far,
+// "shape_fit": the fit's summary}; the background models are written straight from the
+// tracker's memory (CheckpointState's blobs).
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -24,34 +27,91 @@
 
 #include "hypotrack/batch/manifest.hpp"
 #include "hypotrack/batch/sequence_runner.hpp"
+#include "hypotrack/io/frames.hpp"
+#include "hypotrack/track/options_schema.hpp"
 #include "hypotrack/track/tracker.hpp"
 
 namespace hypotrack::batch {
 
 inline constexpr const char* k_track_runner_id = "track-v1";
 
-// A sequence's `options` map: the `track` options by their flag names without "--"
-// (optimizer, optimizer-options, hypotheses, prior, work-size, coarse-work-size, cameras, empty-frames, backend,
-// config, seed, on-bad-frame) and the tracker's scale, background-frames and validation, plus `overlays`
-// (default true; false: no overlay_cam<K>.mp4) and `max-error-mm` (with ground truth: a frame's
-// MPJPE above it fails the sequence as a lost track). Throws Error naming the key.
-struct TrackRunOptions {
-  TrackerOptions tracker;
-  std::vector<std::string> cameras;   // the calibration's cameras, one video each (track --cameras); empty: all
-  bool overlays = true;
-  double max_error_mm = 0;   // 0: no limit
-  // A corrupt frame in a video, as `track --on-bad-frame`: "stop" fails the sequence naming the
-  // video and frame; "predict" tracks through it from the frames before (summary.json's corrupt_frames).
+// Every option of a run: the tracker's and how the sequence is run. `track`'s flags, a
+// manifest's `defaults` and `options` keys and summary.json's fields all come from
+// visit_run_options (track/options_schema.hpp).
+struct RunOptions {
+  TrackerOptions options;
+  std::vector<std::string> cameras;   // the calibration's cameras, one video each (select_cameras); empty: all
+  bool overlays = true;               // overlay_cam<K>.mp4
+  bool overlay_png = false;           // also overlay_cam<K>/NNNNNN.png (NNNNNN: the video frame)
+  // A corrupt frame in the middle of a video: "stop" (an Error naming the video and the frame)
+  // or "predict" (tracked through from the frames before, with a warning; summary.json lists
+  // it under corrupt_frames).
   std::string on_bad_frame = "stop";
+  double max_error_mm = 0;            // with ground truth: a frame's MPJPE above it fails the run as a lost track; 0: no limit
+  void validate() const;              // throws Error naming the option
 };
-TrackRunOptions track_run_options(const nlohmann::json& options);
 
-// Checks every sequence's options up front and makes `config` and `prior` absolute (relative
-// to the manifest's folder) and go into more_inputs (fingerprinted); a sequence without `truth`
-// gets markers.jsonl beside its first video when there is one.
+template <class O, class Visit>
+void visit_run_options(O& o, Visit&& visit) {
+  visit_tracker_options(o.options, visit);
+  visit(OptionField{"cameras",
+                    "track with these cameras of the calibration only (names or 1-based numbers, e.g. cam1,cam3), one video "
+                    "each in this order (default: all)",
+                    {}, {}, {}, false},
+        o.cameras);
+  visit(OptionField{"overlays", "write overlay_cam<K>.mp4", {}, {}, {}, false}, o.overlays);
+  visit(OptionField{"png", "also write overlay_cam<K>/NNNNNN.png", {}, {}, {}, false}, o.overlay_png);
+  visit(OptionField{"on-bad-frame", "a corrupt video frame: stop (an error) or predict (track through it)", {"stop", "predict"},
+                    {}, {}, false},
+        o.on_bad_frame);
+  visit(OptionField{"max-error-mm",
+                    "with ground truth (a manifest's truth): a frame whose MPJPE exceeds this fails the sequence as a lost track "
+                    "(0: no limit)",
+                    {}, OptionRange{0}, {}, false},
+        o.max_error_mm);
+}
+
+// The options a map of key → value sets (a manifest's, or `track`'s flags as JSON) on top of
+// the defaults, validated. Errors name the key.
+RunOptions run_options(const nlohmann::json& given);
+
+// One sequence to track.
+struct TrackJob : RunOptions {
+  std::string name;                            // warnings name it (a batch's sequence); empty: `track`'s
+  std::vector<std::filesystem::path> videos;   // one per camera used, in that order
+  std::filesystem::path calib;                 // OpenCV YAML, or Qualisys .qca(.txt)
+  InitialPose init;
+  FrameRange frames;
+  std::filesystem::path out;                   // run_track: the output folder, which must not exist yet
+  // Ground truth for the error: synth's markers .jsonl or a BVH whose frame k is video frame k.
+  std::optional<std::filesystem::path> truth;
+  // Diagnostics: the true motion (a BVH, frame k = video frame k), scored each frame into
+  // frames.jsonl's "truth"; search-from-truth starts every search from it.
+  std::filesystem::path truth_motion;
+  bool progress = true;                        // run_track: the progress bar on stderr
+};
+
+struct TrackResult {
+  SequenceOutcome outcome;
+  nlohmann::json summary;                      // what summary.json holds
+};
+
+// Tracks `job` into `out_dir` (which exists), from `resume` when given, handing checkpoints to
+// `sink`. `timings`: frames.jsonl's "ms", summary.json's timings, memory and device.
+TrackResult track_sequence(const TrackJob& job, const std::filesystem::path& out_dir, const std::optional<Checkpoint>& resume,
+                           CheckpointSink& sink, bool timings);
+
+// `hypotrack track`: the job into job.out (temp then rename, so it is complete or absent), with
+// timings; returns the summary. Throws Error with nothing left at job.out.
+nlohmann::json run_track(const TrackJob& job);
+
+// Checks every sequence's options up front and makes `config`, `prior`, `body` and `background`
+// absolute (relative to the manifest's folder) and go into more_inputs (fingerprinted); a
+// sequence without `truth` gets markers.jsonl beside its first video when there is one.
 // Errors name the manifest, the sequence and the key.
 void resolve_track_options(Manifest& manifest);
 
+// The batch's SequenceRunner: the sequence's job from its spec, without timings.
 SequenceOutcome run_track_sequence(const SequenceSpec& spec, const std::optional<Checkpoint>& resume, CheckpointSink& sink);
 
 }  // namespace hypotrack::batch

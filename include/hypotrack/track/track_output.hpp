@@ -1,6 +1,7 @@
 #pragma once
-// A whole `hypotrack track` run: videos and calibration in, the output folder out (temp then
-// rename, so it is complete or absent): motion.bvh, frames.jsonl, overlay_cam<K>.mp4, summary.json.
+// What a tracked sequence's outputs are made with (batch/track_runner.hpp runs the sequence):
+// the cameras of the videos, the background, overlays, the output folder (temp then rename, so
+// it is complete or absent), the progress bar and memory figures.
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
@@ -13,26 +14,6 @@
 #include "hypotrack/track/tracker.hpp"
 
 namespace hypotrack {
-
-struct TrackJob {
-  std::vector<std::filesystem::path> videos;   // one per camera used, in that order
-  std::filesystem::path calib;                 // OpenCV YAML, or Qualisys .qca(.txt)
-  std::vector<std::string> cameras;            // the calibration's cameras to use (names or 1-based
-                                               // numbers, select_cameras); empty: all, in calibration order
-  InitialPose init;
-  FrameRange frames;
-  std::filesystem::path out;                   // must not exist yet
-  TrackerOptions options;
-  bool overlays = true;
-  bool overlay_png = false;                    // also overlay_cam<K>/NNNNNN.png (NNNNNN: the video frame)
-  bool progress = true;                        // progress bar on stderr
-  std::filesystem::path truth;                 // diagnostics: the true motion (synth's truth.bvh, frame k = video
-                                               // frame k), scored each frame into frames.jsonl's "truth"
-  // A corrupt frame in the middle of a video: "stop" (an Error naming the video and the frame,
-  // nothing written) or "predict" (tracked through from the frames before, with a warning;
-  // summary.json lists it under corrupt_frames).
-  std::string on_bad_frame = "stop";
-};
 
 // The cameras `selection` names, in its order: each entry a camera's name or its 1-based number
 // in the calibration (e.g. {"cam1", "3"}); empty: all of them. Errors (naming `calib`): an entry
@@ -55,13 +36,10 @@ std::pair<std::filesystem::path, FrameRange> scene_source(const std::string& ent
 
 // The background: the mean of the leading `options.empty_frames` frames, or (none) the median of
 // `options.background_frames` frames spread over the whole clip (the person moves through it);
-// with `options.background`, the mean of each view's empty-scene source instead.
-// `empty_frames_name` names that option in the error for too many empty frames.
+// with `options.background`, the mean of each view's empty-scene source instead. Errors name
+// the option.
 void learn_background(Tracker& tracker, const std::vector<std::filesystem::path>& videos, const TrackerOptions& options,
-                      int frame_count, std::string_view empty_frames_name);
-
-// Runs the job; returns the summary (what summary.json holds). Throws Error with nothing left at `out`.
-nlohmann::json run_track(const TrackJob& job);
+                      int frame_count);
 
 // Without empty frames each view's background starts from the clip's temporal median, which
 // holds a person who stays (docs/tracking-rounds.md, Round 11). For the first frame's record: a warning
@@ -73,5 +51,37 @@ cv::Mat overlay_image(const cv::Mat& image, const cv::Mat& labels);
 
 // Peak resident set size of this process, MiB.
 double peak_rss_mib();
+// Resident set size now, MiB: memory along a sequence, not just its peak.
+double current_rss_mib();
+
+// A temporary folder beside `target` (which must not exist), removed unless commit() renames it
+// into place.
+class TempFolder {
+public:
+  explicit TempFolder(const std::filesystem::path& target);
+  ~TempFolder();
+  TempFolder(const TempFolder&) = delete;
+  TempFolder& operator=(const TempFolder&) = delete;
+  const std::filesystem::path& path() const { return path_; }
+  void commit();
+
+private:
+  std::filesystem::path target_, path_;
+  bool committed_ = false;
+};
+
+// `track`'s progress on stderr: frame, frames/s, hypotheses/s, ETA; one line per frame,
+// rewritten in place on a terminal.
+class ProgressBar {
+public:
+  ProgressBar(bool on, int total);
+  void update(int done, int frame, double seconds, long long hypotheses);
+  void end();
+
+private:
+  bool on_;
+  int total_;
+  bool tty_;
+};
 
 }  // namespace hypotrack

@@ -35,8 +35,10 @@ struct TrackerOptions {
   // CMA-ES stage at the working size; {0, 0}: everything at the working size.
   cv::Size coarse_work_size{0, 0};
   double scale = 0.5;
-  bool foreground_at_input = false;        // p_f at the input size, area-averaged (ObserverOptions)
-  double foreground_threshold = BackgroundOptions{}.threshold;   // Mahalanobis distance at which p_f = ½
+  std::string foreground_at = "work";      // work | input: p_f at the input size, area-averaged (ObserverOptions)
+  // Mahalanobis distance at which p_f = ½; unset: the background model's, or with `background`
+  // k_scene_foreground_threshold (foreground_threshold_used()).
+  std::optional<double> foreground_threshold;
   std::string backend = "auto";            // auto | vulkan | embree
   bool validation = false;                 // Vulkan validation layer (tests)
   std::filesystem::path config;            // likelihood YAML (docs/likelihood.md); empty: defaults
@@ -50,8 +52,8 @@ struct TrackerOptions {
   // scene; the background is the mean of up to `background_frames` of its frames. Not with
   // empty_frames.
   std::vector<std::filesystem::path> background;
-  // The foreground threshold `track` and `batch` use with `background` unless one is given: a
-  // scene recorded apart differs from the clip by noise and compression (docs/tracking-rounds.md, Round 12).
+  // The foreground threshold with `background` unless one is given: a scene recorded apart
+  // differs from the clip by noise and compression (docs/tracking-rounds.md, Round 12).
   static constexpr double k_scene_foreground_threshold = 5.5;
   double lost_view_foreground = 0.1;       // a view whose mean p_f under the model (at the last estimate)
                                            // is below this has lost the person: left out of the frame's search
@@ -62,8 +64,11 @@ struct TrackerOptions {
   // likelihood's peak lies from the truth within the search's reach. Needs the truth per frame.
   bool search_from_truth = false;
   bool fit_shape = false;                  // fit the primitives' shapes to the first frame's silhouettes
-  ShapeFitOptions shape_fit;
-  void validate() const;                   // throws Error naming the field
+  ShapeFitOptions shape_fit;               // its `lengths`: the fit-shape-radii-only option, negated
+  // The fields and their checks: track/options_schema.hpp.
+  void validate() const;                   // throws Error naming the option ("seed: ...")
+  double foreground_threshold_used() const;
+  bool fits_shape() const { return fit_shape || !shape_fit.lengths; }   // radii-only implies a fit
 };
 
 // The skeleton, the initial pose (one frame of channel values) and where they came from.
