@@ -51,10 +51,8 @@ void SchemaFlags::add(CLI::App& cmd, const std::string& prefix, const std::strin
   flag->kind = kind;
   const std::string name = "--" + prefix + key;
   if (kind == Kind::Bool) {
-    std::string on = fmt::format("{} (default: {})", help, default_value.get<bool>() ? "on" : "off"), off = "not " + name;
-    flag->option = cmd.add_flag(name, on);
-    flag->negative = cmd.add_flag(fmt::format("--{}no-{}", prefix, key), off);
-    flag->option->excludes(flag->negative);
+    flag->option = cmd.add_flag(name, flag->on, fmt::format("{} (default: {})", help, default_value.get<bool>() ? "on" : "off"));
+    flag->negative = cmd.add_flag(fmt::format("--{}no-{}", prefix, key), flag->off, "not " + name);
   } else {
     const std::string shown = default_value.is_null() ? help
                               : default_value.is_string() ? fmt::format("{} (default: {})", help, default_value.get<std::string>())

@@ -27,6 +27,7 @@ public:
     Kind kind = Kind::Text;
     CLI::Option* option = nullptr;
     CLI::Option* negative = nullptr;   // a bool's --no-KEY
+    bool on = false, off = false;      // what CLI11 sets for a bool's two flags
     std::string text;
     std::vector<std::string> list;
   };

@@ -49,7 +49,8 @@ void read_option(const nlohmann::json& value, const OptionField& field, int& out
   out = get_as<int>(value, field, "an integer");
 }
 void read_option(const nlohmann::json& value, const OptionField& field, std::uint64_t& out) {
-  if (!value.is_number_unsigned()) throw Error(fmt::format("{}: expected a non-negative integer", field.key));
+  if (!value.is_number_integer() || (!value.is_number_unsigned() && value.get<long long>() < 0))
+    throw Error(fmt::format("{}: expected a non-negative integer", field.key));
   out = value.get<std::uint64_t>();
 }
 void read_option(const nlohmann::json& value, const OptionField& field, double& out) {

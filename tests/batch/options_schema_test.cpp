@@ -91,7 +91,7 @@ TEST(OptionsSchema, ErrorsNameTheOption) {
   EXPECT_EQ(error_of({{"coarse-work-size", "40x30"}, {"optimizer", "apf"}}), "coarse-work-size: for c2f only (the optimizer is apf)");
   EXPECT_EQ(error_of({{"empty-frames", 3}, {"background", {"a.mp4"}}}),
             "empty-frames: give empty-frames or background (the empty scene), not both");
-  EXPECT_EQ(error_of({{"wings", 2}}).substr(0, 45), "wings: unknown option (expected optimizer, opt");
+  EXPECT_EQ(error_of({{"wings", 2}}).rfind("wings: unknown option (expected optimizer, optimizer-options, hypotheses,", 0), 0u);
   EXPECT_EQ(error_of(nlohmann::json::array()), "options: expected a map of track options");
 }
 
@@ -99,7 +99,7 @@ TEST(OptionsSchema, ErrorsNameTheOption) {
 // without `background`; fit-shape-radii-only fits the shape without fit-shape.
 TEST(OptionsSchema, DefaultsThatFollowOtherOptionsGiveWayToExplicitValues) {
   const double plain = BackgroundOptions{}.threshold;
-  EXPECT_EQ(run_options({}).options.foreground_threshold_used(), plain);
+  EXPECT_EQ(run_options(nlohmann::json::object()).options.foreground_threshold_used(), plain);
   EXPECT_EQ(run_options({{"background", {"a.mp4"}}}).options.foreground_threshold_used(), TrackerOptions::k_scene_foreground_threshold);
   EXPECT_EQ(run_options({{"background", {"a.mp4"}}, {"foreground-threshold", 4.0}}).options.foreground_threshold_used(), 4.0);
   EXPECT_EQ(run_options({{"foreground-threshold", 6.0}}).options.foreground_threshold_used(), 6.0);

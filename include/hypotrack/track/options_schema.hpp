@@ -68,7 +68,7 @@ void visit_tracker_options(O& o, Visit&& visit) {
                     "with background)",
                     {}, OptionRange{0, std::numeric_limits<double>::infinity(), true}},
         o.foreground_threshold);
-  visit(OptionField{"backend", "renderer: auto, vulkan or embree", {"auto", "vulkan", "embree"}}, o.backend);
+  visit(OptionField{"backend", "the renderer", {"auto", "vulkan", "embree"}}, o.backend);
   visit(OptionField{"validation", "the Vulkan validation layer (tests)"}, o.validation);
   visit(OptionField{"config", "likelihood configuration YAML (docs/likelihood.md)"}, o.config);
   visit(OptionField{"body", "body mapping YAML: parts, radii, DOFs and limits (default: the skeleton family's built-in; docs/body_model.md)"},
