@@ -247,7 +247,7 @@ TrackResult track_sequence(const TrackJob& job, const fs::path& out_dir, const s
   if (total == 0)
     throw Error(fmt::format("frames {}: no frame of the videos ({} frames) in range", job.frames.to_string(), info.frame_count));
   if (job.options.search_from_truth && job.truth_motion.empty())
-    throw Error("search-from-truth: starts each frame's search from the true pose: give the true motion (track --truth BVH)");
+    throw Error("search-from-truth: starts each frame's search from the true pose: give the true motion (track --truth BVH, or a manifest's truth .bvh)");
   Tracker tracker(job.init, cameras, job.options);
   BvhFile truth;
   if (!job.truth_motion.empty()) {

@@ -5,7 +5,6 @@
 
 #include <algorithm>
 #include <charconv>
-#include <chrono>
 #include <cmath>
 #include <fmt/format.h>
 #include <fstream>
@@ -99,13 +98,6 @@ nlohmann::json camera_names(const std::vector<Camera>& cameras) {
   nlohmann::json names = nlohmann::json::array();
   for (const Camera& c : cameras) names.push_back(c.name);
   return names;
-}
-
-nlohmann::json paths_json(std::span<const std::filesystem::path> paths) {
-  if (paths.empty()) return nullptr;
-  nlohmann::json out = nlohmann::json::array();
-  for (const auto& p : paths) out.push_back(p.string());
-  return out;
 }
 
 std::vector<Camera> select_cameras(std::vector<Camera> cameras, std::span<const std::string> selection,

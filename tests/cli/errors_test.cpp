@@ -398,7 +398,7 @@ std::vector<BadInput> track_rows() {
        walk + " --background {data}/batch/walk_0/cam1.mp4:0:50 {data}/batch/walk_0/cam2.mp4:0:2", {}, 1,
        e + "background: {data}/batch/walk_0/cam1.mp4:0:50: the range runs to frame 50, but the source has 10 frames", "{dir}/out"},
       {"track-search-from-truth-without-truth", walk + " --search-from-truth", {}, 1,
-       e + "search-from-truth: starts each frame's search from the true pose: give the true motion (track --truth BVH)", "{dir}/out"},
+       e + "search-from-truth: starts each frame's search from the true pose: give the true motion (track --truth BVH, or a manifest's truth .bvh)", "{dir}/out"},
       {"track-background-size",
        walk + " --background {data}/frames/pose2sim_cam01_f030.jpg {data}/frames/pose2sim_cam01_f030.jpg", {}, 1,
        e + "background: {data}/frames/pose2sim_cam01_f030.jpg: observer: camera 'cam1' is 80x60 but the frame is 540x960", "{dir}/out"},

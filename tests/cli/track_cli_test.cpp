@@ -333,9 +333,11 @@ TEST_F(TrackCli, TakesEveryOptionOfTheSchema) {
   const auto track = run("track --help"), bench = run("bench --help");
   ASSERT_EQ(track.rc, 0) << track.err;
   ASSERT_EQ(bench.rc, 0) << bench.err;
+  // A flag of the help: at the start of its line, followed by its type, help or a line break.
   const auto has = [](const std::string& help, const std::string& flag) {
-    return help.find("  " + flag + " ") != std::string::npos || help.find("," + flag + " ") != std::string::npos ||
-           help.find("  " + flag + ",") != std::string::npos || help.find("," + flag + ",") != std::string::npos;
+    for (const char after : {' ', '\n'})
+      if (help.find("  " + flag + after) != std::string::npos) return true;
+    return false;
   };
   const batch::RunOptions defaults;
   batch::visit_run_options(defaults, [&](const OptionField& f, const auto& v) {

@@ -22,8 +22,6 @@ std::vector<Camera> select_cameras(std::vector<Camera> cameras, std::span<const 
                                    const std::filesystem::path& calib);
 // The cameras' names, as summary.json lists the views (overlay_cam<K> is the K-th of them).
 nlohmann::json camera_names(const std::vector<Camera>& cameras);
-// File names as a JSON list; null for none (summary.json's "background").
-nlohmann::json paths_json(std::span<const std::filesystem::path> paths);
 // The selected cameras of the calibration (select_cameras), fitted to the videos, one video per
 // camera. Errors: a video count that differs from the camera count, videos of different lengths, a
 // video larger than its camera.
