@@ -88,8 +88,9 @@ public:
                                record.frame, v + 1, cameras_[v].name, record.view_foreground[v], job_.options.lost_view_foreground,
                                record.views_used, cameras_.size()));
       else if (!now && lost_[v])
-        std::cerr << fmt::format("{}frame {}: camera {} ('{}') sees the person again\n", job_.name.empty() ? "track: " : job_.name + ": ",
-                                 record.frame, v + 1, cameras_[v].name);
+        std::cerr << fmt::format("{}frame {}: camera {} ('{}') sees the person again\n",
+                                 job_.name.empty() ? "track: " : "hypotrack: " + job_.name + ": ", record.frame, v + 1,
+                                 cameras_[v].name);
       lost_[v] = now ? 1 : 0;
     }
   }
