@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <optional>
 
@@ -153,9 +154,9 @@ TEST_F(CorruptFrameTest, TrackStopsCleanly) {
 }
 
 // Predicted through: every frame is in the output, the corrupt one marked; the frames before it
-// are those of the uncorrupted video, exactly, and the predicted pose is within 10 mm of the
-// clean run's error there. After it, FFmpeg's concealment garbles the frames up to the next key
-// frame, so the errors there are recorded (error_mm_K, clean_error_mm_K), not bounded.
+// are those of the uncorrupted video, exactly, and the predicted pose is the last frame's
+// extrapolated. After it, FFmpeg's concealment garbles the frames up to the next key frame, so
+// the track there is not compared.
 TEST_F(CorruptFrameTest, TrackPredictsThroughIt) {
   TrackJob clean = job("clean_track", "stop");
   clean.videos[0] = *root_ / "clean" / "cam1.mp4";
@@ -174,24 +175,32 @@ TEST_F(CorruptFrameTest, TrackPredictsThroughIt) {
   ASSERT_EQ(static_cast<int>(lines.size()), seq_->frames);
   EXPECT_EQ(lines[2]["frame"], bad_);
   EXPECT_EQ(lines[2]["termination"], "predicted (corrupt frame)");
-  const std::vector<double> e = errors_mm(j.out / "frames.jsonl", seq_->truth);
-  const std::vector<double> ref = errors_mm(clean.out / "frames.jsonl", seq_->truth);
-  ASSERT_EQ(e.size(), ref.size());
   const auto reference = read_jsonl(clean.out / "frames.jsonl");
-  for (std::size_t k = 0; k < e.size(); ++k) {
-    RecordProperty("error_mm_" + std::to_string(k), std::to_string(e[k]));
-    RecordProperty("clean_error_mm_" + std::to_string(k), std::to_string(ref[k]));
-    if (static_cast<int>(k) + seq_->empty_frames < bad_) {
-      EXPECT_EQ(lines[k]["dofs"], reference[k]["dofs"]) << k;
-    }
-  }
-  // The predicted pose is about as far from the truth as the pose tracked on the intact frame.
+  ASSERT_EQ(reference.size(), lines.size());
+  for (std::size_t k = 0; static_cast<int>(k) + seq_->empty_frames < bad_; ++k) EXPECT_EQ(lines[k]["dofs"], reference[k]["dofs"]) << k;
+  // The predicted pose moves on at the last frame's velocity: every DOF by its last move (up to
+  // whole turns, which wrapping into the limits may add), or less, towards it, where a limit stops it.
   const auto predicted = static_cast<std::size_t>(bad_ - seq_->empty_frames);
-  EXPECT_LE(e[predicted], ref[predicted] + 10.0);
+  ASSERT_GE(predicted, 2u);
+  const auto& d0 = lines[predicted - 2]["dofs"];
+  const auto& d1 = lines[predicted - 1]["dofs"];
+  const auto& p = lines[predicted]["dofs"];
+  ASSERT_EQ(p.size(), d1.size());
+  int extrapolated = 0;
+  for (const auto& [d, value] : p.items()) {
+    const double velocity = d1.at(d).get<double>() - d0.at(d).get<double>(), moved = value.get<double>() - d1.at(d).get<double>();
+    if (std::abs(std::remainder(moved - velocity, 360.0)) < 1e-6) {
+      ++extrapolated;
+      continue;
+    }
+    EXPECT_GE(moved * velocity, 0.0) << "DOF " << d << " moved against its velocity";
+    EXPECT_LT(std::abs(moved), std::abs(velocity)) << "DOF " << d;
+  }
+  EXPECT_GT(extrapolated, 0);
 }
 
 TEST_F(CorruptFrameTest, UnknownPolicyIsAnError) {
-  EXPECT_EQ(error_of([&] { run_track(job("x", "skip")); }), "track: --on-bad-frame 'skip' is not one of stop, predict");
+  EXPECT_EQ(error_of([&] { run_track(job("x", "skip")); }), "on-bad-frame: 'skip' is not one of stop, predict");
 }
 
 }  // namespace

@@ -133,7 +133,7 @@ TEST_F(TrackerTest, TracksWithCoarseStagesAtASmallerWorkingSize) {
         try {
           run_track(larger);
         } catch (const Error& err) {
-          EXPECT_NE(std::string(err.what()).find("--coarse-work-size 320x240 is larger than the working size 160x120"),
+          EXPECT_NE(std::string(err.what()).find("coarse-work-size: 320x240 is larger than the working size 160x120"),
                     std::string::npos) << err.what();
           throw;
         }
@@ -239,9 +239,11 @@ TEST_F(TrackerTest, TruthIsScoredAsTheSearchScored) {
 // frame's true pose with no velocity. The start is among the poses the search scores, so the
 // estimate scores at least as high as the truth (here exactly representable in the search DOFs)
 // as the search scored it; and since no frame inherits the last one's error, the errors stay at
-// one frame's search from the truth instead of building up as a track's do.
+// one frame's search from the truth instead of building up as a track's do. Roberts' one-pass
+// search shows the difference (the default search's errors here barely build up at all).
 TEST_F(TrackerTest, SearchFromTruthStartsEveryFrameAtTheTruth) {
   TrackJob j = job("unused");
+  j.options.optimizer_options = {{"beam", 2}, {"passes", 1}, {"cma_generations", 0}};
   std::vector<Camera> cameras = cameras_for_videos(j.calib, j.videos);
   const BvhFile truth = read_bvh(seq_->truth);
   const int first = seq_->empty_frames;
