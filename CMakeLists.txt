@@ -37,6 +37,13 @@ find_package(Threads REQUIRED)
 find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
 # xxHash (Debian's libxxhash-dev), used header-only (XXH_INLINE_ALL) for the batch's checksums.
 find_path(XXHASH_INCLUDE_DIR xxhash.h REQUIRED)
+# FFmpeg's own libraries (those OpenCV's videoio uses; Debian's libavformat-dev, libavcodec-dev):
+# io/frames.cpp decodes alongside VideoCapture to see which frames the decoder marks damaged.
+find_path(LIBAV_INCLUDE_DIR libavcodec/avcodec.h REQUIRED)
+find_library(AVFORMAT_LIBRARY avformat REQUIRED)
+find_library(AVCODEC_LIBRARY avcodec REQUIRED)
+find_library(AVUTIL_LIBRARY avutil REQUIRED)
+set(LIBAV_LIBRARIES ${AVFORMAT_LIBRARY} ${AVCODEC_LIBRARY} ${AVUTIL_LIBRARY})
 
 # Warnings as an INTERFACE target so consumers of hypotrack::core are not forced to use them.
 add_library(hypotrack_warnings INTERFACE)
@@ -69,10 +76,10 @@ set_target_properties(hypotrack_core PROPERTIES EXPORT_NAME core OUTPUT_NAME hyp
 target_include_directories(hypotrack_core
   PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE ${PROJECT_SOURCE_DIR}/src ${HYPOTRACK_SHADER_INCLUDE_DIR})
-target_include_directories(hypotrack_core SYSTEM PRIVATE ${XXHASH_INCLUDE_DIR})
+target_include_directories(hypotrack_core SYSTEM PRIVATE ${XXHASH_INCLUDE_DIR} ${LIBAV_INCLUDE_DIR})
 target_link_libraries(hypotrack_core
   PUBLIC glm::glm ${OpenCV_LIBS}
-  PRIVATE embree TBB::tbb Vulkan::Vulkan nlohmann_json::nlohmann_json yaml-cpp fmt::fmt Threads::Threads
+  PRIVATE ${LIBAV_LIBRARIES} embree TBB::tbb Vulkan::Vulkan nlohmann_json::nlohmann_json yaml-cpp fmt::fmt Threads::Threads
           $<BUILD_INTERFACE:hypotrack_warnings> $<BUILD_INTERFACE:hypotrack_sanitizers>)
 # An installed sanitized library needs the sanitizer's runtime in whatever links it.
 if(HYPOTRACK_SANITIZER_LINK)

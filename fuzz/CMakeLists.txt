@@ -22,8 +22,9 @@ if(HYPOTRACK_FUZZ)
     PRIVATE ${PROJECT_SOURCE_DIR}/src ${HYPOTRACK_SHADER_INCLUDE_DIR})
   target_compile_definitions(hypotrack_fuzz_parsers PRIVATE $<TARGET_PROPERTY:hypotrack_core,COMPILE_DEFINITIONS>)
   target_compile_options(hypotrack_fuzz_parsers PUBLIC -fsanitize=fuzzer-no-link ${_sanitizers})
+  target_include_directories(hypotrack_fuzz_parsers SYSTEM PRIVATE ${LIBAV_INCLUDE_DIR})
   target_link_libraries(hypotrack_fuzz_parsers PUBLIC glm::glm ${OpenCV_LIBS} nlohmann_json::nlohmann_json
-    PRIVATE yaml-cpp fmt::fmt)
+    PRIVATE yaml-cpp fmt::fmt ${LIBAV_LIBRARIES})
   target_compile_options(hypotrack_core PRIVATE -fsanitize=fuzzer-no-link ${_sanitizers})
 endif()
 

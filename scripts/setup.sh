@@ -6,6 +6,7 @@ packages=(
   libglm-dev libembree-dev libtbb-dev libopencv-dev
   libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers glslang-tools
   libcli11-dev nlohmann-json3-dev libyaml-cpp-dev libfmt-dev libxxhash-dev
+  libavformat-dev libavcodec-dev libavutil-dev   # io/frames.cpp: which frames FFmpeg decoded with errors
   xxhash                                # xxhsum: the reference the XXH3-128 test checks against
   libgtest-dev libgmock-dev libbenchmark-dev
   slurmctld slurmd slurm-client munge   # the batch test runs a real local Slurm (scripts/slurm-local.sh)

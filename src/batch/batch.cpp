@@ -10,15 +10,18 @@
 #include <iostream>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <sys/resource.h>
 #include <thread>
 #include <ctime>
 #include <unistd.h>
 
 #include "hypotrack/batch/checkpoint.hpp"
+#include "hypotrack/batch/lock.hpp"
 #include "hypotrack/batch/report.hpp"
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
+#include "hypotrack/util/temp_folder.hpp"
 
 namespace hypotrack::batch {
 namespace fs = std::filesystem;
@@ -49,24 +52,47 @@ std::string duration_text(double s) {
   return total >= 3600 ? fmt::format("{}h{:02}m", total / 3600, total / 60 % 60) : fmt::format("{}m{:02}s", total / 60, total % 60);
 }
 
-// XXH3-128 over every output file's relative path and content, in path order: two runs agree
-// on it exactly when their outputs are byte-identical.
-std::string outputs_digest(const fs::path& dir) {
-  const auto files = snapshot_files(dir);
-  std::vector<std::string> names;
-  for (const auto& [name, size] : files.items()) names.push_back(name);
-  std::sort(names.begin(), names.end());
-  Xxh128 all;
+// XXH3-128 of every output file's content, by relative path.
+nlohmann::json output_file_digests(const fs::path& dir) {
+  auto out = nlohmann::json::object();
   std::vector<char> buffer(1 << 18);
-  for (const auto& name : names) {
+  const auto files = snapshot_files(dir);
+  for (const auto& [name, size] : files.items()) {
     std::ifstream in(dir / name, std::ios::binary);
     if (!in) fail_at(dir / name, 0, "cannot read");
     Xxh128 one;
     while (in.read(buffer.data(), static_cast<std::streamsize>(buffer.size())) || in.gcount() > 0)
       one.update(buffer.data(), static_cast<std::size_t>(in.gcount()));
-    all.update(name + '\0' + one.hex() + '\n');
+    out[name] = one.hex();
   }
+  return out;
+}
+
+// XXH3-128 over every output file's relative path and digest, in path order (a JSON object's
+// order): two runs agree on it exactly when their outputs are byte-identical.
+std::string outputs_digest(const nlohmann::json& file_digests) {
+  Xxh128 all;
+  for (const auto& [name, digest] : file_digests.items()) all.update(name + '\0' + digest.get<std::string>() + '\n');
   return all.hex();
+}
+
+// How a finished sequence's folder differs from the digests its result recorded ("motion.bvh is
+// missing, frames.jsonl was changed"); empty when it is as it was finished. A result from before
+// the per-file digests has only the whole digest to compare.
+std::string changed_outputs(const fs::path& dir, const nlohmann::json& done) {
+  const auto now = output_file_digests(dir);
+  const auto recorded = done.find("output_files");
+  if (recorded == done.end() || !recorded->is_object())
+    return outputs_digest(now) == done.value("outputs_digest", "") ? "" : "its outputs differ from their digest";
+  std::vector<std::string> changes;
+  for (const auto& [name, digest] : recorded->items())
+    if (!now.contains(name)) changes.push_back(name + " is missing");
+    else if (now[name] != digest) changes.push_back(name + " was changed");
+  for (const auto& [name, digest] : now.items())
+    if (!recorded->contains(name)) changes.push_back(name + " was added");
+  std::string out;
+  for (const auto& c : changes) out += (out.empty() ? "" : ", ") + c;
+  return out;
 }
 
 // Whole-batch progress: sequences done, frames/s, ETA from the fraction of the shard done.
@@ -199,6 +225,7 @@ struct Context {
   const BatchOptions& options;
   const SequenceRunner& runner;
   Progress& progress;
+  std::string lock_note;   // who holds a lock, besides pid, host and time
 };
 
 // One sequence, start to finish: skip it when finished with the same inputs, resume it from
@@ -217,22 +244,31 @@ nlohmann::json run_sequence(const Context& ctx, std::size_t index) {
     const double fingerprint_s = seconds_since(t0), fingerprint_cpu_s = thread_cpu_s() - cpu0;
     record["fingerprint"] = fingerprint;
     fs::create_directories(state_dir);
+    // One process at a time per sequence, whatever the shards (a run with another shard count
+    // on the same folder); a busy sequence fails in this run with who holds it.
+    const LockFile lock(state_dir / "lock", ctx.lock_note);
+    remove_stale_temporaries(state_dir);
+    std::vector<std::string> notes;
     std::string why;
     if (const auto body = read_checksummed(result_file, why)) {
       auto done = nlohmann::json::parse(*body);
       if (done["fingerprint"] == fingerprint) {
         if (!fs::exists(final_dir) && fs::exists(work)) fs::rename(work, final_dir);   // killed between the two
-        if (fs::exists(final_dir)) {
+        const std::string changed =
+            fs::exists(final_dir) ? changed_outputs(final_dir, done) : "its finished outputs are missing";
+        if (changed.empty()) {
+          done.erase("output_files");
           done["skipped"] = true;
           ctx.progress.finished(spec.name, "already done");
           return done;
         }
+        notes.push_back(changed + "; tracked again");
+        std::cerr << fmt::format("batch: {}: {}; tracking it again\n", spec.name, changed);
       }
       fs::remove(result_file);
     }
-    fs::remove_all(final_dir);   // stale: other inputs, or not known to be complete
+    fs::remove_all(final_dir);   // stale: other inputs, altered, or not known to be complete
     CheckpointStore store(state_dir);
-    std::vector<std::string> notes;
     const auto resume = store.newest_usable(
         [&](const nlohmann::json& envelope, std::string& reason) { return resumable(envelope, fingerprint, work, reason); },
         notes);
@@ -258,7 +294,8 @@ nlohmann::json run_sequence(const Context& ctx, std::size_t index) {
     const double track_cpu_s = process_cpu_s() - track_cpu0 - sink.checkpoint_cpu_s_;
     const auto t_digest = Clock::now();
     const double digest_cpu0 = thread_cpu_s();
-    record["outputs_digest"] = outputs_digest(work);
+    const auto file_digests = output_file_digests(work);
+    record["outputs_digest"] = outputs_digest(file_digests);
     const double digest_s = seconds_since(t_digest), digest_cpu_s = thread_cpu_s() - digest_cpu0;
     record["status"] = "done";
     record["skipped"] = false;
@@ -284,8 +321,11 @@ nlohmann::json run_sequence(const Context& ctx, std::size_t index) {
                         {"checkpoint_ms_mean", sink.checkpoints_ ? sink.checkpoint_s_ * 1e3 / sink.checkpoints_ : 0.0},
                         {"overhead_fraction", track_s > 0 ? overhead_s / track_s : 0.0},
                         {"intervals", sink.intervals()}};
-    // Result first, then the rename: a kill between the two is finished by the next run.
+    // Result first, then the rename: a kill between the two is finished by the next run. The
+    // per-file digests stay in result.json, for the next run to check the outputs against.
+    record["output_files"] = file_digests;
     write_checksummed(result_file, record.dump());
+    record.erase("output_files");
     fs::rename(work, final_dir);
     store.clear();
     ctx.progress.finished(spec.name, fmt::format("done ({} frames)", outcome.frames));
@@ -346,9 +386,19 @@ nlohmann::json run_batch(const Manifest& manifest, const BatchOptions& options, 
   std::error_code ec;
   fs::create_directories(options.out / ".batch", ec);
   if (ec) fail_at(options.out, 0, "cannot create the output folder: " + ec.message());
+  // One run per shard at a time: a second one refuses, naming the first. Shards of one count
+  // run side by side on their disjoint sequences (each sequence is locked too).
+  const std::string note = fmt::format("hypotrack batch, shard {}/{}", options.shard.index, options.shard.count);
+  std::optional<LockFile> lock;
+  try {
+    lock.emplace(options.out / ".batch" / fmt::format("lock-{}-of-{}", options.shard.index, options.shard.count), note);
+  } catch (const LockBusy& e) {
+    throw Error(fmt::format("{}: another batch run is writing this folder: {}", options.out.string(), e.holder()));
+  }
+  remove_stale_temporaries(options.out);
   const auto mine = shard_sequences(manifest.sequences.size(), options.shard);
   Progress progress(mine.size(), options.progress);
-  const Context ctx{manifest, options, runner, progress};
+  const Context ctx{manifest, options, runner, progress, note};
   std::vector<nlohmann::json> records(mine.size());
   std::atomic<std::size_t> next{0};
   const auto worker = [&] {

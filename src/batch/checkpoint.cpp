@@ -332,11 +332,13 @@ void fault_point(std::string_view name) {
   if (!spec) return;
   static std::mutex mutex;
   static std::map<std::string, int, std::less<>> hits;
-  const std::string_view s(spec);
+  std::string_view s(spec);
+  const bool stop = s.ends_with(":stop");
+  if (stop) s.remove_suffix(5);
   const auto colon = s.rfind(':');
   if (colon == std::string_view::npos || s.substr(0, colon) != name) return;
   const std::lock_guard lock(mutex);
-  if (++hits[std::string(name)] == std::atoi(spec + colon + 1)) std::raise(SIGKILL);
+  if (++hits[std::string(name)] == std::atoi(spec + colon + 1)) std::raise(stop ? SIGSTOP : SIGKILL);
 }
 
 }  // namespace hypotrack::batch

@@ -22,6 +22,7 @@
 #include "hypotrack/observe/observer.hpp"
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
+#include "hypotrack/util/temp_folder.hpp"
 
 namespace hypotrack::cli {
 namespace {
@@ -208,11 +209,12 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
 
     // Everything goes to a temporary folder renamed into place at the end.
     const std::filesystem::path out = std::filesystem::absolute(o->out);
-    const std::filesystem::path tmp = out.parent_path() / (out.filename().string() + ".tmp-observe");
-    std::filesystem::remove_all(tmp);
+    std::filesystem::create_directories(out.parent_path());
+    TempFolder folder(out);
+    const std::filesystem::path& tmp = folder.path();
     for (const char* sub : {"foreground", "mask", "edges", "bins"}) std::filesystem::create_directories(tmp / sub);
     if (o->mog2) std::filesystem::create_directories(tmp / "mog2");
-    try {
+    {
       MultiViewReader reader({o->video}, range);
       std::vector<cv::Mat> frames;
       int index = 0, count = 0;
@@ -226,6 +228,7 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
       if (o->mog2) mog2 = cv::createBackgroundSubtractorMOG2(500, 16.0, false);
       cv::Mat theirs;
       while (reader.read(frames, index)) {
+        TempFolder::throw_if_interrupted();
         observer.observe(frames[0]);
         const ObserveTimes& t = observer.times();
         sum.undistort_ms += t.undistort_ms;
@@ -312,8 +315,7 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
       }
       if (mog2) summary["mog2"] = {{"mean_iou", iou_frames > 0 ? iou_sum / iou_frames : 0.0}, {"frames_compared", iou_frames}};
       write_file_atomic(tmp / "summary.json", [&](std::ostream& s) { s << summary.dump(2) << "\n"; });
-      std::filesystem::remove_all(out);
-      std::filesystem::rename(tmp, out);
+      folder.commit(true);
       nlohmann::json brief = summary;
       brief.erase("per_frame");
       std::string text = fmt::format("observe: {} frames at {}x{}, {:.2f} ms per frame (undistort {:.2f}, resize {:.2f}, "
@@ -329,9 +331,6 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
       if (mog2) text += fmt::format("MOG2 cross-check: mean IoU {:.3f} over {} frames\n", iou_frames > 0 ? iou_sum / iou_frames : 0.0, iou_frames);
       text += fmt::format("wrote {}\n", out.string());
       emit(o->json, brief, text);
-    } catch (...) {
-      std::filesystem::remove_all(tmp);
-      throw;
     }
   });
 });

@@ -4,11 +4,13 @@
 
 #include <iostream>
 #include <memory>
+#include <optional>
 
 #include "cli/command.hpp"
 #include "hypotrack/eval/silhouette_iou.hpp"
 #include "hypotrack/observe/observer.hpp"
 #include "hypotrack/util/error.hpp"
+#include "hypotrack/util/temp_folder.hpp"
 
 namespace hypotrack::cli {
 namespace {
@@ -49,18 +51,11 @@ const CommandRegistrar registrar(85, [](CLI::App& app) {
     if (!o->pictures.empty() && std::filesystem::exists(o->pictures))
       throw Error(fmt::format("{}: the pictures folder exists already", o->pictures.string()));
     // Pictures go to a temporary folder renamed at the end, so a failed run leaves none.
-    const std::filesystem::path temp =
-        o->pictures.empty() ? std::filesystem::path{}
-                            : o->pictures.parent_path() / ("." + o->pictures.filename().string() + ".tmp");
-    if (!temp.empty()) std::filesystem::remove_all(temp);
-    SilhouetteIouReport r;
-    try {
-      r = evaluate_silhouette_iou(o->track, {o->videos.begin(), o->videos.end()}, o->calib, o->body, o->iou, o->threshold, temp);
-    } catch (...) {
-      if (!temp.empty()) std::filesystem::remove_all(temp);
-      throw;
-    }
-    if (!temp.empty()) std::filesystem::rename(temp, o->pictures);
+    std::optional<TempFolder> temp;
+    if (!o->pictures.empty()) temp.emplace(o->pictures);
+    const SilhouetteIouReport r = evaluate_silhouette_iou(o->track, {o->videos.begin(), o->videos.end()}, o->calib, o->body,
+                                                          o->iou, o->threshold, temp ? temp->path() : std::filesystem::path{});
+    if (temp) temp->commit();
 
     nlohmann::json views = nlohmann::json::array();
     std::string text = fmt::format("silhouette-iou ({}, {}x{}): {} frames, body {}{}\n", o->iou.method, r.work_size.width,

@@ -16,6 +16,7 @@
 #include "hypotrack/track/track_output.hpp"
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
+#include "hypotrack/util/temp_folder.hpp"
 
 namespace hypotrack {
 namespace {
@@ -251,6 +252,9 @@ SilhouetteIouReport evaluate_silhouette_iou(const std::filesystem::path& track_d
     std::vector<cv::Mat> frames;
     VideoReader reader(videos[v]);
     for (cv::Mat raw; reader.read(raw);) {
+      if (raw.empty())
+        throw Error(fmt::format("{}: frame {}: a corrupt frame ({}); silhouette-iou needs every frame", videos[v].string(),
+                                reader.next_index() - 1, reader.damaged() ? "decoded with errors" : "cannot decode"));
       cv::Mat small;
       cv::resize(undistort.apply(raw), small, {views[v].width, views[v].height}, 0, 0, cv::INTER_AREA);
       frames.push_back(small);
@@ -263,6 +267,7 @@ SilhouetteIouReport evaluate_silhouette_iou(const std::filesystem::path& track_d
       const cv::Mat& model = model_masks[k * views.size() + v];
       report.iou[v].push_back(mask_iou_with_model(model, foreground[f], options.keep_touching));
       if (!pictures.empty()) {
+        TempFolder::throw_if_interrupted();
         const auto dir = pictures / fmt::format("cam{}", v + 1);
         std::filesystem::create_directories(dir);
         write_image_atomic(dir / fmt::format("{:06}.png", f), iou_picture(frames[f], model, foreground[f], options.keep_touching));

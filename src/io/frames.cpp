@@ -4,12 +4,21 @@
 #include <charconv>
 #include <cstdio>
 #include <fmt/format.h>
+#include <memory>
+#include <mutex>
+#include <set>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "hypotrack/io/calibration.hpp"
 #include "hypotrack/util/error.hpp"
+
+extern "C" {
+#include <libavcodec/avcodec.h>
+#include <libavformat/avformat.h>
+#include <libavutil/log.h>
+}
 
 namespace hypotrack {
 
@@ -72,7 +81,96 @@ int parse_int(std::string_view text, std::string_view whole) {
   return value;
 }
 
+// The checks' decoders log what OpenCV's decoder of the same file logs already: their messages
+// are dropped, every other one goes to FFmpeg's default logger as before.
+std::mutex g_quiet_mutex;
+std::set<const void*> g_quiet;
+
+extern "C" void log_unless_quiet(void* context, int level, const char* format, va_list args) {
+  {
+    const std::lock_guard lock(g_quiet_mutex);
+    if (g_quiet.count(context) != 0) return;
+  }
+  av_log_default_callback(context, level, format, args);
+}
+
 }  // namespace
+
+// FFmpeg conceals the damage in a frame it can decode only in part (a corrupted slice: "Error at
+// MB ...") and OpenCV's VideoCapture returns that frame like any other. The decoder marks it
+// (AVFrame::decode_error_flags), which VideoCapture does not pass on; so a second decoder of the
+// same file (libavformat and libavcodec, the libraries VideoCapture decodes with) runs in step with
+// it, one frame per frame VideoCapture returns, to read the marks.
+class VideoReader::DamageCheck {
+public:
+  // Null when FFmpeg cannot open the file by itself (VideoCapture's verdict stands then).
+  static std::shared_ptr<DamageCheck> open(const std::filesystem::path& path) {
+    auto check = std::shared_ptr<DamageCheck>(new DamageCheck);
+    if (avformat_open_input(&check->format_, path.c_str(), nullptr, nullptr) < 0) return nullptr;
+    if (avformat_find_stream_info(check->format_, nullptr) < 0) return nullptr;
+    const AVCodec* codec = nullptr;
+    check->stream_ = av_find_best_stream(check->format_, AVMEDIA_TYPE_VIDEO, -1, -1, &codec, 0);
+    if (check->stream_ < 0 || !codec) return nullptr;
+    check->codec_ = avcodec_alloc_context3(codec);
+    check->packet_ = av_packet_alloc();
+    check->frame_ = av_frame_alloc();
+    if (!check->codec_ || !check->packet_ || !check->frame_ ||
+        avcodec_parameters_to_context(check->codec_, check->format_->streams[check->stream_]->codecpar) < 0)
+      return nullptr;
+    check->codec_->thread_count = 1;   // one context to keep quiet (frame threads log from copies)
+    {
+      static std::once_flag installed;
+      std::call_once(installed, [] { av_log_set_callback(log_unless_quiet); });
+      const std::lock_guard lock(g_quiet_mutex);
+      g_quiet.insert(check->codec_);
+      g_quiet.insert(check->format_);
+    }
+    if (avcodec_open2(check->codec_, codec, nullptr) < 0) return nullptr;
+    return check;
+  }
+
+  ~DamageCheck() {
+    {
+      const std::lock_guard lock(g_quiet_mutex);
+      g_quiet.erase(codec_);
+      g_quiet.erase(format_);
+    }
+    av_frame_free(&frame_);
+    av_packet_free(&packet_);
+    avcodec_free_context(&codec_);
+    avformat_close_input(&format_);
+  }
+
+  // Whether the decoder's next frame is marked damaged; false past the last one.
+  bool next_damaged() {
+    for (;;) {
+      const int got = avcodec_receive_frame(codec_, frame_);
+      if (got == 0) {
+        const bool damaged = frame_->decode_error_flags != 0 || (frame_->flags & AV_FRAME_FLAG_CORRUPT) != 0;
+        av_frame_unref(frame_);
+        return damaged;
+      }
+      if (got != AVERROR(EAGAIN)) return false;   // the end, or a decoder that gave up
+      if (av_read_frame(format_, packet_) < 0) {
+        if (flushed_) return false;
+        flushed_ = true;
+        avcodec_send_packet(codec_, nullptr);   // drain the frames the decoder holds back
+        continue;
+      }
+      if (packet_->stream_index == stream_) avcodec_send_packet(codec_, packet_);   // a bad packet: no frame from it
+      av_packet_unref(packet_);
+    }
+  }
+
+private:
+  DamageCheck() = default;
+  AVFormatContext* format_ = nullptr;
+  AVCodecContext* codec_ = nullptr;
+  AVPacket* packet_ = nullptr;
+  AVFrame* frame_ = nullptr;
+  int stream_ = -1;
+  bool flushed_ = false;
+};
 
 std::string FrameRange::to_string() const {
   return stop < 0 ? fmt::format("{}::{}", start, step) : fmt::format("{}:{}:{}", start, stop, step);
@@ -136,9 +234,11 @@ VideoReader::VideoReader(const std::filesystem::path& path) : path_(path) {
   info_.frame_count = static_cast<int>(capture_.get(cv::CAP_PROP_FRAME_COUNT));
   info_.fps = capture_.get(cv::CAP_PROP_FPS);
   if (info_.width <= 0 || info_.height <= 0) fail_at(path, 0, "the video reports no frame size");
+  damage_ = DamageCheck::open(path);
 }
 
 bool VideoReader::read(cv::Mat& frame) {
+  damaged_ = false;
   if (!files_.empty()) {
     if (next_ >= static_cast<int>(files_.size())) return false;
     frame = cv::imread(files_[next_].string(), cv::IMREAD_COLOR);
@@ -155,7 +255,10 @@ bool VideoReader::read(cv::Mat& frame) {
   } else if (!ahead_.empty()) {
     frame = std::move(ahead_);
     ahead_.release();
-  } else if (!capture_.read(frame) || frame.empty()) {
+    damaged_ = ahead_damaged_;
+  } else if (capture_.read(frame) && !frame.empty()) {
+    damaged_ = damage_ && damage_->next_damaged();
+  } else {
     // FFmpeg drops a packet it cannot decode and goes on with the next one, so a failure before
     // the container's frame count is a corrupt frame when a later frame decodes, and the file is
     // cut short when none of the next kMaxCorruptRun does.
@@ -164,9 +267,11 @@ bool VideoReader::read(cv::Mat& frame) {
     while (next_ + failed < info_.frame_count && failed < kMaxCorruptRun && !(capture_.read(ahead_) && !ahead_.empty()))
       ++failed;
     if (ahead_.empty()) return false;
+    ahead_damaged_ = damage_ && damage_->next_damaged();
     corrupt_ahead_ = failed - 1;
     frame.release();
   }
+  if (damaged_) frame.release();   // a corrupt frame, as one that does not decode at all
   ++next_;
   return true;
 }
@@ -228,7 +333,10 @@ bool MultiViewReader::read(std::vector<cv::Mat>& frames, int& index) {
     if (range_.contains(next)) {
       for (std::size_t v = 0; v < frames.size() && !keep_corrupt_; ++v)
         if (frames[v].empty())
-          fail_at(readers_[v].path(), 0, fmt::format("frame {}: cannot decode (a corrupt frame; later frames decode)", next));
+          fail_at(readers_[v].path(), 0,
+                  fmt::format("frame {}: {}", next,
+                              readers_[v].damaged() ? "decoded with errors (a corrupt frame; FFmpeg concealed the damage)"
+                                                    : "cannot decode (a corrupt frame; later frames decode)"));
       index = next;
       return true;
     }

@@ -24,6 +24,7 @@
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
 #include "hypotrack/util/paths.hpp"
+#include "hypotrack/util/temp_folder.hpp"
 
 namespace hypotrack {
 namespace {
@@ -299,10 +300,10 @@ SynthSummary run_synth(const SynthOptions& options, const std::function<void(int
   if (out.filename().empty()) out = out.parent_path();   // "dir/" names dir
   if (std::filesystem::exists(out) && !std::filesystem::is_empty(out) && !std::filesystem::exists(out / "summary.json"))
     throw Error(fmt::format("{}: exists and is not a synth output; refusing to replace it", out.string()));
-  const std::filesystem::path tmp = out.parent_path() / fmt::format(".{}.tmp-{}", out.filename().string(), getpid());
-  std::filesystem::remove_all(tmp);
-  std::filesystem::create_directories(tmp);
-  try {
+  std::filesystem::create_directories(out.parent_path());
+  TempFolder folder(out);
+  const std::filesystem::path& tmp = folder.path();
+  {
     write_calibration(tmp / "calib.yaml", cameras);
     write_bvh(tmp / "truth.bvh", truth);
     write_file_atomic(tmp / "markers.jsonl", [&](std::ostream& s) {
@@ -404,6 +405,7 @@ SynthSummary run_synth(const SynthOptions& options, const std::function<void(int
         if (options.png && !cv::imwrite((tmp / fmt::format("cam{}", c + 1) / name).string(), img, png_params))
           throw Error(fmt::format("{}: cannot write the frames", tmp.string()));
       });
+      TempFolder::throw_if_interrupted();
       if (progress) progress(k + 1, truth.motion.frame_count);
     }
     for (auto& w : writers) w.release();
@@ -458,13 +460,8 @@ SynthSummary run_synth(const SynthOptions& options, const std::function<void(int
         {"outputs", {"calib.yaml", "truth.bvh", "markers.jsonl", "subject.json", "cam<K>.mp4", "masks/cam<K>/NNNNNN.png"}}};
     write_file_atomic(tmp / "summary.json", [&](std::ostream& s) { s << summary_json.dump(2) << '\n'; });
 
-    std::filesystem::remove_all(out);
-    std::filesystem::rename(tmp, out);
+    folder.commit(true);
     return summary;
-  } catch (...) {
-    std::error_code ec;
-    std::filesystem::remove_all(tmp, ec);
-    throw;
   }
 }
 

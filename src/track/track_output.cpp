@@ -17,6 +17,7 @@
 #include "hypotrack/io/calibration.hpp"
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
+#include "hypotrack/util/temp_folder.hpp"
 
 namespace hypotrack {
 namespace {
@@ -28,35 +29,6 @@ std::vector<Camera> load_cameras(const std::filesystem::path& path) {
   if (ext == ".yaml" || ext == ".yml" || ext == ".json") return read_calibration(path);
   return import_qualisys(path);
 }
-
-// A temporary folder beside the target, removed unless committed by rename.
-class TempFolder {
-public:
-  explicit TempFolder(const std::filesystem::path& target) : target_(target) {
-    if (std::filesystem::exists(target)) throw Error(fmt::format("{}: the output folder exists already", target.string()));
-    const auto parent = target.parent_path().empty() ? std::filesystem::path(".") : target.parent_path();
-    if (!std::filesystem::is_directory(parent))
-      throw Error(fmt::format("{}: the parent folder does not exist", target.string()));
-    path_ = parent / ("." + target.filename().string() + ".tmp" + std::to_string(::getpid()));
-    std::filesystem::remove_all(path_);
-    std::filesystem::create_directory(path_);
-  }
-  ~TempFolder() {
-    std::error_code ec;
-    if (!committed_) std::filesystem::remove_all(path_, ec);
-  }
-  const std::filesystem::path& path() const { return path_; }
-  void commit() {
-    std::error_code ec;
-    std::filesystem::rename(path_, target_, ec);
-    if (ec) throw Error(fmt::format("{}: cannot rename the output into place: {}", target_.string(), ec.message()));
-    committed_ = true;
-  }
-
-private:
-  std::filesystem::path target_, path_;
-  bool committed_ = false;
-};
 
 cv::Vec3b part_colour(int part) {
   const double hue = std::fmod(part * 0.38196601125, 1.0) * 180.0;   // golden-ratio hues (OpenCV H in [0, 180))
@@ -322,11 +294,13 @@ nlohmann::json run_track(const TrackJob& job) {
   if (job.options.search_from_truth && job.truth.empty())
     throw Error("track: --search-from-truth starts each frame's search from the true pose: give it with --truth BVH");
   Tracker tracker(job.init, cameras, job.options);
+  if (std::filesystem::exists(job.out)) throw Error(fmt::format("{}: the output folder exists already", job.out.string()));
   TempFolder folder(job.out);
 
   const auto bg_start = Clock::now();
   learn_background(tracker, job.videos, job.options, info.frame_count, "--empty-frames");
   const double background_ms = std::chrono::duration<double, std::milli>(Clock::now() - bg_start).count();
+  TempFolder::throw_if_interrupted();
 
   BvhFile truth;
   if (!job.truth.empty()) {
@@ -362,6 +336,7 @@ nlohmann::json run_track(const TrackJob& job) {
   const auto loop_start = Clock::now();
   auto corrupt_frames = nlohmann::json::array();
   while (reader.read(frames, index)) {
+    TempFolder::throw_if_interrupted();
     if (!job.truth.empty() && index >= truth.motion.frame_count)
       throw Error(fmt::format("{}: --truth has no frame {} ({} frames)", job.truth.string(), index, truth.motion.frame_count));
     const auto corrupt = std::find_if(frames.begin(), frames.end(), [](const cv::Mat& f) { return f.empty(); });
@@ -402,6 +377,7 @@ nlohmann::json run_track(const TrackJob& job) {
     progress.update(done, index, std::chrono::duration<double>(Clock::now() - loop_start).count(), hypotheses);
   }
   progress.end();
+  TempFolder::throw_if_interrupted();
   jsonl.close();
   if (!jsonl) throw Error(fmt::format("{}: writing frames.jsonl failed", folder.path().string()));
   for (auto& w : overlays) w.release();

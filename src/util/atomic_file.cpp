@@ -14,13 +14,14 @@
 #include <vector>
 
 #include "hypotrack/util/error.hpp"
+#include "hypotrack/util/temp_folder.hpp"
 
 namespace hypotrack {
 namespace {
 
 std::filesystem::path temporary_beside(const std::filesystem::path& target) {
   // Keep the extension last so that cv::imwrite still picks the right encoder.
-  auto name = "." + target.stem().string() + ".tmp" + std::to_string(::getpid()) + target.extension().string();
+  auto name = "." + target.stem().string() + temporary_suffix() + target.extension().string();
   return target.parent_path() / name;
 }
 

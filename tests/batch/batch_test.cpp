@@ -5,6 +5,8 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <fmt/format.h>
+#include <functional>
 #include <fstream>
 #include <sstream>
 #include <sys/mount.h>
@@ -12,11 +14,13 @@
 
 #include "hypotrack/batch/batch.hpp"
 #include "hypotrack/batch/checkpoint.hpp"
+#include "hypotrack/batch/lock.hpp"
 #include "hypotrack/batch/manifest.hpp"
 #include "hypotrack/batch/report.hpp"
 #include "hypotrack/batch/sha256.hpp"
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
+#include "hypotrack/util/temp_folder.hpp"
 
 namespace hypotrack::batch {
 namespace {
@@ -398,6 +402,95 @@ sequences:
   EXPECT_NE(fourth["sequences"][2]["fingerprint"], third["sequences"][2]["fingerprint"]);
 }
 
+// A finished sequence is skipped only while its outputs are as they were finished (per-file
+// XXH3-128 digests in result.json): a deleted or altered output, or a missing folder, makes the
+// next run track it again, to the same outputs, saying why on stderr and in its notes.
+TEST_F(BatchTest, AlteredOrMissingOutputsAreTrackedAgain) {
+  const auto m = manifest(R"(
+sequences:
+  - {name: one, videos: [a.avi], calib: calib.yaml, init: pose.json, frames: "0:8"}
+)");
+  BatchOptions options;
+  options.out = dir_ / "run";
+  options.progress = false;
+  const auto ref = run_batch(m, options, CountingRunner{});
+  const auto output = dir_ / "run" / "one" / "track.jsonl";
+  const std::string done = slurp(output);
+  int calls = 0;
+  EXPECT_EQ(run_batch(m, options, CountingRunner{-1, &calls})["sequences"][0]["skipped"], true);
+  EXPECT_EQ(calls, 0);
+  const std::vector<std::pair<std::string, std::function<void()>>> damage = {
+      {"track.jsonl is missing", [&] { fs::remove(output); }},
+      {"track.jsonl was changed", [&] { spit(output, done.substr(0, done.size() / 2)); }},
+      {"extra.txt was added", [&] { spit(output.parent_path() / "extra.txt", "x"); }},
+      {"its finished outputs are missing", [&] { fs::remove_all(output.parent_path()); }}};
+  for (const auto& [why, make] : damage) {
+    make();
+    calls = 0;
+    testing::internal::CaptureStderr();
+    const auto again = run_batch(m, options, CountingRunner{-1, &calls});
+    const std::string err = testing::internal::GetCapturedStderr();
+    EXPECT_EQ(calls, 1) << why;
+    EXPECT_EQ(err, "batch: one: " + why + "; tracking it again\n");
+    EXPECT_EQ(again["sequences"][0]["skipped"], false);
+    EXPECT_EQ(again["sequences"][0]["notes"], nlohmann::json::array({why + "; tracked again"}));
+    EXPECT_EQ(again["sequences"][0]["outputs_digest"], ref["sequences"][0]["outputs_digest"]);
+    EXPECT_FALSE(again["sequences"][0].contains("output_files"));   // in result.json only
+    EXPECT_EQ(slurp(output), done);
+  }
+}
+
+// A lock is one holder's at a time, released with it (or with its process, however it ends);
+// the file says who holds it.
+TEST_F(BatchTest, LocksAreExclusiveAndNameTheirHolder) {
+  const auto file = dir_ / "lock";
+  {
+    const LockFile held(file, "a note");
+    try {
+      const LockFile second(file, "other");
+      ADD_FAILURE() << "a second holder";
+    } catch (const LockBusy& e) {
+      const std::string prefix = fmt::format("pid {} on host ", ::getpid());
+      EXPECT_EQ(e.holder().rfind(prefix, 0), 0u) << e.holder();
+      EXPECT_TRUE(e.holder().ends_with(" (a note)")) << e.holder();
+      EXPECT_NE(e.holder().find(" since 20"), std::string::npos) << e.holder();
+      EXPECT_EQ(std::string(e.what()), file.string() + ": held by " + e.holder());
+    }
+  }
+  const LockFile again(file, "free again");
+}
+
+// A second run of the same shard on a folder in use refuses before touching anything; a
+// sequence another run holds (a run with another shard count) fails in this one, naming it.
+TEST_F(BatchTest, ConcurrentRunsOfOneFolderAreRefused) {
+  const auto m = manifest(R"(
+sequences:
+  - {name: one, videos: [a.avi], calib: calib.yaml, init: pose.json, frames: "0:8"}
+  - {name: two, videos: [b.avi], calib: calib.yaml, init: pose.json, frames: "0:8"}
+)");
+  BatchOptions options;
+  options.out = dir_ / "run";
+  options.progress = false;
+  fs::create_directories(dir_ / "run" / ".batch" / "two");
+  {
+    const LockFile other(dir_ / "run" / ".batch" / "lock-0-of-1", "hypotrack batch, shard 0/1");
+    try {
+      run_batch(m, options, CountingRunner{});
+      ADD_FAILURE() << "ran beside another run";
+    } catch (const Error& e) {
+      EXPECT_EQ(std::string(e.what()).rfind((dir_ / "run").string() + ": another batch run is writing this folder: pid ", 0), 0u)
+          << e.what();
+    }
+    EXPECT_FALSE(fs::exists(dir_ / "run" / "one"));
+  }
+  const LockFile sequence(dir_ / "run" / ".batch" / "two" / "lock", "hypotrack batch, shard 1/2");
+  const auto summary = run_batch(m, options, CountingRunner{});
+  EXPECT_EQ(summary["sequences"][0]["status"], "done");
+  EXPECT_EQ(summary["sequences"][1]["status"], "failed");
+  EXPECT_EQ(summary["sequences"][1]["reason"].get<std::string>().rfind((dir_ / "run" / ".batch" / "two" / "lock").string() + ": held by pid ", 0), 0u)
+      << summary["sequences"][1]["reason"];
+}
+
 // A checkpoint needs K frames and S seconds since the last one: with S longer than the run
 // there is none, and a killed run then starts over, to the same outputs.
 TEST_F(BatchTest, CheckpointsWaitForFramesAndSeconds) {
@@ -440,6 +533,9 @@ sequences:
     shards.push_back(run_batch(m, options, CountingRunner{}));
   }
   EXPECT_FALSE(fs::exists(dir_ / "sharded" / "summary.json"));
+  // A shard writing its summary beside `batch report` (which takes no lock) has only a temporary
+  // file half-written: report never reads one.
+  spit(dir_ / "sharded" / (".summary-1-of-2" + temporary_suffix() + ".json"), "{\"sequences\": [");
   const auto merged = merge_summary_files({dir_ / "sharded"});
   const auto whole = nlohmann::json::parse(slurp(dir_ / "whole" / "summary.json"));
   ASSERT_EQ(merged["sequences"].size(), 3u);

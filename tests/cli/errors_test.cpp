@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -337,6 +338,18 @@ std::string video_with_corrupt_frame() {
   return v;
 }
 
+// walk_0's first video with 32 pseudo-random bytes in the middle of frame 5's sample (bytes 768
+// to 799), which FFmpeg decodes with errors and conceals.
+std::string video_with_damaged_frame() {
+  std::string v = data_file("batch/walk_0/cam1.mp4");
+  std::uint32_t x = 2463534242u;
+  for (std::size_t i = 768; i < 800; ++i) {
+    x ^= x << 13, x ^= x >> 17, x ^= x << 5;   // xorshift32
+    v[i] = static_cast<char>(x & 0xff);
+  }
+  return v;
+}
+
 std::vector<BadInput> track_rows() {
   const std::string videos = "track --video {data}/batch/walk_0/cam1.mp4 {data}/batch/walk_0/cam2.mp4 --calib {data}/batch/walk_0/calib.yaml";
   const std::string walk = videos + " --init-bvh {data}/batch/walk_0/truth.bvh:2 --out {dir}/out";
@@ -422,6 +435,10 @@ std::vector<BadInput> track_rows() {
       {"track-corrupt-frame",
        "track --video {dir}/cam1.mp4 {data}/batch/walk_0/cam2.mp4 --calib {data}/batch/walk_0/calib.yaml --init-bvh {data}/batch/walk_0/truth.bvh:5 --frames 5: --out {dir}/out",
        {{"cam1.mp4", video_with_corrupt_frame()}}, 1, e + "{dir}/cam1.mp4: frame 5: cannot decode (a corrupt frame; later frames decode)", "{dir}/out"},
+      {"track-damaged-frame",
+       "track --video {dir}/cam1.mp4 {data}/batch/walk_0/cam2.mp4 --calib {data}/batch/walk_0/calib.yaml --init-bvh {data}/batch/walk_0/truth.bvh:4 --frames 4: --out {dir}/out",
+       {{"cam1.mp4", video_with_damaged_frame()}}, 1,
+       e + "{dir}/cam1.mp4: frame 5: decoded with errors (a corrupt frame; FFmpeg concealed the damage)", "{dir}/out"},
       {"track-corrupt-first-frame-predict",
        "track --video {dir}/cam1.mp4 {data}/batch/walk_0/cam2.mp4 --calib {data}/batch/walk_0/calib.yaml --init-bvh {data}/batch/walk_0/truth.bvh:5 --frames 5: --on-bad-frame predict --out {dir}/out",
        {{"cam1.mp4", video_with_corrupt_frame()}}, 1, e + "frame 5: the first tracked frame cannot be predicted", "{dir}/out"},

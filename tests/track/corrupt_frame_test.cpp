@@ -1,13 +1,15 @@
 // A corrupt frame in the middle of a real MP4: the synthetic walk's videos (FFmpeg's MPEG-4
 // encoder through OpenCV), with one frame's bytes in the file overwritten, found through the
 // file's own sample tables (stsz, stsc, stco). FFmpeg then cannot decode that frame ("header
-// damaged") and goes on with the next. The reader reports it by index; `track` stops cleanly or
-// predicts through it, as --on-bad-frame says.
+// damaged") and goes on with the next; or with 32 bytes in the middle of a frame overwritten, which
+// FFmpeg decodes with errors and conceals. The reader reports either by index; `track` stops
+// cleanly or predicts through it, as --on-bad-frame says.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cstdint>
+#include <functional>
 #include <optional>
 
 #include "hypotrack/io/frames.hpp"
@@ -65,15 +67,37 @@ std::pair<std::size_t, std::size_t> sample_bytes(const std::string& b, std::size
   throw std::runtime_error("no such sample");
 }
 
-// Overwrites frame `k` of an MP4 with zeros.
-void corrupt_frame(const std::filesystem::path& mp4, int k) {
+// Overwrites `count` bytes of frame `k` of an MP4 from `at` (a fraction of the frame's size) with
+// `fill(i)`.
+void overwrite_frame(const std::filesystem::path& mp4, int k, double at, std::size_t count,
+                     const std::function<char(std::size_t)>& fill) {
   std::ostringstream read;
   read << std::ifstream(mp4, std::ios::binary).rdbuf();
   std::string bytes = read.str();
   const auto [offset, size] = sample_bytes(bytes, static_cast<std::size_t>(k));
+  const auto from = offset + static_cast<std::size_t>(at * static_cast<double>(size));
+  ASSERT_LE(from + count, offset + size);
   ASSERT_LE(offset + size, bytes.size());
-  std::fill_n(bytes.begin() + static_cast<std::ptrdiff_t>(offset), size, '\0');
+  for (std::size_t i = 0; i < count; ++i) bytes[from + i] = fill(i);
   std::ofstream(mp4, std::ios::binary | std::ios::trunc) << bytes;
+}
+
+// Frame `k` of an MP4 all zeros: FFmpeg cannot decode it at all ("header damaged").
+void corrupt_frame(const std::filesystem::path& mp4, int k) {
+  std::ostringstream read;
+  read << std::ifstream(mp4, std::ios::binary).rdbuf();
+  const auto size = sample_bytes(read.str(), static_cast<std::size_t>(k)).second;
+  overwrite_frame(mp4, k, 0.0, size, [](std::size_t) { return '\0'; });
+}
+
+// 32 pseudo-random bytes in the middle of frame `k`: FFmpeg decodes it with errors ("Error at
+// MB: ..."), conceals the damage and returns a frame, as from a disk or transfer error in mdat.
+void damage_frame(const std::filesystem::path& mp4, int k) {
+  std::uint32_t x = 2463534242u;
+  overwrite_frame(mp4, k, 0.5, 32, [&](std::size_t) {
+    x ^= x << 13, x ^= x >> 17, x ^= x << 5;   // xorshift32
+    return static_cast<char>(x & 0xff);
+  });
 }
 
 class CorruptFrameTest : public ::testing::Test {
@@ -85,7 +109,21 @@ protected:
     bad_ = seq_->empty_frames + 2;   // the middle tracked frame
     std::filesystem::create_directories(*root_ / "clean");
     std::filesystem::copy_file(seq_->videos[0], *root_ / "clean" / "cam1.mp4");
+    std::filesystem::create_directories(*root_ / "damaged");
+    std::filesystem::copy_file(seq_->videos[0], damaged_video());
+    damage_frame(damaged_video(), bad_);
     corrupt_frame(seq_->videos[0], bad_);
+  }
+  static std::filesystem::path damaged_video() { return *root_ / "damaged" / "cam1.mp4"; }
+  // The indices of the frames `reader` leaves empty, and of those it says were decoded with errors.
+  static std::pair<std::vector<int>, std::vector<int>> corrupt_frames(const std::filesystem::path& video) {
+    VideoReader reader(video);
+    std::pair<std::vector<int>, std::vector<int>> out;
+    for (cv::Mat frame; reader.read(frame);) {
+      if (frame.empty()) out.first.push_back(reader.next_index() - 1);
+      if (reader.damaged()) out.second.push_back(reader.next_index() - 1);
+    }
+    return out;
   }
   static void TearDownTestSuite() {
     std::filesystem::remove_all(*root_);
@@ -188,6 +226,35 @@ TEST_F(CorruptFrameTest, TrackPredictsThroughIt) {
   // The predicted pose is about as far from the truth as the pose tracked on the intact frame.
   const auto predicted = static_cast<std::size_t>(bad_ - seq_->empty_frames);
   EXPECT_LE(e[predicted], ref[predicted] + 10.0);
+}
+
+// A frame FFmpeg decodes with errors (VideoCapture returns its concealed picture as if intact) is
+// a corrupt frame too: the reader leaves it empty and says why, the intact video has none, and
+// `track --on-bad-frame predict` lists it in corrupt_frames.
+TEST_F(CorruptFrameTest, FramesDecodedWithErrorsAreCorrupt) {
+  using Frames = std::vector<int>;
+  EXPECT_EQ(corrupt_frames(damaged_video()), std::make_pair(Frames{bad_}, Frames{bad_}));
+  EXPECT_EQ(corrupt_frames(*root_ / "clean" / "cam1.mp4"), std::make_pair(Frames{}, Frames{}));
+  EXPECT_EQ(corrupt_frames(seq_->videos[0]), std::make_pair(Frames{bad_}, Frames{}));   // not decoded at all
+
+  MultiViewReader strict({damaged_video()});
+  std::vector<cv::Mat> frames;
+  int index = 0;
+  EXPECT_EQ(error_of([&] {
+              while (strict.read(frames, index)) {
+              }
+            }),
+            fmt::format("{}: frame {}: decoded with errors (a corrupt frame; FFmpeg concealed the damage)",
+                        damaged_video().string(), bad_));
+
+  TrackJob j = job("damaged_predict", "predict");
+  j.videos[0] = damaged_video();
+  testing::internal::CaptureStderr();
+  const nlohmann::json summary = run_track(j);
+  testing::internal::GetCapturedStderr();
+  ASSERT_EQ(summary["corrupt_frames"].size(), 1u) << summary["corrupt_frames"];
+  EXPECT_EQ(summary["corrupt_frames"][0]["frame"], bad_);
+  EXPECT_EQ(summary["corrupt_frames"][0]["video"], damaged_video().string());
 }
 
 TEST_F(CorruptFrameTest, UnknownPolicyIsAnError) {

@@ -88,7 +88,8 @@ private:
 // Fault injection for the kill-and-resume tests: HYPOTRACK_FAULT="NAME:N" makes the N-th call
 // of fault_point(NAME) SIGKILL the process. Named points: "frame" (after a frame's outputs),
 // "checkpoint-write" (half-way through writing a checkpoint's temporary file), "before-summary"
-// (every sequence finished, summary not yet written). Unset: a no-op.
+// (every sequence finished, summary not yet written). "NAME:N:stop" stops it (SIGSTOP) there
+// instead, alive and holding its locks, for a test to continue with SIGCONT. Unset: a no-op.
 void fault_point(std::string_view name);
 
 }  // namespace hypotrack::batch

@@ -2,6 +2,7 @@
 // Frames from videos and images, and their undistortion: hypotrack renders with K only, so
 // every observed frame is undistorted first (BRIEF §3).
 #include <filesystem>
+#include <memory>
 #include <opencv2/core/mat.hpp>
 #include <opencv2/videoio.hpp>
 #include <string>
@@ -64,12 +65,14 @@ public:
   explicit VideoReader(const std::filesystem::path& path);   // throws Error like probe_video
   const std::filesystem::path& path() const { return path_; }
   const VideoInfo& info() const { return info_; }
-  // The next frame as BGR into `frame`; false after the last one. A video frame that does not
-  // decode while a later one does (a corrupt frame in the middle) leaves `frame` empty and
-  // returns true; a video whose decoding stops before its container's frame count and never
-  // recovers (cut short) returns false there.
+  // The next frame as BGR into `frame`; false after the last one. A corrupt video frame in the
+  // middle, one that does not decode while a later one does or one FFmpeg decoded with errors
+  // (concealing the damage: damaged() is then true), leaves `frame` empty and returns true; a
+  // video whose decoding stops before its container's frame count and never recovers (cut short)
+  // returns false there.
   bool read(cv::Mat& frame);
   int next_index() const { return next_; }
+  bool damaged() const { return damaged_; }   // the last frame read was decoded with errors
 
 private:
   std::filesystem::path path_;
@@ -80,6 +83,9 @@ private:
   int corrupt_ahead_ = 0;   // corrupt frames still to report before ahead_
   std::vector<std::filesystem::path> files_;   // image sequence (folder or pattern)
   int next_ = 0;
+  class DamageCheck;   // FFmpeg's marks of damaged frames, which VideoCapture does not pass on
+  std::shared_ptr<DamageCheck> damage_;
+  bool damaged_ = false, ahead_damaged_ = false;
 };
 
 // Several views read in step by frame index over a frame range: read() returns every view's frame
