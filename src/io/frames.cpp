@@ -288,7 +288,8 @@ cv::Mat read_video_frame(const std::filesystem::path& path, int index) {
   while (reader.next_index() <= index)
     if (!reader.read(frame))
       fail_at(path, 0, fmt::format("frame {} out of range: decoding stopped after {} frames", index, reader.next_index()));
-  if (frame.empty()) fail_at(path, 0, fmt::format("frame {}: cannot decode (a corrupt frame)", index));
+  if (frame.empty())
+    fail_at(path, 0, fmt::format("frame {}: {} (a corrupt frame)", index, reader.damaged() ? "decoded with errors" : "cannot decode"));
   return frame;
 }
 

@@ -436,7 +436,7 @@ std::vector<BadInput> track_rows() {
        "track --video {dir}/cam1.mp4 {data}/batch/walk_0/cam2.mp4 --calib {data}/batch/walk_0/calib.yaml --init-bvh {data}/batch/walk_0/truth.bvh:5 --frames 5: --out {dir}/out",
        {{"cam1.mp4", video_with_corrupt_frame()}}, 1, e + "{dir}/cam1.mp4: frame 5: cannot decode (a corrupt frame; later frames decode)", "{dir}/out"},
       {"track-damaged-frame",
-       "track --video {dir}/cam1.mp4 {data}/batch/walk_0/cam2.mp4 --calib {data}/batch/walk_0/calib.yaml --init-bvh {data}/batch/walk_0/truth.bvh:4 --frames 4: --out {dir}/out",
+       "track --video {dir}/cam1.mp4 {data}/batch/walk_0/cam2.mp4 --calib {data}/batch/walk_0/calib.yaml --init-bvh {data}/batch/walk_0/truth.bvh:5 --frames 5: --out {dir}/out",
        {{"cam1.mp4", video_with_damaged_frame()}}, 1,
        e + "{dir}/cam1.mp4: frame 5: decoded with errors (a corrupt frame; FFmpeg concealed the damage)", "{dir}/out"},
       {"track-corrupt-first-frame-predict",

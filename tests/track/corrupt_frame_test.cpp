@@ -237,6 +237,8 @@ TEST_F(CorruptFrameTest, FramesDecodedWithErrorsAreCorrupt) {
   EXPECT_EQ(corrupt_frames(*root_ / "clean" / "cam1.mp4"), std::make_pair(Frames{}, Frames{}));
   EXPECT_EQ(corrupt_frames(seq_->videos[0]), std::make_pair(Frames{bad_}, Frames{}));   // not decoded at all
 
+  EXPECT_EQ(error_of([&] { read_video_frame(damaged_video(), bad_); }),
+            fmt::format("{}: frame {}: decoded with errors (a corrupt frame)", damaged_video().string(), bad_));
   MultiViewReader strict({damaged_video()});
   std::vector<cv::Mat> frames;
   int index = 0;

@@ -63,25 +63,29 @@ protected:
     last_ = test::spawn_hypotrack(args, dir_, "run");
     const pid_t pid = last_.pid;
     const fs::path temp = target.parent_path() / ("." + target.filename().string() + fmt::format(".tmp{}@{}", pid, host()));
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
     std::error_code ec;
-    while (!(fs::exists(temp / ready, ec) && fs::file_size(temp / ready, ec) > 0) && std::chrono::steady_clock::now() < deadline)
+    int status = 0;
+    while (!(fs::exists(temp / ready, ec) && fs::file_size(temp / ready, ec) > 0)) {
+      if (::waitpid(pid, &status, WNOHANG) == pid) {
+        ADD_FAILURE() << "the run ended before its frame loop: " << err();
+        return status;
+      }
       std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
     ::kill(pid, SIGSTOP);
-    EXPECT_TRUE(fs::exists(temp)) << "the run never reached its frame loop: " << err();
     ::kill(pid, signal);
     ::kill(pid, SIGCONT);
     return last_.wait();
   }
 
-  // A 1-view 80x60 synth walk of 40 frames (2 empty), made once per test process.
+  // A 2-view 160x120 synth walk of 30 frames (2 empty), made once per test process.
   static fs::path sequence_dir() { return fs::temp_directory_path() / fmt::format("hypotrack_temp_folder_seq_{}", ::getpid()); }
   static fs::path sequence() {
     const fs::path seq = sequence_dir();
     if (!fs::exists(seq)) {
       const std::string command =
-          fmt::format("'{}' synth --bvh '{}/mocap/cmu_131_01_start_walk_stop.bvh' --frames 700:780:2 --cameras 1 --size 80x60 "
-                      "--background '#6a7f5e' --empty-frames 2 --seed 5 --out '{}' >/dev/null",
+          fmt::format("'{}' synth --bvh '{}/mocap/cmu_131_01_start_walk_stop.bvh' --frames 700:760:2 --cameras 2 --size 160x120 "
+                      "--empty-frames 2 --out '{}' >/dev/null 2>&1",
                       HYPOTRACK_CLI, HYPOTRACK_DATA_DIR, seq.string());
       EXPECT_EQ(std::system(command.c_str()), 0) << command;
     }
@@ -90,7 +94,7 @@ protected:
   static void TearDownTestSuite() { fs::remove_all(sequence_dir()); }
   static std::vector<std::string> track_args(const fs::path& out) {
     const fs::path seq = sequence();
-    return {"track", "--video", (seq / "cam1.mp4").string(), "--calib", (seq / "calib.yaml").string(), "--init-bvh",
+    return {"track", "--video", (seq / "cam1.mp4").string(), (seq / "cam2.mp4").string(), "--calib", (seq / "calib.yaml").string(), "--init-bvh",
             (seq / "truth.bvh").string() + ":2", "--frames", "2:", "--empty-frames", "2", "--backend", "embree",
             "--optimizer", "pso", "--optimizer-options", R"({"particles": 8, "generations": 2})", "--out", out.string()};
   }
