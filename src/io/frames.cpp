@@ -234,7 +234,15 @@ VideoReader::VideoReader(const std::filesystem::path& path) : path_(path) {
   info_.frame_count = static_cast<int>(capture_.get(cv::CAP_PROP_FRAME_COUNT));
   info_.fps = capture_.get(cv::CAP_PROP_FPS);
   if (info_.width <= 0 || info_.height <= 0) fail_at(path, 0, "the video reports no frame size");
-  damage_ = DamageCheck::open(path);
+}
+
+bool VideoReader::next_damaged() {
+  // Opened at the first frame, not for probe_video's look at the size.
+  if (!damage_opened_) {
+    damage_ = DamageCheck::open(path_);
+    damage_opened_ = true;
+  }
+  return damage_ && damage_->next_damaged();
 }
 
 bool VideoReader::read(cv::Mat& frame) {
@@ -257,7 +265,7 @@ bool VideoReader::read(cv::Mat& frame) {
     ahead_.release();
     damaged_ = ahead_damaged_;
   } else if (capture_.read(frame) && !frame.empty()) {
-    damaged_ = damage_ && damage_->next_damaged();
+    damaged_ = next_damaged();
   } else {
     // FFmpeg drops a packet it cannot decode and goes on with the next one, so a failure before
     // the container's frame count is a corrupt frame when a later frame decodes, and the file is
@@ -267,7 +275,7 @@ bool VideoReader::read(cv::Mat& frame) {
     while (next_ + failed < info_.frame_count && failed < kMaxCorruptRun && !(capture_.read(ahead_) && !ahead_.empty()))
       ++failed;
     if (ahead_.empty()) return false;
-    ahead_damaged_ = damage_ && damage_->next_damaged();
+    ahead_damaged_ = next_damaged();
     corrupt_ahead_ = failed - 1;
     frame.release();
   }

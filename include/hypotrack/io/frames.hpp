@@ -84,8 +84,9 @@ private:
   std::vector<std::filesystem::path> files_;   // image sequence (folder or pattern)
   int next_ = 0;
   class DamageCheck;   // FFmpeg's marks of damaged frames, which VideoCapture does not pass on
+  bool next_damaged();   // whether the next frame VideoCapture returns is marked damaged
   std::shared_ptr<DamageCheck> damage_;
-  bool damaged_ = false, ahead_damaged_ = false;
+  bool damage_opened_ = false, damaged_ = false, ahead_damaged_ = false;
 };
 
 // Several views read in step by frame index over a frame range: read() returns every view's frame
