@@ -19,6 +19,7 @@
 #include "hypotrack/track/track_output.hpp"
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
+#include "hypotrack/util/temp_folder.hpp"
 
 namespace hypotrack::batch {
 namespace fs = std::filesystem;
@@ -271,6 +272,7 @@ TrackResult track_sequence(const TrackJob& job, const fs::path& out_dir, const s
     const auto t0 = Clock::now();
     learn_background(tracker, job.videos, job.options, info.frame_count);
     background_ms = ms_since(t0);
+    TempFolder::throw_if_interrupted();
   }
   const auto jsonl_path = out_dir / "frames.jsonl";
   std::ofstream jsonl(jsonl_path, std::ios::binary | std::ios::app);
@@ -302,6 +304,7 @@ TrackResult track_sequence(const TrackJob& job, const fs::path& out_dir, const s
     std::vector<cv::Mat> frames;
     int index = 0;
     while (reader.read(frames, index)) {
+      TempFolder::throw_if_interrupted();   // SIGINT/SIGTERM under track: unwind, removing the temporary output
       if (!job.truth_motion.empty() && index >= truth.motion.frame_count)
         throw Error(fmt::format("{}: --truth has no frame {} ({} frames)", job.truth_motion.string(), index,
                                 truth.motion.frame_count));
@@ -424,6 +427,7 @@ TrackResult track_sequence(const TrackJob& job, const fs::path& out_dir, const s
 }
 
 nlohmann::json run_track(const TrackJob& job) {
+  if (std::filesystem::exists(job.out)) throw Error(fmt::format("{}: the output folder exists already", job.out.string()));
   TempFolder folder(job.out);
   ProgressSink sink(job.progress);
   TrackResult result = track_sequence(job, folder.path(), std::nullopt, sink, true);

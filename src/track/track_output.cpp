@@ -16,6 +16,7 @@
 #include "hypotrack/io/calibration.hpp"
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
+#include "hypotrack/util/temp_folder.hpp"
 
 namespace hypotrack {
 namespace {
@@ -51,28 +52,6 @@ double current_rss_mib() {
   long pages = 0, resident = 0;
   statm >> pages >> resident;
   return static_cast<double>(resident) * static_cast<double>(::sysconf(_SC_PAGESIZE)) / (1024.0 * 1024.0);
-}
-
-TempFolder::TempFolder(const std::filesystem::path& target) : target_(target) {
-  if (std::filesystem::exists(target)) throw Error(fmt::format("{}: the output folder exists already", target.string()));
-  const auto parent = target.parent_path().empty() ? std::filesystem::path(".") : target.parent_path();
-  if (!std::filesystem::is_directory(parent))
-    throw Error(fmt::format("{}: the parent folder does not exist", target.string()));
-  path_ = parent / ("." + target.filename().string() + ".tmp" + std::to_string(::getpid()));
-  std::filesystem::remove_all(path_);
-  std::filesystem::create_directory(path_);
-}
-
-TempFolder::~TempFolder() {
-  std::error_code ec;
-  if (!committed_) std::filesystem::remove_all(path_, ec);
-}
-
-void TempFolder::commit() {
-  std::error_code ec;
-  std::filesystem::rename(path_, target_, ec);
-  if (ec) throw Error(fmt::format("{}: cannot rename the output into place: {}", target_.string(), ec.message()));
-  committed_ = true;
 }
 
 ProgressBar::ProgressBar(bool on, int total) : on_(on), total_(total), tty_(::isatty(STDERR_FILENO) != 0) {}

@@ -52,21 +52,6 @@ double peak_rss_mib();
 // Resident set size now, MiB: memory along a sequence, not just its peak.
 double current_rss_mib();
 
-// A temporary folder beside `target` (which must not exist), removed unless commit() renames it
-// into place.
-class TempFolder {
-public:
-  explicit TempFolder(const std::filesystem::path& target);
-  ~TempFolder();
-  TempFolder(const TempFolder&) = delete;
-  TempFolder& operator=(const TempFolder&) = delete;
-  const std::filesystem::path& path() const { return path_; }
-  void commit();
-
-private:
-  std::filesystem::path target_, path_;
-  bool committed_ = false;
-};
 
 // `track`'s progress on stderr: frame, frames/s, hypotheses/s, ETA; one line per frame,
 // rewritten in place on a terminal.
