@@ -7,4 +7,4 @@ add_test(NAME package.find_package
     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/package_test
     -DGENERATOR=${CMAKE_GENERATOR}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/run_package_test.cmake)
-set_tests_properties(package.find_package PROPERTIES TIMEOUT 600)
+set_tests_properties(package.find_package PROPERTIES TIMEOUT 600 LABELS slow)
