@@ -214,24 +214,36 @@ TEST_P(TrackerStateTest, StateRestoredMidSequenceContinuesExactly) {
 }
 INSTANTIATE_TEST_SUITE_P(FitShape, TrackerStateTest, ::testing::Bool());
 
-// `truth`: the true pose scored against the frame and appearance model the search used. The
-// estimate scored that way must give back the search's own best score.
+// `truth`: the true pose scored against the frame and appearance model the search used. Each
+// search starts from the truth (search_from_truth, the truth as the search's DOFs hold it) and
+// scores at one working size, so the score it gave its start must be the truth's; the estimate
+// scored that way must give back the search's own best score; frames.jsonl reports both.
 TEST_F(TrackerTest, TruthIsScoredAsTheSearchScored) {
-  const TrackJob j = job("unused");
+  TrackJob j = job("unused");
+  j.options.search_from_truth = true;
+  j.options.coarse_work_fraction = 0.0;   // a coarse stage would score the start at its own size
   std::vector<Camera> cameras = cameras_for_videos(j.calib, j.videos);
   const BvhFile truth = read_bvh(seq_->truth);
   const int first = seq_->empty_frames;
   Tracker t(j.init, cameras, j.options);
   t.initialise_background(empty_backgrounds(j), BackgroundInit::Mean);
   for (int k = 0; k < 3; ++k) {
-    const FrameRecord r = t.track(frames_of(j, first + k), first + k, truth.motion.frame(k));
+    std::vector<double> x(static_cast<std::size_t>(t.search_space().dims));
+    std::vector<double> start(static_cast<std::size_t>(t.skeleton().channel_count));
+    t.pose_space().from_frame(truth.motion.frame(k), x);
+    t.search_space().clamp(x);
+    t.pose_space().to_frame(x, start);
+    const FrameRecord r = t.track(frames_of(j, first + k), first + k, start);
     ASSERT_EQ(r.truth.has_value(), k > 0) << "frame " << k;   // the first frame is the given pose
     if (k == 0) continue;
-    EXPECT_EQ(r.truth_estimate->total, r.search.best_score) << "frame " << k;
     EXPECT_TRUE(std::isfinite(r.truth->total));
+    EXPECT_EQ(r.truth->total, r.search.initial_score) << "frame " << k;
+    EXPECT_EQ(r.truth_estimate->total, r.search.best_score) << "frame " << k;
     const nlohmann::json line = r.to_json(t.search_space());
     EXPECT_EQ(line["truth"]["score"].get<double>(), r.truth->total);
-    std::cout << "frame " << k << ": truth " << r.truth->total << ", search " << r.search.best_score << "\n";
+    EXPECT_EQ(line["truth"]["search_score"].get<double>(), r.search.best_score);
+    EXPECT_EQ(line["truth"]["terms"]["model_pixels"], r.truth->model_pixels);
+    EXPECT_EQ(line["truth"]["estimate_terms"]["model_pixels"], r.truth_estimate->model_pixels);
   }
 }
 
