@@ -27,9 +27,10 @@ void expect_fell_back(const std::string& err) {
   EXPECT_NE(err.find("falling back to the Embree renderer"), std::string::npos) << err;
 }
 
-// A tracked sequence whose device is lost after `lost_after_submissions` submissions: every frame is tracked, the summary names the Embree device, the first (given)
-// pose is exact, and every frame is as accurate as the same sequence tracked on Embree alone
-// to within 10 mm (the backends' labels differ at edge pixels, so their tracks may part).
+// A tracked sequence whose device is lost after `lost_after_submissions` submissions: every
+// frame is tracked, the summary names the Embree device, the first (given) pose is exact, and
+// every frame is the one the same sequence tracked on Embree alone gives: the backends' scores
+// are bit-identical (render/bhattacharyya_fixed.hpp), so the searches take the same path.
 TEST(DeviceLoss, TrackerContinuesOnEmbree) {
   if (!have_vulkan_device()) GTEST_SKIP() << "no Vulkan device on this machine";
   const auto root = std::filesystem::temp_directory_path() / ("hypotrack_device_loss_test_" + std::to_string(::getpid()));
@@ -54,12 +55,10 @@ TEST(DeviceLoss, TrackerContinuesOnEmbree) {
   const auto a = read_jsonl(lost.out / "frames.jsonl"), b = read_jsonl(embree.out / "frames.jsonl");
   ASSERT_EQ(a.size(), b.size());
   EXPECT_LT(mpjpe_mm(markers_of(a[0]), markers_of(b[0])), 1e-9);
-  for (std::size_t k = 1; k < a.size(); ++k)
-    RecordProperty("lost_vs_embree_mm_" + std::to_string(k), std::to_string(mpjpe_mm(markers_of(a[k]), markers_of(b[k]))));
-  const std::vector<double> e = errors_mm(lost.out / "frames.jsonl", seq.truth);
-  const std::vector<double> ref = errors_mm(embree.out / "frames.jsonl", seq.truth);
-  ASSERT_EQ(e.size(), ref.size());
-  for (std::size_t k = 0; k < e.size(); ++k) EXPECT_LE(e[k], ref[k] + 10.0) << "frame " << k;
+  for (std::size_t k = 1; k < a.size(); ++k) {
+    EXPECT_EQ(a[k]["score"].get<double>(), b[k]["score"].get<double>()) << "frame " << k;
+    EXPECT_LT(mpjpe_mm(markers_of(a[k]), markers_of(b[k])), 1.0) << "frame " << k;
+  }
   std::filesystem::remove_all(root);
 }
 
