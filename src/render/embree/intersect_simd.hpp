@@ -73,19 +73,24 @@ struct Lanes {
 
   // Lanes<8> broadcasts with the raw AVX2 builtins: GCC 12 expands `x - vf{}` of a non-constant
   // x, written outside the AVX2 caller, as a chain of per-lane inserts (5 instructions instead
-  // of 1; a tenth of the callback's samples).
+  // of 1; a tenth of the callback's samples). Clang has no builtins of these names, so it must
+  // not see them even in a discarded branch.
   static HT_INLINE vf splat(float x) {
+#if !defined(__clang__)
     if constexpr (W == 8 && kAvxBuiltins) {
       typedef float v4f __attribute__((vector_size(16)));
       return __builtin_ia32_vbroadcastss_ps256(v4f{x, 0.0f, 0.0f, 0.0f});
     }
+#endif
     return x - vf{};
   }
   static HT_INLINE vi splati(std::int32_t x) {
+#if !defined(__clang__)
     if constexpr (W == 8 && kAvxBuiltins) {
       typedef std::int32_t v4i __attribute__((vector_size(16)));
       return reinterpret_cast<vi>(__builtin_ia32_pbroadcastd256(v4i{x, 0, 0, 0}));
     }
+#endif
     return x - vi{};
   }
   static HT_INLINE vf sel(vi m, vf a, vf b) { return m ? a : b; }
