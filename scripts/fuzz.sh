@@ -102,11 +102,13 @@ for t in "${targets[@]}"; do
   fi
   printf '%-13s %10s %8s %7.0f %8s %10s %s\n' "$t" "${execs:-?}" "${rate:-?}" "$elapsed" "$files" "$bytes" "$result"
   if [ "$save" -eq 1 ] && [ "$rc" -eq 0 ]; then
-    # Keep the seeds (real files) and the inputs that add coverage to them, nothing else.
+    # Keep the seeds (real files) and a smallest set of inputs that adds everything the run
+    # covered to them: libFuzzer's greedy set cover, which covers the same features as -merge=1
+    # with about 30 % fewer files.
     merged=build-fuzz/merged/$t
     rm -rf "$merged" && mkdir -p "$merged"
     cp fuzz/corpus/"$t"/seed_* "$merged"/
-    nice -n 19 build-fuzz/fuzz/${t}_fuzz -merge=1 "$merged" "$work" -timeout="$timeout" -rss_limit_mb=2048 >>"$log" 2>&1
+    nice -n 19 build-fuzz/fuzz/${t}_fuzz -set_cover_merge=1 "$merged" "$work" -timeout="$timeout" -rss_limit_mb=2048 >>"$log" 2>&1
     rm -rf fuzz/corpus/"$t" && cp -r "$merged" fuzz/corpus/"$t"
   fi
 done
