@@ -2,14 +2,16 @@
 
 #include <algorithm>
 #include <cctype>
+#include <charconv>
+#include <cmath>
 #include <fmt/format.h>
-#include <fstream>
 #include <map>
 #include <set>
-#include <sstream>
 #include <yaml-cpp/yaml.h>
 
 #include "hypotrack/util/error.hpp"
+#include "hypotrack/util/text_file.hpp"
+#include "util/yaml_key.hpp"
 
 namespace hypotrack::batch {
 namespace fs = std::filesystem;
@@ -25,26 +27,27 @@ nlohmann::json scalar_to_json(const std::string& s) {
     std::size_t used = 0;
     const long long i = std::stoll(s, &used);
     if (used == s.size()) return i;
+    // std::stod also reads "nan", "inf" and hex floats, which YAML's core schema does not.
     const double d = std::stod(s, &used);
-    if (used == s.size()) return d;
+    if (used == s.size() && std::isfinite(d) && s.find_first_of("xXnN") == std::string::npos) return d;
   } catch (const std::exception&) {
   }
   return s;
 }
 
-nlohmann::json yaml_to_json(const YAML::Node& node) {
+nlohmann::json yaml_to_json(const YAML::Node& node, const fs::path& file) {
   switch (node.Type()) {
     case YAML::NodeType::Sequence: {
       auto out = nlohmann::json::array();
-      for (const auto& item : node) out.push_back(yaml_to_json(item));
+      for (const auto& item : node) out.push_back(yaml_to_json(item, file));
       return out;
     }
     case YAML::NodeType::Map: {
       auto out = nlohmann::json::object();
       for (const auto& kv : node) {
-        const auto key = kv.first.as<std::string>();
-        if (out.contains(key)) throw Error(fmt::format("line {}: duplicate key '{}'", kv.first.Mark().line + 1, key));
-        out[key] = yaml_to_json(kv.second);
+        const auto key = yaml_key(kv.first, file);
+        if (out.contains(key)) fail_at(file, kv.first.Mark().line + 1, fmt::format("duplicate key '{}'", key));
+        out[key] = yaml_to_json(kv.second, file);
       }
       return out;
     }
@@ -71,10 +74,15 @@ std::string require_string(const nlohmann::json& seq, const std::string& key, co
 }
 
 fs::path existing_file(const std::string& text, const fs::path& base, const std::string& key, const Place& at) {
-  const fs::path p = fs::path(text).is_absolute() ? fs::path(text) : base / text;
+  const fs::path p = (fs::path(text).is_absolute() ? fs::path(text) : base / text).lexically_normal();
   std::error_code ec;
-  if (!fs::is_regular_file(p, ec)) at.fail(key, "file not found: " + p.lexically_normal().string());
-  return p.lexically_normal();
+  if (!fs::exists(fs::symlink_status(p, ec))) at.fail(key, "file not found: " + p.string());
+  try {
+    check_regular_file(p, "regular");   // a folder, a device, a symbolic link loop: the reason
+  } catch (const Error& e) {
+    at.fail(key, e.what());
+  }
+  return p;
 }
 
 // Ground truth: a synth folder (its markers.jsonl), a markers .jsonl, or a BVH whose frame k is
@@ -120,10 +128,10 @@ SequenceSpec parse_sequence(const nlohmann::json& seq, const nlohmann::json& def
   const auto colon = init.rfind(':');
   if (colon != std::string::npos && fs::path(init.substr(0, colon)).extension() == ".bvh") {
     const auto frame = init.substr(colon + 1);
-    if (frame.empty() || !std::all_of(frame.begin(), frame.end(), [](unsigned char c) { return std::isdigit(c); }))
+    const auto [end, ec] = std::from_chars(frame.data(), frame.data() + frame.size(), spec.init_frame);
+    if (frame.empty() || ec != std::errc() || end != frame.data() + frame.size() || spec.init_frame < 0)
       at.fail("init", "'" + init + "': expected FILE.bvh:FRAME with FRAME a frame index");
     spec.init_file = existing_file(init.substr(0, colon), base, "init", at);
-    spec.init_frame = std::stoi(frame);
   } else if (fs::path(init).extension() == ".json") {
     spec.init_file = existing_file(init, base, "init", at);
   } else {
@@ -153,12 +161,14 @@ Manifest parse_manifest(const std::string& text, const fs::path& path) {
   Manifest m;
   m.path = fs::absolute(path).lexically_normal();
   nlohmann::json doc;
-  try {
-    doc = m.path.extension() == ".json" ? nlohmann::json::parse(text) : yaml_to_json(YAML::Load(text));
-  } catch (const Error& e) {
-    fail_at(m.path, 0, e.what());
-  } catch (const std::exception& e) {
-    fail_at(m.path, 0, std::string("cannot parse: ") + e.what());
+  if (m.path.extension() != ".json") {
+    doc = yaml_to_json(load_yaml(text, m.path), m.path);
+  } else {
+    try {
+      doc = nlohmann::json::parse(text);
+    } catch (const nlohmann::json::exception& e) {
+      fail_at(m.path, 0, std::string("cannot parse: ") + e.what());
+    }
   }
   const Place top{m.path, ""};
   if (!doc.is_object()) top.fail("", "expected a map with 'defaults' and 'sequences'");
@@ -186,11 +196,7 @@ Manifest parse_manifest(const std::string& text, const fs::path& path) {
 }
 
 Manifest read_manifest(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) fail_at(path, 0, "cannot open manifest");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_manifest(text.str(), path);
+  return parse_manifest(read_text_file(path, text_kind::kManifest), path);
 }
 
 }  // namespace hypotrack::batch

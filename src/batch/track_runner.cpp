@@ -100,7 +100,9 @@ void write_overlays(Tracker& tracker, const std::vector<Camera>& cameras, const 
     observe.edges = false;
     observers.push_back(std::make_unique<ViewObserver>(cameras[static_cast<std::size_t>(v)], observe));
     const auto path = spec.out_dir / fmt::format("overlay_cam{}.mp4", v + 1);
-    writers.emplace_back(path.string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps, observers.back()->work_size());
+    // FFmpeg alone: OpenCV's fallbacks would read a '%' in the path as an image pattern.
+    writers.emplace_back(path.string(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps,
+                         observers.back()->work_size());
     if (!writers.back().isOpened()) throw Error(fmt::format("{}: cannot open the overlay video for writing", path.string()));
   }
   MultiViewReader reader(spec.videos, spec.frames, options.on_bad_frame == "predict");

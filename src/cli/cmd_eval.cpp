@@ -1,5 +1,6 @@
 // hypotrack eval: accuracy of an estimate (markers or a tracked BVH) against synth's ground truth.
 #include <fmt/format.h>
+#include <limits>
 
 #include <iostream>
 #include <memory>
@@ -82,6 +83,7 @@ const CommandRegistrar registrar(80, [](CLI::App& app) {
   cmd->add_option("--oracle", o->oracle,
                   "instead of --estimate: the truth (its truth.bvh) fitted to its own markers in Roberts' 22 DOFs, every other "
                   "channel at this frame's values (the tracker's first frame): the lowest error a 22-DOF tracker can reach")
+      ->check(CLI::Range(0, std::numeric_limits<int>::max()))
       ->excludes(estimate_option);
   auto* camera_option = cmd->add_option(
       "--camera", o->camera,

@@ -132,7 +132,9 @@ const CommandRegistrar registrar(80, [](CLI::App& app) {
   cmd->add_option("--config", o->config, "likelihood configuration (YAML; default data/likelihood/default.yaml values)");
   cmd->add_option("--width", o->width, "synthetic frame width")->capture_default_str();
   cmd->add_option("--height", o->height, "synthetic frame height")->capture_default_str();
-  cmd->add_option("--azimuth", o->azimuth, "camera azimuth around the body, degrees")->capture_default_str();
+  cmd->add_option("--azimuth", o->azimuth, "camera azimuth around the body, degrees")
+      ->check(CLI::Range(-360.0, 360.0))
+      ->capture_default_str();
   cmd->add_option("--seed", o->seed, "seed of the synthetic frame's texture and noise")->capture_default_str();
   cmd->add_option("--backend", o->backend, "embree, vulkan or auto")->capture_default_str();
   cmd->add_option("--plot", o->plot, "write the plot here (PNG)");

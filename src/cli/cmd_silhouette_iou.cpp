@@ -40,7 +40,9 @@ const CommandRegistrar registrar(85, [](CLI::App& app) {
   cmd->add_option("--mog2-var-threshold", o->iou.mog2_var_threshold, "mog2: varThreshold")->capture_default_str();
   cmd->add_option("--open", o->iou.open_px, "opening of the foreground, pixels (0: none)")->capture_default_str();
   cmd->add_flag("--all-foreground", o->all_foreground, "count every foreground component (default: those touching the model)");
-  cmd->add_option("--threshold", o->threshold, "IoU target: pairs below it are counted")->capture_default_str();
+  cmd->add_option("--threshold", o->threshold, "IoU target: pairs below it are counted")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
   cmd->add_option("--pictures", o->pictures, "write comparison pictures DIR/cam<K>/NNNNNN.png (must not exist)");
   cmd->add_flag("--json", o->json, "print one JSON object");
   cmd->callback([o] {

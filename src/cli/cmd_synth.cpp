@@ -7,6 +7,7 @@
 #include <string>
 
 #include "cli/command.hpp"
+#include "hypotrack/observe/observer.hpp"
 #include "hypotrack/synth/synth.hpp"
 #include "hypotrack/util/error.hpp"
 
@@ -40,8 +41,9 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
   cmd->add_flag("--json", o->json, "print one JSON object");
   cmd->callback([o] {
     SynthOptions& s = o->synth;
-    if (std::sscanf(o->size.c_str(), "%dx%d", &s.width, &s.height) != 2)
-      throw Error(fmt::format("synth: --size '{}' must be WxH", o->size));
+    const cv::Size size = parse_work_size(o->size, "synth: --size");
+    s.width = size.width;
+    s.height = size.height;
     const SynthSummary r = run_synth(s, [](int done, int total) {
       if (done % 25 == 0 || done == total) std::cerr << fmt::format("synth: frame {}/{}\r", done, total) << std::flush;
     });

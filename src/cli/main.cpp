@@ -1,5 +1,6 @@
 // hypotrack: the command line. Subcommands live in cmd_*.cpp and register themselves.
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <utility>
@@ -14,6 +15,21 @@ namespace {
 std::vector<std::pair<int, CommandSetup>>& registry() {
   static std::vector<std::pair<int, CommandSetup>> commands;
   return commands;
+}
+
+// CLI11 reads "nan", "inf" and 1e999 into a double and its Range lets NaN through, so every
+// floating-point option of every command refuses a value that is not a finite number.
+void require_finite(CLI::App& app) {
+  static const CLI::Validator finite(
+      [](std::string& text) {
+        double v = 0.0;
+        if (CLI::detail::lexical_cast(text, v) && !std::isfinite(v)) return "'" + text + "' is not a finite number";
+        return std::string();
+      },
+      "");
+  for (CLI::Option* option : app.get_options())
+    if (option->get_type_name().starts_with("FLOAT")) option->check(finite);
+  for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) require_finite(*sub);
 }
 
 }  // namespace
@@ -39,17 +55,18 @@ int main(int argc, char** argv) {
   auto& commands = registry();
   std::stable_sort(commands.begin(), commands.end(), [](auto& a, auto& b) { return a.first < b.first; });
   for (auto& [order, setup] : commands) setup(app);
+  require_finite(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     if (e.get_exit_code() == 0) return app.exit(e);
-    std::cerr << "hypotrack: error: " << e.what() << '\n';
+    std::cerr << "hypotrack: error: " << hypotrack::printable(e.what()) << '\n';
     return 2;
   } catch (const hypotrack::Error& e) {
     std::cerr << "hypotrack: error: " << e.what() << '\n';
     return 1;
   } catch (const std::exception& e) {
-    std::cerr << "hypotrack: internal error: " << e.what() << '\n';
+    std::cerr << "hypotrack: internal error: " << hypotrack::printable(e.what()) << '\n';
     return 3;
   }
   return 0;

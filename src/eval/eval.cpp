@@ -3,18 +3,22 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <fstream>
+#include <cmath>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
 #include "hypotrack/model/body_model.hpp"
 #include "hypotrack/util/error.hpp"
+#include "hypotrack/util/text_file.hpp"
 
 namespace hypotrack {
 namespace {
 
 constexpr double kPckThresholdMm = 50.0;
 constexpr std::size_t kPelvis = 0, kNeck = 13;   // in humaneva_marker_names() order
+// Metres (or millimetres, which the unit check catches): far beyond any capture volume, and
+// small enough that sums of squared errors stay finite.
+constexpr double kMaxMarkerCoordinate = 1e6;
 
 double median(std::vector<double> v) {
   std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
@@ -38,8 +42,7 @@ MarkerSequence read_marker_sequence(const std::filesystem::path& file_or_dir) {
     if (!std::filesystem::exists(file))
       throw Error(fmt::format("{}: has neither markers.jsonl nor frames.jsonl", file_or_dir.string()));
   }
-  std::ifstream in(file);
-  if (!in) throw Error(fmt::format("{}: cannot open the file", file.string()));
+  std::ifstream in = open_text_file(file, text_kind::kRecords);
   MarkerSequence s;
   s.source = file.string();
   const auto names = humaneva_marker_names();
@@ -65,7 +68,11 @@ MarkerSequence read_marker_sequence(const std::filesystem::path& file_or_dir) {
       if (it == j["markers"].end()) fail_at(file, number, fmt::format("frame {} has no marker '{}'", frame, name));
       if (!it->is_array() || it->size() != 3 || !(*it)[0].is_number() || !(*it)[1].is_number() || !(*it)[2].is_number())
         fail_at(file, number, fmt::format("marker '{}' is not [x, y, z]", name));
-      markers.emplace_back((*it)[0].get<double>(), (*it)[1].get<double>(), (*it)[2].get<double>());
+      const glm::dvec3 m((*it)[0].get<double>(), (*it)[1].get<double>(), (*it)[2].get<double>());
+      for (int a = 0; a < 3; ++a)
+        if (!(std::abs(m[a]) <= kMaxMarkerCoordinate))
+          fail_at(file, number, fmt::format("marker '{}' has a coordinate of {} (beyond ±{:g})", name, m[a], kMaxMarkerCoordinate));
+      markers.push_back(m);
     }
     s.frames.push_back(frame);
     s.markers.push_back(std::move(markers));

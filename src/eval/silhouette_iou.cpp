@@ -16,6 +16,7 @@
 #include "hypotrack/track/track_output.hpp"
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
+#include "hypotrack/util/text_file.hpp"
 
 namespace hypotrack {
 namespace {
@@ -92,10 +93,11 @@ struct TrackedSetup {
 
 TrackedSetup tracked_setup(const std::filesystem::path& summary_json) {
   TrackedSetup setup;
-  std::ifstream in(summary_json);
-  if (!in) return setup;
+  std::error_code ec;
+  if (!std::filesystem::exists(summary_json, ec)) return setup;
+  const std::string text = read_text_file(summary_json, text_kind::kTrackSummary);
   try {
-    const nlohmann::json j = nlohmann::json::parse(in);
+    const nlohmann::json j = nlohmann::json::parse(text);
     if (j.contains("cameras")) setup.cameras = j.at("cameras").get<std::vector<std::string>>();
     if (j.contains("body") && j.at("body").is_string()) setup.body = j.at("body").get<std::string>();
     if (j.contains("shape_fit") && j.at("shape_fit").is_object()) setup.shape = j.at("shape_fit").at("shape");
@@ -127,8 +129,9 @@ BodyModel tracked_body(const Skeleton& skeleton, const std::filesystem::path& ma
 }
 
 std::vector<int> tracked_frames(const std::filesystem::path& jsonl) {
-  std::ifstream in(jsonl);
-  if (!in) throw Error(fmt::format("{}: cannot open (is it a hypotrack track folder?)", jsonl.string()));
+  std::error_code ec;
+  if (!std::filesystem::exists(jsonl, ec)) throw Error(fmt::format("{}: no such file (is it a hypotrack track folder?)", jsonl.string()));
+  std::ifstream in = open_text_file(jsonl, text_kind::kRecords);
   std::vector<int> frames;
   int line_no = 0;
   for (std::string line; std::getline(in, line);) {

@@ -5,13 +5,13 @@
 #include <charconv>
 #include <cmath>
 #include <fmt/format.h>
-#include <fstream>
 #include <sstream>
 #include <stdexcept>
 #include <string>
 
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
+#include "hypotrack/util/text_file.hpp"
 
 namespace hypotrack {
 namespace {
@@ -133,6 +133,7 @@ private:
     if (ec != std::errc() || end != digits.data() + digits.size() || digits.empty())
       fail(line, fmt::format("non-numeric value '{}'", s));
     if (!std::isfinite(v)) fail(line, fmt::format("non-finite value '{}'", s));
+    if (std::abs(v) > kMaxBvhValue) fail(line, fmt::format("value '{}' is beyond ±{:g}", s, kMaxBvhValue));
     return v;
   }
 
@@ -331,14 +332,7 @@ BvhFile parse_bvh(std::string_view text, const std::filesystem::path& name_for_e
   return Parser(text, name_for_errors).parse();
 }
 
-BvhFile read_bvh(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) fail_at(path, 0, "cannot open file");
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  if (in.bad()) fail_at(path, 0, "read error");
-  return parse_bvh(buffer.str(), path);
-}
+BvhFile read_bvh(const std::filesystem::path& path) { return parse_bvh(read_text_file(path, text_kind::kBvh), path); }
 
 void write_bvh(const std::filesystem::path& path, const BvhFile& bvh, int precision) {
   const Motion& m = bvh.motion;

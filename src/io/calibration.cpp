@@ -5,7 +5,6 @@
 #include <charconv>
 #include <cmath>
 #include <fmt/format.h>
-#include <fstream>
 #include <map>
 #include <optional>
 #include <opencv2/calib3d.hpp>
@@ -17,19 +16,10 @@
 #include "hypotrack/model/skeleton.hpp"
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
+#include "hypotrack/util/text_file.hpp"
 
 namespace hypotrack {
 namespace {
-
-std::string read_text(const std::filesystem::path& path) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) fail_at(path, 0, "no such file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) fail_at(path, 0, "cannot open for reading");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
 
 // OpenCV puts pixel centres at integers, hypotrack at half-integers.
 constexpr double kPixelCentre = 0.5;
@@ -456,7 +446,7 @@ cv::Matx33d opencv_rotation(const Camera& camera) {
 cv::Vec3d opencv_translation(const Camera& camera) { return {camera.t.x, camera.t.y, camera.t.z}; }
 
 std::vector<Camera> read_calibration(const std::filesystem::path& path) {
-  return parse_calibration(read_text(path), path);
+  return parse_calibration(read_text_file(path, text_kind::kCalibration), path);
 }
 
 std::vector<Camera> parse_calibration(std::string_view text_view, const std::filesystem::path& path) {
@@ -518,7 +508,7 @@ void write_calibration(const std::filesystem::path& path, const std::vector<Came
 }
 
 std::vector<Camera> import_qualisys(const std::filesystem::path& path) {
-  return parse_qualisys(read_text(path), path);
+  return parse_qualisys(read_text_file(path, text_kind::kCalibration), path);
 }
 
 std::vector<Camera> parse_qualisys(std::string_view text, const std::filesystem::path& path) {

@@ -2,7 +2,7 @@
 
 #include <algorithm>
 #include <charconv>
-#include <cstdio>
+#include <cctype>
 #include <fmt/format.h>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -10,6 +10,7 @@
 
 #include "hypotrack/io/calibration.hpp"
 #include "hypotrack/util/error.hpp"
+#include "hypotrack/util/text_file.hpp"
 
 namespace hypotrack {
 
@@ -50,17 +51,12 @@ bool has_image_extension(const std::filesystem::path& path) {
   return ext == ".png" || ext == ".jpg" || ext == ".jpeg";
 }
 
-// The files of a printf pattern, numbered from 0 or 1 up to the first gap.
-std::vector<std::filesystem::path> pattern_files(const std::string& pattern) {
+// The files of a numbered pattern, from 0 or 1 up to the first gap.
+std::vector<std::filesystem::path> pattern_files(const FramePattern& pattern) {
   std::vector<std::filesystem::path> files;
-  const auto name = [&](int i) {
-    std::vector<char> buffer(pattern.size() + 32);
-    std::snprintf(buffer.data(), buffer.size(), pattern.c_str(), i);
-    return std::filesystem::path(buffer.data());
-  };
   std::error_code ec;
-  int first = std::filesystem::is_regular_file(name(0), ec) ? 0 : 1;
-  for (int i = first; std::filesystem::is_regular_file(name(i), ec); ++i) files.push_back(name(i));
+  const int first = std::filesystem::is_regular_file(pattern.name(0), ec) ? 0 : 1;
+  for (int i = first; std::filesystem::is_regular_file(pattern.name(i), ec); ++i) files.push_back(pattern.name(i));
   return files;
 }
 
@@ -73,6 +69,43 @@ int parse_int(std::string_view text, std::string_view whole) {
 }
 
 }  // namespace
+
+std::optional<FramePattern> FramePattern::parse(std::string_view text) {
+  FramePattern pattern;
+  std::string* part = &pattern.prefix_;
+  bool number = false;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    if (text[i] != '%') {
+      *part += text[i];
+      continue;
+    }
+    if (i + 1 < text.size() && text[i + 1] == '%') {
+      *part += '%';
+      ++i;
+      continue;
+    }
+    // %d or %0Nd (N one or two digits), once.
+    std::size_t k = i + 1;
+    int width = 0;
+    if (k < text.size() && text[k] == '0') {
+      const std::size_t digits = k + 1;
+      for (k = digits; k < text.size() && k < digits + 2 && std::isdigit(static_cast<unsigned char>(text[k])); ++k)
+        width = width * 10 + (text[k] - '0');
+      if (k == digits) return std::nullopt;
+    }
+    if (number || k >= text.size() || text[k] != 'd') return std::nullopt;
+    number = true;
+    pattern.width_ = width;
+    part = &pattern.suffix_;
+    i = k;
+  }
+  if (!number) return std::nullopt;
+  return pattern;
+}
+
+std::filesystem::path FramePattern::name(int index) const {
+  return prefix_ + fmt::format("{:0{}d}", index, width_) + suffix_;
+}
 
 std::string FrameRange::to_string() const {
   return stop < 0 ? fmt::format("{}::{}", start, step) : fmt::format("{}:{}:{}", start, stop, step);
@@ -103,10 +136,12 @@ FrameRange parse_frame_range(std::string_view text) {
 
 VideoReader::VideoReader(const std::filesystem::path& path) : path_(path) {
   std::error_code ec;
-  const std::string text = path.string();
-  if (text.find('%') != std::string::npos || std::filesystem::is_directory(path, ec)) {
-    if (text.find('%') != std::string::npos) {
-      files_ = pattern_files(text);
+  // A file or folder of that name is opened as it is, whatever '%' its name has.
+  const bool exists = std::filesystem::exists(path, ec);
+  const std::optional<FramePattern> pattern = exists ? std::nullopt : FramePattern::parse(path.string());
+  if (pattern || std::filesystem::is_directory(path, ec)) {
+    if (pattern) {
+      files_ = pattern_files(*pattern);
     } else {
       for (const auto& entry : std::filesystem::directory_iterator(path, ec))
         if (entry.is_regular_file() && has_image_extension(entry.path())) files_.push_back(entry.path());
@@ -118,7 +153,7 @@ VideoReader::VideoReader(const std::filesystem::path& path) : path_(path) {
     info_ = {first.cols, first.rows, static_cast<int>(files_.size()), 0.0};
     return;
   }
-  if (!std::filesystem::is_regular_file(path, ec)) fail_at(path, 0, "no such file");
+  check_regular_file(path, "video or image");
   if (is_image(path)) {
     image_ = cv::imread(path.string(), cv::IMREAD_COLOR);
     if (image_.empty()) fail_at(path, 0, "cannot decode the image");

@@ -11,6 +11,7 @@
 #include "hypotrack/likelihood/similarity.hpp"
 #include "hypotrack/util/error.hpp"
 #include "hypotrack/util/paths.hpp"
+#include "hypotrack/util/text_file.hpp"
 #include "util/yaml_key.hpp"
 
 namespace hypotrack {
@@ -57,14 +58,7 @@ double ClothingPrior::operator()(const BodyModel& body, int a, int b) const {
 }
 
 ClothingPrior load_clothing_prior(const std::filesystem::path& yaml) {
-  std::ifstream in(yaml);
-  if (!in) fail_at(yaml, 0, "cannot open the clothing prior table");
-  YAML::Node root;
-  try {
-    root = YAML::Load(in);
-  } catch (const YAML::ParserException& e) {
-    fail_at(yaml, e.mark.line + 1, e.msg);
-  }
+  const YAML::Node root = load_yaml(read_text_file(yaml, text_kind::kClothingPrior), yaml);
   if (!root.IsMap()) fail_at(yaml, 0, "expected a map (same_part_adjacent, same_part, other, pairs)");
   const auto prior = [&](const YAML::Node& node, const std::string& key) {
     double v = 0.0;

@@ -2,14 +2,13 @@
 
 #include <cmath>
 #include <fmt/format.h>
-#include <fstream>
 #include <functional>
 #include <map>
 #include <optional>
-#include <sstream>
 #include <yaml-cpp/yaml.h>
 
 #include "hypotrack/util/error.hpp"
+#include "hypotrack/util/text_file.hpp"
 #include "util/yaml_key.hpp"
 
 namespace hypotrack {
@@ -64,12 +63,7 @@ void LikelihoodConfig::validate() const {
 }
 
 LikelihoodConfig parse_likelihood_config(std::string_view text, const std::filesystem::path& name) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(std::string(text));
-  } catch (const YAML::ParserException& e) {
-    fail_at(name, e.mark.line + 1, e.msg);
-  }
+  const YAML::Node root = load_yaml(text, name);
   LikelihoodConfig config;
   if (root.IsNull()) return config;
   if (!root.IsMap()) fail_at(name, root.Mark().line + 1, "expected a map of likelihood settings");
@@ -154,11 +148,7 @@ LikelihoodConfig parse_likelihood_config(std::string_view text, const std::files
 }
 
 LikelihoodConfig load_likelihood_config(const std::filesystem::path& yaml) {
-  std::ifstream in(yaml);
-  if (!in) fail_at(yaml, 0, "cannot open the likelihood config");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_likelihood_config(text.str(), yaml);
+  return parse_likelihood_config(read_text_file(yaml, text_kind::kLikelihoodConfig), yaml);
 }
 
 }  // namespace hypotrack

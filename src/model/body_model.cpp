@@ -5,12 +5,13 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <fstream>
 #include <set>
 #include <sstream>
 #include <stdexcept>
 
 #include "hypotrack/util/error.hpp"
+#include "hypotrack/util/text_file.hpp"
+#include "util/yaml_key.hpp"
 
 namespace hypotrack {
 namespace {
@@ -48,12 +49,7 @@ public:
   MappingReader(const Skeleton& skeleton, std::filesystem::path file) : skeleton_(skeleton), file_(std::move(file)) {}
 
   BodyModel read(std::string_view text) {
-    YAML::Node root;
-    try {
-      root = YAML::Load(std::string(text));
-    } catch (const YAML::ParserException& e) {
-      fail_at(file_, e.mark.line + 1, "not valid YAML or JSON: " + e.msg);
-    }
+    const YAML::Node root = load_yaml(text, file_);
     if (!root.IsMap()) fail_at(file_, root.IsNull() ? 0 : line(root), "a mapping file must be a YAML/JSON map");
     check_keys(root, "", {"family", "description", "grid", "parts", "markers", "roberts22"});
 
@@ -327,6 +323,7 @@ private:
         if (it == jt.channels.end()) fail(entry["channel"], key + ".channel", "joint '" + jt.name + "' has no channel '" + ch + "'");
         dof.name = jt.name + "." + ch;
         dof.channel = jt.first_channel + static_cast<int>(it - jt.channels.begin());
+        dof.angular = is_rotation(*c);
         claim(dof.channel, entry, key);
       } else if (entry["hinge"] && !entry["channel"]) {
         const glm::dvec3 axis = vector<3>(entry["hinge"], key + ".hinge");
@@ -346,6 +343,7 @@ private:
         for (int c : h.channels) claim(c, entry, key);
         dof.name = jt.name + ".hinge";
         dof.hinge = h;
+        dof.angular = true;
       } else {
         fail(entry, key, "needs exactly one of channel or hinge");
       }
@@ -443,11 +441,7 @@ BodyModel parse_body_mapping(const Skeleton& skeleton, std::string_view text,
 
 BodyModel build_body_model(const Skeleton& skeleton, const std::filesystem::path& mapping_file) {
   if (mapping_file.empty()) return build_body_model(skeleton);
-  std::ifstream in(mapping_file, std::ios::binary);
-  if (!in) fail_at(mapping_file, 0, "cannot open the body mapping file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_body_mapping(skeleton, text.str(), mapping_file);
+  return parse_body_mapping(skeleton, read_text_file(mapping_file, text_kind::kBodyMapping), mapping_file);
 }
 
 BodyModel build_body_model(const Skeleton& skeleton) {

@@ -55,20 +55,23 @@ void validate(const Camera& camera, const std::string& where) {
   auto fail = [&](const std::string& what) { throw Error(fmt::format("{}: {}: {}", where, who, what)); };
   if (camera.width <= 0 || camera.height <= 0)
     fail(fmt::format("image size {}x{} is not positive", camera.width, camera.height));
-  if (!std::isfinite(camera.fx) || !std::isfinite(camera.fy) || camera.fx <= 0.0 || camera.fy <= 0.0)
-    fail(fmt::format("focal lengths ({}, {}) must be finite and positive", camera.fx, camera.fy));
-  if (!std::isfinite(camera.cx) || !std::isfinite(camera.cy))
-    fail("principal point is not finite");
+  // Pixels and metres: far beyond any camera or room, and small enough that projections stay finite.
+  constexpr double kMax = 1e9;
+  const auto bounded = [](double v) { return std::abs(v) <= kMax; };   // false for NaN too
+  if (!bounded(camera.fx) || !bounded(camera.fy) || camera.fx <= 0.0 || camera.fy <= 0.0)
+    fail(fmt::format("focal lengths ({}, {}) must be finite, positive and at most {:g}", camera.fx, camera.fy, kMax));
+  if (!bounded(camera.cx) || !bounded(camera.cy))
+    fail(fmt::format("principal point ({}, {}) is not finite or beyond ±{:g}", camera.cx, camera.cy, kMax));
   for (double d : camera.distortion)
-    if (!std::isfinite(d)) fail("distortion coefficient is not finite");
+    if (!bounded(d)) fail(fmt::format("distortion coefficient {} is not finite or beyond ±{:g}", d, kMax));
   if (camera.orthographic)
     for (double d : camera.distortion)
       if (d != 0.0) fail("an orthographic camera takes no lens distortion");
   for (int c = 0; c < 3; ++c)
     for (int r = 0; r < 3; ++r)
       if (!std::isfinite(camera.R[c][r])) fail("rotation is not finite");
-  if (!std::isfinite(camera.t.x) || !std::isfinite(camera.t.y) || !std::isfinite(camera.t.z))
-    fail("translation is not finite");
+  if (!bounded(camera.t.x) || !bounded(camera.t.y) || !bounded(camera.t.z))
+    fail(fmt::format("translation is not finite or beyond ±{:g}", kMax));
   // Calibration files store about 16 digits, so orthonormality holds far below this tolerance.
   constexpr double tolerance = 1e-6;
   const glm::dmat3 gram = glm::transpose(camera.R) * camera.R;

@@ -66,6 +66,14 @@ glm::dvec3 pivot_arm(const RootPivot& pivot, std::span<const double> frame) {
 
 }  // namespace
 
+double wrap_into_limits(double degrees, double lower, double upper) {
+  // Past 1e7 degrees a whole turn is below the precision that matters and the result is noise.
+  if (!(std::abs(degrees) <= 1e7) || (degrees >= lower && degrees <= upper)) return degrees;
+  const double turns = degrees < lower ? std::ceil((lower - degrees) / 360.0) : std::floor((upper - degrees) / 360.0);
+  const double wrapped = degrees + 360.0 * turns;
+  return wrapped >= lower && wrapped <= upper ? wrapped : degrees;
+}
+
 void PoseSpace::to_frame(std::span<const double> params, std::span<double> frame) const {
   check_size(params, dofs.size(), "parameter vector");
   check_size(frame, base.size(), "frame");
@@ -87,9 +95,11 @@ void PoseSpace::from_frame(std::span<const double> frame, std::span<double> para
   if (params.size() != dofs.size())
     throw std::invalid_argument("PoseSpace: parameter vector has " + std::to_string(params.size()) +
                                 " values, expected " + std::to_string(dofs.size()));
-  for (std::size_t d = 0; d < dofs.size(); ++d)
+  for (std::size_t d = 0; d < dofs.size(); ++d) {
     params[d] = dofs[d].hinge ? hinge_from_frame(*dofs[d].hinge, frame)
                               : frame[static_cast<std::size_t>(dofs[d].channel)];
+    if (dofs[d].angular) params[d] = wrap_into_limits(params[d], dofs[d].lower, dofs[d].upper);
+  }
   if (pivot) {
     const glm::dvec3 arm = pivot_arm(*pivot, frame);
     for (std::size_t d = 0; d < dofs.size(); ++d)
@@ -152,6 +162,7 @@ PoseSpace full_pose_space(const Skeleton& skeleton, std::span<const double> base
       dof.name = joint.name + "." + std::string(channel_name(joint.channels[c]));
       dof.channel = joint.first_channel + static_cast<int>(c);
       if (is_rotation(joint.channels[c])) {
+        dof.angular = true;
         dof.lower = -kFullRotationLimit;
         dof.upper = kFullRotationLimit;
       }

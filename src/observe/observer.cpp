@@ -51,6 +51,8 @@ cv::Size parse_work_size(std::string_view text, std::string_view option) {
   };
   if (x == std::string_view::npos || !parse(text.substr(0, x), w) || !parse(text.substr(x + 1), h))
     throw Error(fmt::format("{} '{}': expected WxH with W, H > 0 (e.g. 640x480)", option, text));
+  if (w < kMinWorkSide || h < kMinWorkSide)
+    throw Error(fmt::format("{} '{}': below the smallest size, {}x{}", option, text, kMinWorkSide, kMinWorkSide));
   return {w, h};
 }
 

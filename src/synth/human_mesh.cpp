@@ -10,19 +10,14 @@
 #include <sstream>
 
 #include "hypotrack/util/error.hpp"
+#include "hypotrack/util/text_file.hpp"
 
 namespace hypotrack {
 namespace {
 
 constexpr double kMetresPerUnit = 0.1;   // MakeHuman units are decimetres
 
-std::string read_text(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(fmt::format("{}: cannot open the file", path.string()));
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+std::string read_text(const std::filesystem::path& path) { return read_text_file(path, text_kind::kMesh); }
 
 nlohmann::json read_json(const std::filesystem::path& path) {
   try {

@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "hypotrack/util/error.hpp"
+#include "hypotrack/util/text_file.hpp"
 #include "util/yaml_key.hpp"
 
 namespace hypotrack {
@@ -37,12 +38,7 @@ glm::dmat3 frame_of(const glm::dvec3& up, const glm::dvec3& lateral) {
 }  // namespace
 
 RetargetMapping read_retarget_mapping(const std::filesystem::path& file, const std::string& family) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(file.string());
-  } catch (const YAML::Exception& e) {
-    throw Error(fmt::format("{}: {}", file.string(), e.what()));
-  }
+  const YAML::Node root = load_yaml(read_text_file(file, text_kind::kRetargetMapping), file);
   // operator[] on a scalar throws yaml-cpp's BadSubscript.
   if (!root.IsMap()) throw Error(fmt::format("{}: expected a map from skeleton families to mappings", file.string()));
   const YAML::Node f = root[family];

@@ -32,7 +32,10 @@ std::vector<double> fit_pose_to_markers(const Skeleton& skeleton, const BodyMode
     return r.dot(r);
   };
   const auto clamp = [&](std::vector<double>& params) {
-    for (int d = 0; d < n; ++d) params[d] = std::clamp(params[d], pose.dofs[d].lower, pose.dofs[d].upper);
+    for (int d = 0; d < n; ++d) {
+      const Dof& dof = pose.dofs[d];
+      params[d] = std::clamp(dof.angular ? wrap_into_limits(params[d], dof.lower, dof.upper) : params[d], dof.lower, dof.upper);
+    }
   };
 
   std::vector<double> x(start.begin(), start.end());

@@ -14,6 +14,7 @@
 #include "hypotrack/model/body_model.hpp"
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
+#include "hypotrack/util/text_file.hpp"
 #include "util/yaml_key.hpp"
 
 namespace hypotrack {
@@ -390,14 +391,7 @@ void write_pca_prior(const std::filesystem::path& path, const PcaPriorModel& mod
 }
 
 PcaPriorModel read_pca_prior(const std::filesystem::path& path) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path.string());
-  } catch (const YAML::BadFile&) {
-    fail_at(path, 0, "cannot be read");
-  } catch (const YAML::ParserException& e) {
-    fail_at(path, e.mark.line + 1, e.msg);
-  }
+  const YAML::Node root = load_yaml(read_text_file(path, text_kind::kMotionPrior), path);
   const YamlReader r{path};
   if (!root.IsMap()) fail_at(path, 0, "is not a YAML map");
   static const std::set<std::string> known{"type", "family", "frame_rate", "training_frames", "sources", "damping",

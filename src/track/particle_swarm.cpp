@@ -36,7 +36,7 @@ public:
       for (std::size_t i = 0; i < x.size(); ++i) {
         const double r1 = rng.uniform(), r2 = rng.uniform();
         v[i] = chi * (v[i] + o_.cognitive * r1 * (pbest[i] - x[i]) + o_.social * r2 * (pbest[gb + i % n] - x[i]));
-        const double moved = std::clamp(x[i] + v[i], space.lower[i % n], space.upper[i % n]);
+        const double moved = space.clamped(i % n, x[i] + v[i]);
         if (moved != x[i] + v[i]) v[i] = 0.0;   // stopped at a limit
         x[i] = moved;
       }

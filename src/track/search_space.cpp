@@ -41,6 +41,8 @@ void SearchSpace::validate() const {
   if (lower.size() != n || upper.size() != n)
     throw Error(fmt::format("search space: lower/upper have {}/{} entries for {} dims", lower.size(), upper.size(), dims));
   if (step.size() != n) throw Error(fmt::format("search space: step has {} entries for {} dims", step.size(), dims));
+  if (!angular.empty() && angular.size() != n)
+    throw Error(fmt::format("search space: angular has {} entries for {} dims", angular.size(), dims));
   for (std::size_t d = 0; d < n; ++d) {
     if (!(lower[d] <= upper[d])) throw Error(fmt::format("search space: {} has lower limit above upper", names[d]));
     if (!(step[d] > 0.0) || !std::isfinite(step[d]))
@@ -58,9 +60,14 @@ void SearchSpace::validate() const {
     if (seen[d] != 1) throw Error(fmt::format("search space: {} is in {} levels (must be in exactly one)", names[d], seen[d]));
 }
 
+double SearchSpace::clamped(std::size_t dof, double value) const {
+  if (!angular.empty() && angular[dof]) value = wrap_into_limits(value, lower[dof], upper[dof]);
+  return std::clamp(value, lower[dof], upper[dof]);
+}
+
 void SearchSpace::clamp(std::span<double> x) const {
   const auto n = static_cast<std::size_t>(dims);
-  for (std::size_t i = 0; i < x.size(); ++i) x[i] = std::clamp(x[i], lower[i % n], upper[i % n]);
+  for (std::size_t i = 0; i < x.size(); ++i) x[i] = clamped(i % n, x[i]);
 }
 
 bool SearchSpace::inside(std::span<const double> x) const {
@@ -105,6 +112,7 @@ SearchSpace roberts_search_space(const PoseSpace& space, const Skeleton& skeleto
     s.names.push_back(dof.name);
     s.lower.push_back(dof.lower);
     s.upper.push_back(dof.upper);
+    s.angular.push_back(dof.angular);
     s.step.push_back(translation ? limb.half_width / skeleton.units.scale
                                  : std::atan(limb.half_width / limb.length) * 180.0 / std::numbers::pi);
     // The root's translations and rotations are two levels (64 samples each rather than 4096).

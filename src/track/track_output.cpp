@@ -342,7 +342,8 @@ nlohmann::json run_track(const TrackJob& job) {
     for (int v = 0; v < V; ++v) {
       const cv::Size size = tracker.observer(v).work_size();
       const auto path = folder.path() / fmt::format("overlay_cam{}.mp4", v + 1);
-      overlays.emplace_back(path.string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps, size);
+      // FFmpeg alone: OpenCV's fallbacks would read a '%' in the path as an image pattern.
+      overlays.emplace_back(path.string(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps, size);
       if (!overlays.back().isOpened()) throw Error(fmt::format("{}: cannot open the overlay video for writing", path.string()));
     }
 

@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "hypotrack/util/error.hpp"
+#include "hypotrack/util/text_file.hpp"
 
 namespace hypotrack {
 namespace {
@@ -18,9 +19,12 @@ double ms_since(Clock::time_point start) { return std::chrono::duration<double, 
 void check_finite(std::span<const double> frame, const Skeleton& skeleton, const std::string& where) {
   for (const Joint& joint : skeleton.joints)
     for (std::size_t c = 0; c < joint.channels.size(); ++c)
-      if (!std::isfinite(frame[static_cast<std::size_t>(joint.first_channel) + c]))
+      if (const double v = frame[static_cast<std::size_t>(joint.first_channel) + c]; !std::isfinite(v))
         throw Error(fmt::format("{}: {}.{} of the initial pose is not finite", where, joint.name,
                                 channel_name(joint.channels[c])));
+      else if (std::abs(v) > kMaxBvhValue)
+        throw Error(fmt::format("{}: {}.{} = {} of the initial pose is beyond ±{:g}", where, joint.name,
+                                channel_name(joint.channels[c]), v, kMaxBvhValue));
 }
 
 // An OpenCV FileStorage written to memory (JSON), as a string for the state; matrices as base64
@@ -121,11 +125,10 @@ InitialPose initial_pose_from_bvh(const std::string& file_and_frame, const std::
 InitialPose initial_pose_from_json(const std::filesystem::path& pose_json, const std::filesystem::path& skeleton,
                                    const std::filesystem::path& body) {
   if (skeleton.empty()) throw Error(fmt::format("{}: --init POSE.json needs --skeleton FILE.bvh", pose_json.string()));
-  std::ifstream in(pose_json);
-  if (!in) throw Error(fmt::format("{}: cannot open the initial pose", pose_json.string()));
+  const std::string text = read_text_file(pose_json, text_kind::kPose);
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(in);
+    j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::exception& e) {
     throw Error(fmt::format("{}: not JSON ({})", pose_json.string(), e.what()));
   }
@@ -156,7 +159,8 @@ InitialPose initial_pose_from_json(const std::filesystem::path& pose_json, const
       const auto d = std::find_if(pose.dofs.begin(), pose.dofs.end(), [&key = name](const Dof& dof) { return dof.name == key; });
       if (d == pose.dofs.end()) throw Error(fmt::format("{}: dofs: '{}' is not one of Roberts' 22 DOFs", init.source, name));
       if (!value.is_number()) throw Error(fmt::format("{}: dofs.{} is not a number", init.source, name));
-      const double v = value.get<double>();
+      const double given = value.get<double>();
+      const double v = d->angular ? wrap_into_limits(given, d->lower, d->upper) : given;
       if (!std::isfinite(v) || v < d->lower || v > d->upper)
         throw Error(fmt::format("{}: dofs.{} = {} is outside its limits [{}, {}]", init.source, name, v, d->lower, d->upper));
       x[static_cast<std::size_t>(d - pose.dofs.begin())] = v;

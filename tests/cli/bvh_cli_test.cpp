@@ -142,7 +142,7 @@ TEST_F(BvhCli, BadInputFailsWithOneLineAndNoOutput) {
   EXPECT_THAT(r.err, HasSubstr("--frame 994 is outside frames 0..993"));
   const auto missing = run("bvh info " + quoted(dir_ / "none.bvh"));
   EXPECT_NE(missing.rc, 0);
-  EXPECT_THAT(missing.err, HasSubstr("none.bvh: cannot open file"));
+  EXPECT_THAT(missing.err, HasSubstr("none.bvh: no such file"));
   // Nothing but stderr.txt and bad.bvh is left in the folder.
   EXPECT_EQ(std::distance(fs::directory_iterator(dir_), fs::directory_iterator()), 2);
 }

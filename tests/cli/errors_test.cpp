@@ -110,7 +110,7 @@ std::vector<BadInput> bvh_rows() {
   const std::string info = "bvh info {dir}/bad.bvh";
   const std::string e = "hypotrack: error: {dir}/bad.bvh";
   return {
-      {"bvh-missing-file", "bvh info {dir}/none.bvh", {}, 1, "hypotrack: error: {dir}/none.bvh: cannot open file"},
+      {"bvh-missing-file", "bvh info {dir}/none.bvh", {}, 1, "hypotrack: error: {dir}/none.bvh: no such file"},
       {"bvh-empty-file", info, {{"bad.bvh", ""}}, 1, e + ":1: truncated file: end of file while expecting 'HIERARCHY'"},
       {"bvh-not-bvh", info, {{"bad.bvh", "<html>\n<body>\n"}}, 1, e + ":1: expected 'HIERARCHY', found '<html>'"},
       {"bvh-no-root", info, {{"bad.bvh", with(kBvh, "ROOT Hips", "JOINT Hips")}}, 1, e + ":2: expected ROOT, found 'JOINT'"},
@@ -198,9 +198,9 @@ std::vector<BadInput> body_rows() {
       {"body-frame-out-of-range", walk + " --frame -1", {}, 1,
        "hypotrack: error: {data}/mocap/cmu_131_01_start_walk_stop.bvh: --frame -1 is outside frames 0..993"},
       {"body-mapping-missing", walk + " --mapping {dir}/none.yaml", {}, 1,
-       "hypotrack: error: {dir}/none.yaml: cannot open the body mapping file"},
+       "hypotrack: error: {dir}/none.yaml: no such file"},
       {"body-mapping-not-yaml", walk + " --mapping {dir}/map.yaml", {{"map.yaml", "parts: [\n  - {bone: [}\n"}}, 1,
-       e + ":2: not valid YAML or JSON: illegal block entry"},
+       e + ":2: not valid YAML: illegal block entry"},
       {"body-mapping-not-a-map", walk + " --mapping {dir}/map.yaml", {{"map.yaml", "- a\n- b\n"}}, 1,
        e + ":1: a mapping file must be a YAML/JSON map"},
       {"body-mapping-unknown-key", walk + " --mapping {dir}/map.yaml", {{"map.yaml", with(mapping(), "parts:", "prats: 1\nparts:")}}, 1,
@@ -235,7 +235,7 @@ std::vector<BadInput> calib_rows() {
       {"calib-no-cameras-key", info, {{"bad.yaml", "%YAML:1.0\n---\nviews: 1\n"}}, 1, e + ": missing key 'cameras'"},
       {"calib-empty-camera-list", info, {{"bad.yaml", "%YAML:1.0\n---\ncameras: []\n"}}, 1, e + ": 'cameras' is empty"},
       {"calib-zero-focal-length", info, {{"bad.yaml", with(calib_yaml(), k, "data: [ 0., 0., 5.3297369384374997e+02, 0.,")}}, 1,
-       e + ": camera 'cam01': focal lengths (0, 1681.075439453125) must be finite and positive"},
+       e + ": camera 'cam01': focal lengths (0, 1681.075439453125) must be finite, positive and at most 1e+09"},
       {"calib-singular-matrix", info, {{"bad.yaml", with(calib_yaml(), "1.6810754394531250e+03, 9.4813739014062503e+02, 0., 0., 1. ]",
                                                           "1.6810754394531250e+03, 9.4813739014062503e+02, 0., 0., 0. ]")}}, 1,
        e + ": camera 'cam01': camera_matrix is not of the form [fx 0 cx; 0 fy cy; 0 0 1]"},
@@ -442,9 +442,9 @@ std::vector<BadInput> batch_rows() {
   const std::string run = "batch {dir}/m.yaml --out {dir}/out";
   const std::string e = "hypotrack: error: ";
   return {
-      {"batch-missing-manifest", "batch {dir}/none.yaml --out {dir}/out", {}, 1, e + "{dir}/none.yaml: cannot open manifest", "{dir}/out"},
+      {"batch-missing-manifest", "batch {dir}/none.yaml --out {dir}/out", {}, 1, e + "{dir}/none.yaml: no such file", "{dir}/out"},
       {"batch-manifest-not-yaml", run, {{"m.yaml", "sequences: [\n"}}, 1,
-       e + "{dir}/m.yaml: cannot parse: yaml-cpp: error at line 2, column 1: end of sequence flow not found", "{dir}/out"},
+       e + "{dir}/m.yaml:2: not valid YAML: end of sequence flow not found", "{dir}/out"},
       {"batch-manifest-duplicate-outputs", run, {{"m.yaml", "sequences:\n" + manifest_sequence("a") + manifest_sequence("a")}}, 1,
        e + "{dir}/m.yaml: sequences[1] (a).name: output folder 'a' is also sequences[0]'s", "{dir}/out"},
       {"batch-manifest-missing-video", run, {{"m.yaml", "sequences:\n" + manifest_sequence("a", "none.mp4")}}, 1,
@@ -465,23 +465,81 @@ std::vector<BadInput> batch_rows() {
 std::vector<BadInput> synth_eval_prior_observe_rows() {
   const std::string e = "hypotrack: error: ";
   return {
-      {"synth-missing-bvh", "synth --bvh {dir}/none.bvh --out {dir}/out", {}, 1, e + "{dir}/none.bvh: cannot open file", "{dir}/out"},
+      {"synth-missing-bvh", "synth --bvh {dir}/none.bvh --out {dir}/out", {}, 1, e + "{dir}/none.bvh: no such file", "{dir}/out"},
       {"synth-bad-size", "synth --bvh {data}/mocap/cmu_131_01_start_walk_stop.bvh --out {dir}/out --size 0x10", {}, 1,
-       e + "synth: --size 0x10 must be 16..8192 each way", "{dir}/out"},
+       e + "synth: --size '0x10': expected WxH with W, H > 0 (e.g. 640x480)", "{dir}/out"},
       {"synth-frames-past-end", "synth --bvh {data}/mocap/cmu_131_01_start_walk_stop.bvh --out {dir}/out --frames 9000:9010", {}, 1,
        e + "{data}/mocap/cmu_131_01_start_walk_stop.bvh: --frames runs to 9010 but there are only 994 frames", "{dir}/out"},
       {"eval-missing-estimate", "eval --estimate {dir}/none.bvh --truth {data}/batch/walk_0/truth.bvh", {}, 1,
-       e + "{dir}/none.bvh: cannot open file"},
+       e + "{dir}/none.bvh: no such file"},
       {"eval-frames-not-in-truth", "eval --estimate {data}/mocap/cmu_131_01_start_walk_stop.bvh --truth {data}/batch/walk_0/truth.bvh", {}, 1,
        e + "{data}/mocap/cmu_131_01_start_walk_stop.bvh: frame 10 is not in the truth {data}/batch/walk_0/truth.bvh"},
       {"eval-camera-unknown", "eval --estimate {data}/batch/walk_0/markers.jsonl --truth {data}/batch/walk_0 --camera cam7", {}, 1,
        e + "{data}/batch/walk_0/calib.yaml: no camera 'cam7' (its cameras: cam1, cam2; or a number 1 to 2)"},
       {"eval-camera-without-calib", "eval --estimate {data}/batch/walk_0/markers.jsonl --truth {data}/batch/walk_0/markers.jsonl --camera 1",
        {}, 1, e + "eval: --camera needs --calib FILE when --truth is not a synth folder"},
-      {"prior-learn-missing-bvh", "prior learn {dir}/none.bvh --out {dir}/p.yaml", {}, 1, e + "{dir}/none.bvh: cannot open file", "{dir}/p.yaml"},
+      {"prior-learn-missing-bvh", "prior learn {dir}/none.bvh --out {dir}/p.yaml", {}, 1, e + "{dir}/none.bvh: no such file", "{dir}/p.yaml"},
       {"observe-missing-video", "observe --video {dir}/none.mp4 --out {dir}/out", {}, 1, e + "{dir}/none.mp4: no such file", "{dir}/out"},
       {"observe-unreadable-video", "observe --video {dir}/v.mp4 --out {dir}/out", {{"v.mp4", "not a video\n"}}, 1,
        e + "{dir}/v.mp4: cannot open as a video or image (not a video file, or an unsupported codec)", "{dir}/out"},
+  };
+}
+
+// What every reader refuses the same way (util/text_file.hpp, util/yaml_key.hpp): the wrong
+// kind of file, binary content, YAML aliases that make a cycle; paths that look like printf
+// formats; numbers that are not finite or far out of range.
+std::vector<BadInput> input_file_rows() {
+  const std::string e = "hypotrack: error: ";
+  const std::string walk = "{data}/mocap/cmu_131_01_start_walk_stop.bvh";
+  const std::string track = "track --video {data}/batch/walk_0/cam1.mp4 {data}/batch/walk_0/cam2.mp4 --calib {data}/batch/walk_0/calib.yaml";
+  const std::string markers = data_file("batch/walk_0/markers.jsonl");
+  return {
+      {"input-bvh-device", "bvh info /dev/zero", {}, 1, e + "/dev/zero: is a device, not a BVH motion file"},
+      {"input-bvh-folder", "bvh info {dir}", {}, 1, e + "{dir}: is a folder, not a BVH motion file"},
+      {"input-bvh-binary", "bvh info {dir}/bad.bvh", {{"bad.bvh", std::string("HIERARCHY\nROOT \0\x7f\x45\x4c\x46", 20)}}, 1,
+       e + "{dir}/bad.bvh: binary content (a NUL byte at offset 15), not a BVH motion file"},
+      // A terminal escape quoted from the file is printed escaped.
+      {"input-bvh-control-bytes", "bvh info {dir}/bad.bvh",
+       {{"bad.bvh", "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0 0\n  CHANNELS 1 X\x1b[2Jrotation\n"}}, 1,
+       e + "{dir}/bad.bvh:5: unknown channel 'X\\x1b[2Jrotation'"},
+      {"input-bvh-value-too-large", "bvh info {dir}/bad.bvh", {{"bad.bvh", with(kBvh, "0 17 1 0", "0 17 1e29 0")}}, 1,
+       e + "{dir}/bad.bvh:20: value '1e29' is beyond ±1e+07"},
+      {"input-calib-folder", "calib info {dir}", {}, 1, e + "{dir}: is a folder, not a calibration file"},
+      {"input-calib-dev-null", "calib info /dev/null", {}, 1, e + "/dev/null: is a device, not a calibration file"},
+      {"input-body-mapping-device", "body " + walk + " --mapping /dev/urandom", {}, 1,
+       e + "/dev/urandom: is a device, not a body mapping file"},
+      {"input-manifest-device", "batch /dev/zero --out {dir}/out", {}, 1, e + "/dev/zero: is a device, not a batch manifest file", "{dir}/out"},
+      {"input-manifest-alias-cycle", "batch {dir}/m.yaml --out {dir}/out", {{"m.yaml", "&a [*a]\n"}}, 1,
+       e + "{dir}/m.yaml:1: an alias refers to a node that contains it (a self-referencing anchor)", "{dir}/out"},
+      {"input-manifest-sequences-alias-cycle", "batch {dir}/m.yaml --out {dir}/out", {{"m.yaml", "sequences: &s [*s]\n"}}, 1,
+       e + "{dir}/m.yaml:1: an alias refers to a node that contains it (a self-referencing anchor)", "{dir}/out"},
+      {"input-slurm-manifest-alias-cycle", "batch slurm {dir}/m.yaml --out {dir}/out", {{"m.yaml", "&a [*a]\n"}}, 1,
+       e + "{dir}/m.yaml:1: an alias refers to a node that contains it (a self-referencing anchor)", "{dir}/out"},
+      {"input-manifest-calib-folder", "batch {dir}/m.yaml --out {dir}/out",
+       {{"m.yaml", "sequences:\n" + with(manifest_sequence("a"), "walk_0/calib.yaml", "walk_0")}}, 1,
+       e + "{dir}/m.yaml: sequences[0] (a).calib: {data}/batch/walk_0: is a folder, not a regular file", "{dir}/out"},
+      {"input-config-alias-cycle", track + " --init-bvh {data}/batch/walk_0/truth.bvh:2 --out {dir}/out --config {dir}/c.yaml",
+       {{"c.yaml", "appearance: &a {groups: *a}\n"}}, 1,
+       e + "{dir}/c.yaml:1: an alias refers to a node that contains it (a self-referencing anchor)", "{dir}/out"},
+      {"input-video-path-percent-s", "observe --video {dir}/%s.png --out {dir}/out", {}, 1, e + "{dir}/%s.png: no such file", "{dir}/out"},
+      {"input-video-path-percent-n", "track --video {dir}/%n%n.mp4 {dir}/%d%s.mp4 --calib {data}/batch/walk_0/calib.yaml "
+       "--init-bvh {data}/batch/walk_0/truth.bvh:2 --out {dir}/out", {}, 1, e + "{dir}/%n%n.mp4: no such file", "{dir}/out"},
+      {"input-eval-marker-too-large", "eval --estimate {dir}/m.jsonl --truth {data}/batch/walk_0/markers.jsonl",
+       {{"m.jsonl", with(markers, "\"pelvis\":[0.283302", "\"pelvis\":[1e200")}}, 1,
+       e + "{dir}/m.jsonl:1: marker 'pelvis' has a coordinate of 1e+200 (beyond ±1e+06)"},
+      {"input-eval-oracle-negative", "eval --truth {data}/batch/walk_0 --oracle -1", {}, 2,
+       e + "--oracle: Value -1 not in range 0 to 2147483647"},
+      {"input-silhouette-threshold-nan",
+       "silhouette-iou --track {dir} --video {data}/batch/walk_0/cam1.mp4 --calib {data}/batch/walk_0/calib.yaml --threshold nan", {}, 2,
+       e + "--threshold: 'nan' is not a finite number"},
+      {"input-profile-azimuth-nan", "profile --bvh " + walk + " --dof Hips.Yrotation --azimuth nan", {}, 2,
+       e + "--azimuth: 'nan' is not a finite number"},
+      {"input-init-json-rotation-too-large",
+       track + " --skeleton {data}/batch/walk_0/truth.bvh --out {dir}/out --init {dir}/pose.json",
+       {{"pose.json", "{\"dofs\": {\"Hips.Yrotation\": 1e29}}"}}, 1,
+       e + "{dir}/pose.json: Hips.Yrotation = 1e+29 of the initial pose is beyond ±1e+07", "{dir}/out"},
+      {"input-work-size-too-small", track + " --init-bvh {data}/batch/walk_0/truth.bvh:2 --out {dir}/out --work-size 1x1", {}, 1,
+       e + "--work-size '1x1': below the smallest size, 16x16", "{dir}/out"},
   };
 }
 
@@ -494,6 +552,7 @@ std::vector<std::pair<std::string, std::vector<BadInput>>> sections() {
           {"track", track_rows()},
           {"batch", batch_rows()},
           {"synth, eval, prior and observe", synth_eval_prior_observe_rows()},
+          {"input files, paths and numbers (every command)", input_file_rows()},
           {"verify, bench and the command line", other_rows()}};
 }
 

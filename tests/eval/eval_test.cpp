@@ -8,6 +8,7 @@
 
 #include "hypotrack/eval/eval.hpp"
 #include "hypotrack/io/bvh.hpp"
+#include "hypotrack/model/body_model.hpp"
 #include "hypotrack/util/error.hpp"
 
 namespace hypotrack {
@@ -124,6 +125,31 @@ TEST(Eval, ReadsMarkerLinesAndRejectsIncompleteOnes) {
     out << "{\"frame\": 4, \"markers\": {\"pelvis\": [0, 1, 0]}}\n";
   }
   EXPECT_THROW(read_marker_sequence(dir), Error);   // 14 markers missing
+  std::filesystem::remove_all(dir);
+}
+
+// A coordinate far outside any capture volume made MPJPE inf and PA-MPJPE NaN, printed with
+// exit 0; such a line is refused.
+TEST(Eval, MarkersFarOutOfRangeAreRefused) {
+  const auto dir = std::filesystem::temp_directory_path() / ("hypotrack_eval_range_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const auto names = humaneva_marker_names();
+  const auto write = [&](const std::string& pelvis) {
+    std::ofstream out(dir / "markers.jsonl");
+    out << "{\"frame\": 0, \"markers\": {";
+    for (std::size_t m = 0; m < names.size(); ++m)
+      out << (m ? ", " : "") << '"' << names[m] << "\": " << (m == 0 ? pelvis : "[0, 1, 0]");
+    out << "}}\n";
+  };
+  write("[0.5, 1, 0]");
+  EXPECT_EQ(read_marker_sequence(dir).markers.front().front(), glm::dvec3(0.5, 1.0, 0.0));
+  write("[1e200, 1, 0]");
+  try {
+    read_marker_sequence(dir);
+    ADD_FAILURE() << "accepted a marker at 1e200";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), (dir / "markers.jsonl").string() + ":1: marker 'pelvis' has a coordinate of 1e+200 (beyond ±1e+06)");
+  }
   std::filesystem::remove_all(dir);
 }
 

@@ -194,7 +194,7 @@ TEST(ReadBvh, MissingFileNamesIt) {
     read_bvh("/nonexistent/x.bvh");
     FAIL() << "no error";
   } catch (const Error& e) {
-    EXPECT_EQ(std::string(e.what()), "/nonexistent/x.bvh: cannot open file");
+    EXPECT_EQ(std::string(e.what()), "/nonexistent/x.bvh: no such file");
   }
 }
 

@@ -3,6 +3,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+
 #include <fmt/format.h>
 #include <fstream>
 #include <opencv2/calib3d.hpp>
@@ -221,6 +223,52 @@ TEST_F(VideoTest, ImageFoldersPatternsAndViewsInStep) {
   } catch (const Error& e) {
     EXPECT_THAT(e.what(), HasSubstr("no image files"));
   }
+}
+
+TEST(FramePattern, OnlyOneNumberConversionMakesAPattern) {
+  const auto name = [](std::string_view text, int i) {
+    const auto p = FramePattern::parse(text);
+    return p ? p->name(i).string() : std::string("no pattern");
+  };
+  EXPECT_EQ(name("img_%03d.png", 7), "img_007.png");
+  EXPECT_EQ(name("img_%d.png", 1234), "img_1234.png");
+  EXPECT_EQ(name("a/%010d", 5), "a/0000000005");
+  EXPECT_EQ(name("100%%/f%02d.jpg", 3), "100%/f03.jpg");
+  // Anything else with a '%' is a plain name: never a printf format.
+  for (const char* text : {"x/%s.png", "%n%n%n.mp4", "f%d_%d.png", "100%.png", "f%3d.png", "f%0d.png", "f%0123d.png",
+                           "f%ld.png", "f%", "plain.png", "f%%.png"})
+    EXPECT_EQ(name(text, 1), "no pattern") << text;
+}
+
+TEST_F(VideoTest, APathWithPercentSignsIsNoFormat) {
+  // A printf conversion in a path once reached snprintf as its format (%s read, %n wrote memory).
+  EXPECT_THAT(error_of(dir_ / "%s%s%s%n.png", 0), HasSubstr("%s%s%s%n.png: no such file"));
+  EXPECT_THAT(error_of(dir_ / "%n%n.mp4", 0), HasSubstr("%n%n.mp4: no such file"));
+  // Real files and folders named like formats, or like a pattern, open as what they are.
+  const cv::Mat grey(8, 8, CV_8UC3, cv::Scalar::all(90));
+  for (const char* file : {"file%s.png", "a%n.png", "b%04d.png"}) {
+    cv::imwrite((dir_ / file).string(), grey);
+    EXPECT_EQ(read_video_frame(dir_ / file, 0).at<cv::Vec3b>(0, 0)[0], 90) << file;
+  }
+  fs::create_directories(dir_ / "seq%s");
+  cv::imwrite((dir_ / "seq%s" / "0.png").string(), grey);
+  EXPECT_EQ(probe_video(dir_ / "seq%s").frame_count, 1);
+  // A video whose name has a '%' opens as that file, not as OpenCV's or FFmpeg's image pattern.
+  const fs::path video = dir_ / "v%s%d.avi";
+  {
+    cv::VideoWriter out(video.string(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 10.0, {64, 48});
+    ASSERT_TRUE(out.isOpened());
+    for (int k = 0; k < 3; ++k) out.write(cv::Mat(48, 64, CV_8UC3, cv::Scalar::all(40 * k + 20)));
+  }
+  ASSERT_TRUE(fs::is_regular_file(video));
+  EXPECT_EQ(probe_video(video).frame_count, 3);
+  EXPECT_NEAR(cv::mean(read_video_frame(video, 2))[0], 100, 3.0);
+}
+
+TEST_F(VideoTest, RefusesDevicesAndFifosAsVideos) {
+  EXPECT_EQ(error_of("/dev/zero", 0), "/dev/zero: is a device, not a video or image file");
+  ASSERT_EQ(::mkfifo((dir_ / "fifo.mp4").c_str(), 0600), 0);
+  EXPECT_THAT(error_of(dir_ / "fifo.mp4", 0), HasSubstr("fifo.mp4: is a FIFO, not a video or image file"));
 }
 
 TEST_F(VideoTest, TruncatedVideoNamesTheFileAndFrame) {

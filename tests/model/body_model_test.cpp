@@ -372,7 +372,7 @@ TEST_F(MappingErrors, EveryKindOfMistakeIsNamed) {
        "roberts22[17].channel: joint 'LeftLeg' has no channel 'Wrotation'"},
       {"{joint: Hips, channel: Yposition}", "{joint: Hips, channel: Xposition}", "roberts22[1]: drives a channel"},
       {"limits: [-10, 160]}", "limits: [160, -10]}", "limits: lower limit above upper"},
-      {"family: cgspeed", "family: [cgspeed", "not valid YAML or JSON"},
+      {"family: cgspeed", "family: [cgspeed", "not valid YAML"},
   };
   for (const auto& [from, to, expected] : cases) {
     const std::string msg = error_for(from, to);

@@ -48,6 +48,41 @@ double rotation_distance(const glm::dmat3& a, const glm::dmat3& b) {
   return worst;
 }
 
+TEST(WrapIntoLimits, AnglesAreComparedWithTheirLimitsModulo360) {
+  EXPECT_NEAR(wrap_into_limits(179.69046, -240.0, -120.0), -180.30954, 1e-9);   // a CC_Base right thigh
+  EXPECT_NEAR(wrap_into_limits(-179.69, 120.0, 240.0), 180.31, 1e-9);
+  EXPECT_EQ(wrap_into_limits(180.0, -180.0, 180.0), 180.0);     // inside stays as it is
+  EXPECT_EQ(wrap_into_limits(-180.0, -180.0, 180.0), -180.0);
+  EXPECT_EQ(wrap_into_limits(190.0, -180.0, 180.0), -170.0);
+  EXPECT_EQ(wrap_into_limits(-190.0, -180.0, 180.0), 170.0);
+  EXPECT_EQ(wrap_into_limits(710.0, -180.0, 180.0), -10.0);     // two turns
+  EXPECT_EQ(wrap_into_limits(-900.0, 0.0, 360.0), 180.0);
+  EXPECT_EQ(wrap_into_limits(100.0, 120.0, 240.0), 100.0);      // no turn lands inside: left to refuse or clamp
+  EXPECT_EQ(wrap_into_limits(-90.0, -10.0, 160.0), -90.0);
+  EXPECT_TRUE(std::isnan(wrap_into_limits(NAN, -180.0, 180.0)));
+  EXPECT_EQ(wrap_into_limits(1e29, -180.0, 180.0), 1e29);       // no wrapping of noise
+}
+
+TEST(WrapIntoLimits, FromFrameWrapsAnglesButNotTranslations) {
+  const auto& bvh = sample("cmu_02_01_walk_iclone.bvh");
+  const PoseSpace space = roberts22_pose_space(bvh.skeleton, bvh.motion.frame(0));
+  std::vector<double> frame(bvh.motion.frame(0).begin(), bvh.motion.frame(0).end()), before(22), after(22);
+  space.from_frame(frame, before);
+  ASSERT_EQ(space.limit_penalty(before), 0.0);
+  // Every limited angle written a turn up, past its upper limit, and the root moved by 360 file
+  // units; the root's rotations have no limits and are read as written.
+  const auto limited = [](const Dof& d) { return d.upper - d.lower < 360.0; };
+  for (const Dof& d : space.dofs)
+    if (!d.hinge && (limited(d) || !d.angular)) frame[static_cast<std::size_t>(d.channel)] += 360.0;
+  space.from_frame(frame, after);
+  for (std::size_t i = 0; i < 22; ++i) {
+    const Dof& d = space.dofs[i];
+    EXPECT_EQ(d.angular, !d.name.ends_with("position")) << d.name;
+    EXPECT_NEAR(after[i], before[i] + (d.angular ? 0.0 : 360.0), 1e-9) << d.name;
+  }
+  EXPECT_EQ(space.limit_penalty(after), 0.0);
+}
+
 TEST(LimitPenalty, QuadraticRampOutsideTheLimits) {
   PoseSpace space;
   space.dofs = {Dof{"a", 0, -10.0, 20.0, std::nullopt}, Dof{"b", 1, 0.0, 1.0, std::nullopt}, Dof{"c", 2, -1e30, 1e30, std::nullopt}};

@@ -157,7 +157,7 @@ TEST_F(PriorFile, YamlRoundTripsAndTheReaderNamesTheKey) {
               ThrowsMessage<Error>(HasSubstr("a key must be a plain name, not a map or a list")));
   EXPECT_THAT([&] { read_pca_prior(write(without("damping") + "damping: fast\n")); },
               ThrowsMessage<Error>(HasSubstr("'damping' has the wrong type")));
-  EXPECT_THAT([&] { read_pca_prior(dir / "none.yaml"); }, ThrowsMessage<Error>(HasSubstr("none.yaml: cannot be read")));
+  EXPECT_THAT([&] { read_pca_prior(dir / "none.yaml"); }, ThrowsMessage<Error>(HasSubstr("none.yaml: no such file")));
 }
 
 TEST(PcaPrior, NeedsItsDofsInTheSearchSpaceAndOneFamily) {

@@ -68,6 +68,32 @@ TEST(SearchSpace, LevelsRunDownTheTreeAndLimitsComeFromThePoseSpace) {
   EXPECT_EQ(x[9], 160.0);
 }
 
+// An optimiser's move past an angle's limit is the same pose a turn away: wrapped into the
+// limits where a turn lands inside them, clamped only where none does.
+TEST(SearchSpace, ClampWrapsAnglesBeforeClamping) {
+  SearchSpace s;
+  s.dims = 2;
+  s.names = {"CC_Base_R_Thigh.Zrotation", "Hips.Xposition"};
+  s.lower = {-240.0, -10.0};
+  s.upper = {-120.0, 10.0};
+  s.step = {1.0, 1.0};
+  s.levels = {{0, 1}};
+  s.angular = {true, false};
+  s.validate();
+  std::vector<double> x{179.69, 370.0, 0.0, -370.0};   // two vectors back to back
+  s.clamp(x);
+  EXPECT_NEAR(x[0], -180.31, 1e-9);
+  EXPECT_EQ(x[1], 10.0);
+  EXPECT_EQ(x[2], -120.0);   // 0 is no turn from [-240, -120]: clamped
+  EXPECT_EQ(x[3], -10.0);
+  EXPECT_EQ(s.clamped(0, -550.0), -190.0);
+  EXPECT_EQ(s.clamped(0, -610.0), -240.0);   // two turns overshoot, one falls short
+  s.angular.clear();   // no angles: plain clamping
+  x = {179.69, 0.0};
+  s.clamp(x);
+  EXPECT_EQ(x[0], -120.0);
+}
+
 TEST(SearchSpace, ValidateNamesTheBadField) {
   const Walk w;
   SearchSpace s = w.space;

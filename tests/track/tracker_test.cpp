@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <filesystem>
 #include <cmath>
 #include <numeric>
 
@@ -72,6 +73,30 @@ protected:
 };
 std::filesystem::path* TrackerTest::root_ = nullptr;
 SyntheticSequence* TrackerTest::seq_ = nullptr;
+
+// A true pose whose angle is written on the other side of ±180° is the same pose: the CC_Base
+// right thigh's Z rotation has limits [-240, -120], and a motion that writes -180.31° as 179.69°
+// (a held-out CMU run did, in its first frame) must start the track, not be refused.
+TEST(TrackerInit, AcceptsATrueFirstFrameWrittenPast180) {
+  const std::filesystem::path data = HYPOTRACK_DATA_DIR;
+  BvhFile bvh = read_bvh(data / "mocap" / "cmu_02_01_walk_iclone.bvh");
+  const int joint = bvh.skeleton.find("CC_Base_R_Thigh");
+  ASSERT_GE(joint, 0);
+  const Joint& thigh = bvh.skeleton.joints[static_cast<std::size_t>(joint)];
+  const auto z = std::find(thigh.channels.begin(), thigh.channels.end(), Channel::Zrotation);
+  ASSERT_NE(z, thigh.channels.end());
+  double& angle = bvh.motion.frame(0)[static_cast<std::size_t>(thigh.first_channel + (z - thigh.channels.begin()))];
+  ASSERT_LT(angle, -120.0);
+  angle += 360.0;   // -170.43 written as 189.57, past the upper limit unless wrapped
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("hypotrack_wrap_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  write_bvh(dir / "truth.bvh", bvh);
+  TrackerOptions options;
+  options.backend = "embree";
+  EXPECT_NO_THROW(Tracker(initial_pose_from_bvh((dir / "truth.bvh").string() + ":0"),
+                          read_calibration(data / "batch" / "walk_0" / "calib.yaml"), options));
+  std::filesystem::remove_all(dir);
+}
 
 TEST_F(TrackerTest, RecoversTheWalkAndIsDeterministic) {
   const TrackJob a = job("a");

@@ -28,7 +28,12 @@ struct BvhFile {
   Motion motion;
 };
 
-// Throws Error naming the file and line on any malformed input.
+// The largest magnitude of a BVH number (an OFFSET, a channel value) and of an initial pose's
+// channel: 10 km in millimetres, 27,778 turns in degrees; anything beyond is no motion, and its
+// squares would overflow forward kinematics and errors.
+constexpr double kMaxBvhValue = 1e7;
+
+// Throws Error naming the file and line on any malformed input (a number beyond ±kMaxBvhValue too).
 BvhFile read_bvh(const std::filesystem::path& path);
 BvhFile parse_bvh(std::string_view text, const std::filesystem::path& name_for_errors);
 

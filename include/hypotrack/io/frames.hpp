@@ -2,6 +2,7 @@
 // Frames from videos and images, and their undistortion: hypotrack renders with K only, so
 // every observed frame is undistorted first (BRIEF §3).
 #include <filesystem>
+#include <optional>
 #include <opencv2/core/mat.hpp>
 #include <opencv2/videoio.hpp>
 #include <string>
@@ -55,10 +56,24 @@ std::vector<int> frame_indices(const FrameRange& range, int count, std::string_v
 // file when it is missing or cannot be decoded.
 VideoInfo probe_video(const std::filesystem::path& path);
 
+// A numbered file name, "frames/img_%04d.png": exactly one %d or %0Nd (N one or two digits),
+// '%%' for a '%', and no other '%'. Anything else with a '%' in it ("a%s.png", "100%.png") is
+// no pattern but a plain name. The name is built here, never through printf.
+class FramePattern {
+public:
+  static std::optional<FramePattern> parse(std::string_view text);
+  std::filesystem::path name(int index) const;
+
+private:
+  std::string prefix_, suffix_;   // '%%' already one '%'
+  int width_ = 0;                 // zero-padded to this many digits
+};
+
 // Frames of a source in order, for reading a whole sequence. A source is a video file (MP4, AVI,
 // anything OpenCV's FFmpeg backend decodes), one image (one frame), a folder of images (PNG or
-// JPEG, in name order, frame i = the i-th file) or a printf pattern of image files
-// ("frames/img_%04d.png", numbered from 0 or from 1, whichever file exists).
+// JPEG, in name order, frame i = the i-th file) or a FramePattern of image files, numbered from
+// 0 or from 1, whichever file exists. A path that exists is opened as it is, even when it would
+// also read as a pattern.
 class VideoReader {
 public:
   explicit VideoReader(const std::filesystem::path& path);   // throws Error like probe_video

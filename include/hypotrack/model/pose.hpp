@@ -27,7 +27,13 @@ struct Dof {
   double lower = -1e30;   // limits, in channel units (degrees or file units)
   double upper = 1e30;
   std::optional<Hinge> hinge;
+  bool angular = false;   // a rotation channel or a hinge: degrees, the same pose every 360
 };
+
+// `degrees` moved by the multiple of 360 that brings it into [lower, upper], when one does
+// (179.69 into [-240, -120] is -180.31); else unchanged, for the caller to clamp or refuse.
+// An angle is always wrapped before it is compared with its limits.
+double wrap_into_limits(double degrees, double lower, double upper);
 
 // Where the root's rotations turn the body. By default (no pivot) the root's translation DOFs
 // are its position channels, so a rotation swings the torso about the pelvis and a tilt about
@@ -48,6 +54,7 @@ struct PoseSpace {
 
   int size() const { return static_cast<int>(dofs.size()); }
   void to_frame(std::span<const double> params, std::span<double> frame) const;
+  // Angular DOFs come wrapped into their limits (wrap_into_limits).
   void from_frame(std::span<const double> frame, std::span<double> params) const;
   // Roberts' quadratic ramp: Σ over DOFs of (distance outside [lower, upper])², 0 inside.
   double limit_penalty(std::span<const double> params) const;

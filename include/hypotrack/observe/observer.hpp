@@ -31,7 +31,11 @@ struct ObserverOptions {
   void validate() const;      // throws Error naming the bad field
 };
 
-// "WxH" → size; throws Error naming the option and the text otherwise.
+// The smallest side of a working (or synthetic) image: below it a person is a few pixels, and
+// the MP4 encoder of the overlays refuses the size.
+constexpr int kMinWorkSide = 16;
+
+// "WxH" → size, each side at least kMinWorkSide; throws Error naming the option and the text otherwise.
 cv::Size parse_work_size(std::string_view text, std::string_view option = "--work-size");
 
 // Soft IoU Σ min(p, m) / Σ max(p, m) of a foreground map (p_f × 255, CV_8U) with a true 0/255

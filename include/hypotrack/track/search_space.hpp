@@ -21,11 +21,15 @@ struct SearchSpace {
   // Hierarchical sampling order down the kinematic tree: each level a list of DOF indices,
   // every DOF in exactly one level (root translation, root orientation, then each joint).
   std::vector<std::vector<int>> levels;
+  // Which DOFs are angles (degrees; none when empty): a move past a limit is wrapped by 360
+  // into the limits where that lands inside them, and clamped only where it does not.
+  std::vector<bool> angular;
 
   // Throws Error naming the field: sizes, lower ≤ upper, steps > 0 and finite, levels a partition.
   void validate() const;
-  // Clamps every value into [lower, upper] (`x` holds whole vectors back to back).
+  // Wraps (angles) and clamps every value into [lower, upper] (`x` holds whole vectors back to back).
   void clamp(std::span<double> x) const;
+  double clamped(std::size_t dof, double value) const;
   bool inside(std::span<const double> x) const;
 };
 

@@ -1,0 +1,55 @@
+#pragma once
+// The text files hypotrack reads (motions, calibrations, mappings, manifests, configs, poses,
+// markers) are checked before anything is read: a folder, a device, a FIFO, a file far larger
+// than any of its kind, or binary content is refused at once with the reason, instead of being
+// read whole (/dev/zero never ends) and parsed. docs/errors.md lists the kinds and their caps.
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <string_view>
+
+namespace hypotrack {
+
+struct TextFileKind {
+  std::string_view name;     // "BVH motion", "calibration", ... as messages name it
+  std::uintmax_t max_bytes;  // far beyond any real file of the kind
+};
+
+namespace text_kind {
+inline constexpr std::uintmax_t kMiB = 1 << 20;
+// The largest sample motion is 2.4 MB; a 10-minute capture at 120 Hz is about 70 MB.
+inline constexpr TextFileKind kBvh{"BVH motion", 512 * kMiB};
+inline constexpr TextFileKind kCalibration{"calibration", 16 * kMiB};
+inline constexpr TextFileKind kBodyMapping{"body mapping", 16 * kMiB};
+inline constexpr TextFileKind kManifest{"batch manifest", 16 * kMiB};
+inline constexpr TextFileKind kLikelihoodConfig{"likelihood config", 16 * kMiB};
+inline constexpr TextFileKind kClothingPrior{"clothing prior", 16 * kMiB};
+inline constexpr TextFileKind kMotionPrior{"motion prior", 256 * kMiB};
+inline constexpr TextFileKind kRetargetMapping{"retarget mapping", 16 * kMiB};
+inline constexpr TextFileKind kPose{"pose", 16 * kMiB};
+inline constexpr TextFileKind kMesh{"mesh", 512 * kMiB};
+inline constexpr TextFileKind kTrackSummary{"track summary", 256 * kMiB};
+// Per-frame records (markers.jsonl, frames.jsonl), read a line at a time.
+inline constexpr TextFileKind kRecords{"JSON lines", 4096 * kMiB};
+}  // namespace text_kind
+
+// Throws Error("<path>: <why>") unless `path` is (through symbolic links) a regular file: "no such
+// file", "is a folder, not a <what> file", "is a device, not a <what> file" (or a FIFO, a
+// socket), "cannot be read (Too many levels of symbolic links)".
+void check_regular_file(const std::filesystem::path& path, std::string_view what);
+
+// check_regular_file, and a file of at most kind.max_bytes ("is 600 MiB, more than the 512 MiB
+// a BVH motion file may be").
+void check_text_file(const std::filesystem::path& path, const TextFileKind& kind);
+
+// check_text_file, then the whole file, read a block at a time: a NUL byte is "binary content
+// (a NUL byte at offset <n>), not a <kind> file" as soon as its block is read, and a file that
+// grows past the cap while it is read (a /proc file reports size 0) is refused all the same.
+std::string read_text_file(const std::filesystem::path& path, const TextFileKind& kind);
+
+// check_text_file and the binary check of the first block, then the file open for reading line
+// by line (records too many to hold at once).
+std::ifstream open_text_file(const std::filesystem::path& path, const TextFileKind& kind);
+
+}  // namespace hypotrack
