@@ -21,6 +21,7 @@
 #include "hypotrack/track/track_bench.hpp"
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
+#include "hypotrack/util/text_file.hpp"
 #include "render/vulkan/vulkan_renderer.hpp"
 
 namespace hypotrack::cli {
@@ -124,11 +125,10 @@ void write_plot(const std::string& path, const nlohmann::json& results) {
 
 void replot(const BenchArgs& args) {
   if (args.plot.empty()) throw Error("bench: --replot needs --plot FILE.png");
-  std::ifstream in(args.replot);
-  if (!in) fail_at(args.replot, 0, "cannot open the bench report");
+  const std::string text = read_text_file(args.replot, text_kind::kTrackSummary);
   nlohmann::json report;
   try {
-    report = nlohmann::json::parse(in);
+    report = nlohmann::json::parse(text);
     write_plot(args.plot, report.at("results"));
   } catch (const nlohmann::json::exception& e) {
     fail_at(args.replot, 0, std::string("not a bench report: ") + e.what());

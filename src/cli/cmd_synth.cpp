@@ -28,7 +28,7 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
   cmd->add_option("--frames", so.frames, "A:B[:STEP], half-open like a Python slice")->capture_default_str();
   cmd->add_option("--cameras", so.cameras, "number of views placed around the subject")->capture_default_str();
   cmd->add_option("--calib", so.calib, "use the views of this calibration (OpenCV YAML or Qualisys .qca.txt) instead");
-  cmd->add_option("--size", o->size, "WxH of placed views")->capture_default_str();
+  cmd->add_option("--size", o->size, "WxH of placed views, 16 to 8191 each way (the MP4 encoder's limit)")->capture_default_str();
   cmd->add_option("--background", so.background, "#rrggbb, or a video or image file")->capture_default_str();
   cmd->add_option("--out", so.out, "output folder")->required();
   cmd->add_option("--seed", so.seed, "seed for body shape, clothing and noise")->capture_default_str();

@@ -192,8 +192,8 @@ void SynthOptions::validate() const {
   if (bvh.empty()) throw Error("synth: --bvh is required");
   if (out.empty()) throw Error("synth: --out is required");
   if (calib.empty() && (cameras < 1 || cameras > 64)) throw Error(fmt::format("synth: --cameras {} must be 1..64", cameras));
-  if (calib.empty() && (width < 16 || height < 16 || width > 8192 || height > 8192))
-    throw Error(fmt::format("synth: --size {}x{} must be 16..8192 each way", width, height));
+  if (calib.empty() && (width < 16 || height < 16 || width > kMaxSynthSide || height > kMaxSynthSide))
+    throw Error(fmt::format("synth: --size {}x{} must be 16..{} each way", width, height, kMaxSynthSide));
   if (!(noise >= 0.0 && noise <= 100.0)) throw Error(fmt::format("synth: --noise {} must be in [0, 100]", noise));
   if (empty_frames < 0) throw Error("synth: --empty-frames must not be negative");
   if (jpeg_quality < 0 || jpeg_quality > 100) throw Error(fmt::format("synth: --jpeg {} must be 1..100, or 0 for none", jpeg_quality));
@@ -266,7 +266,12 @@ SynthSummary run_synth(const SynthOptions& options, const std::function<void(int
   if (!options.calib.empty()) {
     cameras = options.calib.extension() == ".yaml" || options.calib.extension() == ".yml" ? read_calibration(options.calib)
                                                                                           : import_qualisys(options.calib);
-    for (auto& c : cameras) c.distortion = {};   // the renders are ideal pinhole images
+    for (auto& c : cameras) {
+      c.distortion = {};   // the renders are ideal pinhole images
+      if (c.width > kMaxSynthSide || c.height > kMaxSynthSide)
+        throw Error(fmt::format("{}: camera '{}' is {}x{}; synth's MP4 views are at most {} each way", options.calib.string(),
+                                c.name, c.width, c.height, kMaxSynthSide));
+    }
     const glm::dvec3 target = convergence_point(cameras);
     shift_root(truth, glm::dvec3(target.x - centre.x, 0.0, target.z - centre.z));
   } else {

@@ -191,6 +191,15 @@ void PcaPriorModel::validate() const {
   for (std::size_t k = 0; k < components.size(); ++k)
     if (components[k].size() != m) bad(fmt::format("components[{}]", k), fmt::format("has {} values for {} dofs", components[k].size(), m));
   if (variance.size() != components.size()) bad("variance", "needs one value per component");
+  // Degrees and file units: beyond ±1e7 (kMaxBvhValue) no prior of a motion.
+  const auto finite = [](const std::vector<double>& v) {
+    return std::all_of(v.begin(), v.end(), [](double x) { return std::abs(x) <= kMaxBvhValue; });
+  };
+  if (!finite(mean)) bad("mean", "values must be finite and within ±1e7");
+  for (std::size_t k = 0; k < components.size(); ++k)
+    if (!finite(components[k])) bad(fmt::format("components[{}]", k), "values must be finite and within ±1e7");
+  for (double v : variance)
+    if (!(v >= 0.0 && v <= kMaxBvhValue * kMaxBvhValue)) bad("variance", "values must be finite and not negative");
   if (step_sigma.size() != components.size()) bad("step_sigma", "needs one value per component");
   for (double s : step_sigma)
     if (!(s >= 0.0) || !std::isfinite(s)) bad("step_sigma", "values must be finite and not negative");

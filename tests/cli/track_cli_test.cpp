@@ -297,7 +297,7 @@ TEST_F(TrackCli, BadInputIsRefusedWithNoOutput) {
                           out);
   };
   EXPECT_NE(init_json_failure("short.json", R"({"channels": [1, 2]})").find("channel values"), std::string::npos);
-  EXPECT_NE(init_json_failure("bent.json", R"({"dofs": {"LeftKnee.hinge": 500}})").find("outside its limits"),
+  EXPECT_NE(init_json_failure("bent.json", R"({"dofs": {"LeftKnee.hinge": 200}})").find("outside its limits"),
             std::string::npos);
   EXPECT_NE(init_json_failure("away.json", R"({"dofs": {"Hips.Xposition": 5000}})").find("not in view of camera 1"),
             std::string::npos);

@@ -14,6 +14,10 @@
 
 namespace hypotrack {
 
+// The largest side of a view: MPEG-4 Part 2 ('mp4v') stores each side in 13 bits, and FFmpeg's
+// encoder refuses 8192.
+constexpr int kMaxSynthSide = 8191;
+
 struct SynthOptions {
   std::filesystem::path bvh;
   std::filesystem::path out;

@@ -29,7 +29,7 @@ inline constexpr TextFileKind kMotionPrior{"motion prior", 256 * kMiB};
 inline constexpr TextFileKind kRetargetMapping{"retarget mapping", 16 * kMiB};
 inline constexpr TextFileKind kPose{"pose", 16 * kMiB};
 inline constexpr TextFileKind kMesh{"mesh", 512 * kMiB};
-inline constexpr TextFileKind kTrackSummary{"track summary", 256 * kMiB};
+inline constexpr TextFileKind kTrackSummary{"JSON summary", 256 * kMiB};   // a track's summary.json, a bench report
 // Per-frame records (markers.jsonl, frames.jsonl), read a line at a time.
 inline constexpr TextFileKind kRecords{"JSON lines", 4096 * kMiB};
 }  // namespace text_kind
