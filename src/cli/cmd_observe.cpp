@@ -136,7 +136,7 @@ private:
 const CommandRegistrar registrar(70, [](CLI::App& app) {
   auto o = std::make_shared<ObserveCommandOptions>();
   auto* cmd = app.add_subcommand("observe", "Run the observation stage alone: foreground, masks, edges, colour bins");
-  cmd->add_option("--video", o->video, "video file, image folder or printf pattern of images")->required();
+  cmd->add_option("--video", o->video, "video file, image, image folder or numbered pattern (frames/img_%04d.png, docs/observation.md)")->required();
   cmd->add_option("--calib", o->calib, "camera calibration (OpenCV YAML, or Qualisys .qca.txt); none: no undistortion");
   cmd->add_option("--view", o->view, "camera of the calibration (0-based)")->capture_default_str();
   cmd->add_option("--frames", o->frames, "frame range A:B[:STEP], half-open (default: all)");
