@@ -67,7 +67,7 @@ glm::dvec3 pivot_arm(const RootPivot& pivot, std::span<const double> frame) {
 }  // namespace
 
 double wrap_into_limits(double degrees, double lower, double upper) {
-  // Past 1e7 degrees a whole turn is below the precision that matters and the result is noise.
+  // Past 1e7 degrees (kMaxBvhValue, the largest a BVH may hold) a turn is lost in rounding.
   if (!(std::abs(degrees) <= 1e7) || (degrees >= lower && degrees <= upper)) return degrees;
   const double turns = degrees < lower ? std::ceil((lower - degrees) / 360.0) : std::floor((upper - degrees) / 360.0);
   const double wrapped = degrees + 360.0 * turns;
