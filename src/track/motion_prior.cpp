@@ -14,6 +14,7 @@
 #include "hypotrack/model/body_model.hpp"
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
+#include "hypotrack/util/text_file.hpp"
 #include "util/yaml_key.hpp"
 
 namespace hypotrack {
@@ -190,6 +191,15 @@ void PcaPriorModel::validate() const {
   for (std::size_t k = 0; k < components.size(); ++k)
     if (components[k].size() != m) bad(fmt::format("components[{}]", k), fmt::format("has {} values for {} dofs", components[k].size(), m));
   if (variance.size() != components.size()) bad("variance", "needs one value per component");
+  // Degrees and file units: beyond ±1e7 (kMaxBvhValue) no prior of a motion.
+  const auto finite = [](const std::vector<double>& v) {
+    return std::all_of(v.begin(), v.end(), [](double x) { return std::abs(x) <= kMaxBvhValue; });
+  };
+  if (!finite(mean)) bad("mean", "values must be finite and within ±1e7");
+  for (std::size_t k = 0; k < components.size(); ++k)
+    if (!finite(components[k])) bad(fmt::format("components[{}]", k), "values must be finite and within ±1e7");
+  for (double v : variance)
+    if (!(v >= 0.0 && v <= kMaxBvhValue * kMaxBvhValue)) bad("variance", "values must be finite and not negative");
   if (step_sigma.size() != components.size()) bad("step_sigma", "needs one value per component");
   for (double s : step_sigma)
     if (!(s >= 0.0) || !std::isfinite(s)) bad("step_sigma", "values must be finite and not negative");
@@ -390,14 +400,7 @@ void write_pca_prior(const std::filesystem::path& path, const PcaPriorModel& mod
 }
 
 PcaPriorModel read_pca_prior(const std::filesystem::path& path) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path.string());
-  } catch (const YAML::BadFile&) {
-    fail_at(path, 0, "cannot be read");
-  } catch (const YAML::ParserException& e) {
-    fail_at(path, e.mark.line + 1, e.msg);
-  }
+  const YAML::Node root = load_yaml(read_text_file(path, text_kind::kMotionPrior), path);
   const YamlReader r{path};
   if (!root.IsMap()) fail_at(path, 0, "is not a YAML map");
   static const std::set<std::string> known{"type", "family", "frame_rate", "training_frames", "sources", "damping",
