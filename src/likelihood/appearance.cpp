@@ -113,26 +113,44 @@ AppearanceModel::AppearanceModel(const AppearanceOptions& options)
     : AppearanceModel(options, options.prior_table.empty() ? default_clothing_prior()
                                                             : load_clothing_prior(options.prior_table)) {}
 
-void AppearanceModel::collect(Renderer& renderer, const Skeleton& skeleton, const BodyModel& body,
-                              std::span<const double> frame, std::span<const Camera> views,
-                              std::span<const ViewObservation> observations, Observed& out) {
+std::vector<LabelledView> labelled_views(const BatchResult& rendered, std::span<const ViewObservation> observations) {
+  if (rendered.labels.empty() || static_cast<std::size_t>(rendered.views) < observations.size())
+    throw Error(fmt::format("appearance model: {} observations but a render of {} views{}", observations.size(),
+                            rendered.views, rendered.labels.empty() ? " without labels" : ""));
+  std::vector<LabelledView> out;
+  for (std::size_t v = 0; v < observations.size(); ++v) {
+    const ViewObservation& obs = observations[v];
+    const std::size_t offset = rendered.image_offsets[v];
+    out.push_back({{rendered.labels.data() + offset, static_cast<std::size_t>(obs.width) * obs.height}, rendered.rois[v], &obs});
+  }
+  return out;
+}
+
+std::vector<LabelledView> AppearanceModel::render(Renderer& renderer, const Skeleton& skeleton, const BodyModel& body,
+                                                  std::span<const double> frame, std::span<const Camera> views,
+                                                  std::span<const ViewObservation> observations) {
   if (observations.size() != views.size())
     throw Error(fmt::format("appearance model: {} views but {} observations", views.size(), observations.size()));
   BatchRequest request = label_request(skeleton, body, frame, views);
   request.observations = observations;   // validates the sizes against the cameras
   renderer.render(request, scratch_);
+  return labelled_views(scratch_, observations);
+}
+
+void AppearanceModel::collect(const BodyModel& body, std::span<const LabelledView> views, Observed& out) const {
   const int regions = body.atomic_region_count();
   out.counts.assign(static_cast<std::size_t>(regions) * kColourBins, 0);
   out.pixels.assign(regions, 0);
   const auto threshold = static_cast<std::uint8_t>(std::lround(255.0 * options_.update_foreground));
-  for (std::size_t v = 0; v < views.size(); ++v) {
-    const ViewObservation& obs = observations[v];
-    const std::uint32_t* labels = scratch_.labels.data() + scratch_.image_offsets[v];
-    const Roi& roi = scratch_.rois[v];
+  for (const LabelledView& view : views) {
+    const ViewObservation& obs = *view.observation;
+    if (view.labels.size() != static_cast<std::size_t>(obs.width) * obs.height)
+      throw Error(fmt::format("appearance model: {} labels for a {}x{} observation", view.labels.size(), obs.width, obs.height));
+    const Roi& roi = view.roi;
     for (int y = roi.y0; y < roi.y1; ++y)
       for (int x = roi.x0; x < roi.x1; ++x) {
         const std::size_t i = static_cast<std::size_t>(y) * obs.width + x;
-        const std::uint32_t label = labels[i];
+        const std::uint32_t label = view.labels[i];
         if (label == kBackgroundLabel || obs.foreground[i] < threshold) continue;
         const int r = body.dense_region(label);
         ++out.counts[static_cast<std::size_t>(r) * kColourBins + obs.bins[i]];
@@ -252,8 +270,18 @@ void AppearanceModel::fill_unseen(const BodyModel& body) {
 AppearanceSummary AppearanceModel::initialise(Renderer& renderer, const Skeleton& skeleton, const BodyModel& body,
                                               std::span<const double> frame, std::span<const Camera> views,
                                               std::span<const ViewObservation> observations) {
+  return initialise(body, render(renderer, skeleton, body, frame, views, observations));
+}
+
+AppearanceSummary AppearanceModel::update(Renderer& renderer, const Skeleton& skeleton, const BodyModel& body,
+                                          std::span<const double> frame, std::span<const Camera> views,
+                                          std::span<const ViewObservation> observations) {
+  return update(body, render(renderer, skeleton, body, frame, views, observations));
+}
+
+AppearanceSummary AppearanceModel::initialise(const BodyModel& body, std::span<const LabelledView> views) {
   Observed seen;
-  collect(renderer, skeleton, body, frame, views, observations, seen);
+  collect(body, views, seen);
   const int regions = body.atomic_region_count();
   groups_.group_of.assign(regions, kNoGroup);
   groups_.group_count = 0;
@@ -276,14 +304,12 @@ AppearanceSummary AppearanceModel::initialise(Renderer& renderer, const Skeleton
   return summary_;
 }
 
-AppearanceSummary AppearanceModel::update(Renderer& renderer, const Skeleton& skeleton, const BodyModel& body,
-                                          std::span<const double> frame, std::span<const Camera> views,
-                                          std::span<const ViewObservation> observations) {
+AppearanceSummary AppearanceModel::update(const BodyModel& body, std::span<const LabelledView> views) {
   if (!initialised()) throw Error("appearance model: update() before initialise()");
   if (static_cast<int>(groups_.group_of.size()) != body.atomic_region_count())
     throw Error("appearance model: the body model has a different number of regions than the model was built for");
   Observed seen;
-  collect(renderer, skeleton, body, frame, views, observations, seen);
+  collect(body, views, seen);
   const int regions = body.atomic_region_count();
   summary_ = {};
   std::vector<float> region_hist(kColourBins);

@@ -71,6 +71,25 @@ void Scorer::set_frame(std::span<const Camera> views, std::span<const ViewObserv
 }
 
 void Scorer::score(std::span<const double> frames, std::span<double> log_likelihood, std::vector<CueTerms>* terms) {
+  evaluate(frames, log_likelihood, terms, views_, observations_, false);
+}
+
+CueTerms Scorer::score_with_labels(std::span<const double> frame, std::span<const Camera> more_views,
+                                   std::span<const ViewObservation> more_observations) {
+  if (more_views.size() != more_observations.size())
+    throw Error(fmt::format("scorer: {} more views but {} observations", more_views.size(), more_observations.size()));
+  labelled_views_.assign(views_.begin(), views_.end());
+  labelled_views_.insert(labelled_views_.end(), more_views.begin(), more_views.end());
+  labelled_observations_.assign(observations_.begin(), observations_.end());
+  labelled_observations_.insert(labelled_observations_.end(), more_observations.begin(), more_observations.end());
+  double ll = 0.0;
+  std::vector<CueTerms> terms;
+  evaluate(frame, std::span<double>(&ll, 1), &terms, labelled_views_, labelled_observations_, true);
+  return terms.front();
+}
+
+void Scorer::evaluate(std::span<const double> frames, std::span<double> log_likelihood, std::vector<CueTerms>* terms,
+                      std::span<const Camera> views, std::span<const ViewObservation> observations, bool labels) {
   const auto begin = Clock::now();
   if (appearance_ == nullptr) throw Error("scorer: score() before set_frame()");
   const int C = skeleton_.channel_count;
@@ -87,11 +106,12 @@ void Scorer::score(std::span<const double> frames, std::span<double> log_likelih
   request.body = &body_;
   request.hypotheses = n;
   request.poses = frames;
-  request.views = views_;
-  request.observations = observations_;
+  request.views = views;
+  request.observations = observations;
   request.groups = dynamic ? &appearance_->groups() : &part_groups_;
   if (dynamic) request.reference = appearance_->reference();
   request.outputs.histograms = counts;
+  request.outputs.labels = labels;
   const auto render_start = Clock::now();
   renderer_.render(request, result_);
   const auto render_end = Clock::now();

@@ -380,9 +380,8 @@ nlohmann::json run_track(const TrackJob& job) {
     jsonl << record.to_json(tracker.search_space()).dump() << '\n';
     motion.motion.values.insert(motion.motion.values.end(), record.channels.begin(), record.channels.end());
     if (job.overlays) {
-      const std::vector<cv::Mat> labels = tracker.labels(record.channels);
       for (int v = 0; v < V; ++v) {
-        const cv::Mat image = overlay_image(tracker.observer(v).working_image(), labels[static_cast<std::size_t>(v)]);
+        const cv::Mat image = overlay_image(tracker.observer(v).working_image(), record.labels[static_cast<std::size_t>(v)]);
         overlays[static_cast<std::size_t>(v)].write(image);
         if (job.overlay_png) {
           const auto dir = folder.path() / fmt::format("overlay_cam{}", v + 1);

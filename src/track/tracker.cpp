@@ -38,7 +38,32 @@ const nlohmann::json& key(const nlohmann::json& j, const char* name) {
   return *it;
 }
 
+// Item `item`'s labels of a render with labels, as an image of its own (CV_32S).
+cv::Mat label_image(const BatchResult& result, std::size_t item, const Camera& camera) {
+  return cv::Mat(camera.height, camera.width, CV_32S,
+                 const_cast<std::uint32_t*>(result.labels.data() + result.image_offsets[item]))
+      .clone();
+}
+
 }  // namespace
+
+// The tracker's renderer, counting its calls (FrameRecord::renders).
+class Tracker::CountingRenderer final : public Renderer {
+public:
+  explicit CountingRenderer(std::unique_ptr<Renderer> inner) : inner_(std::move(inner)) {}
+  std::string_view backend() const override { return inner_->backend(); }
+  std::string device() const override { return inner_->device(); }
+  void render(const BatchRequest& request, BatchResult& result) override {
+    ++calls_;
+    inner_->render(request, result);
+  }
+  std::vector<std::string> validation_messages() const override { return inner_->validation_messages(); }
+  long calls() const { return calls_; }
+
+private:
+  std::unique_ptr<Renderer> inner_;
+  long calls_ = 0;
+};
 
 void TrackerOptions::validate() const {
   const auto names = optimizer_names();
@@ -209,6 +234,7 @@ nlohmann::json FrameRecord::to_json(const SearchSpace& space) const {
                       {"terms", terms_json(terms)},
                       {"hypotheses", search.evaluations},
                       {"batches", search.batches},
+                      {"renders", renders},
                       {"termination", search.optimizer.empty() ? "initial pose" : search.termination},
                       {"views", views_used},
                       {"view_foreground", view_foreground},
@@ -220,8 +246,7 @@ nlohmann::json FrameRecord::to_json(const SearchSpace& space) const {
                         {"appearance", appearance_ms},
                         {"total", total_ms}}}};
   if (!search.details.empty()) j["search"] = search.details;   // the optimiser's own report (levels, layers, ...)
-  // The search's best score and the truth's, both against the appearance model before this
-  // frame's update (`score` is after it).
+  // The truth's score and the search's best, against the appearance model the search used (as `score`).
   if (truth)
     j["truth"] = {{"score", truth->total},
                   {"search_score", search.best_score},
@@ -256,7 +281,7 @@ Tracker::Tracker(InitialPose init, std::vector<Camera> cameras, const TrackerOpt
   ro.backend = options_.backend;
   ro.validation = options_.validation;
   ro.faults = options_.faults;
-  renderer_ = make_renderer(ro);
+  renderer_ = std::make_unique<CountingRenderer>(make_renderer(ro));
 
   ObserverOptions oo;
   oo.work_size = options_.work_size;
@@ -265,12 +290,14 @@ Tracker::Tracker(InitialPose init, std::vector<Camera> cameras, const TrackerOpt
   oo.background.threshold = options_.foreground_threshold;
   oo.edges = likelihood_.edge_weight > 0.0;
   for (const Camera& camera : cameras) {
-    observers_.push_back(std::make_unique<ViewObserver>(camera, oo));
-    views_.push_back(observers_.back()->camera());
+    TrackedView view;
+    view.observer = std::make_unique<ViewObserver>(camera, oo);
+    view.camera = view.observer->camera();
+    views_.push_back(std::move(view));
   }
   cv::Size coarse = options_.coarse_work_size;
   if (coarse.width == 0 && options_.coarse_work_fraction > 0.0 && options_.optimizer == "c2f" && likelihood_.edge_weight == 0.0) {
-    const Camera& work = views_.front();
+    const Camera& work = views_.front().camera;
     const cv::Size scaled{static_cast<int>(std::lround(options_.coarse_work_fraction * work.width)),
                           static_cast<int>(std::lround(options_.coarse_work_fraction * work.height))};
     if (scaled.area() >= TrackerOptions::k_min_coarse_pixels && scaled != cv::Size(work.width, work.height)) coarse = scaled;
@@ -280,11 +307,11 @@ Tracker::Tracker(InitialPose init, std::vector<Camera> cameras, const TrackerOpt
     if (options_.optimizer != "c2f")
       throw Error(fmt::format("track: --coarse-work-size is for c2f only (the optimizer is {})", options_.optimizer));
     if (likelihood_.edge_weight > 0.0) throw Error("track: --coarse-work-size does not support the edge cue (edge_weight > 0)");
-    const Camera& work = views_.front();
+    const Camera& work = views_.front().camera;
     if (coarse.width > work.width || coarse.height > work.height)
       throw Error(fmt::format("track: --coarse-work-size {}x{} is larger than the working size {}x{}", coarse.width,
                               coarse.height, work.width, work.height));
-    for (const Camera& view : views_) coarse_.emplace_back(view, coarse);
+    for (TrackedView& view : views_) view.coarse.emplace(view.camera, coarse);
   }
   set_shape({});
 
@@ -301,15 +328,15 @@ Tracker::~Tracker() = default;
 std::string Tracker::device() const { return renderer_->device(); }
 
 void Tracker::initialise_background(const std::vector<std::vector<cv::Mat>>& frames, BackgroundInit mode) {
-  if (frames.size() != observers_.size())
-    throw Error(fmt::format("track: background frames for {} views, the tracker has {}", frames.size(), observers_.size()));
-  for (std::size_t v = 0; v < observers_.size(); ++v) initialise_background(static_cast<int>(v), frames[v], mode);
+  if (frames.size() != views_.size())
+    throw Error(fmt::format("track: background frames for {} views, the tracker has {}", frames.size(), views_.size()));
+  for (std::size_t v = 0; v < views_.size(); ++v) initialise_background(static_cast<int>(v), frames[v], mode);
 }
 
 void Tracker::initialise_background(int view, std::span<const cv::Mat> frames, BackgroundInit mode) {
-  if (view < 0 || view >= static_cast<int>(observers_.size()))
-    throw Error(fmt::format("track: background frames for view {}, the tracker has {}", view + 1, observers_.size()));
-  observers_[static_cast<std::size_t>(view)]->initialise_background(frames, mode);
+  if (view < 0 || view >= static_cast<int>(views_.size()))
+    throw Error(fmt::format("track: background frames for view {}, the tracker has {}", view + 1, views_.size()));
+  views_[static_cast<std::size_t>(view)].observer->initialise_background(frames, mode);
   median_start_ = mode == BackgroundInit::Median;
 }
 
@@ -318,53 +345,72 @@ std::string Tracker::median_hint() const {
 }
 
 void Tracker::observe(std::span<const cv::Mat> frames, FrameRecord& record) {
-  if (frames.size() != observers_.size())
-    throw Error(fmt::format("track: {} frames for {} views", frames.size(), observers_.size()));
+  if (frames.size() != views_.size())
+    throw Error(fmt::format("track: {} frames for {} views", frames.size(), views_.size()));
   const auto start = Clock::now();
-  observations_.clear();
-  for (std::size_t v = 0; v < observers_.size(); ++v) {
-    observers_[v]->observe(frames[v]);
-    observations_.push_back(observers_[v]->view());
-    if (!coarse_.empty()) coarse_[v].update(*observers_[v]);
+  for (std::size_t v = 0; v < views_.size(); ++v) {
+    TrackedView& view = views_[v];
+    view.observer->observe(frames[v]);
+    view.observation = view.observer->view();
+    if (view.coarse) view.coarse->update(*view.observer);
   }
   record.observe_ms = ms_since(start);
 }
 
-std::vector<double> Tracker::view_foreground(std::span<const double> channels) {
-  const std::vector<cv::Mat> silhouettes = labels(channels);
-  std::vector<double> seen;
-  for (std::size_t v = 0; v < silhouettes.size(); ++v) {
-    const cv::Mat fg(observations_[v].height, observations_[v].width, CV_8U,
-                     const_cast<std::uint8_t*>(observations_[v].foreground.data()));
-    const cv::Mat model = silhouettes[v] != 0;
-    seen.push_back(cv::countNonZero(model) == 0 ? 0.0 : cv::mean(fg, model)[0] / 255.0);
+void Tracker::select_views(FrameRecord& record) {
+  for (std::size_t v = 0; v < views_.size(); ++v) {
+    TrackedView& view = views_[v];
+    const ViewObservation& obs = view.observation;
+    const cv::Mat fg(obs.height, obs.width, CV_8U, const_cast<std::uint8_t*>(obs.foreground.data()));
+    const cv::Mat model = view.estimate_labels != 0;
+    const double seen = cv::countNonZero(model) == 0 ? 0.0 : cv::mean(fg, model)[0] / 255.0;
+    record.view_foreground.push_back(seen);
+    view.active = seen >= options_.lost_view_foreground;
+    if (!view.active) record.lost_views.push_back(static_cast<int>(v));
   }
-  return seen;
+  scorer_targeted_ = false;   // its spans are into the arrays rebuilt here
+  cameras_.clear();
+  observations_.clear();
+  order_.clear();
+  coarse_cameras_.clear();
+  coarse_observations_.clear();
+  for (const bool active : {true, false})
+    for (std::size_t v = 0; v < views_.size(); ++v) {
+      const TrackedView& view = views_[v];
+      if (view.active != active) continue;
+      cameras_.push_back(view.camera);
+      observations_.push_back(view.observation);
+      order_.push_back(v);
+      if (active && view.coarse) {
+        coarse_cameras_.push_back(view.coarse->camera());
+        coarse_observations_.push_back(view.coarse->view());
+      }
+    }
+  active_count_ = views_.size() - record.lost_views.size();
+  record.views_used = static_cast<int>(active_count_);
 }
 
-void Tracker::select_views(std::span<const double> channels, FrameRecord& record) {
-  record.view_foreground = view_foreground(channels);
-  active_views_.clear();
-  active_observations_.clear();
-  active_coarse_views_.clear();
-  active_coarse_observations_.clear();
-  for (std::size_t v = 0; v < views_.size(); ++v) {
-    if (record.view_foreground[v] < options_.lost_view_foreground) {
-      record.lost_views.push_back(static_cast<int>(v));
-      continue;
-    }
-    active_views_.push_back(views_[v]);
-    active_observations_.push_back(observations_[v]);
-    if (!coarse_.empty()) {
-      active_coarse_views_.push_back(coarse_[v].camera());
-      active_coarse_observations_.push_back(coarse_[v].view());
-    }
+void Tracker::target_scorer() {
+  scorer_->set_frame(active_cameras(), active_observations(), appearance_);
+  scorer_targeted_ = true;
+}
+
+void Tracker::render_estimate(std::span<const double> channels, FrameRecord& record) {
+  require_scorer_frame();
+  record.terms = scorer_->score_with_labels(channels, std::span(cameras_).subspan(active_count_),
+                                            std::span(observations_).subspan(active_count_));
+  const BatchResult& result = scorer_->last_result();
+  record.labels.resize(views_.size());
+  for (std::size_t k = 0; k < order_.size(); ++k) {
+    const std::size_t v = order_[k];
+    record.labels[v] = views_[v].estimate_labels = label_image(result, k, cameras_[k]);
   }
-  record.views_used = static_cast<int>(active_views_.size());
 }
 
 FrameRecord Tracker::track(std::span<const cv::Mat> frames, int index, std::span<const double> truth) {
   const auto start = Clock::now();
+  const long calls = renderer_->calls();
+  long search_calls = 0;   // the optimiser's and the shape fit's, which FrameRecord::renders leaves out
   FrameRecord record;
   record.frame = index;
   observe(frames, record);
@@ -375,43 +421,51 @@ FrameRecord Tracker::track(std::span<const cv::Mat> frames, int index, std::span
   if (!started_) {
     // A view the given pose does not project into, or whose foreground does not hold the person
     // there, could never be tracked in (a view that loses the person later is left out instead).
-    const std::vector<cv::Mat> silhouettes = labels(init_.frame);
-    for (std::size_t v = 0; v < silhouettes.size(); ++v)
-      if (cv::countNonZero(silhouettes[v]) == 0)
+    const BatchResult& given = render_labels(init_.frame);
+    for (std::size_t v = 0; v < views_.size(); ++v) {
+      views_[v].estimate_labels = label_image(given, v, views_[v].camera);
+      if (cv::countNonZero(views_[v].estimate_labels) == 0)
         throw Error(fmt::format("{}: the initial pose is not in view of camera {} ('{}')", init_.source, v + 1,
-                                views_[v].name));
-    select_views(init_.frame, record);
+                                views_[v].camera.name));
+    }
+    select_views(record);
     if (!record.lost_views.empty()) {
       const auto v = static_cast<std::size_t>(record.lost_views.front());
       throw Error(fmt::format("{}: the person is not visible in camera {} ('{}') at the initial pose: mean foreground "
                               "{:.3f} under the model, below {}{}",
-                              init_.source, v + 1, views_[v].name, record.view_foreground[v], options_.lost_view_foreground,
-                              median_hint()));
+                              init_.source, v + 1, views_[v].camera.name, record.view_foreground[v],
+                              options_.lost_view_foreground, median_hint()));
     }
     // The given pose is this frame's estimate: the body's shape is fitted at it, then the
-    // appearance model starts from it.
+    // appearance model starts from it. Every view is active, in order.
     const auto a = Clock::now();
     if (options_.fit_shape) {
-      shape_fit_ = fit_shape(*renderer_, skeleton, mapping_body_, init_.frame, views_, observations_, options_.shape_fit);
+      const long before = renderer_->calls();
+      shape_fit_ = fit_shape(*renderer_, skeleton, mapping_body_, init_.frame, cameras_, observations_, options_.shape_fit);
+      search_calls += renderer_->calls() - before;
       set_shape(shape_fit_.shape);
     }
     try {
-      appearance_.initialise(*renderer_, skeleton, body_, init_.frame, views_, observations_);
+      if (options_.fit_shape)
+        appearance_.initialise(*renderer_, skeleton, body_, init_.frame, cameras_, observations_);
+      else   // the given pose's labels are of this body
+        appearance_.initialise(body_, labelled_views(given, observations_));
     } catch (const Error& e) {
       throw Error(std::string(e.what()) + median_hint());
     }
     record.appearance_ms = ms_since(a);
     started_ = true;
+    target_scorer();
+    finish(state_.estimate, record);
+    render_estimate(record.channels, record);
   } else {
     // Views where the last estimate finds no person (occluded, out of view) sit this frame out.
-    std::vector<double> last(C);
-    pose_.to_frame(state_.estimate, last);
-    select_views(last, record);
-    if (active_views_.empty())
+    select_views(record);
+    if (active_count_ == 0)
       throw Error(fmt::format("track: frame {}: the person is lost in every view (mean foreground under the model "
                               "below {} in all {})",
                               index, options_.lost_view_foreground, views_.size()));
-    scorer_->set_frame(active_views_, active_observations_, appearance_);
+    target_scorer();
     if (options_.search_from_truth) {
       if (truth.empty()) throw Error(fmt::format("track: frame {}: search_from_truth needs the frame's true pose", index));
       std::vector<double> from(n);
@@ -431,25 +485,27 @@ FrameRecord Tracker::track(std::span<const cv::Mat> frames, int index, std::span
       };
     };
     const BatchObjective objective = objective_of(*scorer_);
+    const long before = renderer_->calls();
     if (coarse_scorer_) {
-      coarse_scorer_->set_frame(active_coarse_views_, active_coarse_observations_, appearance_);
+      coarse_scorer_->set_frame(coarse_cameras_, coarse_observations_, appearance_);
       record.search = optimizer_->step_with_coarse(space_, objective, objective_of(*coarse_scorer_), state_);
     } else {
       record.search = optimizer_->step(space_, objective, state_);
     }
+    search_calls += renderer_->calls() - before;
     record.render_ms = render_ms;
     record.search_ms = record.search.host_ms;
-    std::vector<double> best(C);
-    pose_.to_frame(state_.estimate, best);
-    if (!truth.empty()) {
-      record.truth = score_pose(truth);
-      record.truth_estimate = score_pose(best);
-    }
+    finish(state_.estimate, record);
+    // The truth before the estimate's render, whose labels the appearance update reads; both
+    // against the model the search used.
+    if (!truth.empty()) record.truth = score_pose(truth);
+    render_estimate(record.channels, record);
+    if (!truth.empty()) record.truth_estimate = record.terms;
     const auto a = Clock::now();
-    appearance_.update(*renderer_, skeleton, body_, best, active_views_, active_observations_);
+    appearance_.update(body_, labelled_views(scorer_->last_result(), active_observations()));
     record.appearance_ms = ms_since(a);
   }
-  finish(state_.estimate, record);
+  record.renders = static_cast<int>(renderer_->calls() - calls - search_calls);
   record.total_ms = ms_since(start);
   return record;
 }
@@ -457,6 +513,7 @@ FrameRecord Tracker::track(std::span<const cv::Mat> frames, int index, std::span
 FrameRecord Tracker::predict(int index) {
   if (!started_) throw Error(fmt::format("frame {}: the first tracked frame cannot be predicted", index));
   const auto start = Clock::now();
+  const long calls = renderer_->calls();
   FrameRecord record;
   record.frame = index;
   std::vector<double> next = state_.estimate;
@@ -467,6 +524,8 @@ FrameRecord Tracker::predict(int index) {
   record.search.optimizer = "predict";
   record.search.termination = "predicted (corrupt frame)";
   finish(state_.estimate, record);
+  render_estimate(record.channels, record);   // against the last observed frame
+  record.renders = static_cast<int>(renderer_->calls() - calls);
   record.total_ms = ms_since(start);
   return record;
 }
@@ -479,7 +538,6 @@ void Tracker::finish(std::span<const double> params, FrameRecord& record) {
   // The mapping's markers: a fitted head length must not move the head-top marker, which eval
   // (and synth's truth) define on the mapping's head.
   record.markers = humaneva_markers(skeleton, mapping_body_, record.channels);
-  record.terms = score_pose(record.channels);
 }
 
 void Tracker::set_shape(std::vector<PartShape> shape) {
@@ -487,27 +545,35 @@ void Tracker::set_shape(std::vector<PartShape> shape) {
   // The scorer's collision capsules come from the radii. The search space keeps the mapping's
   // steps: they are the search's units, not the model's.
   scorer_ = std::make_unique<Scorer>(*renderer_, init_.skeleton.skeleton, body_, likelihood_, &pose_);
-  if (!coarse_.empty())
+  scorer_targeted_ = false;
+  if (views_.front().coarse)
     coarse_scorer_ = std::make_unique<Scorer>(*renderer_, init_.skeleton.skeleton, body_, likelihood_, &pose_);
   shape_fit_.shape = std::move(shape);
 }
 
+void Tracker::require_scorer_frame() const {
+  if (!scorer_targeted_) throw Error("track: no frame observed (since the start or the restore) to score a pose against");
+}
+
 CueTerms Tracker::score_pose(std::span<const double> channels) {
-  scorer_->set_frame(active_views_, active_observations_, appearance_);
+  require_scorer_frame();
   std::vector<CueTerms> terms;
   double ll = 0.0;
   scorer_->score(channels, std::span<double>(&ll, 1), &terms);
   return terms[0];
 }
 
+const BatchResult& Tracker::render_labels(std::span<const double> channels) {
+  std::vector<Camera> cameras;
+  for (const TrackedView& view : views_) cameras.push_back(view.camera);
+  renderer_->render(label_request(init_.skeleton.skeleton, body_, channels, cameras), labels_);
+  return labels_;
+}
+
 std::vector<cv::Mat> Tracker::labels(std::span<const double> channels) {
-  BatchResult result;
-  renderer_->render(label_request(init_.skeleton.skeleton, body_, channels, views_), result);
+  const BatchResult& result = render_labels(channels);
   std::vector<cv::Mat> out;
-  for (std::size_t v = 0; v < views_.size(); ++v)
-    out.push_back(cv::Mat(views_[v].height, views_[v].width, CV_32S,
-                          const_cast<std::uint32_t*>(result.labels.data() + result.image_offsets[v]))
-                      .clone());
+  for (std::size_t v = 0; v < views_.size(); ++v) out.push_back(label_image(result, v, views_[v].camera));
   return out;
 }
 
@@ -520,8 +586,8 @@ nlohmann::json Tracker::state(bool backgrounds) const {
     out["appearance"] = nlohmann::json::binary(std::vector<std::uint8_t>(text.begin(), text.end()));
   }
   nlohmann::json models = nlohmann::json::array();
-  for (const auto& o : observers_)
-    if (backgrounds) models.push_back(nlohmann::json::binary(o->state_bytes()));
+  for (const TrackedView& view : views_)
+    if (backgrounds) models.push_back(nlohmann::json::binary(view.observer->state_bytes()));
   out["backgrounds"] = std::move(models);
   nlohmann::json shape = nlohmann::json::array();   // per part: radius x, y, length, shift x, y, z
   for (const PartShape& s : shape_fit_.shape) shape.push_back({s.radius.x, s.radius.y, s.length, s.shift.x, s.shift.y, s.shift.z});
@@ -532,13 +598,13 @@ nlohmann::json Tracker::state(bool backgrounds) const {
 void Tracker::restore(const nlohmann::json& state) {
   if (!state.is_object()) throw Error("tracker state: not a JSON object");
   const auto& backgrounds = key(state, "backgrounds");
-  if (!backgrounds.is_array() || backgrounds.size() != observers_.size())
-    throw Error(fmt::format("tracker state: 'backgrounds' must hold one model per view ({})", observers_.size()));
+  if (!backgrounds.is_array() || backgrounds.size() != views_.size())
+    throw Error(fmt::format("tracker state: 'backgrounds' must hold one model per view ({})", views_.size()));
   TrackState track = TrackState::from_json(key(state, "track"));
   const bool started = key(state, "started").get<bool>();
-  for (std::size_t v = 0; v < observers_.size(); ++v) {
+  for (std::size_t v = 0; v < views_.size(); ++v) {
     if (!backgrounds[v].is_binary()) throw Error("tracker state: 'backgrounds' must hold binary values");
-    observers_[v]->read_state_bytes(backgrounds[v].get_binary());
+    views_[v].observer->read_state_bytes(backgrounds[v].get_binary());
   }
   if (started) {
     const auto& appearance = key(state, "appearance");
@@ -559,6 +625,13 @@ void Tracker::restore(const nlohmann::json& state) {
   }
   state_ = std::move(track);
   started_ = started;
+  scorer_targeted_ = false;   // no frame observed yet
+  // The next frame's visibility test reads the estimate's labels.
+  std::vector<double> channels(static_cast<std::size_t>(init_.skeleton.skeleton.channel_count));
+  if (started_) pose_.to_frame(state_.estimate, channels);
+  const BatchResult* rendered = started_ ? &render_labels(channels) : nullptr;
+  for (std::size_t v = 0; v < views_.size(); ++v)
+    views_[v].estimate_labels = rendered != nullptr ? label_image(*rendered, v, views_[v].camera) : cv::Mat();
 }
 
 double mpjpe_mm(std::span<const glm::dvec3> a, std::span<const glm::dvec3> b) {

@@ -35,18 +35,32 @@ struct AppearanceSummary {
   int observed_regions = 0;     // atomic regions with data this step
 };
 
+// One view of a pose rendered with labels, and the view's observation: the full-frame label
+// image (observation width × height), background outside `roi`.
+struct LabelledView {
+  std::span<const std::uint32_t> labels;
+  Roi roi;
+  const ViewObservation* observation = nullptr;
+};
+// Views [0, observations.size()) of hypothesis 0 of a render with labels (RenderOutputs::labels),
+// with their observations, in order. Views into `rendered`.
+std::vector<LabelledView> labelled_views(const BatchResult& rendered, std::span<const ViewObservation> observations);
+
 class AppearanceModel {
 public:
   AppearanceModel(const AppearanceOptions& options, ClothingPrior prior);
   explicit AppearanceModel(const AppearanceOptions& options = {});   // prior from options.prior_table
 
-  // Renders `frame` (channel values) in every view with labels, accumulates a histogram per atomic
+  // From a pose's labels in every view (rendered by the caller): accumulates a histogram per atomic
   // region over foreground pixels, groups them (merge by eq. 9 from one group per region).
+  AppearanceSummary initialise(const BodyModel& body, std::span<const LabelledView> views);
+  // Eq. (12) H_t = c H'_t + (1 − c) H_{t−1} per group from the best pose's labels, then split (an atomic
+  // region whose similarity to its group below split_threshold) and merge (eq. 9) among groups.
+  AppearanceSummary update(const BodyModel& body, std::span<const LabelledView> views);
+  // The same, rendering `frame` (channel values) in `views` with labels first.
   AppearanceSummary initialise(Renderer& renderer, const Skeleton& skeleton, const BodyModel& body,
                                std::span<const double> frame, std::span<const Camera> views,
                                std::span<const ViewObservation> observations);
-  // Eq. (12) H_t = c H'_t + (1 − c) H_{t−1} per group from the best pose, then split (an atomic region whose
-  // similarity to its group below split_threshold) and merge (eq. 9) among groups.
   AppearanceSummary update(Renderer& renderer, const Skeleton& skeleton, const BodyModel& body,
                            std::span<const double> frame, std::span<const Camera> views,
                            std::span<const ViewObservation> observations);
@@ -65,9 +79,11 @@ public:
 
 private:
   struct Observed;
-  void collect(Renderer& renderer, const Skeleton& skeleton, const BodyModel& body,
-               std::span<const double> frame, std::span<const Camera> views,
-               std::span<const ViewObservation> observations, Observed& out);
+  void collect(const BodyModel& body, std::span<const LabelledView> views, Observed& out) const;
+  // `frame`'s labels in `views` (into scratch_).
+  std::vector<LabelledView> render(Renderer& renderer, const Skeleton& skeleton, const BodyModel& body,
+                                   std::span<const double> frame, std::span<const Camera> views,
+                                   std::span<const ViewObservation> observations);
   int merge(const BodyModel& body);
   void fill_unseen(const BodyModel& body);
 

@@ -54,12 +54,22 @@ public:
 
   // frames: n × skeleton.channel_count values; one renderer call for all n hypotheses.
   void score(std::span<const double> frames, std::span<double> log_likelihood, std::vector<CueTerms>* terms = nullptr);
+  // score() of one pose whose labels come from the same renderer call, in the frame's views and
+  // then in `more_views` (with their observations; the terms count the frame's views only):
+  // last_result() holds the labels, the frame's views first. The tracker's one render of its
+  // estimate per frame, which the appearance update and the overlays read.
+  CueTerms score_with_labels(std::span<const double> frame, std::span<const Camera> more_views = {},
+                             std::span<const ViewObservation> more_observations = {});
 
   const ScorerTimes& times() const { return times_; }          // of the last score()
   std::uint64_t hypotheses_scored() const { return scored_; }
   const BatchResult& last_result() const { return result_; }
 
 private:
+  // Renders `frames` in `views` (the frame's views first) and scores them over the frame's views.
+  void evaluate(std::span<const double> frames, std::span<double> log_likelihood, std::vector<CueTerms>* terms,
+                std::span<const Camera> views, std::span<const ViewObservation> observations, bool labels);
+
   Renderer& renderer_;
   const Skeleton& skeleton_;
   const BodyModel& body_;
@@ -69,6 +79,8 @@ private:
   std::vector<double> rest_params_, params_;
   std::span<const Camera> views_;
   std::span<const ViewObservation> observations_;
+  std::vector<Camera> labelled_views_;   // score_with_labels: the frame's views and the more
+  std::vector<ViewObservation> labelled_observations_;
   const AppearanceModel* appearance_ = nullptr;
   RegionGroups part_groups_;
   std::vector<double> image_fg_;   // Σ_I fg per view, 1/255 units

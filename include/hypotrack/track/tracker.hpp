@@ -2,9 +2,11 @@
 // The Tracker loop (BRIEF §8): per sequence it owns the skeleton and body, the pose and search
 // spaces, one ViewObserver per view, the appearance model, the Scorer and an Optimizer. Per frame:
 // observe every view, set the scorer's frame, hand the optimiser a BatchObjective that maps whole
-// batches of parameter vectors to channel frames and scores them in ONE call, then update the
-// appearance model (eq. 12) from the best pose. Everything that carries over between frames is
-// one JSON value (state() / restore()), so a checkpointed run resumes byte-identically.
+// batches of parameter vectors to channel frames and scores them in ONE call, then render the
+// best pose once (its terms and labels in every view) and update the appearance model (eq. 12)
+// from those labels; the overlays and the next frame's visibility test read them too. Everything
+// that carries over between frames is one JSON value (state() / restore()), so a checkpointed run
+// resumes byte-identically.
 #include <cstdint>
 #include <filesystem>
 #include <memory>
@@ -99,10 +101,19 @@ struct FrameRecord {
   std::vector<double> channels;            // the estimate as channel values (skeleton order)
   std::vector<double> dofs;                // the estimate in the search space
   std::vector<glm::dvec3> markers;         // humaneva_markers, metres
-  CueTerms terms;                          // of the estimate
+  // Of the estimate, against the appearance model the search used (on the first frame, the one
+  // initialised from it).
+  CueTerms terms;
   OptimizerSummary search;                 // empty optimizer name for the first frame (the given pose)
   std::optional<CueTerms> truth;           // diagnostics: a given true pose's terms, scored as the search scored,
-  std::optional<CueTerms> truth_estimate;  // and the estimate's, against the same appearance model
+  std::optional<CueTerms> truth_estimate;  // and the estimate's (= terms)
+  // Per view: the estimate's model labels at the working size (CV_32S, as Tracker::labels gives
+  // them), from the frame's one render of the estimate: for overlays.
+  std::vector<cv::Mat> labels;
+  // Renderer calls of this frame outside its searches (the optimiser's batches, the first frame's
+  // shape fit): one per searched or predicted frame (the estimate), one more for a given truth;
+  // on the first frame the given pose's labels, the fitted body's (with fit_shape) and the estimate.
+  int renders = 0;
   int views_used = 0;
   std::vector<double> view_foreground;     // per view: mean p_f under the model at the last estimate (the person seen)
   std::vector<int> lost_views;             // views left out of this frame (0-based)
@@ -140,17 +151,19 @@ public:
   // Throws Error before the first frame, which must be observed.
   FrameRecord predict(int index);
 
-  // The terms of a pose (channel values) against the last tracked frame and the appearance model
-  // as it is now (diagnostics: the truth's score against the estimate's).
+  // The terms of a pose (channel values) as the last tracked frame's search scored: against that
+  // frame's views (those the search used) and observations, and the appearance model as it is
+  // now (after that frame's update). Throws Error before a frame has been tracked (or after a
+  // restore(), until the next one).
   CueTerms score_pose(std::span<const double> channels);
   // Model labels of a pose (channel values) in every view at the working size, for overlays.
   std::vector<cv::Mat> labels(std::span<const double> channels);
-  const ViewObserver& observer(int view) const { return *observers_[static_cast<std::size_t>(view)]; }
+  const ViewObserver& observer(int view) const { return *views_[static_cast<std::size_t>(view)].observer; }
   // Whether the backgrounds started from the clip's temporal median (no empty frames or scene given).
   bool median_start() const { return median_start_; }
   // The size c2f's coarse stages score at (TrackerOptions::coarse_work_size); {0, 0} when none.
   cv::Size coarse_work_size() const { return options_.coarse_work_size; }
-  int views() const { return static_cast<int>(observers_.size()); }
+  int views() const { return static_cast<int>(views_.size()); }
 
   const Skeleton& skeleton() const { return init_.skeleton.skeleton; }
   const BvhFile& skeleton_file() const { return init_.skeleton; }
@@ -169,11 +182,33 @@ public:
   void restore(const nlohmann::json& state);   // throws Error naming the key
 
 private:
+  class CountingRenderer;
+  // One view: its observer, working-size camera and this frame's observation (and the coarse
+  // one), the last estimate's labels there, and whether this frame's search uses it.
+  struct TrackedView {
+    std::unique_ptr<ViewObserver> observer;
+    Camera camera;
+    ViewObservation observation;
+    std::optional<CoarseObservation> coarse;   // with coarse_work_size
+    cv::Mat estimate_labels;                   // CV_32S; empty before the first estimate
+    bool active = false;
+  };
+
   void observe(std::span<const cv::Mat> frames, FrameRecord& record);
-  // Mean p_f under the model of `channels` per view of the last observation (0 where it projects into no pixel).
-  std::vector<double> view_foreground(std::span<const double> channels);
-  // The views whose foreground holds the model of `channels` (all but the lost ones) become the active set.
-  void select_views(std::span<const double> channels, FrameRecord& record);
+  // Labels of `channels` in every view, geometry only (renders into labels_).
+  const BatchResult& render_labels(std::span<const double> channels);
+  // Mean p_f of this frame's observation under the last estimate's labels, per view (0 where it
+  // projects into no pixel); the views whose foreground holds it (all but the lost ones) become
+  // the active set, and the order of cameras_ and observations_.
+  void select_views(FrameRecord& record);
+  std::span<const Camera> active_cameras() const { return std::span(cameras_).first(active_count_); }
+  std::span<const ViewObservation> active_observations() const { return std::span(observations_).first(active_count_); }
+  // set_frame of the search's scorer: this frame's active views and the appearance model.
+  void target_scorer();
+  void require_scorer_frame() const;   // Error unless target_scorer() ran since the views last changed
+  // The frame's one render of the estimate `channels` (the scorer's frame set): its terms, and its
+  // labels in every view into the record and views_. Its result is the scorer's last_result().
+  void render_estimate(std::span<const double> channels, FrameRecord& record);
   void finish(std::span<const double> params, FrameRecord& record);
   void set_shape(std::vector<PartShape> shape);   // body_ and the scorer from the mapping's body
 
@@ -184,24 +219,28 @@ private:
   PoseSpace pose_;
   SearchSpace space_;
   LikelihoodConfig likelihood_;
-  std::unique_ptr<Renderer> renderer_;
-  std::vector<std::unique_ptr<ViewObserver>> observers_;
-  std::vector<Camera> views_;
+  std::unique_ptr<CountingRenderer> renderer_;
+  std::vector<TrackedView> views_;
+  // Derived from views_ by select_views: the active views' cameras and observations first (the
+  // search's), then the others' (the estimate's render covers every view); order_ maps them to
+  // views_. The coarse ones: the active views'.
+  std::vector<Camera> cameras_;
   std::vector<ViewObservation> observations_;
-  std::vector<Camera> active_views_;             // the views that see the person this frame, and their observations
-  std::vector<ViewObservation> active_observations_;
-  std::vector<CoarseObservation> coarse_;        // per view, with coarse_work_size
-  std::vector<Camera> active_coarse_views_;
-  std::vector<ViewObservation> active_coarse_observations_;
+  std::vector<std::size_t> order_;
+  std::size_t active_count_ = 0;
+  std::vector<Camera> coarse_cameras_;
+  std::vector<ViewObservation> coarse_observations_;
   std::unique_ptr<Scorer> coarse_scorer_;
   AppearanceModel appearance_;
   std::unique_ptr<Scorer> scorer_;
+  bool scorer_targeted_ = false;   // scorer_ holds the last observed frame's active views
   std::unique_ptr<Optimizer> optimizer_;
   TrackState state_;
   bool started_ = false;
   bool median_start_ = false;   // the backgrounds started from a temporal median: for the first frame's errors
   std::string median_hint() const;   // " (the background started from ...)" after a median start, else ""
   std::vector<double> frames_scratch_;
+  BatchResult labels_;
 };
 
 // A summary's "coarse_work_size": [W, H], or null when the tracker has none.
