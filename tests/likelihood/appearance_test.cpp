@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 #include <functional>
 #include <numeric>
@@ -53,6 +54,35 @@ TEST(Appearance, MergesIdenticalHistogramsAndSplitsAfterAColourChange) {
   }
   EXPECT_TRUE(s.ref(model, 0, kA) == 1.0f || s.ref(model, 1, kA) == 1.0f);
   EXPECT_TRUE(s.ref(model, 0, kB) == 1.0f || s.ref(model, 1, kB) == 1.0f);
+}
+
+// initialise/update from labels the caller rendered (the tracker's one render of its estimate)
+// give the model the renderer overloads give; a render without labels is refused.
+TEST(Appearance, LearnsFromLabelsTheCallerRendered) {
+  Grouping s;
+  s.paint([](int, int) { return kA; });
+  ViewObservation obs = s.observation();
+  const std::span<const ViewObservation> observations(&obs, 1);
+  AppearanceModel rendering, given;
+  rendering.initialise(*s.renderer, s.skeleton, s.body, s.pose, s.views, observations);
+  BatchRequest request = label_request(s.skeleton, s.body, s.pose, s.views);
+  request.observations = observations;
+  BatchResult result;
+  s.renderer->render(request, result);
+  given.initialise(s.body, labelled_views(result, observations));
+  s.paint([](int, int y) { return y < 32 ? kB : kA; });
+  obs = s.observation();
+  const AppearanceSummary a = rendering.update(*s.renderer, s.skeleton, s.body, s.pose, s.views, observations);
+  const AppearanceSummary b = given.update(s.body, labelled_views(result, observations));
+  EXPECT_EQ(a.groups, b.groups);
+  EXPECT_EQ(a.splits, b.splits);
+  EXPECT_EQ(rendering.groups().group_of, given.groups().group_of);
+  EXPECT_TRUE(std::equal(rendering.reference().begin(), rendering.reference().end(), given.reference().begin(),
+                         given.reference().end()));
+  BatchRequest geometry = request;
+  geometry.outputs.labels = false;
+  s.renderer->render(geometry, result);
+  EXPECT_THROW(labelled_views(result, observations), Error);
 }
 
 TEST(Appearance, UpdateBlendsWithRateC) {

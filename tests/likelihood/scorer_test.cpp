@@ -92,6 +92,36 @@ TEST(Scorer, TruePoseBeatsOneStepInEachUpperArmDof) {
   }
 }
 
+// score_with_labels: score()'s terms of one pose over the frame's views, and from the same call
+// the labels in those views and in more (a view left out of the frame): label_request's labels.
+TEST(Scorer, ScoresWithLabelsInTheFramesViewsAndMore) {
+  RealScene s;
+  RendererOptions o;
+  o.backend = "embree";
+  const auto renderer = make_renderer(o);
+  const SyntheticFrames frames = render_synthetic_frames(*renderer, s.bvh.skeleton, s.body, s.pose, s.views);
+  LikelihoodConfig config;
+  AppearanceModel appearance(config.appearance);
+  appearance.initialise(*renderer, s.bvh.skeleton, s.body, s.pose, s.views, frames.observations);
+  Scorer scorer(*renderer, s.bvh.skeleton, s.body, config, &s.space);
+  const std::span<const Camera> views(s.views);
+  const std::span<const ViewObservation> observations(frames.observations);
+  scorer.set_frame(views.first(1), observations.first(1), appearance);
+  std::vector<CueTerms> terms;
+  double ll = 0.0;
+  scorer.score(s.pose, std::span(&ll, 1), &terms);
+  const CueTerms with_labels = scorer.score_with_labels(s.pose, views.subspan(1), observations.subspan(1));
+  EXPECT_EQ(with_labels.total, ll);
+  EXPECT_EQ(with_labels.model_pixels, terms[0].model_pixels);
+  const BatchResult& labelled = scorer.last_result();
+  ASSERT_EQ(labelled.views, 2);
+  BatchResult plain;
+  renderer->render(label_request(s.bvh.skeleton, s.body, s.pose, views), plain);
+  EXPECT_EQ(labelled.labels, plain.labels);
+  EXPECT_EQ(labelled.image_offsets, plain.image_offsets);
+  EXPECT_THROW(scorer.score_with_labels(s.pose, views.subspan(1), {}), Error);
+}
+
 TEST(Priors, SegmentDistanceAndCollision) {
   EXPECT_NEAR(segment_distance({0, 0, 0}, {1, 0, 0}, {0.5, 1, 0}, {0.5, 2, 0}), 1.0, 1e-12);
   EXPECT_NEAR(segment_distance({0, 0, 0}, {1, 0, 0}, {2, 0, 1}, {2, 0, 3}), std::sqrt(2.0), 1e-12);

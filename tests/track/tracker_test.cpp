@@ -205,9 +205,12 @@ TEST_P(TrackerStateTest, StateRestoredMidSequenceContinuesExactly) {
   Tracker resumed(j.init, cameras, j.options);
   resumed.restore(nlohmann::json::from_cbor(nlohmann::json::to_cbor(saved)));   // serialised: binary values stay binary
   EXPECT_EQ(resumed.state().dump(), saved.dump());
+  EXPECT_THROW(resumed.score_pose(expected.channels), Error);   // no frame observed yet to score against
   const FrameRecord got = resumed.track(frames_at(first + 2), first + 2);
   EXPECT_EQ(got.channels, expected.channels);
   EXPECT_EQ(got.terms.total, expected.terms.total);
+  EXPECT_EQ(got.renders, expected.renders);
+  EXPECT_EQ(got.view_foreground, expected.view_foreground);   // from the labels the restore rendered
   EXPECT_EQ(resumed.state().dump(), whole.state().dump());
 
   EXPECT_THROW(resumed.restore(nlohmann::json{{"started", true}}), Error);
@@ -232,6 +235,34 @@ TEST_F(TrackerTest, TruthIsScoredAsTheSearchScored) {
     const nlohmann::json line = r.to_json(t.search_space());
     EXPECT_EQ(line["truth"]["score"].get<double>(), r.truth->total);
     std::cout << "frame " << k << ": truth " << r.truth->total << ", search " << r.search.best_score << "\n";
+  }
+}
+
+// The estimate is rendered once per frame outside the search (FrameRecord::renders): that render
+// gives its terms, the appearance update's labels, the overlay's labels (FrameRecord::labels) and
+// the next frame's visibility test; a given truth is one render more, a predicted frame one. The
+// first frame renders the given pose, the fitted body's labels and the estimate.
+TEST_F(TrackerTest, RendersTheEstimateOncePerFrame) {
+  const TrackJob j = job("unused");
+  std::vector<Camera> cameras = cameras_for_videos(j.calib, j.videos);
+  const BvhFile truth = read_bvh(seq_->truth);
+  const int first = seq_->empty_frames;
+  Tracker t(j.init, cameras, j.options);
+  t.initialise_background(empty_backgrounds(j), BackgroundInit::Mean);
+  for (int k = 0; k < 4; ++k) {
+    const bool with_truth = k == 2;
+    const FrameRecord r = k == 3 ? t.predict(first + k)
+                                 : t.track(frames_of(j, first + k), first + k,
+                                           with_truth ? truth.motion.frame(k) : std::span<const double>{});
+    EXPECT_EQ(r.renders, k == 0 ? 3 : with_truth ? 2 : 1) << "frame " << k;
+    EXPECT_EQ(r.to_json(t.search_space())["renders"].get<int>(), r.renders);
+    if (with_truth) EXPECT_EQ(r.truth_estimate->total, r.terms.total);
+    const std::vector<cv::Mat> labels = t.labels(r.channels);
+    ASSERT_EQ(r.labels.size(), labels.size());
+    for (std::size_t v = 0; v < labels.size(); ++v) {
+      ASSERT_EQ(r.labels[v].size(), labels[v].size());
+      EXPECT_EQ(cv::countNonZero(r.labels[v] != labels[v]), 0) << "frame " << k << ", view " << v;
+    }
   }
 }
 
