@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 #include <fstream>
 #include <map>
+#include <regex>
 #include <set>
 #include <sstream>
 #include <yaml-cpp/yaml.h>
@@ -97,6 +98,14 @@ bool valid_name(const std::string& name) {
          std::all_of(name.begin(), name.end(), [](unsigned char c) { return std::isalnum(c) || c == '_' || c == '-' || c == '.'; });
 }
 
+// The names batch itself writes in the output folder (besides .batch/): no sequence may take
+// one, on a file system that ignores case either.
+bool reserved_name(std::string name) {
+  std::transform(name.begin(), name.end(), name.begin(), [](unsigned char c) { return std::tolower(c); });
+  static const std::regex shard_summary(R"(summary-\d+-of-\d+\.json)");
+  return name == "summary.json" || name == "report.html" || name == "slurm" || std::regex_match(name, shard_summary);
+}
+
 SequenceSpec parse_sequence(const nlohmann::json& seq, const nlohmann::json& defaults, const fs::path& base, Place at) {
   if (!seq.is_object()) at.fail("", "expected a map");
   SequenceSpec spec;
@@ -104,6 +113,8 @@ SequenceSpec parse_sequence(const nlohmann::json& seq, const nlohmann::json& def
   at.where += " (" + spec.name + ")";
   if (!valid_name(spec.name))
     at.fail("name", "'" + spec.name + "' is not a folder name (letters, digits, '_', '-', '.', not starting with '.')");
+  if (reserved_name(spec.name))
+    at.fail("name", "'" + spec.name + "' is batch's own (summary.json, report.html, summary-I-of-N.json, slurm): choose another name");
   static const std::set<std::string> known = {"name", "videos", "calib", "init", "skeleton", "frames", "truth", "options"};
   for (const auto& [key, value] : seq.items())
     if (!known.contains(key)) at.fail(key, "unknown key (expected name, videos, calib, init, skeleton, frames, truth, options)");

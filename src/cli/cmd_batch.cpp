@@ -20,6 +20,7 @@
 #include "hypotrack/batch/track_runner.hpp"
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
+#include "hypotrack/util/limits.hpp"
 
 namespace hypotrack::cli {
 namespace {
@@ -30,10 +31,13 @@ constexpr int k_max_exit = 100;
 
 // SLURM_CPUS_PER_TASK (or --threads) caps every thread pool: TBB (Embree), lavapipe's
 // LP_NUM_THREADS (read when the Vulkan device is created, so set before) and OpenCV's.
+// More threads than max_threads() only thrash (and TBB's allocator fails at 100,000).
 std::unique_ptr<tbb::global_control> limit_threads(int threads) {
+  check_threads("--threads", threads);
   if (threads <= 0) {
     const char* slurm = std::getenv("SLURM_CPUS_PER_TASK");
     threads = slurm ? std::atoi(slurm) : 0;
+    check_threads("SLURM_CPUS_PER_TASK", threads);
   }
   if (threads <= 0) return nullptr;
   ::setenv("LP_NUM_THREADS", std::to_string(threads).c_str(), 0);
@@ -48,6 +52,19 @@ std::unique_ptr<tbb::global_control> limit_threads(int threads) {
 void keep_checkpoint_buffers() {
   ::mallopt(M_MMAP_THRESHOLD, 32 << 20);    // glibc's largest; a view's model is ~2 MB at 320x240
   ::mallopt(M_TRIM_THRESHOLD, 256 << 20);
+}
+
+// A batch writes into its output folder over several runs (resuming), so the folder may exist,
+// but only as a batch's: empty, or with the .batch state a run leaves. A folder of other files
+// is refused, since batch replaces sequence folders in it.
+void check_batch_folder(const fs::path& out) {
+  std::error_code ec;
+  if (!fs::exists(out, ec) || fs::is_directory(out / ".batch", ec)) return;
+  if (!fs::is_directory(out, ec))
+    fail_at(out, 0, "the output folder exists already and is not a folder; refusing to replace it");
+  if (!fs::is_empty(out, ec))
+    fail_at(out, 0, "the output folder exists already and holds files hypotrack batch did not write (no .batch/ in it); "
+                    "refusing to write into it");
 }
 
 // What `batch` and `batch slurm` share: the manifest, the output folder and the checkpoint
@@ -178,7 +195,9 @@ void add_slurm(CLI::App& parent) {
         o->run.checkpoint_every, o->run.checkpoint_seconds);
     const auto path = out / "slurm" / "batch.sbatch";
     write_file_atomic(path, [&](std::ostream& s) { s << script; });
-    fs::permissions(path, fs::perms::owner_exec | fs::perms::group_exec, fs::perm_options::add);
+    std::error_code ec;
+    fs::permissions(path, fs::perms::owner_exec | fs::perms::group_exec, fs::perm_options::add, ec);
+    if (ec) fail_at(path, 0, "cannot make the script executable: " + ec.message());
     nlohmann::json j = {{"script", path.string()}, {"tasks", tasks}, {"sequences", sequences}, {"submitted", o->submit}};
     std::string text = fmt::format("wrote {} ({} array tasks for {} sequences)", path.string(), tasks, sequences);
     if (o->submit) {
@@ -234,6 +253,8 @@ const CommandRegistrar registrar(120, [](CLI::App& app) {
     }
     const auto manifest = checked_manifest(o->run, "batch");
     options.validate();
+    check_threads("--jobs", o->jobs);
+    check_batch_folder(o->run.out);
     const auto threads = limit_threads(o->threads);
     keep_checkpoint_buffers();
     const auto summary = batch::run_batch(manifest, options, batch::run_track_sequence);

@@ -21,6 +21,7 @@
 #include "hypotrack/track/track_bench.hpp"
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
+#include "hypotrack/util/limits.hpp"
 #include "render/vulkan/vulkan_renderer.hpp"
 
 namespace hypotrack::cli {
@@ -124,6 +125,8 @@ void write_plot(const std::string& path, const nlohmann::json& results) {
 
 void replot(const BenchArgs& args) {
   if (args.plot.empty()) throw Error("bench: --replot needs --plot FILE.png");
+  const std::filesystem::path inputs[] = {args.replot};
+  check_not_an_input(args.plot, inputs);
   std::ifstream in(args.replot);
   if (!in) fail_at(args.replot, 0, "cannot open the bench report");
   nlohmann::json report;
@@ -186,8 +189,17 @@ void run_bench(const BenchArgs& args) {
     if (args.widths.size() != args.heights.size()) throw Error("bench: --width and --height need as many values");
     for (std::size_t i = 0; i < args.widths.size(); ++i) sizes.emplace_back(args.widths[i], args.heights[i]);
   }
-  for (int b : args.batches)
+  for (const auto& [w, h] : sizes)
+    if (w < 1 || h < 1 || w > kMaxImageSide || h > kMaxImageSide)
+      throw Error(fmt::format("bench: frame size {}x{} must be 1 to {} a side (docs/limits.md)", w, h, kMaxImageSide));
+  for (int b : args.batches) {
     if (b < 1) throw Error("bench: batch sizes must be positive");
+    check_limit("bench: --batch", b, kMaxHypotheses);
+  }
+  for (int v : args.views)
+    if (v < 1 || v > kMaxViews) throw Error(fmt::format("bench: view counts must be 1..{}, got {}", kMaxViews, v));
+  check_limit("bench: --naive-hypotheses", args.naive_hypotheses, kMaxHypotheses);
+  check_limit("bench: --repeat", args.repeat, kMaxIterations);
   for (const auto& name : args.backends)
     if (name != "vulkan" && name != "embree" && name != "naive") throw Error("bench: unknown backend '" + name + "'");
   if (args.naive_hypotheses < kMinNaiveHypotheses)

@@ -8,6 +8,7 @@
 
 #include "cli/command.hpp"
 #include "hypotrack/io/bvh.hpp"
+#include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
 
 namespace hypotrack::cli {
@@ -145,6 +146,8 @@ void add_convert(CLI::App& parent) {
       throw Error(fmt::format("--scale {}: must be a positive number", o->scale));
     if (o->precision < 0 || o->precision > 17) throw Error(fmt::format("--precision {}: must be 0 to 17", o->precision));
     const auto up = o->up.empty() ? std::optional<std::pair<int, bool>>() : parse_up(o->up);
+    const std::filesystem::path inputs[] = {o->input};
+    check_not_an_input(o->output, inputs);
     const auto in = read_bvh(o->input);
     auto out = select_frames(in, o->start, o->end < 0 ? in.motion.frame_count - 1 : o->end, o->step, o->input);
     const double factor = o->to_metres ? in.skeleton.units.scale : scale->count() > 0 ? o->scale : 1.0;

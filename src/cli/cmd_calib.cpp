@@ -6,6 +6,7 @@
 #include "cli/command.hpp"
 #include "hypotrack/io/calibration.hpp"
 #include "hypotrack/io/frames.hpp"
+#include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
 
 namespace hypotrack::cli {
@@ -74,6 +75,8 @@ const CommandRegistrar registrar(30, [](CLI::App& app) {
   import->add_flag("--json", import_options->json, "print one JSON object");
   import->callback([import_options] {
     const auto& o = *import_options;
+    const std::filesystem::path inputs[] = {o.input};
+    check_not_an_input(o.output, inputs);
     auto cameras = import_qualisys(o.input);
     if (!o.videos.empty()) fit_videos(cameras, o.videos);
     write_calibration(o.output, cameras);

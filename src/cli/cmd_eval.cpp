@@ -13,6 +13,7 @@
 #include "hypotrack/model/body_model.hpp"
 #include "hypotrack/track/marker_fit.hpp"
 #include "hypotrack/track/track_output.hpp"
+#include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
 
 namespace hypotrack::cli {
@@ -146,6 +147,8 @@ const CommandRegistrar registrar(80, [](CLI::App& app) {
       series.push_back(std::move(s));
     }
     const std::filesystem::path plot = !o->plot.empty() ? o->plot : o->oracle >= 0 ? default_plot((std::filesystem::is_directory(o->truth) ? o->truth : o->truth.parent_path()) / "oracle.jsonl") : default_plot(o->estimate);
+    const std::filesystem::path inputs[] = {o->truth, o->estimate, o->calib};
+    check_not_an_input(plot, inputs);
     write_line_plot(plot, {PlotPanel{"error per joint group", std::move(series)}}, "frame", "mm");
 
     nlohmann::json json{{"frames", r.frames.size()},

@@ -33,7 +33,7 @@ struct ObserveCommandOptions {
   int init_frames = 30, appearance_start = 0;
   double learning_rate = BackgroundOptions{}.learning_rate;
   double threshold = BackgroundOptions{}.threshold;
-  bool shadow_robust = false, moving_edges = false, mog2 = false, json = false;
+  bool shadow_robust = false, moving_edges = false, mog2 = false, force = false, json = false;
 };
 
 Camera video_camera(const ObserveCommandOptions& o, const VideoInfo& info) {
@@ -165,7 +165,8 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
                   "with --appearance: the video frame it starts at (e.g. after synth's --empty-frames)")
       ->capture_default_str();
   cmd->add_option("--groups-plot", o->groups_plot, "with --appearance: plot the groups per frame here (PNG)");
-  cmd->add_option("--out", o->out, "output folder (written whole or not at all)")->required();
+  cmd->add_option("--out", o->out, "output folder (written whole or not at all; must be missing or empty)")->required();
+  cmd->add_flag("--force", o->force, "replace an earlier observe output at --out");
   cmd->add_flag("--json", o->json, "print the summary as one JSON object");
   cmd->callback([o] {
     const FrameRange range = o->frames.empty() ? FrameRange{} : parse_frame_range(o->frames);
@@ -189,6 +190,10 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
     options.validate();
     if (!o->groups_plot.empty() && o->appearance.empty()) throw Error("--groups-plot needs --appearance");
     if (!o->appearance.empty() && o->calib.empty()) throw Error("--appearance needs --calib (the pose's camera)");
+    if (!o->groups_plot.empty()) {
+      const std::filesystem::path inputs[] = {o->video, o->calib, o->appearance};
+      check_not_an_input(o->groups_plot, inputs);
+    }
     std::unique_ptr<AppearanceRun> appearance;
     if (!o->appearance.empty()) appearance = std::make_unique<AppearanceRun>(o->appearance, o->appearance_start);
 
@@ -206,13 +211,12 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
       observer.initialise_background(leading, o->init == "median" ? BackgroundInit::Median : BackgroundInit::Mean);
     }
 
-    // Everything goes to a temporary folder renamed into place at the end.
-    const std::filesystem::path out = std::filesystem::absolute(o->out);
-    const std::filesystem::path tmp = out.parent_path() / (out.filename().string() + ".tmp-observe");
-    std::filesystem::remove_all(tmp);
-    for (const char* sub : {"foreground", "mask", "edges", "bins"}) std::filesystem::create_directories(tmp / sub);
-    if (o->mog2) std::filesystem::create_directories(tmp / "mog2");
-    try {
+    // Everything goes to a temporary folder moved into place at the end.
+    OutputFolder folder(o->out, "observe", o->force);
+    const std::filesystem::path& tmp = folder.path();
+    for (const char* sub : {"foreground", "mask", "edges", "bins"}) create_output_folder(tmp / sub);
+    if (o->mog2) create_output_folder(tmp / "mog2");
+    {
       MultiViewReader reader({o->video}, range);
       std::vector<cv::Mat> frames;
       int index = 0, count = 0;
@@ -246,7 +250,7 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
           const double iou = mask_iou(observer.mask(), theirs);
           record["mog2_iou"] = iou >= 0.0 ? nlohmann::json(iou) : nlohmann::json(nullptr);
           if (iou >= 0.0) iou_sum += iou, ++iou_frames;
-          cv::imwrite((tmp / "mog2" / frame_name(index)).string(), comparison(observer.working_image(), observer.mask(), theirs));
+          write_image_atomic(tmp / "mog2" / frame_name(index), comparison(observer.working_image(), observer.mask(), theirs));
         }
         if (!o->masks.empty()) {
           // Frames without a mask file, and empty masks (no person yet), are not compared.
@@ -268,11 +272,11 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
         }
         per_frame.push_back(record);
         const std::string name = frame_name(index);
-        cv::imwrite((tmp / "foreground" / name).string(), observer.foreground());
-        cv::imwrite((tmp / "mask" / name).string(), observer.mask());
-        cv::imwrite((tmp / "edges" / name).string(), observer.edge_distance());
         const cv::Mat bins(observer.work_size(), CV_16U, const_cast<std::uint16_t*>(observer.bins().data()));
-        cv::imwrite((tmp / "bins" / name).string(), bins);
+        write_images_atomic({{tmp / "foreground" / name, observer.foreground()},
+                             {tmp / "mask" / name, observer.mask()},
+                             {tmp / "edges" / name, observer.edge_distance()},
+                             {tmp / "bins" / name, bins}});
         if (++count % 25 == 0) std::cerr << fmt::format("observe: {} frames (frame {})\n", count, index);
       }
       if (count == 0) throw Error(fmt::format("{}: no frames in the range {}", o->video.string(), range.to_string()));
@@ -312,8 +316,7 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
       }
       if (mog2) summary["mog2"] = {{"mean_iou", iou_frames > 0 ? iou_sum / iou_frames : 0.0}, {"frames_compared", iou_frames}};
       write_file_atomic(tmp / "summary.json", [&](std::ostream& s) { s << summary.dump(2) << "\n"; });
-      std::filesystem::remove_all(out);
-      std::filesystem::rename(tmp, out);
+      folder.commit();
       nlohmann::json brief = summary;
       brief.erase("per_frame");
       std::string text = fmt::format("observe: {} frames at {}x{}, {:.2f} ms per frame (undistort {:.2f}, resize {:.2f}, "
@@ -327,11 +330,8 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
                             truth_sum.soft_iou / truth_frames, truth_frames, truth_sum.foreground_sum / truth_frames,
                             truth_sum.mask_sum / truth_frames);
       if (mog2) text += fmt::format("MOG2 cross-check: mean IoU {:.3f} over {} frames\n", iou_frames > 0 ? iou_sum / iou_frames : 0.0, iou_frames);
-      text += fmt::format("wrote {}\n", out.string());
+      text += fmt::format("wrote {}\n", o->out.string());
       emit(o->json, brief, text);
-    } catch (...) {
-      std::filesystem::remove_all(tmp);
-      throw;
     }
   });
 });

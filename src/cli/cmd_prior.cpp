@@ -8,6 +8,7 @@
 
 #include "cli/command.hpp"
 #include "hypotrack/track/motion_prior.hpp"
+#include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
 
 namespace hypotrack::cli {
@@ -55,6 +56,7 @@ void add_prior(CLI::App& app) {
   cmd->callback([o] {
     if (!o->frames.empty()) parse_frames(o->frames, o->learn);
     const std::vector<std::filesystem::path> files(o->files.begin(), o->files.end());
+    check_not_an_input(o->out, files);
     if (!o->json) std::cerr << fmt::format("prior learn: reading {} file(s)\n", files.size());
     const PcaPriorModel m = learn_pca_prior_from_bvh(files, o->learn);
     write_pca_prior(o->out, m);

@@ -143,6 +143,10 @@ const CommandRegistrar registrar(80, [](CLI::App& app) {
     if (o->width < 16 || o->height < 16 || o->width > 4096 || o->height > 4096)
       throw Error("profile: --width/--height must be between 16 and 4096");
     const std::vector<int> group_counts = parse_groups(o->groups);
+    if (!o->plot.empty()) {
+      const std::filesystem::path inputs[] = {o->bvh, o->config, o->body};
+      check_not_an_input(o->plot, inputs);
+    }
     const BvhFile bvh = read_bvh(o->bvh);
     if (o->frame < 0 || o->frame >= bvh.motion.frame_count)
       throw Error(fmt::format("{}: frame {} is out of range (the motion has {} frames)", o->bvh.string(), o->frame,

@@ -19,6 +19,7 @@
 #include "hypotrack/render/renderer.hpp"
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
+#include "hypotrack/util/limits.hpp"
 
 namespace hypotrack::cli {
 namespace {
@@ -29,7 +30,7 @@ struct RenderCommandOptions {
   int view = 0;
   int width = 0, height = 0;   // 0: 640×480, or the --image size
   std::string backend = "embree";
-  bool json = false;
+  bool force = false, json = false;
 };
 
 std::vector<Camera> load_cameras(const std::filesystem::path& path) {
@@ -66,10 +67,12 @@ const CommandRegistrar registrar(40, [](CLI::App& app) {
   cmd->add_option("--height", o->height, "image height without --calib (default 480, or the --image height)");
   cmd->add_option("--body", o->body, "body mapping file (default: the built-in mapping of the skeleton's family)");
   cmd->add_option("--backend", o->backend, "embree, naive, vulkan or auto")->capture_default_str();
-  cmd->add_option("--out", o->out, "output folder for labels.png, depth.png (and overlay.png)")->required();
+  cmd->add_option("--out", o->out, "output folder for labels.png, depth.png (and overlay.png); must be missing or empty")->required();
+  cmd->add_flag("--force", o->force, "replace an earlier render output at --out");
   cmd->add_option("--image", o->image, "a frame to draw the model over (overlay.png)");
   cmd->add_flag("--json", o->json, "print one JSON object");
   cmd->callback([o] {
+    OutputFolder folder(o->out, "render", o->force);
     const BvhFile bvh = read_bvh(o->bvh);
     if (o->frame < 0 || o->frame >= bvh.motion.frame_count)
       throw Error(fmt::format("{}: frame {} is out of range (the motion has {} frames)", o->bvh.string(), o->frame,
@@ -94,8 +97,8 @@ const CommandRegistrar registrar(40, [](CLI::App& app) {
     } else {
       const int width = o->width != 0 ? o->width : (image.empty() ? 640 : image.cols);
       const int height = o->height != 0 ? o->height : (image.empty() ? 480 : image.rows);
-      if (width <= 0 || height <= 0 || width > 16384 || height > 16384)
-        throw Error(fmt::format("render: image size {}x{} must be between 1 and 16384 per side", width, height));
+      if (width <= 0 || height <= 0 || width > kMaxImageSide || height > kMaxImageSide)
+        throw Error(fmt::format("render: image size {}x{} must be between 1 and {} per side", width, height, kMaxImageSide));
       camera = front_camera(bvh.skeleton, body, frame, width, height);
     }
     if (!image.empty() && (image.cols != camera.width || image.rows != camera.height))
@@ -139,11 +142,12 @@ const CommandRegistrar registrar(40, [](CLI::App& app) {
             for (int c = 0; c < 3; ++c) overlay.at<cv::Vec3b>(y, x)[c] = static_cast<std::uint8_t>((a[c] + 2 * b[c]) / 3);
           }
     }
-    create_output_folder(o->out);
     // The two or three images appear together or not at all.
-    std::vector<std::pair<std::filesystem::path, cv::Mat>> images = {{o->out / "labels.png", labels}, {o->out / "depth.png", depth}};
-    if (!overlay.empty()) images.emplace_back(o->out / "overlay.png", overlay);
+    std::vector<std::pair<std::filesystem::path, cv::Mat>> images = {{folder.path() / "labels.png", labels},
+                                                                      {folder.path() / "depth.png", depth}};
+    if (!overlay.empty()) images.emplace_back(folder.path() / "overlay.png", overlay);
     write_images_atomic(images);
+    folder.commit();
 
     const std::uint32_t model_pixels = result.silhouettes[0].model_pixels;
     if (model_pixels == 0) std::cerr << "render: warning: the body is not in view of this camera\n";

@@ -4,10 +4,12 @@
 
 #include <iostream>
 #include <memory>
+#include <optional>
 
 #include "cli/command.hpp"
 #include "hypotrack/eval/silhouette_iou.hpp"
 #include "hypotrack/observe/observer.hpp"
+#include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
 
 namespace hypotrack::cli {
@@ -19,7 +21,7 @@ struct SilhouetteIouCommandOptions {
   std::string work_size;
   SilhouetteIouOptions iou;
   double threshold = 0.7;
-  bool all_foreground = false;
+  bool all_foreground = false, force = false;
   bool json = false;
 };
 
@@ -41,26 +43,18 @@ const CommandRegistrar registrar(85, [](CLI::App& app) {
   cmd->add_option("--open", o->iou.open_px, "opening of the foreground, pixels (0: none)")->capture_default_str();
   cmd->add_flag("--all-foreground", o->all_foreground, "count every foreground component (default: those touching the model)");
   cmd->add_option("--threshold", o->threshold, "IoU target: pairs below it are counted")->capture_default_str();
-  cmd->add_option("--pictures", o->pictures, "write comparison pictures DIR/cam<K>/NNNNNN.png (must not exist)");
+  cmd->add_option("--pictures", o->pictures, "write comparison pictures DIR/cam<K>/NNNNNN.png (DIR missing or empty)");
+  cmd->add_flag("--force", o->force, "replace earlier silhouette-iou pictures at --pictures");
   cmd->add_flag("--json", o->json, "print one JSON object");
   cmd->callback([o] {
     if (!o->work_size.empty()) o->iou.work_size = parse_work_size(o->work_size);
     o->iou.keep_touching = !o->all_foreground;
-    if (!o->pictures.empty() && std::filesystem::exists(o->pictures))
-      throw Error(fmt::format("{}: the pictures folder exists already", o->pictures.string()));
-    // Pictures go to a temporary folder renamed at the end, so a failed run leaves none.
-    const std::filesystem::path temp =
-        o->pictures.empty() ? std::filesystem::path{}
-                            : o->pictures.parent_path() / ("." + o->pictures.filename().string() + ".tmp");
-    if (!temp.empty()) std::filesystem::remove_all(temp);
-    SilhouetteIouReport r;
-    try {
-      r = evaluate_silhouette_iou(o->track, {o->videos.begin(), o->videos.end()}, o->calib, o->body, o->iou, o->threshold, temp);
-    } catch (...) {
-      if (!temp.empty()) std::filesystem::remove_all(temp);
-      throw;
-    }
-    if (!temp.empty()) std::filesystem::rename(temp, o->pictures);
+    // Pictures go to a temporary folder moved into place at the end, so a failed run leaves none.
+    std::optional<OutputFolder> pictures;
+    if (!o->pictures.empty()) pictures.emplace(o->pictures, "silhouette-iou", o->force);
+    const SilhouetteIouReport r = evaluate_silhouette_iou(o->track, {o->videos.begin(), o->videos.end()}, o->calib, o->body,
+                                                          o->iou, o->threshold, pictures ? pictures->path() : std::filesystem::path{});
+    if (pictures) pictures->commit();
 
     nlohmann::json views = nlohmann::json::array();
     std::string text = fmt::format("silhouette-iou ({}, {}x{}): {} frames, body {}{}\n", o->iou.method, r.work_size.width,

@@ -29,7 +29,8 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
   cmd->add_option("--calib", so.calib, "use the views of this calibration (OpenCV YAML or Qualisys .qca.txt) instead");
   cmd->add_option("--size", o->size, "WxH of placed views")->capture_default_str();
   cmd->add_option("--background", so.background, "#rrggbb, or a video or image file")->capture_default_str();
-  cmd->add_option("--out", so.out, "output folder")->required();
+  cmd->add_option("--out", so.out, "output folder (must be missing or empty)")->required();
+  cmd->add_flag("--force", so.force, "replace an earlier synth output at --out");
   cmd->add_option("--seed", so.seed, "seed for body shape, clothing and noise")->capture_default_str();
   cmd->add_option("--noise", so.noise, "sensor noise sigma, 8-bit grey levels")->capture_default_str();
   cmd->add_flag("--blur", so.blur, "motion blur from sub-frame samples");

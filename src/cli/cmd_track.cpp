@@ -17,7 +17,7 @@ struct TrackCommandOptions {
   std::string calib, init_bvh, init, skeleton, out, work_size, coarse_work_size, frames, optimizer_options, truth, on_bad_frame = "stop",
               foreground_at = "work";
   TrackerOptions tracker;
-  bool no_overlays = false, png = false, fit_radii_only = false;
+  bool no_overlays = false, png = false, fit_radii_only = false, force = false;
   bool json = false;
 };
 
@@ -33,7 +33,8 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
   cmd->add_option("--init-bvh", o->init_bvh, "first pose: FILE.bvh:FRAME");
   cmd->add_option("--init", o->init, "first pose: POSE.json (docs/tracking.md), needs --skeleton");
   cmd->add_option("--skeleton", o->skeleton, "skeleton BVH (default: the --init-bvh file's)");
-  cmd->add_option("--out", o->out, "output folder (must not exist)")->required();
+  cmd->add_option("--out", o->out, "output folder (must be missing or empty)")->required();
+  cmd->add_flag("--force", o->force, "replace an earlier track output at --out");
   cmd->add_option("--optimizer", o->tracker.optimizer, "c2f, apf, condensation or pso")->capture_default_str();
   cmd->add_option("--optimizer-options", o->optimizer_options, "the optimiser's Options fields as a JSON object");
   cmd->add_option("--hypotheses", o->tracker.hypotheses, "particles of apf, condensation or pso");
@@ -86,6 +87,7 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
     job.calib = o->calib;
     job.cameras = o->cameras;
     job.out = o->out;
+    job.force = o->force;
     job.on_bad_frame = o->on_bad_frame;
     job.init = o->init.empty() ? initial_pose_from_bvh(o->init_bvh, o->skeleton) : initial_pose_from_json(o->init, o->skeleton, o->tracker.body);
     if (!o->frames.empty()) job.frames = parse_frame_range(o->frames);

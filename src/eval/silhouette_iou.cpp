@@ -16,6 +16,7 @@
 #include "hypotrack/track/track_output.hpp"
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
+#include "hypotrack/util/limits.hpp"
 
 namespace hypotrack {
 namespace {
@@ -162,6 +163,9 @@ void SilhouetteIouOptions::validate() const {
   if (!(mog2_var_threshold > 0.0))
     throw Error(fmt::format("silhouette IoU: mog2_var_threshold {} must be positive", mog2_var_threshold));
   if (open_px < 0) throw Error(fmt::format("silhouette IoU: open_px {} must be >= 0", open_px));
+  check_limit("silhouette IoU: open_px", open_px, kMaxKernelPixels);
+  check_limit("silhouette IoU: median_frames", median_frames, kMaxFrames);
+  check_limit("silhouette IoU: mog2_history", mog2_history, kMaxFrames);
 }
 
 std::vector<cv::Mat> independent_foreground(const std::vector<cv::Mat>& frames, const SilhouetteIouOptions& options) {
@@ -225,10 +229,17 @@ SilhouetteIouReport evaluate_silhouette_iou(const std::filesystem::path& track_d
                               ? options.work_size
                               : cv::Size(static_cast<int>(std::lround(c.width * options.scale)),
                                          static_cast<int>(std::lround(c.height * options.scale)));
+    if (size.width > c.width || size.height > c.height)
+      throw Error(fmt::format("silhouette IoU: work_size {}x{} is larger than camera '{}' ({}x{})", size.width, size.height,
+                              c.name, c.width, c.height));
     views.push_back(scaled_camera(c, size.width, size.height));
     views.back().distortion = {};
   }
   report.work_size = {views[0].width, views[0].height};
+  // A view's frames are held at the working size (3 bytes a pixel) with their foreground masks,
+  // and the model's mask of every view and tracked frame (1 byte a pixel each).
+  check_memory("silhouette IoU", static_cast<double>(report.work_size.area()) *
+                                     (4.0 * info.frame_count + static_cast<double>(report.frames.size() * views.size())));
 
   RendererOptions ro;
   ro.backend = "embree";   // the reference renderer: the figure does not depend on the device
@@ -264,7 +275,7 @@ SilhouetteIouReport evaluate_silhouette_iou(const std::filesystem::path& track_d
       report.iou[v].push_back(mask_iou_with_model(model, foreground[f], options.keep_touching));
       if (!pictures.empty()) {
         const auto dir = pictures / fmt::format("cam{}", v + 1);
-        std::filesystem::create_directories(dir);
+        create_output_folder(dir);
         write_image_atomic(dir / fmt::format("{:06}.png", f), iou_picture(frames[f], model, foreground[f], options.keep_touching));
       }
     }

@@ -544,6 +544,11 @@ void fit_to_video(Camera& camera, int video_width, int video_height, const std::
   if (video_width <= 0 || video_height <= 0 || video_width > camera.width || video_height > camera.height)
     throw Error(fmt::format("{}: camera '{}': the video ({}x{}) is larger than the calibrated field of view ({}x{})", where,
                             camera.name, video_width, video_height, camera.width, camera.height));
+  // Any more missing is no crop but another size (a scaled copy): K would not fit it.
+  if (camera.width - video_width > kMaxCropPixels || camera.height - video_height > kMaxCropPixels)
+    throw Error(fmt::format("{}: camera '{}': the video is {}x{} but the camera is calibrated for {}x{} (a video may lack at "
+                            "most {} pixels a side of the calibrated field of view); give a calibration of the video's size",
+                            where, camera.name, video_width, video_height, camera.width, camera.height, kMaxCropPixels));
   camera.width = video_width;
   camera.height = video_height;
 }

@@ -9,6 +9,7 @@
 
 #include "hypotrack/observe/colour_bins.hpp"
 #include "hypotrack/util/error.hpp"
+#include "hypotrack/util/limits.hpp"
 
 namespace hypotrack {
 namespace {
@@ -51,6 +52,8 @@ cv::Size parse_work_size(std::string_view text, std::string_view option) {
   };
   if (x == std::string_view::npos || !parse(text.substr(0, x), w) || !parse(text.substr(x + 1), h))
     throw Error(fmt::format("{} '{}': expected WxH with W, H > 0 (e.g. 640x480)", option, text));
+  if (w > kMaxImageSide || h > kMaxImageSide)
+    throw Error(fmt::format("{} '{}': more than the limit of {} pixels a side (docs/limits.md)", option, text, kMaxImageSide));
   return {w, h};
 }
 

@@ -153,7 +153,7 @@ AutoChoice calibrate_auto_backend(const std::string& device) {
   c.measured_at = stamp;
 
   const std::filesystem::path dir = user_cache_dir();
-  std::filesystem::create_directories(dir);
+  create_output_folder(dir);
   const nlohmann::json j = {{"vulkan_hyp_per_s", c.vulkan_hyp_per_s}, {"embree_hyp_per_s", c.embree_hyp_per_s},
                             {"key", c.key}, {"measured_at", c.measured_at}, {"device", considered.device.name}};
   write_file_atomic(dir / fmt::format("auto-backend-{}.json", c.key), [&](std::ostream& o) { o << j.dump(2) << '\n'; });

@@ -273,6 +273,13 @@ RegionGroups groups_per_part(const BodyModel& body) {
   return groups;
 }
 
+double batch_bytes(double hypotheses, int views, int parts, int joints, int channels, int groups) {
+  const double per_item = parts * double(sizeof(PartInstance) + sizeof(Footprint) + sizeof(CameraBox)) + sizeof(Roi) +
+                          sizeof(SilhouetteStats) + groups * double(sizeof(std::uint32_t) + sizeof(float));
+  const double per_hypothesis = channels * double(sizeof(double)) + (joints + parts) * double(sizeof(glm::dmat4));
+  return hypotheses * (views * per_item + per_hypothesis);
+}
+
 void prepare_batch(const BatchRequest& request, PreparedBatch& out) {
   validate_request(request);
   const Skeleton& skeleton = *request.skeleton;

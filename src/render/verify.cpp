@@ -16,6 +16,7 @@
 #include "hypotrack/model/body_model.hpp"
 #include "hypotrack/model/camera.hpp"
 #include "hypotrack/util/error.hpp"
+#include "hypotrack/util/limits.hpp"
 #include "render/vulkan/vulkan_renderer.hpp"
 
 namespace hypotrack {
@@ -213,7 +214,8 @@ std::size_t VerifyOptions::bytes_per_hypothesis() const {
 void VerifyOptions::validate() const {
   if (bvh.empty()) throw Error("verify: no BVH file given (--bvh)");
   if (batch < 1) throw Error(fmt::format("verify: --batch must be at least 1, got {}", batch));
-  if (views < 1 || views > 64) throw Error(fmt::format("verify: --views must be 1..64, got {}", views));
+  check_limit("verify: --batch", batch, kMaxHypotheses);
+  if (views < 1 || views > kMaxViews) throw Error(fmt::format("verify: --views must be 1..{}, got {}", kMaxViews, views));
   if (width < 8 || height < 8 || width > 8192 || height > 8192)
     throw Error(fmt::format("verify: image size {}x{} must be 8..8192 on each side", width, height));
   if (!(sigma_deg >= 0.0) || !std::isfinite(sigma_deg))

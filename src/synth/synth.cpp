@@ -2,7 +2,6 @@
 
 #include <fmt/format.h>
 #include <tbb/parallel_for.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -23,6 +22,7 @@
 #include "hypotrack/io/frames.hpp"
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
+#include "hypotrack/util/limits.hpp"
 #include "hypotrack/util/paths.hpp"
 
 namespace hypotrack {
@@ -191,11 +191,13 @@ void shift_root(BvhFile& bvh, const glm::dvec3& shift) {
 void SynthOptions::validate() const {
   if (bvh.empty()) throw Error("synth: --bvh is required");
   if (out.empty()) throw Error("synth: --out is required");
-  if (calib.empty() && (cameras < 1 || cameras > 64)) throw Error(fmt::format("synth: --cameras {} must be 1..64", cameras));
+  if (calib.empty() && (cameras < 1 || cameras > kMaxViews))
+    throw Error(fmt::format("synth: --cameras {} must be 1..{}", cameras, kMaxViews));
   if (calib.empty() && (width < 16 || height < 16 || width > 8192 || height > 8192))
     throw Error(fmt::format("synth: --size {}x{} must be 16..8192 each way", width, height));
   if (!(noise >= 0.0 && noise <= 100.0)) throw Error(fmt::format("synth: --noise {} must be in [0, 100]", noise));
   if (empty_frames < 0) throw Error("synth: --empty-frames must not be negative");
+  check_limit("synth: --empty-frames", empty_frames, kMaxFrames);
   if (jpeg_quality < 0 || jpeg_quality > 100) throw Error(fmt::format("synth: --jpeg {} must be 1..100, or 0 for none", jpeg_quality));
   if (background.empty()) throw Error("synth: --background must be a colour (#rrggbb) or a file");
   parse_frame_range(frames);
@@ -236,6 +238,8 @@ std::vector<Garment> garments(const HumanMesh& mesh, bool short_sleeves) {
 
 SynthSummary run_synth(const SynthOptions& options, const std::function<void(int, int)>& progress) {
   options.validate();
+  // Output through a temporary folder beside --out, checked before any work.
+  OutputFolder folder(options.out, "synth", options.force);
   const std::filesystem::path mesh_dir = options.mesh_dir.empty() ? data_dir() / "mesh" / "makehuman" : options.mesh_dir;
   const std::filesystem::path retarget_file = options.retarget.empty() ? data_dir() / "synth" / "retarget.yaml" : options.retarget;
 
@@ -294,15 +298,8 @@ SynthSummary run_synth(const SynthOptions& options, const std::function<void(int
   std::vector<glm::vec3> rest_f(skinned.fitted_rest().begin(), skinned.fitted_rest().end());
   MeshRenderer renderer(mesh.triangles, rest_f, garments(mesh, clothing.short_sleeves), clothing);
 
-  // Output through a temporary folder beside --out.
-  std::filesystem::path out = std::filesystem::absolute(options.out).lexically_normal();
-  if (out.filename().empty()) out = out.parent_path();   // "dir/" names dir
-  if (std::filesystem::exists(out) && !std::filesystem::is_empty(out) && !std::filesystem::exists(out / "summary.json"))
-    throw Error(fmt::format("{}: exists and is not a synth output; refusing to replace it", out.string()));
-  const std::filesystem::path tmp = out.parent_path() / fmt::format(".{}.tmp-{}", out.filename().string(), getpid());
-  std::filesystem::remove_all(tmp);
-  std::filesystem::create_directories(tmp);
-  try {
+  const std::filesystem::path& tmp = folder.path();
+  {
     write_calibration(tmp / "calib.yaml", cameras);
     write_bvh(tmp / "truth.bvh", truth);
     write_file_atomic(tmp / "markers.jsonl", [&](std::ostream& s) {
@@ -329,8 +326,8 @@ SynthSummary run_synth(const SynthOptions& options, const std::function<void(int
       if (!writers[static_cast<std::size_t>(c)].open(path.string(), cv::CAP_FFMPEG, fourcc, fps, cv::Size(cam.width, cam.height)))
         throw Error(fmt::format("{}: cannot open an MP4 writer (OpenCV's FFmpeg backend with 'mp4v')", path.string()));
       backgrounds.push_back(std::make_unique<Background>(options.background, cam, c));
-      std::filesystem::create_directories(tmp / "masks" / fmt::format("cam{}", c + 1));
-      if (options.png) std::filesystem::create_directories(tmp / fmt::format("cam{}", c + 1));
+      create_output_folder(tmp / "masks" / fmt::format("cam{}", c + 1));
+      if (options.png) create_output_folder(tmp / fmt::format("cam{}", c + 1));
     }
     std::vector<std::int16_t> noise;   // grey levels, rounded
     if (options.noise > 0) {
@@ -458,13 +455,8 @@ SynthSummary run_synth(const SynthOptions& options, const std::function<void(int
         {"outputs", {"calib.yaml", "truth.bvh", "markers.jsonl", "subject.json", "cam<K>.mp4", "masks/cam<K>/NNNNNN.png"}}};
     write_file_atomic(tmp / "summary.json", [&](std::ostream& s) { s << summary_json.dump(2) << '\n'; });
 
-    std::filesystem::remove_all(out);
-    std::filesystem::rename(tmp, out);
+    folder.commit();
     return summary;
-  } catch (...) {
-    std::error_code ec;
-    std::filesystem::remove_all(tmp, ec);
-    throw;
   }
 }
 

@@ -7,6 +7,8 @@
 
 #include "cma_es.hpp"
 #include "search_common.hpp"
+#include "hypotrack/util/error.hpp"
+#include "hypotrack/util/limits.hpp"
 
 namespace hypotrack {
 namespace {
@@ -62,6 +64,11 @@ public:
       for (const auto& level : space.levels) {
         // Every beam candidate with every grid offset of this level's DOFs, in one batch; the
         // first batch also scores the prediction itself.
+        const double hypotheses = std::pow(o_.samples_per_dof, static_cast<double>(level.size())) * static_cast<double>(beam.size());
+        if (hypotheses > kMaxHypotheses)
+          throw Error(fmt::format("c2f options: samples_per_dof {} over a level of {} DOFs for {} beam candidates is {:.0f} "
+                                  "hypotheses a batch, more than the limit of {} (docs/limits.md)",
+                                  o_.samples_per_dof, level.size(), beam.size(), hypotheses, kMaxHypotheses));
         const std::size_t grid = static_cast<std::size_t>(std::pow(o_.samples_per_dof, static_cast<double>(level.size())));
         std::vector<double> batch;
         if (first) batch = predicted;

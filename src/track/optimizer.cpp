@@ -4,9 +4,13 @@
 #include <array>
 #include <cmath>
 #include <fmt/format.h>
+#include <cstdint>
+#include <limits>
 #include <set>
+#include <type_traits>
 
 #include "hypotrack/util/error.hpp"
+#include "hypotrack/util/limits.hpp"
 
 namespace hypotrack {
 namespace {
@@ -15,6 +19,11 @@ using nlohmann::json;
 
 [[noreturn]] void bad(std::string_view owner, std::string_view field, std::string_view why) {
   throw Error(fmt::format("{} options: {} {}", owner, field, why));
+}
+
+// At most `limit` (docs/limits.md): a count beyond it cannot fit in memory or never finishes.
+void at_most(std::string_view owner, std::string_view field, long long v, long long limit) {
+  if (v > limit) bad(owner, field, fmt::format("= {} is more than the limit of {} (docs/limits.md)", v, limit));
 }
 
 void positive(std::string_view owner, std::string_view field, double v) {
@@ -32,6 +41,14 @@ public:
   OptionReader& field(const char* key, T& value) {
     known_.insert(key);
     if (const auto it = j_.find(key); it != j_.end()) {
+      // A count must be a JSON integer that fits (3e9 would wrap, 1e30 is undefined).
+      if constexpr (std::is_integral_v<T> && !std::is_same_v<T, bool>) {
+        if (it->is_number_float()) bad(owner_, key, fmt::format("= {} must be a whole number", it->dump()));
+        if (it->is_number_unsigned() ? it->template get<std::uint64_t>() > static_cast<std::uint64_t>(std::numeric_limits<T>::max())
+                                     : it->is_number_integer() && (it->template get<std::int64_t>() < std::numeric_limits<T>::min() ||
+                                                                   it->template get<std::int64_t>() > std::numeric_limits<T>::max()))
+          bad(owner_, key, fmt::format("= {} is out of range", it->dump()));
+      }
       try {
         value = it->template get<T>();
       } catch (const json::exception&) {
@@ -123,17 +140,23 @@ TrackState initial_track_state(std::span<const double> pose, std::uint64_t seed)
 void CoarseToFineOptions::validate() const {
   constexpr std::string_view o = "c2f";
   if (samples_per_dof < 1) bad(o, "samples_per_dof", "must be at least 1");
+  at_most(o, "samples_per_dof", samples_per_dof, kMaxHypotheses);
   positive(o, "spacing", spacing);
   if (beam < 1) bad(o, "beam", "must be at least 1");
+  at_most(o, "beam", beam, kMaxHypotheses);
   if (gradient_iterations < 0) bad(o, "gradient_iterations", "must not be negative");
+  at_most(o, "gradient_iterations", gradient_iterations, kMaxIterations);
   positive(o, "difference_step", difference_step);
   if (line_search.empty()) bad(o, "line_search", "must list at least one step");
   for (double a : line_search) positive(o, "line_search", a);
   if (!(tolerance >= 0.0)) bad(o, "tolerance", "must not be negative");
   if (!(damping >= 0.0 && damping <= 1.0)) bad(o, "damping", fmt::format("= {} must be in [0, 1]", damping));
   if (passes < 1) bad(o, "passes", "must be at least 1");
+  at_most(o, "passes", passes, kMaxIterations);
   if (cma_generations < 0) bad(o, "cma_generations", "must not be negative");
+  at_most(o, "cma_generations", cma_generations, kMaxIterations);
   if (cma_population < 4) bad(o, "cma_population", "must be at least 4");
+  at_most(o, "cma_population", cma_population, kMaxHypotheses);
   positive(o, "cma_sigma", cma_sigma);
   if (cma_coarse_generations < 0 || cma_coarse_generations > cma_generations)
     bad(o, "cma_coarse_generations", "must be within 0..cma_generations");
@@ -142,7 +165,9 @@ void CoarseToFineOptions::validate() const {
 void AnnealedOptions::validate() const {
   constexpr std::string_view o = "apf";
   if (particles < 2) bad(o, "particles", "must be at least 2");
+  at_most(o, "particles", particles, kMaxHypotheses);
   if (layers < 1) bad(o, "layers", "must be at least 1");
+  at_most(o, "layers", layers, kMaxIterations);
   if (!(survival > 0.0 && survival < 1.0)) bad(o, "survival", fmt::format("= {} must be in (0, 1)", survival));
   positive(o, "noise_steps", noise_steps);
   if (!(noise_shrink > 0.0 && noise_shrink <= 1.0)) bad(o, "noise_shrink", fmt::format("= {} must be in (0, 1]", noise_shrink));
@@ -151,6 +176,7 @@ void AnnealedOptions::validate() const {
 void CondensationOptions::validate() const {
   constexpr std::string_view o = "condensation";
   if (particles < 2) bad(o, "particles", "must be at least 2");
+  at_most(o, "particles", particles, kMaxHypotheses);
   positive(o, "init_noise_steps", init_noise_steps);
   if (!(noise >= 0.0) || !std::isfinite(noise)) bad(o, "noise", "must be finite and not negative");
   positive(o, "temperature", temperature);
@@ -159,7 +185,9 @@ void CondensationOptions::validate() const {
 void SwarmOptions::validate() const {
   constexpr std::string_view o = "pso";
   if (particles < 2) bad(o, "particles", "must be at least 2");
+  at_most(o, "particles", particles, kMaxHypotheses);
   if (generations < 1) bad(o, "generations", "must be at least 1");
+  at_most(o, "generations", generations, kMaxIterations);
   positive(o, "cognitive", cognitive);
   positive(o, "social", social);
   if (!(cognitive + social > 4.0)) bad(o, "cognitive + social", "must exceed 4 for the constriction factor");

@@ -29,35 +29,6 @@ std::vector<Camera> load_cameras(const std::filesystem::path& path) {
   return import_qualisys(path);
 }
 
-// A temporary folder beside the target, removed unless committed by rename.
-class TempFolder {
-public:
-  explicit TempFolder(const std::filesystem::path& target) : target_(target) {
-    if (std::filesystem::exists(target)) throw Error(fmt::format("{}: the output folder exists already", target.string()));
-    const auto parent = target.parent_path().empty() ? std::filesystem::path(".") : target.parent_path();
-    if (!std::filesystem::is_directory(parent))
-      throw Error(fmt::format("{}: the parent folder does not exist", target.string()));
-    path_ = parent / ("." + target.filename().string() + ".tmp" + std::to_string(::getpid()));
-    std::filesystem::remove_all(path_);
-    std::filesystem::create_directory(path_);
-  }
-  ~TempFolder() {
-    std::error_code ec;
-    if (!committed_) std::filesystem::remove_all(path_, ec);
-  }
-  const std::filesystem::path& path() const { return path_; }
-  void commit() {
-    std::error_code ec;
-    std::filesystem::rename(path_, target_, ec);
-    if (ec) throw Error(fmt::format("{}: cannot rename the output into place: {}", target_.string(), ec.message()));
-    committed_ = true;
-  }
-
-private:
-  std::filesystem::path target_, path_;
-  bool committed_ = false;
-};
-
 cv::Vec3b part_colour(int part) {
   const double hue = std::fmod(part * 0.38196601125, 1.0) * 180.0;   // golden-ratio hues (OpenCV H in [0, 180))
   cv::Mat hsv(1, 1, CV_8UC3, cv::Scalar(hue, 200, 255)), bgr;
@@ -322,7 +293,7 @@ nlohmann::json run_track(const TrackJob& job) {
   if (job.options.search_from_truth && job.truth.empty())
     throw Error("track: --search-from-truth starts each frame's search from the true pose: give it with --truth BVH");
   Tracker tracker(job.init, cameras, job.options);
-  TempFolder folder(job.out);
+  OutputFolder folder(job.out, "track", job.force);
 
   const auto bg_start = Clock::now();
   learn_background(tracker, job.videos, job.options, info.frame_count, "--empty-frames");
@@ -386,7 +357,7 @@ nlohmann::json run_track(const TrackJob& job) {
         overlays[static_cast<std::size_t>(v)].write(image);
         if (job.overlay_png) {
           const auto dir = folder.path() / fmt::format("overlay_cam{}", v + 1);
-          std::filesystem::create_directories(dir);
+          create_output_folder(dir);
           write_image_atomic(dir / fmt::format("{:06}.png", index), image);
         }
       }

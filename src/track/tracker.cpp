@@ -7,7 +7,9 @@
 #include <fstream>
 #include <utility>
 
+#include "hypotrack/render/batch_setup.hpp"
 #include "hypotrack/util/error.hpp"
+#include "hypotrack/util/limits.hpp"
 
 namespace hypotrack {
 namespace {
@@ -45,6 +47,7 @@ void TrackerOptions::validate() const {
   if (std::find(names.begin(), names.end(), optimizer) == names.end())
     throw Error(fmt::format("track: --optimizer '{}' is not one of c2f, apf, condensation, pso", optimizer));
   if (hypotheses < 0) throw Error(fmt::format("track: --hypotheses {} must be positive", hypotheses));
+  check_limit("track: --hypotheses", hypotheses, kMaxHypotheses);
   if (hypotheses > 0 && optimizer == "c2f")
     throw Error("track: --hypotheses sets the particles of apf, condensation and pso; c2f's samples follow its options");
   if (work_size.width < 0 || work_size.height < 0 || (work_size.width == 0) != (work_size.height == 0))
@@ -282,6 +285,13 @@ Tracker::Tracker(InitialPose init, std::vector<Camera> cameras, const TrackerOpt
   std::shared_ptr<const MotionPrior> prior;
   if (!options_.prior.empty()) prior = make_pca_prior(read_pca_prior(options_.prior), space_);
   optimizer_ = make_optimizer(options_.optimizer, opt, prior);
+  // The particles are the batch a particle search renders at once: refused before it allocates
+  // when they cannot fit (make_optimizer has capped their count).
+  if (const auto particles = opt.find("particles"); particles != opt.end() && particles->is_number_integer())
+    check_memory(fmt::format("track: a batch of {} hypotheses x {} views", particles->dump(), views_.size()),
+                 batch_bytes(particles->get<double>(), static_cast<int>(views_.size()), static_cast<int>(body_.parts.size()),
+                             static_cast<int>(skeleton.joints.size()), skeleton.channel_count,
+                             static_cast<int>(body_.parts.size())));
   state_ = initial_track_state(x, options_.seed);
 }
 

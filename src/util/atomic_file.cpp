@@ -8,12 +8,16 @@
 #include <string>
 #include <opencv2/imgcodecs.hpp>
 #include <fcntl.h>
+#include <stdio.h>
+#include <sys/stat.h>
 #include <sys/uio.h>
 #include <system_error>
 #include <unistd.h>
 #include <vector>
 
 #include "hypotrack/util/error.hpp"
+
+#include <fmt/format.h>
 
 namespace hypotrack {
 namespace {
@@ -22,6 +26,13 @@ std::filesystem::path temporary_beside(const std::filesystem::path& target) {
   // Keep the extension last so that cv::imwrite still picks the right encoder.
   auto name = "." + target.stem().string() + ".tmp" + std::to_string(::getpid()) + target.extension().string();
   return target.parent_path() / name;
+}
+
+// A file output may replace a file, never a folder (rename() would refuse with a reason that
+// names neither).
+void check_file_target(const std::filesystem::path& target) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(target, ec)) fail_at(target, 0, "cannot write file: it is a folder");
 }
 
 void rename_into_place(const std::filesystem::path& tmp, const std::filesystem::path& target) {
@@ -73,6 +84,7 @@ void write_parts_atomic(const std::filesystem::path& target, std::span<const std
     if (head < part.size()) second.push_back({base + head, part.size() - head});
     at += part.size();
   }
+  check_file_target(target);
   const auto tmp = temporary_beside(target);
   errno = 0;
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
@@ -95,6 +107,7 @@ void write_parts_atomic(const std::filesystem::path& target, std::span<const std
 }
 
 void write_file_atomic(const std::filesystem::path& target, const std::function<void(std::ostream&)>& write) {
+  check_file_target(target);
   const auto tmp = temporary_beside(target);
   try {
     errno = 0;
@@ -116,6 +129,7 @@ void write_image_atomic(const std::filesystem::path& target, const cv::Mat& imag
 
 void write_images_atomic(const std::vector<std::pair<std::filesystem::path, cv::Mat>>& images) {
   std::vector<std::filesystem::path> written;
+  for (const auto& [target, image] : images) check_file_target(target);
   for (const auto& [target, image] : images) {
     written.push_back(temporary_beside(target));
     bool ok = false;
@@ -131,6 +145,72 @@ void write_images_atomic(const std::vector<std::pair<std::filesystem::path, cv::
     }
   }
   for (std::size_t i = 0; i < images.size(); ++i) rename_into_place(written[i], images[i].first);
+}
+
+void check_not_an_input(const std::filesystem::path& output, std::span<const std::filesystem::path> inputs) {
+  struct stat out{};
+  if (::stat(output.c_str(), &out) != 0) return;   // not there yet: no input can be it
+  for (const auto& input : inputs) {
+    struct stat in{};
+    if (::stat(input.c_str(), &in) == 0 && in.st_dev == out.st_dev && in.st_ino == out.st_ino)
+      fail_at(output, 0, fmt::format("the output is the input {}; refusing to overwrite it", input.string()));
+  }
+}
+
+namespace {
+
+constexpr const char* kMarker = ".hypotrack-output";   // holds the name of the command that wrote the folder
+
+std::string read_marker(const std::filesystem::path& dir) {
+  std::ifstream in(dir / kMarker);
+  std::string command;
+  std::getline(in, command);
+  return command;
+}
+
+}  // namespace
+
+OutputFolder::OutputFolder(const std::filesystem::path& target, std::string command, bool force)
+    : target_(target), command_(std::move(command)), force_(force) {
+  if (target_.filename().empty()) target_ = target_.parent_path();   // "dir/" names dir
+  check_replaceable();
+  const auto parent = std::filesystem::absolute(target_).lexically_normal().parent_path();
+  create_output_folder(parent);
+  // A fresh name (mkdtemp), so that a failed run removes only what it made.
+  std::string pattern = (parent / ("." + target_.filename().string() + ".tmp-XXXXXX")).string();
+  errno = 0;
+  if (::mkdtemp(pattern.data()) == nullptr) fail_at(target_, 0, with_reason("cannot create the output folder"));
+  tmp_ = pattern;
+  write_file_atomic(tmp_ / kMarker, [&](std::ostream& s) { s << command_ << '\n'; });
+}
+
+OutputFolder::~OutputFolder() {
+  std::error_code ec;
+  if (!committed_) std::filesystem::remove_all(tmp_, ec);
+}
+
+void OutputFolder::check_replaceable() const {
+  std::error_code ec;
+  const auto status = std::filesystem::symlink_status(target_, ec);
+  if (!std::filesystem::exists(status)) return;
+  if (!std::filesystem::is_directory(status)) fail_at(target_, 0, "the output folder exists already and is not a folder; refusing to replace it");
+  if (std::filesystem::is_empty(target_, ec) && !ec) return;
+  if (read_marker(target_) != command_)
+    fail_at(target_, 0, fmt::format("the output folder exists already and holds files hypotrack {} did not write; refusing "
+                                    "to replace it", command_));
+  if (!force_) fail_at(target_, 0, fmt::format("the output folder exists already (an earlier hypotrack {} output; --force replaces it)", command_));
+}
+
+void OutputFolder::commit() {
+  check_replaceable();
+  std::error_code ec;
+  const bool replacing = std::filesystem::exists(target_, ec);
+  errno = 0;
+  // An earlier output is exchanged with the new one in one step, so the target is never missing.
+  const int rc = replacing ? ::renameat2(AT_FDCWD, tmp_.c_str(), AT_FDCWD, target_.c_str(), RENAME_EXCHANGE)
+                           : ::rename(tmp_.c_str(), target_.c_str());
+  if (rc != 0) fail_at(target_, 0, with_reason("cannot move the output folder into place"));
+  if (!replacing) committed_ = true;   // else tmp_ now holds the earlier output, which the destructor removes
 }
 
 void create_output_folder(const std::filesystem::path& dir) {

@@ -80,7 +80,9 @@ protected:
     return reason;
   }
 
+  // `name` may hold folders ("mine/keep.txt"): they are made first.
   std::filesystem::path write(const std::string& name, const std::string& text) const {
+    std::filesystem::create_directories((dir_ / name).parent_path());
     std::ofstream(dir_ / name, std::ios::binary) << text;
     return dir_ / name;
   }

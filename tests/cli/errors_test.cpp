@@ -15,10 +15,12 @@
 #include <regex>
 #include <set>
 #include <string>
+#include <thread>
 #include <utility>
 #include <vector>
 
 #include "cli/cli_fixture.hpp"
+#include "hypotrack/util/limits.hpp"
 
 namespace hypotrack {
 namespace {
@@ -305,7 +307,7 @@ std::vector<BadInput> render_rows() {
        "{dir}/out"},
       {"render-missing-required", "render --out {dir}/out", {}, 2, "hypotrack: error: --bvh is required", "{dir}/out"},
       {"render-out-is-a-file", walk + " --width 32 --height 24", {{"out", ""}}, 1,
-       "hypotrack: error: {dir}/out: cannot create the output folder: a file of that name exists"},
+       "hypotrack: error: {dir}/out: the output folder exists already and is not a folder; refusing to replace it"},
   };
 }
 
@@ -365,7 +367,7 @@ std::vector<BadInput> track_rows() {
        "track --video {data}/batch/walk_0/cam1.mp4 --calib {data}/batch/walk_0/calib.yaml --init-bvh {data}/batch/walk_0/truth.bvh:2 --out {dir}/out",
        {}, 1, e + "{data}/batch/walk_0/calib.yaml: the calibration has 2 cameras but 1 videos were given", "{dir}/out"},
       {"track-out-exists", videos + " --init-bvh {data}/batch/walk_0/truth.bvh:2 --out {data}/batch", {}, 1,
-       e + "{data}/batch: the output folder exists already"},
+       e + "{data}/batch: the output folder exists already and holds files hypotrack track did not write; refusing to replace it"},
       {"track-unknown-backend", walk + " --backend cuda", {}, 1, e + "track: --backend 'cuda' is not one of auto, vulkan, embree", "{dir}/out"},
       {"track-bad-work-size", walk + " --work-size 0x10", {}, 1,
        e + "--work-size '0x10': expected WxH with W, H > 0 (e.g. 640x480)", "{dir}/out"},
@@ -485,6 +487,99 @@ std::vector<BadInput> synth_eval_prior_observe_rows() {
   };
 }
 
+// Output paths (never what the command did not write, never an input), environmental failures,
+// and the limits on sizes and counts (docs/limits.md).
+std::vector<BadInput> output_and_limit_rows() {
+  const std::string e = "hypotrack: error: ";
+  const std::string walk = std::string("--video {data}/batch/walk_0/cam1.mp4 {data}/batch/walk_0/cam2.mp4 --calib ") +
+                           "{data}/batch/walk_0/calib.yaml --init-bvh {data}/batch/walk_0/truth.bvh:2";
+  const std::string track = "track " + walk + " --out {dir}/out";
+  const std::string observe = "observe --video {data}/batch/walk_0/cam1.mp4";
+  const std::string bvh = "{data}/mocap/cmu_131_01_start_walk_stop.bvh";
+  const std::string mine = "the output folder exists already and holds files hypotrack ";
+  const std::string calib = data_file("batch/walk_0/calib.yaml");
+  return {
+      {"observe-out-not-empty", observe + " --out {dir}/mine", {{"mine/keep.txt", "mine\n"}}, 1,
+       e + "{dir}/mine: " + mine + "observe did not write; refusing to replace it"},
+      {"observe-out-not-empty-force", observe + " --out {dir}/mine --force", {{"mine/keep.txt", "mine\n"}}, 1,
+       e + "{dir}/mine: " + mine + "observe did not write; refusing to replace it"},
+      {"observe-out-is-a-file", observe + " --out {dir}/out", {{"out", "a file\n"}}, 1,
+       e + "{dir}/out: the output folder exists already and is not a folder; refusing to replace it"},
+      {"observe-read-only-folder", observe + " --out {dir}/ro/out", {}, 1,
+       e + "{dir}/ro/out: cannot create the output folder: Read-only file system", "{dir}/ro/out", Mount::ReadOnly},
+      {"observe-work-size-too-big", observe + " --out {dir}/out --work-size 100000x100000", {}, 1,
+       e + "--work-size '100000x100000': more than the limit of 16384 pixels a side (docs/limits.md)", "{dir}/out"},
+      {"track-out-not-empty", track, {{"out/keep.txt", "mine\n"}}, 1,
+       e + "{dir}/out: " + mine + "track did not write; refusing to replace it"},
+      {"track-read-only-folder", "track " + walk + " --out {dir}/ro/out", {}, 1,
+       e + "{dir}/ro/out: cannot create the output folder: Read-only file system", "{dir}/ro/out", Mount::ReadOnly},
+      {"track-work-size-too-big", track + " --work-size 100000x100000", {}, 1,
+       e + "--work-size '100000x100000': more than the limit of 16384 pixels a side (docs/limits.md)", "{dir}/out"},
+      {"track-hypotheses-too-many", track + " --optimizer apf --hypotheses 2000000000", {}, 1,
+       e + "track: --hypotheses 2000000000: more than the limit of 100000 (docs/limits.md)", "{dir}/out"},
+      {"track-particles-too-many", track + " --optimizer pso --optimizer-options '{\"particles\": 2000000000}'", {}, 1,
+       e + "pso options: particles = 2000000000 is more than the limit of 100000 (docs/limits.md)", "{dir}/out"},
+      {"track-generations-too-many", track + " --optimizer pso --optimizer-options '{\"generations\": 2000000000}'", {}, 1,
+       e + "pso options: generations = 2000000000 is more than the limit of 10000 (docs/limits.md)", "{dir}/out"},
+      {"track-layers-not-whole", track + " --optimizer apf --optimizer-options '{\"layers\": 1e30}'", {}, 1,
+       e + "apf options: layers = 1e+30 must be a whole number", "{dir}/out"},
+      {"track-samples-per-dof-too-many", track + " --optimizer-options '{\"samples_per_dof\": 2000000000}'", {}, 1,
+       e + "c2f options: samples_per_dof = 2000000000 is more than the limit of 100000 (docs/limits.md)", "{dir}/out"},
+      {"track-samples-per-dof-out-of-range", track + " --optimizer-options '{\"samples_per_dof\": 3000000000}'", {}, 1,
+       e + "c2f options: samples_per_dof = 3000000000 is out of range", "{dir}/out"},
+      {"track-video-smaller-than-calibration", "track " + walk.substr(0, walk.find("--calib")) + "--calib {dir}/c.yaml" +
+                                                   walk.substr(walk.find(" --init-bvh")) + " --out {dir}/out",
+       {{"c.yaml", replace_all(calib, "image_width: 80\n      image_height: 60", "image_width: 120\n      image_height: 90")}}, 1,
+       e + "{data}/batch/walk_0/cam1.mp4: camera 'cam1': the video is 80x60 but the camera is calibrated for 120x90 (a video "
+           "may lack at most 16 pixels a side of the calibrated field of view); give a calibration of the video's size",
+       "{dir}/out"},
+      {"silhouette-iou-video-smaller-than-calibration",
+       "silhouette-iou --track {dir}/t --video {data}/batch/walk_0/cam1.mp4 {data}/batch/walk_0/cam2.mp4 --calib {dir}/c.yaml",
+       {{"c.yaml", replace_all(calib, "image_width: 80\n      image_height: 60", "image_width: 120\n      image_height: 90")},
+        {"t/motion.bvh", data_file("batch/walk_0/truth.bvh")},
+        {"t/frames.jsonl", "{\"frame\": 0}\n{\"frame\": 1}\n{\"frame\": 2}\n{\"frame\": 3}\n{\"frame\": 4}\n{\"frame\": 5}\n"
+                           "{\"frame\": 6}\n{\"frame\": 7}\n{\"frame\": 8}\n{\"frame\": 9}\n"},
+        {"t/summary.json", "{}\n"}},
+       1,
+       e + "{data}/batch/walk_0/cam1.mp4: camera 'cam1': the video is 80x60 but the camera is calibrated for 120x90 (a video "
+           "may lack at most 16 pixels a side of the calibrated field of view); give a calibration of the video's size"},
+      {"silhouette-iou-open-too-big",
+       "silhouette-iou --track {dir}/t --video {data}/batch/walk_0/cam1.mp4 {data}/batch/walk_0/cam2.mp4 --calib "
+       "{data}/batch/walk_0/calib.yaml --open 2000000000",
+       {}, 1, e + "silhouette IoU: open_px 2000000000: more than the limit of 255 (docs/limits.md)"},
+      {"synth-out-not-empty", "synth --bvh " + bvh + " --frames 0:2 --cameras 1 --size 32x24 --out {dir}/mine",
+       {{"mine/keep.txt", "mine\n"}}, 1, e + "{dir}/mine: " + mine + "synth did not write; refusing to replace it"},
+      {"synth-empty-frames-too-many", "synth --bvh " + bvh + " --out {dir}/out --empty-frames 2000000000", {}, 1,
+       e + "synth: --empty-frames 2000000000: more than the limit of 1000000 (docs/limits.md)", "{dir}/out"},
+      {"render-out-not-empty", "render --bvh " + bvh + " --width 32 --height 24 --out {dir}/mine", {{"mine/keep.txt", "mine\n"}}, 1,
+       e + "{dir}/mine: " + mine + "render did not write; refusing to replace it"},
+      {"verify-batch-too-big", "verify --batch 2000000000", {}, 1,
+       e + "verify: --batch 2000000000: more than the limit of 100000 (docs/limits.md)"},
+      {"prior-learn-out-is-input", "prior learn {dir}/in.bvh --out {dir}/in.bvh", {{"in.bvh", walk_bvh()}}, 1,
+       e + "{dir}/in.bvh: the output is the input {dir}/in.bvh; refusing to overwrite it"},
+      {"prior-learn-out-is-a-folder", "prior learn " + bvh + " --out {dir}", {}, 1, e + "{dir}: cannot write file: it is a folder"},
+      {"calib-import-out-is-input", "calib import {dir}/c.qca.txt {dir}/./c.qca.txt", {{"c.qca.txt", qca()}}, 1,
+       e + "{dir}/./c.qca.txt: the output is the input {dir}/c.qca.txt; refusing to overwrite it"},
+      {"bvh-convert-out-is-input", "bvh convert {dir}/in.bvh {dir}/in.bvh --step 2", {{"in.bvh", walk_bvh()}}, 1,
+       e + "{dir}/in.bvh: the output is the input {dir}/in.bvh; refusing to overwrite it"},
+      {"bvh-convert-out-is-a-folder", "bvh convert " + bvh + " {dir}", {}, 1, e + "{dir}: cannot write file: it is a folder"},
+      {"batch-threads-too-many", "batch {data}/batch/example.yaml --out {dir}/out --threads 100000", {}, 1,
+       e + "--threads 100000: more than the limit of {max_threads} ({cores} cores, 4 threads a core; docs/limits.md)", "{dir}/out"},
+      {"batch-jobs-too-many", "batch {data}/batch/example.yaml --out {dir}/out --jobs 100000", {}, 1,
+       e + "--jobs 100000: more than the limit of {max_threads} ({cores} cores, 4 threads a core; docs/limits.md)", "{dir}/out"},
+      {"batch-out-not-a-batch-folder", "batch {data}/batch/example.yaml --out {dir}/mine", {{"mine/keep.txt", "mine\n"}}, 1,
+       e + "{dir}/mine: " + mine + "batch did not write (no .batch/ in it); refusing to write into it"},
+      {"batch-sequence-named-summary", "batch {dir}/m.yaml --out {dir}/out", {{"m.yaml", "sequences:\n" + manifest_sequence("summary.json")}}, 1,
+       e + "{dir}/m.yaml: sequences[0] (summary.json).name: 'summary.json' is batch's own (summary.json, report.html, "
+           "summary-I-of-N.json, slurm): choose another name",
+       "{dir}/out"},
+      {"batch-sequence-named-report", "batch {dir}/m.yaml --out {dir}/out", {{"m.yaml", "sequences:\n" + manifest_sequence("Report.HTML")}}, 1,
+       e + "{dir}/m.yaml: sequences[0] (Report.HTML).name: 'Report.HTML' is batch's own (summary.json, report.html, "
+           "summary-I-of-N.json, slurm): choose another name",
+       "{dir}/out"},
+  };
+}
+
 // A section of docs/errors.md per command; later commands add theirs here.
 std::vector<std::pair<std::string, std::vector<BadInput>>> sections() {
   return {{"bvh", bvh_rows()},
@@ -494,7 +589,8 @@ std::vector<std::pair<std::string, std::vector<BadInput>>> sections() {
           {"track", track_rows()},
           {"batch", batch_rows()},
           {"synth, eval, prior and observe", synth_eval_prior_observe_rows()},
-          {"verify, bench and the command line", other_rows()}};
+          {"verify, bench and the command line", other_rows()},
+          {"output paths, inputs and limits", output_and_limit_rows()}};
 }
 
 std::vector<BadInput> catalogue() {
@@ -510,7 +606,10 @@ protected:
   }
 
   std::string expand(const std::string& s) const {
-    return replace_all(replace_all(s, "{dir}", dir_.string()), "{data}", fs::path(HYPOTRACK_DATA_DIR).string());
+    const std::string cores = std::to_string(std::max(1u, std::thread::hardware_concurrency()));
+    return replace_all(replace_all(replace_all(replace_all(s, "{dir}", dir_.string()), "{data}", fs::path(HYPOTRACK_DATA_DIR).string()),
+                                   "{max_threads}", std::to_string(max_threads())),
+                       "{cores}", cores);
   }
 
   // Mounts a tmpfs at {dir}/<name>; false where this process may not mount.

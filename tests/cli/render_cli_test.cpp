@@ -48,7 +48,7 @@ TEST_F(RenderCli, WritesLabelDepthAndOverlayImages) {
   const cv::Mat overlay = cv::imread((images / "overlay.png").string());
   EXPECT_EQ(overlay.size(), labels.size());
   // Human text without --json.
-  const auto text = run("render --bvh " + motion() + " --frame 0 --width 64 --height 48 --backend naive --out " +
+  const auto text = run("render --bvh " + motion() + " --frame 0 --width 64 --height 48 --backend naive --force --out " +
                         quoted(images));
   ASSERT_EQ(text.rc, 0) << text.err;
   EXPECT_THAT(text.out, HasSubstr("naive"));

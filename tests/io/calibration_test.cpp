@@ -174,18 +174,35 @@ TEST_F(CalibrationTest, RejectsBadFiles) {
 
 TEST(FitToVideo, KeepsKAndRejectsLargerVideos) {
   Camera c = sample_cameras()[0];
+  ASSERT_EQ(c.width, 640);
   const Camera before = c;
-  fit_to_video(c, 600, 480, "v.mp4");
-  EXPECT_EQ(c.width, 600);
+  fit_to_video(c, 640 - kMaxCropPixels, 480, "v.mp4");
+  EXPECT_EQ(c.width, 640 - kMaxCropPixels);
   EXPECT_EQ(c.fx, before.fx);
   EXPECT_EQ(c.cx, before.cx);
-  EXPECT_THROW(fit_to_video(c, 601, 480, "v.mp4"), Error);
+  EXPECT_THROW(fit_to_video(c, 640 - kMaxCropPixels + 1, 480, "v.mp4"), Error);
   try {
-    fit_to_video(c, 600, 481, "v.mp4");
+    fit_to_video(c, 640 - kMaxCropPixels, 481, "v.mp4");
     ADD_FAILURE();
   } catch (const Error& e) {
-    EXPECT_THAT(e.what(), HasSubstr("v.mp4: camera 'left': the video (600x481) is larger"));
+    EXPECT_THAT(e.what(), HasSubstr("v.mp4: camera 'left': the video (624x481) is larger"));
   }
+}
+
+// A video smaller than a crop (a scaled copy, 120x90 of a 160x120 camera) has another K: an
+// error naming the video, both sizes and the camera, not a track that never sees the person.
+TEST(FitToVideo, RejectsVideosOfAnotherSize) {
+  Camera c = sample_cameras()[0];
+  try {
+    fit_to_video(c, 480, 360, "small.mp4");
+    ADD_FAILURE();
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), "small.mp4: camera 'left': the video is 480x360 but the camera is calibrated for "
+                                     "640x480 (a video may lack at most 16 pixels a side of the calibrated field of "
+                                     "view); give a calibration of the video's size");
+  }
+  EXPECT_THROW(fit_to_video(c, 640, 480 - kMaxCropPixels - 1, "v.mp4"), Error);
+  EXPECT_EQ(c.width, 640);
 }
 
 TEST_F(CalibrationTest, InvalidCameraLeavesNoFile) {

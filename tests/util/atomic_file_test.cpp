@@ -150,5 +150,112 @@ TEST_F(AtomicFile, ReadOnlyFolderNamesTheReason) {
   EXPECT_EQ(entries(), 0u);
 }
 
+// A folder is no file target: one line naming it, never a reason from a call that did not fail.
+TEST_F(AtomicFile, FolderTargetIsAnError) {
+  fs::create_directories(dir_ / "d");
+  try {
+    write_file_atomic(dir_ / "d", [](std::ostream& out) { out << "x"; });
+    FAIL() << "wrote over a folder";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), (dir_ / "d").string() + ": cannot write file: it is a folder");
+  }
+  EXPECT_THROW(write_image_atomic(dir_ / "d", cv::Mat(4, 4, CV_8UC1, cv::Scalar(9))), Error);
+  EXPECT_EQ(entries(), 1u);
+}
+
+// Identity, not names: the same file by another spelling or a hard link is refused, another
+// file of the same content is not, and an output not there yet is no input.
+TEST_F(AtomicFile, OutputThatIsAnInputIsRefused) {
+  write_file_atomic(dir_ / "in.txt", [](std::ostream& out) { out << "input\n"; });
+  fs::create_hard_link(dir_ / "in.txt", dir_ / "link.txt");
+  fs::create_symlink(dir_ / "in.txt", dir_ / "sym.txt");
+  write_file_atomic(dir_ / "copy.txt", [](std::ostream& out) { out << "input\n"; });
+  const fs::path inputs[] = {dir_ / "in.txt"};
+  for (const fs::path& same : {dir_ / "in.txt", dir_ / "." / "in.txt", dir_ / "link.txt", dir_ / "sym.txt"}) {
+    try {
+      check_not_an_input(same, inputs);
+      FAIL() << same << " was taken for another file";
+    } catch (const Error& e) {
+      EXPECT_EQ(std::string(e.what()), same.string() + ": the output is the input " + inputs[0].string() + "; refusing to overwrite it");
+    }
+  }
+  EXPECT_NO_THROW(check_not_an_input(dir_ / "copy.txt", inputs));
+  EXPECT_NO_THROW(check_not_an_input(dir_ / "new.txt", inputs));
+  EXPECT_EQ(slurp(dir_ / "in.txt"), "input\n");
+}
+
+// An output folder: written whole, replaced only when it is the same command's and --force.
+TEST_F(AtomicFile, OutputFolderReplacesOnlyItsOwnOutput) {
+  const fs::path out = dir_ / "out";
+  {
+    OutputFolder folder(out, "observe", false);
+    write_file_atomic(folder.path() / "a.txt", [](std::ostream& s) { s << "first\n"; });
+    EXPECT_FALSE(fs::exists(out));
+    folder.commit();
+  }
+  EXPECT_EQ(slurp(out / "a.txt"), "first\n");
+  EXPECT_EQ(entries(), 1u);   // no temporary folder left
+  // An earlier output: refused without --force, and by another command even with it.
+  EXPECT_THAT([&] { OutputFolder f(out, "observe", false); }, ::testing::ThrowsMessage<Error>(HasSubstr("--force replaces it")));
+  EXPECT_THAT([&] { OutputFolder f(out, "synth", true); },
+              ::testing::ThrowsMessage<Error>(HasSubstr("holds files hypotrack synth did not write")));
+  {
+    OutputFolder folder(out, "observe", true);
+    write_file_atomic(folder.path() / "b.txt", [](std::ostream& s) { s << "second\n"; });
+    folder.commit();
+  }
+  EXPECT_FALSE(fs::exists(out / "a.txt"));
+  EXPECT_EQ(slurp(out / "b.txt"), "second\n");
+  EXPECT_EQ(entries(), 1u);   // the earlier output is gone, not set aside
+  // Not committed (a failed run): the target as it was, nothing beside it.
+  {
+    OutputFolder folder(out, "observe", true);
+    write_file_atomic(folder.path() / "c.txt", [](std::ostream& s) { s << "third\n"; });
+  }
+  EXPECT_EQ(slurp(out / "b.txt"), "second\n");
+  EXPECT_EQ(entries(), 1u);
+}
+
+TEST_F(AtomicFile, OutputFolderNeverReplacesUserFiles) {
+  fs::create_directories(dir_ / "mine");
+  write_file_atomic(dir_ / "mine" / "keep.txt", [](std::ostream& s) { s << "mine\n"; });
+  write_file_atomic(dir_ / "file", [](std::ostream& s) { s << "a file\n"; });
+  for (const bool force : {false, true}) {
+    try {
+      OutputFolder folder(dir_ / "mine", "observe", force);
+      FAIL() << "a folder of other files was taken";
+    } catch (const Error& e) {
+      EXPECT_EQ(std::string(e.what()), (dir_ / "mine").string() +
+                                           ": the output folder exists already and holds files hypotrack observe did not "
+                                           "write; refusing to replace it");
+    }
+    EXPECT_THROW(OutputFolder(dir_ / "file", "observe", force), Error);
+  }
+  // A user folder named like the old fixed temporary name is not touched either.
+  fs::create_directories(dir_ / "out.tmp-observe");
+  { OutputFolder folder(dir_ / "out", "observe", false); }
+  EXPECT_EQ(slurp(dir_ / "mine" / "keep.txt"), "mine\n");
+  EXPECT_EQ(slurp(dir_ / "file"), "a file\n");
+  EXPECT_TRUE(fs::is_directory(dir_ / "out.tmp-observe"));
+  EXPECT_EQ(entries(), 3u);
+  // An empty folder is taken (and stays a folder when the run fails).
+  fs::create_directories(dir_ / "empty");
+  {
+    OutputFolder folder(dir_ / "empty", "observe", false);
+    folder.commit();
+  }
+  EXPECT_TRUE(fs::exists(dir_ / "empty" / ".hypotrack-output"));
+}
+
+TEST_F(AtomicFile, OutputFolderOnReadOnlyDiskNamesTheReason) {
+  if (!mount_tmpfs("size=16k", MS_RDONLY)) GTEST_SKIP() << "cannot mount a tmpfs here: " << std::strerror(errno);
+  try {
+    OutputFolder folder(dir_ / "out", "observe", false);
+    FAIL() << "made a folder on a read-only file system";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), (dir_ / "out").string() + ": cannot create the output folder: Read-only file system");
+  }
+}
+
 }  // namespace
 }  // namespace hypotrack

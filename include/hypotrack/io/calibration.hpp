@@ -31,8 +31,12 @@ std::vector<Camera> import_qualisys(const std::filesystem::path& path);
 std::vector<Camera> parse_qualisys(std::string_view text, const std::filesystem::path& name_for_errors);
 
 // A video may hold less than the calibrated field of view (Pose2Sim's cam01 is 1080 wide
-// against a 1088-pixel fov): the frame is the fov's top-left part, so K stays and the size
-// becomes the video's. A video larger than the fov is an error naming `where`.
+// against a 1088-pixel fov, an encoder's 16-pixel alignment): the frame is the fov's top-left
+// part, so K stays and the size becomes the video's. A video larger than the fov, or lacking
+// more than kMaxCropPixels of a side (another size, e.g. a scaled copy), is an Error naming
+// `where`, both sizes and the camera. Every command that pairs videos with a calibration fits
+// them here.
+inline constexpr int kMaxCropPixels = 16;
 void fit_to_video(Camera& camera, int video_width, int video_height, const std::string& where);
 
 // The parameters in OpenCV's own convention, for cv::projectPoints, cv::undistort and friends.

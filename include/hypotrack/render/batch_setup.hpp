@@ -72,6 +72,12 @@ struct PreparedBatch {
   const ViewParams& view(int v) const { return view_params[v]; }
 };
 
+// The host memory a scores batch takes in every backend, bytes: per (hypothesis, view) item its
+// part instances, footprints, boxes and ROI (prepare_batch) and its results (silhouette stats,
+// each group's pixels and coefficient), per hypothesis its pose and forward kinematics. Callers
+// refuse a batch that cannot fit (check_memory) before allocating it.
+double batch_bytes(double hypotheses, int views, int parts, int joints, int channels, int groups);
+
 // Validates the request and fills `out` (storage reused across calls).
 void prepare_batch(const BatchRequest& request, PreparedBatch& out);
 

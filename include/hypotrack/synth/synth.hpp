@@ -29,6 +29,7 @@ struct SynthOptions {
   int empty_frames = 0;                   // leading frames without the person
   std::string shape;                      // "target=w,..." morph weights; empty: chosen by seed
   bool png = false;                       // also cam<K>/NNNNNN.png
+  bool force = false;                     // replace an earlier synth output at `out`
   std::filesystem::path mesh_dir;         // empty: data_dir()/mesh/makehuman
   std::filesystem::path retarget;         // empty: data_dir()/synth/retarget.yaml
 

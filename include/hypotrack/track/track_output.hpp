@@ -21,7 +21,8 @@ struct TrackJob {
                                                // numbers, select_cameras); empty: all, in calibration order
   InitialPose init;
   FrameRange frames;
-  std::filesystem::path out;                   // must not exist yet
+  std::filesystem::path out;                   // missing or empty (OutputFolder)
+  bool force = false;                          // or an earlier track output, replaced
   TrackerOptions options;
   bool overlays = true;
   bool overlay_png = false;                    // also overlay_cam<K>/NNNNNN.png (NNNNNN: the video frame)

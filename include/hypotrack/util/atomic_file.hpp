@@ -6,6 +6,7 @@
 #include <iosfwd>
 #include <opencv2/core/mat.hpp>
 #include <span>
+#include <string>
 #include <string_view>
 #include <utility>
 #include <vector>
@@ -29,6 +30,33 @@ void write_image_atomic(const std::filesystem::path& target, const cv::Mat& imag
 // Several images as one unit: every one is encoded to its temporary file first, and only when
 // all were written are they renamed into place; on a failure none is (an Error naming it).
 void write_images_atomic(const std::vector<std::pair<std::filesystem::path, cv::Mat>>& images);
+
+// Refuses to write `output` when it is one of `inputs` (the same device and inode, so hard
+// links, symbolic links and other spellings of a path count too): an Error naming both.
+void check_not_an_input(const std::filesystem::path& output, std::span<const std::filesystem::path> inputs);
+
+// A command's output folder, written whole: files go into a fresh temporary folder beside
+// `target` and commit() puts it in place. `target` may be missing or an empty folder; with
+// `force` it may also be an earlier output of the same command (its marker file names the
+// command), which commit() swaps out atomically and then removes. Anything else is refused, up
+// front and again at commit(), so that no command deletes what it did not write. Without a
+// commit() the temporary folder is removed.
+class OutputFolder {
+public:
+  OutputFolder(const std::filesystem::path& target, std::string command, bool force);
+  ~OutputFolder();
+  OutputFolder(const OutputFolder&) = delete;
+  OutputFolder& operator=(const OutputFolder&) = delete;
+  const std::filesystem::path& path() const { return tmp_; }   // where the files go
+  const std::filesystem::path& target() const { return target_; }
+  void commit();
+
+private:
+  void check_replaceable() const;
+  std::filesystem::path target_, tmp_;
+  std::string command_;
+  bool force_ = false, committed_ = false;
+};
 
 // Creates the folder `dir` (and its parents) for a command's outputs unless it is there; throws
 // Error naming it when it cannot ("a file of that name exists", "Read-only file system", ...).
