@@ -180,7 +180,9 @@ void add_slurm(CLI::App& parent) {
     const int tasks = o->tasks == 0 ? sequences : std::min(o->tasks, sequences);
     const auto out = fs::absolute(o->run.out).lexically_normal();
     const auto self = fs::read_symlink("/proc/self/exe");
+    check_batch_folder(out);
     create_output_folder(out / "slurm");
+    create_output_folder(out / ".batch");   // the folder is the batch's from now on (its tasks check it)
     std::string script = fmt::format(
         "#!/bin/bash\n# Written by `hypotrack batch slurm` for {} ({} sequences in {} array tasks).\n"
         "# Requeued or preempted tasks resume from their checkpoints; finished sequences are skipped.\n"

@@ -28,26 +28,27 @@ std::filesystem::path temporary_beside(const std::filesystem::path& target) {
   return target.parent_path() / name;
 }
 
-// A file output may replace a file, never a folder (rename() would refuse with a reason that
-// names neither).
+// The C library's reason for the last failed call (ENOSPC, EROFS, ...), when it left one.
+std::string with_reason(const char* what) {
+  const int e = errno;
+  return e != 0 ? std::string(what) + ": " + std::strerror(e) : std::string(what);
+}
+
+// A file output may replace a file, never a folder.
 void check_file_target(const std::filesystem::path& target) {
   std::error_code ec;
   if (std::filesystem::is_directory(target, ec)) fail_at(target, 0, "cannot write file: it is a folder");
 }
 
+// rename(2) itself: std::filesystem::rename reports a folder target as "Success".
 void rename_into_place(const std::filesystem::path& tmp, const std::filesystem::path& target) {
-  std::error_code ec;
-  std::filesystem::rename(tmp, target, ec);
-  if (ec) {
+  errno = 0;
+  if (::rename(tmp.c_str(), target.c_str()) != 0) {
+    const std::string why = with_reason("cannot write file");
+    std::error_code ec;
     std::filesystem::remove(tmp, ec);
-    fail_at(target, 0, "cannot write file: " + ec.message());
+    fail_at(target, 0, why);
   }
-}
-
-// The C library's reason for the last failed call (ENOSPC, EROFS, ...), when it left one.
-std::string with_reason(const char* what) {
-  const int e = errno;
-  return e != 0 ? std::string(what) + ": " + std::strerror(e) : std::string(what);
 }
 
 // Writes every byte `iov` names, resuming after short writes (a signal, a nearly full disk).

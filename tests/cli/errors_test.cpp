@@ -460,7 +460,7 @@ std::vector<BadInput> batch_rows() {
       {"batch-slurm-cpus-zero", "batch slurm {data}/batch/example.yaml --out {dir}/out --cpus 0", {}, 1,
        e + "--cpus 0: must be at least 1", "{dir}/out"},
       {"batch-slurm-out-is-a-file", "batch slurm {data}/batch/example.yaml --out {dir}/file", {{"file", ""}}, 1,
-       e + "{dir}/file/slurm: cannot create the output folder: Not a directory"},
+       e + "{dir}/file: the output folder exists already and is not a folder; refusing to replace it"},
   };
 }
 
