@@ -145,6 +145,8 @@ void add_report(CLI::App& parent) {
     const std::vector<fs::path> dirs(o->dirs.begin(), o->dirs.end());
     const auto merged = batch::merge_summary_files(dirs);
     const fs::path out = o->out.empty() ? dirs.front() : fs::path(o->out);
+    check_batch_folder(out);   // its summary.json and report.html are replaced
+    create_output_folder(out);
     batch::write_report(out, merged);
     emit(o->json, merged,
          fmt::format("{} shards merged: {} done, {} failed{}; wrote {} and {}", merged["shards"].get<int>(), merged["done"].get<int>(),

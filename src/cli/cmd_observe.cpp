@@ -22,6 +22,7 @@
 #include "hypotrack/observe/observer.hpp"
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
+#include "hypotrack/util/limits.hpp"
 
 namespace hypotrack::cli {
 namespace {
@@ -198,6 +199,9 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
     if (!o->appearance.empty()) appearance = std::make_unique<AppearanceRun>(o->appearance, o->appearance_start);
 
     const VideoInfo info = probe_video(o->video);
+    // The background's first frames are held at the input size, 3 bytes a pixel.
+    check_memory(fmt::format("observe: --init-frames {} of {}x{}", o->init_frames, info.width, info.height),
+                 static_cast<double>(std::min(o->init_frames, std::max(info.frame_count, 1))) * info.width * info.height * 3.0);
     const Camera camera = video_camera(*o, info);
     ViewObserver observer(camera, options);
     {

@@ -315,8 +315,10 @@ TEST_F(TrackCli, BadInputIsRefusedWithNoOutput) {
   EXPECT_NE(expect_failure(args("--truth " + quoted(sample("cmu_01_01_forward_jumps.bvh")) + o), out).find("of --truth is"),
             std::string::npos);
   EXPECT_NE(expect_failure(args("--truth " + quoted(seq_->truth) + o), out).find("has no frame"), std::string::npos);
-  std::filesystem::create_directories(out);
+  // An output folder of other files (an empty one would be taken).
+  write("out/keep.txt", "mine\n");
   EXPECT_NE(expect_failure(args("--out " + quoted(out))).find("exists already"), std::string::npos);
+  EXPECT_EQ(slurp(out / "keep.txt"), "mine\n");
 }
 
 }  // namespace
