@@ -74,6 +74,25 @@ TEST_F(ObserveCli, RefusesBadInputWithOneLine) {
 }
 
 // Fig. 8's mode: synth's video and true poses through the appearance model, one group count per frame.
+// --out is never a folder observe did not write; --force replaces an earlier observe output
+// whole (no file of the earlier run is left, nothing beside it).
+TEST_F(ObserveCli, ReplacesOnlyItsOwnOutputAndOnlyWithForce) {
+  const fs::path video = make_video(), out = dir_ / "obs";
+  const std::string base = "observe --video " + quoted(video) + " --init-frames 4 --out " + quoted(out);
+  write("obs/keep.txt", "mine\n");
+  EXPECT_THAT(expect_failure(base + " --force"), HasSubstr("holds files hypotrack observe did not write"));
+  EXPECT_EQ(slurp(out / "keep.txt"), "mine\n");
+  fs::remove_all(out);
+  run_json(base + " --frames 0:6 --json");
+  EXPECT_TRUE(fs::exists(out / "mask" / "000005.png"));
+  EXPECT_THAT(expect_failure(base), HasSubstr("an earlier hypotrack observe output; --force replaces it"));
+  run_json(base + " --frames 0:4 --force --json");
+  EXPECT_TRUE(fs::exists(out / "mask" / "000003.png"));
+  EXPECT_FALSE(fs::exists(out / "mask" / "000005.png"));
+  for (const auto& e : fs::directory_iterator(dir_))
+    EXPECT_EQ(e.path().filename().string().find(".obs.tmp"), std::string::npos) << "left behind: " << e.path();
+}
+
 TEST_F(ObserveCli, AppearanceFromTheTruePosesReportsGroupsPerFrame) {
   const fs::path scene = dir_ / "scene", out = dir_ / "obs", plot = dir_ / "groups.png";
   const std::string image = std::string(HYPOTRACK_DATA_DIR) + "/frames/pose2sim_cam01_f030.jpg";
