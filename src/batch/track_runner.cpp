@@ -429,8 +429,7 @@ TrackResult track_sequence(const TrackJob& job, const fs::path& out_dir, const s
 }
 
 nlohmann::json run_track(const TrackJob& job) {
-  if (std::filesystem::exists(job.out)) throw Error(fmt::format("{}: the output folder exists already", job.out.string()));
-  TempFolder folder(job.out);
+  OutputFolder folder(job.out, "track", job.force);
   ProgressSink sink(job.progress);
   TrackResult result = track_sequence(job, folder.path(), std::nullopt, sink, true);
   folder.commit();

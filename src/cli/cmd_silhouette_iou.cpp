@@ -9,6 +9,7 @@
 #include "cli/command.hpp"
 #include "hypotrack/eval/silhouette_iou.hpp"
 #include "hypotrack/observe/observer.hpp"
+#include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
 #include "hypotrack/util/temp_folder.hpp"
 
@@ -21,7 +22,7 @@ struct SilhouetteIouCommandOptions {
   std::string work_size;
   SilhouetteIouOptions iou;
   double threshold = 0.7;
-  bool all_foreground = false;
+  bool all_foreground = false, force = false;
   bool json = false;
 };
 
@@ -45,19 +46,18 @@ const CommandRegistrar registrar(85, [](CLI::App& app) {
   cmd->add_option("--threshold", o->threshold, "IoU target: pairs below it are counted")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
-  cmd->add_option("--pictures", o->pictures, "write comparison pictures DIR/cam<K>/NNNNNN.png (must not exist)");
+  cmd->add_option("--pictures", o->pictures, "write comparison pictures DIR/cam<K>/NNNNNN.png (DIR missing or empty)");
+  cmd->add_flag("--force", o->force, "replace earlier silhouette-iou pictures at --pictures");
   cmd->add_flag("--json", o->json, "print one JSON object");
   cmd->callback([o] {
     if (!o->work_size.empty()) o->iou.work_size = parse_work_size(o->work_size);
     o->iou.keep_touching = !o->all_foreground;
-    if (!o->pictures.empty() && std::filesystem::exists(o->pictures))
-      throw Error(fmt::format("{}: the pictures folder exists already", o->pictures.string()));
-    // Pictures go to a temporary folder renamed at the end, so a failed run leaves none.
-    std::optional<TempFolder> temp;
-    if (!o->pictures.empty()) temp.emplace(o->pictures);
+    // Pictures go to a temporary folder moved into place at the end, so a failed run leaves none.
+    std::optional<OutputFolder> pictures;
+    if (!o->pictures.empty()) pictures.emplace(o->pictures, "silhouette-iou", o->force);
     const SilhouetteIouReport r = evaluate_silhouette_iou(o->track, {o->videos.begin(), o->videos.end()}, o->calib, o->body,
-                                                          o->iou, o->threshold, temp ? temp->path() : std::filesystem::path{});
-    if (temp) temp->commit();
+                                                          o->iou, o->threshold, pictures ? pictures->path() : std::filesystem::path{});
+    if (pictures) pictures->commit();
 
     nlohmann::json views = nlohmann::json::array();
     std::string text = fmt::format("silhouette-iou ({}, {}x{}): {} frames, body {}{}\n", o->iou.method, r.work_size.width,

@@ -15,6 +15,7 @@ namespace {
 struct TrackCommandOptions {
   std::vector<std::string> videos;
   std::string calib, init_bvh, init, skeleton, out, frames, truth;
+  bool force = false;
   std::shared_ptr<SchemaFlags> options;   // every option of the schema
   bool json = false;
 };
@@ -27,7 +28,8 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
   cmd->add_option("--init-bvh", o->init_bvh, "first pose: FILE.bvh:FRAME");
   cmd->add_option("--init", o->init, "first pose: POSE.json (docs/tracking.md), needs --skeleton");
   cmd->add_option("--skeleton", o->skeleton, "skeleton BVH (default: the --init-bvh file's)");
-  cmd->add_option("--out", o->out, "output folder (must not exist)")->required();
+  cmd->add_option("--out", o->out, "output folder (must be missing or empty)")->required();
+  cmd->add_flag("--force", o->force, "replace an earlier track output at --out");
   cmd->add_option("--frames", o->frames, "frames A:B[:STEP], half-open");
   cmd->add_option("--truth", o->truth,
                   "diagnostics: the true motion (synth's truth.bvh); each frame's truth is scored into frames.jsonl");
@@ -40,6 +42,7 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
     job.videos.assign(o->videos.begin(), o->videos.end());
     job.calib = o->calib;
     job.out = o->out;
+    job.force = o->force;
     job.init = o->init.empty() ? initial_pose_from_bvh(o->init_bvh, o->skeleton) : initial_pose_from_json(o->init, o->skeleton, job.options.body);
     if (!o->frames.empty()) job.frames = parse_frame_range(o->frames);
     job.truth_motion = o->truth;

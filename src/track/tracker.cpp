@@ -7,8 +7,10 @@
 #include <fstream>
 #include <utility>
 
+#include "hypotrack/render/batch_setup.hpp"
 #include "hypotrack/track/options_schema.hpp"
 #include "hypotrack/util/error.hpp"
+#include "hypotrack/util/limits.hpp"
 #include "hypotrack/util/text_file.hpp"
 
 namespace hypotrack {
@@ -312,6 +314,13 @@ Tracker::Tracker(InitialPose init, std::vector<Camera> cameras, const TrackerOpt
   std::shared_ptr<const MotionPrior> prior;
   if (!options_.prior.empty()) prior = make_pca_prior(read_pca_prior(options_.prior), space_);
   optimizer_ = make_optimizer(options_.optimizer, opt, prior);
+  // The particles are the batch a particle search renders at once: refused before it allocates
+  // when they cannot fit (make_optimizer has capped their count).
+  if (const auto particles = opt.find("particles"); particles != opt.end() && particles->is_number_integer())
+    check_memory(fmt::format("track: a batch of {} hypotheses x {} views", particles->dump(), views_.size()),
+                 batch_bytes(particles->get<double>(), static_cast<int>(views_.size()), static_cast<int>(body_.parts.size()),
+                             static_cast<int>(skeleton.joints.size()), skeleton.channel_count,
+                             static_cast<int>(body_.parts.size())));
   state_ = initial_track_state(x, options_.seed);
 }
 

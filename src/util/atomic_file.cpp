@@ -8,6 +8,8 @@
 #include <string>
 #include <opencv2/imgcodecs.hpp>
 #include <fcntl.h>
+#include <stdio.h>
+#include <sys/stat.h>
 #include <sys/uio.h>
 #include <system_error>
 #include <unistd.h>
@@ -15,6 +17,8 @@
 
 #include "hypotrack/util/error.hpp"
 #include "hypotrack/util/temp_folder.hpp"
+
+#include <fmt/format.h>
 
 namespace hypotrack {
 namespace {
@@ -25,19 +29,27 @@ std::filesystem::path temporary_beside(const std::filesystem::path& target) {
   return target.parent_path() / name;
 }
 
-void rename_into_place(const std::filesystem::path& tmp, const std::filesystem::path& target) {
-  std::error_code ec;
-  std::filesystem::rename(tmp, target, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    fail_at(target, 0, "cannot write file: " + ec.message());
-  }
-}
-
 // The C library's reason for the last failed call (ENOSPC, EROFS, ...), when it left one.
 std::string with_reason(const char* what) {
   const int e = errno;
   return e != 0 ? std::string(what) + ": " + std::strerror(e) : std::string(what);
+}
+
+// A file output may replace a file, never a folder.
+void check_file_target(const std::filesystem::path& target) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(target, ec)) fail_at(target, 0, "cannot write file: it is a folder");
+}
+
+// rename(2) itself: std::filesystem::rename reports a folder target as "Success".
+void rename_into_place(const std::filesystem::path& tmp, const std::filesystem::path& target) {
+  errno = 0;
+  if (::rename(tmp.c_str(), target.c_str()) != 0) {
+    const std::string why = with_reason("cannot write file");
+    std::error_code ec;
+    std::filesystem::remove(tmp, ec);
+    fail_at(target, 0, why);
+  }
 }
 
 // Writes every byte `iov` names, resuming after short writes (a signal, a nearly full disk).
@@ -74,6 +86,7 @@ void write_parts_atomic(const std::filesystem::path& target, std::span<const std
     if (head < part.size()) second.push_back({base + head, part.size() - head});
     at += part.size();
   }
+  check_file_target(target);
   const auto tmp = temporary_beside(target);
   errno = 0;
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
@@ -96,6 +109,7 @@ void write_parts_atomic(const std::filesystem::path& target, std::span<const std
 }
 
 void write_file_atomic(const std::filesystem::path& target, const std::function<void(std::ostream&)>& write) {
+  check_file_target(target);
   const auto tmp = temporary_beside(target);
   try {
     errno = 0;
@@ -117,6 +131,7 @@ void write_image_atomic(const std::filesystem::path& target, const cv::Mat& imag
 
 void write_images_atomic(const std::vector<std::pair<std::filesystem::path, cv::Mat>>& images) {
   std::vector<std::filesystem::path> written;
+  for (const auto& [target, image] : images) check_file_target(target);
   for (const auto& [target, image] : images) {
     written.push_back(temporary_beside(target));
     bool ok = false;
@@ -132,6 +147,56 @@ void write_images_atomic(const std::vector<std::pair<std::filesystem::path, cv::
     }
   }
   for (std::size_t i = 0; i < images.size(); ++i) rename_into_place(written[i], images[i].first);
+}
+
+void check_not_an_input(const std::filesystem::path& output, std::span<const std::filesystem::path> inputs) {
+  struct stat out{};
+  if (::stat(output.c_str(), &out) != 0) return;   // not there yet: no input can be it
+  for (const auto& input : inputs) {
+    struct stat in{};
+    if (::stat(input.c_str(), &in) == 0 && in.st_dev == out.st_dev && in.st_ino == out.st_ino)
+      fail_at(output, 0, fmt::format("the output is the input {}; refusing to overwrite it", input.string()));
+  }
+}
+
+namespace {
+
+constexpr const char* kMarker = ".hypotrack-output";   // holds the name of the command that wrote the folder
+
+std::string read_marker(const std::filesystem::path& dir) {
+  std::ifstream in(dir / kMarker);
+  std::string command;
+  std::getline(in, command);
+  return command;
+}
+
+}  // namespace
+
+OutputFolder::OutputFolder(const std::filesystem::path& target, std::string command, bool force)
+    : target_(target), command_(std::move(command)), force_(force) {
+  if (target_.filename().empty()) target_ = target_.parent_path();   // "dir/" names dir
+  check_replaceable();
+  create_output_folder(std::filesystem::absolute(target_).lexically_normal().parent_path());
+  temp_.emplace(target_);
+  write_file_atomic(temp_->path() / kMarker, [&](std::ostream& s) { s << command_ << '\n'; });
+}
+
+void OutputFolder::check_replaceable() const {
+  std::error_code ec;
+  const auto status = std::filesystem::symlink_status(target_, ec);
+  if (!std::filesystem::exists(status)) return;
+  if (!std::filesystem::is_directory(status)) fail_at(target_, 0, "the output folder exists already and is not a folder; refusing to replace it");
+  if (std::filesystem::is_empty(target_, ec) && !ec) return;
+  if (read_marker(target_) != command_)
+    fail_at(target_, 0, fmt::format("the output folder exists already and holds files hypotrack {} did not write; refusing "
+                                    "to replace it", command_));
+  if (!force_) fail_at(target_, 0, fmt::format("the output folder exists already (an earlier hypotrack {} output; --force replaces it)", command_));
+}
+
+void OutputFolder::commit() {
+  check_replaceable();
+  std::error_code ec;
+  temp_->commit(std::filesystem::exists(target_, ec));
 }
 
 void create_output_folder(const std::filesystem::path& dir) {

@@ -4,10 +4,12 @@
 #include <cctype>
 #include <cerrno>
 #include <csignal>
+#include <cstdio>
 #include <cstring>
 #include <fmt/format.h>
 #include <iostream>
 #include <mutex>
+#include <fcntl.h>
 #include <signal.h>
 #include <string_view>
 #include <utility>
@@ -102,7 +104,7 @@ TempFolder::TempFolder(fs::path target) : target_(std::move(target)) {
   path_ = parent / ("." + target_.filename().string() + temporary_suffix());
   fs::remove_all(path_, ec);
   fs::create_directory(path_, ec);
-  if (ec) throw Error(fmt::format("{}: cannot create the temporary output folder: {}", path_.string(), ec.message()));
+  if (ec) throw Error(fmt::format("{}: cannot create the output folder: {}", target_.string(), ec.message()));
   const std::lock_guard lock(g_mutex);
   if (g_live++ == 0) install_handlers();
 }
@@ -123,11 +125,13 @@ TempFolder::~TempFolder() {
 }
 
 void TempFolder::commit(bool replace) {
-  std::error_code ec;
-  if (replace) fs::remove_all(target_, ec);
-  fs::rename(path_, target_, ec);
-  if (ec) throw Error(fmt::format("{}: cannot rename the output into place: {}", target_.string(), ec.message()));
-  committed_ = true;
+  // An earlier output is exchanged with the new one in one step, so the target is never missing;
+  // the temporary name then holds the earlier output, which the destructor removes.
+  errno = 0;
+  const int rc = replace ? ::renameat2(AT_FDCWD, path_.c_str(), AT_FDCWD, target_.c_str(), RENAME_EXCHANGE)
+                         : ::rename(path_.c_str(), target_.c_str());
+  if (rc != 0) throw Error(fmt::format("{}: cannot move the output folder into place: {}", target_.string(), std::strerror(errno)));
+  committed_ = !replace;
 }
 
 void TempFolder::throw_if_interrupted() {

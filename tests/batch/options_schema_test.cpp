@@ -77,7 +77,7 @@ TEST(OptionsSchema, EveryFieldIsAManifestKeyAndASummaryField) {
 TEST(OptionsSchema, ErrorsNameTheOption) {
   EXPECT_EQ(error_of({{"backend", "cuda"}}), "backend: 'cuda' is not one of auto, vulkan, embree");
   EXPECT_EQ(error_of({{"hypotheses", "many"}}), "hypotheses: expected an integer");
-  EXPECT_EQ(error_of({{"optimizer", "pso"}, {"hypotheses", -5}}), "hypotheses: -5 must be at least 0");
+  EXPECT_EQ(error_of({{"optimizer", "pso"}, {"hypotheses", -5}}), "hypotheses: -5 must be in [0, 100000]");
   EXPECT_EQ(error_of({{"root-pivot", 2}}), "root-pivot: 2 must be in [0, 1]");
   EXPECT_EQ(error_of({{"scale", 0}}), "scale: 0 must be in (0, 1]");
   EXPECT_EQ(error_of({{"foreground-threshold", -1}}), "foreground-threshold: -1 must be > 0");

@@ -82,7 +82,8 @@ struct TrackJob : RunOptions {
   std::filesystem::path calib;                 // OpenCV YAML, or Qualisys .qca(.txt)
   InitialPose init;
   FrameRange frames;
-  std::filesystem::path out;                   // run_track: the output folder, which must not exist yet
+  std::filesystem::path out;                   // run_track: the output folder, missing or empty (OutputFolder)
+  bool force = false;                          // run_track: or an earlier track output, replaced
   // Ground truth for the error: synth's markers .jsonl or a BVH whose frame k is video frame k.
   std::optional<std::filesystem::path> truth;
   // Diagnostics: the true motion (a BVH, frame k = video frame k), scored each frame into

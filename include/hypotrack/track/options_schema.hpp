@@ -20,6 +20,7 @@
 
 #include "hypotrack/track/tracker.hpp"
 #include "hypotrack/util/error.hpp"
+#include "hypotrack/util/limits.hpp"
 
 namespace hypotrack {
 
@@ -52,7 +53,8 @@ void visit_tracker_options(O& o, Visit&& visit) {
   using NegatedT = std::conditional_t<std::is_const_v<O>, ConstNegated, Negated>;
   visit(OptionField{"optimizer", "the optimiser (docs/tracking.md, Optimisers)", {"c2f", "apf", "condensation", "pso"}}, o.optimizer);
   visit(OptionField{"optimizer-options", "the optimiser's Options fields as a JSON object (a map in a manifest)"}, o.optimizer_options);
-  visit(OptionField{"hypotheses", "particles of apf, condensation or pso (0: the optimiser's own)", {}, OptionRange{0}, "hypotheses_option"},
+  visit(OptionField{"hypotheses", "particles of apf, condensation or pso (0: the optimiser's own)", {}, OptionRange{0, kMaxHypotheses},
+                    "hypotheses_option"},
         o.hypotheses);
   visit(OptionField{"work-size", "working size WxH (default: scale × the calibrated size)"}, o.work_size);
   visit(OptionField{"coarse-work-size",
