@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <charconv>
 #include <chrono>
 #include <csignal>
 #include <cstdlib>
@@ -10,6 +11,7 @@
 #include <limits>
 #include <map>
 #include <mutex>
+#include <optional>
 
 #include "hypotrack/batch/sha256.hpp"
 #include "hypotrack/util/atomic_file.hpp"
@@ -327,18 +329,36 @@ void CheckpointStore::clear() const {
   for (const auto& [number, path] : files()) fs::remove(path);
 }
 
-void fault_point(std::string_view name) {
-  static const char* spec = std::getenv("HYPOTRACK_FAULT");
-  if (!spec) return;
-  static std::mutex mutex;
-  static std::map<std::string, int, std::less<>> hits;
-  std::string_view s(spec);
-  const bool stop = s.ends_with(":stop");
-  if (stop) s.remove_suffix(5);
+namespace {
+struct Fault {
+  std::string name;
+  int at = 0;
+  bool stop = false;
+};
+std::optional<Fault> g_fault;
+std::mutex g_fault_mutex;
+}  // namespace
+
+void set_fault(std::string_view spec) {
+  Fault f;
+  std::string_view s = spec;
+  f.stop = s.ends_with(":stop");
+  if (f.stop) s.remove_suffix(5);
   const auto colon = s.rfind(':');
-  if (colon == std::string_view::npos || s.substr(0, colon) != name) return;
-  const std::lock_guard lock(mutex);
-  if (++hits[std::string(name)] == std::atoi(spec + colon + 1)) std::raise(stop ? SIGSTOP : SIGKILL);
+  const auto [end, ec] = colon == std::string_view::npos ? std::from_chars(s.data(), s.data(), f.at)
+                                                          : std::from_chars(s.data() + colon + 1, s.data() + s.size(), f.at);
+  if (colon == std::string_view::npos || colon == 0 || ec != std::errc() || end != s.data() + s.size() || f.at < 1)
+    throw Error(fmt::format("--fault '{}': expected NAME:N or NAME:N:stop (N from 1)", spec));
+  f.name = std::string(s.substr(0, colon));
+  const std::lock_guard lock(g_fault_mutex);
+  g_fault = std::move(f);
+}
+
+void fault_point(std::string_view name) {
+  static std::map<std::string, int, std::less<>> hits;
+  const std::lock_guard lock(g_fault_mutex);
+  if (!g_fault || g_fault->name != name) return;
+  if (++hits[std::string(name)] == g_fault->at) std::raise(g_fault->stop ? SIGSTOP : SIGKILL);
 }
 
 }  // namespace hypotrack::batch

@@ -16,6 +16,7 @@
 
 #include "cli/command.hpp"
 #include "hypotrack/batch/batch.hpp"
+#include "hypotrack/batch/checkpoint.hpp"
 #include "hypotrack/batch/report.hpp"
 #include "hypotrack/batch/track_runner.hpp"
 #include "hypotrack/util/atomic_file.hpp"
@@ -230,6 +231,7 @@ const CommandRegistrar registrar(120, [](CLI::App& app) {
     RunArgs run;
     std::string shard;
     int jobs = 1, threads = 0;
+    std::string fault;
     bool json = false;
   };
   auto o = std::make_shared<Options>();
@@ -240,10 +242,13 @@ const CommandRegistrar registrar(120, [](CLI::App& app) {
   cmd->add_option("--jobs", o->jobs, "sequences tracked at once (default 1)");
   cmd->add_option("--threads", o->threads, "threads per process (default SLURM_CPUS_PER_TASK, else all)");
   cmd->add_flag("--json", o->json, "print this run's summary as one JSON object");
+  cmd->add_option("--fault", o->fault, "tests: kill (NAME:N) or stop (NAME:N:stop) at a fault point (batch/checkpoint.hpp)")
+      ->group("");
   add_report(*cmd);
   add_slurm(*cmd);
   cmd->callback([cmd, o] {
     if (!cmd->get_subcommands().empty()) return;
+    if (!o->fault.empty()) batch::set_fault(o->fault);
     batch::BatchOptions options;
     options.out = o->run.out;
     options.jobs = o->jobs;

@@ -7,7 +7,6 @@
 #include <signal.h>
 
 #include "cli/cli_fixture.hpp"
-#include "scoped_env.hpp"
 #include "spawn.hpp"
 
 namespace hypotrack::cli_test {
@@ -17,10 +16,10 @@ namespace fs = std::filesystem;
 class BatchProcessTest : public CliTest {
 protected:
   std::string manifest() const { return std::string(HYPOTRACK_DATA_DIR) + "/batch/example.yaml"; }
-  // A run stopped (SIGSTOP, through HYPOTRACK_FAULT) after its second tracked frame: alive,
-  // holding its locks, until SIGCONT.
-  test::Spawned stopped_run(const std::vector<std::string>& args, const std::string& name) const {
-    const test::ScopedEnv fault("HYPOTRACK_FAULT", "frame:2:stop");
+  // A run stopped (SIGSTOP, batch --fault) after its second tracked frame: alive, holding its
+  // locks, until SIGCONT.
+  test::Spawned stopped_run(std::vector<std::string> args, const std::string& name) const {
+    args.insert(args.end(), {"--fault", "frame:2:stop"});
     auto run = test::spawn_hypotrack(args, dir_, name);
     EXPECT_TRUE(run.wait_stopped()) << run.err_text();
     return run;

@@ -69,13 +69,10 @@ protected:
                          videos, quoted(seq / "calib.yaml"), (seq / "truth.bvh").string(), k_empty, empty, extra, quoted(out)));
   }
 
-  // A run killed by HYPOTRACK_FAULT (inherited through popen): a SIGKILL, so no exit status
-  // (or the shell's 128 + 9 for it).
+  // A run killed at a fault point (batch --fault): a SIGKILL, so no exit status (or the shell's
+  // 128 + 9 for it).
   void run_killed(const std::string& fault, const std::string& args) const {
-    const auto r = [&] {
-      const test::ScopedEnv env("HYPOTRACK_FAULT", fault.c_str());
-      return run(args);
-    }();
+    const auto r = run(args + " --fault " + fault);
     ASSERT_TRUE(r.rc == -1 || r.rc == 128 + SIGKILL) << fault << " did not kill the run (exit " << r.rc << ")\n" << r.err;
   }
   void expect_same_outputs(const fs::path& a, const fs::path& b, int sequences) {

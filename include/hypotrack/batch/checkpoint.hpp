@@ -85,11 +85,13 @@ private:
   std::filesystem::path dir_;
 };
 
-// Fault injection for the kill-and-resume tests: HYPOTRACK_FAULT="NAME:N" makes the N-th call
-// of fault_point(NAME) SIGKILL the process. Named points: "frame" (after a frame's outputs),
-// "checkpoint-write" (half-way through writing a checkpoint's temporary file), "before-summary"
-// (every sequence finished, summary not yet written). "NAME:N:stop" stops it (SIGSTOP) there
-// instead, alive and holding its locks, for a test to continue with SIGCONT. Unset: a no-op.
+// Fault injection for the kill-and-resume tests (`batch --fault NAME:N`, a hidden option):
+// set_fault("NAME:N") makes the N-th call of fault_point(NAME) SIGKILL the process. Named points:
+// "frame" (after a frame's outputs), "checkpoint-write" (half-way through writing a checkpoint's
+// temporary file), "before-summary" (every sequence finished, summary not yet written).
+// "NAME:N:stop" stops it (SIGSTOP) there instead, alive and holding its locks, for a test to
+// continue with SIGCONT. Not set: fault_point is a no-op. set_fault throws Error on a bad spec.
+void set_fault(std::string_view spec);
 void fault_point(std::string_view name);
 
 }  // namespace hypotrack::batch
