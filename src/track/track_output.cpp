@@ -221,7 +221,7 @@ std::string median_start_warning(const FrameRecord& first, const Tracker& tracke
       weak += fmt::format("{}camera {} ('{}') {:.2f}", weak.empty() ? "" : ", ", v + 1, tracker.observer(v).camera().name, fg);
   }
   if (weak.empty()) return {};
-  return fmt::format("at the first pose little of the model is foreground ({}; below {}): {} (docs/tracking-rounds.md, Round 11)",
+  return fmt::format("at the first pose little of the model is foreground ({}; below {}): {}",
                      weak, kWeakForeground, k_median_start_reason);
 }
 

@@ -123,7 +123,7 @@ TEST_F(TrackCli, SearchesFromTheTruthWhenAsked) {
   for (std::size_t k = 1; k < lines.size(); ++k) EXPECT_TRUE(lines[k].contains("truth")) << "frame " << k;
 }
 
-// The accuracy floor of the tracker's 22 DOFs (docs/tracking-rounds.md, "Round 4"): the truth fitted to
+// The accuracy floor of the tracker's 22 DOFs (the oracle of docs/eval.md): the truth fitted to
 // its own markers with every other channel at the first tracked frame's values.
 TEST_F(TrackCli, EvalOracleFitsTheTruthInTheTrackersSpace) {
   const auto plot = dir_ / "oracle.png";

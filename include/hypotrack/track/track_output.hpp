@@ -40,7 +40,7 @@ void learn_background(Tracker& tracker, const std::vector<std::filesystem::path>
                       int frame_count);
 
 // Without empty frames each view's background starts from the clip's temporal median, which
-// holds a person who stays (docs/tracking-rounds.md, Round 11). For the first frame's record: a warning
+// holds a person who stays. For the first frame's record: a warning
 // naming the views where the given pose's silhouette is mostly not foreground, or "" if none.
 std::string median_start_warning(const FrameRecord& first, const Tracker& tracker);
 

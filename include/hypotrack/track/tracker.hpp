@@ -63,7 +63,7 @@ struct TrackerOptions {
   // empty_frames.
   std::vector<std::filesystem::path> background;
   // The foreground threshold with `background` unless one is given: a scene recorded apart
-  // differs from the clip by noise and compression (docs/tracking-rounds.md, Round 12).
+  // differs from the clip by noise and compression.
   static constexpr double k_scene_foreground_threshold = 5.5;
   double lost_view_foreground = 0.1;       // a view whose mean p_f under the model (at the last estimate)
                                            // is below this has lost the person: left out of the frame's search
