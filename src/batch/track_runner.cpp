@@ -126,56 +126,89 @@ Recorded read_recorded(const fs::path& jsonl, const std::vector<Camera>& cameras
   return r;
 }
 
-// overlay_cam<K>.mp4 (and with png its frames) from the recorded poses: the videos decoded again,
-// each view's working image from a fresh observer with the tracker's options (undistort and
-// downscale do not depend on the background), the model's labels rendered by the tracker.
-// A corrupt frame (on-bad-frame predict) is observed in no view: its overlays show the frame
-// before with the predicted pose.
-void write_overlays(Tracker& tracker, const std::vector<Camera>& cameras, const TrackJob& job, const fs::path& out_dir,
-                    int frames_recorded, RecordedFrames& recorded, double fps) {
-  const int V = tracker.views();
-  std::vector<std::unique_ptr<ViewObserver>> observers;
-  std::vector<cv::VideoWriter> writers;
-  for (int v = 0; v < V; ++v) {
-    ObserverOptions observe = tracker.observer(v).options();
-    observe.edges = false;
-    observers.push_back(std::make_unique<ViewObserver>(cameras[static_cast<std::size_t>(v)], observe));
-    const auto path = out_dir / fmt::format("overlay_cam{}.mp4", v + 1);
-    // FFmpeg alone: OpenCV's fallbacks would read a '%' in the path as an image pattern.
-    writers.emplace_back(path.string(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps,
-                         observers.back()->work_size());
-    if (!writers.back().isOpened()) throw Error(fmt::format("{}: cannot open the overlay video for writing", path.string()));
-    if (job.overlay_png) fs::create_directories(out_dir / fmt::format("overlay_cam{}", v + 1));
+// overlay_cam<K>.mp4 (and with png its frames), drawn as each frame is tracked from the frame's
+// one render of the estimate on the view's working image (a predicted frame: the frame before,
+// with the predicted pose). The frames go to intra-coded (FFV1) segments, one per stretch
+// between checkpoints, closed before each checkpoint so that a resumed run keeps the segments
+// its checkpoint counted (the batch removes a later, unfinished one); after the last frame they
+// are joined into the MP4. Since a segment's frames decode the same however the run was split,
+// a resumed run's overlays are byte-identical to an uninterrupted one's.
+class OverlayWriter {
+ public:
+  OverlayWriter(const TrackJob& job, const fs::path& out_dir, int views, cv::Size size, double fps, int segments)
+      : job_(job), out_dir_(out_dir), views_(views), size_(size), fps_(fps), segments_(segments) {
+    if (job.overlay_png)
+      for (int v = 0; v < views; ++v) fs::create_directories(out_dir / fmt::format("overlay_cam{}", v + 1));
   }
-  MultiViewReader reader(job.videos, job.frames, job.on_bad_frame == "predict");
-  std::vector<cv::Mat> frames;
-  int index = 0;
-  for (int k = 0; k < frames_recorded && reader.read(frames, index); ++k) {
-    const std::vector<cv::Mat> labels = tracker.labels(channels_of(recorded.next(), tracker));
-    const bool corrupt = std::any_of(frames.begin(), frames.end(), [](const cv::Mat& f) { return f.empty(); });
-    for (int v = 0; v < V; ++v) {
-      auto& observer = *observers[static_cast<std::size_t>(v)];
-      if (!corrupt) {
-        if (!observer.background().initialised())
-          observer.initialise_background(std::span<const cv::Mat>(&frames[static_cast<std::size_t>(v)], 1), BackgroundInit::Mean);
-        observer.observe(frames[static_cast<std::size_t>(v)]);
+  int segments() const { return segments_ + (writers_.empty() ? 0 : 1); }
+
+  void write(const FrameRecord& record, const Tracker& tracker) {
+    if (writers_.empty()) open();
+    for (int v = 0; v < views_; ++v) {
+      const cv::Mat image = overlay_image(tracker.observer(v).working_image(), record.labels.at(static_cast<std::size_t>(v)));
+      writers_[static_cast<std::size_t>(v)].write(image);
+      if (job_.overlay_png)
+        write_image_atomic(out_dir_ / fmt::format("overlay_cam{}", v + 1) / fmt::format("{:06}.png", record.frame), image);
+    }
+  }
+  // Before a checkpoint: the segment so far becomes whole.
+  void close() {
+    if (writers_.empty()) return;
+    for (auto& w : writers_) w.release();
+    writers_.clear();
+    ++segments_;
+  }
+  // After the last frame: the segments joined into overlay_cam<K>.mp4, then removed.
+  void finish(int frames) {
+    close();
+    for (int v = 0; v < views_; ++v) {
+      const auto path = out_dir_ / fmt::format("overlay_cam{}.mp4", v + 1);
+      // FFmpeg alone: OpenCV's fallbacks would read a '%' in the path as an image pattern.
+      cv::VideoWriter out(path.string(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps_, size_);
+      if (!out.isOpened()) throw Error(fmt::format("{}: cannot open the overlay video for writing", path.string()));
+      int joined = 0;
+      cv::Mat image;
+      for (int s = 0; s < segments_; ++s) {
+        const auto segment = segment_path(v, s);
+        cv::VideoCapture in(segment.string(), cv::CAP_FFMPEG);
+        if (!in.isOpened()) fail_at(segment, 0, "cannot read the overlay segment back");
+        while (in.read(image)) {
+          out.write(image);
+          ++joined;
+        }
       }
-      const cv::Mat image = overlay_image(observer.working_image(), labels[static_cast<std::size_t>(v)]);
-      writers[static_cast<std::size_t>(v)].write(image);
-      if (job.overlay_png) write_image_atomic(out_dir / fmt::format("overlay_cam{}", v + 1) / fmt::format("{:06}.png", index), image);
+      out.release();
+      for (int s = 0; s < segments_; ++s) fs::remove(segment_path(v, s));
+      // VideoWriter reports no write errors (a full disk): read each overlay back.
+      bool whole = false;
+      try {
+        whole = joined == frames && probe_video(path).frame_count == frames;
+      } catch (const Error&) {
+      }
+      if (!whole) fail_at(path, 0, "write failed (the overlay video does not read back)");
     }
   }
-  for (auto& w : writers) w.release();
-  // VideoWriter reports no write errors (a full disk): read each overlay back.
-  for (int v = 0; v < V; ++v) {
-    const auto path = out_dir / fmt::format("overlay_cam{}.mp4", v + 1);
-    try {
-      if (probe_video(path).frame_count == frames_recorded) continue;
-    } catch (const Error&) {
-    }
-    fail_at(path, 0, "write failed (the overlay video does not read back)");
+
+ private:
+  fs::path segment_path(int view, int segment) const {
+    return out_dir_ / fmt::format(".overlay_cam{}.{}.mkv", view + 1, segment);
   }
-}
+  void open() {
+    for (int v = 0; v < views_; ++v) {
+      const auto path = segment_path(v, segments_);
+      writers_.emplace_back(path.string(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('F', 'F', 'V', '1'), fps_, size_);
+      if (!writers_.back().isOpened()) throw Error(fmt::format("{}: cannot open an overlay segment for writing", path.string()));
+    }
+  }
+
+  const TrackJob& job_;
+  fs::path out_dir_;
+  int views_;
+  cv::Size size_;
+  double fps_;
+  int segments_;   // closed segments
+  std::vector<cv::VideoWriter> writers_;
+};
 
 // Per-frame MPJPE against the ground truth (markers, or a BVH whose frame k is video frame k),
 // over the tracked frames.
@@ -260,7 +293,8 @@ TrackResult track_sequence(const TrackJob& job, const fs::path& out_dir, const s
   }
 
   FrameRange rest = job.frames;
-  int done = 0;
+  const double fps = (info.fps > 0 ? info.fps : 30.0) / job.frames.step;
+  int done = 0, overlay_segments = 0;
   auto corrupt_frames = nlohmann::json::array();
   nlohmann::json shape_fit = nullptr;
   double background_ms = 0;
@@ -269,6 +303,7 @@ TrackResult track_sequence(const TrackJob& job, const fs::path& out_dir, const s
     done = resume->state.at("frames").get<int>();
     corrupt_frames = resume->state.value("corrupt_frames", nlohmann::json::array());
     shape_fit = resume->state.value("shape_fit", nlohmann::json(nullptr));
+    overlay_segments = resume->state.value("overlay_segments", 0);
     rest.start = resume->next_frame;
   } else {
     const auto t0 = Clock::now();
@@ -283,10 +318,16 @@ TrackResult track_sequence(const TrackJob& job, const fs::path& out_dir, const s
     jsonl.flush();
     if (!jsonl) fail_at(jsonl_path, 0, "write failed");
   };
+  std::optional<OverlayWriter> overlays;
+  if (job.overlays) overlays.emplace(job, out_dir, tracker.views(), tracker.observer(0).work_size(), fps, overlay_segments);
   // What a checkpoint's background blobs view: each view's model where the tracker keeps it.
   std::vector<BackgroundModel::ByteParts> models(static_cast<std::size_t>(tracker.views()));
   const auto state = [&] {
-    CheckpointState s{{{"frames", done}, {"tracker", tracker.state(false)}, {"corrupt_frames", corrupt_frames}, {"shape_fit", shape_fit}},
+    CheckpointState s{{{"frames", done},
+                       {"tracker", tracker.state(false)},
+                       {"corrupt_frames", corrupt_frames},
+                       {"shape_fit", shape_fit},
+                       {"overlay_segments", overlays ? overlays->segments() : 0}},
                       {}};
     auto& backgrounds = s.json["tracker"]["backgrounds"];
     for (std::size_t v = 0; v < models.size(); ++v) {
@@ -332,6 +373,7 @@ TrackResult track_sequence(const TrackJob& job, const fs::path& out_dir, const s
       nlohmann::json line = record.to_json(tracker.search_space());
       if (!timings) line.erase("ms");   // timings differ run to run: they would break byte-identical resumes
       jsonl << line.dump() << '\n';
+      if (overlays) overlays->write(record, tracker);
       output_ms += ms_since(out_start);
       if (++done == 1) rss_after_first = current_rss_mib();
       observe_ms += record.observe_ms;
@@ -343,6 +385,7 @@ TrackResult track_sequence(const TrackJob& job, const fs::path& out_dir, const s
       fault_point("frame");
       if (sink.due()) {
         flush();
+        if (overlays) overlays->close();
         sink.save(index + job.frames.step, state);
       }
     }
@@ -351,10 +394,9 @@ TrackResult track_sequence(const TrackJob& job, const fs::path& out_dir, const s
   jsonl.close();
   const double loop_s = std::chrono::duration<double>(Clock::now() - loop_start).count();
 
-  // Everything else from frames.jsonl, read a line at a time (a pass to count, one for the BVH,
-  // one for the overlays): what stays in memory does not grow with the sequence.
+  // Everything else from frames.jsonl, read a line at a time (a pass to count, one for the BVH):
+  // what stays in memory does not grow with the sequence.
   const auto out_start = Clock::now();
-  const double fps = (info.fps > 0 ? info.fps : 30.0) / job.frames.step;
   const Recorded recorded = read_recorded(jsonl_path, cameras, corrupt_frames);
   if (recorded.frames == 0)
     throw Error(fmt::format("{}: no frames tracked in {}", job.videos.front().string(), job.frames.to_string()));
@@ -368,10 +410,7 @@ TrackResult track_sequence(const TrackJob& job, const fs::path& out_dir, const s
       std::copy(channels.begin(), channels.end(), values.begin());
     });
   }
-  if (job.overlays) {
-    RecordedFrames lines(jsonl_path);
-    write_overlays(tracker, cameras, job, out_dir, recorded.frames, lines, fps);
-  }
+  if (overlays) overlays->finish(recorded.frames);
   output_ms += ms_since(out_start);
 
   // Every option as the run used it (the threshold and the shape fit resolved), then what

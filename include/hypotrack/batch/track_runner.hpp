@@ -5,9 +5,11 @@
 // (run_track_sequence), checkpointing Tracker::state() every K frames. Frame reading, corrupt
 // frames, warnings, the outputs and summary.json are the same for both:
 //   - frames.jsonl is appended frame by frame (a resumed batch cuts it back to the checkpoint);
-//   - motion.bvh, the overlays and summary.json are written once, after the last frame, from
-//     frames.jsonl (the overlays by decoding the videos again), so nothing but frames.jsonl
-//     has to survive a resume and memory stays flat however long the sequence.
+//   - each frame's overlay is drawn as it is tracked, into segments closed at each checkpoint
+//     and joined into overlay_cam<K>.mp4 after the last frame;
+//   - motion.bvh and summary.json are written once, after the last frame, from frames.jsonl,
+//     so nothing but frames.jsonl and the overlay segments has to survive a resume and memory
+//     stays flat however long the sequence.
 // With `timings` (track) frames.jsonl's lines carry their "ms" and summary.json the timings,
 // memory (peak_rss_mib) and device; without (batch) what a timer or the machine decides is
 // left out, so that a killed-and-resumed run is byte-identical to an uninterrupted one (the
@@ -17,8 +19,8 @@
 // MPJPE, PA-MPJPE and PCK@50mm into the outcome's and summary.json's "error".
 // Checkpoint state: {"frames": tracked so far, "tracker": Tracker::state() (track state,
 // appearance model, backgrounds, generator), "corrupt_frames": the frames predicted so far,
-// "shape_fit": the fit's summary}; the background models are written straight from the
-// tracker's memory (CheckpointState's blobs).
+// "shape_fit": the fit's summary, "overlay_segments": the overlay segments closed}; the
+// background models are written straight from the tracker's memory (CheckpointState's blobs).
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <optional>

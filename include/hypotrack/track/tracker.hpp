@@ -161,7 +161,8 @@ public:
   // now (after that frame's update). Throws Error before a frame has been tracked (or after a
   // restore(), until the next one).
   CueTerms score_pose(std::span<const double> channels);
-  // Model labels of a pose (channel values) in every view at the working size, for overlays.
+  // Model labels of a pose (channel values) in every view at the working size, rendered on their
+  // own (a record's labels come from its frame's one render).
   std::vector<cv::Mat> labels(std::span<const double> channels);
   const ViewObserver& observer(int view) const { return *views_[static_cast<std::size_t>(view)].observer; }
   // Whether the backgrounds started from the clip's temporal median (no empty frames or scene given).
