@@ -56,6 +56,10 @@ void LikelihoodConfig::validate() const {
   weight(limit_weight, "limit_weight");
   weight(stabiliser_weight, "stabiliser_weight");
   weight(collision_weight, "collision_weight");
+  weight(keypoint_weight, "keypoint_weight");
+  need(keypoint_sigma > 0.0 && keypoint_sigma <= 1.0, "keypoint_sigma", keypoint_sigma, "(0, 1]");
+  need(keypoint_min_confidence >= 0.0 && keypoint_min_confidence <= 1.0, "keypoint_min_confidence",
+       keypoint_min_confidence, "[0, 1]");
   need(silhouette_sigma > 0.0, "silhouette_sigma", silhouette_sigma, "> 0");
   need(edge_sigma > 0.0, "edge_sigma", edge_sigma, "> 0");
   need(floor > 0.0 && floor < 1.0, "floor", floor, "(0, 1)");
@@ -102,6 +106,9 @@ LikelihoodConfig parse_likelihood_config(std::string_view text, const std::files
       {"edge_weight", number(config.edge_weight)},
       {"edge_lambda", number(config.edge_lambda)},
       {"edge_sigma", number(config.edge_sigma)},
+      {"keypoint_weight", number(config.keypoint_weight)},
+      {"keypoint_sigma", number(config.keypoint_sigma)},
+      {"keypoint_min_confidence", number(config.keypoint_min_confidence)},
       {"floor", number(config.floor)},
       {"limit_weight", number(config.limit_weight)},
       {"stabiliser_weight", number(config.stabiliser_weight)},

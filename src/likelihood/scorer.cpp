@@ -1,6 +1,7 @@
 #include "hypotrack/likelihood/scorer.hpp"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <fmt/format.h>
@@ -68,6 +69,15 @@ void Scorer::set_frame(std::span<const Camera> views, std::span<const ViewObserv
   views_ = views;
   observations_ = observations;
   appearance_ = &appearance;
+  keypoint_model_ = nullptr;
+  keypoints_ = {};
+}
+
+void Scorer::set_keypoints(const KeypointModel& model, std::span<const ViewKeypoints> per_view) {
+  if (!per_view.empty() && per_view.size() != views_.size())
+    throw Error(fmt::format("scorer: keypoints for {} views, but the frame has {}", per_view.size(), views_.size()));
+  keypoint_model_ = &model;
+  keypoints_ = per_view;
 }
 
 void Scorer::score(std::span<const double> frames, std::span<double> log_likelihood, std::vector<CueTerms>* terms) {
@@ -180,7 +190,26 @@ void Scorer::evaluate(std::span<const double> frames, std::span<double> log_like
       t.stabiliser = -config_.stabiliser_weight * d2;
     }
     if (config_.collision_weight > 0.0) t.collision = -config_.collision_weight * collision_.penalty(frame);
-    t.total = t.dynamic + t.background + t.overlap + t.silhouette + t.edge + t.limits + t.stabiliser + t.collision;
+    if (config_.keypoint_weight > 0.0 && !keypoints_.empty()) {
+      // Forward kinematics only: no pixel of the render is read.
+      part_scratch_.resize(body_.parts.size());
+      body_.part_transforms(skeleton_, frame, part_scratch_);
+      std::array<glm::dvec3, kCocoKeypointCount> points;
+      model_keypoints(*keypoint_model_, part_scratch_, points);
+      const KeypointCueParams params{config_.keypoint_sigma, config_.keypoint_min_confidence};
+      int seen = 0;
+      for (int v = 0; v < V; ++v) {
+        const ViewKeypoints& k = keypoints_[static_cast<std::size_t>(v)];
+        if (k.person_height <= 0) continue;
+        const double cost = keypoint_cost(k, views_[static_cast<std::size_t>(v)], points, params);
+        t.keypoint -= config_.keypoint_weight * cost;
+        t.keypoint_cost += cost;
+        ++seen;
+      }
+      if (seen > 0) t.keypoint_cost /= seen;
+    }
+    t.total = t.dynamic + t.background + t.overlap + t.silhouette + t.edge + t.keypoint + t.limits + t.stabiliser +
+              t.collision;
     log_likelihood[h] = t.total;
     if (terms != nullptr) (*terms)[h] = t;
   }

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <fmt/format.h>
 #include <fstream>
+#include <limits>
 #include <utility>
 
 #include "hypotrack/render/batch_setup.hpp"
@@ -200,11 +201,13 @@ nlohmann::json terms_json(const CueTerms& t) {
           {"overlap", t.overlap},
           {"silhouette", t.silhouette},
           {"edge", t.edge},
+          {"keypoint", t.keypoint},
           {"limits", t.limits},
           {"stabiliser", t.stabiliser},
           {"collision", t.collision},
           {"p_dynamic", t.p_dynamic},
           {"p_background", t.p_background},
+          {"keypoint_cost", t.keypoint_cost},
           {"model_pixels", t.model_pixels}};
 }
 
@@ -393,7 +396,53 @@ void Tracker::select_views(FrameRecord& record) {
 
 void Tracker::target_scorer() {
   scorer_->set_frame(active_cameras(), active_observations(), appearance_);
+  active_keypoints_.clear();
+  if (!given_keypoints_.empty()) {
+    for (std::size_t k = 0; k < active_count_; ++k) active_keypoints_.push_back(view_keypoints_[order_[k]]);
+    scorer_->set_keypoints(keypoint_model_, active_keypoints_);
+  }
   scorer_targeted_ = true;
+}
+
+void Tracker::set_keypoints(std::span<const KeypointFrame> per_view) {
+  if (per_view.size() != views_.size())
+    throw Error(fmt::format("track: keypoints for {} views, the tracker has {}", per_view.size(), views_.size()));
+  if (!keypoint_model_ok_)
+    throw Error(fmt::format("keypoints: body model '{}' lacks the parts its keypoints are fixed to (docs/keypoints.md)",
+                            body_.family));
+  given_keypoints_.assign(per_view.begin(), per_view.end());
+}
+
+void Tracker::prepare_keypoints() {
+  view_keypoints_.assign(views_.size(), ViewKeypoints{});
+  if (given_keypoints_.empty()) return;
+  const Skeleton& skeleton = init_.skeleton.skeleton;
+  std::vector<double> channels(static_cast<std::size_t>(skeleton.channel_count));
+  pose_.to_frame(state_.estimate, channels);
+  const auto model = model_keypoints(skeleton, body_, keypoint_model_, channels);
+  const glm::dvec3 pelvis = 0.5 * (model[11] + model[12]);
+  const double min_confidence = likelihood_.keypoint_min_confidence;
+  for (std::size_t v = 0; v < views_.size(); ++v) {
+    const Camera& camera = views_[v].camera;
+    const double depth = camera.to_camera(pelvis).z;
+    if (!camera.orthographic && depth <= 0.0) continue;   // the estimate is behind this camera
+    // The person among the detections whose keypoints lie nearest the estimate's.
+    double best = std::numeric_limits<double>::infinity();
+    for (const KeypointSet& person : given_keypoints_[v].people) {
+      const KeypointSet working = keypoints_in_working_pixels(person, views_[v].observer->calibrated_camera(), camera);
+      double sum = 0.0;
+      int count = 0;
+      for (int k = 0; k < kCocoKeypointCount; ++k) {
+        const Keypoint2D& d = working[static_cast<std::size_t>(k)];
+        if (d.confidence < min_confidence) continue;
+        sum += glm::length(camera.project(model[static_cast<std::size_t>(k)]) - glm::dvec2(d.x + 0.5, d.y + 0.5));
+        ++count;
+      }
+      if (count == 0 || sum / count >= best) continue;
+      best = sum / count;
+      view_keypoints_[v] = {working, keypoint_height_m_ * camera.fy / (camera.orthographic ? 1.0 : depth)};
+    }
+  }
 }
 
 void Tracker::render_estimate(std::span<const double> channels, FrameRecord& record) {
@@ -456,6 +505,7 @@ FrameRecord Tracker::track(std::span<const cv::Mat> frames, int index, std::span
     }
     record.appearance_ms = ms_since(a);
     started_ = true;
+    prepare_keypoints();
     target_scorer();
     finish(state_.estimate, record);
     render_estimate(record.channels, record);
@@ -466,6 +516,7 @@ FrameRecord Tracker::track(std::span<const cv::Mat> frames, int index, std::span
       throw Error(fmt::format("track: frame {}: the person is lost in every view (mean foreground under the model "
                               "below {} in all {})",
                               index, options_.lost_view_foreground, views_.size()));
+    prepare_keypoints();
     target_scorer();
     if (options_.search_from_truth) {
       if (truth.empty()) throw Error(fmt::format("track: frame {}: search_from_truth needs the frame's true pose", index));
@@ -489,6 +540,19 @@ FrameRecord Tracker::track(std::span<const cv::Mat> frames, int index, std::span
     const long before = renderer_->calls();
     if (coarse_scorer_) {
       coarse_scorer_->set_frame(coarse_cameras_, coarse_observations_, appearance_);
+      if (!active_keypoints_.empty()) {
+        // The same detections at the coarse size: pixel centres scale about the image's corner.
+        coarse_keypoints_ = active_keypoints_;
+        for (std::size_t k = 0; k < coarse_keypoints_.size(); ++k) {
+          const double scale = coarse_cameras_[k].fx / cameras_[k].fx;
+          for (Keypoint2D& d : coarse_keypoints_[k].points) {
+            d.x = static_cast<float>((d.x + 0.5) * scale - 0.5);
+            d.y = static_cast<float>((d.y + 0.5) * scale - 0.5);
+          }
+          coarse_keypoints_[k].person_height *= scale;
+        }
+        coarse_scorer_->set_keypoints(keypoint_model_, coarse_keypoints_);
+      }
       record.search = optimizer_->step_with_coarse(space_, objective, objective_of(*coarse_scorer_), state_);
     } else {
       record.search = optimizer_->step(space_, objective, state_);
@@ -506,6 +570,7 @@ FrameRecord Tracker::track(std::span<const cv::Mat> frames, int index, std::span
     appearance_.update(body_, labelled_views(scorer_->last_result(), active_observations()));
     record.appearance_ms = ms_since(a);
   }
+  given_keypoints_.clear();
   record.renders = static_cast<int>(renderer_->calls() - calls - search_calls);
   record.total_ms = ms_since(start);
   return record;
@@ -550,6 +615,16 @@ void Tracker::set_shape(std::vector<PartShape> shape) {
   if (views_.front().coarse)
     coarse_scorer_ = std::make_unique<Scorer>(*renderer_, init_.skeleton.skeleton, body_, likelihood_, &pose_);
   shape_fit_.shape = std::move(shape);
+  // The keypoints follow the parts; a body without the standard parts has none.
+  const Skeleton& skeleton = init_.skeleton.skeleton;
+  try {
+    keypoint_model_ = default_keypoint_model(skeleton, body_, init_.frame);
+    const auto rest = model_keypoints(skeleton, body_, keypoint_model_, rest_frame(skeleton));
+    keypoint_height_m_ = glm::length(rest[0] - 0.5 * (rest[15] + rest[16]));
+    keypoint_model_ok_ = true;
+  } catch (const Error&) {
+    keypoint_model_ok_ = false;
+  }
 }
 
 void Tracker::require_scorer_frame() const {
@@ -627,6 +702,7 @@ void Tracker::restore(const nlohmann::json& state) {
   state_ = std::move(track);
   started_ = started;
   scorer_targeted_ = false;   // no frame observed yet
+  given_keypoints_.clear();
   // The next frame's visibility test reads the estimate's labels.
   std::vector<double> channels(static_cast<std::size_t>(init_.skeleton.skeleton.channel_count));
   if (started_) pose_.to_frame(state_.estimate, channels);

@@ -34,6 +34,9 @@ TEST(LikelihoodConfig, DefaultFileIsTheDefaults) {
   EXPECT_EQ(file.limit_weight, d.limit_weight);
   EXPECT_EQ(file.stabiliser_weight, d.stabiliser_weight);
   EXPECT_EQ(file.collision_weight, d.collision_weight);
+  EXPECT_EQ(file.keypoint_weight, d.keypoint_weight);
+  EXPECT_EQ(file.keypoint_sigma, d.keypoint_sigma);
+  EXPECT_EQ(file.keypoint_min_confidence, d.keypoint_min_confidence);
   EXPECT_EQ(file.appearance.similarity, d.appearance.similarity);
   EXPECT_EQ(file.appearance.merge_k, d.appearance.merge_k);
   EXPECT_EQ(file.appearance.target_groups, d.appearance.target_groups);

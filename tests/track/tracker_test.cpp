@@ -10,6 +10,7 @@
 #include <cmath>
 #include <numeric>
 
+#include "hypotrack/keypoints/model_keypoints.hpp"
 #include "hypotrack/track/track_output.hpp"
 #include "hypotrack/util/error.hpp"
 #include "synthetic_sequence.hpp"
@@ -351,6 +352,54 @@ TEST_F(TrackerTest, SearchFromTruthStartsEveryFrameAtTheTruth) {
   without.initialise_background(empty_backgrounds(j), BackgroundInit::Mean);
   without.track(frames_of(j, first), first);
   EXPECT_THROW(without.track(frames_of(j, first + 1), first + 1), Error);
+}
+
+// Keypoints where the true pose's model keypoints project (what a perfect detector would give),
+// with a more confident second person beside the walker in every view: the tracker follows the
+// one nearest its estimate, the keypoint term is recorded, and the search lands nearer the truth
+// than without keypoints.
+TEST_F(TrackerTest, KeypointsPullTheSearchToTheTruth) {
+  TrackJob j = job("unused");
+  std::vector<Camera> cameras = cameras_for_videos(j.calib, j.videos);
+  const BvhFile truth = read_bvh(seq_->truth);
+  const int first = seq_->empty_frames;
+  const auto run = [&](bool keypoints) {
+    Tracker t(j.init, cameras, j.options);
+    t.initialise_background(empty_backgrounds(j), BackgroundInit::Mean);
+    const KeypointModel model = default_keypoint_model(t.skeleton(), t.body(), j.init.frame);
+    double total = 0.0;
+    for (int k = 0; k < seq_->frames; ++k) {
+      if (keypoints) {
+        const auto points = model_keypoints(t.skeleton(), t.body(), model, truth.motion.frame(k));
+        std::vector<KeypointFrame> detections(cameras.size());
+        for (std::size_t v = 0; v < cameras.size(); ++v) {
+          KeypointSet walker, decoy;
+          for (int p = 0; p < kCocoKeypointCount; ++p) {
+            const glm::dvec2 uv = cameras[v].project_distorted(points[static_cast<std::size_t>(p)]);
+            walker[static_cast<std::size_t>(p)] = {static_cast<float>(uv.x - 0.5), static_cast<float>(uv.y - 0.5), 0.8f};
+            decoy[static_cast<std::size_t>(p)] = {walker[static_cast<std::size_t>(p)].x + 40.0f, walker[static_cast<std::size_t>(p)].y, 0.95f};
+          }
+          detections[v].people = {decoy, walker};
+        }
+        t.set_keypoints(detections);
+      }
+      const FrameRecord r = t.track(frames_of(j, first + k), first + k);
+      const nlohmann::json line = r.to_json(t.search_space());
+      EXPECT_TRUE(line["terms"].contains("keypoint"));
+      if (keypoints) {
+        EXPECT_LT(r.terms.keypoint, 0.0) << "frame " << k;
+        EXPECT_LT(r.terms.keypoint_cost, 0.5) << "frame " << k;   // on the walker: the decoy would cost about 1
+      } else {
+        EXPECT_EQ(r.terms.keypoint, 0.0);
+      }
+      if (k == 0) continue;
+      total += mpjpe_mm(r.markers, humaneva_markers(t.skeleton(), t.body(), truth.motion.frame(k)));
+    }
+    return total / (seq_->frames - 1);
+  };
+  const double without = run(false), with = run(true);
+  std::cout << "mean error of the searched frames: " << without << " mm without keypoints, " << with << " mm with\n";
+  EXPECT_LT(with, 0.8 * without);
 }
 
 // The likelihood, not the search, is what the tracker climbs: the true pose of each frame must

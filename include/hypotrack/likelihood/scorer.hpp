@@ -8,7 +8,9 @@
 #include <vector>
 
 #include "hypotrack/likelihood/appearance.hpp"
+#include "hypotrack/keypoints/model_keypoints.hpp"
 #include "hypotrack/likelihood/config.hpp"
+#include "hypotrack/likelihood/keypoint_cue.hpp"
 #include "hypotrack/likelihood/priors.hpp"
 #include "hypotrack/model/pose.hpp"
 #include "hypotrack/render/renderer.hpp"
@@ -22,12 +24,14 @@ struct CueTerms {
   double overlap = 0;      // w log overlap (Crombag 5.1)
   double silhouette = 0;   // w log p_silhouette (Jaeggli 9)
   double edge = 0;         // w log p_edge (Menezes 2.1)
+  double keypoint = 0;     // − w × keypoint cost (keypoint_cue.hpp), over the views with detections
   double limits = 0;       // − w × limit penalty
   double stabiliser = 0;   // − λ_st ||x_def − x||²
   double collision = 0;    // − λ_co Σ penetration²
   double total = 0;        // = the log-likelihood
   // Raw values (averaged over views) for profiles and tests.
   double p_dynamic = 0, p_background = 0, p_overlap = 0, bc_silhouette = 0, edge_mean = 0;
+  double keypoint_cost = 0;   // mean over the views with detections
   std::uint32_t model_pixels = 0;   // summed over views
 };
 
@@ -49,6 +53,10 @@ public:
   // mismatch between a view and its observation, or a dynamic cue without an initialised model.
   void set_frame(std::span<const Camera> views, std::span<const ViewObservation> observations,
                  const AppearanceModel& appearance);
+  // This frame's 2D keypoints, one entry per view of set_frame (which clears them), and where the
+  // body's keypoints are. Both must outlive the score() calls of this frame; no call (or an empty
+  // span) leaves the keypoint term 0. Throws Error on a count mismatch.
+  void set_keypoints(const KeypointModel& model, std::span<const ViewKeypoints> per_view);
   // The stabiliser's x_def as channel values (default: the pose space's base).
   void set_rest_pose(std::span<const double> frame);
 
@@ -82,6 +90,9 @@ private:
   std::vector<Camera> labelled_views_;   // score_with_labels: the frame's views and the more
   std::vector<ViewObservation> labelled_observations_;
   const AppearanceModel* appearance_ = nullptr;
+  const KeypointModel* keypoint_model_ = nullptr;
+  std::span<const ViewKeypoints> keypoints_;
+  std::vector<glm::dmat4> part_scratch_;
   RegionGroups part_groups_;
   std::vector<double> image_fg_;   // Σ_I fg per view, 1/255 units
   BatchResult result_;

@@ -62,6 +62,7 @@ public:
   ViewObserver(const Camera& calibrated_camera, const ObserverOptions& options);
   const ObserverOptions& options() const { return options_; }
   const Camera& camera() const { return camera_; }   // scaled to the working size, no distortion: renders line up
+  const Camera& calibrated_camera() const { return calibrated_; }   // of the input frames
   cv::Size work_size() const { return {camera_.width, camera_.height}; }
 
   // Background from leading empty frames (BackgroundInit::Mean) or a temporal median over the

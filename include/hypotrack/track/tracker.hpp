@@ -151,6 +151,12 @@ public:
   // search's hypotheses, into record.truth: is the likelihood's peak at the truth? With
   // `search_from_truth` the search starts from it (Error without it on a searched frame).
   FrameRecord track(std::span<const cv::Mat> frames, int index, std::span<const double> truth = {});
+  // The next track() call's 2D keypoints (keypoints/keypoints.hpp): one KeypointFrame per view,
+  // in input-image pixels; a view's empty frame has none. In each view the person nearest the
+  // last estimate's projected keypoints is taken, and the keypoint cue scores the search's
+  // hypotheses against them (LikelihoodConfig::keypoint_weight). Used by that call only. Throws
+  // Error when the body lacks a part the keypoints need, or on a view count mismatch.
+  void set_keypoints(std::span<const KeypointFrame> per_view);
   // Frame `index` without an observation (a corrupt frame): the pose moves on at the last
   // frame's velocity, within the limits; the observation and appearance model stay as they were.
   // Throws Error before the first frame, which must be observed.
@@ -217,6 +223,9 @@ private:
   void render_estimate(std::span<const double> channels, FrameRecord& record);
   void finish(std::span<const double> params, FrameRecord& record);
   void set_shape(std::vector<PartShape> shape);   // body_ and the scorer from the mapping's body
+  // The given keypoints of every view as the scorer reads them (working pixels, the person's
+  // height), for the person nearest the last estimate; views without any get height 0.
+  void prepare_keypoints();
 
   InitialPose init_;
   TrackerOptions options_;
@@ -247,6 +256,14 @@ private:
   std::string median_hint() const;   // " (the background started from ...)" after a median start, else ""
   std::vector<double> frames_scratch_;
   BatchResult labels_;
+  // The keypoint cue: where the body's keypoints are (from the body in use), the person's
+  // height between the nose and the ankles at the rest pose (metres), and the next frame's
+  // detections: as given, per view (views_ order), then the active views' and the coarse ones.
+  KeypointModel keypoint_model_;
+  bool keypoint_model_ok_ = false;
+  double keypoint_height_m_ = 0;
+  std::vector<KeypointFrame> given_keypoints_;
+  std::vector<ViewKeypoints> view_keypoints_, active_keypoints_, coarse_keypoints_;
 };
 
 // A summary's "coarse_work_size": [W, H], or null when the tracker has none.
