@@ -107,6 +107,9 @@ install(TARGETS hypotrack_core EXPORT hypotrackTargets
 install(TARGETS hypotrack RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY include/hypotrack DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY data/ DESTINATION ${CMAKE_INSTALL_DATADIR}/hypotrack)
+# The keypoint detector's Node.js side; `npm ci` there installs its packages (docs/keypoints.md).
+install(FILES keypoints/movenet.js keypoints/package.json keypoints/package-lock.json
+  DESTINATION ${CMAKE_INSTALL_DATADIR}/hypotrack/keypoints)
 install(EXPORT hypotrackTargets NAMESPACE hypotrack:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hypotrack)
 include(CMakePackageConfigHelpers)
 configure_package_config_file(cmake/hypotrackConfig.cmake.in

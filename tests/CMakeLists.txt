@@ -14,10 +14,10 @@ target_compile_definitions(hypotrack_test_support INTERFACE
 #   unit  the library's tests and the fuzz replays, in process;
 #   cli   tests/cli: runs of the built binary;
 #   slow  the executables below and the installed-package test, whose tests take several seconds
-#         to a minute each: whole tracked sequences, batch runs, the largest Vulkan images,
+#         to a minute each: whole tracked sequences, batch runs, the largest Vulkan images, MoveNet runs,
 #         scripts/gpu-check.sh. A unit or cli test takes about a second at most.
 set(HYPOTRACK_SLOW_TESTS tracker_test device_loss_test corrupt_frame_test pose2sim_first_pose_test
-    vulkan_large_roi_test gpu_check_test track_cli_test batch_cli_test)
+    vulkan_large_roi_test gpu_check_test track_cli_test batch_cli_test detector_test keypoints_cli_test)
 
 file(GLOB_RECURSE HYPOTRACK_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 foreach(src ${HYPOTRACK_TEST_SOURCES})

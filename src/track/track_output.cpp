@@ -54,7 +54,8 @@ double current_rss_mib() {
   return static_cast<double>(resident) * static_cast<double>(::sysconf(_SC_PAGESIZE)) / (1024.0 * 1024.0);
 }
 
-ProgressBar::ProgressBar(bool on, int total) : on_(on), total_(total), tty_(::isatty(STDERR_FILENO) != 0) {}
+ProgressBar::ProgressBar(bool on, int total, std::string label)
+    : on_(on), total_(total), tty_(::isatty(STDERR_FILENO) != 0), label_(std::move(label)) {}
 
 void ProgressBar::update(int done, int frame, double seconds, long long hypotheses) {
   if (!on_) return;
@@ -64,8 +65,9 @@ void ProgressBar::update(int done, int frame, double seconds, long long hypothes
   const int filled = total_ > 0 ? std::min(width, done * width / total_) : 0;
   const std::string bar = std::string(static_cast<std::size_t>(filled), '#') + std::string(static_cast<std::size_t>(width - filled), '.');
   const std::string eta = total_ > 0 && fps > 0 ? clock_text((total_ - done) / fps) : "--:--";
-  std::cerr << fmt::format("{}track [{}] {}/{} frame {} {:.2f} frames/s {:.0f} hyp/s ETA {}", tty_ ? "\r" : "", bar, done,
-                           total_ > 0 ? std::to_string(total_) : "?", frame, fps, hps, eta)
+  const std::string rate = hypotheses >= 0 ? fmt::format(" {:.0f} hyp/s", hps) : "";
+  std::cerr << fmt::format("{}{} [{}] {}/{} frame {} {:.2f} frames/s{} ETA {}", tty_ ? "\r" : "", label_, bar, done,
+                           total_ > 0 ? std::to_string(total_) : "?", frame, fps, rate, eta)
             << (tty_ ? "" : "\n") << std::flush;
 }
 

@@ -54,10 +54,11 @@ double current_rss_mib();
 
 
 // `track`'s progress on stderr: frame, frames/s, hypotheses/s, ETA; one line per frame,
-// rewritten in place on a terminal.
+// rewritten in place on a terminal. `label` starts the line (the command); hypotheses < 0
+// leaves hyp/s out.
 class ProgressBar {
 public:
-  ProgressBar(bool on, int total);
+  ProgressBar(bool on, int total, std::string label = "track");
   void update(int done, int frame, double seconds, long long hypotheses);
   void end();
 
@@ -65,6 +66,7 @@ private:
   bool on_;
   int total_;
   bool tty_;
+  std::string label_;
 };
 
 }  // namespace hypotrack

@@ -1,0 +1,107 @@
+#pragma once
+// The learned 2D keypoint detector: MoveNet SinglePose (Thunder 256×256 or Lightning 192×192) on
+// the TensorFlow.js WASM backend, run by one Node.js process (keypoints/movenet.js) that frames
+// are streamed to over a pipe. MoveNet sees one square crop centred on the person and finds the
+// one person in it; the crop logic here decides which person that is (docs/keypoints.md).
+#include <filesystem>
+#include <memory>
+#include <opencv2/core/mat.hpp>
+#include <optional>
+#include <span>
+#include <string_view>
+#include <utility>
+
+#include "hypotrack/keypoints/keypoints.hpp"
+
+namespace hypotrack {
+
+class ChildProcess;   // src/keypoints/detector_process.hpp
+
+enum class MovenetModel { Thunder, Lightning };
+// "thunder" or "lightning"; anything else is an Error naming --model.
+MovenetModel parse_movenet_model(std::string_view name);
+std::string_view movenet_model_name(MovenetModel model);
+int movenet_input_size(MovenetModel model);   // 256 or 192
+
+// A square of input-image pixels: pixel (x, y) up to (x + size - 1, y + size - 1). It may reach
+// past the image; what lies outside is black padding.
+struct CropSquare {
+  int x = 0, y = 0, size = 0;
+  bool operator==(const CropSquare&) const = default;
+};
+
+// The whole image padded to a square about its centre.
+CropSquare whole_image_crop(cv::Size image);
+// A square about the largest 8-connected blob of a foreground mask (CV_8U, non-zero =
+// foreground, the image's size) with a margin; nullopt when the mask is empty.
+std::optional<CropSquare> crop_from_mask(const cv::Mat& mask);
+// MoveNet's own crop from a person's keypoints: centred on the hips, half a side of 1.9 times the
+// torso's extent or 1.2 times the body's (keypoints above `kCropMinConfidence`), whichever is
+// larger, and no larger than the image needs; the whole image (whole_image_crop) where that
+// square would be wider than the image's longer side. nullopt when the torso (a hip and a
+// shoulder) is not confident.
+constexpr float kCropMinConfidence = 0.2f;
+std::optional<CropSquare> crop_from_keypoints(const KeypointSet& keypoints, cv::Size image);
+
+struct DetectorOptions {
+  MovenetModel model = MovenetModel::Thunder;
+  double timeout_s = 120.0;   // for Node to load the model, and for each answer after
+};
+
+// Where movenet.js, package.json and node_modules are: $HYPOTRACK_KEYPOINTS if set, else the
+// source tree's keypoints/ when it exists (a build tree), else the installed share/hypotrack/keypoints.
+std::filesystem::path keypoints_package_dir();
+
+class KeypointDetector {
+public:
+  // Starts Node with the model. Errors (one line each): no `node` on PATH, the npm packages or
+  // the weights missing (both say to run `bash scripts/setup.sh`), Node failing to load the model
+  // (its last stderr line), no ready answer within the timeout.
+  explicit KeypointDetector(DetectorOptions options = {});
+  ~KeypointDetector();
+  KeypointDetector(const KeypointDetector&) = delete;
+  KeypointDetector& operator=(const KeypointDetector&) = delete;
+
+  MovenetModel model() const { return options_.model; }
+
+  // The person in `crop` of a BGR image: one inference, keypoints in the image's pixels.
+  KeypointSet infer(const cv::Mat& bgr, const CropSquare& crop);
+  // The person in a BGR image. With a crop (e.g. the tracker's projected prediction, or the
+  // previous frame's keypoints): one inference in it. Without: a first pass in the square about
+  // the foreground's largest blob (when `foreground` is given and not empty) or the whole image,
+  // then one more in the crop about its keypoints (crop_from_keypoints) when there is one.
+  KeypointSet detect(const cv::Mat& bgr, const std::optional<CropSquare>& crop = std::nullopt,
+                     const cv::Mat& foreground = {});
+
+  int inferences() const { return inferences_; }
+  double inference_ms() const { return inference_ms_; }   // wall time of all inferences so far
+
+private:
+  DetectorOptions options_;
+  std::unique_ptr<ChildProcess> process_;
+  int input_size_ = 0;
+  int inferences_ = 0;
+  double inference_ms_ = 0.0;
+};
+
+// One view of a clip: each frame's crop comes from the previous frame's keypoints (one inference
+// per frame in steady state), so the detector stays on the person it started on; where they give
+// no crop, the next frame starts again as detect() without a crop does.
+class KeypointFollower {
+public:
+  // `start`: the first frame's crop (e.g. about the person to follow); none: detect() finds one.
+  explicit KeypointFollower(KeypointDetector& detector, std::optional<CropSquare> start = std::nullopt)
+      : detector_(&detector), crop_(start) {}
+  KeypointSet next(const cv::Mat& bgr, const cv::Mat& foreground = {});
+
+private:
+  KeypointDetector* detector_;
+  std::optional<CropSquare> crop_;
+};
+
+// The COCO skeleton's limbs as keypoint index pairs, for drawing.
+std::span<const std::pair<int, int>> coco_limbs();
+// Lines between the limbs' keypoints and dots on the keypoints, each above `min_confidence`.
+void draw_keypoints(cv::Mat& bgr, const KeypointSet& keypoints, float min_confidence = kCropMinConfidence);
+
+}  // namespace hypotrack

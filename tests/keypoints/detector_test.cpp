@@ -1,0 +1,84 @@
+// MoveNet through Node on a committed real frame (data/frames/pose2sim_cam01_f000_athlete.png,
+// 192×360, the athlete about 326 px tall) against keypoints placed by hand on it, and the crop
+// logic following one of two people. Needs Node and the npm packages (scripts/setup.sh).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "hypotrack/keypoints/detector.hpp"
+
+namespace hypotrack {
+namespace {
+
+struct HandChecked {
+  const char* name;
+  float x, y;
+};
+
+// Read off the frame by eye at 5x zoom (docs/keypoints.md): the athlete faces the camera, so his
+// left side is the image's right.
+constexpr HandChecked kHandChecked[] = {
+    {"nose", 128, 66},         {"left_shoulder", 142, 92}, {"right_shoulder", 82, 90},
+    {"left_hip", 125, 185},    {"right_hip", 88, 185},     {"left_knee", 117, 264},
+    {"right_knee", 82, 262},   {"left_ankle", 100, 325},   {"right_ankle", 72, 296}};
+constexpr float kTolerance = 0.06f * 326.0f;   // 6% of his height
+
+cv::Mat athlete() {
+  const cv::Mat image = cv::imread((std::filesystem::path(HYPOTRACK_DATA_DIR) / "frames/pose2sim_cam01_f000_athlete.png").string());
+  EXPECT_FALSE(image.empty());
+  return image;
+}
+
+void expect_near_hand_checked(const KeypointSet& found, float dx = 0, float dy = 0) {
+  for (const HandChecked& h : kHandChecked) {
+    const Keypoint2D& k = found[static_cast<std::size_t>(coco_keypoint_index(h.name))];
+    EXPECT_LT(std::hypot(k.x - (h.x + dx), k.y - (h.y + dy)), kTolerance)
+        << h.name << " at (" << k.x << ", " << k.y << "), by hand (" << h.x + dx << ", " << h.y + dy << ")";
+    EXPECT_GT(k.confidence, 0.3f) << h.name;
+  }
+}
+
+TEST(Detector, ThunderFindsTheHandCheckedKeypoints) {
+  KeypointDetector detector({MovenetModel::Thunder});
+  const cv::Mat image = athlete();
+  expect_near_hand_checked(detector.detect(image));
+  // He fills the frame: the crop about his keypoints is the whole frame again, no second pass.
+  EXPECT_EQ(detector.inferences(), 1);
+  // A crop given off-centre still maps back to the same pixels.
+  expect_near_hand_checked(detector.detect(image, CropSquare{-40, 10, 330}));
+  // Small in a larger frame: the whole frame, then the crop about the keypoints it found.
+  cv::Mat large(720, 720, CV_8UC3, cv::Scalar::all(0));
+  image.copyTo(large(cv::Rect(300, 200, image.cols, image.rows)));
+  expect_near_hand_checked(detector.detect(large), 300, 200);
+  EXPECT_EQ(detector.inferences(), 4);
+}
+
+TEST(Detector, LightningFindsTheHandCheckedKeypoints) {
+  KeypointDetector detector({MovenetModel::Lightning});
+  expect_near_hand_checked(detector.detect(athlete()));
+}
+
+TEST(Detector, TheCropFollowsOnePersonOfTwo) {
+  // The athlete twice, side by side, each followed over frames by where it started.
+  const cv::Mat one = athlete();
+  cv::Mat two(one.rows, 3 * one.cols, CV_8UC3, cv::Scalar::all(0));
+  one.copyTo(two(cv::Rect(0, 0, one.cols, one.rows)));
+  one.copyTo(two(cv::Rect(2 * one.cols, 0, one.cols, one.rows)));
+  KeypointDetector detector({MovenetModel::Thunder});
+  const float dx = 2.0f * one.cols;
+  KeypointFollower right(detector, CropSquare{static_cast<int>(dx) - 10, 0, one.rows});
+  for (int frame = 0; frame < 3; ++frame) expect_near_hand_checked(right.next(two), dx);
+  // Started from a foreground mask of the left one alone.
+  cv::Mat mask(two.size(), CV_8U, cv::Scalar(0));
+  mask(cv::Rect(60, 20, 100, 330)).setTo(255);
+  KeypointFollower left(detector);
+  const int before = detector.inferences();
+  for (int frame = 0; frame < 3; ++frame) expect_near_hand_checked(left.next(two, mask));
+  EXPECT_EQ(detector.inferences() - before, 4);   // two in the first frame, one in each after
+}
+
+}  // namespace
+}  // namespace hypotrack
