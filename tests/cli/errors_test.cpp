@@ -544,11 +544,11 @@ std::vector<BadInput> keypoints_rows() {
        "{dir}/out"},
       {"keypoints-npm-packages-missing", run, fake_keypoints_package(false), 1,
        e + "keypoints: the npm package @tensorflow/tfjs-core is missing from {dir}/kp/node_modules: install the detector's "
-           "packages with `bash scripts/setup.sh` (or `npm ci` in {dir}/kp)",
+           "packages with 'bash scripts/setup.sh' (or 'npm ci' in {dir}/kp)",
        "{dir}/out", Mount::None, {{"HYPOTRACK_KEYPOINTS", "{dir}/kp"}}},
       {"keypoints-no-node", run, fake_keypoints_package(true), 1,
-       e + "keypoints: no `node` on PATH: the detector runs MoveNet in Node.js; install Node.js and npm with "
-           "`bash scripts/setup.sh` (Debian: apt-get install nodejs npm)",
+       e + "keypoints: no 'node' on PATH: the detector runs MoveNet in Node.js; install Node.js and npm with "
+           "'bash scripts/setup.sh' (Debian: apt-get install nodejs npm)",
        "{dir}/out", Mount::None, {{"HYPOTRACK_KEYPOINTS", "{dir}/kp"}, {"PATH", "{dir}/no-node-here"}}},
   };
 }

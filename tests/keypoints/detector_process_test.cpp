@@ -136,7 +136,7 @@ TEST_F(FakePackage, MissingPackagesAndMissingNodeAreOneLine) {
     const test::ScopedEnv env("HYPOTRACK_KEYPOINTS", dir_.c_str());
     EXPECT_EQ(error_of([] { KeypointDetector d; }),
               "keypoints: the npm package @tensorflow/tfjs-backend-wasm is missing from " + (dir_ / "node_modules").string() +
-                  ": install the detector's packages with `bash scripts/setup.sh` (or `npm ci` in " + dir_.string() + ")");
+                  ": install the detector's packages with 'bash scripts/setup.sh' (or 'npm ci' in " + dir_.string() + ")");
   }
   fs::create_directories(dir_ / "node_modules/@tensorflow/tfjs-backend-wasm");
   std::ofstream(dir_ / "node_modules/@tensorflow/tfjs-backend-wasm/package.json") << "{}\n";
@@ -145,8 +145,8 @@ TEST_F(FakePackage, MissingPackagesAndMissingNodeAreOneLine) {
   ::setenv("PATH", (dir_ / "no-node-here").c_str(), 1);
   const std::string error = error_of([] { KeypointDetector d; });
   ::setenv("PATH", path.c_str(), 1);
-  EXPECT_EQ(error, "keypoints: no `node` on PATH: the detector runs MoveNet in Node.js; install Node.js and npm with "
-                   "`bash scripts/setup.sh` (Debian: apt-get install nodejs npm)");
+  EXPECT_EQ(error, "keypoints: no 'node' on PATH: the detector runs MoveNet in Node.js; install Node.js and npm with "
+                   "'bash scripts/setup.sh' (Debian: apt-get install nodejs npm)");
 }
 
 }  // namespace

@@ -54,7 +54,7 @@ std::filesystem::path keypoints_package_dir();
 
 class KeypointDetector {
 public:
-  // Starts Node with the model. Errors (one line each): no `node` on PATH, the npm packages or
+  // Starts Node with the model. Errors (one line each): no 'node' on PATH, the npm packages or
   // the weights missing (both say to run `bash scripts/setup.sh`), Node failing to load the model
   // (its last stderr line), no ready answer within the timeout.
   explicit KeypointDetector(DetectorOptions options = {});
