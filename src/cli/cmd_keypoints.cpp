@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
+#include <future>
 #include <memory>
 #include <numeric>
 #include <opencv2/videoio.hpp>
@@ -106,11 +107,13 @@ const CommandRegistrar registrar(72, [](CLI::App& app) {
     if (o->overlay) overlays.emplace(folder.path(), reader);
     ProgressBar bar(!o->json, total, "keypoints");
     std::vector<double> confidence(kCocoKeypointCount, 0.0);
-    std::vector<cv::Mat> frames;
-    int index = 0, done = 0;
+    std::vector<cv::Mat> frames, next;
+    int index = 0, next_index = 0, done = 0;
     const auto loop_start = Clock::now();
-    while (reader.read(frames, index)) {
+    for (bool more = reader.read(frames, index); more;) {
       TempFolder::throw_if_interrupted();
+      // The next frame decodes on another core while Node runs on this one.
+      std::future<bool> ahead = std::async(std::launch::async, [&] { return reader.read(next, next_index); });
       for (int v = 0; v < V; ++v) {
         const KeypointSet k = followers[static_cast<std::size_t>(v)].next(frames[static_cast<std::size_t>(v)]);
         for (int i = 0; i < kCocoKeypointCount; ++i) confidence[static_cast<std::size_t>(i)] += k[static_cast<std::size_t>(i)].confidence;
@@ -118,6 +121,9 @@ const CommandRegistrar registrar(72, [](CLI::App& app) {
         if (overlays) overlays->write(v, frames[static_cast<std::size_t>(v)], k);
       }
       bar.update(++done, index, seconds_since(loop_start), -1);
+      more = ahead.get();
+      std::swap(frames, next);
+      index = next_index;
     }
     const double loop_s = seconds_since(loop_start);
     bar.end();

@@ -159,13 +159,15 @@ KeypointDetector::~KeypointDetector() = default;
 
 KeypointSet KeypointDetector::infer(const cv::Mat& bgr, const CropSquare& crop) {
   CV_Assert(bgr.type() == CV_8UC3 && crop.size > 0);
-  // The crop's part inside the image, onto a black square, scaled to the model's input.
-  const cv::Rect inside = cv::Rect(crop.x, crop.y, crop.size, crop.size) & cv::Rect(0, 0, bgr.cols, bgr.rows);
-  cv::Mat square(crop.size, crop.size, CV_8UC3, cv::Scalar::all(0));
-  if (!inside.empty()) bgr(inside).copyTo(square(inside - cv::Point(crop.x, crop.y)));
-  cv::Mat input;
-  cv::resize(square, input, cv::Size(input_size_, input_size_), 0, 0, crop.size > input_size_ ? cv::INTER_AREA : cv::INTER_LINEAR);
-  cv::cvtColor(input, input, cv::COLOR_BGR2RGB);
+  // The crop sampled bilinearly at the input's pixel centres, black outside the image, as
+  // MoveNet's own crop-and-resize does: input pixel u's centre is the image's crop.x - 0.5 +
+  // (u + 0.5) * a in pixel-centre coordinates.
+  const double a = static_cast<double>(crop.size) / input_size_;
+  const cv::Matx23d input_to_image(a, 0, crop.x + 0.5 * a - 0.5, 0, a, crop.y + 0.5 * a - 0.5);
+  cv::warpAffine(bgr, input_, input_to_image, cv::Size(input_size_, input_size_), cv::INTER_LINEAR | cv::WARP_INVERSE_MAP,
+                 cv::BORDER_CONSTANT, cv::Scalar::all(0));
+  cv::cvtColor(input_, input_, cv::COLOR_BGR2RGB);
+  const cv::Mat& input = input_;
   const std::uint32_t header[2] = {static_cast<std::uint32_t>(input_size_), static_cast<std::uint32_t>(input_size_)};
   const auto start = std::chrono::steady_clock::now();
   process_->write(header, sizeof header, options_.timeout_s);

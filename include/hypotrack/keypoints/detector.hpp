@@ -80,6 +80,7 @@ private:
   DetectorOptions options_;
   std::unique_ptr<ChildProcess> process_;
   int input_size_ = 0;
+  cv::Mat input_;   // the model's input, reused frame to frame
   int inferences_ = 0;
   double inference_ms_ = 0.0;
 };
