@@ -13,6 +13,7 @@
 #include <cstring>
 #include <opencv2/imgproc.hpp>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "hypotrack/util/error.hpp"
@@ -199,8 +200,6 @@ KeypointSet KeypointFollower::next(const cv::Mat& bgr, const cv::Mat& foreground
   crop_ = crop_from_keypoints(found, bgr.size());
   return found;
 }
-
-std::span<const std::pair<int, int>> coco_limbs() { return kLimbs; }
 
 void draw_keypoints(cv::Mat& bgr, const KeypointSet& keypoints, float min_confidence) {
   const int thickness = std::max(1, std::max(bgr.cols, bgr.rows) / 400);

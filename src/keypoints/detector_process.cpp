@@ -17,6 +17,7 @@
 #include <thread>
 
 #include "hypotrack/util/error.hpp"
+#include "hypotrack/util/temp_folder.hpp"
 
 extern char** environ;
 
@@ -148,6 +149,7 @@ ChildProcess::Wait ChildProcess::wait_for(int fd, short events, double deadline_
     if (left <= 0) return Wait::TimedOut;
     const int n = ::poll(fds, stderr_ >= 0 ? 2 : 1, static_cast<int>(std::ceil(left * 1000.0)));
     if (n < 0 && errno != EINTR) return Wait::Closed;
+    TempFolder::throw_if_interrupted();   // SIGINT or SIGTERM under a command: unwind (the child got it too)
     if (n <= 0) continue;
     if (fds[1].revents != 0) drain_stderr();
     if (fds[0].revents & events) return Wait::Ready;

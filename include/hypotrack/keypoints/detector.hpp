@@ -7,9 +7,7 @@
 #include <memory>
 #include <opencv2/core/mat.hpp>
 #include <optional>
-#include <span>
 #include <string_view>
-#include <utility>
 
 #include "hypotrack/keypoints/keypoints.hpp"
 
@@ -69,7 +67,7 @@ public:
   // The person in a BGR image. With a crop (e.g. the tracker's projected prediction, or the
   // previous frame's keypoints): one inference in it. Without: a first pass in the square about
   // the foreground's largest blob (when `foreground` is given and not empty) or the whole image,
-  // then one more in the crop about its keypoints (crop_from_keypoints) when there is one.
+  // then one more in the crop about its keypoints (crop_from_keypoints) where that is another.
   KeypointSet detect(const cv::Mat& bgr, const std::optional<CropSquare>& crop = std::nullopt,
                      const cv::Mat& foreground = {});
 
@@ -100,9 +98,7 @@ private:
   std::optional<CropSquare> crop_;
 };
 
-// The COCO skeleton's limbs as keypoint index pairs, for drawing.
-std::span<const std::pair<int, int>> coco_limbs();
-// Lines between the limbs' keypoints and dots on the keypoints, each above `min_confidence`.
+// The COCO skeleton drawn: a line for each limb and a dot on each keypoint above `min_confidence`.
 void draw_keypoints(cv::Mat& bgr, const KeypointSet& keypoints, float min_confidence = kCropMinConfidence);
 
 }  // namespace hypotrack

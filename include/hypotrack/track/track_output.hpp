@@ -53,9 +53,9 @@ double peak_rss_mib();
 double current_rss_mib();
 
 
-// `track`'s progress on stderr: frame, frames/s, hypotheses/s, ETA; one line per frame,
-// rewritten in place on a terminal. `label` starts the line (the command); hypotheses < 0
-// leaves hyp/s out.
+// A command's progress on stderr (track's, keypoints'): frame, frames/s, hypotheses/s, ETA;
+// one line per frame, rewritten in place on a terminal. `label` starts the line (the command);
+// hypotheses < 0 leaves hyp/s out.
 class ProgressBar {
 public:
   ProgressBar(bool on, int total, std::string label = "track");
