@@ -53,11 +53,12 @@ double peak_rss_mib();
 double current_rss_mib();
 
 
-// `track`'s progress on stderr: frame, frames/s, hypotheses/s, ETA; one line per frame,
-// rewritten in place on a terminal.
+// A command's progress on stderr (track's, keypoints'): frame, frames/s, hypotheses/s, ETA;
+// one line per frame, rewritten in place on a terminal. `label` starts the line (the command);
+// hypotheses < 0 leaves hyp/s out.
 class ProgressBar {
 public:
-  ProgressBar(bool on, int total);
+  ProgressBar(bool on, int total, std::string label = "track");
   void update(int done, int frame, double seconds, long long hypotheses);
   void end();
 
@@ -65,6 +66,7 @@ private:
   bool on_;
   int total_;
   bool tty_;
+  std::string label_;
 };
 
 }  // namespace hypotrack
