@@ -3,10 +3,11 @@
 # the saved corpus (corpus/<name>) and every crash reproducer (reproducers/<name>) through it.
 # With HYPOTRACK_FUZZ (the `fuzz` preset: clang-14) it is also a libFuzzer executable, linked
 # with the parsers' sources built with coverage, ASan and UBSan: the util, model and io layers,
-# the likelihood configuration and the batch manifest and checkpoints. pose_json reads through
+# the likelihood configuration, the batch manifest and checkpoints, and the keypoint JSON import. pose_json reads through
 # the tracker (track/tracker.cpp), which needs the whole library: it links hypotrack_core, built
 # with the same flags.
-set(HYPOTRACK_FUZZ_TARGETS bvh calibration qualisys body_mapping likelihood_config pose_json manifest checkpoint)
+set(HYPOTRACK_FUZZ_TARGETS bvh calibration qualisys body_mapping likelihood_config pose_json manifest checkpoint
+    keypoints_json)
 
 if(HYPOTRACK_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
@@ -16,7 +17,8 @@ if(HYPOTRACK_FUZZ)
   file(GLOB _parser_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/util/*.cpp
        ${PROJECT_SOURCE_DIR}/src/model/*.cpp ${PROJECT_SOURCE_DIR}/src/io/*.cpp)
   list(APPEND _parser_sources ${PROJECT_SOURCE_DIR}/src/likelihood/config.cpp ${PROJECT_SOURCE_DIR}/src/batch/manifest.cpp
-       ${PROJECT_SOURCE_DIR}/src/batch/checkpoint.cpp ${PROJECT_SOURCE_DIR}/src/batch/sha256.cpp)
+       ${PROJECT_SOURCE_DIR}/src/batch/checkpoint.cpp ${PROJECT_SOURCE_DIR}/src/batch/sha256.cpp
+       ${PROJECT_SOURCE_DIR}/src/keypoints/openpose_import.cpp)
   add_library(hypotrack_fuzz_parsers STATIC ${_parser_sources})
   target_include_directories(hypotrack_fuzz_parsers PUBLIC ${PROJECT_SOURCE_DIR}/include
     PRIVATE ${PROJECT_SOURCE_DIR}/src ${HYPOTRACK_SHADER_INCLUDE_DIR})

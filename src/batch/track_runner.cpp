@@ -368,6 +368,7 @@ TrackResult track_sequence(const TrackJob& job, const fs::path& out_dir, const s
       std::copy(channels.begin(), channels.end(), values.begin());
     });
   }
+  write_markers_trc(jsonl_path, out_dir / "markers.trc", fps, fps * job.frames.step);
   if (job.overlays) {
     RecordedFrames lines(jsonl_path);
     write_overlays(tracker, cameras, job, out_dir, recorded.frames, lines, fps);
@@ -391,7 +392,7 @@ TrackResult track_sequence(const TrackJob& job, const fs::path& out_dir, const s
                   {"hypotheses", recorded.hypotheses},
                   {"shape_fit", shape_fit},
                   {"lost_views", recorded.lost_views},
-                  {"outputs", nlohmann::json::array({"motion.bvh", "frames.jsonl", "summary.json"})}});
+                  {"outputs", nlohmann::json::array({"motion.bvh", "frames.jsonl", "markers.trc", "summary.json"})}});
   if (job.overlays)
     for (int v = 0; v < tracker.views(); ++v) summary["outputs"].push_back(fmt::format("overlay_cam{}.mp4", v + 1));
   if (timings)

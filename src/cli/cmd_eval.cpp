@@ -79,8 +79,9 @@ std::filesystem::path default_plot(const std::filesystem::path& estimate) {
 const CommandRegistrar registrar(80, [](CLI::App& app) {
   auto o = std::make_shared<EvalCommandOptions>();
   auto* cmd = app.add_subcommand("eval", "Accuracy of an estimate against ground truth: MPJPE, PA-MPJPE, PCK on the 15 HumanEva markers");
-  cmd->add_option("--truth", o->truth, "synth output folder (markers.jsonl, truth.bvh), or a markers .jsonl / truth .bvh")->required();
-  auto* estimate_option = cmd->add_option("--estimate", o->estimate, "track output folder (frames.jsonl) or markers .jsonl, or a tracked .bvh");
+  cmd->add_option("--truth", o->truth, "synth output folder (markers.jsonl, truth.bvh), or a markers .jsonl / .trc / truth .bvh")->required();
+  auto* estimate_option = cmd->add_option("--estimate", o->estimate,
+                                          "track output folder (frames.jsonl) or markers .jsonl / .trc (HumanEva marker names), or a tracked .bvh");
   cmd->add_option("--oracle", o->oracle,
                   "instead of --estimate: the truth (its truth.bvh) fitted to its own markers in Roberts' 22 DOFs, every other "
                   "channel at this frame's values (the tracker's first frame): the lowest error a 22-DOF tracker can reach")

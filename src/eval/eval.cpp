@@ -7,7 +7,9 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
+#include "hypotrack/io/trc.hpp"
 #include "hypotrack/model/body_model.hpp"
+#include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
 #include "hypotrack/util/text_file.hpp"
 
@@ -34,51 +36,119 @@ double median_trunk(const MarkerSequence& s) {
 
 }  // namespace
 
-MarkerSequence read_marker_sequence(const std::filesystem::path& file_or_dir) {
-  std::filesystem::path file = file_or_dir;
-  if (std::filesystem::is_directory(file_or_dir)) {
-    file = file_or_dir / "markers.jsonl";
-    if (!std::filesystem::exists(file)) file = file_or_dir / "frames.jsonl";
-    if (!std::filesystem::exists(file))
-      throw Error(fmt::format("{}: has neither markers.jsonl nor frames.jsonl", file_or_dir.string()));
+namespace {
+
+// The 15 markers of one markers.jsonl / frames.jsonl line, after its frame number.
+struct MarkerLine {
+  int frame = 0;
+  std::vector<glm::dvec3> markers;
+};
+
+MarkerLine parse_marker_line(const std::string& line, const std::filesystem::path& file, int number) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(line);
+  } catch (const nlohmann::json::exception&) {
+    fail_at(file, number, "not a JSON object");
   }
+  if (!j.is_object() || !j.contains("frame") || !j["frame"].is_number_integer()) fail_at(file, number, "no integer \"frame\"");
+  if (!j.contains("markers") || !j["markers"].is_object()) fail_at(file, number, "no \"markers\" object");
+  MarkerLine out{j["frame"].get<int>(), {}};
+  for (const auto name : humaneva_marker_names()) {
+    const auto it = j["markers"].find(std::string(name));
+    if (it == j["markers"].end()) fail_at(file, number, fmt::format("frame {} has no marker '{}'", out.frame, name));
+    if (!it->is_array() || it->size() != 3 || !(*it)[0].is_number() || !(*it)[1].is_number() || !(*it)[2].is_number())
+      fail_at(file, number, fmt::format("marker '{}' is not [x, y, z]", name));
+    const glm::dvec3 m((*it)[0].get<double>(), (*it)[1].get<double>(), (*it)[2].get<double>());
+    for (int a = 0; a < 3; ++a)
+      if (!(std::abs(m[a]) <= kMaxMarkerCoordinate))
+        fail_at(file, number, fmt::format("marker '{}' has a coordinate of {} (beyond ±{:g})", name, m[a], kMaxMarkerCoordinate));
+    out.markers.push_back(m);
+  }
+  return out;
+}
+
+// The .jsonl file a markers argument names: itself, or a folder's markers.jsonl or frames.jsonl.
+std::filesystem::path marker_records(const std::filesystem::path& file_or_dir) {
+  if (!std::filesystem::is_directory(file_or_dir)) return file_or_dir;
+  for (const char* name : {"markers.jsonl", "frames.jsonl"})
+    if (std::filesystem::exists(file_or_dir / name)) return file_or_dir / name;
+  throw Error(fmt::format("{}: has neither markers.jsonl nor frames.jsonl", file_or_dir.string()));
+}
+
+// A TRC's markers by HumanEva name, converted to metres.
+MarkerSequence trc_marker_sequence(const std::filesystem::path& file) {
+  const TrcData trc = read_trc(file);
+  const auto names = humaneva_marker_names();
+  std::vector<std::size_t> columns;
+  std::string missing;
+  for (const auto name : names) {
+    const auto it = std::find(trc.markers.begin(), trc.markers.end(), name);
+    if (it == trc.markers.end()) missing += (missing.empty() ? "" : ", ") + std::string(name);
+    columns.push_back(static_cast<std::size_t>(it - trc.markers.begin()));
+  }
+  if (!missing.empty())
+    throw Error(fmt::format("{}: has no marker {} (eval needs the 15 HumanEva markers by name)", file.string(), missing));
+  MarkerSequence s;
+  s.source = file.string();
+  s.frames = trc.frames;
+  const double scale = trc.metres_per_unit();
+  for (std::size_t k = 0; k < trc.frames.size(); ++k) {
+    std::vector<glm::dvec3> markers;
+    for (std::size_t m = 0; m < names.size(); ++m) {
+      const glm::dvec3 p = trc.positions[k][columns[m]];
+      if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+        throw Error(fmt::format("{}: frame {} has no value for marker '{}'", file.string(), trc.frames[k], names[m]));
+      markers.push_back(p * scale);
+    }
+    s.markers.push_back(std::move(markers));
+  }
+  return s;
+}
+
+}  // namespace
+
+MarkerSequence read_marker_sequence(const std::filesystem::path& file_or_dir) {
+  if (file_or_dir.extension() == ".trc") return trc_marker_sequence(file_or_dir);
+  if (file_or_dir.extension() == ".bvh") return bvh_marker_sequence(read_bvh(file_or_dir), file_or_dir.string());
+  const std::filesystem::path file = marker_records(file_or_dir);
   std::ifstream in = open_text_file(file, text_kind::kRecords);
   MarkerSequence s;
   s.source = file.string();
-  const auto names = humaneva_marker_names();
   std::string line;
   int number = 0;
   while (std::getline(in, line)) {
     ++number;
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    nlohmann::json j;
-    try {
-      j = nlohmann::json::parse(line);
-    } catch (const nlohmann::json::exception&) {
-      fail_at(file, number, "not a JSON object");
-    }
-    if (!j.is_object() || !j.contains("frame") || !j["frame"].is_number_integer()) fail_at(file, number, "no integer \"frame\"");
-    if (!j.contains("markers") || !j["markers"].is_object()) fail_at(file, number, "no \"markers\" object");
-    const int frame = j["frame"].get<int>();
-    if (!s.frames.empty() && frame <= s.frames.back())
-      fail_at(file, number, fmt::format("frame {} does not follow frame {}", frame, s.frames.back()));
-    std::vector<glm::dvec3> markers;
-    for (const auto name : names) {
-      const auto it = j["markers"].find(std::string(name));
-      if (it == j["markers"].end()) fail_at(file, number, fmt::format("frame {} has no marker '{}'", frame, name));
-      if (!it->is_array() || it->size() != 3 || !(*it)[0].is_number() || !(*it)[1].is_number() || !(*it)[2].is_number())
-        fail_at(file, number, fmt::format("marker '{}' is not [x, y, z]", name));
-      const glm::dvec3 m((*it)[0].get<double>(), (*it)[1].get<double>(), (*it)[2].get<double>());
-      for (int a = 0; a < 3; ++a)
-        if (!(std::abs(m[a]) <= kMaxMarkerCoordinate))
-          fail_at(file, number, fmt::format("marker '{}' has a coordinate of {} (beyond ±{:g})", name, m[a], kMaxMarkerCoordinate));
-      markers.push_back(m);
-    }
-    s.frames.push_back(frame);
-    s.markers.push_back(std::move(markers));
+    MarkerLine m = parse_marker_line(line, file, number);
+    if (!s.frames.empty() && m.frame <= s.frames.back())
+      fail_at(file, number, fmt::format("frame {} does not follow frame {}", m.frame, s.frames.back()));
+    s.frames.push_back(m.frame);
+    s.markers.push_back(std::move(m.markers));
   }
   if (s.frames.empty()) throw Error(fmt::format("{}: no frames", file.string()));
   return s;
+}
+
+void write_markers_trc(const std::filesystem::path& records, const std::filesystem::path& trc, double rate, double video_fps) {
+  const auto names = humaneva_marker_names();
+  const std::vector<std::string> markers(names.begin(), names.end());
+  // Two passes, a line at a time: the header needs the frame count and the first frame.
+  int count = 0, first = 0;
+  {
+    std::ifstream in = open_text_file(records, text_kind::kRecords);
+    for (std::string line; std::getline(in, line); ++count)
+      if (count == 0) first = parse_marker_line(line, records, 1).frame;
+  }
+  write_file_atomic(trc, [&](std::ostream& out) {
+    write_trc_header(out, trc, markers, rate, count, first);
+    std::ifstream in = open_text_file(records, text_kind::kRecords);
+    int number = 0;
+    for (std::string line; std::getline(in, line);) {
+      const MarkerLine m = parse_marker_line(line, records, ++number);
+      write_trc_row(out, m.frame, m.frame / video_fps, m.markers);
+    }
+  });
 }
 
 MarkerSequence bvh_marker_sequence(const BvhFile& bvh, const std::string& source) {

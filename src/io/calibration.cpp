@@ -543,4 +543,10 @@ void fit_to_video(Camera& camera, int video_width, int video_height, const std::
   camera.height = video_height;
 }
 
+std::vector<Camera> read_cameras(const std::filesystem::path& path) {
+  const std::string ext = path.extension().string();
+  if (ext == ".yaml" || ext == ".yml" || ext == ".json") return read_calibration(path);
+  return import_qualisys(path);
+}
+
 }  // namespace hypotrack

@@ -21,12 +21,6 @@
 namespace hypotrack {
 namespace {
 
-std::vector<Camera> load_cameras(const std::filesystem::path& path) {
-  const std::string ext = path.extension().string();
-  if (ext == ".yaml" || ext == ".yml" || ext == ".json") return read_calibration(path);
-  return import_qualisys(path);
-}
-
 cv::Vec3b part_colour(int part) {
   const double hue = std::fmod(part * 0.38196601125, 1.0) * 180.0;   // golden-ratio hues (OpenCV H in [0, 180))
   cv::Mat hsv(1, 1, CV_8UC3, cv::Scalar(hue, 200, 255)), bgr;
@@ -108,7 +102,7 @@ std::vector<Camera> select_cameras(std::vector<Camera> cameras, std::span<const 
 
 std::vector<Camera> cameras_for_videos(const std::filesystem::path& calib, const std::vector<std::filesystem::path>& videos,
                                        std::span<const std::string> selection) {
-  std::vector<Camera> cameras = select_cameras(load_cameras(calib), selection, calib);
+  std::vector<Camera> cameras = select_cameras(read_cameras(calib), selection, calib);
   if (videos.size() != cameras.size())
     throw Error(selection.empty()
                     ? fmt::format("{}: the calibration has {} cameras but {} videos were given", calib.string(),

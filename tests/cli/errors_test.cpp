@@ -497,6 +497,21 @@ std::vector<BadInput> synth_eval_prior_observe_rows() {
        e + "{data}/batch/walk_0/calib.yaml: no camera 'cam7' (its cameras: cam1, cam2; or a number 1 to 2)"},
       {"eval-camera-without-calib", "eval --estimate {data}/batch/walk_0/markers.jsonl --truth {data}/batch/walk_0/markers.jsonl --camera 1",
        {}, 1, e + "eval: --camera needs --calib FILE when --truth is not a synth folder"},
+      {"eval-trc-without-humaneva-markers", "eval --estimate {data}/keypoints/pose2sim_static_0-12.trc --truth {data}/batch/walk_0", {}, 1,
+       e + "{data}/keypoints/pose2sim_static_0-12.trc: has no marker pelvis, left_hip, right_hip, left_knee, right_knee, left_ankle, "
+           "right_ankle, left_shoulder, right_shoulder, left_elbow, right_elbow, left_wrist, right_wrist, neck, head_top (eval needs "
+           "the 15 HumanEva markers by name)"},
+      {"eval-trc-not-a-trc", "eval --estimate {data}/batch/walk_0/markers.jsonl --truth {dir}/t.trc", {{"t.trc", "Frame#\tTime\n"}}, 1,
+       e + "{dir}/t.trc:1: does not start with PathFileType (not a TRC file)"},
+      {"eval-trc-bad-units", "eval --estimate {dir}/m.trc --truth {data}/batch/walk_0",
+       {{"m.trc", with(data_file("keypoints/pose2sim_static_0-12.trc"), "\tm\t", "\tinches\t")}}, 1,
+       e + "{dir}/m.trc:3: Units 'inches' is not m, cm or mm"},
+      {"eval-trc-rows-short", "eval --estimate {dir}/m.trc --truth {data}/batch/walk_0",
+       {{"m.trc", with(data_file("keypoints/pose2sim_static_0-12.trc"), "60\t60\t12\t21", "60\t60\t13\t21")}}, 1,
+       e + "{dir}/m.trc:17: 12 rows, NumFrames says 13"},
+      {"eval-trc-not-a-number", "eval --estimate {dir}/m.trc --truth {data}/batch/walk_0",
+       {{"m.trc", with(data_file("keypoints/pose2sim_static_0-12.trc"), "\t-0.0805892909022766\t", "\tnan\t")}}, 1,
+       e + "{dir}/m.trc:6: frame 1: marker 'RHip' X is 'nan', not a number within ±1e+07"},
       {"prior-learn-missing-bvh", "prior learn {dir}/none.bvh --out {dir}/p.yaml", {}, 1, e + "{dir}/none.bvh: no such file", "{dir}/p.yaml"},
       {"observe-missing-video", "observe --video {dir}/none.mp4 --out {dir}/out", {}, 1, e + "{dir}/none.mp4: no such file", "{dir}/out"},
       {"observe-unreadable-video", "observe --video {dir}/v.mp4 --out {dir}/out", {{"v.mp4", "not a video\n"}}, 1,
@@ -563,6 +578,57 @@ std::vector<BadInput> input_file_rows() {
        e + "synth: --size '8x8': below the smallest size, 16x16", "{dir}/out"},
       {"input-work-size-too-small", track + " --init-bvh {data}/batch/walk_0/truth.bvh:2 --out {dir}/out --work-size 1x1", {}, 1,
        e + "work-size '1x1': below the smallest size, 16x16", "{dir}/out"},
+  };
+}
+
+// One OpenPose JSON file of COCO-17 people, each keypoint at (x, y) with confidence 0.9.
+std::string keypoint_json(int people, const std::string& x = "10", const std::string& y = "20", int keypoints = 17) {
+  std::string doc = "{\"version\": 1.3, \"people\": [";
+  for (int p = 0; p < people; ++p) {
+    doc += std::string(p ? ", " : "") + "{\"pose_keypoints_2d\": [";
+    for (int k = 0; k < keypoints; ++k) doc += std::string(k ? ", " : "") + x + ", " + y + ", 0.9";
+    doc += "]}";
+  }
+  return doc + "]}\n";
+}
+
+std::vector<BadInput> reproject_rows() {
+  const std::string e = "hypotrack: error: ";
+  const std::string reproject = "reproject --track {dir}/t --keypoints {dir}/kp --calib {data}/batch/walk_0/calib.yaml";
+  std::string frames;
+  for (int f = 0; f < 10; ++f) frames += "{\"frame\": " + std::to_string(f) + "}\n";
+  const std::pair<std::string, std::string> motion{"t/motion.bvh", data_file("batch/walk_0/truth.bvh")}, jsonl{"t/frames.jsonl", frames};
+  const auto both = [&](const std::string& cam1, const std::string& cam2) {
+    return std::vector<std::pair<std::string, std::string>>{
+        motion, jsonl, {"kp/cam1/000000_keypoints.json", cam1}, {"kp/cam2/000000_keypoints.json", cam2}};
+  };
+  return {
+      {"reproject-track-missing", reproject, {}, 1, e + "{dir}/t/motion.bvh: no such file"},
+      {"reproject-keypoints-not-a-folder", reproject, {motion, jsonl}, 1, e + "{dir}/kp: --keypoints: not a folder"},
+      {"reproject-keypoints-view-count", reproject, {motion, jsonl, {"kp/cam1/000000_keypoints.json", keypoint_json(1)}}, 1,
+       e + "{dir}/kp: --keypoints has 1 view folder (cam1 first), the calibration 2 cameras"},
+      {"reproject-keypoints-frame-missing", reproject,
+       {motion, jsonl, {"kp/cam1/000000_keypoints.json", keypoint_json(1)}, {"kp/cam2/000001_keypoints.json", keypoint_json(1)}}, 1,
+       e + "{dir}/kp/cam1: no keypoints of frame 1 (its files hold frames 0 to 0; 2 needed)"},
+      {"reproject-keypoints-not-json", reproject, both(keypoint_json(1), "{\"people\": [\n"), 1,
+       e + "{dir}/kp/cam2/000000_keypoints.json: not JSON"},
+      {"reproject-keypoints-value-count", reproject, both(keypoint_json(1), keypoint_json(1, "1", "2", 20)), 1,
+       e + "{dir}/kp/cam2/000000_keypoints.json: people[0] has 60 values in pose_keypoints_2d, not x y c of 17 (COCO-17), 18 "
+           "(COCO-18), 25 (BODY_25, BODY_25B) or 26 (HALPE_26) keypoints"},
+      {"reproject-keypoints-layouts-differ", reproject, both(keypoint_json(1), keypoint_json(1, "1", "2", 18)), 1,
+       e + "{dir}/kp/cam2/000000_keypoints.json: 54 values per person, 000000_keypoints.json 51"},
+      {"reproject-keypoints-not-a-number", reproject, both(keypoint_json(1, "\"x\""), keypoint_json(1)), 1,
+       e + "{dir}/kp/cam1/000000_keypoints.json: people[0].pose_keypoints_2d[0] is \"x\", not a number within ±1e30"},
+      {"reproject-keypoints-no-frame-in-common", reproject,
+       {motion, {"t/frames.jsonl", replace_all(frames, "\"frame\": ", "\"frame\": 2")}, {"kp/cam1/000000_keypoints.json", keypoint_json(1)},
+        {"kp/cam2/000000_keypoints.json", keypoint_json(1)}},
+       1, e + "{dir}/kp: holds frames 0 to 0, the track 20 to 29: none in common"},
+      {"reproject-no-detection-compared", reproject + " --min-confidence 0.95", both(keypoint_json(1), keypoint_json(0)), 1,
+       e + "{dir}/kp: no keypoint of confidence 0.95 or more in a tracked frame where the model is in view"},
+      {"reproject-camera-unknown", reproject + " --camera cam7", both(keypoint_json(1), keypoint_json(1)), 1,
+       e + "{data}/batch/walk_0/calib.yaml: no camera 'cam7' (its cameras: cam1, cam2; or a number 1 to 2)"},
+      {"reproject-min-confidence-out-of-range", reproject + " --min-confidence 2", {}, 2,
+       e + "--min-confidence: Value 2 not in range 0 to 1"},
   };
 }
 
@@ -668,6 +734,7 @@ std::vector<std::pair<std::string, std::vector<BadInput>>> sections() {
           {"track", track_rows()},
           {"batch", batch_rows()},
           {"synth, eval, prior and observe", synth_eval_prior_observe_rows()},
+          {"reproject", reproject_rows()},
           {"input files, paths and numbers (every command)", input_file_rows()},
           {"verify, bench and the command line", other_rows()},
           {"output paths, inputs and limits", output_and_limit_rows()}};

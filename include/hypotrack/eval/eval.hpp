@@ -22,7 +22,14 @@ struct MarkerSequence {
 // Reads the lines {"frame": k, "markers": {"pelvis": [x, y, z], ...}} of a .jsonl file, or of a
 // folder's markers.jsonl (synth) or frames.jsonl (track; lines without "markers" are an error).
 // Every line must carry all 15 markers; frames must increase. Errors name the file and line.
+// A .trc (io/trc.hpp) gives its markers of those 15 names (any others are ignored; mm and cm
+// converted), its Frame# the frame numbers; a .bvh, bvh_marker_sequence of it.
 MarkerSequence read_marker_sequence(const std::filesystem::path& file_or_dir);
+
+// The markers of a track's frames.jsonl (or synth's markers.jsonl) as a TRC in metres (track's
+// markers.trc): Frame# the video frame, Time frame / video_fps, DataRate `rate`. Read a line at a
+// time, so memory does not grow with the sequence.
+void write_markers_trc(const std::filesystem::path& records, const std::filesystem::path& trc, double rate, double video_fps);
 
 // The markers of every frame of a BVH, from the built-in body model of its skeleton family.
 MarkerSequence bvh_marker_sequence(const BvhFile& bvh, const std::string& source);

@@ -30,6 +30,9 @@ void write_calibration(const std::filesystem::path& path, const std::vector<Came
 std::vector<Camera> import_qualisys(const std::filesystem::path& path);
 std::vector<Camera> parse_qualisys(std::string_view text, const std::filesystem::path& name_for_errors);
 
+// Either kind by its name: .yaml, .yml or .json read_calibration, anything else import_qualisys.
+std::vector<Camera> read_cameras(const std::filesystem::path& path);
+
 // A video may hold less than the calibrated field of view (Pose2Sim's cam01 is 1080 wide
 // against a 1088-pixel fov, an encoder's 16-pixel alignment): the frame is the fov's top-left
 // part, so K stays and the size becomes the video's. A video larger than the fov, or lacking

@@ -30,6 +30,10 @@ inline constexpr TextFileKind kRetargetMapping{"retarget mapping", 16 * kMiB};
 inline constexpr TextFileKind kPose{"pose", 16 * kMiB};
 inline constexpr TextFileKind kMesh{"mesh", 512 * kMiB};
 inline constexpr TextFileKind kTrackSummary{"JSON summary", 256 * kMiB};   // a track's summary.json, a bench report
+// One image's OpenPose JSON: a person with face and hands is about 4 KB.
+inline constexpr TextFileKind kKeypoints{"keypoint JSON", 4 * kMiB};
+// Marker trajectories (OpenSim TRC): 10 minutes of 100 markers at 120 Hz is about 250 MB.
+inline constexpr TextFileKind kTrc{"TRC marker", 1024 * kMiB};
 // Per-frame records (markers.jsonl, frames.jsonl), read a line at a time.
 inline constexpr TextFileKind kRecords{"JSON lines", 4096 * kMiB};
 }  // namespace text_kind
