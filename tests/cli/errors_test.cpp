@@ -628,7 +628,7 @@ std::vector<BadInput> reproject_rows() {
       {"reproject-camera-unknown", reproject + " --camera cam7", both(keypoint_json(1), keypoint_json(1)), 1,
        e + "{data}/batch/walk_0/calib.yaml: no camera 'cam7' (its cameras: cam1, cam2; or a number 1 to 2)"},
       {"reproject-min-confidence-out-of-range", reproject + " --min-confidence 2", {}, 2,
-       e + "--min-confidence: Value 2 not in range 0 to 1"},
+       e + "--min-confidence: Value 2 not in range 0.000000 to 1.000000"},
   };
 }
 
