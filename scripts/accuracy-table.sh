@@ -1,20 +1,24 @@
 #!/usr/bin/env bash
-# Held-out accuracy rows for docs/tracking.md: synth (SIZE, default 640x480;
-# MakeHuman body, real image background, 5 empty leading frames) -> track (its defaults, as the
-# demo) -> eval, per motion and number of
-# views. Every motion is sampled at 30 frames/s of its true rate, 15 frames (0.5 s): the 120 Hz
-# files every 4th frame, the 60 Hz ones (the CC_Base walk; the salsa, whose header says 120 Hz) every
-# 2nd; FPS=15 samples every motion at 15 frames/s (every 8th / 4th frame: 1 s, twice the motion
-# between frames). Each motion is synthesised once with 4 cameras on a ring (synth --cameras 4) and
-# tracked from each camera set of VIEWS (default "1,2,3,4 1,2 1": all four views, two at right
-# angles, one; track --cameras), so every row sees the same images. SEEDS (default "1") tracks each
-# camera set once per tracker seed (track --seed; the images stay the same) and, for more than
-# one, adds a row of the mean MPJPE, root-aligned MPJPE and PA-MPJPE, the worst frame of all and the mean frames/s.
+# Accuracy rows for docs/tracking.md: synth (SIZE, default 640x480; MakeHuman body over a
+# background) -> track (its defaults) -> eval, per motion, start frame and number of views.
+# Every motion is sampled at 30 frames/s of its true rate: the 120 Hz files every 4th frame, the
+# 60 Hz ones (the CC_Base walk; the salsa, whose header says 120 Hz) every 2nd; FPS=15 samples at
+# 15 frames/s (every 8th / 4th frame). Each clip is synthesised once with 4 cameras on a ring
+# (synth --cameras 4) and tracked from each camera set of VIEWS (default "1,2,3,4 1,2 1": all four
+# views, two at right angles, one; track --cameras), so every row sees the same images. SEEDS
+# (default "1") tracks each camera set once per tracker seed and, for more than one, adds a row of
+# the means, the worst frame of all and the mean frames/s. Every motion here is held out: the
+# settings were tuned on data/mocap/cmu_131_01_start_walk_stop.bvh alone.
+# Conditions, by default the held-out table's (a still real image behind the person, 5 empty
+# leading frames, 15 frames from each motion's first start); USER_CONDITIONS=1 gives a user's
+# instead: the moving street video behind the person (../shared/data/video/opencv/vtest.avi), no empty frame,
+# 50 frames from each of the motion's starts, seeds 1 2 3. Each is also an environment variable:
+#   BACKGROUND (a video or image), EMPTY (leading empty frames), FRAMES (per clip), STARTS=all.
 # FROM_TRUTH=1 starts every frame's search from its true pose (track --search-from-truth --truth):
 # the rows are then how far the likelihood's peak lies from the truth (docs/tracking.md).
-# Usage: [SIZE=WxH] [VIEWS="1,2,3,4 1,2 1"] [SEEDS="1 2 3"] [FROM_TRUTH=1] scripts/accuracy-table.sh [OUT [TRACK_ARGS...]] (default /tmp/hypotrack-accuracy);
-# TRACK_ARGS go to every track command (e.g. --foreground-at input). HYPOTRACK
-# names another binary (default build/hypotrack).
+# Usage: [USER_CONDITIONS=1] [SIZE=WxH] [VIEWS=...] [SEEDS=...] [FROM_TRUTH=1] scripts/accuracy-table.sh [OUT [TRACK_ARGS...]]
+# (default OUT /tmp/hypotrack-accuracy); TRACK_ARGS go to every track command. HYPOTRACK names
+# another binary (default build/hypotrack).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 hypotrack=${HYPOTRACK:-./build/hypotrack}
@@ -22,12 +26,21 @@ out=${1:-/tmp/hypotrack-accuracy}
 size=${SIZE:-640x480}
 case ${FPS:-30} in 30) s120=4 s60=2 ;; 15) s120=8 s60=4 ;; *) echo "accuracy-table: FPS must be 30 or 15" >&2; exit 2 ;; esac
 read -r -a camera_sets <<< "${VIEWS:-1,2,3,4 1,2 1}"
+if [[ ${USER_CONDITIONS:-0} == 1 ]]; then
+  : "${BACKGROUND:=../shared/data/video/opencv/vtest.avi}" "${EMPTY:=0}" "${FRAMES:=50}" "${SEEDS:=1 2 3}" "${STARTS:=all}"
+fi
+background=${BACKGROUND:-data/frames/pose2sim_cam01_f030.jpg}
+empty=${EMPTY:-5}
+count=${FRAMES:-15}
+[[ -e $background ]] || { echo "accuracy-table: no background $background" >&2; exit 1; }
 read -r -a seeds <<< "${SEEDS:-1}"
 extra=("${@:2}")
 run() {  # name bvh frames
   local d="$out/$1"; rm -rf "$d"; mkdir -p "$d"
-  "$hypotrack" synth --bvh "$2" --frames "$3" --cameras 4 --size "$size" --empty-frames 5 --noise 2 \
-    --background data/frames/pose2sim_cam01_f030.jpg --out "$d/synth" > /dev/null 2>&1
+  "$hypotrack" synth --bvh "$2" --frames "$3" --cameras 4 --size "$size" --empty-frames "$empty" --noise 2 \
+    --background "$background" --out "$d/synth" > /dev/null 2>&1
+  local empty_args=()
+  (( empty > 0 )) && empty_args=(--empty-frames "$empty")
   local cameras seed frames mpjpe pa worst fps from_truth=()
   [[ ${FROM_TRUTH:-0} == 1 ]] && from_truth=(--truth "$d/synth/truth.bvh" --search-from-truth)
   for cameras in "${camera_sets[@]}"; do
@@ -35,8 +48,8 @@ run() {  # name bvh frames
     for k in ${cameras//,/ }; do videos+=("$d/synth/cam$k.mp4"); done
     for seed in "${seeds[@]}"; do
       local t="$d/track-cam${cameras//,/}-seed$seed"
-      "$hypotrack" track --video "${videos[@]}" --calib "$d/synth/calib.yaml" --cameras "$cameras" --init-bvh "$d/synth/truth.bvh:5" \
-        --frames 5: --empty-frames 5 --no-overlays --seed "$seed" \
+      "$hypotrack" track --video "${videos[@]}" --calib "$d/synth/calib.yaml" --cameras "$cameras" --init-bvh "$d/synth/truth.bvh:$empty" \
+        --frames "$empty:" "${empty_args[@]}" --no-overlays --seed "$seed" \
         "${from_truth[@]}" "${extra[@]}" --out "$t" --json > "$t.json" 2> /dev/null
       rows+=("$("$hypotrack" eval --truth "$d/synth" --estimate "$t" --json | python3 -c "import json,sys; d=json.load(sys.stdin); \
 s=json.load(open('$t/summary.json')); \
@@ -52,6 +65,14 @@ print('| $1 | $cameras | mean of %d | %d | %.1f | %.1f | %.1f | %.1f | %.2f |' %
 }
 echo "| motion | cameras | seed | frames | MPJPE mm | root-aligned mm | PA-MPJPE mm | worst frame mm | frames/s |"
 echo "|---|---|---|---|---|---|---|---|---|"
-run salsa data/mocap/cmu_60_12_salsa_lead_scaled.bvh "400:$((400 + 15 * s60)):$s60"
-run jumps data/mocap/cmu_01_01_forward_jumps.bvh "300:$((300 + 15 * s120)):$s120"
-run walk_iclone data/mocap/cmu_02_01_walk_iclone.bvh "40:$((40 + 15 * s60)):$s60"
+# Each motion from its first start (and with STARTS=all from every start), `count` frames.
+clip() {  # name bvh step start...
+  local name=$1 bvh=$2 step=$3 start; shift 3
+  [[ ${STARTS:-first} == all ]] || set -- "$1"
+  for start in "$@"; do
+    run "$name@$start" "$bvh" "$start:$((start + count * step)):$step"
+  done
+}
+clip salsa data/mocap/cmu_60_12_salsa_lead_scaled.bvh "$s60" 400 800 1200
+clip jumps data/mocap/cmu_01_01_forward_jumps.bvh "$s120" 300 1200 2000
+clip walk_iclone data/mocap/cmu_02_01_walk_iclone.bvh "$s60" 40 70

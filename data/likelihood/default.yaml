@@ -11,9 +11,10 @@ silhouette_sigma: 0.3
 edge_weight: 0.0           # Menezes §2.1: exp(−λ D² / 2σ²), D = mean edge distance on the outline (pixels)
 edge_lambda: 1.0
 edge_sigma: 4.0
-keypoint_weight: 5.0       # − w × the keypoint cost: confidence-weighted Geman–McClure reprojection error
-keypoint_sigma: 0.05       # of the 2D detections (docs/keypoints.md), σ a fraction of the person's height
+keypoint_weight: 1.0       # − w × the keypoint cost: confidence-weighted Geman–McClure reprojection error
+keypoint_sigma: 0.1        # of the 2D detections (docs/keypoints.md), σ a fraction of the person's height
 keypoint_min_confidence: 0.3   # detections below it are missing
+keypoint_gate: 0.25        # detections farther than this × the person's height from the last estimate are dropped
 floor: 1.0e-6              # probabilities are clamped here before the log
 
 # Priors (need a pose space)

@@ -15,7 +15,8 @@
 #include "hypotrack/eval/eval.hpp"
 #include "hypotrack/io/bvh.hpp"
 #include "hypotrack/io/frames.hpp"
-#include "hypotrack/observe/observer.hpp"
+#include "hypotrack/keypoints/detector.hpp"
+#include "hypotrack/keypoints/openpose_import.hpp"
 #include "hypotrack/track/track_output.hpp"
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
@@ -100,6 +101,57 @@ private:
   const TrackJob& job_;
   const std::vector<Camera>& cameras_;
   std::vector<char> lost_;
+};
+
+// Each frame's 2D keypoints for the keypoint cue (RunOptions::keypoints): MoveNet run here on
+// every view, in the crop about the tracker's projected estimate (so it follows the tracked
+// person), its keypoints written to keypoints/cam<K>/ as the `keypoints` command writes them;
+// or read from a folder made elsewhere; or none.
+class KeypointSource {
+ public:
+  KeypointSource(const TrackJob& job, const fs::path& out_dir, int views) {
+    if (job.keypoints == "none") return;
+    if (job.keypoints == "detect") {
+      DetectorOptions options;
+      options.model = parse_movenet_model(job.keypoint_model);
+      detector_.emplace(options);
+      dir_ = out_dir / "keypoints";
+      for (int v = 0; v < views; ++v) fs::create_directories(openpose_json_path(dir_, v + 1, 0).parent_path());
+    } else {
+      dir_ = job.keypoints;
+      if (!fs::is_directory(dir_))
+        throw Error(fmt::format("keypoints: {} is not a folder (give detect, none or a folder of keypoint files)", dir_.string()));
+      clip_ = read_keypoints(dir_, views, -1);
+    }
+  }
+  bool active() const { return detector_ || clip_; }
+  std::string source() const { return detector_ ? "detect" : clip_ ? dir_.string() : "none"; }
+  const KeypointDetector* detector() const { return detector_ ? &*detector_ : nullptr; }
+
+  // The keypoints of video frame `index` in every view, in the videos' pixels.
+  std::vector<KeypointFrame> frame(std::span<const cv::Mat> frames, int index, const Tracker& tracker) {
+    std::vector<KeypointFrame> out(frames.size());
+    for (std::size_t v = 0; v < frames.size(); ++v) {
+      if (clip_) {
+        const KeypointFrame* given = clip_->find(static_cast<int>(v), index);
+        if (given == nullptr)
+          throw Error(fmt::format("{}: no keypoints of frame {} (the folder holds frames {} to {})", dir_.string(), index,
+                                  clip_->first_frame, clip_->first_frame + clip_->views[v].size() - 1));
+        out[v] = *given;
+        continue;
+      }
+      const KeypointSet predicted = tracker.projected_keypoints(static_cast<int>(v));
+      const KeypointSet found = detector_->detect(frames[v], crop_from_keypoints(predicted, frames[v].size()));
+      write_openpose_json(openpose_json_path(dir_, static_cast<int>(v) + 1, index), std::span(&found, 1));
+      out[v].people = {found};
+    }
+    return out;
+  }
+
+ private:
+  fs::path dir_;
+  std::optional<KeypointDetector> detector_;
+  std::optional<KeypointClip> clip_;
 };
 
 // What the finishing pass gathers from frames.jsonl.
@@ -318,6 +370,7 @@ TrackResult track_sequence(const TrackJob& job, const fs::path& out_dir, const s
     jsonl.flush();
     if (!jsonl) fail_at(jsonl_path, 0, "write failed");
   };
+  KeypointSource keypoints(job, out_dir, tracker.views());
   std::optional<OverlayWriter> overlays;
   if (job.overlays) overlays.emplace(job, out_dir, tracker.views(), tracker.observer(0).work_size(), fps, overlay_segments);
   // What a checkpoint's background blobs view: each view's model where the tracker keeps it.
@@ -340,6 +393,7 @@ TrackResult track_sequence(const TrackJob& job, const fs::path& out_dir, const s
   };
   LostViewWarnings lost(job, cameras);
   double observe_ms = 0, render_ms = 0, search_ms = 0, appearance_ms = 0, output_ms = 0, frame_ms_max = 0, rss_after_first = 0;
+  double keypoints_ms = 0;
   const auto loop_start = Clock::now();
   // A resume past the last frame (the last checkpoint came after it) tracks nothing more.
   if (rest.stop < 0 || rest.start < rest.stop) {
@@ -359,6 +413,11 @@ TrackResult track_sequence(const TrackJob& job, const fs::path& out_dir, const s
         corrupt_frames.push_back({{"frame", index}, {"video", video.string()}});
       }
       const std::span<const double> true_pose = job.truth_motion.empty() ? std::span<const double>{} : truth.motion.frame(index);
+      if (keypoints.active() && corrupt == frames.end()) {
+        const auto k0 = Clock::now();
+        tracker.set_keypoints(keypoints.frame(frames, index, tracker));
+        keypoints_ms += ms_since(k0);
+      }
       const FrameRecord record = corrupt != frames.end() ? tracker.predict(index) : tracker.track(frames, index, true_pose);
       if (corrupt == frames.end()) lost.update(record);   // a predicted frame sees nothing
       if (done == 0) {
@@ -434,6 +493,7 @@ TrackResult track_sequence(const TrackJob& job, const fs::path& out_dir, const s
                   {"outputs", nlohmann::json::array({"motion.bvh", "frames.jsonl", "markers.trc", "summary.json"})}});
   if (job.overlays)
     for (int v = 0; v < tracker.views(); ++v) summary["outputs"].push_back(fmt::format("overlay_cam{}.mp4", v + 1));
+  if (keypoints.detector() != nullptr) summary["outputs"].push_back("keypoints/");
   if (timings)
     summary.update({{"device", tracker.device()},
                     {"frames_per_second", loop_s > 0 ? done / loop_s : 0.0},
@@ -444,6 +504,7 @@ TrackResult track_sequence(const TrackJob& job, const fs::path& out_dir, const s
                       {"rendering", render_ms},
                       {"host_search", search_ms},
                       {"appearance", appearance_ms},
+                      {"keypoints", keypoints_ms},
                       {"output", output_ms},
                       {"per_frame_mean", done > 0 ? loop_s * 1000.0 / done : 0.0},
                       {"per_frame_max", frame_ms_max},
@@ -490,6 +551,12 @@ void resolve_track_options(Manifest& manifest) {
       };
       for (const char* key : {"config", "prior", "body"})
         if (spec.options.contains(key)) resolve(spec.options[key], key);
+      if (const auto k = spec.options.find("keypoints");
+          k != spec.options.end() && k->is_string() && *k != "detect" && *k != "none") {   // a folder, relative to the manifest
+        const fs::path dir = (base / k->get<std::string>()).lexically_normal();
+        if (!fs::is_directory(dir)) throw Error(fmt::format("keypoints: not a folder: {}", dir.string()));
+        *k = dir.string();
+      }
       if (spec.options.contains("background"))
         for (auto& name : spec.options["background"]) {   // FILE or FILE:A:B, relative to the manifest
           const std::string entry = (base / name.get<std::string>()).lexically_normal().string();

@@ -57,10 +57,10 @@ ReprojectReport reproject_keypoints(const std::filesystem::path& track_dir, cons
     views.push_back(static_cast<std::size_t>(
         std::find_if(all.begin(), all.end(), [&](const Camera& c) { return c.name == camera.name; }) - all.begin()));
   const KeypointClip clip = read_keypoints(keypoints_dir, static_cast<int>(all.size()), -1);
-  const int clip_frames = static_cast<int>(clip.views.front().size());
-  if (frames.front() >= clip_frames)
-    throw Error(fmt::format("{}: holds frames 0 to {}, the track {} to {}: none in common", keypoints_dir.string(),
-                            clip_frames - 1, frames.front(), frames.back()));
+  const int clip_end = clip.first_frame + static_cast<int>(clip.views.front().size());
+  if (frames.front() >= clip_end || frames.back() < clip.first_frame)
+    throw Error(fmt::format("{}: holds frames {} to {}, the track {} to {}: none in common", keypoints_dir.string(),
+                            clip.first_frame, clip_end - 1, frames.front(), frames.back()));
 
   ReprojectReport report;
   report.min_confidence = min_confidence;
@@ -68,8 +68,8 @@ ReprojectReport reproject_keypoints(const std::filesystem::path& track_dir, cons
   std::vector<int> compared_frames(views.size(), 0);
   std::vector<glm::dmat4> parts(body.parts.size());
   std::array<glm::dvec3, kCocoKeypointCount> world;
-  for (std::size_t k = 0; k < frames.size() && frames[k] < clip_frames; ++k) {
-    if (frames[k] < 0) continue;
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    if (clip.find(0, frames[k]) == nullptr) continue;
     const auto frame = motion.motion.frame(static_cast<int>(k));
     body.part_transforms(motion.skeleton, frame, parts);
     model_keypoints(model, parts, world);
@@ -86,9 +86,11 @@ ReprojectReport reproject_keypoints(const std::filesystem::path& track_dir, cons
       const double height = std::max(projected[kLeftAnkle].y, projected[kRightAnkle].y) - image(head_top).y;
       if (!(height >= kMinHeightPx)) continue;
       // The detected person nearest the model.
+      const KeypointFrame* detected = clip.find(static_cast<int>(views[i]), frames[k]);
+      if (detected == nullptr) continue;   // this camera's folder ends sooner
       const KeypointSet* nearest = nullptr;
       double nearest_px = std::numeric_limits<double>::infinity();
-      for (const KeypointSet& person : clip.views[views[i]][static_cast<std::size_t>(frames[k])].people) {
+      for (const KeypointSet& person : detected->people) {
         std::vector<double> d;
         for (std::size_t j = 0; j < person.size(); ++j)
           if (person[j].confidence >= min_confidence && person[j].confidence > 0)

@@ -6,6 +6,7 @@
 #include <array>
 #include <cctype>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <system_error>
@@ -219,7 +220,7 @@ KeypointClip read_keypoints(const fs::path& dir, int view_count, int frames) {
                             view_count, view_count == 1 ? "" : "s"));
   // Each view's files by frame number.
   std::vector<std::map<int, fs::path>> files(folders.size());
-  int available = -1;
+  int available = -1, first = std::numeric_limits<int>::max();
   for (std::size_t v = 0; v < folders.size(); ++v) {
     for (const fs::path& file : sorted_entries(folders[v], false)) {
       const int f = frame_of(file);
@@ -229,8 +230,10 @@ KeypointClip read_keypoints(const fs::path& dir, int view_count, int frames) {
     }
     if (files[v].empty()) throw Error(fmt::format("{}: no keypoint .json files", folders[v].string()));
     available = std::max(available, files[v].rbegin()->first + 1);
+    first = std::min(first, files[v].begin()->first);
   }
-  const int count = frames < 0 ? available : frames;
+  if (frames >= 0) first = 0;
+  const int count = frames < 0 ? available - first : frames;
   // Every file's people first: a 75-value clip's layout is decided over all of them.
   std::vector<std::vector<std::vector<std::vector<float>>>> raw(folders.size());
   std::vector<std::vector<float>> all;
@@ -238,11 +241,13 @@ KeypointClip read_keypoints(const fs::path& dir, int view_count, int frames) {
   fs::path first_file;
   for (std::size_t v = 0; v < folders.size(); ++v) {
     raw[v].resize(static_cast<std::size_t>(count));
-    for (int f = 0; f < count; ++f) {
+    for (int k = 0; k < count; ++k) {
+      const int f = first + k;
       const auto it = files[v].find(f);
       if (it == files[v].end())
-        throw Error(fmt::format("{}: no keypoints of frame {} (its files hold frames {} to {}; {} needed)",
-                                folders[v].string(), f, files[v].begin()->first, files[v].rbegin()->first, count));
+        throw Error(fmt::format("{}: no keypoints of frame {} (its files hold frames {} to {}; {} to {} needed)",
+                                folders[v].string(), f, files[v].begin()->first, files[v].rbegin()->first, first,
+                                first + count - 1));
       auto people = parse_openpose_people(read_text_file(it->second, text_kind::kKeypoints), it->second);
       if (!people.empty()) {
         if (values == 0) values = people.front().size(), first_file = it->second;
@@ -251,11 +256,12 @@ KeypointClip read_keypoints(const fs::path& dir, int view_count, int frames) {
                                   first_file.filename().string(), values));
         all.insert(all.end(), people.begin(), people.end());
       }
-      raw[v][static_cast<std::size_t>(f)] = std::move(people);
+      raw[v][static_cast<std::size_t>(k)] = std::move(people);
     }
   }
   const KeypointLayout layout = detect_keypoint_layout(values, all);
   KeypointClip clip;
+  clip.first_frame = first;
   clip.views.resize(folders.size());
   for (std::size_t v = 0; v < folders.size(); ++v)
     for (const auto& people : raw[v]) clip.views[v].push_back(to_coco17(people, layout));

@@ -413,6 +413,44 @@ void Tracker::set_keypoints(std::span<const KeypointFrame> per_view) {
   given_keypoints_.assign(per_view.begin(), per_view.end());
 }
 
+KeypointSet Tracker::projected_keypoints(int view) const {
+  if (!keypoint_model_ok_)
+    throw Error(fmt::format("keypoints: body model '{}' lacks the parts its keypoints are fixed to (docs/keypoints.md)",
+                            body_.family));
+  const Skeleton& skeleton = init_.skeleton.skeleton;
+  std::vector<double> channels(static_cast<std::size_t>(skeleton.channel_count));
+  pose_.to_frame(state_.estimate, channels);
+  const Camera& camera = views_.at(static_cast<std::size_t>(view)).observer->calibrated_camera();
+  KeypointSet out;
+  const auto model = model_keypoints(skeleton, body_, keypoint_model_, channels);
+  for (int k = 0; k < kCocoKeypointCount; ++k) {
+    const glm::dvec3& p = model[static_cast<std::size_t>(k)];
+    if (!camera.orthographic && camera.to_camera(p).z <= 0.0) continue;
+    const glm::dvec2 uv = camera.project_distorted(p);   // pixel centres at u + 0.5
+    out[static_cast<std::size_t>(k)] = {static_cast<float>(uv.x - 0.5), static_cast<float>(uv.y - 0.5), 1.0f};
+  }
+  return out;
+}
+
+void Tracker::refit_keypoints() {
+  std::vector<glm::dmat4> parts(body_.parts.size());
+  body_.part_transforms(init_.skeleton.skeleton, init_.frame, parts);
+  std::vector<Camera> cameras;
+  std::vector<KeypointSet> detections;
+  for (std::size_t v = 0; v < views_.size(); ++v)
+    if (view_keypoints_[v].person_height > 0) {
+      cameras.push_back(views_[v].camera);
+      detections.push_back(view_keypoints_[v].points);
+    }
+  if (cameras.empty()) return;
+  KeypointFitOptions options;
+  options.min_confidence = likelihood_.keypoint_min_confidence;
+  // Weak: a few pixels of agreement in any view outweigh it, but it holds what one view cannot
+  // see (the offset along its ray).
+  options.prior = 2000.0;
+  keypoint_model_ = fit_keypoint_model(keypoint_model_, std::span(&parts, 1), cameras, std::span(&detections, 1), options);
+}
+
 void Tracker::prepare_keypoints() {
   view_keypoints_.assign(views_.size(), ViewKeypoints{});
   if (given_keypoints_.empty()) return;
@@ -441,6 +479,17 @@ void Tracker::prepare_keypoints() {
       if (count == 0 || sum / count >= best) continue;
       best = sum / count;
       view_keypoints_[v] = {working, keypoint_height_m_ * camera.fy / (camera.orthographic ? 1.0 : depth)};
+    }
+    // A keypoint far from where the estimate puts it is another person's or a lost one: left
+    // out, or the search would reach for it (the swap of a limb pair is allowed for).
+    ViewKeypoints& chosen = view_keypoints_[v];
+    const double gate = likelihood_.keypoint_gate * chosen.person_height;
+    for (int k = 0; k < kCocoKeypointCount; ++k) {
+      Keypoint2D& d = chosen.points[static_cast<std::size_t>(k)];
+      const glm::dvec2 at(d.x + 0.5, d.y + 0.5);
+      const double own = glm::length(camera.project(model[static_cast<std::size_t>(k)]) - at);
+      const double mirror = glm::length(camera.project(model[static_cast<std::size_t>(coco_mirror(k))]) - at);
+      if (std::min(own, mirror) > gate) d.confidence = 0.0f;
     }
   }
 }
@@ -506,6 +555,7 @@ FrameRecord Tracker::track(std::span<const cv::Mat> frames, int index, std::span
     record.appearance_ms = ms_since(a);
     started_ = true;
     prepare_keypoints();
+    if (!given_keypoints_.empty()) refit_keypoints();
     target_scorer();
     finish(state_.estimate, record);
     render_estimate(record.channels, record);
@@ -668,6 +718,10 @@ nlohmann::json Tracker::state(bool backgrounds) const {
   nlohmann::json shape = nlohmann::json::array();   // per part: radius x, y, length, shift x, y, z
   for (const PartShape& s : shape_fit_.shape) shape.push_back({s.radius.x, s.radius.y, s.length, s.shift.x, s.shift.y, s.shift.z});
   out["shape"] = std::move(shape);
+  nlohmann::json keypoints = nlohmann::json::array();   // the body's keypoints as refitted on the first frame
+  if (keypoint_model_ok_)
+    for (const ModelKeypoint& k : keypoint_model_.points) keypoints.push_back({k.offset.x, k.offset.y, k.offset.z});
+  out["keypoint_offsets"] = std::move(keypoints);
   return out;
 }
 
@@ -698,6 +752,15 @@ void Tracker::restore(const nlohmann::json& state) {
       shape.push_back({{s[0].get<double>(), s[1].get<double>()}, s[2].get<double>(), {s[3].get<double>(), s[4].get<double>(), s[5].get<double>()}});
     }
     set_shape(std::move(shape));
+  }
+  if (const auto it = state.find("keypoint_offsets"); it != state.end() && !it->empty()) {
+    if (!it->is_array() || it->size() != keypoint_model_.points.size() || !keypoint_model_ok_)
+      throw Error(fmt::format("tracker state: 'keypoint_offsets' must hold {} offsets", keypoint_model_.points.size()));
+    for (std::size_t k = 0; k < keypoint_model_.points.size(); ++k) {
+      const auto& o = (*it)[k];
+      if (!o.is_array() || o.size() != 3) throw Error("tracker state: 'keypoint_offsets' entries must be [x, y, z]");
+      keypoint_model_.points[k].offset = {o[0].get<double>(), o[1].get<double>(), o[2].get<double>()};
+    }
   }
   state_ = std::move(track);
   started_ = started;

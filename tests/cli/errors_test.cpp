@@ -658,7 +658,7 @@ std::vector<BadInput> reproject_rows() {
        e + "{dir}/kp: --keypoints has 1 view folder (cam1 first), the calibration 2 cameras"},
       {"reproject-keypoints-frame-missing", reproject,
        {motion, jsonl, {"kp/cam1/000000_keypoints.json", keypoint_json(1)}, {"kp/cam2/000001_keypoints.json", keypoint_json(1)}}, 1,
-       e + "{dir}/kp/cam1: no keypoints of frame 1 (its files hold frames 0 to 0; 2 needed)"},
+       e + "{dir}/kp/cam1: no keypoints of frame 1 (its files hold frames 0 to 0; 0 to 1 needed)"},
       {"reproject-keypoints-not-json", reproject, both(keypoint_json(1), "{\"people\": [\n"), 1,
        e + "{dir}/kp/cam2/000000_keypoints.json: not JSON"},
       {"reproject-keypoints-value-count", reproject, both(keypoint_json(1), keypoint_json(1, "1", "2", 20)), 1,

@@ -9,6 +9,7 @@
 
 #include "hypotrack/batch/track_runner.hpp"
 #include "hypotrack/io/frames.hpp"
+#include "hypotrack/keypoints/keypoints.hpp"
 #include "sequence_cli_fixture.hpp"
 
 namespace hypotrack::cli_test {
@@ -24,6 +25,45 @@ protected:
                        seq_->empty_frames, seq_->empty_frames + seq_->frames, seq_->empty_frames, extra);
   }
 };
+
+// --keypoints detect runs MoveNet in every view and frame, scores the keypoint term and writes
+// the detections as the keypoints command does; the same folder given back as --keypoints DIR
+// is read, and scores the same terms; a folder without the range's frames is refused.
+TEST_F(TrackCli, KeypointsDetectedOrRead) {
+  const std::string common = "--optimizer pso --hypotheses 8 --work-size 80x60 --no-fit-shape --no-overlays --json --out ";
+  const auto detected = dir_ / "kp_detect";
+  const auto r = run(args("--keypoints detect --keypoint-model lightning " + common + quoted(detected)));
+  ASSERT_EQ(r.rc, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["keypoints"], "detect");
+  EXPECT_EQ(j["keypoint_model"], "lightning");
+  EXPECT_GT(j["ms"]["keypoints"].get<double>(), 0.0);
+  for (int v = 1; v <= 2; ++v)
+    for (int f = seq_->empty_frames; f < seq_->empty_frames + seq_->frames; ++f)
+      EXPECT_TRUE(std::filesystem::exists(openpose_json_path(detected / "keypoints", v, f))) << v << " " << f;
+  const auto lines = track_test::read_jsonl(detected / "frames.jsonl");
+  ASSERT_EQ(static_cast<int>(lines.size()), seq_->frames);
+  for (const auto& line : lines) EXPECT_LT(line["terms"]["keypoint"].get<double>(), 0.0) << line["frame"];
+
+  const auto read = dir_ / "kp_read";
+  const auto again = run(args("--keypoints " + quoted(detected / "keypoints") + " " + common + quoted(read)));
+  ASSERT_EQ(again.rc, 0) << again.err;
+  const auto read_lines = track_test::read_jsonl(read / "frames.jsonl");
+  ASSERT_EQ(read_lines.size(), lines.size());
+  for (std::size_t k = 0; k < lines.size(); ++k)
+    EXPECT_EQ(read_lines[k]["terms"]["keypoint"], lines[k]["terms"]["keypoint"]) << k;
+  EXPECT_FALSE(std::filesystem::exists(read / "keypoints"));
+
+  // One view's last frame taken away.
+  const auto partial = dir_ / "kp_partial";
+  std::filesystem::copy(detected / "keypoints", partial, std::filesystem::copy_options::recursive);
+  const int last = seq_->empty_frames + seq_->frames - 1;
+  std::filesystem::remove(openpose_json_path(partial, 2, last));
+  const auto missing = run(args("--keypoints " + quoted(partial) + " " + common + quoted(dir_ / "kp_short")));
+  EXPECT_EQ(missing.rc, 1);
+  EXPECT_NE(missing.err.find("cam2: no keypoints of frame " + std::to_string(last)), std::string::npos) << missing.err;
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "kp_short"));
+}
 
 TEST_F(TrackCli, TracksWithJsonSummary) {
   const auto out = dir_ / "out";

@@ -185,7 +185,7 @@ TEST(OpenPoseImport, BadFilesAreOneLineErrorsNamingTheFile) {
   EXPECT_EQ(error_of([&] { read_keypoints(kTrial, 2, 3); }),
             kTrial.string() + ": --keypoints has 4 view folders (cam01_json first), the calibration 2 cameras");
   EXPECT_EQ(error_of([&] { read_keypoints(kTrial, 4, 5); }),
-            (kTrial / "pose" / "cam01_json").string() + ": no keypoints of frame 3 (its files hold frames 0 to 2; 5 needed)");
+            (kTrial / "pose" / "cam01_json").string() + ": no keypoints of frame 3 (its files hold frames 0 to 2; 0 to 4 needed)");
   EXPECT_EQ(error_of([&] { read_keypoints(dir / "none", 1, 1); }), (dir / "none").string() + ": --keypoints: not a folder");
   write(dir / "a" / "cam1" / "000000_keypoints.json", openpose_text({std::vector<float>(51, 1.0f)}));
   write(dir / "a" / "cam1" / "000001_keypoints.json", openpose_text({std::vector<float>(54, 1.0f)}));

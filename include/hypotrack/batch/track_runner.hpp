@@ -50,6 +50,13 @@ struct RunOptions {
   // it under corrupt_frames).
   std::string on_bad_frame = "stop";
   double max_error_mm = 0;            // with ground truth: a frame's MPJPE above it fails the run as a lost track; 0: no limit
+  // The keypoint cue's 2D keypoints: "detect" (MoveNet on every frame of every view, in a crop
+  // about the tracker's projected estimate; written to keypoints/cam<K>/), "none" (no keypoint
+  // cue), or a folder of OpenPose-format files made elsewhere (read_keypoints). Not yet "detect"
+  // by default: with the body's keypoints not fitted to MoveNet's, the cue tracks worse
+  // (docs/keypoints.md, "In track").
+  std::string keypoints = "none";
+  std::string keypoint_model = "thunder";   // MoveNet's, for "detect"
   void validate() const;              // throws Error naming the option
 };
 
@@ -71,6 +78,13 @@ void visit_run_options(O& o, Visit&& visit) {
                     "(0: no limit)",
                     {}, OptionRange{0}, {}, false},
         o.max_error_mm);
+  visit(OptionField{"keypoints",
+                    "the keypoint cue's 2D keypoints: none (no keypoint cue), detect (MoveNet on each frame, about the "
+                    "projected estimate), or a folder of OpenPose-format keypoint files (docs/keypoints.md)",
+                    {}, {}, {}, false},
+        o.keypoints);
+  visit(OptionField{"keypoint-model", "the MoveNet model that keypoints: detect runs", {"thunder", "lightning"}, {}, {}, false},
+        o.keypoint_model);
 }
 
 // The options a map of key → value sets (a manifest's, or `track`'s flags as JSON) on top of

@@ -31,10 +31,17 @@ struct KeypointFrame {
   std::vector<KeypointSet> people;
 };
 
-// A clip's keypoints: frames[view][frame].
+// A clip's keypoints: views[view][frame - first_frame], video frames first_frame onwards.
 struct KeypointClip {
   std::vector<std::vector<KeypointFrame>> views;
+  int first_frame = 0;
   int view_count() const { return static_cast<int>(views.size()); }
+  // Video frame `frame` of view `view`, or null when the clip does not hold it.
+  const KeypointFrame* find(int view, int frame) const {
+    const auto& v = views.at(static_cast<std::size_t>(view));
+    const int k = frame - first_frame;
+    return k >= 0 && k < static_cast<int>(v.size()) ? &v[static_cast<std::size_t>(k)] : nullptr;
+  }
 };
 
 // The OpenPose JSON of one image ({"version": 1.3, "people": [{"pose_keypoints_2d": [x, y, c,

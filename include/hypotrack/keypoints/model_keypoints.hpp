@@ -7,10 +7,12 @@
 #include <filesystem>
 #include <glm/glm.hpp>
 #include <span>
+#include <vector>
 #include <string_view>
 
 #include "hypotrack/keypoints/keypoints.hpp"
 #include "hypotrack/model/body_model.hpp"
+#include "hypotrack/model/camera.hpp"
 #include "hypotrack/model/skeleton.hpp"
 
 namespace hypotrack {
@@ -36,5 +38,23 @@ void model_keypoints(const KeypointModel& model, std::span<const glm::dmat4> par
                      std::span<glm::dvec3> out);
 std::array<glm::dvec3, kCocoKeypointCount> model_keypoints(const Skeleton& skeleton, const BodyModel& body,
                                                            const KeypointModel& model, std::span<const double> frame);
+
+// The model refitted to one person from detections at known poses (the tracker's first frame,
+// whose pose is given): each keypoint's offset by Gauss–Newton on its reprojection errors over
+// the views (and frames) that detect it with confidence ≥ `min_confidence`, with a pull of
+// weight `prior` (pixels² per metre²) towards the start's offset, so that what one view cannot
+// see (the depth along its ray) stays as it was. A detection farther than `gate` pixels from
+// where the start's keypoint (or its mirror, for a side swap) projects is left out; each view's
+// side assignment per limb pair is whichever fits the start's projection better.
+struct KeypointFitOptions {
+  double min_confidence = 0.3;
+  double gate = 0.0;        // pixels; 0: no gate
+  double prior = 0.0;       // 0: none
+  double max_shift = 0.15;  // metres: no offset moves farther from the start's
+  int iterations = 10;
+};
+KeypointModel fit_keypoint_model(const KeypointModel& start, std::span<const std::vector<glm::dmat4>> part_transforms,
+                                 std::span<const Camera> cameras, std::span<const std::vector<KeypointSet>> detections,
+                                 const KeypointFitOptions& options);
 
 }  // namespace hypotrack

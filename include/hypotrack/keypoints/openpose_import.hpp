@@ -38,7 +38,8 @@ KeypointFrame to_coco17(std::span<const std::vector<float>> people, KeypointLayo
 KeypointFrame parse_openpose_json(std::string_view text, const std::filesystem::path& name);
 
 // A clip's keypoints: `view_count` folders of per-frame JSON files, views[v][f] the file of video
-// frame f (0 ≤ f < frames; frames < 0: as many as every folder holds from frame 0). The folders
+// frame f (0 ≤ f < frames; frames < 0: every frame from the earliest any folder holds, which
+// becomes the clip's first_frame, to the last; a folder lacking a frame between is an error). The folders
 // are, in this order of preference: DIR/cam<K> (K = 1..view_count; hypotrack's `keypoints`),
 // DIR/pose/*_json or DIR/*_json (Pose2Sim), else DIR's sub-folders, sorted by name; a DIR of
 // JSON files and no folder is one view. A file's frame is the last number in its name before

@@ -34,9 +34,11 @@ struct LikelihoodConfig {
   double edge_weight = 0.0;        // Menezes §2.1: exp(−λ D² / 2σ²), D = mean edge distance on the outline
   double edge_lambda = 1.0;
   double edge_sigma = 4.0;         // pixels
-  double keypoint_weight = 5.0;    // − w × the keypoint cost (likelihood/keypoint_cue.hpp), per view with detections
-  double keypoint_sigma = 0.05;    // its Geman–McClure scale, a fraction of the person's image height
+  double keypoint_weight = 1.0;    // − w × the keypoint cost (likelihood/keypoint_cue.hpp), per view with detections
+  double keypoint_sigma = 0.1;     // its Geman–McClure scale, a fraction of the person's image height
   double keypoint_min_confidence = 0.3;   // detections below it are missing
+  double keypoint_gate = 0.25;     // the tracker drops a detection farther than this (× the person's height)
+                                   // from where the last estimate projects: another person, or the detector lost
   double floor = 1e-6;             // probabilities are clamped here before the log
   // Priors (need a pose space; in log units).
   double limit_weight = 0.01;      // − w Σ (degrees past the limit)²: Roberts' quadratic ramp

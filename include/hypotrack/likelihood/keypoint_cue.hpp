@@ -19,7 +19,7 @@
 namespace hypotrack {
 
 struct KeypointCueParams {
-  double sigma = 0.05;            // ρ's scale, as a fraction of the person's height
+  double sigma = 0.1;             // ρ's scale, as a fraction of the person's height
   double min_confidence = 0.3;    // detections below it are missing
 };
 

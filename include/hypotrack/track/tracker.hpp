@@ -157,6 +157,10 @@ public:
   // hypotheses against them (LikelihoodConfig::keypoint_weight). Used by that call only. Throws
   // Error when the body lacks a part the keypoints need, or on a view count mismatch.
   void set_keypoints(std::span<const KeypointFrame> per_view);
+  // The last estimate's keypoints (before the first frame, the initial pose's) in view `view`'s
+  // input image, lens distortion included, confidence 1 (0 behind the camera): where a detector
+  // should look for the person next. Throws Error like set_keypoints for a body without them.
+  KeypointSet projected_keypoints(int view) const;
   // Frame `index` without an observation (a corrupt frame): the pose moves on at the last
   // frame's velocity, within the limits; the observation and appearance model stay as they were.
   // Throws Error before the first frame, which must be observed.
@@ -226,6 +230,9 @@ private:
   // The given keypoints of every view as the scorer reads them (working pixels, the person's
   // height), for the person nearest the last estimate; views without any get height 0.
   void prepare_keypoints();
+  // On the first frame, whose pose is given: the body's keypoints refitted to this person's
+  // detections there (fit_keypoint_model), from the defaults.
+  void refit_keypoints();
 
   InitialPose init_;
   TrackerOptions options_;
