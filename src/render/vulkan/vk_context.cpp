@@ -8,6 +8,10 @@
 #include <iostream>
 #include <tuple>
 
+#if defined(__SANITIZE_ADDRESS__)
+#include <sanitizer/lsan_interface.h>
+#endif
+
 #include "render/vulkan/vk_check.hpp"
 
 namespace hypotrack::vk {
@@ -110,11 +114,27 @@ struct Candidate {
   std::uint32_t queue_family;
 };
 
+// Lavapipe detects the CPU when it first lists its device and keeps what it allocates there (on
+// AMD Zen, the L3 cache masks) in a static of its own; the loader unloads the driver at
+// vkDestroyInstance, and LeakSanitizer then reports the block as leaked "in <unknown module>".
+// A suppression cannot name it (the driver is gone by the report, and the fast unwinder stops
+// in its frames), so under ASan what the driver allocates while listing is not leak-checked.
+VkResult list_physical_devices(VkInstance instance, std::uint32_t* count, VkPhysicalDevice* devices) {
+#if defined(__SANITIZE_ADDRESS__)
+  __lsan_disable();
+  const VkResult result = vkEnumeratePhysicalDevices(instance, count, devices);
+  __lsan_enable();
+  return result;
+#else
+  return vkEnumeratePhysicalDevices(instance, count, devices);
+#endif
+}
+
 std::vector<Candidate> rate_devices(VkInstance instance, const ContextOptions& options) {
   std::uint32_t count = 0;
-  VK_CHECK(vkEnumeratePhysicalDevices(instance, &count, nullptr));
+  VK_CHECK(list_physical_devices(instance, &count, nullptr));
   std::vector<VkPhysicalDevice> physicals(count);
-  VK_CHECK(vkEnumeratePhysicalDevices(instance, &count, physicals.data()));
+  VK_CHECK(list_physical_devices(instance, &count, physicals.data()));
   const std::string wanted = lower(options.device);
   std::vector<Candidate> out;
   for (std::uint32_t i = 0; i < count; ++i) {
