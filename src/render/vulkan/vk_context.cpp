@@ -19,6 +19,25 @@ namespace {
 
 constexpr const char* kValidationLayer = "VK_LAYER_KHRONOS_validation";
 
+// Lavapipe detects the CPU when it first lists its device and keeps what it allocates there (on
+// AMD Zen, the L3 cache masks) in a static of its own; the loader unloads the driver at
+// vkDestroyInstance, and LeakSanitizer then reports the block as leaked "in <unknown module>".
+// A suppression cannot name it (the driver is gone by the report, and the fast unwinder stops
+// in its frames), so under ASan what the driver allocates in the calls that list devices
+// (vkEnumeratePhysicalDevices, and vkCreateInstance, where the validation layer lists them) is
+// not leak-checked.
+template <class Call>
+VkResult leak_unchecked(Call call) {
+#if defined(__SANITIZE_ADDRESS__)
+  __lsan_disable();
+  const VkResult result = call();
+  __lsan_enable();
+  return result;
+#else
+  return call();
+#endif
+}
+
 std::string version_string(std::uint32_t v) {
   return fmt::format("{}.{}.{}", VK_API_VERSION_MAJOR(v), VK_API_VERSION_MINOR(v), VK_API_VERSION_PATCH(v));
 }
@@ -103,7 +122,7 @@ InstanceObject create_instance(bool validation, MessageLog* log) {
   info.enabledExtensionCount = static_cast<std::uint32_t>(extensions.size());
   info.ppEnabledExtensionNames = extensions.data();
   VkInstance instance = VK_NULL_HANDLE;
-  VK_CHECK(vkCreateInstance(&info, nullptr, &instance));
+  VK_CHECK(leak_unchecked([&] { return vkCreateInstance(&info, nullptr, &instance); }));
   return InstanceObject(instance);
 }
 
@@ -114,27 +133,11 @@ struct Candidate {
   std::uint32_t queue_family;
 };
 
-// Lavapipe detects the CPU when it first lists its device and keeps what it allocates there (on
-// AMD Zen, the L3 cache masks) in a static of its own; the loader unloads the driver at
-// vkDestroyInstance, and LeakSanitizer then reports the block as leaked "in <unknown module>".
-// A suppression cannot name it (the driver is gone by the report, and the fast unwinder stops
-// in its frames), so under ASan what the driver allocates while listing is not leak-checked.
-VkResult list_physical_devices(VkInstance instance, std::uint32_t* count, VkPhysicalDevice* devices) {
-#if defined(__SANITIZE_ADDRESS__)
-  __lsan_disable();
-  const VkResult result = vkEnumeratePhysicalDevices(instance, count, devices);
-  __lsan_enable();
-  return result;
-#else
-  return vkEnumeratePhysicalDevices(instance, count, devices);
-#endif
-}
-
 std::vector<Candidate> rate_devices(VkInstance instance, const ContextOptions& options) {
   std::uint32_t count = 0;
-  VK_CHECK(list_physical_devices(instance, &count, nullptr));
+  VK_CHECK(leak_unchecked([&] { return vkEnumeratePhysicalDevices(instance, &count, nullptr); }));
   std::vector<VkPhysicalDevice> physicals(count);
-  VK_CHECK(list_physical_devices(instance, &count, physicals.data()));
+  VK_CHECK(leak_unchecked([&] { return vkEnumeratePhysicalDevices(instance, &count, physicals.data()); }));
   const std::string wanted = lower(options.device);
   std::vector<Candidate> out;
   for (std::uint32_t i = 0; i < count; ++i) {
