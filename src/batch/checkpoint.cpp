@@ -16,6 +16,7 @@
 #include "hypotrack/batch/sha256.hpp"
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
+#include "hypotrack/util/text_file.hpp"
 
 // Header-only (inlined here): nothing to link, and the fuzz build's copy of this file needs nothing more.
 #define XXH_INLINE_ALL
@@ -28,14 +29,6 @@ namespace {
 constexpr std::size_t k_head_bytes = 1 << 20;
 constexpr std::string_view k_trailer = "#xxh3-128 ";
 constexpr std::string_view k_sha256_trailer = "#sha256 ";   // what files had before XXH3: still read
-
-std::string read_all(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::error_code ec;
-  std::string text(fs::file_size(path, ec), '\0');
-  if (ec || !in.read(text.data(), static_cast<std::streamsize>(text.size()))) return {};
-  return text;
-}
 
 }  // namespace
 
@@ -104,11 +97,17 @@ void write_checksummed(const fs::path& path, const std::string& body) {
 
 std::optional<std::string> read_checksummed(const fs::path& path, std::string& why) {
   std::error_code ec;
-  if (!fs::is_regular_file(path, ec)) {
+  if (!fs::exists(fs::symlink_status(path, ec))) {
     why = "missing";
     return std::nullopt;
   }
-  auto text = read_all(path);
+  std::string text;
+  try {
+    text = read_binary_file(path, text_kind::kCheckpoint);
+  } catch (const Error& e) {   // not a file, too large, a first line past the cap
+    why = e.what();
+    return std::nullopt;
+  }
   // The trailer: "\n#xxh3-128 <32 hex>\n", or the older "\n#sha256 <64 hex>\n". Where it starts, or npos.
   const auto trailer_at = [&](std::string_view trailer, std::size_t digits) {
     const std::size_t n = trailer.size() + digits + 1;

@@ -2,11 +2,11 @@
 
 #include <algorithm>
 #include <fmt/format.h>
-#include <fstream>
 #include <set>
 
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
+#include "hypotrack/util/text_file.hpp"
 
 namespace hypotrack::batch {
 namespace fs = std::filesystem;
@@ -149,9 +149,9 @@ nlohmann::json merge_summary_files(const std::vector<fs::path>& dirs) {
     }
     std::sort(files.begin(), files.end());
     for (const auto& f : files) {
-      std::ifstream in(f);
+      const std::string text = read_text_file(f, text_kind::kTrackSummary);
       try {
-        shards.push_back(nlohmann::json::parse(in));
+        shards.push_back(nlohmann::json::parse(text));
       } catch (const nlohmann::json::exception& e) {
         fail_at(f, 0, std::string("not a batch summary: ") + e.what());
       }

@@ -20,6 +20,7 @@
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
 #include "hypotrack/util/temp_folder.hpp"
+#include "hypotrack/util/text_file.hpp"
 
 namespace hypotrack::batch {
 namespace fs = std::filesystem;
@@ -53,13 +54,11 @@ std::vector<double> channels_of(const nlohmann::json& line, const Tracker& track
 // frame's record and never the whole motion (memory stays flat however long the sequence).
 class RecordedFrames {
  public:
-  explicit RecordedFrames(fs::path path) : path_(std::move(path)), in_(path_, std::ios::binary) {
-    if (!in_) fail_at(path_, 0, "cannot read");
-  }
+  explicit RecordedFrames(fs::path path) : path_(std::move(path)), in_(open_text_file(path_, text_kind::kRecords)) {}
   // The next line; nullopt at the end.
   std::optional<nlohmann::json> try_next() {
     std::string text;
-    if (!std::getline(in_, text)) return std::nullopt;
+    if (!read_record_line(in_, text, path_, line_ + 1, text_kind::kRecords)) return std::nullopt;
     ++line_;
     return nlohmann::json::parse(text);
   }

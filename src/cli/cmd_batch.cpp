@@ -178,6 +178,9 @@ void add_slurm(CLI::App& parent) {
     const auto manifest = checked_manifest(o->run, "batch slurm");
     const int sequences = static_cast<int>(manifest.sequences.size());
     if (o->cpus < 1) throw Error(fmt::format("--cpus {}: must be at least 1", o->cpus));
+    // The submitting machine's cores say nothing of the nodes', so a fixed limit (each task still
+    // holds SLURM_CPUS_PER_TASK to its node's thread limit).
+    check_limit("--cpus", o->cpus, kMaxCpusPerTask);
     if (o->tasks < 0) throw Error(fmt::format("--tasks {}: must be at least 1", o->tasks));
     if (o->wait && !o->submit) throw Error("--wait needs --submit");
     const int tasks = o->tasks == 0 ? sequences : std::min(o->tasks, sequences);

@@ -48,7 +48,7 @@ MarkerSequence read_marker_sequence(const std::filesystem::path& file_or_dir) {
   const auto names = humaneva_marker_names();
   std::string line;
   int number = 0;
-  while (std::getline(in, line)) {
+  while (read_record_line(in, line, file, number + 1, text_kind::kRecords)) {
     ++number;
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
     nlohmann::json j;

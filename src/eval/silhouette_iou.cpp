@@ -136,7 +136,7 @@ std::vector<int> tracked_frames(const std::filesystem::path& jsonl) {
   std::ifstream in = open_text_file(jsonl, text_kind::kRecords);
   std::vector<int> frames;
   int line_no = 0;
-  for (std::string line; std::getline(in, line);) {
+  for (std::string line; read_record_line(in, line, jsonl, line_no + 1, text_kind::kRecords);) {
     ++line_no;
     try {
       const nlohmann::json j = nlohmann::json::parse(line);

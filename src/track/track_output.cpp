@@ -16,6 +16,7 @@
 #include "hypotrack/io/calibration.hpp"
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
+#include "hypotrack/util/limits.hpp"
 #include "hypotrack/util/temp_folder.hpp"
 
 namespace hypotrack {
@@ -166,6 +167,14 @@ std::vector<cv::Mat> read_frames(VideoReader& reader, const std::vector<int>& in
   return out;
 }
 
+// The frames of one view the background learns from are held at once, 3 bytes a pixel: refused
+// before they are read when they cannot fit (a long high-resolution clip's empty frames).
+void check_background_memory(const VideoReader& reader, std::size_t frames, std::string_view what) {
+  const VideoInfo& info = reader.info();
+  check_memory(fmt::format("track: {} ({} frames of {}x{})", what, frames, info.width, info.height),
+               static_cast<double>(frames) * info.width * info.height * 3.0);
+}
+
 }  // namespace
 
 void learn_background(Tracker& tracker, const std::vector<std::filesystem::path>& videos, const TrackerOptions& options,
@@ -188,6 +197,7 @@ void learn_background(Tracker& tracker, const std::vector<std::filesystem::path>
         const std::size_t n = std::min(all.size(), static_cast<std::size_t>(options.background_frames));
         std::vector<int> wanted;
         for (std::size_t k = 0; k < n; ++k) wanted.push_back(all[k * all.size() / n]);
+        check_background_memory(reader, wanted.size(), "the empty scene's background-frames");
         const std::vector<cv::Mat> picked = read_frames(reader, wanted);
         if (picked.empty()) throw Error("no frames to learn the background from");
         tracker.initialise_background(static_cast<int>(v), picked, BackgroundInit::Mean);
@@ -206,6 +216,7 @@ void learn_background(Tracker& tracker, const std::vector<std::filesystem::path>
   for (int k = 0; k < (empty > 0 ? empty : frame_count); k += every) wanted.push_back(k);
   for (std::size_t v = 0; v < videos.size(); ++v) {
     VideoReader reader(videos[v]);
+    check_background_memory(reader, wanted.size(), empty > 0 ? "the empty-frames" : "the background-frames");
     const std::vector<cv::Mat> picked = read_frames(reader, wanted);
     if (picked.empty()) throw Error(fmt::format("{}: no frames to learn the background from", videos[v].string()));
     tracker.initialise_background(static_cast<int>(v), picked, empty > 0 ? BackgroundInit::Mean : BackgroundInit::Median);

@@ -226,8 +226,8 @@ nlohmann::json FrameRecord::to_json(const SearchSpace& space) const {
   nlohmann::json j = {{"frame", frame},
                       {"dofs", dof},
                       {"markers", marker},
-                      {"score", terms.total},
-                      {"terms", terms_json(terms)},
+                      {"score", scored ? nlohmann::json(terms.total) : nlohmann::json()},
+                      {"terms", scored ? terms_json(terms) : nlohmann::json()},
                       {"hypotheses", search.evaluations},
                       {"batches", search.batches},
                       {"renders", renders},
@@ -525,7 +525,15 @@ FrameRecord Tracker::predict(int index) {
   record.search.optimizer = "predict";
   record.search.termination = "predicted (corrupt frame)";
   finish(state_.estimate, record);
-  render_estimate(record.channels, record);   // against the last observed frame
+  if (scorer_targeted_) {
+    render_estimate(record.channels, record);   // against the last observed frame
+  } else {
+    record.scored = false;
+    const BatchResult& rendered = render_labels(record.channels);
+    record.labels.resize(views_.size());
+    for (std::size_t v = 0; v < views_.size(); ++v)
+      record.labels[v] = views_[v].estimate_labels = label_image(rendered, v, views_[v].camera);
+  }
   record.renders = static_cast<int>(renderer_->calls() - calls);
   record.total_ms = ms_since(start);
   return record;

@@ -17,6 +17,7 @@
 
 #include "hypotrack/util/error.hpp"
 #include "hypotrack/util/temp_folder.hpp"
+#include "hypotrack/util/text_file.hpp"
 
 #include <fmt/format.h>
 
@@ -164,10 +165,12 @@ namespace {
 constexpr const char* kMarker = ".hypotrack-output";   // holds the name of the command that wrote the folder
 
 std::string read_marker(const std::filesystem::path& dir) {
-  std::ifstream in(dir / kMarker);
-  std::string command;
-  std::getline(in, command);
-  return command;
+  try {
+    const std::string text = read_text_file(dir / kMarker, text_kind::kOutputMarker);
+    return text.substr(0, text.find('\n'));
+  } catch (const Error&) {   // missing, a FIFO, a device, too large: not a marker hypotrack wrote
+    return {};
+  }
 }
 
 }  // namespace

@@ -25,6 +25,10 @@ std::string size_text(std::uintmax_t bytes) {
                                size_text(kind.max_bytes), kind.name));
 }
 
+[[noreturn]] void too_long_line(const std::filesystem::path& path, int line_no, const TextFileKind& kind) {
+  fail_at(path, line_no, fmt::format("a line of more than {}, not a {} file", size_text(text_kind::kMaxRecordLine), kind.name));
+}
+
 // Reads the next block of `in` onto `text`; false at the end. Throws on a NUL byte or past the cap.
 bool read_block(std::istream& in, std::string& text, const std::filesystem::path& path, const TextFileKind& kind) {
   const std::size_t start = text.size();
@@ -86,6 +90,40 @@ std::ifstream open_text_file(const std::filesystem::path& path, const TextFileKi
   in.clear();
   in.seekg(0);
   return in;
+}
+
+bool read_record_line(std::istream& in, std::string& line, const std::filesystem::path& path, int line_no,
+                      const TextFileKind& kind) {
+  line.clear();
+  std::streambuf* buffer = in.rdbuf();
+  for (int c = buffer->sbumpc();; c = buffer->sbumpc()) {
+    if (c == std::char_traits<char>::eof()) {
+      in.setstate(std::ios::eofbit);
+      return !line.empty();
+    }
+    if (c == '\n') return true;
+    if (line.size() >= text_kind::kMaxRecordLine) too_long_line(path, line_no, kind);
+    line.push_back(static_cast<char>(c));
+  }
+}
+
+std::string read_binary_file(const std::filesystem::path& path, const TextFileKind& kind) {
+  std::ifstream in = open_checked(path, kind);
+  std::string text;
+  bool first_line_ended = false;
+  for (bool more = true; more;) {
+    const std::size_t start = text.size();
+    text.resize(start + kBlock);
+    in.read(text.data() + start, static_cast<std::streamsize>(kBlock));
+    const auto got = static_cast<std::size_t>(in.gcount());
+    text.resize(start + got);
+    if (in.bad()) fail_at(path, 0, fmt::format("read error after {} bytes", start + got));
+    if (text.size() > kind.max_bytes) too_large(path, kind, 0);
+    first_line_ended = first_line_ended || text.find('\n', start) != std::string::npos;
+    if (!first_line_ended && text.size() > text_kind::kMaxRecordLine) too_long_line(path, 1, kind);
+    more = got == kBlock;
+  }
+  return text;
 }
 
 }  // namespace hypotrack

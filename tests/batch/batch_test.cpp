@@ -3,6 +3,8 @@
 // written from where they lie), writes in parts, resume, failures, fingerprints.
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+
 #include <cstdio>
 #include <filesystem>
 #include <fmt/format.h>
@@ -20,6 +22,7 @@
 #include "hypotrack/batch/sha256.hpp"
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
+#include "hypotrack/util/text_file.hpp"
 #include "hypotrack/util/temp_folder.hpp"
 
 namespace hypotrack::batch {
@@ -281,6 +284,27 @@ TEST_F(BatchTest, OlderSha256ChecksumsStillRead) {
   EXPECT_EQ(why, "no checksum line (cut short)");
 }
 
+// A checkpoint or result that is not a file, or whose JSON line runs past the line cap, is
+// passed over with the reason (the sequence resumes from an older one or starts again), never
+// waited on or read whole.
+TEST_F(BatchTest, CheckpointsThatAreNotFilesArePassedOver) {
+  std::string why;
+  EXPECT_FALSE(read_checksummed(dir_ / "none.json", why));
+  EXPECT_EQ(why, "missing");
+  ASSERT_EQ(::mkfifo((dir_ / "fifo.json").c_str(), 0600), 0);
+  EXPECT_FALSE(read_checksummed(dir_ / "fifo.json", why));
+  EXPECT_EQ(why, (dir_ / "fifo.json").string() + ": is a FIFO, not a checkpoint file");
+  fs::create_symlink("/dev/zero", dir_ / "zero.json");
+  EXPECT_FALSE(read_checksummed(dir_ / "zero.json", why));
+  EXPECT_EQ(why, (dir_ / "zero.json").string() + ": is a device, not a checkpoint file");
+  fs::create_symlink("nowhere", dir_ / "dangling.json");
+  EXPECT_FALSE(read_checksummed(dir_ / "dangling.json", why));
+  EXPECT_EQ(why, (dir_ / "dangling.json").string() + ": no such file");
+  spit(dir_ / "long.json", std::string(text_kind::kMaxRecordLine + (1 << 17), '1') + "\n#xxh3-128 " + std::string(32, '0') + "\n");
+  EXPECT_FALSE(read_checksummed(dir_ / "long.json", why));
+  EXPECT_EQ(why, (dir_ / "long.json").string() + ":1: a line of more than 64 MiB, not a checkpoint file");
+}
+
 // write_parts_atomic: the parts one after another, the hook when half the bytes are in the
 // temporary file; a full disk (a real tmpfs) names the reason, keeps the old file, leaves no temporary one.
 TEST_F(BatchTest, PartsAreWrittenWholeOrNotAtAll) {
@@ -458,6 +482,14 @@ TEST_F(BatchTest, LocksAreExclusiveAndNameTheirHolder) {
     }
   }
   const LockFile again(file, "free again");
+  // Something else in the lock's place is refused at once, not waited on (a FIFO would block a read).
+  ASSERT_EQ(::mkfifo((dir_ / "fifo-lock").c_str(), 0600), 0);
+  try {
+    const LockFile fifo(dir_ / "fifo-lock", "note");
+    ADD_FAILURE() << "a FIFO taken as a lock";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), (dir_ / "fifo-lock").string() + ": is not a regular file, so not a lock file");
+  }
 }
 
 // A second run of the same shard on a folder in use refuses before touching anything; a

@@ -22,6 +22,7 @@
 
 #include "cli/cli_fixture.hpp"
 #include "hypotrack/util/limits.hpp"
+#include "hypotrack/util/text_file.hpp"
 
 namespace hypotrack {
 namespace {
@@ -478,6 +479,8 @@ std::vector<BadInput> batch_rows() {
        e + "--cpus 0: must be at least 1", "{dir}/out"},
       {"batch-slurm-out-is-a-file", "batch slurm {data}/batch/example.yaml --out {dir}/file", {{"file", ""}}, 1,
        e + "{dir}/file: the output folder exists already and is not a folder; refusing to replace it"},
+      {"batch-slurm-cpus-too-many", "batch slurm {data}/batch/example.yaml --out {dir}/out --cpus 100000", {}, 1,
+       e + "--cpus 100000: more than the limit of 4096 (docs/limits.md)", "{dir}/out"},
   };
 }
 
@@ -546,6 +549,9 @@ std::vector<BadInput> input_file_rows() {
       {"input-eval-marker-too-large", "eval --estimate {dir}/m.jsonl --truth {data}/batch/walk_0/markers.jsonl",
        {{"m.jsonl", with(markers, "\"pelvis\":[0.283302", "\"pelvis\":[1e200")}}, 1,
        e + "{dir}/m.jsonl:1: marker 'pelvis' has a coordinate of 1e+200 (beyond ±1e+06)"},
+      {"input-jsonl-line-too-long", "eval --estimate {dir}/m.jsonl --truth {data}/batch/walk_0/markers.jsonl",
+       {{"m.jsonl", markers.substr(0, markers.find('\n') + 1) + std::string(text_kind::kMaxRecordLine + 1, '1')}}, 1,
+       e + "{dir}/m.jsonl:2: a line of more than 64 MiB, not a JSON lines file"},
       {"input-eval-oracle-negative", "eval --truth {data}/batch/walk_0 --oracle -1", {}, 2,
        e + "--oracle: Value -1 not in range 0 to 2147483647"},
       {"input-silhouette-threshold-nan",

@@ -242,6 +242,42 @@ TEST_P(TrackerStateTest, StateRestoredMidSequenceContinuesExactly) {
 }
 INSTANTIATE_TEST_SUITE_P(FitShape, TrackerStateTest, ::testing::Bool());
 
+// A corrupt frame right after a resume (batch with on-bad-frame predict): predict() on a
+// restored tracker gives the pose and labels an uninterrupted run predicts; with no frame
+// observed since the restore it is not scored (null in frames.jsonl), and the next frame tracks
+// exactly as in the uninterrupted run.
+TEST_F(TrackerTest, PredictRightAfterRestore) {
+  TrackJob j = job("unused");
+  j.options.fit_shape = false;
+  std::vector<Camera> cameras = cameras_for_videos(j.calib, j.videos);
+  const auto background = empty_backgrounds(j);
+  const auto frames_at = [&](int index) { return frames_of(j, index); };
+  const int first = seq_->empty_frames;
+  Tracker whole(j.init, cameras, j.options);
+  whole.initialise_background(background, BackgroundInit::Mean);
+  whole.track(frames_at(first), first);
+  whole.track(frames_at(first + 1), first + 1);
+  const nlohmann::json saved = whole.state();
+  const FrameRecord expected = whole.predict(first + 2);
+  const FrameRecord expected_next = whole.track(frames_at(first + 3), first + 3);
+
+  Tracker resumed(j.init, cameras, j.options);
+  resumed.restore(saved);
+  const FrameRecord got = resumed.predict(first + 2);
+  EXPECT_TRUE(expected.scored);
+  EXPECT_FALSE(got.scored);
+  EXPECT_EQ(got.channels, expected.channels);
+  ASSERT_EQ(got.labels.size(), expected.labels.size());
+  for (std::size_t v = 0; v < got.labels.size(); ++v) EXPECT_EQ(cv::countNonZero(got.labels[v] != expected.labels[v]), 0) << "view " << v;
+  const nlohmann::json line = got.to_json(resumed.search_space());
+  EXPECT_TRUE(line["score"].is_null());
+  EXPECT_TRUE(line["terms"].is_null());
+  EXPECT_EQ(line["termination"], "predicted (corrupt frame)");
+  const FrameRecord next = resumed.track(frames_at(first + 3), first + 3);
+  EXPECT_EQ(next.channels, expected_next.channels);
+  EXPECT_EQ(next.terms.total, expected_next.terms.total);
+}
+
 // `truth`: the true pose scored against the frame and appearance model the search used. Each
 // search starts from the truth (search_from_truth, the truth as the search's DOFs hold it) and
 // scores at one working size, so the score it gave its start must be the truth's; the estimate

@@ -97,6 +97,53 @@ TEST_F(TextFile, OpensForLinesAfterTheSameChecks) {
   EXPECT_THROW(open_text_file("/dev/zero", kSmall), Error);
 }
 
+// A JSON-lines file of one line longer than the line cap (text_kind::kMaxRecordLine) is refused
+// once that much is read, not read whole (a 2 GB line would be); lines within it read as lines.
+TEST_F(TextFile, RefusesALineOverTheLineCap) {
+  const TextFileKind records{"records", 4 * text_kind::kMaxRecordLine};
+  const fs::path path = write("long.jsonl", "{}\n\n{\"last\": 1}");
+  std::ifstream in = open_text_file(path, records);
+  std::string line;
+  ASSERT_TRUE(read_record_line(in, line, path, 1, records));
+  EXPECT_EQ(line, "{}");
+  ASSERT_TRUE(read_record_line(in, line, path, 2, records));
+  EXPECT_EQ(line, "");
+  ASSERT_TRUE(read_record_line(in, line, path, 3, records));
+  EXPECT_EQ(line, "{\"last\": 1}");   // no newline at the end
+  EXPECT_FALSE(read_record_line(in, line, path, 4, records));
+
+  {
+    std::ofstream out(path, std::ios::binary);
+    out << "{}\n";
+    const std::string block(1 << 20, 'x');
+    for (std::size_t written = 0; written <= text_kind::kMaxRecordLine; written += block.size()) out << block;
+  }
+  std::ifstream again = open_text_file(path, records);
+  ASSERT_TRUE(read_record_line(again, line, path, 1, records));
+  try {
+    read_record_line(again, line, path, 2, records);
+    ADD_FAILURE() << "a line over the cap was read";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), path.string() + ":2: a line of more than 64 MiB, not a records file");
+  }
+  EXPECT_LE(line.size(), text_kind::kMaxRecordLine);
+}
+
+// A checkpoint is read whole, NUL bytes and all, after the checks of every input; its first line
+// (the JSON) is held to the line cap.
+TEST_F(TextFile, ReadsABinaryFileWholeWithItsFirstLineCapped) {
+  const std::string text = std::string("{\"a\": 1}\n") + std::string("\0\1\2\n\0", 5) + std::string(70000, 'b');
+  EXPECT_EQ(read_binary_file(write("c.json", text), {"checkpoint", 100000}), text);
+  EXPECT_THROW(read_binary_file("/dev/zero", kSmall), Error);
+  const fs::path one_line = write("line.json", std::string(text_kind::kMaxRecordLine + (1 << 17), 'c'));
+  try {
+    read_binary_file(one_line, {"checkpoint", 4 * text_kind::kMaxRecordLine});
+    ADD_FAILURE() << "a first line over the cap was read";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), one_line.string() + ":1: a line of more than 64 MiB, not a checkpoint file");
+  }
+}
+
 TEST(Printable, EscapesControlBytesAndBrokenUtf8) {
   EXPECT_EQ(printable("plain: 'ok' ü €"), "plain: 'ok' ü €");
   EXPECT_EQ(printable(std::string("a\0b", 3)), "a\\x00b");

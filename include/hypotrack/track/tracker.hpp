@@ -109,6 +109,9 @@ struct FrameRecord {
   // Of the estimate, against the appearance model the search used (on the first frame, the one
   // initialised from it).
   CueTerms terms;
+  // False for a frame predicted right after a restore(): no frame is observed yet to score it
+  // against, so frames.jsonl has null for its score and terms.
+  bool scored = true;
   OptimizerSummary search;                 // empty optimizer name for the first frame (the given pose)
   std::optional<CueTerms> truth;           // diagnostics: a given true pose's terms, scored as the search scored,
   std::optional<CueTerms> truth_estimate;  // and the estimate's (= terms)
@@ -153,7 +156,9 @@ public:
   FrameRecord track(std::span<const cv::Mat> frames, int index, std::span<const double> truth = {});
   // Frame `index` without an observation (a corrupt frame): the pose moves on at the last
   // frame's velocity, within the limits; the observation and appearance model stay as they were.
-  // Throws Error before the first frame, which must be observed.
+  // Scored against the last observed frame; right after a restore() (a resumed run) there is
+  // none, so the pose is only rendered (FrameRecord::scored false). Throws Error before the
+  // first frame, which must be observed.
   FrameRecord predict(int index);
 
   // The terms of a pose (channel values) as the last tracked frame's search scored: against that

@@ -14,6 +14,7 @@ inline constexpr int kMaxIterations = 10000;       // generations, layers, passe
 inline constexpr int kMaxFrames = 1000000;         // frames of a clip: empty frames, ranges (9 h at 30 fps)
 inline constexpr int kMaxKernelPixels = 255;       // a morphological opening's side
 inline constexpr int kMaxThreadsPerCore = 4;       // thread counts: this many per core at most
+inline constexpr int kMaxCpusPerTask = 4096;       // batch slurm --cpus: beyond any cluster node
 
 // Throws Error("<what> <value>: more than the limit of <limit> (docs/limits.md)") when value > limit.
 void check_limit(std::string_view what, long long value, long long limit);

@@ -32,6 +32,13 @@ inline constexpr TextFileKind kMesh{"mesh", 512 * kMiB};
 inline constexpr TextFileKind kTrackSummary{"JSON summary", 256 * kMiB};   // a track's summary.json, a bench report
 // Per-frame records (markers.jsonl, frames.jsonl), read a line at a time.
 inline constexpr TextFileKind kRecords{"JSON lines", 4096 * kMiB};
+// A batch checkpoint or result: one JSON line, then the models' bytes (7.8 MB with 4 views at 320x240).
+inline constexpr TextFileKind kCheckpoint{"checkpoint", 4096 * kMiB};
+// The marker file naming the command that wrote an output folder.
+inline constexpr TextFileKind kOutputMarker{"output marker", 4096};
+// The longest line of a JSON-lines file or a checkpoint's JSON line: a frame's record is a few
+// kB, so a longer line is damage, refused once this much is read rather than read whole.
+inline constexpr std::size_t kMaxRecordLine = 64 * kMiB;
 }  // namespace text_kind
 
 // Throws Error("<path>: <why>") unless `path` is (through symbolic links) a regular file: "no such
@@ -49,7 +56,17 @@ void check_text_file(const std::filesystem::path& path, const TextFileKind& kind
 std::string read_text_file(const std::filesystem::path& path, const TextFileKind& kind);
 
 // check_text_file and the binary check of the first block, then the file open for reading line
-// by line (records too many to hold at once).
+// by line (records too many to hold at once) with read_record_line.
 std::ifstream open_text_file(const std::filesystem::path& path, const TextFileKind& kind);
+
+// The next line of `in` (without its '\n') into `line`; false at the end of the file. `line_no`
+// is the line's number, for the message: a line longer than kMaxRecordLine is
+// "<path>:<line_no>: a line of more than 64 MiB, not a <kind> file".
+bool read_record_line(std::istream& in, std::string& line, const std::filesystem::path& path, int line_no,
+                      const TextFileKind& kind);
+
+// check_text_file, then the whole file, NUL bytes and all (a checkpoint's blobs), its first line
+// held to kMaxRecordLine as read_record_line holds every line.
+std::string read_binary_file(const std::filesystem::path& path, const TextFileKind& kind);
 
 }  // namespace hypotrack
