@@ -12,7 +12,7 @@
 set -uo pipefail
 [[ $# -ge 1 ]] || { echo "usage: $0 OUT [SECTION...]" >&2; exit 2; }
 root=$(cd "$(dirname "$0")/.." && pwd)
-H=$root/build/hypotrack
+H=${HYPOTRACK:-$root/build/hypotrack}   # HYPOTRACK=FILE: another binary (a copy, so a rebuild cannot change it mid-run)
 [[ -x $H ]] || { echo "hostile-run: $H missing; build it first (scripts/build.sh hypotrack)" >&2; exit 2; }
 mkdir -p "$1" && OUT=$(cd "$1" && pwd)
 shift
@@ -118,12 +118,13 @@ classify() {
     return
   fi
   if [[ $last == *Success ]]; then echo "misleading"; return; fi
-  # A batch exits with its count of failed sequences, its summary on stdout.
-  if [[ $rc -ge 1 && $rc -le 100 && $last == "hypotrack: error: "* && ${#last} -le 1400 ]] &&
-     ! LC_ALL=C grep -q $'[\x01-\x08\x0b-\x1f\x7f]' "$err" && iconv -f UTF-8 -t UTF-8 "$err" >/dev/null 2>&1; then
+  # A batch exits with its count of failed sequences, the last progress line naming the failure.
+  local clean=0
+  ! LC_ALL=C grep -q $'[\x01-\x08\x0b-\x1f\x7f]' "$err" && iconv -f UTF-8 -t UTF-8 "$err" >/dev/null 2>&1 && clean=1
+  if [[ $clean -eq 1 && ${#last} -le 1400 ]] &&
+     { [[ ($rc -eq 1 || $rc -eq 2) && $last == "hypotrack: error: "* ]] ||
+       [[ $rc -ge 1 && $rc -le 100 && $CASE_CMD == batch && $last == "batch: "*" FAILED: "* ]]; }; then
     echo "refused"
-  elif [[ $rc -ge 1 && $rc -le 100 && $CASE_CMD == batch ]] && grep -q '"failed"' "$out"; then
-    echo "refused"   # some sequences failed, each named in the summary
   else
     echo "unclean"
   fi
@@ -224,8 +225,8 @@ paths "" "" prior learn @P --out @O.yaml
 paths few "" "" render --bvh @P --width 32 --height 32 --out @O
 paths few "" "" render --bvh "$B/walk.bvh" --width 32 --height 32 --image @P --out @O
 paths few "" "" render --bvh "$B/walk.bvh" --calib @P --out @O
-paths few "" "" profile --bvh @P --dof Hips.Yrotation --steps 3 --width 32 --height 32
-paths few "" "" profile --bvh "$B/walk.bvh" --dof Hips.Yrotation --steps 3 --width 32 --height 32 --config @P
+paths few "" "" profile --bvh @P --dof Hips.Yrotation --steps 3 --width 80 --height 60
+paths few "" "" profile --bvh "$B/walk.bvh" --dof Hips.Yrotation --steps 3 --width 80 --height 60 --config @P
 paths few "" "" synth --bvh @P --frames 0:2 --cameras 1 --size 32x32 --out @O
 paths few "" "" synth --bvh "$B/walk.bvh" --frames 600:602 --cameras 1 --size 32x32 --background @P --out @O
 paths few "" "" synth --bvh "$B/walk.bvh" --frames 600:602 --calib @P --size 32x32 --out @O
@@ -265,7 +266,7 @@ nums float --scale bvh convert "$B/walk.bvh" @O.bvh
 for v in w "" 1 %s -y; do t -- bvh convert "$B/walk.bvh" @O.bvh --up "$v"; done
 R=(render --bvh "$B/walk.bvh" --width 32 --height 32 --out @O)
 for o in --frame --view --width --height; do nums int $o "${R[@]}"; done
-PR=(profile --bvh "$B/walk.bvh" --dof Hips.Yrotation --steps 3 --width 32 --height 32 --backend embree)
+PR=(profile --bvh "$B/walk.bvh" --dof Hips.Yrotation --steps 3 --width 80 --height 60 --backend embree)
 for o in --frame --steps --width --height; do nums int $o "${PR[@]}"; done
 for o in --range --azimuth; do nums float $o "${PR[@]}"; done
 nums int --seed "${PR[@]}"
@@ -377,7 +378,7 @@ for f in "${YAMLS[@]}"; do
 done
 for f in "$m/alias-self.yaml" "$m/alias-bomb.yaml" "$m/deep.yaml" "$m/huge-string.yaml"; do
   with --prior "$f" "${TRACK[@]}" --out @O
-  t -- profile --bvh "$B/walk.bvh" --dof Hips.Yrotation --steps 3 --width 32 --height 32 --config "$f"
+  t -- profile --bvh "$B/walk.bvh" --dof Hips.Yrotation --steps 3 --width 80 --height 60 --config "$f"
 done
 # Manifests with wrong types and values.
 man() { printf '%s\n' "$1" >"$m/man.yaml"; t -- batch "$m/man.yaml" --out @O; }
@@ -519,14 +520,14 @@ done
 for out in "$P/in.bvh" "$P/in-link.bvh" "$P/in-hard.bvh" "$P/foreign" "$W/ro/x.bvh" "$W/small/x.bvh" "/dev/full"; do
   t -- bvh convert "$P/in.bvh" "$out"
   t -- prior learn "$P/in.bvh" --out "$out"
-  t -- profile --bvh "$P/in.bvh" --dof Hips.Yrotation --steps 3 --width 32 --height 32 --plot "$out"
+  t -- profile --bvh "$P/in.bvh" --dof Hips.Yrotation --steps 3 --width 80 --height 60 --plot "$out"
   t -- bench --replot "$P/bench.json" --plot "$out"
   t -- eval --truth "$P/in.bvh" --estimate "$B/track" --plot "$out"
 done
 t -- bench --replot "$P/bench.json" --plot "$P/bench.json"
 with --bvh "$P/in.bvh" "${BE[@]}" --out "$P/bench.json" --plot "$P/in-link.bvh"
 t -- calib import "$P/in.qca.txt" "$P/in.qca.txt"
-t -- calib import "$P/in.qca.txt" "$P/file.txt"
+cp "$P/file.txt" "$W/o/existing.yaml" && t -- calib import "$P/in.qca.txt" "$W/o/existing.yaml"   # replaced, as named
 t -- calib import "$P/in.qca.txt" @O.yaml --videos "$h/%s%n"
 t -- calib import "$P/in.qca.txt" @O.yaml --videos /dev/zero
 t -- observe --video "$P/cam1.mp4" --frames 0:3 --init-frames 2 --appearance "$S/truth.bvh" --calib "$S/calib.yaml" --groups-plot "$P/cam1.mp4" --out @O
@@ -548,7 +549,12 @@ interrupt() {   # interrupt SIGNAL DELAY ARGS...: ARGS ("@O" as in t) killed by 
   for a in "$@"; do args+=("${a//@O/$o}"); done
   (ulimit -v 6000000; exec timeout -k 5 60 "$H" "${args[@]}") >/dev/null 2>"$W/int.err" </dev/null &
   local pid=$!
-  sleep "$delay"; kill -s "$sig" "$pid" 2>/dev/null; wait "$pid"
+  # The signal goes to hypotrack itself: timeout passes SIGINT and SIGTERM on, but a SIGKILLed
+  # timeout would leave its child running.
+  sleep "$delay"
+  local child; child=$(pgrep -P "$pid" | head -n 1)
+  [[ -n $child ]] && kill -s "$sig" "$child" 2>/dev/null
+  wait "$pid"
   local rc=$?
   # What must not stay after a caught signal: a temporary folder or file beside the output.
   if [[ $sig != KILL ]] && ls -a "$(dirname "$o")" | grep -q "^\.$(basename "$o").*tmp"; then

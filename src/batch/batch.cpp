@@ -230,7 +230,7 @@ nlohmann::json run_sequence(const Context& ctx, std::size_t index) {
     const auto fingerprint = sequence_fingerprint(spec, ctx.options.runner_id);
     const double fingerprint_s = seconds_since(t0), fingerprint_cpu_s = thread_cpu_s() - cpu0;
     record["fingerprint"] = fingerprint;
-    fs::create_directories(state_dir);
+    create_output_folder(state_dir);
     // One process at a time per sequence, whatever the shards (a run with another shard count
     // on the same folder); a busy sequence fails in this run with who holds it.
     const LockFile lock(state_dir / "lock", ctx.lock_note);
@@ -263,7 +263,7 @@ nlohmann::json run_sequence(const Context& ctx, std::size_t index) {
       store.clear();
       fs::remove_all(work);
     }
-    fs::create_directories(work);
+    create_output_folder(work);
     spec.out_dir = work;
     Sink sink(ctx.options, store, work, fingerprint, ctx.progress, spec.name,
               resume ? resume->envelope["intervals"] : nlohmann::json::array());

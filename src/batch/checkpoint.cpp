@@ -296,7 +296,7 @@ std::vector<std::pair<int, fs::path>> CheckpointStore::files() const {
 }
 
 std::uintmax_t CheckpointStore::write(nlohmann::json envelope, std::span<const BlobParts> blobs) {
-  fs::create_directories(dir_);
+  create_output_folder(dir_);
   const auto existing = files();
   const int next = existing.empty() ? 1 : existing.front().first + 1;
   const auto path = dir_ / fmt::format("checkpoint-{:06}.json", next);

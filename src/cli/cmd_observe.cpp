@@ -261,7 +261,7 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
         if (!o->masks.empty()) {
           // Frames without a mask file, and empty masks (no person yet), are not compared.
           const std::filesystem::path file = o->masks / frame_name(index);
-          const cv::Mat truth = std::filesystem::exists(file) ? cv::imread(file.string(), cv::IMREAD_GRAYSCALE) : cv::Mat();
+          const cv::Mat truth = std::filesystem::exists(file) ? read_image(file, cv::IMREAD_GRAYSCALE, "mask") : cv::Mat();
           if (!truth.empty() && cv::countNonZero(truth) > 0) {
             const MaskAgreement a = foreground_agreement(observer.foreground(), truth);
             record["truth"] = {{"soft_iou", a.soft_iou}, {"foreground_sum", a.foreground_sum}, {"mask_sum", a.mask_sum}};

@@ -14,6 +14,7 @@
 #include "cli/command.hpp"
 #include "hypotrack/io/bvh.hpp"
 #include "hypotrack/io/calibration.hpp"
+#include "hypotrack/io/frames.hpp"
 #include "hypotrack/model/body_model.hpp"
 #include "hypotrack/render/framing.hpp"
 #include "hypotrack/render/renderer.hpp"
@@ -82,7 +83,7 @@ const CommandRegistrar registrar(40, [](CLI::App& app) {
 
     cv::Mat image;
     if (!o->image.empty()) {
-      image = cv::imread(o->image.string(), cv::IMREAD_COLOR);
+      image = read_image(o->image, cv::IMREAD_COLOR);
       if (image.empty()) throw Error(fmt::format("{}: cannot read the image", o->image.string()));
     }
     Camera camera;

@@ -1,5 +1,7 @@
 // hypotrack synth: calibrated multi-view video of a real skinned human mesh driven by motion
 // capture, with its ground truth (docs/synth.md).
+#include <unistd.h>
+
 #include <fmt/format.h>
 
 #include <iostream>
@@ -45,10 +47,13 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
     const cv::Size size = parse_work_size(o->size, "synth: --size");
     s.width = size.width;
     s.height = size.height;
-    const SynthSummary r = run_synth(s, [](int done, int total) {
-      if (done % 25 == 0 || done == total) std::cerr << fmt::format("synth: frame {}/{}\r", done, total) << std::flush;
+    // One line rewritten in place on a terminal; elsewhere (a log, a pipe) whole lines, so that an
+    // error ends stderr on a line of its own.
+    const bool tty = ::isatty(STDERR_FILENO) != 0;
+    const SynthSummary r = run_synth(s, [tty](int done, int total) {
+      if (done % 25 == 0 || done == total) std::cerr << fmt::format("synth: frame {}/{}{}", done, total, tty ? '\r' : '\n') << std::flush;
     });
-    std::cerr << '\n';
+    if (tty) std::cerr << '\n';
     const nlohmann::json json{{"out", s.out.string()},     {"family", r.family},   {"frames", r.frames},
                               {"cameras", r.cameras},      {"width", r.width},     {"height", r.height},
                               {"fps_video", r.fps_video},  {"seconds", r.seconds}, {"frames_per_second", r.frames_per_second},

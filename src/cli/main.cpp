@@ -1,8 +1,12 @@
 // hypotrack: the command line. Subcommands live in cmd_*.cpp and register themselves.
 #include <algorithm>
+#include <charconv>
+#include <cstdint>
+#include <limits>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -18,7 +22,8 @@ std::vector<std::pair<int, CommandSetup>>& registry() {
 }
 
 // CLI11 reads "nan", "inf" and 1e999 into a double and its Range lets NaN through, so every
-// floating-point option of every command refuses a value that is not a finite number.
+// floating-point option of every command refuses a value that is not a finite number, and
+// every unsigned one a value that is not a whole number in its range.
 void require_finite(CLI::App& app) {
   static const CLI::Validator finite(
       [](std::string& text) {
@@ -27,8 +32,20 @@ void require_finite(CLI::App& app) {
         return std::string();
       },
       "");
-  for (CLI::Option* option : app.get_options())
+  // CLI11 reads "-1" into an unsigned option as its largest value, and saturates past 2^64.
+  static const CLI::Validator unsigned_value(
+      [](std::string& text) {
+        std::uint64_t v = 0;
+        const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+        if (ec != std::errc() || end != text.data() + text.size())
+          return "'" + text + "' is not a whole number from 0 to " + std::to_string(std::numeric_limits<std::uint64_t>::max());
+        return std::string();
+      },
+      "");
+  for (CLI::Option* option : app.get_options()) {
     if (option->get_type_name().starts_with("FLOAT")) option->check(finite);
+    if (option->get_type_name().starts_with("UINT")) option->check(unsigned_value);
+  }
   for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) require_finite(*sub);
 }
 

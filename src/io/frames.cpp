@@ -246,14 +246,14 @@ VideoReader::VideoReader(const std::filesystem::path& path) : path_(path) {
       std::sort(files_.begin(), files_.end());
     }
     if (files_.empty()) fail_at(path, 0, "no image files (PNG or JPEG) in this sequence");
-    const cv::Mat first = cv::imread(files_.front().string(), cv::IMREAD_COLOR);
+    const cv::Mat first = read_image(files_.front(), cv::IMREAD_COLOR);
     if (first.empty()) fail_at(files_.front(), 0, "frame 0: cannot decode the image");
     info_ = {first.cols, first.rows, static_cast<int>(files_.size()), 0.0};
     return;
   }
   check_regular_file(path, "video or image");
   if (is_image(path)) {
-    image_ = cv::imread(path.string(), cv::IMREAD_COLOR);
+    image_ = read_image(path, cv::IMREAD_COLOR);
     if (image_.empty()) fail_at(path, 0, "cannot decode the image");
     info_ = {image_.cols, image_.rows, 1, 0.0};
     return;
@@ -271,6 +271,11 @@ VideoReader::VideoReader(const std::filesystem::path& path) : path_(path) {
   if (info_.width <= 0 || info_.height <= 0) fail_at(path, 0, "the video reports no frame size");
 }
 
+cv::Mat read_image(const std::filesystem::path& path, int flags, std::string_view what) {
+  check_regular_file(path, what);
+  return cv::imread(path.string(), flags);
+}
+
 bool VideoReader::next_damaged() {
   // Opened at the first frame, not for probe_video's look at the size.
   if (!damage_opened_) {
@@ -284,7 +289,7 @@ bool VideoReader::read(cv::Mat& frame) {
   damaged_ = false;
   if (!files_.empty()) {
     if (next_ >= static_cast<int>(files_.size())) return false;
-    frame = cv::imread(files_[next_].string(), cv::IMREAD_COLOR);
+    frame = read_image(files_[next_], cv::IMREAD_COLOR);
     if (frame.empty()) fail_at(files_[next_], 0, fmt::format("frame {}: cannot decode the image", next_));
     if (frame.cols != info_.width || frame.rows != info_.height)
       fail_at(files_[next_], 0, fmt::format("frame {}: {}x{} but the sequence is {}x{}", next_, frame.cols, frame.rows,

@@ -11,6 +11,7 @@
 #include "hypotrack/render/framing.hpp"
 #include "hypotrack/util/error.hpp"
 #include "hypotrack/util/paths.hpp"
+#include "hypotrack/util/text_file.hpp"
 
 namespace hypotrack {
 namespace {
@@ -95,6 +96,7 @@ Workload::Workload(const BvhFile& bvh, const BodyModel& body, const WorkloadOpti
 
   // Observations: the real frame scaled to the view size, its colour bins and edge distances.
   const auto image_path = options_.image.empty() ? default_frame_image_path() : options_.image;
+  check_regular_file(image_path, "observation image");   // a FIFO would block the read
   cv::Mat frame_image = cv::imread(image_path.string(), cv::IMREAD_COLOR);
   if (frame_image.empty()) fail_at(image_path, 0, "cannot read the observation image");
   cv::Mat scaled;

@@ -1,5 +1,6 @@
 #include "hypotrack/track/options_schema.hpp"
 
+#include <limits>
 #include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
@@ -46,7 +47,13 @@ void read_option(const nlohmann::json& value, const OptionField& field, std::str
 }
 void read_option(const nlohmann::json& value, const OptionField& field, int& out) {
   if (!value.is_number_integer()) throw Error(fmt::format("{}: expected an integer", field.key));
-  out = get_as<int>(value, field, "an integer");
+  // nlohmann's get<int> wraps a wider integer (99999999999 would become 1215752191).
+  const bool fits = value.is_number_unsigned() ? value.get<std::uint64_t>() <= std::numeric_limits<int>::max()
+                                               : value.get<std::int64_t>() >= std::numeric_limits<int>::min() &&
+                                                     value.get<std::int64_t>() <= std::numeric_limits<int>::max();
+  if (!fits) throw Error(fmt::format("{}: {} is out of range (an integer of at most {})", field.key, value.dump(),
+                                     std::numeric_limits<int>::max()));
+  out = value.get<int>();
 }
 void read_option(const nlohmann::json& value, const OptionField& field, std::uint64_t& out) {
   if (!value.is_number_integer() || (!value.is_number_unsigned() && value.get<long long>() < 0))

@@ -51,10 +51,11 @@ std::uintmax_t stat_regular(const std::filesystem::path& path, std::string_view 
     if (err == ENOENT) fail_at(path, 0, "no such file");
     fail_at(path, 0, fmt::format("cannot be read ({})", std::strerror(err)));
   }
-  if (S_ISDIR(st.st_mode)) fail_at(path, 0, fmt::format("is a folder, not a {} file", what));
+  const char* article = !what.empty() && std::string_view("aeiou").find(what.front()) != std::string_view::npos ? "an" : "a";
+  if (S_ISDIR(st.st_mode)) fail_at(path, 0, fmt::format("is a folder, not {} {} file", article, what));
   if (!S_ISREG(st.st_mode)) {
     const char* kind = S_ISFIFO(st.st_mode) ? "a FIFO" : S_ISSOCK(st.st_mode) ? "a socket" : "a device";
-    fail_at(path, 0, fmt::format("is {}, not a {} file", kind, what));
+    fail_at(path, 0, fmt::format("is {}, not {} {} file", kind, article, what));
   }
   return static_cast<std::uintmax_t>(st.st_size);
 }

@@ -292,6 +292,8 @@ std::vector<BadInput> render_rows() {
   return {
       {"render-frame-out-of-range", walk + " --frame 5000", {}, 1,
        "hypotrack: error: {data}/mocap/cmu_131_01_start_walk_stop.bvh: frame 5000 is out of range (the motion has 994 frames)", "{dir}/out"},
+      {"render-image-not-a-file", walk + " --width 32 --height 24 --image /dev/zero", {}, 1,
+       "hypotrack: error: /dev/zero: is a device, not an image file", "{dir}/out"},
       {"render-size-too-large", walk + " --width 20000 --height 10", {}, 1,
        "hypotrack: error: render: image size 20000x10 must be between 1 and 16384 per side", "{dir}/out"},
       {"render-size-negative", walk + " --width -5", {}, 1,
@@ -360,6 +362,8 @@ std::vector<BadInput> track_rows() {
   const std::string e = "hypotrack: error: ";
   return {
       {"track-no-init", videos + " --out {dir}/out", {}, 1, e + "track: give exactly one of --init-bvh FILE:FRAME and --init POSE.json", "{dir}/out"},
+      {"track-integer-option-out-of-range", walk + " --empty-frames 99999999999", {}, 1,
+       e + "empty-frames: 99999999999 is out of range (an integer of at most 2147483647)", "{dir}/out"},
       {"track-init-bvh-no-frame", videos + " --init-bvh {data}/batch/walk_0/truth.bvh --out {dir}/out", {}, 1,
        e + "--init-bvh '{data}/batch/walk_0/truth.bvh': expected FILE:FRAME", "{dir}/out"},
       {"track-init-frame-out-of-range", videos + " --init-bvh {data}/batch/walk_0/truth.bvh:500 --out {dir}/out", {}, 1,
@@ -559,6 +563,8 @@ std::vector<BadInput> input_file_rows() {
        e + "--threshold: 'nan' is not a finite number"},
       {"input-profile-azimuth-nan", "profile --bvh " + walk + " --dof Hips.Yrotation --azimuth nan", {}, 2,
        e + "--azimuth: 'nan' is not a finite number"},
+      {"input-unsigned-option-negative", "verify --seed -1", {}, 2,
+       e + "--seed: '-1' is not a whole number from 0 to 18446744073709551615"},
       {"input-init-json-rotation-too-large",
        track + " --skeleton {data}/batch/walk_0/truth.bvh --out {dir}/out --init {dir}/pose.json",
        {{"pose.json", "{\"dofs\": {\"Hips.Yrotation\": 1e29}}"}}, 1,

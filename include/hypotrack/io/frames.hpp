@@ -127,6 +127,10 @@ private:
   bool done_ = false;
 };
 
+// cv::imread after check_regular_file (util/text_file.hpp): a FIFO or a device named as an image
+// is an Error naming it, not a read that never returns. Empty when OpenCV cannot decode it.
+cv::Mat read_image(const std::filesystem::path& path, int flags, std::string_view what = "image");
+
 // Frame `index` (0-based) of a video as BGR, or the image itself for index 0 of an image file.
 // Throws Error naming the file for a missing file, an undecodable one, or an index out of range.
 cv::Mat read_video_frame(const std::filesystem::path& path, int index);
