@@ -1,6 +1,7 @@
 #include "hypotrack/batch/report.hpp"
 
 #include <algorithm>
+#include <functional>
 #include <fmt/format.h>
 #include <set>
 
@@ -137,6 +138,63 @@ nlohmann::json combine_summaries(const std::vector<nlohmann::json>& shards) {
             {"checkpoint_cpu_ms_max", checkpoint_cpu_ms_max}}}};
 }
 
+namespace {
+
+// What combine_summaries and html_report read of a shard's summary, checked first: the file is
+// the user's to edit, and a const nlohmann::json's operator[] on a missing key is undefined.
+void check_summary_shape(const nlohmann::json& s, const fs::path& file) {
+  using Is = bool (nlohmann::json::*)() const noexcept;
+  const auto need = [&](const nlohmann::json& j, const char* key, Is is, const char* what, const std::string& where) {
+    if (!j.is_object() || !j.contains(key) || !(j[key].*is)())
+      fail_at(file, 0, fmt::format("not a batch summary: {}'{}' must be {}", where, key, what));
+    return std::cref(j[key]);
+  };
+  const Is number = &nlohmann::json::is_number, integer = &nlohmann::json::is_number_integer,
+           string = &nlohmann::json::is_string, object = &nlohmann::json::is_object, array = &nlohmann::json::is_array;
+  if (!s.is_object()) fail_at(file, 0, "not a batch summary: not a JSON object");
+  need(s, "manifest", string, "a string", "");
+  if (!s.contains("runner")) fail_at(file, 0, "not a batch summary: 'runner' is missing");
+  const nlohmann::json& shard = need(s, "shard", object, "an object", "");
+  const long long count = need(shard, "count", integer, "an integer", "shard.").get().get<long long>();
+  const long long index = need(shard, "index", integer, "an integer", "shard.").get().get<long long>();
+  constexpr long long kMaxShards = 1 << 20;   // a Slurm array's size is far below
+  if (count < 1 || count > kMaxShards || index < 0 || index >= count)
+    fail_at(file, 0, fmt::format("not a batch summary: shard {}/{} (0 <= index < count <= {})", index, count, kMaxShards));
+  for (const char* key : {"wall_s", "peak_rss_mib"}) need(s, key, number, "a number", "");
+  need(s, "frames_tracked", integer, "an integer", "");
+  const nlohmann::json& sequences = need(s, "sequences", array, "a list", "");
+  for (std::size_t i = 0; i < sequences.size(); ++i) {
+    const nlohmann::json& r = sequences[i];
+    const std::string where = fmt::format("sequences[{}].", i);
+    if (!r.is_object()) fail_at(file, 0, fmt::format("not a batch summary: sequences[{}] must be an object", i));
+    need(r, "index", number, "a number", where);
+    need(r, "name", string, "a string", where);
+    if (need(r, "status", string, "a string", where).get() == "failed") {
+      need(r, "reason", string, "a string", where);
+      continue;
+    }
+    need(r, "frames", integer, "an integer", where);
+    if (r.contains("error"))
+      for (const char* key : {"mpjpe_mm", "pa_mpjpe_mm"}) need(need(r, "error", object, "an object", where), key, number, "a number", where + "error.");
+    const nlohmann::json& t = need(r, "timing", object, "an object", where);
+    for (const char* key : {"track_s", "overhead_fraction", "checkpoint_ms_max", "checkpoint_ms_mean", "checkpoint_cpu_ms_max"})
+      need(t, key, number, "a number", where + "timing.");
+    need(t, "checkpoints", integer, "an integer", where + "timing.");
+    for (const char* key : {"track_cpu_s", "overhead_cpu_s"})
+      if (t.contains(key)) need(t, key, number, "a number", where + "timing.");
+    for (const auto& iv : need(t, "intervals", array, "a list", where + "timing.").get())
+      if (!iv.is_array() || iv.size() < 2 || !std::all_of(iv.begin(), iv.end(), [](const nlohmann::json& x) { return x.is_number(); }))
+        fail_at(file, 0, fmt::format("not a batch summary: {}timing.intervals must hold [frames, seconds, RSS] lists", where));
+    if (r.contains("error_mm")) {
+      const nlohmann::json& e = need(r, "error_mm", array, "a list", where);
+      if (!std::all_of(e.begin(), e.end(), [](const nlohmann::json& x) { return x.is_number(); }))
+        fail_at(file, 0, fmt::format("not a batch summary: {}error_mm must hold numbers", where));
+    }
+  }
+}
+
+}  // namespace
+
 nlohmann::json merge_summary_files(const std::vector<fs::path>& dirs) {
   std::vector<nlohmann::json> shards;
   for (const auto& dir : dirs) {
@@ -155,6 +213,7 @@ nlohmann::json merge_summary_files(const std::vector<fs::path>& dirs) {
       } catch (const nlohmann::json::exception& e) {
         fail_at(f, 0, std::string("not a batch summary: ") + e.what());
       }
+      check_summary_shape(shards.back(), f);
     }
   }
   if (shards.empty()) throw Error("batch report: no summary-*-of-*.json in the folders given");

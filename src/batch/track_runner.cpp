@@ -443,7 +443,7 @@ void resolve_track_options(Manifest& manifest) {
       (void)run_options(spec.options);
       const auto resolve = [&](nlohmann::json& name, const char* key) {
         const fs::path p = (base / name.get<std::string>()).lexically_normal();
-        if (!fs::is_regular_file(p)) throw Error(fmt::format("{}: file not found: {}", key, p.string()));
+        if (std::error_code ec; !fs::is_regular_file(p, ec)) throw Error(fmt::format("{}: file not found: {}", key, p.string()));
         name = p.string();
         spec.more_inputs.push_back(p);
       };
@@ -453,11 +453,12 @@ void resolve_track_options(Manifest& manifest) {
         for (auto& name : spec.options["background"]) {   // FILE or FILE:A:B, relative to the manifest
           const std::string entry = (base / name.get<std::string>()).lexically_normal().string();
           const fs::path file = scene_source(entry).first;
-          if (!fs::is_regular_file(file)) throw Error(fmt::format("background: file not found: {}", file.string()));
+          if (std::error_code ec; !fs::is_regular_file(file, ec)) throw Error(fmt::format("background: file not found: {}", file.string()));
           spec.more_inputs.push_back(file);
           name = entry;
         }
-      if (const auto truth = default_truth(spec); !spec.truth && fs::is_regular_file(truth)) spec.truth = truth;
+      std::error_code ec;
+      if (const auto truth = default_truth(spec); !spec.truth && fs::is_regular_file(truth, ec)) spec.truth = truth;
     } catch (const Error& e) {
       throw Error(fmt::format("{}: sequences[{}] ({}).options.{}", manifest.path.string(), i, spec.name, e.what()));
     }

@@ -45,7 +45,7 @@ void fit_videos(std::vector<Camera>& cameras, const std::filesystem::path& dir) 
   for (auto& c : cameras) {
     std::filesystem::path found;
     for (const char* ext : {".mp4", ".avi", ".mov", ".mkv", ".webm"})
-      if (std::filesystem::is_regular_file(dir / (c.name + ext))) {
+      if (std::error_code ec; std::filesystem::is_regular_file(dir / (c.name + ext), ec)) {
         found = dir / (c.name + ext);
         break;
       }

@@ -16,6 +16,7 @@
 #include "hypotrack/track/track_output.hpp"
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
+#include "hypotrack/util/text_file.hpp"
 
 namespace hypotrack::cli {
 namespace {
@@ -72,7 +73,7 @@ struct JointGroup {
 const std::vector<JointGroup> kGroups{{"trunk and head", {0, 1, 2, 7, 8, 13, 14}}, {"arms", {9, 10, 11, 12}}, {"legs", {3, 4, 5, 6}}};
 
 std::filesystem::path default_plot(const std::filesystem::path& estimate) {
-  if (std::filesystem::is_directory(estimate)) return estimate / "eval.png";
+  if (is_folder(estimate)) return estimate / "eval.png";
   return estimate.parent_path() / (estimate.stem().string() + "_eval.png");
 }
 
@@ -119,7 +120,7 @@ const CommandRegistrar registrar(80, [](CLI::App& app) {
     nlohmann::json camera_json;
     if (!o->camera.empty()) {
       const std::filesystem::path calib = !o->calib.empty() ? o->calib
-                                          : std::filesystem::is_directory(o->truth) ? o->truth / "calib.yaml"
+                                          : is_folder(o->truth) ? o->truth / "calib.yaml"
                                                                                      : std::filesystem::path{};
       if (calib.empty()) throw Error("eval: --camera needs --calib FILE when --truth is not a synth folder");
       const std::vector<std::string> selection{o->camera};
@@ -148,7 +149,7 @@ const CommandRegistrar registrar(80, [](CLI::App& app) {
       }
       series.push_back(std::move(s));
     }
-    const std::filesystem::path plot = !o->plot.empty() ? o->plot : o->oracle >= 0 ? default_plot((std::filesystem::is_directory(o->truth) ? o->truth : o->truth.parent_path()) / "oracle.jsonl") : default_plot(o->estimate);
+    const std::filesystem::path plot = !o->plot.empty() ? o->plot : o->oracle >= 0 ? default_plot((is_folder(o->truth) ? o->truth : o->truth.parent_path()) / "oracle.jsonl") : default_plot(o->estimate);
     const std::filesystem::path inputs[] = {o->truth, o->estimate, o->calib};
     check_not_an_input(plot, inputs);
     write_line_plot(plot, {PlotPanel{"error per joint group", std::move(series)}}, "frame", "mm");

@@ -24,6 +24,7 @@
 #include "hypotrack/util/error.hpp"
 #include "hypotrack/util/temp_folder.hpp"
 #include "hypotrack/util/limits.hpp"
+#include "hypotrack/util/text_file.hpp"
 
 namespace hypotrack::cli {
 namespace {
@@ -179,7 +180,7 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
       throw Error(fmt::format("--edges '{}': expected canny or gradient", o->edges));
     if (o->foreground_at != "input" && o->foreground_at != "work")
       throw Error(fmt::format("--foreground-at '{}': expected input or work", o->foreground_at));
-    if (!o->masks.empty() && !std::filesystem::is_directory(o->masks))
+    if (!o->masks.empty() && !is_folder(o->masks))
       throw Error(fmt::format("--masks {}: not a folder", o->masks.string()));
     ObserverOptions options;
     options.foreground_at_input = o->foreground_at == "input";
@@ -261,7 +262,7 @@ const CommandRegistrar registrar(70, [](CLI::App& app) {
         if (!o->masks.empty()) {
           // Frames without a mask file, and empty masks (no person yet), are not compared.
           const std::filesystem::path file = o->masks / frame_name(index);
-          const cv::Mat truth = std::filesystem::exists(file) ? read_image(file, cv::IMREAD_GRAYSCALE, "mask") : cv::Mat();
+          const cv::Mat truth = path_exists(file) ? read_image(file, cv::IMREAD_GRAYSCALE, "mask") : cv::Mat();
           if (!truth.empty() && cv::countNonZero(truth) > 0) {
             const MaskAgreement a = foreground_agreement(observer.foreground(), truth);
             record["truth"] = {{"soft_iou", a.soft_iou}, {"foreground_sum", a.foreground_sum}, {"mask_sum", a.mask_sum}};

@@ -36,10 +36,10 @@ double median_trunk(const MarkerSequence& s) {
 
 MarkerSequence read_marker_sequence(const std::filesystem::path& file_or_dir) {
   std::filesystem::path file = file_or_dir;
-  if (std::filesystem::is_directory(file_or_dir)) {
+  if (is_folder(file_or_dir)) {
     file = file_or_dir / "markers.jsonl";
-    if (!std::filesystem::exists(file)) file = file_or_dir / "frames.jsonl";
-    if (!std::filesystem::exists(file))
+    if (!path_exists(file)) file = file_or_dir / "frames.jsonl";
+    if (!path_exists(file))
       throw Error(fmt::format("{}: has neither markers.jsonl nor frames.jsonl", file_or_dir.string()));
   }
   std::ifstream in = open_text_file(file, text_kind::kRecords);

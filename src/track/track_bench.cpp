@@ -8,16 +8,22 @@
 #include "hypotrack/render/workload.hpp"
 #include "hypotrack/track/track_output.hpp"
 #include "hypotrack/util/error.hpp"
+#include "hypotrack/util/limits.hpp"
 
 namespace hypotrack {
 
 void TrackBenchOptions::validate() const {
   if (views < 1) throw Error(fmt::format("bench --track: views {} must be at least 1", views));
+  check_limit("bench --track: views", views, kMaxViews);
   if (size.width < 16 || size.height < 16 || size.width > 4096 || size.height > 4096)
     throw Error(fmt::format("bench --track: size {}x{} must be 16 to 4096 per side", size.width, size.height));
   if (frames < 2) throw Error(fmt::format("bench --track: frames {} must be at least 2 (one given, one searched)", frames));
   if (first < 0 || step < 1) throw Error(fmt::format("bench --track: first {} and step {} must be >= 0 and >= 1", first, step));
   if (empty_frames < 1) throw Error(fmt::format("bench --track: empty_frames {} must be at least 1", empty_frames));
+  check_limit("bench --track: frames", frames, kMaxFrames);
+  // Every view's frames are rendered first and held, 3 bytes a pixel.
+  check_memory(fmt::format("bench --track: {} frames of {} views at {}x{}", frames + empty_frames, views, size.width, size.height),
+               static_cast<double>(frames + empty_frames) * views * size.width * size.height * 3.0);
   tracker.validate();
 }
 

@@ -18,6 +18,7 @@
 #include "hypotrack/util/error.hpp"
 #include "hypotrack/util/limits.hpp"
 #include "hypotrack/util/temp_folder.hpp"
+#include "hypotrack/util/text_file.hpp"
 
 namespace hypotrack {
 namespace {
@@ -150,7 +151,7 @@ cv::Mat overlay_image(const cv::Mat& image, const cv::Mat& labels) {
 
 std::pair<std::filesystem::path, FrameRange> scene_source(const std::string& entry) {
   const auto colon = entry.find(':', entry.rfind('/') + 1);
-  if (std::filesystem::exists(entry) || colon == std::string::npos) return {entry, FrameRange{}};
+  if (path_exists(entry) || colon == std::string::npos) return {entry, FrameRange{}};
   return {entry.substr(0, colon), parse_frame_range(std::string_view(entry).substr(colon + 1))};
 }
 

@@ -71,6 +71,16 @@ std::ifstream open_checked(const std::filesystem::path& path, const TextFileKind
 
 void check_regular_file(const std::filesystem::path& path, std::string_view what) { stat_regular(path, what); }
 
+bool is_folder(const std::filesystem::path& path) noexcept {
+  std::error_code ec;
+  return std::filesystem::is_directory(path, ec);
+}
+
+bool path_exists(const std::filesystem::path& path) noexcept {
+  std::error_code ec;
+  return std::filesystem::exists(path, ec);
+}
+
 void check_text_file(const std::filesystem::path& path, const TextFileKind& kind) {
   const std::uintmax_t size = stat_regular(path, kind.name);
   if (size > kind.max_bytes) too_large(path, kind, size);

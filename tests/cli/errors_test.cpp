@@ -328,6 +328,8 @@ std::vector<BadInput> other_rows() {
       {"bench-width-height-counts", "bench --width 64 128 --height 48", {}, 1,
        "hypotrack: error: bench: --width and --height need as many values"},
       {"bench-batch-zero", "bench --batch 0", {}, 1, "hypotrack: error: bench: batch sizes must be positive"},
+      {"bench-track-views-too-many", "bench --track --track-views 100000", {}, 1,
+       "hypotrack: error: bench --track: views 100000: more than the limit of 64 (docs/limits.md)"},
       {"bench-unknown-backend", "bench --backend cuda", {}, 1, "hypotrack: error: bench: unknown backend 'cuda'"},
       {"bench-replot-without-plot", "bench --replot {dir}/r.json", {}, 1, "hypotrack: error: bench: --replot needs --plot FILE.png"},
       {"bench-replot-not-a-report", "bench --replot {dir}/r.json --plot {dir}/p.png", {{"r.json", "{\"not\": \"a report\"}"}}, 1,
@@ -485,6 +487,8 @@ std::vector<BadInput> batch_rows() {
        e + "{dir}/file: the output folder exists already and is not a folder; refusing to replace it"},
       {"batch-slurm-cpus-too-many", "batch slurm {data}/batch/example.yaml --out {dir}/out --cpus 100000", {}, 1,
        e + "--cpus 100000: more than the limit of 4096 (docs/limits.md)", "{dir}/out"},
+      {"batch-report-not-a-summary", "batch report {dir}/r --out {dir}/out", {{"r/summary-0-of-1.json", "{\"sequences\": 5}\n"}}, 1,
+       e + "{dir}/r/summary-0-of-1.json: not a batch summary: 'manifest' must be a string", "{dir}/out"},
   };
 }
 
@@ -565,6 +569,8 @@ std::vector<BadInput> input_file_rows() {
        e + "--azimuth: 'nan' is not a finite number"},
       {"input-unsigned-option-negative", "verify --seed -1", {}, 2,
        e + "--seed: '-1' is not a whole number from 0 to 18446744073709551615"},
+      {"input-eval-estimate-name-too-long", "eval --estimate {dir}/" + std::string(300, 'x') + " --truth {data}/batch/walk_0/markers.jsonl", {}, 1,
+       e + "{dir}/" + std::string(300, 'x') + ": cannot be read (File name too long)"},
       {"input-init-json-rotation-too-large",
        track + " --skeleton {data}/batch/walk_0/truth.bvh --out {dir}/out --init {dir}/pose.json",
        {{"pose.json", "{\"dofs\": {\"Hips.Yrotation\": 1e29}}"}}, 1,

@@ -46,6 +46,12 @@ inline constexpr std::size_t kMaxRecordLine = 64 * kMiB;
 // socket), "cannot be read (Too many levels of symbolic links)".
 void check_regular_file(const std::filesystem::path& path, std::string_view what);
 
+// Whether `path` is, through symbolic links, a folder or a file; false for anything that cannot
+// be looked at (a symbolic-link loop, an over-long name), which the reader that follows names.
+// std::filesystem's is_directory and exists throw on those instead.
+bool is_folder(const std::filesystem::path& path) noexcept;
+bool path_exists(const std::filesystem::path& path) noexcept;
+
 // check_regular_file, and a file of at most kind.max_bytes ("is 600 MiB, more than the 512 MiB
 // a BVH motion file may be").
 void check_text_file(const std::filesystem::path& path, const TextFileKind& kind);
