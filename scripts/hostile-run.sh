@@ -27,6 +27,7 @@ rm -rf "$W" && mkdir -p "$W"/{base,prot,h,o}
 export HOME=$W/home   # info --calibrate's cache, and nothing of the user's
 mkdir -p "$HOME"
 say() { echo "hostile-run: $*" >&2; }
+TIMEOUT=$(command -v timeout)   # by its path: a case may set PATH
 
 # --- the valid base (protected: checksummed around every case) ---------------------------------
 B=$W/base
@@ -147,7 +148,7 @@ t() {
   local before after loss="" rc
   before=$(snapshot)
   local as=(); [[ -n ${AS_NOBODY:-} ]] && as=(setpriv --reuid=65534 --regid=65534 --clear-groups)
-  (ulimit -v 6000000; exec env "${envs[@]}" "${as[@]}" timeout -k 5 60 "$H" "${args[@]}") >"$W/stdout" 2>"$W/stderr" </dev/null
+  (ulimit -v 6000000; exec env "${envs[@]}" "${as[@]}" "$TIMEOUT" -k 5 60 "$H" "${args[@]}") >"$W/stdout" 2>"$W/stderr" </dev/null
   rc=$?
   after=$(snapshot)
   [[ $before != "$after" ]] && loss=$(diff <(echo "$before") <(echo "$after") | grep '^[<>]' | head -3 | tr '\n' ' ')
@@ -303,7 +304,7 @@ for o in --hypotheses --coarse-work-fraction --scale --foreground-threshold --se
 for v in "${SIZES[@]}"; do with --work-size "$v" "${TRACK[@]}" --out @O; t -- "${TRACK[@]}" --out @O --coarse-work-size "$v"; done
 for v in "${RANGES[@]}"; do with --frames "$v" "${TRACK[@]}" --out @O; done
 for v in '{"particles": 1e9}' '{"particles": -1}' '[1]' '{"particles": "x"}' '{' '{"particles": 4, "particles": 5}' \
-         '{"generations": 1e999}' '{"nosuch": 1}' "$(printf '[%.0s' {1..100000})" "{\"x\": \"$(head -c 2000000 /dev/zero | tr '\0' a)\"}"; do
+         '{"generations": 1e999}' '{"nosuch": 1}' "$(printf '[%.0s' {1..100000})" "{\"x\": \"$(head -c 100000 /dev/zero | tr '\0' a)\"}"; do
   with --optimizer-options "$v" "${TRACK[@]}" --out @O
 done
 for v in '%s%n' nosuch ''; do with --optimizer "$v" "${TRACK[@]}" --out @O; with --backend "$v" "${TRACK[@]}" --out @O; done

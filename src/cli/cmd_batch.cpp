@@ -34,6 +34,7 @@ constexpr int k_max_exit = 100;
 // LP_NUM_THREADS (read when the Vulkan device is created, so set before) and OpenCV's.
 // More threads than max_threads() only thrash (and TBB's allocator fails at 100,000).
 std::unique_ptr<tbb::global_control> limit_threads(int threads) {
+  if (threads < 0) throw Error(fmt::format("--threads {}: must be at least 1 (or left out: all)", threads));
   check_threads("--threads", threads);
   if (threads <= 0) {
     const char* slurm = std::getenv("SLURM_CPUS_PER_TASK");

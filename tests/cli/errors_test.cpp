@@ -481,6 +481,8 @@ std::vector<BadInput> batch_rows() {
        e + "{dir}/m.yaml: sequences: expected a non-empty list of sequences", "{dir}/out"},
       {"batch-bad-shard", "batch {data}/batch/example.yaml --out {dir}/out --shard 3/2", {}, 1,
        e + "--shard '3/2': expected i/n with 0 <= i < n", "{dir}/out"},
+      {"batch-threads-negative", "batch {data}/batch/example.yaml --out {dir}/out --threads -1", {}, 1,
+       e + "--threads -1: must be at least 1 (or left out: all)", "{dir}/out"},
       {"batch-slurm-cpus-zero", "batch slurm {data}/batch/example.yaml --out {dir}/out --cpus 0", {}, 1,
        e + "--cpus 0: must be at least 1", "{dir}/out"},
       {"batch-slurm-out-is-a-file", "batch slurm {data}/batch/example.yaml --out {dir}/file", {{"file", ""}}, 1,
