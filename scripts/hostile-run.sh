@@ -96,7 +96,8 @@ fi
 results=$OUT/results.tsv
 printf 'case\tcommand\texit\tclass\tlast stderr line\n' >"$results"
 n=0
-snapshot() { (cd "$W" && find base prot \( -type f -o -type l -o -type d \) -printf '%y %p\n' | LC_ALL=C sort &&
+# The devices cases write to are part of it: a rename over /dev/full would make it a plain file.
+snapshot() { (stat -c '%n %F' /dev/null /dev/full /dev/zero; cd "$W" && find base prot \( -type f -o -type l -o -type d \) -printf '%y %p\n' | LC_ALL=C sort &&
               find base prot -type f -print0 | LC_ALL=C sort -z | xargs -0 -r md5sum); }
 shown() { local s; s=$(printf '%q ' "$@"); s=${s//"$W"/W}; printf '%s' "${s% }"; }
 one_line() { tr '\t\r' '  ' | LC_ALL=C sed 's/[^[:print:]]/?/g' | cut -c1-400; }

@@ -36,10 +36,14 @@ std::string with_reason(const char* what) {
   return e != 0 ? std::string(what) + ": " + std::strerror(e) : std::string(what);
 }
 
-// A file output may replace a file, never a folder.
+// A file output may replace a file, never a folder, a device or a FIFO (the rename would put a
+// plain file in place of /dev/full, say).
 void check_file_target(const std::filesystem::path& target) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(target, ec)) fail_at(target, 0, "cannot write file: it is a folder");
+  struct stat st {};
+  if (::stat(target.c_str(), &st) != 0) return;   // missing: written fresh
+  if (S_ISDIR(st.st_mode)) fail_at(target, 0, "cannot write file: it is a folder");
+  if (!S_ISREG(st.st_mode))
+    fail_at(target, 0, fmt::format("cannot write file: it is {}", S_ISFIFO(st.st_mode) ? "a FIFO" : S_ISSOCK(st.st_mode) ? "a socket" : "a device"));
 }
 
 // rename(2) itself: std::filesystem::rename reports a folder target as "Success".

@@ -190,6 +190,9 @@ std::vector<BadInput> bvh_rows() {
        "hypotrack: error: {dir}/ro/out.bvh: cannot open for writing: Read-only file system", "{dir}/ro/out.bvh", Mount::ReadOnly},
       {"bvh-convert-disk-full", "bvh convert {data}/mocap/cmu_131_01_start_walk_stop.bvh {dir}/small/out.bvh", {}, 1,
        "hypotrack: error: {dir}/small/out.bvh: write failed: No space left on device", "{dir}/small/out.bvh", Mount::SmallDisk},
+      // Renamed over, /dev/full would become a plain file (as root, who may write /dev).
+      {"bvh-convert-onto-a-device", "bvh convert {data}/mocap/cmu_131_01_start_walk_stop.bvh /dev/full", {}, 1,
+       "hypotrack: error: /dev/full: cannot write file: it is a device"},
   };
 }
 
