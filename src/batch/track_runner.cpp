@@ -21,6 +21,7 @@
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
 #include "hypotrack/util/temp_folder.hpp"
+#include "hypotrack/util/text_file.hpp"
 
 namespace hypotrack::batch {
 namespace fs = std::filesystem;
@@ -54,13 +55,11 @@ std::vector<double> channels_of(const nlohmann::json& line, const Tracker& track
 // frame's record and never the whole motion (memory stays flat however long the sequence).
 class RecordedFrames {
  public:
-  explicit RecordedFrames(fs::path path) : path_(std::move(path)), in_(path_, std::ios::binary) {
-    if (!in_) fail_at(path_, 0, "cannot read");
-  }
+  explicit RecordedFrames(fs::path path) : path_(std::move(path)), in_(open_text_file(path_, text_kind::kRecords)) {}
   // The next line; nullopt at the end.
   std::optional<nlohmann::json> try_next() {
     std::string text;
-    if (!std::getline(in_, text)) return std::nullopt;
+    if (!read_record_line(in_, text, path_, line_ + 1, text_kind::kRecords)) return std::nullopt;
     ++line_;
     return nlohmann::json::parse(text);
   }
@@ -545,7 +544,7 @@ void resolve_track_options(Manifest& manifest) {
       (void)run_options(spec.options);
       const auto resolve = [&](nlohmann::json& name, const char* key) {
         const fs::path p = (base / name.get<std::string>()).lexically_normal();
-        if (!fs::is_regular_file(p)) throw Error(fmt::format("{}: file not found: {}", key, p.string()));
+        if (std::error_code ec; !fs::is_regular_file(p, ec)) throw Error(fmt::format("{}: file not found: {}", key, p.string()));
         name = p.string();
         spec.more_inputs.push_back(p);
       };
@@ -561,11 +560,12 @@ void resolve_track_options(Manifest& manifest) {
         for (auto& name : spec.options["background"]) {   // FILE or FILE:A:B, relative to the manifest
           const std::string entry = (base / name.get<std::string>()).lexically_normal().string();
           const fs::path file = scene_source(entry).first;
-          if (!fs::is_regular_file(file)) throw Error(fmt::format("background: file not found: {}", file.string()));
+          if (std::error_code ec; !fs::is_regular_file(file, ec)) throw Error(fmt::format("background: file not found: {}", file.string()));
           spec.more_inputs.push_back(file);
           name = entry;
         }
-      if (const auto truth = default_truth(spec); !spec.truth && fs::is_regular_file(truth)) spec.truth = truth;
+      std::error_code ec;
+      if (const auto truth = default_truth(spec); !spec.truth && fs::is_regular_file(truth, ec)) spec.truth = truth;
     } catch (const Error& e) {
       throw Error(fmt::format("{}: sequences[{}] ({}).options.{}", manifest.path.string(), i, spec.name, e.what()));
     }

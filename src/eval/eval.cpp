@@ -70,9 +70,9 @@ MarkerLine parse_marker_line(const std::string& line, const std::filesystem::pat
 
 // The .jsonl file a markers argument names: itself, or a folder's markers.jsonl or frames.jsonl.
 std::filesystem::path marker_records(const std::filesystem::path& file_or_dir) {
-  if (!std::filesystem::is_directory(file_or_dir)) return file_or_dir;
+  if (!is_folder(file_or_dir)) return file_or_dir;
   for (const char* name : {"markers.jsonl", "frames.jsonl"})
-    if (std::filesystem::exists(file_or_dir / name)) return file_or_dir / name;
+    if (path_exists(file_or_dir / name)) return file_or_dir / name;
   throw Error(fmt::format("{}: has neither markers.jsonl nor frames.jsonl", file_or_dir.string()));
 }
 
@@ -117,7 +117,7 @@ MarkerSequence read_marker_sequence(const std::filesystem::path& file_or_dir) {
   s.source = file.string();
   std::string line;
   int number = 0;
-  while (std::getline(in, line)) {
+  while (read_record_line(in, line, file, number + 1, text_kind::kRecords)) {
     ++number;
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
     MarkerLine m = parse_marker_line(line, file, number);
@@ -137,14 +137,14 @@ void write_markers_trc(const std::filesystem::path& records, const std::filesyst
   int count = 0, first = 0;
   {
     std::ifstream in = open_text_file(records, text_kind::kRecords);
-    for (std::string line; std::getline(in, line); ++count)
+    for (std::string line; read_record_line(in, line, records, count + 1, text_kind::kRecords); ++count)
       if (count == 0) first = parse_marker_line(line, records, 1).frame;
   }
   write_file_atomic(trc, [&](std::ostream& out) {
     write_trc_header(out, trc, markers, rate, count, first);
     std::ifstream in = open_text_file(records, text_kind::kRecords);
     int number = 0;
-    for (std::string line; std::getline(in, line);) {
+    for (std::string line; read_record_line(in, line, records, number + 1, text_kind::kRecords);) {
       const MarkerLine m = parse_marker_line(line, records, ++number);
       write_trc_row(out, m.frame, m.frame / video_fps, m.markers);
     }

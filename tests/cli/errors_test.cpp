@@ -23,6 +23,7 @@
 
 #include "cli/cli_fixture.hpp"
 #include "hypotrack/util/limits.hpp"
+#include "hypotrack/util/text_file.hpp"
 
 namespace hypotrack {
 namespace {
@@ -198,6 +199,9 @@ std::vector<BadInput> bvh_rows() {
        "hypotrack: error: {dir}/ro/out.bvh: cannot open for writing: Read-only file system", "{dir}/ro/out.bvh", Mount::ReadOnly},
       {"bvh-convert-disk-full", "bvh convert {data}/mocap/cmu_131_01_start_walk_stop.bvh {dir}/small/out.bvh", {}, 1,
        "hypotrack: error: {dir}/small/out.bvh: write failed: No space left on device", "{dir}/small/out.bvh", Mount::SmallDisk},
+      // Renamed over, /dev/full would become a plain file (as root, who may write /dev).
+      {"bvh-convert-onto-a-device", "bvh convert {data}/mocap/cmu_131_01_start_walk_stop.bvh /dev/full", {}, 1,
+       "hypotrack: error: /dev/full: cannot write file: it is a device"},
   };
 }
 
@@ -300,6 +304,8 @@ std::vector<BadInput> render_rows() {
   return {
       {"render-frame-out-of-range", walk + " --frame 5000", {}, 1,
        "hypotrack: error: {data}/mocap/cmu_131_01_start_walk_stop.bvh: frame 5000 is out of range (the motion has 994 frames)", "{dir}/out"},
+      {"render-image-not-a-file", walk + " --width 32 --height 24 --image /dev/zero", {}, 1,
+       "hypotrack: error: /dev/zero: is a device, not an image file", "{dir}/out"},
       {"render-size-too-large", walk + " --width 20000 --height 10", {}, 1,
        "hypotrack: error: render: image size 20000x10 must be between 1 and 16384 per side", "{dir}/out"},
       {"render-size-negative", walk + " --width -5", {}, 1,
@@ -334,6 +340,8 @@ std::vector<BadInput> other_rows() {
       {"bench-width-height-counts", "bench --width 64 128 --height 48", {}, 1,
        "hypotrack: error: bench: --width and --height need as many values"},
       {"bench-batch-zero", "bench --batch 0", {}, 1, "hypotrack: error: bench: batch sizes must be positive"},
+      {"bench-track-views-too-many", "bench --track --track-views 100000", {}, 1,
+       "hypotrack: error: bench --track: views 100000: more than the limit of 64 (docs/limits.md)"},
       {"bench-unknown-backend", "bench --backend cuda", {}, 1, "hypotrack: error: bench: unknown backend 'cuda'"},
       {"bench-replot-without-plot", "bench --replot {dir}/r.json", {}, 1, "hypotrack: error: bench: --replot needs --plot FILE.png"},
       {"bench-replot-not-a-report", "bench --replot {dir}/r.json --plot {dir}/p.png", {{"r.json", "{\"not\": \"a report\"}"}}, 1,
@@ -368,6 +376,8 @@ std::vector<BadInput> track_rows() {
   const std::string e = "hypotrack: error: ";
   return {
       {"track-no-init", videos + " --out {dir}/out", {}, 1, e + "track: give exactly one of --init-bvh FILE:FRAME and --init POSE.json", "{dir}/out"},
+      {"track-integer-option-out-of-range", walk + " --empty-frames 99999999999", {}, 1,
+       e + "empty-frames: 99999999999 is out of range (an integer of at most 2147483647)", "{dir}/out"},
       {"track-init-bvh-no-frame", videos + " --init-bvh {data}/batch/walk_0/truth.bvh --out {dir}/out", {}, 1,
        e + "--init-bvh '{data}/batch/walk_0/truth.bvh': expected FILE:FRAME", "{dir}/out"},
       {"track-init-frame-out-of-range", videos + " --init-bvh {data}/batch/walk_0/truth.bvh:500 --out {dir}/out", {}, 1,
@@ -483,10 +493,16 @@ std::vector<BadInput> batch_rows() {
        e + "{dir}/m.yaml: sequences: expected a non-empty list of sequences", "{dir}/out"},
       {"batch-bad-shard", "batch {data}/batch/example.yaml --out {dir}/out --shard 3/2", {}, 1,
        e + "--shard '3/2': expected i/n with 0 <= i < n", "{dir}/out"},
+      {"batch-threads-negative", "batch {data}/batch/example.yaml --out {dir}/out --threads -1", {}, 1,
+       e + "--threads -1: must be at least 1 (or left out: all)", "{dir}/out"},
       {"batch-slurm-cpus-zero", "batch slurm {data}/batch/example.yaml --out {dir}/out --cpus 0", {}, 1,
        e + "--cpus 0: must be at least 1", "{dir}/out"},
       {"batch-slurm-out-is-a-file", "batch slurm {data}/batch/example.yaml --out {dir}/file", {{"file", ""}}, 1,
        e + "{dir}/file: the output folder exists already and is not a folder; refusing to replace it"},
+      {"batch-slurm-cpus-too-many", "batch slurm {data}/batch/example.yaml --out {dir}/out --cpus 100000", {}, 1,
+       e + "--cpus 100000: more than the limit of 4096 (docs/limits.md)", "{dir}/out"},
+      {"batch-report-not-a-summary", "batch report {dir}/r --out {dir}/out", {{"r/summary-0-of-1.json", "{\"sequences\": 5}\n"}}, 1,
+       e + "{dir}/r/summary-0-of-1.json: not a batch summary: 'manifest' must be a string", "{dir}/out"},
   };
 }
 
@@ -610,6 +626,9 @@ std::vector<BadInput> input_file_rows() {
       {"input-eval-marker-too-large", "eval --estimate {dir}/m.jsonl --truth {data}/batch/walk_0/markers.jsonl",
        {{"m.jsonl", with(markers, "\"pelvis\":[0.283302", "\"pelvis\":[1e200")}}, 1,
        e + "{dir}/m.jsonl:1: marker 'pelvis' has a coordinate of 1e+200 (beyond ±1e+06)"},
+      {"input-jsonl-line-too-long", "eval --estimate {dir}/m.jsonl --truth {data}/batch/walk_0/markers.jsonl",
+       {{"m.jsonl", markers.substr(0, markers.find('\n') + 1) + std::string(text_kind::kMaxRecordLine + 1, '1')}}, 1,
+       e + "{dir}/m.jsonl:2: a line of more than 64 MiB, not a JSON lines file"},
       {"input-eval-oracle-negative", "eval --truth {data}/batch/walk_0 --oracle -1", {}, 2,
        e + "--oracle: Value -1 not in range 0 to 2147483647"},
       {"input-silhouette-threshold-nan",
@@ -617,6 +636,10 @@ std::vector<BadInput> input_file_rows() {
        e + "--threshold: 'nan' is not a finite number"},
       {"input-profile-azimuth-nan", "profile --bvh " + walk + " --dof Hips.Yrotation --azimuth nan", {}, 2,
        e + "--azimuth: 'nan' is not a finite number"},
+      {"input-unsigned-option-negative", "verify --seed -1", {}, 2,
+       e + "--seed: '-1' is not a whole number from 0 to 18446744073709551615"},
+      {"input-eval-estimate-name-too-long", "eval --estimate {dir}/" + std::string(300, 'x') + " --truth {data}/batch/walk_0/markers.jsonl", {}, 1,
+       e + "{dir}/" + std::string(300, 'x') + ": cannot be read (File name too long)"},
       {"input-init-json-rotation-too-large",
        track + " --skeleton {data}/batch/walk_0/truth.bvh --out {dir}/out --init {dir}/pose.json",
        {{"pose.json", "{\"dofs\": {\"Hips.Yrotation\": 1e29}}"}}, 1,
