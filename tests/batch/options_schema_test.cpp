@@ -30,7 +30,8 @@ nlohmann::json sample_options() {
           {"empty-frames", 3},           {"background", {"a.mp4", "b.mp4:0:5"}}, {"lost-view-foreground", 0.2},
           {"root-pivot", 0.3},           {"search-from-truth", true},            {"fit-shape", true},
           {"fit-shape-radii-only", true}, {"cameras", {"cam2", 1}},              {"overlays", false},
-          {"png", true},                 {"on-bad-frame", "predict"},            {"max-error-mm", 300}};
+          {"png", true},                 {"on-bad-frame", "predict"},            {"max-error-mm", 300},
+          {"keypoints", "detect"},       {"keypoint-model", "lightning"}};
 }
 
 TEST(OptionsSchema, EveryFieldIsAManifestKeyAndASummaryField) {
