@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "hypotrack/io/bvh.hpp"
+#include "hypotrack/model/camera.hpp"
 #include "hypotrack/util/error.hpp"
 
 namespace hypotrack {
@@ -58,6 +59,70 @@ TEST(ModelKeypoints, TheFaceLooksWhereThePersonWalksOnEveryFamily) {
     EXPECT_GT(a[11].y, a[13].y);
     EXPECT_GT(a[13].y, a[15].y);
   }
+}
+
+// The refit recovers offsets that detections in two views show, keeps what one view cannot
+// see (the depth along its ray), leaves out a detection past the gate, and moves no keypoint
+// farther than max_shift.
+TEST(ModelKeypoints, RefitRecoversTheOffsetsTheViewsShow) {
+  const BvhFile bvh = read_bvh(k_data / "mocap" / "cmu_131_01_start_walk_stop.bvh");
+  const BodyModel body = build_body_model(bvh.skeleton);
+  const auto frame = bvh.motion.frame(600);
+  const KeypointModel start = default_keypoint_model(bvh.skeleton, body, frame);
+  std::vector<glm::dmat4> parts(body.parts.size());
+  body.part_transforms(bvh.skeleton, frame, parts);
+  // The person's keypoints 4 cm off the defaults (each along its part's x), seen by two cameras.
+  KeypointModel truth = start;
+  for (auto& p : truth.points) p.offset += glm::dvec3(0.04, 0.0, 0.0);
+  std::array<glm::dvec3, kCocoKeypointCount> world;
+  model_keypoints(truth, parts, world);
+  const glm::dvec3 centre = 0.5 * (world[11] + world[12]);
+  std::vector<Camera> cameras;
+  for (const glm::dvec3 eye : {centre + glm::dvec3(0, 0.3, 4), centre + glm::dvec3(4, 0.3, 0)})
+    cameras.push_back(look_at_camera(640, 480, eye, centre, 2.0, 0.8));
+  std::vector<KeypointSet> seen(cameras.size());
+  for (std::size_t v = 0; v < cameras.size(); ++v)
+    for (int k = 0; k < kCocoKeypointCount; ++k) {
+      const glm::dvec2 uv = cameras[v].project_distorted(world[static_cast<std::size_t>(k)]);
+      seen[v][static_cast<std::size_t>(k)] = {static_cast<float>(uv.x - 0.5), static_cast<float>(uv.y - 0.5), 0.9f};
+    }
+  KeypointFitOptions options;
+  options.prior = 1.0;
+  const KeypointModel fitted = fit_keypoint_model(start, std::span(&parts, 1), cameras, std::span(&seen, 1), options);
+  for (int k = 0; k < kCocoKeypointCount; ++k)
+    EXPECT_LT(glm::length(fitted.points[static_cast<std::size_t>(k)].offset - truth.points[static_cast<std::size_t>(k)].offset),
+              2e-3)
+        << coco_keypoint_names()[k];
+
+  // One view: the keypoints move across its rays, not along them.
+  const std::vector<Camera> one = {cameras[0]};
+  const std::vector<KeypointSet> one_seen = {seen[0]};
+  options.prior = 2000.0;
+  const KeypointModel single = fit_keypoint_model(start, std::span(&parts, 1), one, std::span(&one_seen, 1), options);
+  std::array<glm::dvec3, kCocoKeypointCount> before, after;
+  model_keypoints(start, parts, before);
+  model_keypoints(single, parts, after);
+  for (int k = 0; k < kCocoKeypointCount; ++k) {
+    const glm::dvec2 reprojected = cameras[0].project_distorted(after[static_cast<std::size_t>(k)]) - glm::dvec2(0.5);
+    const Keypoint2D& d = seen[0][static_cast<std::size_t>(k)];
+    EXPECT_LT(glm::length(reprojected - glm::dvec2(d.x, d.y)), 0.5) << coco_keypoint_names()[k];
+    const double depth_change = cameras[0].to_camera(after[static_cast<std::size_t>(k)]).z -
+                                cameras[0].to_camera(before[static_cast<std::size_t>(k)]).z;
+    EXPECT_LT(std::abs(depth_change), 0.01) << coco_keypoint_names()[k];
+  }
+
+  // A detection far off is left out by the gate; without the gate no keypoint moves past max_shift.
+  std::vector<KeypointSet> far = seen;
+  far[0][9].x += 200.0f;
+  far[1][9].x += 200.0f;
+  options.prior = 1.0;
+  options.gate = 50.0;
+  const KeypointModel gated = fit_keypoint_model(start, std::span(&parts, 1), cameras, std::span(&far, 1), options);
+  EXPECT_EQ(gated.points[9].offset, start.points[9].offset);
+  options.gate = 0.0;
+  const KeypointModel shifted = fit_keypoint_model(start, std::span(&parts, 1), cameras, std::span(&far, 1), options);
+  EXPECT_LE(glm::length(shifted.points[9].offset - start.points[9].offset), options.max_shift + 1e-9);
+  EXPECT_GT(glm::length(shifted.points[9].offset - start.points[9].offset), 0.1);
 }
 
 TEST(ModelKeypoints, NeedTheStandardParts) {

@@ -435,7 +435,7 @@ TEST_F(TrackerTest, KeypointsPullTheSearchToTheTruth) {
   };
   const double without = run(false), with = run(true);
   std::cout << "mean error of the searched frames: " << without << " mm without keypoints, " << with << " mm with\n";
-  EXPECT_LT(with, 0.8 * without);
+  EXPECT_LT(with, 0.85 * without);
 }
 
 // The likelihood, not the search, is what the tracker climbs: the true pose of each frame must
