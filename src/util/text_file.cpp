@@ -29,14 +29,21 @@ std::string size_text(std::uintmax_t bytes) {
   fail_at(path, line_no, fmt::format("a line of more than {}, not a {} file", size_text(text_kind::kMaxRecordLine), kind.name));
 }
 
-// Reads the next block of `in` onto `text`; false at the end. Throws on a NUL byte or past the cap.
-bool read_block(std::istream& in, std::string& text, const std::filesystem::path& path, const TextFileKind& kind) {
+// Appends the next block of `in` to `text`: the bytes read, fewer than kBlock at the end.
+std::size_t append_block(std::istream& in, std::string& text, const std::filesystem::path& path) {
   const std::size_t start = text.size();
   text.resize(start + kBlock);
   in.read(text.data() + start, static_cast<std::streamsize>(kBlock));
   const auto got = static_cast<std::size_t>(in.gcount());
   text.resize(start + got);
   if (in.bad()) fail_at(path, 0, fmt::format("read error after {} bytes", start + got));
+  return got;
+}
+
+// Reads the next block of `in` onto `text`; false at the end. Throws on a NUL byte or past the cap.
+bool read_block(std::istream& in, std::string& text, const std::filesystem::path& path, const TextFileKind& kind) {
+  const std::size_t start = text.size();
+  const std::size_t got = append_block(in, text, path);
   if (const auto nul = text.find('\0', start); nul != std::string::npos)
     fail_at(path, 0, fmt::format("binary content (a NUL byte at offset {}), not a {} file", nul, kind.name));
   if (text.size() > kind.max_bytes) too_large(path, kind, 0);
@@ -124,11 +131,7 @@ std::string read_binary_file(const std::filesystem::path& path, const TextFileKi
   bool first_line_ended = false;
   for (bool more = true; more;) {
     const std::size_t start = text.size();
-    text.resize(start + kBlock);
-    in.read(text.data() + start, static_cast<std::streamsize>(kBlock));
-    const auto got = static_cast<std::size_t>(in.gcount());
-    text.resize(start + got);
-    if (in.bad()) fail_at(path, 0, fmt::format("read error after {} bytes", start + got));
+    const std::size_t got = append_block(in, text, path);
     if (text.size() > kind.max_bytes) too_large(path, kind, 0);
     first_line_ended = first_line_ended || text.find('\n', start) != std::string::npos;
     if (!first_line_ended && text.size() > text_kind::kMaxRecordLine) too_long_line(path, 1, kind);

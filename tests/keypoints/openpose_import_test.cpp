@@ -4,6 +4,8 @@
 #include "hypotrack/keypoints/openpose_import.hpp"
 
 #include <gtest/gtest.h>
+
+#include "error_of.hpp"
 #include <unistd.h>
 
 #include <fmt/format.h>
@@ -150,15 +152,6 @@ TEST(OpenPoseImport, HypotracksOwnFilesRoundTrip) {
     for (int f = 0; f < 3; ++f)
       expect_same(clip.views[static_cast<std::size_t>(v)][static_cast<std::size_t>(f)],
                   real.views[static_cast<std::size_t>(v)][static_cast<std::size_t>(f)]);
-}
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
 }
 
 TEST(OpenPoseImport, BadFilesAreOneLineErrorsNamingTheFile) {

@@ -4,6 +4,8 @@
 #include "hypotrack/eval/reproject.hpp"
 
 #include <gtest/gtest.h>
+
+#include "error_of.hpp"
 #include <unistd.h>
 
 #include <algorithm>
@@ -115,15 +117,6 @@ TEST(Reproject, TheTrueMotionIsZeroAndAShiftIsItsShareOfTheHeight) {
   // Along the side camera's line of sight the same shift is mostly depth: far less.
   const ReprojectReport side = reproject_keypoints(s.dir / "shifted", s.keypoints, s.calib, {"2"});
   EXPECT_LT(side.cameras[0].all.median_pct, 0.25 * shifted.cameras[0].all.median_pct);
-}
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
 }
 
 TEST(Reproject, BadInputsAreOneLineErrors) {

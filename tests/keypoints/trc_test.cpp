@@ -4,6 +4,8 @@
 #include "hypotrack/io/trc.hpp"
 
 #include <gtest/gtest.h>
+
+#include "error_of.hpp"
 #include <unistd.h>
 
 #include <cmath>
@@ -29,15 +31,6 @@ fs::path fresh_dir(const std::string& name) {
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
-}
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
 }
 
 MarkerSequence walk_markers() {
