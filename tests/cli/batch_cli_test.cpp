@@ -38,7 +38,7 @@ protected:
     static const fs::path cache = fs::temp_directory_path() / fmt::format("hypotrack_batch_synth_{}", ::getpid());
     std::string yaml =
         "defaults: {optimizer: pso, optimizer-options: {particles: 8, generations: 2}, backend: embree, work-size: 64x48,\n"
-        "           empty-frames: 2, seed: 3}\nsequences:\n";
+        "           keypoints: none, empty-frames: 2, seed: 3}\nsequences:\n";
     for (int s = 0; s < sequences; ++s) {
       const bool last = s == sequences - 1;
       // The longer last sequence always starts at frame 707 (the person well in view of both
@@ -64,7 +64,7 @@ protected:
   void track_as_manifest(const std::string& videos, const std::string& extra, const fs::path& out, int empty = k_empty) {
     const auto seq = dir_ / "seq0";
     run_json(fmt::format("track --video {} --calib {} --init-bvh {}:{} --frames 2:12:2 --empty-frames {} --backend embree "
-                         "--work-size 64x48 --optimizer pso --optimizer-options '{{\"particles\": 8, \"generations\": 2}}' "
+                         "--keypoints none --work-size 64x48 --optimizer pso --optimizer-options '{{\"particles\": 8, \"generations\": 2}}' "
                          "--seed 3 {} --out {} --json",
                          videos, quoted(seq / "calib.yaml"), (seq / "truth.bvh").string(), k_empty, empty, extra, quoted(out)));
   }
@@ -290,7 +290,7 @@ TEST_F(BatchCliTest, AMedianStartThatHoldsThePersonSaysSo) {
   const auto held = track_test::make_synthetic_sequence(dir_ / "held", 2, 5, 160, 120, 700, 4, 0);
   const auto manifest_held = write(
       "held.yaml", fmt::format("defaults: {{optimizer: c2f, optimizer-options: {{samples_per_dof: 2, beam: 1, gradient_iterations: 1}},\n"
-                               "           backend: embree, work-size: 80x60, overlays: false}}\n"
+                               "           backend: embree, keypoints: none, work-size: 80x60, overlays: false}}\n"
                                "sequences:\n  - {{name: held, videos: ['{}', '{}'], calib: '{}', init: '{}:0', frames: '0:5'}}\n",
                                held.videos[0].string(), held.videos[1].string(), held.calib.string(), held.truth.string()));
   const auto warned = run("batch " + quoted(manifest_held) + " --out " + quoted(dir_ / "c") + " --json");
@@ -324,7 +324,7 @@ TEST_F(BatchCliTest, OnBadFramePredictsOrStopsAsTrackDoes) {
   const std::string sequence =
       "{{name: {}, videos: [bad/cam1.mp4, bad/cam2.mp4], calib: bad/calib.yaml, init: \"bad/truth.bvh:2\", frames: \"2:\"{}}}";
   const auto manifest = write("bad.yaml", "defaults: {optimizer: pso, optimizer-options: {particles: 8, generations: 2}, backend: embree,\n"
-                                          "           work-size: 80x60, empty-frames: 2, seed: 3, on-bad-frame: predict}\nsequences:\n  - " +
+                                          "           keypoints: none, work-size: 80x60, empty-frames: 2, seed: 3, on-bad-frame: predict}\nsequences:\n  - " +
                                               fmt::format(fmt::runtime(sequence), "predicted", "") + "\n  - " +
                                               fmt::format(fmt::runtime(sequence), "stopped", ", options: {on-bad-frame: stop}") + "\n");
   const std::string every = " --checkpoint-every 1 --checkpoint-seconds 0 --json";
@@ -340,7 +340,7 @@ TEST_F(BatchCliTest, OnBadFramePredictsOrStopsAsTrackDoes) {
   EXPECT_EQ(summary["corrupt_frames"], nlohmann::json::parse(R"([{"frame": 5, "video": ")" + bad + R"("}])"));
 
   run_json(fmt::format("track --video {} {} --calib {} --init-bvh {}:2 --frames 2: --empty-frames 2 --backend embree --work-size 80x60 "
-                       "--optimizer pso --optimizer-options '{{\"particles\": 8, \"generations\": 2}}' --seed 3 --on-bad-frame predict "
+                       "--keypoints none --optimizer pso --optimizer-options '{{\"particles\": 8, \"generations\": 2}}' --seed 3 --on-bad-frame predict "
                        "--out {} --json",
                        quoted(bad), quoted(dir_ / "bad" / "cam2.mp4"), quoted(dir_ / "bad" / "calib.yaml"),
                        (dir_ / "bad" / "truth.bvh").string(), quoted(dir_ / "t")));

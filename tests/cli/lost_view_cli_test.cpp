@@ -26,7 +26,7 @@ protected:
   static void SetUpTestSuite() { make_sequence("hypotrack_lost_view_cli"); }
   std::string args(const std::filesystem::path& second_video, const std::filesystem::path& out) const {
     return fmt::format("track --video {} {} --calib {} --init-bvh {}:0 --frames {}:{} --empty-frames {} --backend embree "
-                       "--work-size 80x60 --no-overlays --json --out {}",
+                       "--keypoints none --work-size 80x60 --no-overlays --json --out {}",
                        quoted(seq_->videos[0]), quoted(second_video), quoted(seq_->calib), quoted(seq_->truth),
                        seq_->empty_frames, seq_->empty_frames + seq_->frames, seq_->empty_frames, quoted(out));
   }

@@ -18,21 +18,23 @@ namespace {
 class TrackCli : public SequenceCliTest<2, 3> {
 protected:
   static void SetUpTestSuite() { make_sequence("hypotrack_track_cli"); }
-  // Everything but the output folder.
-  std::string args(const std::string& extra = "") const {
-    return fmt::format("track --video {} {} --calib {} --init-bvh {}:0 --frames {}:{} --empty-frames {} --backend embree {}",
+  // Everything but the output folder. The keypoint cue is off but where a test gives it: the
+  // detector has its own tests, and the image cues' tests do not wait for it.
+  std::string args(const std::string& extra = "", const std::string& keypoints = "--keypoints none") const {
+    return fmt::format("track --video {} {} --calib {} --init-bvh {}:0 --frames {}:{} --empty-frames {} --backend embree {} {}",
                        quoted(seq_->videos[0]), quoted(seq_->videos[1]), quoted(seq_->calib), quoted(seq_->truth),
-                       seq_->empty_frames, seq_->empty_frames + seq_->frames, seq_->empty_frames, extra);
+                       seq_->empty_frames, seq_->empty_frames + seq_->frames, seq_->empty_frames, keypoints, extra);
   }
 };
 
-// --keypoints detect runs MoveNet in every view and frame, scores the keypoint term and writes
-// the detections as the keypoints command does; the same folder given back as --keypoints DIR
-// is read, and scores the same terms; a folder without the range's frames is refused.
-TEST_F(TrackCli, KeypointsDetectedOrRead) {
+// By default track runs MoveNet in every view and frame (--keypoints detect), scores the
+// keypoint term and writes the detections as the keypoints command does; the same folder given
+// back as --keypoints DIR is read, and scores the same terms; a folder without the range's
+// frames is refused.
+TEST_F(TrackCli, KeypointsDetectedByDefaultOrRead) {
   const std::string common = "--optimizer pso --hypotheses 8 --work-size 80x60 --no-fit-shape --no-overlays --json --out ";
   const auto detected = dir_ / "kp_detect";
-  const auto r = run(args("--keypoints detect --keypoint-model lightning " + common + quoted(detected)));
+  const auto r = run(args("--keypoint-model lightning " + common + quoted(detected), ""));
   ASSERT_EQ(r.rc, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["keypoints"], "detect");
@@ -46,7 +48,7 @@ TEST_F(TrackCli, KeypointsDetectedOrRead) {
   for (const auto& line : lines) EXPECT_LT(line["terms"]["keypoint"].get<double>(), 0.0) << line["frame"];
 
   const auto read = dir_ / "kp_read";
-  const auto again = run(args("--keypoints " + quoted(detected / "keypoints") + " " + common + quoted(read)));
+  const auto again = run(args(common + quoted(read), "--keypoints " + quoted(detected / "keypoints")));
   ASSERT_EQ(again.rc, 0) << again.err;
   const auto read_lines = track_test::read_jsonl(read / "frames.jsonl");
   ASSERT_EQ(read_lines.size(), lines.size());
@@ -59,7 +61,7 @@ TEST_F(TrackCli, KeypointsDetectedOrRead) {
   std::filesystem::copy(detected / "keypoints", partial, std::filesystem::copy_options::recursive);
   const int last = seq_->empty_frames + seq_->frames - 1;
   std::filesystem::remove(openpose_json_path(partial, 2, last));
-  const auto missing = run(args("--keypoints " + quoted(partial) + " " + common + quoted(dir_ / "kp_short")));
+  const auto missing = run(args(common + quoted(dir_ / "kp_short"), "--keypoints " + quoted(partial)));
   EXPECT_EQ(missing.rc, 1);
   EXPECT_NE(missing.err.find("cam2: no keypoints of frame " + std::to_string(last)), std::string::npos) << missing.err;
   EXPECT_FALSE(std::filesystem::exists(dir_ / "kp_short"));
@@ -109,7 +111,7 @@ TEST_F(TrackCli, TracksWithJsonSummary) {
 TEST_F(TrackCli, TracksASubsetOfTheCalibrationsCameras) {
   const auto track = [&](const std::string& cameras, const std::filesystem::path& out) {
     return run(fmt::format("track --video {} --calib {} --cameras {} --init-bvh {}:0 --frames {}:{} --empty-frames {} "
-                           "--backend embree --optimizer pso --hypotheses 8 --work-size 80x60 --json --out {}",
+                           "--backend embree --keypoints none --optimizer pso --hypotheses 8 --work-size 80x60 --json --out {}",
                            quoted(seq_->videos[1]), quoted(seq_->calib), cameras, quoted(seq_->truth), seq_->empty_frames,
                            seq_->empty_frames + seq_->frames, seq_->empty_frames, quoted(out)));
   };
@@ -188,8 +190,8 @@ TEST_F(TrackCli, EvalOracleFitsTheTruthInTheTrackersSpace) {
 // mostly not foreground: one warning that says why and what to give.
 TEST_F(TrackCli, WarnsWhenTheMedianBackgroundHoldsThePerson) {
   const auto median = [&](const track_test::SyntheticSequence& s, int first, const std::string& out) {
-    return run(fmt::format("track --video {} {} --calib {} --init-bvh {}:0 --frames {}:{} --backend embree --work-size 80x60 "
-                           "--optimizer c2f --optimizer-options '{{\"samples_per_dof\":2,\"beam\":1,\"gradient_iterations\":1}}' "
+    return run(fmt::format("track --video {} {} --calib {} --init-bvh {}:0 --frames {}:{} --backend embree --keypoints none "
+                           "--work-size 80x60 --optimizer c2f --optimizer-options '{{\"samples_per_dof\":2,\"beam\":1,\"gradient_iterations\":1}}' "
                            "--no-overlays --json --out {}",
                            quoted(s.videos[0]), quoted(s.videos[1]), quoted(s.calib), quoted(s.truth), first,
                            first + s.frames, quoted(dir_ / out)));
@@ -248,7 +250,7 @@ TEST_F(TrackCli, TracksWithTheBodyMappingGiven) {
   const auto bent = write("bent.json", R"({"dofs": {"LeftKnee.hinge": 20}})");
   const auto from_json = [&](const std::filesystem::path& body, const std::filesystem::path& out) {
     return fmt::format("track --video {} {} --calib {} --init {} --skeleton {} --body {} --frames {}:{} --empty-frames {} "
-                       "--backend embree {}{}",
+                       "--backend embree --keypoints none {}{}",
                        quoted(seq_->videos[0]), quoted(seq_->videos[1]), quoted(seq_->calib), quoted(bent), quoted(seq_->truth),
                        quoted(body), seq_->empty_frames, seq_->empty_frames + 1, seq_->empty_frames, common, quoted(out));
   };
@@ -277,7 +279,7 @@ TEST_F(TrackCli, LearnsTheBackgroundFromTheEmptySceneGiven) {
     scenes.push_back(quoted(folder));
   }
   const auto track = [&](const std::string& background, const std::string& out_name) {
-    return fmt::format("track --video {} {} --calib {} --init-bvh {}:0 --frames {}:{} --backend embree {} "
+    return fmt::format("track --video {} {} --calib {} --init-bvh {}:0 --frames {}:{} --backend embree --keypoints none {} "
                        "--optimizer pso --hypotheses 8 --work-size 80x60 --no-overlays --json --out {}",
                        quoted(seq_->videos[0]), quoted(seq_->videos[1]), quoted(seq_->calib), quoted(seq_->truth),
                        seq_->empty_frames, seq_->empty_frames + seq_->frames, background, quoted(dir_ / out_name));

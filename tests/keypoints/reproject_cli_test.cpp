@@ -26,7 +26,7 @@ protected:
 TEST_F(ReprojectCli, TrackWritesMarkersTrcAndReprojectsOntoItsOwnKeypoints) {
   const auto out = dir_ / "out";
   const auto r = run(fmt::format("track --video {} {} --calib {} --init-bvh {}:0 --frames {}:{} --empty-frames {} --backend embree "
-                                 "--optimizer apf --hypotheses 20 --work-size 80x60 --no-overlays --json --out {}",
+                                 "--keypoints none --optimizer apf --hypotheses 20 --work-size 80x60 --no-overlays --json --out {}",
                                  quoted(seq_->videos[0]), quoted(seq_->videos[1]), quoted(seq_->calib), quoted(seq_->truth),
                                  seq_->empty_frames, seq_->empty_frames + seq_->frames, seq_->empty_frames, quoted(out)));
   ASSERT_EQ(r.rc, 0) << r.err;

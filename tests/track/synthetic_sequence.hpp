@@ -94,6 +94,7 @@ inline TrackJob sequence_job(const SyntheticSequence& seq, const std::filesystem
   j.options.backend = backend;
   j.options.empty_frames = seq.empty_frames;
   j.overlays = false;
+  j.keypoints = "none";   // the image cues alone; the keypoint cue has its own tests
   j.progress = false;
   return j;
 }

@@ -96,7 +96,7 @@ protected:
     const fs::path seq = sequence();
     return {"track", "--video", (seq / "cam1.mp4").string(), (seq / "cam2.mp4").string(), "--calib", (seq / "calib.yaml").string(), "--init-bvh",
             (seq / "truth.bvh").string() + ":2", "--frames", "2:", "--empty-frames", "2", "--backend", "embree",
-            "--optimizer", "pso", "--optimizer-options", R"({"particles": 8, "generations": 2})", "--out", out.string()};
+            "--keypoints", "none", "--optimizer", "pso", "--optimizer-options", R"({"particles": 8, "generations": 2})", "--out", out.string()};
   }
 
   fs::path dir_;

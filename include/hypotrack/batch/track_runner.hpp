@@ -52,10 +52,8 @@ struct RunOptions {
   double max_error_mm = 0;            // with ground truth: a frame's MPJPE above it fails the run as a lost track; 0: no limit
   // The keypoint cue's 2D keypoints: "detect" (MoveNet on every frame of every view, in a crop
   // about the tracker's projected estimate; written to keypoints/cam<K>/), "none" (no keypoint
-  // cue), or a folder of OpenPose-format files made elsewhere (read_keypoints). Not yet "detect"
-  // by default: with the body's keypoints not fitted to MoveNet's, the cue tracks worse
-  // (docs/keypoints.md, "In track").
-  std::string keypoints = "none";
+  // cue), or a folder of OpenPose-format files made elsewhere (read_keypoints).
+  std::string keypoints = "detect";
   std::string keypoint_model = "thunder";   // MoveNet's, for "detect"
   void validate() const;              // throws Error naming the option
 };
@@ -79,8 +77,8 @@ void visit_run_options(O& o, Visit&& visit) {
                     {}, OptionRange{0}, {}, false},
         o.max_error_mm);
   visit(OptionField{"keypoints",
-                    "the keypoint cue's 2D keypoints: none (no keypoint cue), detect (MoveNet on each frame, about the "
-                    "projected estimate), or a folder of OpenPose-format keypoint files (docs/keypoints.md)",
+                    "the keypoint cue's 2D keypoints: detect (MoveNet on each frame, about the projected estimate), "
+                    "none (no keypoint cue), or a folder of OpenPose-format keypoint files (docs/keypoints.md)",
                     {}, {}, {}, false},
         o.keypoints);
   visit(OptionField{"keypoint-model", "the MoveNet model that keypoints: detect runs", {"thunder", "lightning"}, {}, {}, false},
