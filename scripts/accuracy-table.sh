@@ -14,9 +14,10 @@
 # instead: the moving street video behind the person (../shared/data/video/opencv/vtest.avi), no empty frame,
 # 50 frames from each of the motion's starts, seeds 1 2 3. Each is also an environment variable:
 #   BACKGROUND (a video or image), EMPTY (leading empty frames), FRAMES (per clip), STARTS=all.
+# MOTIONS (default "salsa jumps walk_iclone") picks some of the motions.
 # FROM_TRUTH=1 starts every frame's search from its true pose (track --search-from-truth --truth):
 # the rows are then how far the likelihood's peak lies from the truth (docs/tracking.md).
-# Usage: [USER_CONDITIONS=1] [SIZE=WxH] [VIEWS=...] [SEEDS=...] [FROM_TRUTH=1] scripts/accuracy-table.sh [OUT [TRACK_ARGS...]]
+# Usage: [USER_CONDITIONS=1] [SIZE=WxH] [VIEWS=...] [SEEDS=...] [MOTIONS=...] [FROM_TRUTH=1] scripts/accuracy-table.sh [OUT [TRACK_ARGS...]]
 # (default OUT /tmp/hypotrack-accuracy); TRACK_ARGS go to every track command. HYPOTRACK names
 # another binary (default build/hypotrack).
 set -euo pipefail
@@ -68,6 +69,7 @@ echo "|---|---|---|---|---|---|---|---|---|"
 # Each motion from its first start (and with STARTS=all from every start), `count` frames.
 clip() {  # name bvh step start...
   local name=$1 bvh=$2 step=$3 start; shift 3
+  [[ " ${MOTIONS:-salsa jumps walk_iclone} " == *" $name "* ]] || return 0
   [[ ${STARTS:-first} == all ]] || set -- "$1"
   for start in "$@"; do
     run "$name@$start" "$bvh" "$start:$((start + count * step)):$step"

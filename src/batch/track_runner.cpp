@@ -130,19 +130,20 @@ class KeypointSource {
   // The keypoints of video frame `index` in every view, in the videos' pixels.
   std::vector<KeypointFrame> frame(std::span<const cv::Mat> frames, int index, const Tracker& tracker) {
     std::vector<KeypointFrame> out(frames.size());
-    for (std::size_t v = 0; v < frames.size(); ++v) {
-      if (clip_) {
-        const KeypointFrame* given = clip_->find(static_cast<int>(v), index);
-        if (given == nullptr)
-          throw Error(fmt::format("{}: no keypoints of frame {} (the folder holds frames {} to {})", dir_.string(), index,
-                                  clip_->first_frame, clip_->first_frame + clip_->views[v].size() - 1));
-        out[v] = *given;
-        continue;
+    if (detector_) {
+      const std::vector<KeypointSet> found = detect_about_estimate(*detector_, tracker, frames);
+      for (std::size_t v = 0; v < frames.size(); ++v) {
+        write_openpose_json(openpose_json_path(dir_, static_cast<int>(v) + 1, index), std::span(&found[v], 1));
+        out[v].people = {found[v]};
       }
-      const KeypointSet predicted = tracker.projected_keypoints(static_cast<int>(v));
-      const KeypointSet found = detector_->detect(frames[v], crop_from_keypoints(predicted, frames[v].size()));
-      write_openpose_json(openpose_json_path(dir_, static_cast<int>(v) + 1, index), std::span(&found, 1));
-      out[v].people = {found};
+      return out;
+    }
+    for (std::size_t v = 0; v < frames.size(); ++v) {
+      const KeypointFrame* given = clip_->find(static_cast<int>(v), index);
+      if (given == nullptr)
+        throw Error(fmt::format("{}: no keypoints of frame {} (the folder holds frames {} to {})", dir_.string(), index,
+                                clip_->first_frame, clip_->first_frame + clip_->views[v].size() - 1));
+      out[v] = *given;
     }
     return out;
   }

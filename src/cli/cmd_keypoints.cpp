@@ -101,7 +101,7 @@ const CommandRegistrar registrar(72, [](CLI::App& app) {
     OutputFolder folder(o->out, "keypoints", o->force);
     const int V = static_cast<int>(videos.size());
     for (int v = 1; v <= V; ++v) create_output_folder(openpose_json_path(folder.path(), v, 0).parent_path());
-    std::vector<KeypointFollower> followers(static_cast<std::size_t>(V), KeypointFollower(detector));
+    KeypointFollower follower(detector, std::vector<std::optional<CropSquare>>(static_cast<std::size_t>(V)));
     MultiViewReader reader(videos, range);
     std::optional<Overlays> overlays;
     if (o->overlay) overlays.emplace(folder.path(), reader);
@@ -114,8 +114,9 @@ const CommandRegistrar registrar(72, [](CLI::App& app) {
       TempFolder::throw_if_interrupted();
       // The next frame decodes on another core while Node runs on this one.
       std::future<bool> ahead = std::async(std::launch::async, [&] { return reader.read(next, next_index); });
+      const std::vector<KeypointSet> found = follower.next(frames);
       for (int v = 0; v < V; ++v) {
-        const KeypointSet k = followers[static_cast<std::size_t>(v)].next(frames[static_cast<std::size_t>(v)]);
+        const KeypointSet& k = found[static_cast<std::size_t>(v)];
         for (int i = 0; i < kCocoKeypointCount; ++i) confidence[static_cast<std::size_t>(i)] += k[static_cast<std::size_t>(i)].confidence;
         write_openpose_json(openpose_json_path(folder.path(), v + 1, index), std::span<const KeypointSet>(&k, 1));
         if (overlays) overlays->write(v, frames[static_cast<std::size_t>(v)], k);
@@ -146,6 +147,7 @@ const CommandRegistrar registrar(72, [](CLI::App& app) {
         {"frames", done},
         {"view_frames", view_frames},
         {"inferences", detector.inferences()},
+        {"processes", detector.processes()},
         {"startup_s", startup_s},
         {"ms_per_view_frame", 1000.0 * loop_s / view_frames},
         {"view_frames_per_second", view_frames / loop_s},

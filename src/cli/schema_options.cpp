@@ -39,8 +39,8 @@ std::shared_ptr<SchemaFlags> SchemaFlags::run(CLI::App& cmd) {
 
 std::shared_ptr<SchemaFlags> SchemaFlags::bench(CLI::App& cmd) {
   auto flags = std::make_shared<SchemaFlags>();
-  const TrackerOptions defaults;
-  visit_tracker_options(defaults, adder(*flags, cmd, "track-", true));
+  const batch::RunOptions defaults;
+  batch::visit_run_options(defaults, adder(*flags, cmd, "track-", true));
   return flags;
 }
 

@@ -13,6 +13,7 @@
 #include <cstring>
 #include <opencv2/imgproc.hpp>
 #include <string>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -138,44 +139,56 @@ fs::path keypoints_package_dir() {
 
 KeypointDetector::KeypointDetector(DetectorOptions options)
     : options_(options), input_size_(movenet_input_size(options.model)) {
+  if (options_.processes < 0 || options_.processes > kMaxDetectorProcesses)
+    throw Error(fmt::format("keypoints: {} detector processes: give 0 (one per core) to {}", options_.processes,
+                            kMaxDetectorProcesses));
   const fs::path dir = keypoints_package_dir();
   check_package(dir, options_.model);
   const fs::path node = find_on_path("node");
   if (node.empty())
     throw Error("keypoints: no 'node' on PATH: the detector runs MoveNet in Node.js; install Node.js and npm with "
                 "'bash scripts/setup.sh' (Debian: apt-get install nodejs npm)");
-  process_ = std::make_unique<ChildProcess>(node, std::vector<std::string>{(dir / "movenet.js").string(),
-                                                                           std::string(movenet_model_name(options_.model))},
-                                            "keypoints: node movenet.js");
-  char ready[8];
-  process_->read(ready, sizeof ready, options_.timeout_s);
-  std::uint32_t size = 0;
-  std::memcpy(&size, ready + 4, 4);
-  if (std::memcmp(ready, "MVNT", 4) != 0 || size != static_cast<std::uint32_t>(input_size_))
-    throw Error(fmt::format("keypoints: {} answered no MoveNet {} ready header", (dir / "movenet.js").string(),
-                            movenet_model_name(options_.model)));
+  const int processes = options_.processes > 0 ? options_.processes
+                                               : std::clamp(static_cast<int>(std::thread::hardware_concurrency()), 1,
+                                                            kMaxDetectorProcesses);
+  // Every process loads the model at once; then each must say it is ready.
+  for (int k = 0; k < processes; ++k)
+    workers_.push_back({std::make_unique<ChildProcess>(node, std::vector<std::string>{(dir / "movenet.js").string(),
+                                                                                      std::string(movenet_model_name(options_.model))},
+                                                       "keypoints: node movenet.js"),
+                        {}});
+  for (Worker& worker : workers_) {
+    char ready[8];
+    worker.process->read(ready, sizeof ready, options_.timeout_s);
+    std::uint32_t size = 0;
+    std::memcpy(&size, ready + 4, 4);
+    if (std::memcmp(ready, "MVNT", 4) != 0 || size != static_cast<std::uint32_t>(input_size_))
+      throw Error(fmt::format("keypoints: {} answered no MoveNet {} ready header", (dir / "movenet.js").string(),
+                              movenet_model_name(options_.model)));
+  }
 }
 
 KeypointDetector::~KeypointDetector() = default;
 
-KeypointSet KeypointDetector::infer(const cv::Mat& bgr, const CropSquare& crop) {
+void KeypointDetector::send(Worker& worker, const cv::Mat& bgr, const CropSquare& crop) {
   CV_Assert(bgr.type() == CV_8UC3 && crop.size > 0);
   // The crop sampled bilinearly at the input's pixel centres, black outside the image, as
   // MoveNet's own crop-and-resize does: input pixel u's centre is the image's crop.x - 0.5 +
   // (u + 0.5) * a in pixel-centre coordinates.
   const double a = static_cast<double>(crop.size) / input_size_;
   const cv::Matx23d input_to_image(a, 0, crop.x + 0.5 * a - 0.5, 0, a, crop.y + 0.5 * a - 0.5);
-  cv::warpAffine(bgr, input_, input_to_image, cv::Size(input_size_, input_size_), cv::INTER_LINEAR | cv::WARP_INVERSE_MAP,
+  cv::warpAffine(bgr, worker.input, input_to_image, cv::Size(input_size_, input_size_), cv::INTER_LINEAR | cv::WARP_INVERSE_MAP,
                  cv::BORDER_CONSTANT, cv::Scalar::all(0));
-  cv::cvtColor(input_, input_, cv::COLOR_BGR2RGB);
-  const cv::Mat& input = input_;
+  cv::cvtColor(worker.input, worker.input, cv::COLOR_BGR2RGB);
   const std::uint32_t header[2] = {static_cast<std::uint32_t>(input_size_), static_cast<std::uint32_t>(input_size_)};
-  const auto start = std::chrono::steady_clock::now();
-  process_->write(header, sizeof header, options_.timeout_s);
-  process_->write(input.data, input.total() * input.elemSize(), options_.timeout_s);
+  worker.process->write(header, sizeof header, options_.timeout_s);
+  // Node takes the whole request before it infers, so this returns as that inference starts.
+  worker.process->write(worker.input.data, worker.input.total() * worker.input.elemSize(), options_.timeout_s);
+}
+
+KeypointSet KeypointDetector::receive(Worker& worker, const CropSquare& crop) {
   float answer[kCocoKeypointCount * 3];
-  process_->read(answer, sizeof answer, options_.timeout_s);
-  inference_ms_ += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  worker.process->read(answer, sizeof answer, options_.timeout_s);
   ++inferences_;
   // (y, x) from 0 to 1 over the input's edges, to the image's pixel centres.
   KeypointSet out;
@@ -187,17 +200,57 @@ KeypointSet KeypointDetector::infer(const cv::Mat& bgr, const CropSquare& crop) 
   return out;
 }
 
-KeypointSet KeypointDetector::detect(const cv::Mat& bgr, const std::optional<CropSquare>& crop, const cv::Mat& foreground) {
-  if (crop) return infer(bgr, *crop);
-  const CropSquare first = crop_from_mask(foreground).value_or(whole_image_crop(bgr.size()));
-  const KeypointSet found = infer(bgr, first);
-  const std::optional<CropSquare> refined = crop_from_keypoints(found, bgr.size());
-  return refined && *refined != first ? infer(bgr, *refined) : found;
+std::vector<KeypointSet> KeypointDetector::infer(std::span<const cv::Mat> bgr, std::span<const CropSquare> crops) {
+  CV_Assert(bgr.size() == crops.size());
+  std::vector<KeypointSet> out(bgr.size());
+  const auto start = std::chrono::steady_clock::now();
+  // A round of one request per process, then their answers, until every image is done.
+  for (std::size_t first = 0; first < bgr.size(); first += workers_.size()) {
+    const std::size_t count = std::min(workers_.size(), bgr.size() - first);
+    for (std::size_t k = 0; k < count; ++k) send(workers_[k], bgr[first + k], crops[first + k]);
+    for (std::size_t k = 0; k < count; ++k) out[first + k] = receive(workers_[k], crops[first + k]);
+  }
+  inference_ms_ += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  return out;
 }
 
-KeypointSet KeypointFollower::next(const cv::Mat& bgr, const cv::Mat& foreground) {
-  const KeypointSet found = detector_->detect(bgr, crop_, foreground);
-  crop_ = crop_from_keypoints(found, bgr.size());
+KeypointSet KeypointDetector::infer(const cv::Mat& bgr, const CropSquare& crop) {
+  return infer(std::span(&bgr, 1), std::span(&crop, 1)).front();
+}
+
+std::vector<KeypointSet> KeypointDetector::detect(std::span<const cv::Mat> bgr, std::span<const std::optional<CropSquare>> crops,
+                                                  std::span<const cv::Mat> foregrounds) {
+  CV_Assert(bgr.size() == crops.size() && (foregrounds.empty() || foregrounds.size() == bgr.size()));
+  std::vector<CropSquare> first(bgr.size());
+  for (std::size_t i = 0; i < bgr.size(); ++i)
+    first[i] = crops[i] ? *crops[i] : crop_from_mask(foregrounds.empty() ? cv::Mat() : foregrounds[i]).value_or(whole_image_crop(bgr[i].size()));
+  std::vector<KeypointSet> found = infer(bgr, first);
+  // A second pass where a first one without a given crop found the person somewhere else.
+  std::vector<std::size_t> again;
+  std::vector<cv::Mat> again_images;
+  std::vector<CropSquare> again_crops;
+  for (std::size_t i = 0; i < bgr.size(); ++i) {
+    if (crops[i]) continue;
+    const std::optional<CropSquare> refined = crop_from_keypoints(found[i], bgr[i].size());
+    if (!refined || *refined == first[i]) continue;
+    again.push_back(i);
+    again_images.push_back(bgr[i]);
+    again_crops.push_back(*refined);
+  }
+  const std::vector<KeypointSet> refound = infer(again_images, again_crops);
+  for (std::size_t k = 0; k < again.size(); ++k) found[again[k]] = refound[k];
+  return found;
+}
+
+KeypointSet KeypointDetector::detect(const cv::Mat& bgr, const std::optional<CropSquare>& crop, const cv::Mat& foreground) {
+  return detect(std::span(&bgr, 1), std::span(&crop, 1), foreground.empty() ? std::span<const cv::Mat>{} : std::span(&foreground, 1))
+      .front();
+}
+
+std::vector<KeypointSet> KeypointFollower::next(std::span<const cv::Mat> frames, std::span<const cv::Mat> foregrounds) {
+  CV_Assert(frames.size() == crops_.size());
+  std::vector<KeypointSet> found = detector_->detect(frames, crops_, foregrounds);
+  for (std::size_t v = 0; v < frames.size(); ++v) crops_[v] = crop_from_keypoints(found[v], frames[v].size());
   return found;
 }
 

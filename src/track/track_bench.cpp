@@ -1,8 +1,11 @@
 #include "hypotrack/track/track_bench.hpp"
 
+#include <chrono>
 #include <fmt/format.h>
+#include <optional>
 
 #include "hypotrack/io/bvh.hpp"
+#include "hypotrack/keypoints/detector.hpp"
 #include "hypotrack/likelihood/synthetic.hpp"
 #include "hypotrack/render/framing.hpp"
 #include "hypotrack/render/workload.hpp"
@@ -24,6 +27,10 @@ void TrackBenchOptions::validate() const {
   // Every view's frames are rendered first and held, 3 bytes a pixel.
   check_memory(fmt::format("bench --track: {} frames of {} views at {}x{}", frames + empty_frames, views, size.width, size.height),
                static_cast<double>(frames + empty_frames) * views * size.width * size.height * 3.0);
+  if (keypoints != "detect" && keypoints != "none")
+    throw Error(fmt::format("bench --track: keypoints '{}': give detect or none (a folder of keypoints belongs to a real clip)",
+                            keypoints));
+  parse_movenet_model(keypoint_model);
   tracker.validate();
 }
 
@@ -66,13 +73,26 @@ nlohmann::json bench_track(const TrackBenchOptions& o) {
   init.source = fmt::format("{}:{}", motion_path.filename().string(), o.first);
   Tracker tracker(init, cameras, o.tracker);
   tracker.initialise_background(empty, BackgroundInit::Mean);
+  std::optional<KeypointDetector> detector;
+  if (o.keypoints == "detect") detector.emplace(DetectorOptions{parse_movenet_model(o.keypoint_model)});
 
-  double observe = 0, render = 0, search = 0, appearance = 0, total = 0, error = 0;
+  double keypoints = 0, observe = 0, render = 0, search = 0, appearance = 0, total = 0, error = 0;
   long long hypotheses = 0;
   for (int f = 0; f < o.frames; ++f) {
-    const FrameRecord r = tracker.track(images[static_cast<std::size_t>(f)], f);
+    const std::vector<cv::Mat>& frames = images[static_cast<std::size_t>(f)];
+    double keypoint_ms = 0;
+    if (detector) {
+      const auto k0 = std::chrono::steady_clock::now();
+      std::vector<KeypointFrame> found;
+      for (KeypointSet& person : detect_about_estimate(*detector, tracker, frames)) found.push_back(KeypointFrame{{person}});
+      tracker.set_keypoints(found);
+      keypoint_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - k0).count();
+    }
+    const FrameRecord r = tracker.track(frames, f);
     error += mpjpe_mm(r.markers, humaneva_markers(walk.skeleton, body, truth.motion.frame(f)));
     if (f == 0) continue;   // the given pose: no search to time
+    keypoints += keypoint_ms;
+    total += keypoint_ms;
     observe += r.observe_ms;
     render += r.render_ms;
     search += r.search_ms;
@@ -95,12 +115,15 @@ nlohmann::json bench_track(const TrackBenchOptions& o) {
           {"frames_per_second", total > 0 ? 1000.0 * searched / total : 0.0},
           {"hypotheses_per_second", total > 0 ? 1000.0 * static_cast<double>(hypotheses) / total : 0.0},
           {"hypotheses_per_frame", static_cast<double>(hypotheses) / searched},
+          {"keypoints", o.keypoints},
+          {"keypoint_model", o.keypoint_model},
           {"ms_per_frame",
-           {{"observation", observe / searched},
+           {{"keypoints", keypoints / searched},
+            {"observation", observe / searched},
             {"rendering", render / searched},
             {"host_search", search / searched},
             {"appearance", appearance / searched},
-            {"other", (total - observe - render - search - appearance) / searched},
+            {"other", (total - keypoints - observe - render - search - appearance) / searched},
             {"total", total / searched}}},
           {"mpjpe_mm", error / o.frames},
           {"peak_rss_mib", peak_rss_mib()}};

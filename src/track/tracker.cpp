@@ -8,6 +8,7 @@
 #include <limits>
 #include <utility>
 
+#include "hypotrack/keypoints/detector.hpp"
 #include "hypotrack/render/batch_setup.hpp"
 #include "hypotrack/track/options_schema.hpp"
 #include "hypotrack/util/error.hpp"
@@ -430,6 +431,13 @@ KeypointSet Tracker::projected_keypoints(int view) const {
     out[static_cast<std::size_t>(k)] = {static_cast<float>(uv.x - 0.5), static_cast<float>(uv.y - 0.5), 1.0f};
   }
   return out;
+}
+
+std::vector<KeypointSet> detect_about_estimate(KeypointDetector& detector, const Tracker& tracker, std::span<const cv::Mat> frames) {
+  std::vector<std::optional<CropSquare>> crops;
+  for (std::size_t v = 0; v < frames.size(); ++v)
+    crops.push_back(crop_from_keypoints(tracker.projected_keypoints(static_cast<int>(v)), frames[v].size()));
+  return detector.detect(frames, crops);
 }
 
 void Tracker::refit_keypoints() {

@@ -61,6 +61,33 @@ TEST(Detector, LightningFindsTheHandCheckedKeypoints) {
   expect_near_hand_checked(detector.detect(athlete()));
 }
 
+// Several images at once are spread over the Node processes and answered as one at a time are:
+// the same model on the same input gives the same keypoints in any process.
+TEST(Detector, ImagesDetectedTogetherAreDetectedAsAlone) {
+  const cv::Mat one = athlete();
+  cv::Mat flipped;
+  cv::flip(one, flipped, 1);
+  const std::vector<cv::Mat> images = {one, flipped, one};
+  const std::vector<std::optional<CropSquare>> crops = {std::nullopt, std::nullopt, CropSquare{-40, 10, 330}};
+  DetectorOptions options{MovenetModel::Lightning};
+  options.processes = 2;
+  KeypointDetector together(options);
+  EXPECT_EQ(together.processes(), 2);
+  const std::vector<KeypointSet> found = together.detect(images, crops);
+  options.processes = 1;
+  KeypointDetector alone(options);
+  ASSERT_EQ(found.size(), images.size());
+  for (std::size_t i = 0; i < images.size(); ++i) {
+    const KeypointSet single = alone.detect(images[i], crops[i]);
+    for (int k = 0; k < kCocoKeypointCount; ++k) {
+      EXPECT_EQ(found[i][static_cast<std::size_t>(k)].x, single[static_cast<std::size_t>(k)].x) << i << " " << k;
+      EXPECT_EQ(found[i][static_cast<std::size_t>(k)].y, single[static_cast<std::size_t>(k)].y) << i << " " << k;
+      EXPECT_EQ(found[i][static_cast<std::size_t>(k)].confidence, single[static_cast<std::size_t>(k)].confidence) << i << " " << k;
+    }
+  }
+  EXPECT_EQ(together.inferences(), alone.inferences());
+}
+
 TEST(Detector, TheCropFollowsOnePersonOfTwo) {
   // The athlete twice, side by side, each followed over frames by where it started.
   const cv::Mat one = athlete();
@@ -69,14 +96,14 @@ TEST(Detector, TheCropFollowsOnePersonOfTwo) {
   one.copyTo(two(cv::Rect(2 * one.cols, 0, one.cols, one.rows)));
   KeypointDetector detector({MovenetModel::Thunder});
   const float dx = 2.0f * one.cols;
-  KeypointFollower right(detector, CropSquare{static_cast<int>(dx) - 10, 0, one.rows});
-  for (int frame = 0; frame < 3; ++frame) expect_near_hand_checked(right.next(two), dx);
+  KeypointFollower right(detector, {CropSquare{static_cast<int>(dx) - 10, 0, one.rows}});
+  for (int frame = 0; frame < 3; ++frame) expect_near_hand_checked(right.next(std::span(&two, 1)).front(), dx);
   // Started from a foreground mask of the left one alone.
   cv::Mat mask(two.size(), CV_8U, cv::Scalar(0));
   mask(cv::Rect(60, 20, 100, 330)).setTo(255);
-  KeypointFollower left(detector);
+  KeypointFollower left(detector, {std::nullopt});
   const int before = detector.inferences();
-  for (int frame = 0; frame < 3; ++frame) expect_near_hand_checked(left.next(two, mask));
+  for (int frame = 0; frame < 3; ++frame) expect_near_hand_checked(left.next(std::span(&two, 1), std::span(&mask, 1)).front());
   EXPECT_EQ(detector.inferences() - before, 4);   // two in the first frame, one in each after
 }
 

@@ -78,10 +78,9 @@ void visit_run_options(O& o, Visit&& visit) {
         o.max_error_mm);
   visit(OptionField{"keypoints",
                     "the keypoint cue's 2D keypoints: detect (MoveNet on each frame, about the projected estimate), "
-                    "none (no keypoint cue), or a folder of OpenPose-format keypoint files (docs/keypoints.md)",
-                    {}, {}, {}, false},
+                    "none (no keypoint cue), or a folder of OpenPose-format keypoint files (docs/keypoints.md)"},
         o.keypoints);
-  visit(OptionField{"keypoint-model", "the MoveNet model that keypoints: detect runs", {"thunder", "lightning"}, {}, {}, false},
+  visit(OptionField{"keypoint-model", "the MoveNet model that keypoints: detect runs", {"thunder", "lightning"}},
         o.keypoint_model);
 }
 

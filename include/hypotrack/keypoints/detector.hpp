@@ -7,7 +7,9 @@
 #include <memory>
 #include <opencv2/core/mat.hpp>
 #include <optional>
+#include <span>
 #include <string_view>
+#include <vector>
 
 #include "hypotrack/keypoints/keypoints.hpp"
 
@@ -44,7 +46,11 @@ std::optional<CropSquare> crop_from_keypoints(const KeypointSet& keypoints, cv::
 struct DetectorOptions {
   MovenetModel model = MovenetModel::Thunder;
   double timeout_s = 120.0;   // for Node to load the model, and for each answer after
+  // Node processes, each inferring on one core (TensorFlow.js's WASM backend has no threads in
+  // Node), so a frame's views are detected in parallel; 0: one per core, at most kMaxDetectorProcesses.
+  int processes = 0;
 };
+constexpr int kMaxDetectorProcesses = 8;
 
 // Where movenet.js, package.json and node_modules are: $HYPOTRACK_KEYPOINTS if set, else the
 // source tree's keypoints/ when it exists (a build tree), else the installed share/hypotrack/keypoints.
@@ -62,40 +68,57 @@ public:
 
   MovenetModel model() const { return options_.model; }
 
+  int processes() const { return static_cast<int>(workers_.size()); }
+
   // The person in `crop` of a BGR image: one inference, keypoints in the image's pixels.
   KeypointSet infer(const cv::Mat& bgr, const CropSquare& crop);
+  // The same for several images at once, spread over the processes: one inference each.
+  std::vector<KeypointSet> infer(std::span<const cv::Mat> bgr, std::span<const CropSquare> crops);
   // The person in a BGR image. With a crop (e.g. the tracker's projected prediction, or the
   // previous frame's keypoints): one inference in it. Without: a first pass in the square about
   // the foreground's largest blob (when `foreground` is given and not empty) or the whole image,
   // then one more in the crop about its keypoints (crop_from_keypoints) where that is another.
   KeypointSet detect(const cv::Mat& bgr, const std::optional<CropSquare>& crop = std::nullopt,
                      const cv::Mat& foreground = {});
+  // The same for several images at once (e.g. a frame's views), in parallel; `foregrounds`
+  // empty or one per image.
+  std::vector<KeypointSet> detect(std::span<const cv::Mat> bgr, std::span<const std::optional<CropSquare>> crops,
+                                  std::span<const cv::Mat> foregrounds = {});
 
   int inferences() const { return inferences_; }
   double inference_ms() const { return inference_ms_; }   // wall time of all inferences so far
 
 private:
+  struct Worker {
+    std::unique_ptr<ChildProcess> process;
+    cv::Mat input;   // the model's input, reused frame to frame
+  };
+  void send(Worker& worker, const cv::Mat& bgr, const CropSquare& crop);
+  KeypointSet receive(Worker& worker, const CropSquare& crop);
+
   DetectorOptions options_;
-  std::unique_ptr<ChildProcess> process_;
+  std::vector<Worker> workers_;
   int input_size_ = 0;
-  cv::Mat input_;   // the model's input, reused frame to frame
   int inferences_ = 0;
   double inference_ms_ = 0.0;
 };
 
-// One view of a clip: each frame's crop comes from the previous frame's keypoints (one inference
-// per frame in steady state), so the detector stays on the person it started on; where they give
-// no crop, the next frame starts again as detect() without a crop does.
+// The views of a clip, each followed on its own: each frame's crop comes from the previous
+// frame's keypoints (one inference per view and frame in steady state), so the detector stays on
+// the person it started on; where they give no crop, the next frame starts again as detect()
+// without a crop does. A frame's views are detected together (in parallel).
 class KeypointFollower {
 public:
-  // `start`: the first frame's crop (e.g. about the person to follow); none: detect() finds one.
-  explicit KeypointFollower(KeypointDetector& detector, std::optional<CropSquare> start = std::nullopt)
-      : detector_(&detector), crop_(start) {}
-  KeypointSet next(const cv::Mat& bgr, const cv::Mat& foreground = {});
+  // `starts`: one per view, its first frame's crop (e.g. about the person to follow); none:
+  // detect() finds one.
+  KeypointFollower(KeypointDetector& detector, std::vector<std::optional<CropSquare>> starts)
+      : detector_(&detector), crops_(std::move(starts)) {}
+  // One frame of every view (and, optionally, each view's foreground mask).
+  std::vector<KeypointSet> next(std::span<const cv::Mat> frames, std::span<const cv::Mat> foregrounds = {});
 
 private:
   KeypointDetector* detector_;
-  std::optional<CropSquare> crop_;
+  std::vector<std::optional<CropSquare>> crops_;
 };
 
 // The COCO skeleton drawn: a line for each limb and a dot on each keypoint above `min_confidence`.

@@ -17,11 +17,15 @@ struct TrackBenchOptions {
   int first = 700, step = 4;       // frames of the committed walk (120 Hz: step 4 is 30 fps)
   int empty_frames = 4;            // leading empty frames the background is learned from
   TrackerOptions tracker;          // work size, optimiser, backend, likelihood config
+  // The keypoint cue as track's --keypoints: "detect" (MoveNet in every view and frame, about
+  // the projected estimate, timed as its own stage) or "none".
+  std::string keypoints = "detect";
+  std::string keypoint_model = "thunder";
   void validate() const;           // throws Error naming the field
 };
 
 // One JSON object: views, sizes, settings, frames/s and hypotheses/s over the searched frames, ms
-// per searched frame by stage (observation, rendering, host search, appearance, other), MPJPE
+// per searched frame by stage (keypoints, observation, rendering, host search, appearance, other), MPJPE
 // against the walk (a sanity check that the timed search tracks), peak RSS of the process (MiB).
 nlohmann::json bench_track(const TrackBenchOptions& options);
 

@@ -135,6 +135,8 @@ inline constexpr const char* k_median_start_reason =
     "the background started from the clip's temporal median, which holds a person who stays: give empty frames "
     "(--empty-frames N) if the clip opens without the person, or the empty scene (--background)";
 
+class KeypointDetector;   // keypoints/detector.hpp
+
 class Tracker {
 public:
   // `cameras` are the calibrated cameras, already fitted to the videos (fit_to_video).
@@ -277,6 +279,11 @@ private:
   std::vector<KeypointFrame> given_keypoints_;
   std::vector<ViewKeypoints> view_keypoints_, active_keypoints_, coarse_keypoints_;
 };
+
+// MoveNet in every view of `frames` (the next frame's), each in the crop about the tracker's
+// projected estimate (crop_from_keypoints), so it follows the tracked person: the keypoints
+// `--keypoints detect` hands set_keypoints, one person per view.
+std::vector<KeypointSet> detect_about_estimate(KeypointDetector& detector, const Tracker& tracker, std::span<const cv::Mat> frames);
 
 // A summary's "coarse_work_size": [W, H], or null when the tracker has none.
 nlohmann::json coarse_size_json(const Tracker& tracker);
