@@ -2,12 +2,12 @@
 # In the normal build it is linked with replay_main.cpp into <name>_replay, and a ctest replays
 # the saved corpus (corpus/<name>) and every crash reproducer (reproducers/<name>) through it.
 # With HYPOTRACK_FUZZ (the `fuzz` preset: clang-14) it is also a libFuzzer executable, linked
-# with the parsers' sources built with coverage, ASan and UBSan: the util, model and io layers,
-# the likelihood configuration, the batch manifest and checkpoints, and the keypoint JSON import. pose_json reads through
-# the tracker (track/tracker.cpp), which needs the whole library: it links hypotrack_core, built
-# with the same flags.
+# with the parsers' sources built with coverage, ASan and UBSan: the util, model and io layers
+# (TRC included), the likelihood configuration, the batch manifest and checkpoints, and the keypoint
+# JSON import. pose_json reads through the tracker (track/tracker.cpp), which needs the whole
+# library: it links hypotrack_core, built with the same flags.
 set(HYPOTRACK_FUZZ_TARGETS bvh calibration qualisys body_mapping likelihood_config pose_json manifest checkpoint
-    keypoints_json)
+    keypoints_json trc)
 
 if(HYPOTRACK_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")

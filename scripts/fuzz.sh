@@ -12,7 +12,7 @@
 #               replayed alone after the run: one that takes over 1 s of CPU alone fails the run.
 #   --save      minimise the corpus the run grew into fuzz/corpus/TARGET (then commit it)
 #   TARGET      bvh calibration qualisys body_mapping likelihood_config pose_json manifest checkpoint
-#               (default: all)
+#               keypoints_json trc (default: all)
 # Each target starts from fuzz/corpus/TARGET (copied, so a run never edits the tree unless --save).
 # An input that crashes, leaks, times out or runs out of memory is left in
 # build-fuzz/artifacts/TARGET/; once fixed, copy it into fuzz/reproducers/TARGET/ so the replay
@@ -31,7 +31,8 @@ while [ $# -gt 0 ]; do
     *) targets+=("$1"); shift ;;
   esac
 done
-[ ${#targets[@]} -gt 0 ] || targets=(bvh calibration qualisys body_mapping likelihood_config pose_json manifest checkpoint)
+[ ${#targets[@]} -gt 0 ] || targets=(bvh calibration qualisys body_mapping likelihood_config pose_json manifest checkpoint
+                                     keypoints_json trc)
 
 # The fuzz toolchain is not needed by the normal build, so it is installed here, not by setup.sh.
 for p in clang-14 libclang-rt-14-dev; do

@@ -1,13 +1,15 @@
 #!/usr/bin/env bash
 # The hostile run (docs/hardening.md, "Hostile run"): a few hundred bad invocations of every
 # command and subcommand of build/hypotrack (it builds nothing), each under `timeout 60` and
-# `ulimit -v 6000000`, each classified: refused (exit 1 or 2, one clean `hypotrack: error:` line
-# last), accepted (exit 0, outputs free of nan/inf), crash (a signal, exit >= 128 or 3), hang,
+# `ulimit -v 6000000` (16000000 for the few that run MoveNet in Node), each classified: refused
+# (exit 1 or 2, one clean `hypotrack: error:` line last), accepted (exit 0, outputs free of nan/inf), crash (a signal, exit >= 128 or 3), hang,
 # blow-up (bad_alloc or the memory cap), data loss (a file it did not name as its output changed,
 # vanished or appeared) or misleading (exit 0 with nan/inf/"Success", or a refusal ending in
 # "Success"); unclean is a refusal whose last line is not such a line or holds raw bytes.
 #   scripts/hostile-run.sh OUT [SECTION...]    OUT/results.tsv: one row a case; the counts on stdout
-# SECTIONs (default all): paths numbers yaml json records checkpoints videos outputs interrupts.
+# SECTIONs (default all): paths numbers yaml json records checkpoints videos outputs interrupts
+# keypoints reproject keypoint-folders trc. The keypoint sections need the detector's Node
+# packages (HYPOTRACK_KEYPOINTS=DIR: another keypoints/ folder that has them).
 # Root mounts two small tmpfs (read-only, 64 KiB) for the output cases; elsewhere they are skipped.
 set -uo pipefail
 [[ $# -ge 1 ]] || { echo "usage: $0 OUT [SECTION...]" >&2; exit 2; }
@@ -55,6 +57,10 @@ EOF
 base batch "$B/manifest.yaml" --out "$B/batch"
 base prior learn "$B/walk.bvh" --frames 0:400 --out "$B/prior.yaml"
 base bench --width 32 --height 32 --batch 4 --views 1 --backend embree --repeat 1 --naive-hypotheses 32 --bvh "$B/walk.bvh" --out "$B/bench.json"
+# A clip's keypoints (MoveNet in Node, a few seconds), for the keypoint sections only.
+if want keypoints || want reproject || want keypoint-folders; then
+  base keypoints --video "${VIDS[@]}" --frames 0:6 --out "$B/keypoints"
+fi
 # Sentinels: a folder of someone else's files, a plain file, and copies for output-is-input cases.
 P=$W/prot
 mkdir -p "$P/foreign" && echo "not hypotrack's" >"$P/foreign/keep.txt"
@@ -132,6 +138,10 @@ classify() {
   fi
 }
 
+# Each case's address-space cap (KiB). The cases that run MoveNet raise it to NODE_VMEM: Node's
+# WebAssembly reserves about 12 GiB of address space (not memory) and fails to start below it.
+VMEM=6000000
+NODE_VMEM=16000000
 # t [-o OUTPUT]... [-e VAR=VALUE]... -- ARGS: run hypotrack ARGS as one case. "@O" in an argument
 # becomes a fresh path under $W/o (an output of the case, checked for nan/inf when accepted).
 t() {
@@ -149,7 +159,7 @@ t() {
   local before after loss="" rc
   before=$(snapshot)
   local as=(); [[ -n ${AS_NOBODY:-} ]] && as=(setpriv --reuid=65534 --regid=65534 --clear-groups)
-  (ulimit -v 6000000; exec env "${envs[@]}" "${as[@]}" "$TIMEOUT" -k 5 60 "$H" "${args[@]}") >"$W/stdout" 2>"$W/stderr" </dev/null
+  (ulimit -v "$VMEM"; exec env "${envs[@]}" "${as[@]}" "$TIMEOUT" -k 5 60 "$H" "${args[@]}") >"$W/stdout" 2>"$W/stderr" </dev/null
   rc=$?
   after=$(snapshot)
   [[ $before != "$after" ]] && loss=$(diff <(echo "$before") <(echo "$after") | grep '^[<>]' | head -3 | tr '\n' ' ')
@@ -214,6 +224,10 @@ RANGES=("1:0" "0:0:0" "-5:" "999999999999:" "0:10:-1" "0:2147483648" "%s%n")
 say "running the cases"
 m=$W/m   # malformed files; the manifests' relative paths resolve beside them
 mkdir -p "$m" && cp -r "$S" "$m/synth"
+# man TEXT: batch over a manifest of TEXT, beside $m/synth.
+man() { printf '%s\n' "$1" >"$m/man.yaml"; t -- batch "$m/man.yaml" --out @O; }
+SEQ='{name: w, videos: [synth/cam1.mp4, synth/cam2.mp4], calib: synth/calib.yaml, init: "synth/truth.bvh:2", frames: "2:4"}'
+DEF='defaults: {optimizer: pso, optimizer-options: {particles: 4, generations: 1}, backend: embree, work-size: 40x30, empty-frames: 2, fit-shape: false, overlays: false}'
 if want paths; then
 # Input paths, for every command that reads a file.
 paths "" "" bvh info @P
@@ -383,9 +397,6 @@ for f in "$m/alias-self.yaml" "$m/alias-bomb.yaml" "$m/deep.yaml" "$m/huge-strin
   t -- profile --bvh "$B/walk.bvh" --dof Hips.Yrotation --steps 3 --width 80 --height 60 --config "$f"
 done
 # Manifests with wrong types and values.
-man() { printf '%s\n' "$1" >"$m/man.yaml"; t -- batch "$m/man.yaml" --out @O; }
-SEQ='{name: w, videos: [synth/cam1.mp4, synth/cam2.mp4], calib: synth/calib.yaml, init: "synth/truth.bvh:2", frames: "2:4"}'
-DEF='defaults: {optimizer: pso, optimizer-options: {particles: 4, generations: 1}, backend: embree, work-size: 40x30, empty-frames: 2, fit-shape: false, overlays: false}'
 man "sequences: 5"
 man "sequences: []"
 man "sequences: [5]"
@@ -607,6 +618,196 @@ concurrent batch "$B/manifest.yaml" --out @O
 concurrent batch "$B/manifest.yaml" --out @O --shard 0/2
 concurrent "${TRACK[@]}" --out @O
 concurrent synth --bvh "$B/walk.bvh" --frames 600:604 --cameras 1 --size 32x32 --out @O
+
+fi
+if want keypoints; then
+# The keypoints command. MoveNet runs in Node at about 0.3 s a view-frame: the refusals come
+# before it starts, and only three runs detect, 2 frames each.
+KP=(keypoints --video "${VIDS[@]}" --frames 0:2 --out @O)
+paths "" "" keypoints --video @P --frames 0:2 --out @O
+paths few "" "" keypoints --video "$S/cam1.mp4" @P --frames 0:2 --out @O
+paths few --calib @P "${KP[@]}"
+VMEM=$NODE_VMEM
+t -- "${KP[@]}" --calib "$S/calib.yaml" --model lightning --overlay
+t -- keypoints --video "$S/cam1.mp4" --frames 0:2 --out @O --overlay --json
+[[ $mounted -eq 1 ]] && with --out "$W/small/kp" "${KP[@]}"
+VMEM=6000000
+t -- "${KP[@]}"   # under the usual cap: Node's WebAssembly cannot start, and the message says why
+with --calib "$B/calib.yaml" "${KP[@]}"
+for v in "${RANGES[@]}"; do with --frames "$v" "${KP[@]}"; done
+for v in '%s%n' nosuch '' THUNDER $'thunder\n'; do with --model "$v" "${KP[@]}"; done
+for target in "$P/foreign" "$P/file.txt" "$B/synth" "$B/keypoints" "$P" /dev/null "$W/o/%s%n-kp"; do
+  with --out "$target" "${KP[@]}"
+done
+[[ $mounted -eq 1 ]] && with --out "$W/ro/kp" "${KP[@]}"
+t -- keypoints --video "$S/cam1.mp4" "$S/cam1.mp4" "$S/cam1.mp4" --calib "$S/calib.yaml" --frames 0:2 --out @O
+
+fi
+# Hostile keypoint folders (copies of the base's, one file or folder changed), for track
+# --keypoints and reproject --keypoints.
+KPDIRS=()
+if want reproject || want keypoint-folders; then
+kp() {   # kp NAME COMMAND: $d a copy of the base keypoints that COMMAND changed ($f: cam1's frame 3)
+  local d=$m/kp-$1; rm -rf "$d"; cp -r "$B/keypoints" "$d"; local f=$d/cam1/000003_keypoints.json
+  eval "$2"
+  KPDIRS+=("$d")
+}
+value() { sed "s/\"pose_keypoints_2d\":\[[^,]*/\"pose_keypoints_2d\":[$1/" "$B/keypoints/cam1/000003_keypoints.json" >"$2"; }
+kp notjson 'echo "{x" >"$f"'
+kp cut 'head -c 100 "$B/keypoints/cam1/000003_keypoints.json" >"$f"'
+kp empty-file ': >"$f"'
+kp no-people 'echo "{}" >"$f"'
+kp people-not-list 'echo "{\"people\": 5}" >"$f"'
+kp three-values 'echo "{\"people\": [{\"pose_keypoints_2d\": [1, 2, 3]}]}" >"$f"'
+kp strings 'echo "{\"people\": [{\"pose_keypoints_2d\": [$(printf "\"x\",%.0s" {1..50})\"x\"]}]}" >"$f"'
+kp two-layouts 'echo "{\"people\": [{\"pose_keypoints_2d\": [$(seq -s, 1 51)]}, {\"pose_keypoints_2d\": [$(seq -s, 1 75)]}]}" >"$f"'
+kp layout-change 'echo "{\"people\": [{\"pose_keypoints_2d\": [$(seq -s, 1 75)]}]}" >"$f"'
+kp many-people 'echo "{\"people\": [$(for i in $(seq 1 3000); do printf "{\"pose_keypoints_2d\": [%s]}," "$(seq -s, 1 51)"; done)
+  {\"pose_keypoints_2d\": [$(seq -s, 1 51)]}]}" >"$f"'
+kp nan 'value NaN "$f"'
+kp huge 'value 1e308 "$f"'
+kp overflow 'value 1e999 "$f"'
+kp far 'value -1e29 "$f"'
+kp deep '{ printf "{\"people\": "; printf "[%.0s" {1..100000}; } >"$f"'
+kp huge-string '{ printf "{\"people\": [], \"x\": \""; head -c 5000000 /dev/zero | tr "\\0" x; printf "\"}"; } >"$f"'
+kp sparse 'truncate -s 300M "$f"'
+kp binary 'cp "$h/binary" "$f"'
+kp fifo 'rm "$f"; mkfifo "$f"'
+kp device 'rm "$f"; ln -s /dev/urandom "$f"'
+kp file-loop 'rm "$f"; ln -s "$d/cam1/loop" "$f"; ln -s "$f" "$d/cam1/loop"'
+kp folder-as-file 'rm "$f"; mkdir "$f"'
+kp folder-loop 'rm -r "$d/cam2"; ln -s cam2 "$d/cam2"'
+kp one-view 'rm -r "$d/cam2"'
+kp three-views 'cp -r "$d/cam2" "$d/cam3"'
+kp no-views 'rm -r "$d/cam1" "$d/cam2"'
+kp views-as-files 'rm -r "$d/cam1" "$d/cam2"; echo x >"$d/cam1"; echo x >"$d/cam2"'
+kp missing-frame 'rm "$f"'
+kp few-frames 'rm "$d"/cam*/00000[3-5]_keypoints.json'
+kp other-frames 'rm "$d"/cam*/00000[0-5]_keypoints.json; for v in 1 2; do cp "$B/keypoints/cam$v/000000_keypoints.json" "$d/cam$v/000100_keypoints.json"; done'
+kp frame-again 'cp "$f" "$d/cam1/3_keypoints.json"'
+kp no-frame-number 'cp "$f" "$d/cam1/keypoints.json"'
+kp frame-huge 'cp "$f" "$d/cam1/99999999999_keypoints.json"'
+kp frame-far 'cp "$f" "$d/cam1/000999_keypoints.json"'
+kp frame-limit 'cp "$f" "$d/cam1/999999_keypoints.json"'
+kp odd-name 'mv "$f" "$d/cam1/$(printf "%%s%%n\x01\xff")_000003_keypoints.json"'
+kp unreadable 'chmod 000 "$f"'
+fi
+if want keypoint-folders; then
+# track --keypoints with every hostile folder and path; --keypoint-model; the manifest's keypoints.
+TK=("${TRACK[@]}" --out @O)
+t -- "${TK[@]}" --keypoints "$B/keypoints"
+for d in "${KPDIRS[@]}"; do
+  [[ $d == */kp-unreadable && -n $unreadable ]] && AS_NOBODY=1
+  t -- "${TK[@]}" --keypoints "$d"
+  AS_NOBODY=
+done
+paths "" "" "${TK[@]}" --keypoints @P
+for v in '' '%s%n' DETECT NONE; do t -- "${TK[@]}" --keypoints "$v"; done
+for v in '%s%n' nosuch '' THUNDER; do
+  t -- "${TK[@]}" --keypoints detect --keypoint-model "$v"
+  t -- "${TK[@]}" --keypoints "$B/keypoints" --keypoint-model "$v"
+done
+t -- "${TK[@]}" --keypoints none --keypoint-model lightning
+VMEM=$NODE_VMEM t -- "${TK[@]}" --keypoints detect --keypoint-model lightning
+t -- "${TK[@]}" --keypoints "$B/keypoints" --frames 2:
+t -- "${TK[@]}" --keypoints "$B/keypoints" --cameras cam1
+KSEQ='{name: w, videos: [synth/cam1.mp4, synth/cam2.mp4], calib: synth/calib.yaml, init: "synth/truth.bvh:2", frames: "2:4"'
+for v in "$m/kp-notjson" "$m/kp-one-view" /dev/zero "'%s%n'" "[a]" "{a: 1}" nosuch; do
+  man "$DEF"$'\n'"sequences: [$KSEQ, options: {keypoints: $v}}]"
+done
+man "$DEF"$'\n'"sequences: [$KSEQ, options: {keypoints: detect, keypoint-model: '%s%n'}}]"
+
+fi
+if want reproject; then
+# reproject: bad track folders, keypoint folders, calibrations and cameras.
+RP=(reproject --track "$B/track" --keypoints "$B/keypoints" --calib "$S/calib.yaml")
+t -- "${RP[@]}"
+paths "" "" reproject --track @P --keypoints "$B/keypoints" --calib "$S/calib.yaml"
+paths few --keypoints @P "${RP[@]}"
+paths few --calib @P "${RP[@]}"
+with --calib "$B/calib.yaml" "${RP[@]}"
+with --calib "$B/calib.qca.txt" "${RP[@]}"
+for d in "${KPDIRS[@]}"; do
+  [[ $d == */kp-unreadable && -n $unreadable ]] && AS_NOBODY=1
+  with --keypoints "$d" "${RP[@]}"
+  AS_NOBODY=
+done
+for v in 0 3 99 -1 2147483648 '%s%n' '' nosuch cam1,cam2; do t -- "${RP[@]}" --camera "$v"; done
+t -- "${RP[@]}" --camera 1 --camera 1
+t -- "${RP[@]}" --camera 1 --camera cam1
+t -- "${RP[@]}" --camera 2 --json
+nums float --min-confidence "${RP[@]}"
+with --min-confidence 1 "${RP[@]}"
+rp() {   # rp NAME COMMAND: a copy of the base track that COMMAND changed ($d), reprojected
+  local d=$m/rp-$1; rm -rf "$d"; cp -r "$B/track" "$d"; eval "$2"
+  with --track "$d" "${RP[@]}"
+}
+rp no-motion 'rm "$d/motion.bvh"'
+rp no-frames 'rm "$d/frames.jsonl"'
+rp no-summary 'rm "$d/summary.json"'
+rp motion-garbage 'head -c 5000 /dev/urandom >"$d/motion.bvh"'
+rp motion-other 'cp "$B/walk.bvh" "$d/motion.bvh"'
+rp motion-short 'head -n -2 "$B/track/motion.bvh" >"$d/motion.bvh"'
+rp frames-notjson 'echo "{x" >"$d/frames.jsonl"'
+rp frames-nan 'sed "s/[0-9]\.[0-9]*/NaN/" "$B/track/frames.jsonl" >"$d/frames.jsonl"'
+rp frames-huge 'sed "s/\"frame\": *[0-9]*/\"frame\": 2147483647/" "$B/track/frames.jsonl" >"$d/frames.jsonl"'
+rp summary-notjson 'echo "{x" >"$d/summary.json"'
+rp summary-list 'echo "[]" >"$d/summary.json"'
+rp summary-sparse 'truncate -s 300M "$d/summary.json"'
+rp summary-fifo 'rm "$d/summary.json"; mkfifo "$d/summary.json"'
+
+fi
+if want trc; then
+# TRC marker files (io/trc.hpp) as eval's --estimate and --truth.
+TRC=$B/track/markers.trc
+[[ -s $TRC ]] || { say "the base track wrote no markers.trc"; exit 1; }
+trc() {   # trc NAME COMMAND: $f (a .trc) as COMMAND wrote it, given as --estimate, then as --truth
+  local f=$m/trc-$1.trc; rm -f "$f"; eval "$2"
+  t -- eval --truth "$B/track" --estimate "$f" --plot @O.png
+  t -- eval --truth "$f" --estimate "$B/track" --plot @O.png
+}
+row() { sed -n 6p "$TRC"; }   # the first data row
+header() { head -n "$1" "$TRC"; }
+trc valid 'cp "$TRC" "$f"'
+trc crlf 'sed "s/\$/\r/" "$TRC" >"$f"'
+trc not-trc 'echo hello >"$f"'
+trc empty ': >"$f"'
+trc header-only 'header 5 >"$f"'
+trc three-lines 'header 3 >"$f"'
+trc no-numframes 'sed "2s/NumFrames/NumFramez/" "$TRC" >"$f"'
+for v in nan 0 -1 1e308 1e999 x; do trc "rate-$v" "sed '3s/^[^\t]*/$v/' \"\$TRC\" >\"\$f\""; done
+for v in 2147483647 2147483648 99999999999 -1 x; do trc "numframes-$v" "awk -F'\t' -v OFS='\t' 'NR == 3 { \$3 = \"$v\" } 1' \"\$TRC\" >\"\$f\""; done
+for v in 1000000000 0 -1 16; do trc "nummarkers-$v" "awk -F'\t' -v OFS='\t' 'NR == 3 { \$4 = \"$v\" } 1' \"\$TRC\" >\"\$f\""; done
+for v in feet '' '%s%n'; do trc "units-$v" "awk -F'\t' -v OFS='\t' 'NR == 3 { \$5 = \"$v\" } 1' \"\$TRC\" >\"\$f\""; done
+trc mm 'awk -F"\t" -v OFS="\t" "NR == 3 { \$5 = \"mm\" } 1" "$TRC" >"$f"'
+for v in NaN nan inf -inf 1e308 1e999 99999999 0x10 '%s%n'; do
+  trc "value-$v" "awk -F'\t' -v OFS='\t' 'NR == 6 { \$3 = \"$v\" } 1' \"\$TRC\" >\"\$f\""
+done
+trc time-nan 'awk -F"\t" -v OFS="\t" "NR == 6 { \$2 = \"nan\" } 1" "$TRC" >"$f"'
+trc frame-huge 'awk -F"\t" -v OFS="\t" "NR == 6 { \$1 = \"2147483648\" } 1" "$TRC" >"$f"'
+trc frame-negative 'awk -F"\t" -v OFS="\t" "NR == 6 { \$1 = \"-5\" } 1" "$TRC" >"$f"'
+trc frame-max 'awk -F"\t" -v OFS="\t" "NR == 8 { \$1 = \"2147483647\" } 1" "$TRC" >"$f"'
+trc frames-repeated '{ header 6; row; tail -n +7 "$TRC"; } >"$f"'
+trc too-many-values 'awk -F"\t" -v OFS="\t" "NR == 6 { \$0 = \$0 \"\t1\t2\t3\" } 1" "$TRC" >"$f"'
+trc short-rows '{ header 5; tail -n +6 "$TRC" | cut -f1-5; } >"$f"'
+trc empty-cells '{ header 5; tail -n +6 "$TRC" | awk -F"\t" -v OFS="\t" "{ \$3 = \"\"; print }"; } >"$f"'
+trc names-renamed 'sed "4s/\t[A-Za-z]/\tX/g" "$TRC" >"$f"'
+trc names-missing 'sed "4s/\t[^\t]*\t\t\t*\$//" "$TRC" >"$f"'
+trc no-rows 'header 5 >"$f"; awk -F"\t" -v OFS="\t" "NR == 3 { \$3 = 0 } 1" "$f" >"$f.x" && mv "$f.x" "$f"'
+# Many markers over many short rows: each row must not cost the markers' cells.
+trc many-markers '{ printf "PathFileType\t4\t(X/Y/Z)\tx.trc\nDataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\n30\t30\t200000\t100000\tm\nFrame#\tTime";
+  seq 1 100000 | sed "s/.*/\tm&\t\t/" | tr -d "\n"; printf "\n\tX1\tY1\tZ1\n"; seq 1 200000 | sed "s/\$/\t0/"; } >"$f"'
+trc long-line '{ header 5; head -c 100000000 /dev/zero | tr "\\0" 1; echo; } >"$f"'
+trc long-name '{ head -n 3 "$TRC"; printf "Frame#\tTime\t"; head -c 20000000 /dev/zero | tr "\\0" x; echo; tail -n +5 "$TRC"; } >"$f"'
+trc sparse 'truncate -s 300M "$f"'
+trc binary 'cp "$h/binary" "$f"'
+trc bytes '{ header 3; printf "Frame#\tTime\t\xff\x01\x1b[2J\n"; tail -n +5 "$TRC"; } >"$f"'
+mkfifo "$m/fifo.trc" && t -- eval --truth "$B/track" --estimate "$m/fifo.trc" --plot @O.png
+ln -s loop2.trc "$m/loop1.trc" && ln -s loop1.trc "$m/loop2.trc" && t -- eval --truth "$m/loop1.trc" --estimate "$B/track" --plot @O.png
+mkdir -p "$m/dir.trc" && t -- eval --truth "$B/track" --estimate "$m/dir.trc" --plot @O.png
+ln -s /dev/zero "$m/zero.trc" && t -- eval --truth "$m/zero.trc" --estimate "$B/track" --plot @O.png
+t -- eval --truth "$TRC" --estimate "$TRC" --plot @O.png
+t -- eval --truth "$root/data/keypoints/pose2sim_static_0-12.trc" --estimate "$B/track" --plot @O.png
 
 fi
 

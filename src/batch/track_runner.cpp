@@ -118,7 +118,7 @@ class KeypointSource {
       for (int v = 0; v < views; ++v) fs::create_directories(openpose_json_path(dir_, v + 1, 0).parent_path());
     } else {
       dir_ = job.keypoints;
-      if (!fs::is_directory(dir_))
+      if (!is_folder(dir_))
         throw Error(fmt::format("keypoints: {} is not a folder (give detect, none or a folder of keypoint files)", dir_.string()));
       clip_ = read_keypoints(dir_, views, -1);
     }
@@ -553,7 +553,7 @@ void resolve_track_options(Manifest& manifest) {
       if (const auto k = spec.options.find("keypoints");
           k != spec.options.end() && k->is_string() && *k != "detect" && *k != "none") {   // a folder, relative to the manifest
         const fs::path dir = (base / k->get<std::string>()).lexically_normal();
-        if (!fs::is_directory(dir)) throw Error(fmt::format("keypoints: not a folder: {}", dir.string()));
+        if (!is_folder(dir)) throw Error(fmt::format("keypoints: not a folder: {}", dir.string()));
         *k = dir.string();
       }
       if (spec.options.contains("background"))

@@ -94,11 +94,12 @@ const CommandRegistrar registrar(72, [](CLI::App& app) {
       length = length < 0 ? count : std::min(length, count);
     }
     const int total = static_cast<int>(frame_indices(range, length, videos.front().string()).size());
+    // The output is checked before Node starts: an existing folder is refused at once.
+    OutputFolder folder(o->out, "keypoints", o->force);
     const auto start = Clock::now();
     KeypointDetector detector(options);
     const double startup_s = seconds_since(start);
 
-    OutputFolder folder(o->out, "keypoints", o->force);
     const int V = static_cast<int>(videos.size());
     for (int v = 1; v <= V; ++v) create_output_folder(openpose_json_path(folder.path(), v, 0).parent_path());
     std::vector<KeypointFollower> followers(static_cast<std::size_t>(V), KeypointFollower(detector));

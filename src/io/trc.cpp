@@ -10,6 +10,7 @@
 
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
+#include "hypotrack/util/limits.hpp"
 #include "hypotrack/util/text_file.hpp"
 
 namespace hypotrack {
@@ -93,6 +94,12 @@ TrcData parse_trc(std::string_view text, const std::filesystem::path& name) {
     fail_at(name, lines.number, fmt::format("NumFrames '{}' is not a count", header["NumFrames"]));
   if (!to_int(header["NumMarkers"], marker_count) || marker_count < 1)
     fail_at(name, lines.number, fmt::format("NumMarkers '{}' is not a positive count", header["NumMarkers"]));
+  // Every row holds every marker's cells, short rows too: the header bounds what is allocated.
+  const std::string at = fmt::format("{}:{}:", name.string(), lines.number);
+  check_limit(at + " NumFrames", frame_count, kMaxFrames);
+  check_limit(at + " NumMarkers", marker_count, kMaxMarkers);
+  check_memory(fmt::format("{} {} frames of {} markers", at, frame_count, marker_count),
+               static_cast<double>(frame_count) * marker_count * sizeof(glm::dvec3));
   data.units = header["Units"];
   if (data.units != "m" && data.units != "mm" && data.units != "cm")
     fail_at(name, lines.number, fmt::format("Units '{}' is not m, cm or mm", data.units));
@@ -109,6 +116,8 @@ TrcData parse_trc(std::string_view text, const std::filesystem::path& name) {
   const std::size_t columns = 2 + 3 * data.markers.size();
   constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
   while (lines.next(line)) {
+    if (static_cast<int>(data.frames.size()) == frame_count)
+      fail_at(name, lines.number, fmt::format("more rows than NumFrames says ({})", frame_count));
     const auto fields = split_tabs(line);
     if (fields.size() > columns && !std::all_of(fields.begin() + static_cast<std::ptrdiff_t>(columns), fields.end(),
                                                 [](std::string_view f) { return trim(f).empty(); }))

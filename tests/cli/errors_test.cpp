@@ -376,6 +376,10 @@ std::vector<BadInput> track_rows() {
   const std::string e = "hypotrack: error: ";
   return {
       {"track-no-init", videos + " --out {dir}/out", {}, 1, e + "track: give exactly one of --init-bvh FILE:FRAME and --init POSE.json", "{dir}/out"},
+      // A name that cannot even be looked at (too long, a symbolic-link loop) is no folder, not an internal error.
+      {"track-keypoints-name-too-long", walk + " --keypoints {dir}/" + std::string(300, 'x'), {}, 1,
+       e + "keypoints: {dir}/" + std::string(300, 'x') + " is not a folder (give detect, none or a folder of keypoint files)",
+       "{dir}/out"},
       {"track-integer-option-out-of-range", walk + " --empty-frames 99999999999", {}, 1,
        e + "empty-frames: 99999999999 is out of range (an integer of at most 2147483647)", "{dir}/out"},
       {"track-init-bvh-no-frame", videos + " --init-bvh {data}/batch/walk_0/truth.bvh --out {dir}/out", {}, 1,
@@ -534,6 +538,13 @@ std::vector<BadInput> synth_eval_prior_observe_rows() {
       {"eval-trc-rows-short", "eval --estimate {dir}/m.trc --truth {data}/batch/walk_0",
        {{"m.trc", with(data_file("keypoints/pose2sim_static_0-12.trc"), "60\t60\t12\t21", "60\t60\t13\t21")}}, 1,
        e + "{dir}/m.trc:17: 12 rows, NumFrames says 13"},
+      // A short row still holds every marker's cells: the header's counts bound them.
+      {"eval-trc-too-many-markers", "eval --estimate {dir}/m.trc --truth {data}/batch/walk_0",
+       {{"m.trc", "PathFileType\t4\t(X/Y/Z)\tm.trc\nDataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\n30\t30\t200000\t100000\tm\n"}}, 1,
+       e + "{dir}/m.trc:3: NumMarkers 100000: more than the limit of 1000 (docs/limits.md)"},
+      {"eval-trc-rows-beyond-numframes", "eval --estimate {dir}/m.trc --truth {data}/batch/walk_0",
+       {{"m.trc", with(data_file("keypoints/pose2sim_static_0-12.trc"), "60\t60\t12\t21", "60\t60\t11\t21")}}, 1,
+       e + "{dir}/m.trc:17: more rows than NumFrames says (11)"},
       {"eval-trc-not-a-number", "eval --estimate {dir}/m.trc --truth {data}/batch/walk_0",
        {{"m.trc", with(data_file("keypoints/pose2sim_static_0-12.trc"), "\t-0.0805892909022766\t", "\tnan\t")}}, 1,
        e + "{dir}/m.trc:6: frame 1: marker 'RHip' X is 'nan', not a number within ±1e+07"},
@@ -577,6 +588,10 @@ std::vector<BadInput> keypoints_rows() {
        e + "keypoints: the npm package @tensorflow/tfjs-core is missing from {dir}/kp/node_modules: install the detector's "
            "packages with 'bash scripts/setup.sh' (or 'npm ci' in {dir}/kp)",
        "{dir}/out", Mount::None, {{"HYPOTRACK_KEYPOINTS", "{dir}/kp"}}},
+      // Refused before Node starts (here there is none).
+      {"keypoints-out-not-empty", run, {{"out/keep.txt", "mine\n"}}, 1,
+       e + "{dir}/out: the output folder exists already and holds files hypotrack keypoints did not write; refusing to replace it",
+       "", Mount::None, {{"PATH", "{dir}/no-node-here"}}},
       {"keypoints-no-node", run, fake_keypoints_package(true), 1,
        e + "keypoints: no 'node' on PATH: the detector runs MoveNet in Node.js; install Node.js and npm with "
            "'bash scripts/setup.sh' (Debian: apt-get install nodejs npm)",

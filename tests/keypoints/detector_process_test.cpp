@@ -1,6 +1,7 @@
 // The detector's crops, and its Node process when it misbehaves: stand-in movenet.js scripts
 // (HYPOTRACK_KEYPOINTS) that fail, die or hang give a one-line Error, never a hang.
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -8,6 +9,7 @@
 #include <functional>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 #include <string>
@@ -104,6 +106,30 @@ TEST_F(FakePackage, NodeFailingToStartIsItsLastStderrLine) {
   const test::ScopedEnv env("HYPOTRACK_KEYPOINTS", dir_.c_str());
   EXPECT_EQ(error_of([] { KeypointDetector d; }),
             "keypoints: node movenet.js: the process ended (exit status 1): movenet.js: the model is broken");
+}
+
+// Under a `ulimit -v` below what WebAssembly reserves, Node's failure names the limit. In a
+// child process (a death test), so the limit stays there; not under a sanitizer, whose shadow
+// memory already exceeds any such limit.
+TEST_F(FakePackage, AFailedStartNamesALowAddressSpaceLimit) {
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  GTEST_SKIP() << "a sanitizer's shadow memory exceeds the limit";
+#endif
+  script("process.stderr.write('movenet.js: the TensorFlow.js WASM backend did not start\\n'); process.exit(1);\n");
+  const test::ScopedEnv env("HYPOTRACK_KEYPOINTS", dir_.c_str());
+  EXPECT_EXIT(
+      {
+        rlimit limit{};
+        ::getrlimit(RLIMIT_AS, &limit);
+        limit.rlim_cur = rlim_t{8} << 30;
+        ::setrlimit(RLIMIT_AS, &limit);
+        std::cerr << error_of([] { KeypointDetector d; }) << std::endl;
+        std::exit(0);
+      },
+      ::testing::ExitedWithCode(0),
+      "keypoints: node movenet.js: the process ended \\(exit status 1\\): movenet.js: the TensorFlow.js WASM backend did not "
+      "start \\(the address-space limit, ulimit -v, is 8192 MiB: Node's WebAssembly runtime reserves about 12 GiB of address "
+      "space, not memory; raise it\\)");
 }
 
 TEST_F(FakePackage, AChildThatDiesMidRunIsAnError) {

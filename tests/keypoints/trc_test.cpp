@@ -175,6 +175,10 @@ TEST(Trc, BadFilesAreOneLineErrorsNamingTheLine) {
   EXPECT_EQ(bad("30\t30\t2\t2", "0\t30\t2\t2"), "a.trc:3: DataRate '0' is not a positive number");
   EXPECT_EQ(bad("30\t30\t2\t2", "30\t30\t2\t3"), "a.trc:4: 2 marker names, NumMarkers says 3");
   EXPECT_EQ(bad("30\t30\t2\t2", "30\t30\t3\t2"), "a.trc:7: 2 rows, NumFrames says 3");
+  EXPECT_EQ(bad("30\t30\t2\t2", "30\t30\t1\t2"), "a.trc:7: more rows than NumFrames says (1)");
+  // The header bounds the rows' cells before any is read: short rows of many markers cost them all.
+  EXPECT_EQ(bad("30\t30\t2\t2", "30\t30\t2\t100000"), "a.trc:3: NumMarkers 100000: more than the limit of 1000 (docs/limits.md)");
+  EXPECT_EQ(bad("30\t30\t2\t2", "30\t30\t2000000\t2"), "a.trc:3: NumFrames 2000000: more than the limit of 1000000 (docs/limits.md)");
   EXPECT_EQ(bad("0.033\t1\t2\t3\t4", "0.033\t1\t2\tx\t4"), "a.trc:7: frame 1: marker 'A' Z is 'x', not a number within ±1e+07");
   EXPECT_EQ(bad("0.033\t1\t2\t3\t4\t5\t6", "0.033\t1\t2\t3\t4\t5\t6\t7"), "a.trc:7: 9 values, 2 markers take 8");
   EXPECT_EQ(bad("1\t0.033", "0\t0.033"), "a.trc:7: frame 0 does not follow frame 0");

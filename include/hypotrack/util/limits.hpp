@@ -12,6 +12,7 @@ inline constexpr int kMaxViews = 64;              // cameras of one run
 inline constexpr int kMaxHypotheses = 100000;      // hypotheses (particles) of one batch
 inline constexpr int kMaxIterations = 10000;       // generations, layers, passes, samples of one search
 inline constexpr int kMaxFrames = 1000000;         // frames of a clip: empty frames, ranges (9 h at 30 fps)
+inline constexpr int kMaxMarkers = 1000;           // markers of a TRC file (a dense motion-capture set has a few hundred)
 inline constexpr int kMaxKernelPixels = 255;       // a morphological opening's side
 inline constexpr int kMaxThreadsPerCore = 4;       // thread counts: this many per core at most
 inline constexpr int kMaxCpusPerTask = 4096;       // batch slurm --cpus: beyond any cluster node
