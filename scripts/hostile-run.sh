@@ -622,7 +622,7 @@ concurrent synth --bvh "$B/walk.bvh" --frames 600:604 --cameras 1 --size 32x32 -
 fi
 if want keypoints; then
 # The keypoints command. MoveNet runs in Node at about 0.3 s a view-frame: the refusals come
-# before it starts, and only three runs detect, 2 frames each.
+# before it starts, and only four runs detect, 2 frames each.
 KP=(keypoints --video "${VIDS[@]}" --frames 0:2 --out @O)
 paths "" "" keypoints --video @P --frames 0:2 --out @O
 paths few "" "" keypoints --video "$S/cam1.mp4" @P --frames 0:2 --out @O
@@ -630,13 +630,14 @@ paths few --calib @P "${KP[@]}"
 VMEM=$NODE_VMEM
 t -- "${KP[@]}" --calib "$S/calib.yaml" --model lightning --overlay
 t -- keypoints --video "$S/cam1.mp4" --frames 0:2 --out @O --overlay --json
+with --out "$W/o/%s%n-kp" "${KP[@]}"
 [[ $mounted -eq 1 ]] && with --out "$W/small/kp" "${KP[@]}"
 VMEM=6000000
 t -- "${KP[@]}"   # under the usual cap: Node's WebAssembly cannot start, and the message says why
 with --calib "$B/calib.yaml" "${KP[@]}"
 for v in "${RANGES[@]}"; do with --frames "$v" "${KP[@]}"; done
 for v in '%s%n' nosuch '' THUNDER $'thunder\n'; do with --model "$v" "${KP[@]}"; done
-for target in "$P/foreign" "$P/file.txt" "$B/synth" "$B/keypoints" "$P" /dev/null "$W/o/%s%n-kp"; do
+for target in "$P/foreign" "$P/file.txt" "$B/synth" "$B/keypoints" "$P" /dev/null; do
   with --out "$target" "${KP[@]}"
 done
 [[ $mounted -eq 1 ]] && with --out "$W/ro/kp" "${KP[@]}"

@@ -198,6 +198,10 @@ void run_bench(const BenchArgs& args) {
                             kMinNaiveHypotheses, args.naive_hypotheses));
 
   const auto motion_path = args.bvh.empty() ? default_motion_path() : std::filesystem::path(args.bvh);
+  // Before the run: neither output may be the input (a failed check after it would leave the other written).
+  const std::filesystem::path inputs[] = {motion_path};
+  for (const std::string& output : {args.out, args.plot})
+    if (!output.empty()) check_not_an_input(output, inputs);
   const BvhFile bvh = read_bvh(motion_path);
   const BodyModel body = build_body_model(bvh.skeleton);
   RendererOptions reference_options;
@@ -287,8 +291,9 @@ void run_bench(const BenchArgs& args) {
   }
   const nlohmann::json report = {{"machine", machine_info()}, {"motion", motion_path.string()},
                                  {"frame", frame_used}, {"repeat", args.repeat}, {"results", results}};
-  if (!args.out.empty()) write_file_atomic(args.out, [&](std::ostream& o) { o << report.dump(2) << '\n'; });
+  // The plot first: an image format the name does not give fails there, before the report is written.
   if (!args.plot.empty()) write_plot(args.plot, results);
+  if (!args.out.empty()) write_file_atomic(args.out, [&](std::ostream& o) { o << report.dump(2) << '\n'; });
   emit(args.json, report, table);
 }
 

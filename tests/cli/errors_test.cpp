@@ -343,6 +343,12 @@ std::vector<BadInput> other_rows() {
       {"bench-track-views-too-many", "bench --track --track-views 100000", {}, 1,
        "hypotrack: error: bench --track: views 100000: more than the limit of 64 (docs/limits.md)"},
       {"bench-unknown-backend", "bench --backend cuda", {}, 1, "hypotrack: error: bench: unknown backend 'cuda'"},
+      // Checked before the run, so the report is not written either.
+      {"bench-plot-is-the-input",
+       "bench --width 32 --height 32 --batch 4 --views 1 --backend embree --repeat 1 --naive-hypotheses 32 --bvh {dir}/m.bvh "
+       "--out {dir}/r.json --plot {dir}/m.bvh",
+       {{"m.bvh", walk_bvh()}}, 1, "hypotrack: error: {dir}/m.bvh: the output is the input {dir}/m.bvh; refusing to overwrite it",
+       "{dir}/r.json"},
       {"bench-replot-without-plot", "bench --replot {dir}/r.json", {}, 1, "hypotrack: error: bench: --replot needs --plot FILE.png"},
       {"bench-replot-not-a-report", "bench --replot {dir}/r.json --plot {dir}/p.png", {{"r.json", "{\"not\": \"a report\"}"}}, 1,
        "hypotrack: error: {dir}/r.json: not a bench report: [json.exception.out_of_range.403] key 'results' not found", "{dir}/p.png"},
