@@ -198,7 +198,7 @@ void run_bench(const BenchArgs& args) {
                             kMinNaiveHypotheses, args.naive_hypotheses));
 
   const auto motion_path = args.bvh.empty() ? default_motion_path() : std::filesystem::path(args.bvh);
-  // Before the run: neither output may be the input (a failed check after it would leave the other written).
+  // Before the run: neither output may be the input (a check failing after it would leave the other written).
   const std::filesystem::path inputs[] = {motion_path};
   for (const std::string& output : {args.out, args.plot})
     if (!output.empty()) check_not_an_input(output, inputs);

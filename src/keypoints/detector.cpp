@@ -72,8 +72,9 @@ void check_package(const fs::path& dir, MovenetModel model) {
 }
 
 // What a detector that did not start may be missing: WebAssembly reserves about 10 GiB of
-// address space (not memory) for MoveNet's runtime, so Node fails under a lower `ulimit -v`
-// (as some clusters set) with only "the WASM backend did not start".
+// address space (not memory) for MoveNet's runtime, Node about 12 GiB in all (it started under
+// `ulimit -v` 11.4 GiB, not 10.5), so under a lower limit (as some clusters set) it says only
+// "the WASM backend did not start".
 std::string address_space_note() {
   constexpr rlim_t kWasmAddressSpace = rlim_t{16} << 30;
   rlimit limit{};
