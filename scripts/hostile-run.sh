@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
-# The hostile run (docs/hardening.md, "Hostile run"): a few hundred bad invocations of every
+# The hostile run (docs/hardening.md, "Hostile run"): some 1,400 bad invocations of every
 # command and subcommand of build/hypotrack (it builds nothing), each under `timeout 60` and
 # `ulimit -v 6000000` (16000000 for the few that run MoveNet in Node), each classified: refused
-# (exit 1 or 2, one clean `hypotrack: error:` line last), accepted (exit 0, outputs free of nan/inf), crash (a signal, exit >= 128 or 3), hang,
-# blow-up (bad_alloc or the memory cap), data loss (a file it did not name as its output changed,
-# vanished or appeared) or misleading (exit 0 with nan/inf/"Success", or a refusal ending in
-# "Success"); unclean is a refusal whose last line is not such a line or holds raw bytes.
+# (exit 1 or 2, one clean `hypotrack: error:` line last), accepted (exit 0, outputs free of
+# nan/inf), crash (a signal, exit >= 128 or 3), hang, blow-up (bad_alloc or the memory cap),
+# data loss (a file it did not name as its output changed, vanished or appeared) or misleading
+# (exit 0 with nan/inf/"Success", or a refusal ending in "Success"); unclean is a refusal whose
+# last line is not such a line or holds raw bytes.
 #   scripts/hostile-run.sh OUT [SECTION...]    OUT/results.tsv: one row a case; the counts on stdout
 # SECTIONs (default all): paths numbers yaml json records checkpoints videos outputs interrupts
 # keypoints reproject keypoint-folders trc. The keypoint sections need the detector's Node
