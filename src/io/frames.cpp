@@ -241,8 +241,11 @@ VideoReader::VideoReader(const std::filesystem::path& path) : path_(path) {
     if (pattern) {
       files_ = pattern_files(*pattern);
     } else {
+      // Every image name but a folder's: one that cannot be read (a symbolic-link loop, a FIFO)
+      // is refused when its frame is read, not skipped as if the sequence lacked that frame.
       for (const auto& entry : std::filesystem::directory_iterator(path, ec))
-        if (entry.is_regular_file() && has_image_extension(entry.path())) files_.push_back(entry.path());
+        if (std::error_code entry_ec; has_image_extension(entry.path()) && !entry.is_directory(entry_ec))
+          files_.push_back(entry.path());
       std::sort(files_.begin(), files_.end());
     }
     if (files_.empty()) fail_at(path, 0, "no image files (PNG or JPEG) in this sequence");

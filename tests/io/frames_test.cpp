@@ -225,6 +225,26 @@ TEST_F(VideoTest, ImageFoldersPatternsAndViewsInStep) {
   }
 }
 
+// An image of the folder that cannot be read is a frame that fails, with its reason: it neither
+// vanishes from the sequence nor escapes as a filesystem_error (exit 3).
+TEST_F(VideoTest, AnImageFolderWithASymbolicLinkLoopNamesIt) {
+  fs::create_directories(dir_ / "seq");
+  cv::imwrite((dir_ / "seq/img_000.png").string(), cv::Mat(8, 8, CV_8UC3, cv::Scalar::all(10)));
+  fs::create_symlink("loop", dir_ / "seq/img_001.png");
+  fs::create_symlink("img_001.png", dir_ / "seq/loop");
+  MultiViewReader reader({dir_ / "seq"});
+  EXPECT_EQ(reader.info(0).frame_count, 2);
+  std::vector<cv::Mat> frames;
+  int index = -1;
+  EXPECT_TRUE(reader.read(frames, index));
+  try {
+    reader.read(frames, index);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("img_001.png: cannot be read (Too many levels of symbolic links)"));
+  }
+}
+
 TEST(FramePattern, OnlyOneNumberConversionMakesAPattern) {
   const auto name = [](std::string_view text, int i) {
     const auto p = FramePattern::parse(text);
