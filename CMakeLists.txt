@@ -26,7 +26,7 @@ include(GNUInstallDirs)
 
 find_package(glm REQUIRED)
 find_package(embree 3 REQUIRED)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio calib3d video)
+include(cmake/HypotrackOpenCV.cmake)
 find_package(TBB REQUIRED)
 find_package(Vulkan REQUIRED)
 find_package(nlohmann_json REQUIRED)
@@ -96,6 +96,9 @@ add_dependencies(hypotrack_core hypotrack_shaders)
 # ---- the command line ---------------------------------------------------------------------
 file(GLOB HYPOTRACK_CLI_SOURCES CONFIGURE_DEPENDS src/cli/*.cpp)
 add_executable(hypotrack ${HYPOTRACK_CLI_SOURCES})
+# Unity batches of 8 files: each command file instantiates much of CLI11 and nlohmann::json, so
+# compiling them together takes about a quarter of the time of one by one.
+set_target_properties(hypotrack PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
 target_include_directories(hypotrack PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(hypotrack PRIVATE hypotrack::core CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt
   TBB::tbb hypotrack_warnings hypotrack_sanitizers)
@@ -116,7 +119,7 @@ configure_package_config_file(cmake/hypotrackConfig.cmake.in
   ${PROJECT_BINARY_DIR}/hypotrackConfig.cmake INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hypotrack)
 write_basic_package_version_file(${PROJECT_BINARY_DIR}/hypotrackConfigVersion.cmake COMPATIBILITY SameMajorVersion)
 install(FILES ${PROJECT_BINARY_DIR}/hypotrackConfig.cmake ${PROJECT_BINARY_DIR}/hypotrackConfigVersion.cmake
-  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hypotrack)
+  cmake/HypotrackOpenCV.cmake DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hypotrack)
 
 if(HYPOTRACK_BUILD_TESTS)
   enable_testing()

@@ -1,11 +1,10 @@
 #!/usr/bin/env bash
-# The main job: installs dependencies, builds, synthesises a short 4-view sequence from the
-# committed CMU walk (the MakeHuman mesh, not the tracker's own body), tracks it from the true
-# first pose and skeleton with track's defaults, and prints the error against the ground truth.
-# Outputs in out/demo/.
-set -euo pipefail
+# The main job: installs what the binary needs (setup.sh --run-only), builds it, synthesises a
+# short 4-view sequence from the committed CMU walk (the MakeHuman mesh, not the tracker's own
+# body), tracks it from the true first pose and skeleton with track's defaults, and prints the
+# error against the ground truth. Outputs in out/demo/.
 cd "$(dirname "$0")/.."
-bash scripts/setup.sh
+bash scripts/setup.sh --run-only
 bash scripts/build.sh hypotrack   # the binary only: scripts/test.sh builds the tests
 out=out/demo
 rm -rf "$out/synth" "$out/track"

@@ -1,13 +1,30 @@
 #!/usr/bin/env bash
-# Installs exactly the Debian packages hypotrack needs to build, test and run, and the keypoint
-# detector's npm packages into keypoints/node_modules. Idempotent; run as root.
+# Installs the Debian packages hypotrack needs, and the keypoint detector's npm packages into
+# keypoints/node_modules. Idempotent; run as root.
+# Usage: scripts/setup.sh              everything: build, run and test (scripts/test.sh)
+#        scripts/setup.sh --run-only   only what building and running the hypotrack binary needs
+#                                      (scripts/demo.sh)
 set -euo pipefail
+run_only=false
+case "${1:-}" in
+  "") ;;
+  --run-only) run_only=true ;;
+  *) echo "usage: scripts/setup.sh [--run-only]" >&2; exit 2 ;;
+esac
 packages=(
-  build-essential cmake ninja-build ccache git
-  libglm-dev libembree-dev libtbb-dev libopencv-dev
-  libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers glslang-tools
+  build-essential cmake ninja-build
+  libglm-dev libembree-dev libtbb-dev
+  # OpenCV's modules one by one: libopencv-dev would add every other module, VTK and Open MPI
+  # among them (cmake/OpenCV.cmake finds the modules without its OpenCVConfig.cmake).
+  libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libopencv-videoio-dev
+  libopencv-video-dev libopencv-calib3d-dev
+  libvulkan-dev mesa-vulkan-drivers glslang-tools
   libcli11-dev nlohmann-json3-dev libyaml-cpp-dev libfmt-dev libxxhash-dev
   libavformat-dev libavcodec-dev libavutil-dev   # io/frames.cpp: which frames FFmpeg decoded with errors
+)
+$run_only || packages+=(
+  ccache git
+  vulkan-validationlayers               # the Vulkan tests run with the Khronos validation layer
   xxhash                                # xxhsum: the reference the XXH3-128 test checks against
   libgtest-dev libgmock-dev libbenchmark-dev
   slurmctld slurmd slurm-client munge   # the batch test runs a real local Slurm (scripts/slurm-local.sh)

@@ -230,7 +230,7 @@ void add_slurm(CLI::App& parent) {
   });
 }
 
-const CommandRegistrar registrar(120, [](CLI::App& app) {
+const CommandRegistrar batch_registrar(120, [](CLI::App& app) {
   struct Options {
     RunArgs run;
     std::string shard;

@@ -292,7 +292,7 @@ void run_bench(const BenchArgs& args) {
   emit(args.json, report, table);
 }
 
-const CommandRegistrar registrar(60, [](CLI::App& app) {
+const CommandRegistrar bench_registrar(60, [](CLI::App& app) {
   auto args = std::make_shared<BenchArgs>();
   auto* cmd = app.add_subcommand("bench", "Throughput of the backends against a naive reference loop");
   cmd->add_option("--width", args->widths, "Frame widths (default sweep: 160 320 640)");

@@ -83,7 +83,7 @@ void add_body(CLI::App& app) {
   });
 }
 
-const CommandRegistrar registrar(25, add_body);
+const CommandRegistrar body_registrar(25, add_body);
 
 }  // namespace
 }  // namespace hypotrack::cli

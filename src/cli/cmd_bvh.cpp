@@ -170,7 +170,7 @@ void add_convert(CLI::App& parent) {
   });
 }
 
-const CommandRegistrar registrar(20, [](CLI::App& app) {
+const CommandRegistrar bvh_registrar(20, [](CLI::App& app) {
   auto* bvh = app.add_subcommand("bvh", "Motion capture (BVH): inspect, print posed joints, convert");
   bvh->require_subcommand(1);
   add_info(*bvh);

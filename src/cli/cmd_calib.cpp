@@ -58,7 +58,7 @@ void fit_videos(std::vector<Camera>& cameras, const std::filesystem::path& dir) 
   }
 }
 
-const CommandRegistrar registrar(30, [](CLI::App& app) {
+const CommandRegistrar calib_registrar(30, [](CLI::App& app) {
   auto* calib = app.add_subcommand("calib", "Camera calibrations: import and inspect");
   calib->require_subcommand(1);
 

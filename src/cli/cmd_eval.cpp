@@ -77,7 +77,7 @@ std::filesystem::path default_plot(const std::filesystem::path& estimate) {
   return estimate.parent_path() / (estimate.stem().string() + "_eval.png");
 }
 
-const CommandRegistrar registrar(80, [](CLI::App& app) {
+const CommandRegistrar eval_registrar(80, [](CLI::App& app) {
   auto o = std::make_shared<EvalCommandOptions>();
   auto* cmd = app.add_subcommand("eval", "Accuracy of an estimate against ground truth: MPJPE, PA-MPJPE, PCK on the 15 HumanEva markers");
   cmd->add_option("--truth", o->truth, "synth output folder (markers.jsonl, truth.bvh), or a markers .jsonl / .trc / truth .bvh")->required();

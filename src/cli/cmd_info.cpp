@@ -48,7 +48,7 @@ nlohmann::json to_json(const AutoChoice& c) {
   return j;
 }
 
-const CommandRegistrar registrar(10, [](CLI::App& app) {
+const CommandRegistrar info_registrar(10, [](CLI::App& app) {
   auto device = std::make_shared<std::string>();
   auto json = std::make_shared<bool>(false);
   auto calibrate = std::make_shared<bool>(false);

@@ -69,7 +69,7 @@ private:
   std::vector<cv::VideoWriter> writers_;
 };
 
-const CommandRegistrar registrar(72, [](CLI::App& app) {
+const CommandRegistrar keypoints_registrar(72, [](CLI::App& app) {
   auto o = std::make_shared<KeypointsCommandOptions>();
   auto* cmd = app.add_subcommand("keypoints", "2D body keypoints (COCO-17) of the person in every view by MoveNet, as OpenPose JSON");
   cmd->add_option("--video", o->videos, "videos (or image folders), one per view")->required();

@@ -82,7 +82,7 @@ void add_prior(CLI::App& app) {
   });
 }
 
-const CommandRegistrar registrar(90, add_prior);
+const CommandRegistrar prior_registrar(90, add_prior);
 
 }  // namespace
 }  // namespace hypotrack::cli

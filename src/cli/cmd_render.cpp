@@ -57,7 +57,7 @@ cv::Vec3b label_colour(const BodyModel& body, std::uint32_t label) {
   return bgr.at<cv::Vec3b>(0, 0);
 }
 
-const CommandRegistrar registrar(40, [](CLI::App& app) {
+const CommandRegistrar render_registrar(40, [](CLI::App& app) {
   auto o = std::make_shared<RenderCommandOptions>();
   auto* cmd = app.add_subcommand("render", "Render label, depth and overlay images of one pose of a motion");
   cmd->add_option("--bvh", o->bvh, "BVH motion file")->required();

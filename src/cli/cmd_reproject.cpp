@@ -23,7 +23,7 @@ nlohmann::json stats_json(const KeypointErrorStats& s) {
   return {{"count", s.count}, {"median_pct", s.median_pct}, {"p90_pct", s.p90_pct}};
 }
 
-const CommandRegistrar registrar(86, [](CLI::App& app) {
+const CommandRegistrar reproject_registrar(86, [](CLI::App& app) {
   auto o = std::make_shared<ReprojectCommandOptions>();
   auto* cmd = app.add_subcommand("reproject",
                                  "A track's model keypoints projected into cameras against their 2D keypoints: error as % of the "

@@ -26,7 +26,7 @@ struct SilhouetteIouCommandOptions {
   bool json = false;
 };
 
-const CommandRegistrar registrar(85, [](CLI::App& app) {
+const CommandRegistrar silhouette_iou_registrar(85, [](CLI::App& app) {
   auto o = std::make_shared<SilhouetteIouCommandOptions>();
   auto* cmd = app.add_subcommand("silhouette-iou",
                                  "IoU of a tracked model's silhouette with an independent foreground (MOG2 or temporal median)");

@@ -20,7 +20,7 @@ struct TrackCommandOptions {
   bool json = false;
 };
 
-const CommandRegistrar registrar(70, [](CLI::App& app) {
+const CommandRegistrar track_registrar(70, [](CLI::App& app) {
   auto o = std::make_shared<TrackCommandOptions>();
   auto* cmd = app.add_subcommand("track", "Track one sequence of calibrated views from a given first pose");
   cmd->add_option("--video", o->videos, "videos (or image folders), one per camera of the calibration")->required();

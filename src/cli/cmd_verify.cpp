@@ -106,7 +106,7 @@ std::string to_text(const VerifyOptions& o, const VerifyReport& r) {
   return text;
 }
 
-const CommandRegistrar registrar(50, [](CLI::App& app) {
+const CommandRegistrar verify_registrar(50, [](CLI::App& app) {
   auto o = std::make_shared<VerifyOptions>();
   auto json = std::make_shared<bool>(false);
   auto* cmd = app.add_subcommand("verify", "Render one random batch on Vulkan and on Embree and compare them");

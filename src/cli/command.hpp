@@ -1,6 +1,7 @@
 #pragma once
 // Each src/cli/cmd_*.cpp registers its subcommand with a static CommandRegistrar, so commands
-// are added without touching main.cpp. Commands throw hypotrack::Error for bad input; main
+// are added without touching main.cpp. The CLI is a unity build (CMakeLists.txt): a name at
+// namespace scope, in an anonymous namespace too, must not repeat across src/cli/*.cpp. Commands throw hypotrack::Error for bad input; main
 // prints the one-line reason and exits non-zero.
 #include <CLI/CLI.hpp>
 #include <functional>
