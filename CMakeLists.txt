@@ -67,6 +67,18 @@ target_link_options(hypotrack_sanitizers INTERFACE ${HYPOTRACK_SANITIZER_LINK})
 include(cmake/Shaders.cmake)
 include(cmake/EmbedBodyMappings.cmake)
 
+# ---- the command line ---------------------------------------------------------------------
+file(GLOB HYPOTRACK_CLI_SOURCES CONFIGURE_DEPENDS src/cli/*.cpp)
+add_executable(hypotrack ${HYPOTRACK_CLI_SOURCES})
+# Unity batches of 8 files: each command file instantiates much of CLI11 and nlohmann::json, so
+# compiling them together takes about a quarter of the time of one by one. Defined before the
+# library so that Ninja starts these three long compiles first rather than last.
+set_target_properties(hypotrack PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
+target_include_directories(hypotrack PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(hypotrack PRIVATE hypotrack::core CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt
+  TBB::tbb hypotrack_warnings hypotrack_sanitizers)
+target_compile_definitions(hypotrack PRIVATE HYPOTRACK_VERSION="${PROJECT_VERSION}")
+
 # ---- the library: every .cpp under src/ except the CLI --------------------------------
 file(GLOB_RECURSE HYPOTRACK_CORE_SOURCES CONFIGURE_DEPENDS src/*.cpp)
 list(FILTER HYPOTRACK_CORE_SOURCES EXCLUDE REGEX "/src/cli/")
@@ -92,17 +104,6 @@ target_compile_definitions(hypotrack_core PRIVATE HYPOTRACK_VERSION="${PROJECT_V
 # intersection step alike to agree bit for bit (docs/rendering.md).
 target_compile_options(hypotrack_core PRIVATE -ffp-contract=off)
 add_dependencies(hypotrack_core hypotrack_shaders)
-
-# ---- the command line ---------------------------------------------------------------------
-file(GLOB HYPOTRACK_CLI_SOURCES CONFIGURE_DEPENDS src/cli/*.cpp)
-add_executable(hypotrack ${HYPOTRACK_CLI_SOURCES})
-# Unity batches of 8 files: each command file instantiates much of CLI11 and nlohmann::json, so
-# compiling them together takes about a quarter of the time of one by one.
-set_target_properties(hypotrack PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
-target_include_directories(hypotrack PRIVATE ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(hypotrack PRIVATE hypotrack::core CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt
-  TBB::tbb hypotrack_warnings hypotrack_sanitizers)
-target_compile_definitions(hypotrack PRIVATE HYPOTRACK_VERSION="${PROJECT_VERSION}")
 
 # ---- install with a package config so find_package(hypotrack) works -----------------------
 install(TARGETS hypotrack_core EXPORT hypotrackTargets

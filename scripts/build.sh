@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# Configures and builds hypotrack into build/ (CMakePresets.json's default: -O2 with debug line
-# tables only, -g1, which backtraces, perf and gdb's file:line need; full -g costs about half as
-# much compile time again).
+# Configures and builds hypotrack into build/ with CMakePresets.json's default preset: Ninja,
+# RelWithDebInfo as -O2 -g1 (line tables, enough for backtraces, perf and gdb's file:line; full
+# -g makes each file take about half as long again to compile).
 # Usage: scripts/build.sh [TARGET...]   (default: everything, the tests included; e.g. `hypotrack`
 # for the binary alone)
 set -euo pipefail
