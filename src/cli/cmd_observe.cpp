@@ -136,7 +136,7 @@ private:
   int splits_ = 0, merges_ = 0;
 };
 
-const CommandRegistrar observe_registrar(70, [](CLI::App& app) {
+const CommandRegistrar observe_registrar(66, [](CLI::App& app) {
   auto o = std::make_shared<ObserveCommandOptions>();
   auto* cmd = app.add_subcommand("observe", "Run the observation stage alone: foreground, masks, edges, colour bins");
   cmd->add_option("--video", o->video, "video file, image, image folder or numbered pattern (frames/img_%04d.png, docs/observation.md)")->required();

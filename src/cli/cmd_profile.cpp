@@ -117,7 +117,7 @@ cv::Mat heat_map(const std::vector<double>& values, int n, const std::string& ti
   return img;
 }
 
-const CommandRegistrar profile_registrar(80, [](CLI::App& app) {
+const CommandRegistrar profile_registrar(82, [](CLI::App& app) {
   auto o = std::make_shared<ProfileCommandOptions>();
   auto* cmd = app.add_subcommand("profile", "The likelihood along one or two DOFs around a pose, as JSON and a plot");
   cmd->add_option("--bvh", o->bvh, "BVH motion file (the pose and the skeleton)")->required();

@@ -22,7 +22,7 @@ struct SynthCommandOptions {
   bool json = false;
 };
 
-const CommandRegistrar synth_registrar(70, [](CLI::App& app) {
+const CommandRegistrar synth_registrar(68, [](CLI::App& app) {
   auto o = std::make_shared<SynthCommandOptions>();
   SynthOptions& so = o->synth;
   auto* cmd = app.add_subcommand("synth", "Render synthetic multi-view video of a skinned human mesh from a BVH, with ground truth");
