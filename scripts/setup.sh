@@ -13,9 +13,11 @@ case "${1:-}" in
 esac
 packages=(
   build-essential cmake ninja-build
+  ccache   # in both sets: CMake makes it the compiler launcher, so installing it after a first
+           # build would change every compile command and so rebuild everything
   libglm-dev libembree-dev libtbb-dev
   # OpenCV's modules one by one: libopencv-dev would add every other module, VTK and Open MPI
-  # among them (cmake/OpenCV.cmake finds the modules without its OpenCVConfig.cmake).
+  # among them (cmake/HypotrackOpenCV.cmake finds them without its OpenCVConfig.cmake).
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libopencv-videoio-dev
   libopencv-video-dev libopencv-calib3d-dev
   libvulkan-dev mesa-vulkan-drivers glslang-tools
@@ -23,7 +25,7 @@ packages=(
   libavformat-dev libavcodec-dev libavutil-dev   # io/frames.cpp: which frames FFmpeg decoded with errors
 )
 $run_only || packages+=(
-  ccache git
+  git
   vulkan-validationlayers               # the Vulkan tests run with the Khronos validation layer
   xxhash                                # xxhsum: the reference the XXH3-128 test checks against
   libgtest-dev libgmock-dev libbenchmark-dev
