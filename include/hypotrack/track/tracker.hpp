@@ -1,5 +1,5 @@
 #pragma once
-// The Tracker loop (BRIEF §8): per sequence it owns the skeleton and body, the pose and search
+// The Tracker loop: per sequence it owns the skeleton and body, the pose and search
 // spaces, one ViewObserver per view, the appearance model, the Scorer and an Optimizer. Per frame:
 // observe every view, set the scorer's frame, hand the optimiser a BatchObjective that maps whole
 // batches of parameter vectors to channel frames and scores them in ONE call, then render the
