@@ -35,6 +35,9 @@ empty=${EMPTY:-5}
 count=${FRAMES:-15}
 [[ -e $background ]] || { echo "accuracy-table: no background $background" >&2; exit 1; }
 read -r -a seeds <<< "${SEEDS:-1}"
+for m in ${MOTIONS:-}; do
+  [[ " salsa jumps walk_iclone " == *" $m "* ]] || { echo "accuracy-table: MOTIONS: no motion '$m' (salsa, jumps, walk_iclone)" >&2; exit 2; }
+done
 extra=("${@:2}")
 run() {  # name bvh frames
   local d="$out/$1"; rm -rf "$d"; mkdir -p "$d"

@@ -113,6 +113,7 @@ class KeypointSource {
     if (job.keypoints == "detect") {
       DetectorOptions options;
       options.model = parse_movenet_model(job.keypoint_model);
+      options.views = views;
       detector_.emplace(options);
       dir_ = out_dir / "keypoints";
       for (int v = 0; v < views; ++v) fs::create_directories(openpose_json_path(dir_, v + 1, 0).parent_path());

@@ -97,6 +97,7 @@ const CommandRegistrar keypoints_registrar(72, [](CLI::App& app) {
     // The output is checked before Node starts: an existing folder is refused at once.
     OutputFolder folder(o->out, "keypoints", o->force);
     const auto start = Clock::now();
+    options.views = static_cast<int>(videos.size());
     KeypointDetector detector(options);
     const double startup_s = seconds_since(start);
 

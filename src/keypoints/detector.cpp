@@ -163,9 +163,10 @@ KeypointDetector::KeypointDetector(DetectorOptions options)
   if (node.empty())
     throw Error("keypoints: no 'node' on PATH: the detector runs MoveNet in Node.js; install Node.js and npm with "
                 "'bash scripts/setup.sh' (Debian: apt-get install nodejs npm)");
-  const int processes = options_.processes > 0 ? options_.processes
-                                               : std::clamp(static_cast<int>(std::thread::hardware_concurrency()), 1,
-                                                            kMaxDetectorProcesses);
+  int processes = options_.processes > 0 ? options_.processes
+                                         : std::clamp(static_cast<int>(std::thread::hardware_concurrency()), 1,
+                                                      kMaxDetectorProcesses);
+  if (options_.views > 0) processes = std::min(processes, options_.views);   // more would stay idle
   // Every process loads the model at once; then each must say it is ready.
   for (int k = 0; k < processes; ++k)
     workers_.push_back({std::make_unique<ChildProcess>(node, std::vector<std::string>{(dir / "movenet.js").string(),

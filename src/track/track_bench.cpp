@@ -74,7 +74,11 @@ nlohmann::json bench_track(const TrackBenchOptions& o) {
   Tracker tracker(init, cameras, o.tracker);
   tracker.initialise_background(empty, BackgroundInit::Mean);
   std::optional<KeypointDetector> detector;
-  if (o.keypoints == "detect") detector.emplace(DetectorOptions{parse_movenet_model(o.keypoint_model)});
+  if (o.keypoints == "detect") {
+    DetectorOptions options{parse_movenet_model(o.keypoint_model)};
+    options.views = o.views;
+    detector.emplace(options);
+  }
 
   double keypoints = 0, observe = 0, render = 0, search = 0, appearance = 0, total = 0, error = 0;
   long long hypotheses = 0;

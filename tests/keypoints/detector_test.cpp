@@ -86,6 +86,10 @@ TEST(Detector, ImagesDetectedTogetherAreDetectedAsAlone) {
     }
   }
   EXPECT_EQ(together.inferences(), alone.inferences());
+  // One per core, but never more than the images handed over at once.
+  DetectorOptions one_view{MovenetModel::Lightning};
+  one_view.views = 1;
+  EXPECT_EQ(KeypointDetector(one_view).processes(), 1);
 }
 
 TEST(Detector, TheCropFollowsOnePersonOfTwo) {

@@ -47,8 +47,10 @@ struct DetectorOptions {
   MovenetModel model = MovenetModel::Thunder;
   double timeout_s = 120.0;   // for Node to load the model, and for each answer after
   // Node processes, each inferring on one core (TensorFlow.js's WASM backend has no threads in
-  // Node), so a frame's views are detected in parallel; 0: one per core, at most kMaxDetectorProcesses.
+  // Node), so a frame's views are detected in parallel; 0: one per core, at most kMaxDetectorProcesses
+  // and at most `views`.
   int processes = 0;
+  int views = 0;   // how many images are handed over at once (a clip's views); 0: not known
 };
 constexpr int kMaxDetectorProcesses = 8;
 
