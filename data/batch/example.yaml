@@ -10,6 +10,7 @@ defaults:                      # track options for every sequence (`hypotrack tr
   work-size: 80x60
   empty-frames: 2              # the videos open with 2 frames without the person
   seed: 1
+  keypoints: none              # 80x60 is too small for the keypoint detector (track's default: detect)
 sequences:
   - name: walk_0               # outputs in <out>/walk_0/
     videos: [walk_0/cam1.mp4, walk_0/cam2.mp4]   # view k uses the calibration's camera k
