@@ -65,7 +65,7 @@ endif()
 target_link_options(hypotrack_sanitizers INTERFACE ${HYPOTRACK_SANITIZER_LINK})
 
 include(cmake/Shaders.cmake)
-include(cmake/EmbedBodyMappings.cmake)
+include(cmake/EmbedData.cmake)
 
 # ---- the command line ---------------------------------------------------------------------
 file(GLOB HYPOTRACK_CLI_SOURCES CONFIGURE_DEPENDS src/cli/*.cpp)

@@ -13,6 +13,7 @@
 
 #include "hypotrack/batch/checkpoint.hpp"
 #include "hypotrack/eval/eval.hpp"
+#include "hypotrack/init/initialise.hpp"
 #include "hypotrack/io/bvh.hpp"
 #include "hypotrack/io/frames.hpp"
 #include "hypotrack/keypoints/detector.hpp"
@@ -128,11 +129,35 @@ class KeypointSource {
   std::string source() const { return detector_ ? "detect" : clip_ ? dir_.string() : "none"; }
   const KeypointDetector* detector() const { return detector_ ? &*detector_ : nullptr; }
 
+  // The person in every view of video frame `index` before there is an estimate, for init:
+  // detected in the whole image (then in the crop about what that found), or a given file's most
+  // confident person.
+  std::vector<KeypointSet> initial(std::span<const cv::Mat> frames, int index) {
+    if (detector_) return detector_->detect(frames, std::vector<std::optional<CropSquare>>(frames.size()));
+    if (!clip_)
+      throw Error("init: finding the first pose needs 2D keypoints (keypoints detect, or a folder of them); with keypoints "
+                  "none give the first pose (--init-bvh or --init)");
+    const std::vector<KeypointFrame> given = frame(frames, index, nullptr);
+    std::vector<KeypointSet> out(given.size());
+    for (std::size_t v = 0; v < given.size(); ++v) {
+      double best = -1.0;
+      for (const KeypointSet& person : given[v].people) {
+        double sum = 0.0;
+        for (const Keypoint2D& k : person) sum += k.confidence;
+        if (sum > best) {
+          best = sum;
+          out[v] = person;
+        }
+      }
+    }
+    return out;
+  }
+
   // The keypoints of video frame `index` in every view, in the videos' pixels.
-  std::vector<KeypointFrame> frame(std::span<const cv::Mat> frames, int index, const Tracker& tracker) {
+  std::vector<KeypointFrame> frame(std::span<const cv::Mat> frames, int index, const Tracker* tracker) {
     std::vector<KeypointFrame> out(frames.size());
     if (detector_) {
-      const std::vector<KeypointSet> found = detect_about_estimate(*detector_, tracker, frames);
+      const std::vector<KeypointSet> found = detect_about_estimate(*detector_, *tracker, frames);
       for (std::size_t v = 0; v < frames.size(); ++v) {
         write_openpose_json(openpose_json_path(dir_, static_cast<int>(v) + 1, index), std::span(&found[v], 1));
         out[v].people = {found[v]};
@@ -310,6 +335,37 @@ InitialPose initial_pose(const SequenceSpec& spec, const fs::path& body) {
   return initial_pose_from_json(spec.init_file, skeleton, body);
 }
 
+// The first pose found by init on the range's first frame (job.init has no skeleton):
+// skeleton.bvh (the skeleton at that pose) and init.json (how it was found) written to out_dir.
+InitialPose find_first_pose(const TrackJob& job, const std::vector<Camera>& cameras, KeypointSource& keypoints,
+                            const fs::path& out_dir, bool timings, nlohmann::json& report) {
+  if (job.init_skeleton.empty() && !job.options.body.empty())
+    throw Error("body: a body mapping is for a given skeleton: give the skeleton too (--skeleton), or no mapping for the "
+                "template skeleton init scales");
+  const auto t0 = Clock::now();
+  MultiViewReader reader(job.videos, FrameRange{job.frames.start, job.frames.start + 1, 1});
+  std::vector<cv::Mat> frames;
+  int index = 0;
+  if (!reader.read(frames, index)) throw Error(fmt::format("init: cannot read frame {} of the videos", job.frames.start));
+  const std::vector<KeypointSet> found = keypoints.initial(frames, index);
+  const double detect_ms = ms_since(t0);
+  InitOptions options;
+  options.height_m = job.height;
+  std::optional<BvhFile> given;
+  if (!job.init_skeleton.empty()) given = read_bvh(job.init_skeleton);
+  InitResult result = initialise_from_keypoints(cameras, found, options, given ? &*given : nullptr,
+                                                given ? job.options.body : fs::path());
+  result.pose.source = fmt::format("init (frame {})", index);
+  write_bvh(out_dir / "skeleton.bvh", result.pose.skeleton);
+  report = std::move(result.report);
+  report["frame"] = index;
+  report["keypoints"] = keypoints.source();
+  if (timings) report["detect_ms"] = detect_ms;
+  else report.erase("ms");
+  write_file_atomic(out_dir / "init.json", [&](std::ostream& s) { s << report.dump(2) << '\n'; });
+  return std::move(result.pose);
+}
+
 // Ground truth unless the manifest names it: synth's markers.jsonl beside the first video.
 fs::path default_truth(const SequenceSpec& spec) { return spec.videos.front().parent_path() / "markers.jsonl"; }
 
@@ -338,7 +394,24 @@ TrackResult track_sequence(const TrackJob& job, const fs::path& out_dir, const s
     throw Error(fmt::format("frames {}: no frame of the videos ({} frames) in range", job.frames.to_string(), info.frame_count));
   if (job.options.search_from_truth && job.truth_motion.empty())
     throw Error("search-from-truth: starts each frame's search from the true pose: give the true motion (track --truth BVH, or a manifest's truth .bvh)");
-  Tracker tracker(job.init, cameras, job.options);
+  KeypointSource keypoints(job, out_dir, static_cast<int>(cameras.size()));
+  // No first pose given: init finds it (and the skeleton), and the first frame searches from it.
+  const bool found_init = job.init.skeleton.skeleton.joints.empty();
+  InitialPose init = job.init;
+  nlohmann::json init_report = nullptr;
+  TrackerOptions tracker_options = job.options;
+  if (found_init) {
+    if (resume) {
+      init.skeleton = read_bvh(out_dir / "skeleton.bvh");
+      init.frame.assign(init.skeleton.motion.values.begin(), init.skeleton.motion.values.end());
+      init.source = "init";
+      init_report = nlohmann::json::parse(read_text_file(out_dir / "init.json", text_kind::kRecords));
+    } else {
+      init = find_first_pose(job, cameras, keypoints, out_dir, timings, init_report);
+    }
+    tracker_options.search_first_frame = true;
+  }
+  Tracker tracker(init, cameras, tracker_options);
   BvhFile truth;
   if (!job.truth_motion.empty()) {
     truth = read_bvh(job.truth_motion);
@@ -371,7 +444,6 @@ TrackResult track_sequence(const TrackJob& job, const fs::path& out_dir, const s
     jsonl.flush();
     if (!jsonl) fail_at(jsonl_path, 0, "write failed");
   };
-  KeypointSource keypoints(job, out_dir, tracker.views());
   std::optional<OverlayWriter> overlays;
   if (job.overlays) overlays.emplace(job, out_dir, tracker.views(), tracker.observer(0).work_size(), fps, overlay_segments);
   // What a checkpoint's background blobs view: each view's model where the tracker keeps it.
@@ -416,7 +488,7 @@ TrackResult track_sequence(const TrackJob& job, const fs::path& out_dir, const s
       const std::span<const double> true_pose = job.truth_motion.empty() ? std::span<const double>{} : truth.motion.frame(index);
       if (keypoints.active() && corrupt == frames.end()) {
         const auto k0 = Clock::now();
-        tracker.set_keypoints(keypoints.frame(frames, index, tracker));
+        tracker.set_keypoints(keypoints.frame(frames, index, &tracker));
         keypoints_ms += ms_since(k0);
       }
       const FrameRecord record = corrupt != frames.end() ? tracker.predict(index) : tracker.track(frames, index, true_pose);
@@ -485,7 +557,12 @@ TrackResult track_sequence(const TrackJob& job, const fs::path& out_dir, const s
                   {"views", tracker.views()},
                   {"cameras", camera_names(cameras)},
                   {"frame_range", job.frames.to_string()},
-                  {"init", job.init.source},
+                  {"init", init.source},
+                  {"first_pose", found_init ? nlohmann::json{{"found_by", "init"},
+                                                             {"skeleton", init_report.value("skeleton", "")},
+                                                             {"height_m", init_report.value("height_m", 0.0)},
+                                                             {"report", "init.json"}}
+                                            : nlohmann::json{{"found_by", "given"}}},
                   {"work_size", {tracker.observer(0).work_size().width, tracker.observer(0).work_size().height}},
                   {"coarse_work_size", coarse_size_json(tracker)},
                   {"hypotheses", recorded.hypotheses},
@@ -495,6 +572,10 @@ TrackResult track_sequence(const TrackJob& job, const fs::path& out_dir, const s
   if (job.overlays)
     for (int v = 0; v < tracker.views(); ++v) summary["outputs"].push_back(fmt::format("overlay_cam{}.mp4", v + 1));
   if (keypoints.detector() != nullptr) summary["outputs"].push_back("keypoints/");
+  if (found_init) {
+    summary["outputs"].push_back("skeleton.bvh");
+    summary["outputs"].push_back("init.json");
+  }
   if (timings)
     summary.update({{"device", tracker.device()},
                     {"frames_per_second", loop_s > 0 ? done / loop_s : 0.0},
@@ -536,6 +617,76 @@ nlohmann::json run_track(const TrackJob& job) {
   TrackResult result = track_sequence(job, folder.path(), std::nullopt, sink, true);
   folder.commit();
   return std::move(result.summary);
+}
+
+nlohmann::json run_init(TrackJob job) {
+  const auto t0 = Clock::now();
+  OutputFolder folder(job.out, "init", job.force);
+  const fs::path work = folder.path() / ".track";
+  create_output_folder(work);
+  const int frame = job.frames.start;
+  job.frames = FrameRange{frame, frame + 1, 1};
+  job.overlays = job.overlay_png = true;
+  job.init = InitialPose{};
+  ProgressSink quiet(false);
+  const TrackResult tracked = track_sequence(job, work, std::nullopt, quiet, true);
+
+  const fs::path& out = folder.path();
+  nlohmann::json report = nlohmann::json::parse(read_text_file(work / "init.json", text_kind::kRecords));
+  const BvhFile found = read_bvh(work / "motion.bvh");
+  write_bvh(out / "skeleton.bvh", found);
+  const auto channels = found.motion.frame(0);
+  write_file_atomic(out / "pose.json", [&](std::ostream& s) {
+    s << nlohmann::json{{"channels", std::vector<double>(channels.begin(), channels.end())}}.dump(2) << '\n';
+  });
+  // The mapping the track used, with the shapes it fitted at the first frame.
+  const fs::path& mapping = job.init_skeleton.empty() ? fs::path() : job.options.body;
+  std::string mapping_text;
+  if (!mapping.empty()) {
+    mapping_text = read_text_file(mapping, text_kind::kBodyMapping);
+  } else {
+    const std::string family = detect_skeleton_family(found.skeleton);
+    for (const BuiltinMapping& m : builtin_mappings())
+      if (m.family == family) mapping_text = m.text;
+  }
+  const BodyModel body = build_body_model(found.skeleton, mapping);
+  std::vector<PartShape> shape(body.parts.size());
+  if (const auto& fit = tracked.summary.at("shape_fit"); fit.is_object())
+    for (std::size_t p = 0; p < body.parts.size(); ++p) {
+      const auto& j = fit.at("shape").at(body.parts[p].name);
+      shape[p] = {{j.at("radius")[0].get<double>(), j.at("radius")[1].get<double>()},
+                  j.at("length").get<double>(),
+                  {j.at("shift")[0].get<double>(), j.at("shift")[1].get<double>(), j.at("shift")[2].get<double>()}};
+    }
+  write_file_atomic(out / "body.yaml", [&](std::ostream& s) {
+    s << "# hypotrack body mapping (docs/body_model.md): the shape init fitted to the person in " << job.videos.front().string()
+      << " frame " << frame << "\n"
+      << shaped_body_mapping(mapping_text, body, shape);
+  });
+  for (std::size_t v = 0; v < job.videos.size(); ++v)
+    fs::rename(work / fmt::format("overlay_cam{}", v + 1) / fmt::format("{:06}.png", frame), out / fmt::format("overlay_cam{}.png", v + 1));
+  // The refinement: the first frame's search from the keypoints' pose.
+  const nlohmann::json line = RecordedFrames(work / "frames.jsonl").next();
+  report["refined"] = {{"score", line.at("score")},
+                       {"terms", line.at("terms")},
+                       {"hypotheses", line.at("hypotheses")},
+                       {"termination", line.at("termination")},
+                       {"views", line.at("views")},
+                       {"lost_views", line.at("lost_views")}};
+  report["shape_fit"] = tracked.summary.at("shape_fit");
+  report["height_m"] = stature_m(found.skeleton, body, channels);
+  report["videos"] = nlohmann::json::array();
+  for (const auto& v : job.videos) report["videos"].push_back(v.string());
+  report["outputs"] = {"skeleton.bvh", "pose.json", "body.yaml", "init.json"};
+  for (std::size_t v = 0; v < job.videos.size(); ++v) report["outputs"].push_back(fmt::format("overlay_cam{}.png", v + 1));
+  report["ms"] = {{"keypoints", report.value("detect_ms", 0.0)},
+                  {"fit", report.value("ms", 0.0)},
+                  {"total", ms_since(t0)}};
+  report.erase("detect_ms");
+  write_file_atomic(out / "init.json", [&](std::ostream& s) { s << report.dump(2) << '\n'; });
+  fs::remove_all(work);
+  folder.commit();
+  return report;
 }
 
 void resolve_track_options(Manifest& manifest) {

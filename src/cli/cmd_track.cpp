@@ -22,12 +22,12 @@ struct TrackCommandOptions {
 
 const CommandRegistrar track_registrar(70, [](CLI::App& app) {
   auto o = std::make_shared<TrackCommandOptions>();
-  auto* cmd = app.add_subcommand("track", "Track one sequence of calibrated views from a given first pose");
+  auto* cmd = app.add_subcommand("track", "Track one sequence of calibrated views, from a given first pose or one init finds");
   cmd->add_option("--video", o->videos, "videos (or image folders), one per camera of the calibration")->required();
   cmd->add_option("--calib", o->calib, "calibration (OpenCV YAML, or Qualisys .qca.txt)")->required();
   cmd->add_option("--init-bvh", o->init_bvh, "first pose: FILE.bvh:FRAME");
   cmd->add_option("--init", o->init, "first pose: POSE.json (docs/tracking.md), needs --skeleton");
-  cmd->add_option("--skeleton", o->skeleton, "skeleton BVH (default: the --init-bvh file's)");
+  cmd->add_option("--skeleton", o->skeleton, "skeleton BVH (default: the --init-bvh file's; without a first pose: init keeps its lengths)");
   cmd->add_option("--out", o->out, "output folder (must be missing or empty)")->required();
   cmd->add_flag("--force", o->force, "replace an earlier track output at --out");
   cmd->add_option("--frames", o->frames, "frames A:B[:STEP], half-open");
@@ -36,14 +36,17 @@ const CommandRegistrar track_registrar(70, [](CLI::App& app) {
   o->options = SchemaFlags::run(*cmd);
   cmd->add_flag("--json", o->json, "print the summary as one JSON object");
   cmd->callback([o] {
-    if (o->init_bvh.empty() == o->init.empty()) throw Error("track: give exactly one of --init-bvh FILE:FRAME and --init POSE.json");
+    if (!o->init_bvh.empty() && !o->init.empty()) throw Error("track: give at most one of --init-bvh FILE:FRAME and --init POSE.json");
     batch::TrackJob job;
     static_cast<batch::RunOptions&>(job) = batch::run_options(o->options->given());
     job.videos.assign(o->videos.begin(), o->videos.end());
     job.calib = o->calib;
     job.out = o->out;
     job.force = o->force;
-    job.init = o->init.empty() ? initial_pose_from_bvh(o->init_bvh, o->skeleton) : initial_pose_from_json(o->init, o->skeleton, job.options.body);
+    // Neither: init finds the first pose (and, without --skeleton, the skeleton) on the first frame.
+    if (!o->init_bvh.empty()) job.init = initial_pose_from_bvh(o->init_bvh, o->skeleton);
+    else if (!o->init.empty()) job.init = initial_pose_from_json(o->init, o->skeleton, job.options.body);
+    else job.init_skeleton = o->skeleton;
     if (!o->frames.empty()) job.frames = parse_frame_range(o->frames);
     job.truth_motion = o->truth;
     job.progress = !o->json;

@@ -1,5 +1,5 @@
 // The built-in body mappings, embedded so that a fresh install needs no data files. Each text
-// is the file data/body/<file_name>, embedded by cmake/EmbedBodyMappings.cmake; users copy and
+// is the file data/body/<file_name>, embedded by cmake/EmbedData.cmake; users copy and
 // edit those files, and both go through the same parser (parse_body_mapping).
 #include <array>
 

@@ -1,5 +1,7 @@
 #include "hypotrack/track/shape_fit.hpp"
 
+#include <yaml-cpp/yaml.h>
+
 #include <algorithm>
 #include <chrono>
 #include <fmt/format.h>
@@ -28,6 +30,36 @@ nlohmann::json ShapeFitSummary::to_json(const BodyModel& body) const {
                                  {"length", shape[p].length},
                                  {"shift", {shape[p].shift.x, shape[p].shift.y, shape[p].shift.z}}};
   return {{"shape", parts}, {"iou_before", iou_before}, {"iou_after", iou_after}, {"renders", renders}, {"ms", ms}};
+}
+
+std::string shaped_body_mapping(std::string_view mapping_text, const BodyModel& body, std::span<const PartShape> shape) {
+  if (shape.size() != body.parts.size())
+    throw Error(fmt::format("fit-shape: {} part shapes for a body of {} parts", shape.size(), body.parts.size()));
+  YAML::Node root = YAML::Load(std::string(mapping_text));
+  for (YAML::Node part : root["parts"]) {
+    const int p = body.find(part["name"].as<std::string>());
+    if (p < 0) continue;
+    const Primitive& primitive = body.parts[static_cast<std::size_t>(p)].primitive;
+    const PartShape& s = shape[static_cast<std::size_t>(p)];
+    const glm::dvec3 offset = (part["offset"] ? glm::dvec3(part["offset"][0].as<double>(), part["offset"][1].as<double>(),
+                                                           part["offset"][2].as<double>())
+                                              : glm::dvec3(0.0)) + s.shift;
+    // Six significant digits (a micrometre): a Node would keep a double's seventeen.
+    const auto number = [](double v) { return YAML::Node(fmt::format("{:.6g}", v)); };
+    const auto flow = [&](std::initializer_list<double> values) {
+      YAML::Node n;
+      for (const double v : values) n.push_back(number(v));
+      n.SetStyle(YAML::EmitterStyle::Flow);
+      return n;
+    };
+    part["radius0"] = flow({primitive.radius0.x * s.radius.x, primitive.radius0.y * s.radius.y});
+    part["length"] = number(primitive.length * s.length);
+    part["offset"] = flow({offset.x, offset.y, offset.z});
+    part.SetStyle(YAML::EmitterStyle::Flow);
+  }
+  YAML::Emitter out;
+  out << root;
+  return std::string(out.c_str()) + "\n";
 }
 
 double soft_iou(const SilhouetteStats& s, double image_fg) {

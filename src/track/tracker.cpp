@@ -525,6 +525,8 @@ FrameRecord Tracker::track(std::span<const cv::Mat> frames, int index, std::span
   const auto C = static_cast<std::size_t>(skeleton.channel_count);
   const auto n = static_cast<std::size_t>(space_.dims);
 
+  // The first frame reports the given pose unless that is only an estimate to refine.
+  const bool search = started_ || options_.search_first_frame;
   if (!started_) {
     // A view the given pose does not project into, or whose foreground does not hold the person
     // there, could never be tracked in (a view that loses the person later is left out instead).
@@ -565,8 +567,10 @@ FrameRecord Tracker::track(std::span<const cv::Mat> frames, int index, std::span
     prepare_keypoints();
     if (!given_keypoints_.empty()) refit_keypoints();
     target_scorer();
-    finish(state_.estimate, record);
-    render_estimate(record.channels, record);
+    if (!options_.search_first_frame) {
+      finish(state_.estimate, record);
+      render_estimate(record.channels, record);
+    }
   } else {
     // Views where the last estimate finds no person (occluded, out of view) sit this frame out.
     select_views(record);
@@ -576,6 +580,8 @@ FrameRecord Tracker::track(std::span<const cv::Mat> frames, int index, std::span
                               index, options_.lost_view_foreground, views_.size()));
     prepare_keypoints();
     target_scorer();
+  }
+  if (search) {
     if (options_.search_from_truth) {
       if (truth.empty()) throw Error(fmt::format("track: frame {}: search_from_truth needs the frame's true pose", index));
       std::vector<double> from(n);
@@ -626,7 +632,7 @@ FrameRecord Tracker::track(std::span<const cv::Mat> frames, int index, std::span
     if (!truth.empty()) record.truth_estimate = record.terms;
     const auto a = Clock::now();
     appearance_.update(body_, labelled_views(scorer_->last_result(), active_observations()));
-    record.appearance_ms = ms_since(a);
+    record.appearance_ms += ms_since(a);
   }
   given_keypoints_.clear();
   record.renders = static_cast<int>(renderer_->calls() - calls - search_calls);

@@ -381,7 +381,24 @@ std::vector<BadInput> track_rows() {
   const std::string json = videos + " --skeleton {data}/batch/walk_0/truth.bvh --out {dir}/out --init {dir}/pose.json";
   const std::string e = "hypotrack: error: ";
   return {
-      {"track-no-init", videos + " --out {dir}/out", {}, 1, e + "track: give exactly one of --init-bvh FILE:FRAME and --init POSE.json", "{dir}/out"},
+      {"track-two-inits", walk + " --skeleton {data}/batch/walk_0/truth.bvh --init {dir}/pose.json", {{"pose.json", "{}"}}, 1,
+       e + "track: give at most one of --init-bvh FILE:FRAME and --init POSE.json", "{dir}/out"},
+      // No first pose: init finds it from keypoints, so it needs some.
+      {"track-init-without-keypoints", videos + " --keypoints none --out {dir}/out", {}, 1,
+       e + "init: finding the first pose needs 2D keypoints (keypoints detect, or a folder of them); with keypoints none give "
+           "the first pose (--init-bvh or --init)",
+       "{dir}/out"},
+      {"track-init-body-without-skeleton", videos + " --keypoints none --body {data}/body/3dsmax.yaml --out {dir}/out", {}, 1,
+       e + "body: a body mapping is for a given skeleton: give the skeleton too (--skeleton), or no mapping for the template "
+           "skeleton init scales",
+       "{dir}/out"},
+      {"track-height-out-of-range", walk + " --height 3", {}, 1, e + "height: 3 must be in [0, 2.5]", "{dir}/out"},
+      {"init-without-keypoints",
+       "init --video {data}/batch/walk_0/cam1.mp4 {data}/batch/walk_0/cam2.mp4 --calib {data}/batch/walk_0/calib.yaml --keypoints none --out {dir}/out",
+       {}, 1,
+       e + "init: finding the first pose needs 2D keypoints (keypoints detect, or a folder of them); with keypoints none give "
+           "the first pose (--init-bvh or --init)",
+       "{dir}/out"},
       // A name that cannot even be looked at (too long, a symbolic-link loop) is no folder, not an internal error.
       {"track-keypoints-name-too-long", walk + " --keypoints {dir}/" + std::string(300, 'x'), {}, 1,
        e + "keypoints: {dir}/" + std::string(300, 'x') + " is not a folder (give detect, none or a folder of keypoint files)",

@@ -17,6 +17,8 @@
 // With ground truth (a batch sequence's `truth`, else synth's markers.jsonl beside the first
 // video when there is one), the per-frame MPJPE (eval/eval.hpp) goes into the outcome, and
 // MPJPE, PA-MPJPE and PCK@50mm into the outcome's and summary.json's "error".
+// Without a given first pose, init finds it on the first frame (skeleton.bvh, init.json; a resume
+// reads skeleton.bvh back) and the first frame searches from it.
 // Checkpoint state: {"frames": tracked so far, "tracker": Tracker::state() (track state,
 // appearance model, backgrounds, generator), "corrupt_frames": the frames predicted so far,
 // "shape_fit": the fit's summary, "overlay_segments": the overlay segments closed}; the
@@ -55,6 +57,8 @@ struct RunOptions {
   // cue), or a folder of OpenPose-format files made elsewhere (read_keypoints).
   std::string keypoints = "detect";
   std::string keypoint_model = "thunder";   // MoveNet's, for "detect"
+  // Where the first pose is found (no pose given): the person's height for init (InitOptions::height_m).
+  double height = 0;
   void validate() const;              // throws Error naming the option
 };
 
@@ -82,6 +86,11 @@ void visit_run_options(O& o, Visit&& visit) {
         o.keypoints);
   visit(OptionField{"keypoint-model", "the MoveNet model that keypoints: detect runs", {"thunder", "lightning"}},
         o.keypoint_model);
+  visit(OptionField{"height",
+                    "with no first pose given: the person's height in metres for init (0: measured from the keypoints, or "
+                    "1.70 with one view)",
+                    {}, OptionRange{0, 2.5}},
+        o.height);
 }
 
 // The options a map of key → value sets (a manifest's, or `track`'s flags as JSON) on top of
@@ -93,7 +102,10 @@ struct TrackJob : RunOptions {
   std::string name;                            // warnings name it (a batch's sequence); empty: `track`'s
   std::vector<std::filesystem::path> videos;   // one per camera used, in that order
   std::filesystem::path calib;                 // OpenCV YAML, or Qualisys .qca(.txt)
+  // The first pose; a skeleton without joints: found on the first frame (init/initialise.hpp),
+  // with init_skeleton's lengths when given, else the template's scaled to the person.
   InitialPose init;
+  std::filesystem::path init_skeleton;
   FrameRange frames;
   std::filesystem::path out;                   // run_track: the output folder, missing or empty (OutputFolder)
   bool force = false;                          // run_track: or an earlier track output, replaced
@@ -118,6 +130,13 @@ TrackResult track_sequence(const TrackJob& job, const std::filesystem::path& out
 // `hypotrack track`: the job into job.out (temp then rename, so it is complete or absent), with
 // timings; returns the summary. Throws Error with nothing left at job.out.
 nlohmann::json run_track(const TrackJob& job);
+
+// `hypotrack init`: the first pose of the range's first frame found (init/initialise.hpp) and
+// refined by that frame's search, as `track` starts itself, into job.out (missing or empty):
+// skeleton.bvh (the skeleton at the found pose), pose.json (for track --init), body.yaml (the
+// body mapping with the shape fitted there, for track --body), init.json (how it was found) and
+// overlay_cam<K>.png. Returns init.json's content.
+nlohmann::json run_init(TrackJob job);
 
 // Checks every sequence's options up front and makes `config`, `prior`, `body` and `background`
 // absolute (relative to the manifest's folder) and go into more_inputs (fingerprinted); a

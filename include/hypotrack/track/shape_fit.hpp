@@ -8,6 +8,8 @@
 #include <glm/glm.hpp>
 #include <nlohmann/json.hpp>
 #include <span>
+#include <string>
+#include <string_view>
 #include <vector>
 
 #include "hypotrack/model/body_model.hpp"
@@ -49,6 +51,11 @@ double soft_iou(const SilhouetteStats& s, double image_fg);
 
 // The body with each part's primitive reshaped (one PartShape per part).
 BodyModel shaped_body(const BodyModel& body, std::span<const PartShape> shape);
+
+// A body mapping's text (docs/body_model.md) with each part's primitive reshaped as `shape` says:
+// its semi-axes, length (a number, also where the mapping had `auto`) and origin, from `body`,
+// the model the mapping builds. What `init` writes as body.yaml, for `track --body`.
+std::string shaped_body_mapping(std::string_view mapping_text, const BodyModel& body, std::span<const PartShape> shape);
 
 // Fits the part shapes of `body` at `pose` (channel values) against the views' foreground maps.
 // One renderer call per trial body (a body, unlike a pose, cannot vary inside one batch).

@@ -1,0 +1,76 @@
+#pragma once
+// The first pose and the person's skeleton found from 2D keypoints, for `hypotrack init` and for
+// `track` without a given first pose (docs/init.md):
+//  1. each COCO keypoint triangulated across the views that see it (RANSAC over view pairs,
+//     confidence-weighted DLT on undistorted points, as Pose2Sim does);
+//  2. the template skeleton (data/init/template.bvh) scaled to the person: an overall factor
+//     from the measured segments (or a given height) and each limb, the hips and the shoulders
+//     by their own length within ±20 % of it;
+//  3. inverse kinematics: the torso's placement from yaw seeds, then Roberts' 22 DOFs fitted to
+//     the 3D points, then to the keypoints' reprojections in every view that agrees with them.
+// With one view there is nothing to triangulate: the height (default 1.70 m) gives the scale
+// and the fit is to the reprojections alone. The tracker's first frame then refines the pose
+// with the full likelihood (TrackerOptions::search_first_frame).
+#include <array>
+#include <nlohmann/json.hpp>
+#include <span>
+#include <vector>
+
+#include "hypotrack/io/bvh.hpp"
+#include "hypotrack/keypoints/keypoints.hpp"
+#include "hypotrack/model/body_model.hpp"
+#include "hypotrack/model/camera.hpp"
+#include "hypotrack/track/tracker.hpp"
+
+namespace hypotrack {
+
+struct InitOptions {
+  // The person's height in metres (stature_m): 0 measures it from the keypoints (several
+  // views) or takes kDefaultHeight (one view); given, it sets the overall scale.
+  double height_m = 0.0;
+  static constexpr double kDefaultHeight = 1.70;
+  float min_confidence = 0.3f;     // keypoints below it are not used
+  // RANSAC: a view agrees with a triangulated keypoint when it reprojects within this fraction
+  // of the person's height in that image (at least kMinInlierPixels).
+  double inlier_fraction = 0.05;
+  static constexpr double kMinInlierPixels = 4.0;
+  void validate() const;           // throws Error naming the field
+};
+
+// One keypoint triangulated: its world position (metres) and the views that agree with it.
+struct TriangulatedKeypoint {
+  bool valid = false;
+  glm::dvec3 position{0.0};
+  std::vector<int> views;          // 0-based, the inliers the position was solved from
+  double error_px = 0.0;           // their mean reprojection error
+};
+using TriangulatedKeypoints = std::array<TriangulatedKeypoint, kCocoKeypointCount>;
+
+// `keypoints`: one person per camera, in that camera's image pixels. Needs perspective cameras.
+TriangulatedKeypoints triangulate_keypoints(std::span<const Camera> cameras, std::span<const KeypointSet> keypoints,
+                                            const InitOptions& options);
+
+// The template skeleton (data/init/template.bvh, embedded): CMU subject 131's 3dsMax skeleton in
+// metres, its one frame a standing pose.
+const BvhFile& template_skeleton();
+
+// The person's height in metres as the body gives it: along the body from the ankles to the
+// head top (HumanEva markers): ankle–knee–hip (the mean of both legs), hips' midpoint to the
+// neck, neck to the head top, so that it does not depend on the pose.
+double stature_m(const Skeleton& skeleton, const BodyModel& body, std::span<const double> frame);
+
+struct InitResult {
+  InitialPose pose;                // the skeleton (the template scaled, or the given one) at the found pose
+  double height_m = 0.0;           // stature_m of the skeleton
+  nlohmann::json report;           // init.json's "keypoints" part: points, segments, seeds, residuals
+};
+
+// The pose (and, without `skeleton`, the scaled template skeleton) that fits `keypoints` (one per
+// camera). `skeleton`: keep its lengths and find only the pose (its first frame is the start).
+// `body`: a mapping file for the skeleton (empty: its family's built-in). Throws Error when too
+// few keypoints are seen (naming what is missing).
+InitResult initialise_from_keypoints(std::span<const Camera> cameras, std::span<const KeypointSet> keypoints,
+                                     const InitOptions& options, const BvhFile* skeleton = nullptr,
+                                     const std::filesystem::path& body = {});
+
+}  // namespace hypotrack
