@@ -50,7 +50,7 @@ std::string sequence_fingerprint(const SequenceSpec& spec, const std::string& ru
   auto files = nlohmann::json::array();
   for (const auto& v : spec.videos) files.push_back(fingerprint_file(v));
   files.push_back(fingerprint_file(spec.calib));
-  files.push_back(fingerprint_file(spec.init_file));
+  if (!spec.init_file.empty()) files.push_back(fingerprint_file(spec.init_file));
   if (spec.skeleton) files.push_back(fingerprint_file(*spec.skeleton));
   if (spec.truth) files.push_back(fingerprint_file(*spec.truth));
   for (const auto& f : spec.more_inputs) files.push_back(fingerprint_file(f));

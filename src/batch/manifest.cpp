@@ -135,9 +135,11 @@ SequenceSpec parse_sequence(const nlohmann::json& seq, const nlohmann::json& def
     spec.videos.push_back(existing_file(videos[v].get<std::string>(), base, key, at));
   }
   spec.calib = existing_file(require_string(seq, "calib", at), base, "calib", at);
-  const auto init = require_string(seq, "init", at);
+  // No init: the sequence's first pose is found on its first frame (init/initialise.hpp).
+  const auto init = seq.contains("init") ? require_string(seq, "init", at) : std::string();
   const auto colon = init.rfind(':');
-  if (colon != std::string::npos && fs::path(init.substr(0, colon)).extension() == ".bvh") {
+  if (init.empty()) {
+  } else if (colon != std::string::npos && fs::path(init.substr(0, colon)).extension() == ".bvh") {
     const auto frame = init.substr(colon + 1);
     const auto [end, ec] = std::from_chars(frame.data(), frame.data() + frame.size(), spec.init_frame);
     if (frame.empty() || ec != std::errc() || end != frame.data() + frame.size() || spec.init_frame < 0)

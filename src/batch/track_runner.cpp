@@ -153,6 +153,15 @@ class KeypointSource {
     return out;
   }
 
+  // MoveNet in every view in the crop about world keypoints `points` (detect only).
+  std::vector<KeypointSet> about(std::span<const cv::Mat> frames, std::span<const glm::dvec3> points,
+                                 const std::vector<Camera>& cameras) {
+    std::vector<std::optional<CropSquare>> crops;
+    for (std::size_t v = 0; v < frames.size(); ++v)
+      crops.push_back(crop_from_keypoints(project_keypoints(cameras[v], points), frames[v].size()));
+    return detector_->detect(frames, crops);
+  }
+
   // The keypoints of video frame `index` in every view, in the videos' pixels.
   std::vector<KeypointFrame> frame(std::span<const cv::Mat> frames, int index, const Tracker* tracker) {
     std::vector<KeypointFrame> out(frames.size());
@@ -347,14 +356,24 @@ InitialPose find_first_pose(const TrackJob& job, const std::vector<Camera>& came
   std::vector<cv::Mat> frames;
   int index = 0;
   if (!reader.read(frames, index)) throw Error(fmt::format("init: cannot read frame {} of the videos", job.frames.start));
-  const std::vector<KeypointSet> found = keypoints.initial(frames, index);
-  const double detect_ms = ms_since(t0);
+  std::vector<KeypointSet> found = keypoints.initial(frames, index);
+  double detect_ms = ms_since(t0);
   InitOptions options;
   options.height_m = job.height;
   std::optional<BvhFile> given;
   if (!job.init_skeleton.empty()) given = read_bvh(job.init_skeleton);
-  InitResult result = initialise_from_keypoints(cameras, found, options, given ? &*given : nullptr,
-                                                given ? job.options.body : fs::path());
+  const auto fit = [&] {
+    return initialise_from_keypoints(cameras, found, options, given ? &*given : nullptr, given ? job.options.body : fs::path());
+  };
+  InitResult result = fit();
+  // Detected again in every view in the crop about the found pose, as the tracker's frames are:
+  // a view whose whole-image pass took someone else now looks at this person.
+  if (keypoints.detector() != nullptr) {
+    const auto t1 = Clock::now();
+    found = keypoints.about(frames, result.keypoints, cameras);
+    detect_ms += ms_since(t1);
+    result = fit();
+  }
   result.pose.source = fmt::format("init (frame {})", index);
   write_bvh(out_dir / "skeleton.bvh", result.pose.skeleton);
   report = std::move(result.report);
@@ -673,6 +692,7 @@ nlohmann::json run_init(TrackJob job) {
                        {"termination", line.at("termination")},
                        {"views", line.at("views")},
                        {"lost_views", line.at("lost_views")}};
+  report["markers"] = line.at("markers");   // the found pose's 15 HumanEva markers, metres
   report["shape_fit"] = tracked.summary.at("shape_fit");
   report["height_m"] = stature_m(found.skeleton, body, channels);
   report["videos"] = nlohmann::json::array();
@@ -731,7 +751,8 @@ SequenceOutcome run_track_sequence(const SequenceSpec& spec, const std::optional
   job.name = spec.name;
   job.videos = spec.videos;
   job.calib = spec.calib;
-  job.init = initial_pose(spec, job.options.body);
+  if (spec.init_file.empty()) job.init_skeleton = spec.skeleton.value_or(fs::path());
+  else job.init = initial_pose(spec, job.options.body);
   job.frames = spec.frames;
   job.truth = spec.truth;
   // search-from-truth takes the true motion from a BVH ground truth.

@@ -438,6 +438,7 @@ InitResult initialise_from_keypoints(std::span<const Camera> cameras, std::span<
   result.height_m = stature_m(result.pose.skeleton.skeleton, body, result.pose.frame);
   // The fit's reprojection error per view (pixels, the mean over the keypoints it used).
   pose_keypoints(result.pose.frame);
+  result.keypoints = at;
   nlohmann::json views = nlohmann::json::array();
   for (std::size_t v = 0; v < cameras.size(); ++v) {
     double sum = 0.0;

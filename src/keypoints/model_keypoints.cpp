@@ -23,6 +23,16 @@ glm::dvec3 along(const glm::dmat4& t, double z) { return glm::dvec3(t * glm::dve
 
 }  // namespace
 
+KeypointSet project_keypoints(const Camera& camera, std::span<const glm::dvec3> points) {
+  KeypointSet out;
+  for (std::size_t k = 0; k < out.size() && k < points.size(); ++k) {
+    if (!camera.orthographic && camera.to_camera(points[k]).z <= 0.0) continue;
+    const glm::dvec2 uv = camera.project_distorted(points[k]);   // pixel centres at u + 0.5
+    out[k] = {static_cast<float>(uv.x - 0.5), static_cast<float>(uv.y - 0.5), 1.0f};
+  }
+  return out;
+}
+
 KeypointModel default_keypoint_model(const Skeleton& skeleton, const BodyModel& body, std::span<const double> frame) {
   std::vector<glm::dmat4> parts(body.parts.size());
   body.part_transforms(skeleton, frame, parts);

@@ -270,10 +270,15 @@ Tracker::Tracker(InitialPose init, std::vector<Camera> cameras, const TrackerOpt
   space_ = roberts_search_space(pose_, skeleton, body_);
   std::vector<double> x(static_cast<std::size_t>(space_.dims));
   pose_.from_frame(init_.frame, x);
-  for (int d = 0; d < space_.dims; ++d)
+  for (int d = 0; d < space_.dims; ++d) {
+    // A value a rounding error outside (a hinge read back from its channels) is at the limit.
+    constexpr double k_rounding = 1e-9;
+    if (x[d] < space_.lower[d] && x[d] > space_.lower[d] - k_rounding) x[d] = space_.lower[d];
+    if (x[d] > space_.upper[d] && x[d] < space_.upper[d] + k_rounding) x[d] = space_.upper[d];
     if (x[d] < space_.lower[d] || x[d] > space_.upper[d])
       throw Error(fmt::format("{}: {} = {} of the initial pose is outside its limits [{}, {}]", init_.source,
                               space_.names[d], x[d], space_.lower[d], space_.upper[d]));
+  }
   likelihood_ = options_.config.empty() ? LikelihoodConfig{} : load_likelihood_config(options_.config);
   appearance_ = AppearanceModel(likelihood_.appearance);
 
@@ -422,15 +427,7 @@ KeypointSet Tracker::projected_keypoints(int view) const {
   std::vector<double> channels(static_cast<std::size_t>(skeleton.channel_count));
   pose_.to_frame(state_.estimate, channels);
   const Camera& camera = views_.at(static_cast<std::size_t>(view)).observer->calibrated_camera();
-  KeypointSet out;
-  const auto model = model_keypoints(skeleton, body_, keypoint_model_, channels);
-  for (int k = 0; k < kCocoKeypointCount; ++k) {
-    const glm::dvec3& p = model[static_cast<std::size_t>(k)];
-    if (!camera.orthographic && camera.to_camera(p).z <= 0.0) continue;
-    const glm::dvec2 uv = camera.project_distorted(p);   // pixel centres at u + 0.5
-    out[static_cast<std::size_t>(k)] = {static_cast<float>(uv.x - 0.5), static_cast<float>(uv.y - 0.5), 1.0f};
-  }
-  return out;
+  return project_keypoints(camera, model_keypoints(skeleton, body_, keypoint_model_, channels));
 }
 
 std::vector<KeypointSet> detect_about_estimate(KeypointDetector& detector, const Tracker& tracker, std::span<const cv::Mat> frames) {

@@ -5,8 +5,8 @@
 //     - name: walk_a            # outputs in <out>/walk_a/
 //       videos: [cam1.avi, cam2.avi]
 //       calib: calib.yaml
-//       init: walk.bvh:0        # FILE.bvh:FRAME or a pose .json
-//       skeleton: walk.bvh      # optional
+//       init: walk.bvh:0        # FILE.bvh:FRAME or a pose .json; optional: found by init on the first frame
+//       skeleton: walk.bvh      # optional (without init: init keeps its lengths)
 //       frames: "0:400:1"       # A:B[:STEP], optional (default: every frame)
 //       truth: walk_a/          # optional ground truth: a synth folder, a markers .jsonl or a .bvh
 //       options: {track options overriding the defaults}

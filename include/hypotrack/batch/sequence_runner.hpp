@@ -33,7 +33,7 @@ struct SequenceSpec {
   std::string name;
   std::vector<std::filesystem::path> videos;       // absolute (resolved against the manifest)
   std::filesystem::path calib;
-  std::filesystem::path init_file;                 // a .bvh or a pose .json
+  std::filesystem::path init_file;                 // a .bvh or a pose .json; empty: found on the first frame
   int init_frame = -1;                             // the BVH frame for a .bvh init, else -1
   std::optional<std::filesystem::path> skeleton;
   FrameRange frames;                               // io/frames.hpp

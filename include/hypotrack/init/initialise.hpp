@@ -62,6 +62,7 @@ double stature_m(const Skeleton& skeleton, const BodyModel& body, std::span<cons
 struct InitResult {
   InitialPose pose;                // the skeleton (the template scaled, or the given one) at the found pose
   double height_m = 0.0;           // stature_m of the skeleton
+  std::array<glm::dvec3, kCocoKeypointCount> keypoints{};   // the body's at the found pose (world, metres)
   nlohmann::json report;           // init.json's "keypoints" part: points, segments, seeds, residuals
 };
 

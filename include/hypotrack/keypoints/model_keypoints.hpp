@@ -39,6 +39,10 @@ void model_keypoints(const KeypointModel& model, std::span<const glm::dmat4> par
 std::array<glm::dvec3, kCocoKeypointCount> model_keypoints(const Skeleton& skeleton, const BodyModel& body,
                                                            const KeypointModel& model, std::span<const double> frame);
 
+// World keypoints (metres) as a camera's image sees them: lens distortion included, confidence 1
+// (0 behind the camera); where a detector should look for the person.
+KeypointSet project_keypoints(const Camera& camera, std::span<const glm::dvec3> points);
+
 // The model refitted to one person from detections at known poses (the tracker's first frame,
 // whose pose is given): each keypoint's offset by Gauss–Newton on its reprojection errors over
 // the views (and frames) that detect it with confidence ≥ `min_confidence`, with a pull of

@@ -1,0 +1,127 @@
+// init's keypoint path on exact keypoints of real motion-capture poses: the projections of a
+// skeleton's own COCO keypoints into a ring of cameras, so the only errors left are init's
+// (triangulation, the template's proportions against another family's, the fit).
+#include "hypotrack/init/initialise.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "hypotrack/io/bvh.hpp"
+#include "hypotrack/keypoints/model_keypoints.hpp"
+#include "hypotrack/util/error.hpp"
+
+namespace hypotrack {
+namespace {
+
+struct Scene {
+  BvhFile bvh;
+  BodyModel body;
+  std::vector<double> frame;
+  std::vector<Camera> cameras;
+  std::vector<KeypointSet> keypoints;
+  std::vector<glm::dvec3> markers;
+};
+
+// Motion `file` at `frame`, seen by `views` cameras on a 4 m ring about the pelvis, 640×480.
+Scene scene(const std::string& file, int frame, int views) {
+  Scene s;
+  s.bvh = read_bvh(std::string(HYPOTRACK_DATA_DIR) + "/mocap/" + file);
+  s.body = build_body_model(s.bvh.skeleton);
+  const auto f = s.bvh.motion.frame(frame);
+  s.frame.assign(f.begin(), f.end());
+  s.markers = humaneva_markers(s.bvh.skeleton, s.body, s.frame);
+  const glm::dvec3 centre = s.markers[0];
+  const auto points = model_keypoints(s.bvh.skeleton, s.body, default_keypoint_model(s.bvh.skeleton, s.body, s.frame), s.frame);
+  for (int v = 0; v < views; ++v) {
+    const double a = 0.6 + v * 2.0 * M_PI / views;
+    const glm::dvec3 eye = centre + glm::dvec3(4.0 * std::cos(a), 0.6, 4.0 * std::sin(a));
+    s.cameras.push_back(look_at_camera(640, 480, eye, centre, 2.0, 0.8));
+    s.cameras.back().name = "cam" + std::to_string(v + 1);
+    KeypointSet k;
+    for (int p = 0; p < kCocoKeypointCount; ++p) {
+      const glm::dvec2 uv = s.cameras.back().project_distorted(points[static_cast<std::size_t>(p)]);
+      k[static_cast<std::size_t>(p)] = {static_cast<float>(uv.x - 0.5), static_cast<float>(uv.y - 0.5), 0.9f};
+    }
+    s.keypoints.push_back(k);
+  }
+  return s;
+}
+
+double mpjpe_mm(const std::vector<glm::dvec3>& a, const std::vector<glm::dvec3>& b, bool root_aligned = false) {
+  const glm::dvec3 shift = root_aligned ? a[0] - b[0] : glm::dvec3(0.0);
+  double sum = 0.0;
+  for (std::size_t k = 0; k < a.size(); ++k) sum += glm::length(a[k] - b[k] - shift);
+  return 1000.0 * sum / static_cast<double>(a.size());
+}
+
+std::vector<glm::dvec3> found_markers(const InitResult& r) {
+  const BodyModel body = build_body_model(r.pose.skeleton.skeleton);
+  return humaneva_markers(r.pose.skeleton.skeleton, body, r.pose.frame);
+}
+
+TEST(Triangulate, RecoversPointsAndLeavesOutAViewThatSawSomethingElse) {
+  Scene s = scene("cmu_01_01_forward_jumps.bvh", 300, 4);
+  s.keypoints[2][9].x += 80.0f;   // camera 3's left wrist is another person's
+  const TriangulatedKeypoints t = triangulate_keypoints(s.cameras, s.keypoints, InitOptions{});
+  const auto truth = model_keypoints(s.bvh.skeleton, s.body, default_keypoint_model(s.bvh.skeleton, s.body, s.frame), s.frame);
+  for (int k = 0; k < kCocoKeypointCount; ++k) {
+    ASSERT_TRUE(t[static_cast<std::size_t>(k)].valid) << k;
+    EXPECT_LT(glm::length(t[static_cast<std::size_t>(k)].position - truth[static_cast<std::size_t>(k)]), 1e-3) << k;
+    EXPECT_EQ(t[static_cast<std::size_t>(k)].views.size(), k == 9 ? 3u : 4u) << k;
+  }
+}
+
+// The template (CMU subject 131, 3dsMax) scaled to subjects of other families and sizes.
+TEST(Initialise, FindsThePoseAndHeightOfOtherSkeletonsFromFourViews) {
+  for (const auto& [file, frame] : {std::pair{"cmu_01_01_forward_jumps.bvh", 300}, std::pair{"cmu_60_12_salsa_lead_scaled.bvh", 800},
+                                    std::pair{"cmu_02_01_walk_iclone.bvh", 70}}) {
+    const Scene s = scene(file, frame, 4);
+    const InitResult r = initialise_from_keypoints(s.cameras, s.keypoints, InitOptions{});
+    const double truth_height = stature_m(s.bvh.skeleton, s.body, s.frame);
+    const double error = mpjpe_mm(found_markers(r), s.markers);
+    std::cout << file << "@" << frame << ": MPJPE " << error << " mm, height " << r.height_m << " m (truth " << truth_height << ")\n";
+    EXPECT_LT(error, 25.0) << file;
+    EXPECT_NEAR(r.height_m, truth_height, 0.03) << file;
+  }
+}
+
+TEST(Initialise, FindsThePoseFromOneViewGivenTheHeight) {
+  const Scene s = scene("cmu_01_01_forward_jumps.bvh", 300, 1);
+  InitOptions o;
+  o.height_m = stature_m(s.bvh.skeleton, s.body, s.frame);
+  const InitResult r = initialise_from_keypoints(s.cameras, s.keypoints, o);
+  const double error = mpjpe_mm(found_markers(r), s.markers, true);
+  std::cout << "one view: root-aligned MPJPE " << error << " mm\n";
+  EXPECT_LT(error, 60.0);
+  EXPECT_NEAR(r.height_m, o.height_m, 0.01);
+}
+
+TEST(Initialise, KeepsAGivenSkeletonsLengths) {
+  const Scene s = scene("cmu_01_01_forward_jumps.bvh", 300, 4);
+  const BvhFile given = s.bvh;
+  const InitResult r = initialise_from_keypoints(s.cameras, s.keypoints, InitOptions{}, &given);
+  ASSERT_EQ(r.pose.skeleton.skeleton.joints.size(), given.skeleton.joints.size());
+  for (std::size_t j = 0; j < given.skeleton.joints.size(); ++j)
+    EXPECT_EQ(r.pose.skeleton.skeleton.joints[j].offset, given.skeleton.joints[j].offset);
+  const double error = mpjpe_mm(found_markers(r), s.markers);
+  std::cout << "own skeleton: MPJPE " << error << " mm\n";
+  EXPECT_LT(error, 20.0);
+}
+
+TEST(Initialise, NamesTheTorsoKeypointItCannotPlace) {
+  Scene s = scene("cmu_01_01_forward_jumps.bvh", 300, 2);
+  for (KeypointSet& k : s.keypoints) k[11].confidence = 0.1f;
+  try {
+    (void)initialise_from_keypoints(s.cameras, s.keypoints, InitOptions{});
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "init: the left_hip is not seen consistently in two views (confidence ≥ 0.3), so the torso cannot be placed");
+  }
+  InitOptions bad;
+  bad.height_m = 3.0;
+  EXPECT_THROW(bad.validate(), Error);
+}
+
+}  // namespace
+}  // namespace hypotrack
