@@ -78,21 +78,23 @@ constexpr std::array<Segment, 7> kSegments = {{{"upper_arm", 5, 7, 6, 8},
                                                 {"shoulders", 5, 6, -1, -1},
                                                 {"torso", -2, -2, -1, -1}}};
 
-// A segment's length from 17 points (nullopt where a point is missing): the mean of both sides.
+// A segment's length on each side where both its points are (one value for the widths and the torso).
 template <class Valid>
-std::optional<double> segment_length(const Segment& s, std::span<const glm::dvec3> p, Valid valid) {
+std::vector<double> segment_lengths(const Segment& s, std::span<const glm::dvec3> p, Valid valid) {
   if (s.a0 == -2) {
-    if (!valid(5) || !valid(6) || !valid(11) || !valid(12)) return std::nullopt;
-    return glm::length(0.5 * (p[5] + p[6]) - 0.5 * (p[11] + p[12]));
+    if (!valid(5) || !valid(6) || !valid(11) || !valid(12)) return {};
+    return {glm::length(0.5 * (p[5] + p[6]) - 0.5 * (p[11] + p[12]))};
   }
-  double sum = 0.0;
-  int n = 0;
+  std::vector<double> out;
   for (const auto [a, b] : {std::pair{s.a0, s.b0}, std::pair{s.a1, s.b1}})
-    if (a >= 0 && valid(a) && valid(b)) {
-      sum += glm::length(p[static_cast<std::size_t>(a)] - p[static_cast<std::size_t>(b)]);
-      ++n;
-    }
-  return n > 0 ? std::optional<double>(sum / n) : std::nullopt;
+    if (a >= 0 && valid(a) && valid(b)) out.push_back(glm::length(p[static_cast<std::size_t>(a)] - p[static_cast<std::size_t>(b)]));
+  return out;
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
 bool is_ancestor_or_self(const Skeleton& s, int ancestor, int joint) {
@@ -277,28 +279,51 @@ InitResult initialise_from_keypoints(std::span<const Camera> cameras, std::span<
     const KeypointModel model = default_keypoint_model(bvh.skeleton, body, bvh.motion.values);
     const auto rest = model_keypoints(bvh.skeleton, body, model, bvh.motion.values);
     const double template_height = stature_m(bvh.skeleton, body, bvh.motion.values);
-    std::map<std::string, double> ratio;
-    double measured_sum = 0.0, template_sum = 0.0;
+    // The overall scale: the along-body segments' total length against the template's, over the
+    // segments within -30/+40 % of their median ratio (one badly triangulated point spoils a
+    // segment or two, not the median); each segment then by its own ratio (the side nearer the
+    // overall scale) within -30/+40 % of it (people's proportions differ that much: the salsa
+    // dancer's thighs are 0.75 of the template's against a 0.93 overall).
+    std::map<std::string, std::vector<double>> ratios;
+    std::vector<double> along;
+    std::vector<std::pair<double, double>> along_lengths;   // measured, template
     nlohmann::json segments = nlohmann::json::object();
     for (const Segment& s : kSegments) {
-      const auto t = segment_length(s, rest, [](int) { return true; });
-      const auto m = one_view ? std::nullopt : segment_length(s, xyz, valid3);
-      segments[s.name] = {{"template_m", *t}, {"measured_m", m ? nlohmann::json(*m) : nlohmann::json(nullptr)}};
-      if (!m) continue;
-      ratio[s.name] = *m / *t;
-      if (std::string_view(s.name) != "hips" && std::string_view(s.name) != "shoulders") {   // widths: not along the body
-        measured_sum += *m;
-        template_sum += *t;
+      const double t = segment_lengths(s, rest, [](int) { return true; }).front();
+      const auto m = one_view ? std::vector<double>{} : segment_lengths(s, xyz, valid3);
+      segments[s.name] = {{"template_m", t}, {"measured_m", m}};
+      for (const double length : m) {
+        ratios[s.name].push_back(length / t);
+        if (std::string_view(s.name) != "hips" && std::string_view(s.name) != "shoulders") {
+          along.push_back(length / t);
+          along_lengths.emplace_back(length, t);
+        }
       }
     }
+    double kept = 0.0, kept_template = 0.0;
+    if (!along.empty()) {
+      const double m = median(along);
+      for (const auto& [length, t] : along_lengths)
+        if (length / t >= 0.7 * m && length / t <= 1.4 * m) {
+          kept += length;
+          kept_template += t;
+        }
+    }
     const double height = options.height_m > 0.0 ? options.height_m
-                          : one_view || template_sum == 0.0 ? InitOptions::kDefaultHeight
-                                                            : template_height * measured_sum / template_sum;
+                          : kept_template == 0.0 ? InitOptions::kDefaultHeight
+                                                 : template_height * kept / kept_template;
     const double overall = height / template_height;
     std::map<std::string, double> factor;
     for (const Segment& s : kSegments) {
-      const auto r = ratio.find(s.name);
-      factor[s.name] = r == ratio.end() ? overall : std::clamp(r->second, 0.8 * overall, 1.2 * overall);
+      const auto r = ratios.find(s.name);
+      if (r == ratios.end()) {
+        factor[s.name] = overall;
+        continue;
+      }
+      const double nearest = *std::min_element(r->second.begin(), r->second.end(), [&](double a, double b) {
+        return std::abs(a - overall) < std::abs(b - overall);
+      });
+      factor[s.name] = std::clamp(nearest, 0.7 * overall, 1.4 * overall);
     }
     scale_template(bvh, body, factor, overall);
     body = build_body_model(bvh.skeleton, body_file);
@@ -439,6 +464,12 @@ InitResult initialise_from_keypoints(std::span<const Camera> cameras, std::span<
   // The fit's reprojection error per view (pixels, the mean over the keypoints it used).
   pose_keypoints(result.pose.frame);
   result.keypoints = at;
+  nlohmann::json markers = nlohmann::json::object();
+  const auto marker_names = humaneva_marker_names();
+  const auto found_markers = humaneva_markers(result.pose.skeleton.skeleton, body, result.pose.frame);
+  for (std::size_t m = 0; m < found_markers.size(); ++m)
+    markers[std::string(marker_names[m])] = {found_markers[m].x, found_markers[m].y, found_markers[m].z};
+  report["fit_markers"] = markers;   // before the likelihood's refinement
   nlohmann::json views = nlohmann::json::array();
   for (std::size_t v = 0; v < cameras.size(); ++v) {
     double sum = 0.0;

@@ -5,7 +5,7 @@
 //     confidence-weighted DLT on undistorted points, as Pose2Sim does);
 //  2. the template skeleton (data/init/template.bvh) scaled to the person: an overall factor
 //     from the measured segments (or a given height) and each limb, the hips and the shoulders
-//     by their own length within ±20 % of it;
+//     by their own length within -30/+40 % of it;
 //  3. inverse kinematics: the torso's placement from yaw seeds, then Roberts' 22 DOFs fitted to
 //     the 3D points, then to the keypoints' reprojections in every view that agrees with them.
 // With one view there is nothing to triangulate: the height (default 1.70 m) gives the scale
