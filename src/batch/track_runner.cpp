@@ -153,6 +153,20 @@ class KeypointSource {
     return out;
   }
 
+  // Where the person may be in frames of one view, for the median background (learn_background):
+  // one MoveNet pass over each whole frame (detect only; none otherwise).
+  PersonMasks person_masks() {
+    if (!detector_) return {};
+    return [this](int, std::span<const cv::Mat> frames) {
+      std::vector<CropSquare> crops;
+      for (const cv::Mat& f : frames) crops.push_back(whole_image_crop(f.size()));
+      const std::vector<KeypointSet> found = detector_->infer(frames, crops);
+      std::vector<cv::Mat> masks;
+      for (std::size_t k = 0; k < frames.size(); ++k) masks.push_back(person_mask(found[k], frames[k].size()));
+      return masks;
+    };
+  }
+
   // MoveNet in every view in the crop about world keypoints `points` (detect only).
   std::vector<KeypointSet> about(std::span<const cv::Mat> frames, std::span<const glm::dvec3> points,
                                  const std::vector<Camera>& cameras) {
@@ -344,6 +358,14 @@ InitialPose initial_pose(const SequenceSpec& spec, const fs::path& body) {
   return initial_pose_from_json(spec.init_file, skeleton, body);
 }
 
+// skeleton.bvh as find_first_pose wrote it.
+InitialPose first_pose_file(const fs::path& out_dir) {
+  InitialPose init;
+  init.skeleton = read_bvh(out_dir / "skeleton.bvh");
+  init.frame.assign(init.skeleton.motion.values.begin(), init.skeleton.motion.values.end());
+  return init;
+}
+
 // The first pose found by init on the range's first frame (job.init has no skeleton):
 // skeleton.bvh (the skeleton at that pose) and init.json (how it was found) written to out_dir.
 InitialPose find_first_pose(const TrackJob& job, const std::vector<Camera>& cameras, KeypointSource& keypoints,
@@ -374,8 +396,10 @@ InitialPose find_first_pose(const TrackJob& job, const std::vector<Camera>& came
     detect_ms += ms_since(t1);
     result = fit();
   }
-  result.pose.source = fmt::format("init (frame {})", index);
   write_bvh(out_dir / "skeleton.bvh", result.pose.skeleton);
+  // Tracked from the file as written (six decimals), as a resumed run reads it back.
+  result.pose = first_pose_file(out_dir);
+  result.pose.source = fmt::format("init (frame {})", index);
   report = std::move(result.report);
   report["frame"] = index;
   report["keypoints"] = keypoints.source();
@@ -421,10 +445,9 @@ TrackResult track_sequence(const TrackJob& job, const fs::path& out_dir, const s
   TrackerOptions tracker_options = job.options;
   if (found_init) {
     if (resume) {
-      init.skeleton = read_bvh(out_dir / "skeleton.bvh");
-      init.frame.assign(init.skeleton.motion.values.begin(), init.skeleton.motion.values.end());
-      init.source = "init";
+      init = first_pose_file(out_dir);
       init_report = nlohmann::json::parse(read_text_file(out_dir / "init.json", text_kind::kRecords));
+      init.source = fmt::format("init (frame {})", init_report.at("frame").get<int>());
     } else {
       init = find_first_pose(job, cameras, keypoints, out_dir, timings, init_report);
     }
@@ -452,7 +475,7 @@ TrackResult track_sequence(const TrackJob& job, const fs::path& out_dir, const s
     rest.start = resume->next_frame;
   } else {
     const auto t0 = Clock::now();
-    learn_background(tracker, job.videos, job.options, info.frame_count);
+    learn_background(tracker, job.videos, job.options, info.frame_count, keypoints.person_masks());
     background_ms = ms_since(t0);
     TempFolder::throw_if_interrupted();
   }

@@ -275,6 +275,30 @@ std::vector<KeypointSet> KeypointFollower::next(std::span<const cv::Mat> frames,
   return found;
 }
 
+cv::Mat person_mask(const KeypointSet& keypoints, cv::Size size) {
+  cv::Mat mask = cv::Mat::zeros(size, CV_8U);
+  const auto seen = [&](int k) { return keypoints[static_cast<std::size_t>(k)].confidence > kCropMinConfidence; };
+  const auto at = [&](int k) { return cv::Point2f(keypoints[static_cast<std::size_t>(k)].x, keypoints[static_cast<std::size_t>(k)].y); };
+  std::vector<cv::Point2f> points;
+  for (int k = 0; k < kCocoKeypointCount; ++k)
+    if (seen(k)) points.push_back(at(k));
+  if (points.size() < 5) return mask;
+  // The head top above the nose (as far again as the nose above the shoulders), the soles below
+  // the ankles (a quarter of the shank on): COCO has neither.
+  if (seen(0) && seen(5) && seen(6)) points.push_back(at(0) + 0.8f * (at(0) - 0.5f * (at(5) + at(6))));
+  for (const auto [knee, ankle] : {std::pair{13, 15}, std::pair{14, 16}})
+    if (seen(knee) && seen(ankle)) points.push_back(at(ankle) + 0.25f * (at(ankle) - at(knee)));
+  float top = points[0].y, bottom = points[0].y;
+  for (const auto& p : points) top = std::min(top, p.y), bottom = std::max(bottom, p.y);
+  std::vector<cv::Point> hull;
+  std::vector<cv::Point> integer(points.begin(), points.end());
+  cv::convexHull(integer, hull);
+  cv::fillConvexPoly(mask, hull, cv::Scalar(255));
+  const int margin = std::max(1, static_cast<int>(std::lround(0.1f * (bottom - top))));
+  cv::dilate(mask, mask, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * margin + 1, 2 * margin + 1)));
+  return mask;
+}
+
 void draw_keypoints(cv::Mat& bgr, const KeypointSet& keypoints, float min_confidence) {
   const int thickness = std::max(1, std::max(bgr.cols, bgr.rows) / 400);
   const auto point = [&](int i) {

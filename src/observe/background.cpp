@@ -111,8 +111,12 @@ void floor_inverse(const cv::Mat& var, cv::Mat& inv_var, const BackgroundOptions
 
 }  // namespace
 
-void BackgroundModel::initialise(std::span<const cv::Mat> frames, BackgroundInit mode) {
+void BackgroundModel::initialise(std::span<const cv::Mat> frames, BackgroundInit mode, std::span<const cv::Mat> person) {
   if (frames.empty()) throw Error("background model: no frames to initialise from");
+  if (!person.empty() && (person.size() != frames.size() || mode != BackgroundInit::Median))
+    throw Error(fmt::format("background model: {} person masks for {} frames (the median only takes them)", person.size(), frames.size()));
+  for (const cv::Mat& m : person)
+    if (m.type() != CV_8U || m.size() != frames[0].size()) throw Error("background model: a person mask is not 8-bit at the frames' size");
   std::vector<cv::Mat> feats(frames.size());
   for (std::size_t i = 0; i < frames.size(); ++i) {
     check_frame(frames[i], "initialise");
@@ -124,36 +128,48 @@ void BackgroundModel::initialise(std::span<const cv::Mat> frames, BackgroundInit
   const cv::Size size = frames[0].size();
   mean_.create(size, CV_32FC3);
   var_.create(size, CV_32FC3);
-  const int n = static_cast<int>(feats.size());
-  std::vector<float> values(n), deviations(n);
+  const int frames_n = static_cast<int>(feats.size());
+  const int enough = std::max(3, (frames_n + 2) / 3);
+  std::vector<float> values(frames_n), deviations(frames_n);
   for (int y = 0; y < size.height; ++y)
     for (int x = 0; x < size.width; ++x)
       for (int c = 0; c < 3; ++c) {
-        for (int i = 0; i < n; ++i) values[i] = feats[i].at<cv::Vec3f>(y, x)[c];
+        // The frames where this pixel shows the scene; with too few, the person stood there
+        // throughout: the median of all (the person) and the pixel marked unknown.
+        int n = 0;
+        if (!person.empty())
+          for (int i = 0; i < frames_n; ++i)
+            if (person[static_cast<std::size_t>(i)].at<std::uint8_t>(y, x) == 0) values[n++] = feats[i].at<cv::Vec3f>(y, x)[c];
+        const bool unknown = !person.empty() && n < enough;
+        if (person.empty() || unknown) {
+          n = frames_n;
+          for (int i = 0; i < n; ++i) values[i] = feats[i].at<cv::Vec3f>(y, x)[c];
+        }
         float centre = 0.0f, spread = 0.0f;
         if (mode == BackgroundInit::Mean) {
           double sum = 0.0, sum2 = 0.0;
-          for (float v : values) sum += v, sum2 += double{v} * v;
+          for (int i = 0; i < n; ++i) sum += values[i], sum2 += double{values[i]} * values[i];
           centre = static_cast<float>(sum / n);
           spread = static_cast<float>(std::max(0.0, sum2 / n - double{centre} * centre));
         } else {
           // Median and 1.4826 × the median absolute deviation: σ of a Gaussian, robust to the
           // frames where the person covers the pixel.
-          std::nth_element(values.begin(), values.begin() + n / 2, values.end());
+          std::nth_element(values.begin(), values.begin() + n / 2, values.begin() + n);
           centre = values[n / 2];
           for (int i = 0; i < n; ++i) deviations[i] = std::abs(values[i] - centre);
-          std::nth_element(deviations.begin(), deviations.begin() + n / 2, deviations.end());
+          std::nth_element(deviations.begin(), deviations.begin() + n / 2, deviations.begin() + n);
           const float sigma = 1.4826f * deviations[n / 2];
           spread = sigma * sigma;
         }
         mean_.at<cv::Vec3f>(y, x)[c] = centre;
-        var_.at<cv::Vec3f>(y, x)[c] = spread;
+        var_.at<cv::Vec3f>(y, x)[c] = unknown ? kUnknownVariance : spread;
       }
   floor_inverse(var_, inv_var_, options_);
 }
 
 void BackgroundModel::distance2(const cv::Mat& bgr, cv::Mat& out) const {
   if (!initialised()) throw Error("background model: not initialised");
+  const float threshold2 = static_cast<float>(options_.threshold * options_.threshold);
   check_frame(bgr, "distance2");
   check_size(bgr.size(), mean_.size());
   out.create(bgr.size(), CV_32F);
@@ -166,8 +182,9 @@ void BackgroundModel::distance2(const cv::Mat& bgr, cv::Mat& out) const {
       const cv::Vec3f* mu = mean_.ptr<cv::Vec3f>(y);
       const cv::Vec3f* iv = inv_var_.ptr<cv::Vec3f>(y);
       float* d2 = out.ptr<float>(y);
+      const cv::Vec3f* var = var_.ptr<cv::Vec3f>(y);
       for (int x = 0; x < bgr.cols; ++x) {
-        d2[x] = pixel_distance2(chroma_intensity(in[x], inverse), mu[x], iv[x], robust, shadow);
+        d2[x] = var[x][0] == kUnknownVariance ? threshold2 : pixel_distance2(chroma_intensity(in[x], inverse), mu[x], iv[x], robust, shadow);
       }
     }
   });
@@ -201,6 +218,11 @@ void BackgroundModel::apply(const cv::Mat& bgr, cv::Mat& probability, cv::Mat& m
       cv::Vec3f* var = var_.ptr<cv::Vec3f>(y);
       cv::Vec3f* iv = inv_var_.ptr<cv::Vec3f>(y);
       for (int x = 0; x < bgr.cols; ++x) {
+        if (var[x][0] == kUnknownVariance) {   // never seen without the person: p_f ½, not learned
+          p[x] = 128;
+          m[x] = 255;
+          continue;
+        }
         const cv::Vec3f f = chroma_intensity(in[x], inverse);
         const float d2 = pixel_distance2(f, mu[x], iv[x], robust, shadow);
         p[x] = lut_[std::min(kLutSize - 1, static_cast<int>(d2 * kScale))];

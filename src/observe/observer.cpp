@@ -117,11 +117,17 @@ cv::Mat ViewObserver::background_image_of(const cv::Mat& bgr) {
   return background_at_input() ? undistorted : resize_to_work(undistorted);
 }
 
-void ViewObserver::initialise_background(std::span<const cv::Mat> frames, BackgroundInit mode) {
-  std::vector<cv::Mat> prepared;
+void ViewObserver::initialise_background(std::span<const cv::Mat> frames, BackgroundInit mode, std::span<const cv::Mat> person) {
+  std::vector<cv::Mat> prepared, masks;
   prepared.reserve(frames.size());
   for (const cv::Mat& frame : frames) prepared.push_back(background_image_of(frame));
-  background_.initialise(prepared, mode);
+  for (const cv::Mat& mask : person) {   // as the frames are undistorted and resized; any non-zero stays the person
+    cv::Mat bgr, prepared_mask;
+    cv::cvtColor(mask, bgr, cv::COLOR_GRAY2BGR);
+    cv::cvtColor(background_image_of(bgr), prepared_mask, cv::COLOR_BGR2GRAY);
+    masks.push_back(prepared_mask);
+  }
+  background_.initialise(prepared, mode, masks);
 }
 
 void ViewObserver::observe(const cv::Mat& bgr) {

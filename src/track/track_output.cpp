@@ -175,7 +175,7 @@ void check_background_memory(const VideoReader& reader, std::size_t frames, std:
 }  // namespace
 
 void learn_background(Tracker& tracker, const std::vector<std::filesystem::path>& videos, const TrackerOptions& options,
-                      int frame_count) {
+                      int frame_count, const PersonMasks& person) {
   // One view at a time: the frames are held at the input size (25 of 1080 × 1920 are 155 MB).
   if (!options.background.empty()) {
     // The empty scene, per view: the mean of up to background_frames of its frames, evenly spread.
@@ -208,7 +208,9 @@ void learn_background(Tracker& tracker, const std::vector<std::filesystem::path>
   if (empty >= frame_count)
     throw Error(fmt::format("empty-frames: {}, but the videos have only {} frames", empty, frame_count));
   // The leading empty frames, or every `every`-th frame of the clip for the median.
-  const int every = empty > 0 ? 1 : std::max(1, frame_count / options.background_frames);
+  const bool masked = empty == 0 && person;
+  const int count = masked ? std::min(options.background_frames, k_masked_background_frames) : options.background_frames;
+  const int every = empty > 0 ? 1 : std::max(1, frame_count / count);
   std::vector<int> wanted;
   for (int k = 0; k < (empty > 0 ? empty : frame_count); k += every) wanted.push_back(k);
   for (std::size_t v = 0; v < videos.size(); ++v) {
@@ -216,7 +218,8 @@ void learn_background(Tracker& tracker, const std::vector<std::filesystem::path>
     check_background_memory(reader, wanted.size(), empty > 0 ? "the empty-frames" : "the background-frames");
     const std::vector<cv::Mat> picked = read_frames(reader, wanted);
     if (picked.empty()) throw Error(fmt::format("{}: no frames to learn the background from", videos[v].string()));
-    tracker.initialise_background(static_cast<int>(v), picked, empty > 0 ? BackgroundInit::Mean : BackgroundInit::Median);
+    const std::vector<cv::Mat> masks = masked ? person(static_cast<int>(v), picked) : std::vector<cv::Mat>{};
+    tracker.initialise_background(static_cast<int>(v), picked, empty > 0 ? BackgroundInit::Mean : BackgroundInit::Median, masks);
   }
 }
 

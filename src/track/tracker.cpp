@@ -343,10 +343,10 @@ void Tracker::initialise_background(const std::vector<std::vector<cv::Mat>>& fra
   for (std::size_t v = 0; v < views_.size(); ++v) initialise_background(static_cast<int>(v), frames[v], mode);
 }
 
-void Tracker::initialise_background(int view, std::span<const cv::Mat> frames, BackgroundInit mode) {
+void Tracker::initialise_background(int view, std::span<const cv::Mat> frames, BackgroundInit mode, std::span<const cv::Mat> person) {
   if (view < 0 || view >= static_cast<int>(views_.size()))
     throw Error(fmt::format("track: background frames for view {}, the tracker has {}", view + 1, views_.size()));
-  views_[static_cast<std::size_t>(view)].observer->initialise_background(frames, mode);
+  views_[static_cast<std::size_t>(view)].observer->initialise_background(frames, mode, person);
   median_start_ = mode == BackgroundInit::Median;
 }
 

@@ -27,14 +27,19 @@ enum class BackgroundInit { Mean, Median };   // leading empty frames: mean/vari
 class BackgroundModel {
 public:
   explicit BackgroundModel(const BackgroundOptions& options = {});
+  static constexpr float kUnknownVariance = -1.0f;
   const BackgroundOptions& options() const { return options_; }
   bool initialised() const { return !mean_.empty(); }
   cv::Size size() const { return mean_.size(); }
 
   // From frames of one size (BGR 8-bit): Mean takes mean and variance of empty background frames;
   // Median takes the per-pixel temporal median (robust to a person who is always in view) and the
-  // median absolute deviation for σ. Throws Error for no frames or mixed sizes.
-  void initialise(std::span<const cv::Mat> frames, BackgroundInit mode);
+  // median absolute deviation for σ. `person` (Median only; empty, or one CV_8U mask per frame,
+  // non-zero where the person may be) leaves those pixels out: each pixel's median is over the
+  // frames where it is not the person, where at least a third of them (and 3) are; a pixel the
+  // person covers in more is unknown: p_f ½ (the cues learn nothing from it) and never updated
+  // (stored as variance kUnknownVariance). Throws Error for no frames or mixed sizes.
+  void initialise(std::span<const cv::Mat> frames, BackgroundInit mode, std::span<const cv::Mat> person = {});
   // p_f (CV_8U, foreground probability × 255) and mask (CV_8U, 0/255) of one frame; then updates
   // the model where mask is 0 with `learning_rate` (< 0: options().learning_rate; 0: no update).
   // Initialises from this frame when not initialised. Throws Error on a size or type mismatch.

@@ -67,7 +67,9 @@ public:
 
   // Background from leading empty frames (BackgroundInit::Mean) or a temporal median over the
   // clip (BackgroundInit::Median), frames as read (calibrated size, BGR).
-  void initialise_background(std::span<const cv::Mat> frames, BackgroundInit mode = BackgroundInit::Median);
+  // `person`: masks of where the person may be in each frame (BackgroundModel::initialise), at the input size.
+  void initialise_background(std::span<const cv::Mat> frames, BackgroundInit mode = BackgroundInit::Median,
+                             std::span<const cv::Mat> person = {});
   // Undistort, downscale, bins, foreground, edges; updates the background. Throws Error when the
   // frame is not the calibrated size or not 8-bit BGR.
   void observe(const cv::Mat& bgr);

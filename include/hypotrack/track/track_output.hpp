@@ -3,6 +3,7 @@
 // the cameras of the videos, the background, overlays, the output folder (temp then rename, so
 // it is complete or absent), the progress bar and memory figures.
 #include <filesystem>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <span>
@@ -32,12 +33,20 @@ std::vector<Camera> cameras_for_videos(const std::filesystem::path& calib, const
 // clip that opens or ends without the person. A FILE that exists as named is taken whole.
 std::pair<std::filesystem::path, FrameRange> scene_source(const std::string& entry);
 
+// Where the person may be in frames of one view (one CV_8U mask each, non-zero there), for the
+// median background to leave out: e.g. about the keypoints a detector finds.
+using PersonMasks = std::function<std::vector<cv::Mat>(int view, std::span<const cv::Mat> frames)>;
+// The median background takes at most this many frames when it leaves the person out (each
+// costs a detection).
+inline constexpr int k_masked_background_frames = 12;
+
 // The background: the mean of the leading `options.empty_frames` frames, or (none) the median of
-// `options.background_frames` frames spread over the whole clip (the person moves through it);
-// with `options.background`, the mean of each view's empty-scene source instead. Errors name
-// the option.
+// `options.background_frames` frames spread over the whole clip (the person moves through it),
+// with `person` the median of each pixel over the frames where the person is not
+// (k_masked_background_frames of them at most); with `options.background`, the mean of each
+// view's empty-scene source instead. Errors name the option.
 void learn_background(Tracker& tracker, const std::vector<std::filesystem::path>& videos, const TrackerOptions& options,
-                      int frame_count);
+                      int frame_count, const PersonMasks& person = {});
 
 // Without empty frames each view's background starts from the clip's temporal median, which
 // holds a person who stays. For the first frame's record: a warning

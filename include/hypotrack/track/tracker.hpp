@@ -152,7 +152,8 @@ public:
   // through them), or their mean and variance when they are empty of the person.
   void initialise_background(const std::vector<std::vector<cv::Mat>>& frames, BackgroundInit mode = BackgroundInit::Median);
   // The same for one view, so that a caller need hold only one view's frames at a time.
-  void initialise_background(int view, std::span<const cv::Mat> frames, BackgroundInit mode);
+  // `person`: where the person may be in each frame, for the median (ViewObserver::initialise_background).
+  void initialise_background(int view, std::span<const cv::Mat> frames, BackgroundInit mode, std::span<const cv::Mat> person = {});
   // One frame of every view (BGR at the calibrated size). The first call initialises the
   // appearance model from the initial pose and reports that pose; later calls search. `truth`
   // (channel values, optional) is scored against the same frame and appearance model as the

@@ -1,0 +1,145 @@
+// `hypotrack init`, and `track` and `batch` starting themselves, on real MP4s of a synthetic clip
+// with a known pose (the MakeHuman body over a real photograph, no empty frame): MoveNet runs on
+// every view, so these are slow tests.
+#include <fmt/format.h>
+
+#include <cmath>
+
+#include "cli/cli_fixture.hpp"
+#include "hypotrack/io/bvh.hpp"
+#include "hypotrack/model/body_model.hpp"
+
+namespace hypotrack::cli_test {
+namespace {
+namespace fs = std::filesystem;
+
+class InitCliTest : public CliTest {
+protected:
+  // Forward jumps from frame 300 at 30 frames/s, 4 cameras, 320×240: made once per process.
+  static fs::path synth() {
+    static const fs::path dir = fs::temp_directory_path() / fmt::format("hypotrack_init_synth_{}", ::getpid());
+    return dir;
+  }
+  void SetUp() override {
+    if (!fs::exists(synth() / "calib.yaml")) {
+      run_json(fmt::format("synth --bvh {} --frames 300:340:4 --cameras 4 --size 320x240 --empty-frames 0 --background {} "
+                                 "--out {} --json",
+                                 quoted(sample("cmu_01_01_forward_jumps.bvh")),
+                                 quoted(fs::path(HYPOTRACK_DATA_DIR) / "frames" / "pose2sim_cam01_f030.jpg"), quoted(synth())));
+    }
+  }
+  static void TearDownTestSuite() { fs::remove_all(synth()); }
+  static std::string videos(int views) {
+    std::string out;
+    for (int v = 1; v <= views; ++v) out += " " + quoted(synth() / fmt::format("cam{}.mp4", v));
+    return out;
+  }
+  static std::string cameras(int views) { return views == 4 ? "1,2,3,4" : "1,2"; }
+
+  // The 15 true markers of video frame `frame` (synth's markers.jsonl).
+  static nlohmann::json true_markers(int frame) {
+    std::ifstream in(synth() / "markers.jsonl");
+    for (std::string line; std::getline(in, line);)
+      if (const auto j = nlohmann::json::parse(line); j.at("frame") == frame) return j.at("markers");
+    ADD_FAILURE() << "no true markers of frame " << frame;
+    return {};
+  }
+  static double mpjpe_mm(const nlohmann::json& a, const nlohmann::json& b) {
+    double sum = 0.0;
+    for (const auto& [name, p] : a.items()) {
+      const auto& q = b.at(name);
+      sum += std::hypot(p[0].get<double>() - q[0].get<double>(), p[1].get<double>() - q[1].get<double>(),
+                        p[2].get<double>() - q[2].get<double>());
+    }
+    return 1000.0 * sum / static_cast<double>(a.size());
+  }
+  // stature_m of a marker set: ankle-knee-hip, the hips' midpoint to the neck, neck to head top.
+  static double stature(const nlohmann::json& m) {
+    const auto p = [&](const char* n) { return glm::dvec3(m.at(n)[0], m.at(n)[1], m.at(n)[2]); };
+    const double legs = 0.5 * (glm::length(p("left_ankle") - p("left_knee")) + glm::length(p("left_knee") - p("left_hip")) +
+                               glm::length(p("right_ankle") - p("right_knee")) + glm::length(p("right_knee") - p("right_hip")));
+    return legs + glm::length(0.5 * (p("left_hip") + p("right_hip")) - p("neck")) + glm::length(p("neck") - p("head_top"));
+  }
+};
+
+TEST_F(InitCliTest, FindsTheSkeletonAndFirstPoseThatTrackThenStartsFrom) {
+  const auto out = dir_ / "init";
+  const auto report = run_json("init --video" + videos(4) + " --calib " + quoted(synth() / "calib.yaml") + " --frame 4 --out " +
+                               quoted(out) + " --json");
+  for (const char* file : {"skeleton.bvh", "pose.json", "body.yaml", "init.json", "overlay_cam1.png", "overlay_cam4.png"})
+    EXPECT_TRUE(fs::exists(out / file)) << file;
+  EXPECT_EQ(report.at("frame"), 4);
+  EXPECT_EQ(report.at("skeleton"), "template");
+  const auto truth = true_markers(4);
+  const double error = mpjpe_mm(report.at("markers"), truth);
+  std::cout << "init: MPJPE " << error << " mm (the keypoint fit alone " << mpjpe_mm(report.at("fit_markers"), truth)
+            << "), height " << report.at("height_m") << " m against " << stature(truth) << "\n";
+  EXPECT_LT(error, 80.0);
+  EXPECT_NEAR(report.at("height_m").get<double>(), stature(truth), 0.06);
+  // What it wrote is what track takes: the skeleton, the pose and the fitted body.
+  const auto body = run_json("body " + quoted(out / "skeleton.bvh") + " --mapping " + quoted(out / "body.yaml") + " --json");
+  EXPECT_EQ(body.at("family"), "3dsmax");
+  const auto tracked = run_json("track --video" + videos(4) + " --calib " + quoted(synth() / "calib.yaml") + " --init " +
+                                quoted(out / "pose.json") + " --skeleton " + quoted(out / "skeleton.bvh") + " --body " +
+                                quoted(out / "body.yaml") + " --frames 4:6 --no-overlays --out " +
+                                quoted(dir_ / "track") + " --json");
+  EXPECT_EQ(tracked.at("first_pose").at("found_by"), "given");
+  EXPECT_EQ(tracked.at("frames"), 2);
+}
+
+TEST_F(InitCliTest, TrackWithoutAFirstPoseStartsItselfAndKeepsAGivenSkeleton) {
+  const auto out = dir_ / "track";
+  const auto summary = run_json("track --video" + videos(2) + " --calib " + quoted(synth() / "calib.yaml") + " --cameras " +
+                                cameras(2) + " --frames 0:3 --no-overlays --out " + quoted(out) + " --json");
+  EXPECT_EQ(summary.at("first_pose").at("found_by"), "init");
+  EXPECT_EQ(summary.at("frames"), 3);
+  EXPECT_TRUE(fs::exists(out / "skeleton.bvh"));
+  EXPECT_TRUE(fs::exists(out / "init.json"));
+  // The first frame is searched from the pose init found, not reported as it is.
+  std::ifstream in(out / "frames.jsonl");
+  double sum = 0.0;
+  for (std::string line; std::getline(in, line);) {
+    const auto j = nlohmann::json::parse(line);
+    if (j.at("frame") == 0) EXPECT_NE(j.at("termination"), "initial pose");
+    sum += mpjpe_mm(j.at("markers"), true_markers(j.at("frame").get<int>()));
+  }
+  std::cout << "track started by init, 2 views: MPJPE " << sum / 3 << " mm\n";
+  EXPECT_LT(sum / 3, 120.0);
+
+  // With --skeleton, the lengths stay the given skeleton's.
+  const auto truth = synth() / "truth.bvh";
+  const auto kept = run_json("track --video" + videos(2) + " --calib " + quoted(synth() / "calib.yaml") + " --cameras " + cameras(2) +
+                             " --skeleton " + quoted(truth) + " --frames 0:1 --no-overlays --out " + quoted(dir_ / "kept") + " --json");
+  EXPECT_EQ(kept.at("first_pose").at("skeleton"), "given");
+  const BvhFile given = read_bvh(truth), found = read_bvh(dir_ / "kept" / "skeleton.bvh");
+  ASSERT_EQ(found.skeleton.joints.size(), given.skeleton.joints.size());
+  for (std::size_t j = 0; j < given.skeleton.joints.size(); ++j)
+    EXPECT_NEAR(glm::length(found.skeleton.joints[j].offset - given.skeleton.joints[j].offset), 0.0, 1e-5) << j;
+}
+
+// A manifest sequence with only videos and calib: init runs on its first frame, and a run killed
+// after a checkpoint resumes to the same outputs as one never stopped.
+TEST_F(InitCliTest, BatchSequenceWithOnlyVideosAndCalibResumesToIdenticalOutputs) {
+  const std::string manifest =
+      fmt::format("defaults: {{cameras: [1, 2], overlays: false, backend: embree}}\nsequences:\n"
+                  "  - {{name: jumps, videos: [{}, {}], calib: {}, frames: \"0:5\"}}\n",
+                  (synth() / "cam1.mp4").string(), (synth() / "cam2.mp4").string(), (synth() / "calib.yaml").string());
+  const auto file = write("batch.yaml", manifest);
+  const auto args = [&](const char* out) {
+    return "batch " + quoted(file) + " --out " + quoted(dir_ / out) + " --checkpoint-every 2 --checkpoint-seconds 0 --json";
+  };
+  const auto ref = run_json(args("ref"));
+  ASSERT_EQ(ref.at("sequences").size(), 1u);
+  EXPECT_EQ(ref["sequences"][0]["frames"], 5) << ref.dump();
+  EXPECT_TRUE(fs::exists(dir_ / "ref" / "jumps" / "skeleton.bvh"));
+  const auto killed = run(args("resumed") + " --fault frame:3");
+  EXPECT_NE(killed.rc, 0);
+  const auto resumed = run_json(args("resumed"));
+  EXPECT_EQ(resumed["sequences"][0]["resumed_from"], 2) << resumed.dump();
+  EXPECT_EQ(resumed["sequences"][0]["outputs_digest"], ref["sequences"][0]["outputs_digest"]);
+  for (const char* f : {"motion.bvh", "frames.jsonl", "skeleton.bvh", "init.json", "summary.json"})
+    EXPECT_TRUE(slurp(dir_ / "resumed" / "jumps" / f) == slurp(dir_ / "ref" / "jumps" / f)) << f;
+}
+
+}  // namespace
+}  // namespace hypotrack::cli_test
