@@ -9,6 +9,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "hypotrack/model/auto_mapping.hpp"
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
 #include "hypotrack/util/text_file.hpp"
@@ -71,6 +72,7 @@ public:
     read_hierarchy(bvh.skeleton);
     read_motion(bvh);
     bvh.skeleton.units = detect_unit_frame(bvh.skeleton, bvh.motion.values);
+    bvh.skeleton.auto_mapping = imported_auto_mapping(bvh.skeleton, bvh.motion.values);
     return bvh;
   }
 
@@ -438,6 +440,7 @@ void change_axes(BvhFile& bvh, const glm::dmat3& q) {
     }
   }
   s.units.rotation = s.units.rotation * glm::transpose(q);
+  s.auto_mapping = imported_auto_mapping(s, bvh.motion.values);   // its hinge axes are in file axes
 }
 
 }  // namespace hypotrack

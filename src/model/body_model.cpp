@@ -9,6 +9,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "hypotrack/model/auto_mapping.hpp"
 #include "hypotrack/util/error.hpp"
 #include "hypotrack/util/text_file.hpp"
 #include "util/yaml_key.hpp"
@@ -445,17 +446,21 @@ BodyModel build_body_model(const Skeleton& skeleton, const std::filesystem::path
 }
 
 BodyModel build_body_model(const Skeleton& skeleton) {
-  const BuiltinMapping* m = detect_builtin(skeleton);
-  if (m == nullptr)
-    throw Error("no built-in body mapping fits this skeleton (root '" +
-                (skeleton.joints.empty() ? std::string() : skeleton.joints[0].name) +
-                "'); give one with a mapping file (docs/body_model.md)");
-  return parse_body_mapping(skeleton, m->text, std::string("built-in ") + std::string(m->file_name));
+  if (const BuiltinMapping* m = detect_builtin(skeleton))
+    return parse_body_mapping(skeleton, m->text, std::string("built-in ") + std::string(m->file_name));
+  return parse_body_mapping(skeleton, body_mapping_text(skeleton), "automatic body mapping");
+}
+
+std::string body_mapping_text(const Skeleton& skeleton) {
+  if (const BuiltinMapping* m = detect_builtin(skeleton)) return std::string(m->text);
+  // Derived when the file was read, from its whole motion; else (a skeleton built in code, or one
+  // that is not humanoid, which this then refuses) from the rest pose.
+  return skeleton.auto_mapping.empty() ? auto_body_mapping(skeleton, {}) : skeleton.auto_mapping;
 }
 
 std::string detect_skeleton_family(const Skeleton& skeleton) {
   const BuiltinMapping* m = detect_builtin(skeleton);
-  return m == nullptr ? std::string() : std::string(m->family);
+  return m == nullptr ? std::string(kAutoFamily) : std::string(m->family);
 }
 
 std::vector<glm::dvec3> humaneva_markers(const Skeleton& skeleton, const BodyModel& body,

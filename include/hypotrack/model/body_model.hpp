@@ -92,9 +92,14 @@ BodyModel build_body_model(const Skeleton& skeleton, const std::filesystem::path
 BodyModel parse_body_mapping(const Skeleton& skeleton, std::string_view text,
                              const std::filesystem::path& name_for_errors);
 // Builds one from the built-in mapping of the skeleton's family (cgspeed/MotionBuilder, 3dsMax,
-// Second Life, CC_Base), detected from joint names; throws Error for an unknown family.
+// Second Life, CC_Base), detected from joint names, else from the automatic mapping
+// (auto_mapping.hpp); throws Error when the skeleton is not humanoid.
 BodyModel build_body_model(const Skeleton& skeleton);
-// Which built-in family a skeleton belongs to ("cgspeed", "3dsmax", "secondlife", "ccbase"), or "".
+// The mapping text that build_body_model(skeleton) parses: the built-in file's, else the
+// automatic one (Skeleton::auto_mapping, or derived from the rest pose).
+std::string body_mapping_text(const Skeleton& skeleton);
+// Which built-in family a skeleton belongs to ("cgspeed", "3dsmax", "secondlife", "ccbase"), or
+// "auto" when none fits (the automatic mapping, which refuses a skeleton that is not humanoid).
 std::string detect_skeleton_family(const Skeleton& skeleton);
 
 // The built-in mappings, embedded; data/body/<file_name> holds the same text for users to copy.

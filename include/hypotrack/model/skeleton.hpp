@@ -35,6 +35,10 @@ struct Skeleton {
   std::vector<Joint> joints;   // file order: every parent precedes its children
   int channel_count = 0;       // values per motion frame
   UnitFrame units;             // detected on import (see detect_unit_frame), overridable
+  // The automatic body mapping (auto_mapping.hpp) derived on import from the file's skeleton and
+  // motion when no built-in mapping fits and the skeleton is humanoid; else empty. Kept here so
+  // that every command reading the file gets the same body even from one frame of its motion.
+  std::string auto_mapping;
 
   int find(std::string_view name) const;   // joint index, or -1
   std::vector<int> children(int joint) const;
