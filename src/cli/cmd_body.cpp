@@ -7,6 +7,7 @@
 
 #include "cli/command.hpp"
 #include "hypotrack/io/bvh.hpp"
+#include "hypotrack/model/auto_mapping.hpp"
 #include "hypotrack/model/body_model.hpp"
 #include "hypotrack/util/error.hpp"
 
@@ -26,25 +27,36 @@ void add_body(CLI::App& app) {
   struct Options {
     std::string file, mapping;
     int frame = 0;
-    bool json = false;
+    bool json = false, print_mapping = false;
   };
   auto o = std::make_shared<Options>();
   auto* cmd = app.add_subcommand("body", "The body model of a BVH skeleton: parts, primitives, regions, HumanEva markers");
   cmd->add_option("file", o->file, "BVH file")->required();
   cmd->add_option("--frame", o->frame, "frame for the markers, from 0 (default 0)");
-  cmd->add_option("--mapping", o->mapping, "body mapping file (YAML or JSON, docs/body_model.md); default: the built-in one");
+  auto* mapping = cmd->add_option("--mapping", o->mapping,
+                                  "body mapping file (YAML or JSON, docs/body_model.md); default: the built-in one, else the automatic one");
   cmd->add_flag("--json", o->json, "print one JSON object");
+  cmd->add_flag("--print-mapping", o->print_mapping,
+                "print the mapping text the default body is built from (the built-in file or the automatic mapping), to save and edit")
+      ->excludes(mapping);
   cmd->callback([o] {
     const BvhFile bvh = read_bvh(o->file);
     if (o->frame < 0 || o->frame >= bvh.motion.frame_count)
       fail_at(o->file, 0, fmt::format("--frame {} is outside frames 0..{}", o->frame, bvh.motion.frame_count - 1));
     const Skeleton& s = bvh.skeleton;
+    if (o->print_mapping) {
+      const std::string text = body_mapping_text(s);
+      build_body_model(s);   // it parses
+      fmt::print("{}", text);
+      return;
+    }
     const BodyModel body = build_body_model(s, o->mapping);
+    const std::string source = !o->mapping.empty() ? o->mapping : body.family == kAutoFamily ? "automatic" : "built-in";
     const auto markers = humaneva_markers(s, body, bvh.motion.frame(o->frame));
 
     nlohmann::json parts = nlohmann::json::array();
     std::string text = fmt::format("{}: family {}, mapping {}\n  {:<16} {:<22} {:<9} {:>15} {:>6} {:>7} {:>7}\n", o->file,
-                                   body.family, o->mapping.empty() ? "built-in" : o->mapping, "part", "bone", "kind",
+                                   body.family, source, "part", "bone", "kind",
                                    "radius0 (m)", "taper", "length", "regions");
     for (std::size_t p = 0; p < body.parts.size(); ++p) {
       const Part& part = body.parts[p];
@@ -73,7 +85,7 @@ void add_body(CLI::App& app) {
     emit(o->json,
          {{"file", o->file},
           {"family", body.family},
-          {"mapping", o->mapping.empty() ? "built-in" : o->mapping},
+          {"mapping", source},
           {"frame", o->frame},
           {"parts", parts},
           {"atomic_regions", body.atomic_region_count()},

@@ -108,12 +108,26 @@ void PoseSpace::from_frame(std::span<const double> frame, std::span<double> para
   }
 }
 
+int root_joint(const PoseSpace& space, const Skeleton& skeleton) {
+  for (const Dof& dof : space.dofs) {
+    if (dof.hinge || dof.channel < 0) continue;
+    for (std::size_t j = 0; j < skeleton.joints.size(); ++j) {
+      const Joint& jt = skeleton.joints[j];
+      const int c = dof.channel - jt.first_channel;
+      if (c >= 0 && c < static_cast<int>(jt.channels.size()) && !is_rotation(jt.channels[static_cast<std::size_t>(c)]))
+        return static_cast<int>(j);
+    }
+  }
+  return 0;
+}
+
 void set_root_pivot(PoseSpace& space, const Skeleton& skeleton, const BodyModel& body, int part, double fraction,
                     std::span<const double> frame) {
   if (part < 0 || part >= static_cast<int>(body.parts.size()))
     throw Error(fmt::format("root pivot: part {} is not a part of the body ({} parts)", part, body.parts.size()));
   check_size(frame, static_cast<std::size_t>(skeleton.channel_count), "frame");
-  const Joint& root = skeleton.joints.front();
+  const auto r = static_cast<std::size_t>(root_joint(space, skeleton));
+  const Joint& root = skeleton.joints.at(r);
   RootPivot pivot;
   int found = 0;
   for (std::size_t c = 0; c < root.channels.size(); ++c) {
@@ -134,8 +148,8 @@ void set_root_pivot(PoseSpace& space, const Skeleton& skeleton, const BodyModel&
   forward_kinematics_metric(skeleton, frame, joints);
   const Part& p = body.parts[static_cast<std::size_t>(part)];
   const glm::dvec3 point(parts[static_cast<std::size_t>(part)] * glm::dvec4(0.0, 0.0, fraction * p.primitive.length, 1.0));
-  const glm::dmat3 r_root(joints.front());
-  const glm::dvec3 local = glm::transpose(r_root) * (point - glm::dvec3(joints.front()[3]));
+  const glm::dmat3 r_root(joints[r]);
+  const glm::dvec3 local = glm::transpose(r_root) * (point - glm::dvec3(joints[r][3]));
   pivot.offset = glm::transpose(skeleton.units.rotation) * local / skeleton.units.scale;
   space.pivot = std::move(pivot);
 }

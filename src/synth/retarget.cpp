@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "hypotrack/model/auto_mapping.hpp"
 #include "hypotrack/util/error.hpp"
 #include "hypotrack/util/text_file.hpp"
 #include "util/yaml_key.hpp"
@@ -34,6 +35,8 @@ glm::dmat3 frame_of(const glm::dvec3& up, const glm::dvec3& lateral) {
   const glm::dvec3 e2 = glm::normalize(lateral - glm::dot(lateral, e1) * e1);
   return glm::dmat3(e1, e2, glm::cross(e1, e2));
 }
+
+constexpr int kEndSite = -2;   // automatic_retarget_mapping: a bone that runs to its joint's End Site
 
 }  // namespace
 
@@ -76,6 +79,67 @@ RetargetMapping read_retarget_mapping(const std::filesystem::path& file, const s
     }
   } catch (const YAML::Exception& e) {
     throw Error(fmt::format("{}: {}: {}", file.string(), family, e.what()));
+  }
+  return m;
+}
+
+RetargetMapping automatic_retarget_mapping(const Skeleton& skeleton, std::span<const double> frames) {
+  const Humanoid h = find_humanoid(skeleton, frames);
+  RetargetMapping m;
+  m.family = std::string(kAutoFamily);
+  m.reference_first_frame = true;   // a rest pose need not be a standing figure
+  const auto name = [&](int j) { return skeleton.joints.at(static_cast<std::size_t>(j)).name; };
+  const auto at_parent = [&](int j) { return glm::length(skeleton.joints.at(static_cast<std::size_t>(j)).offset) * skeleton.units.scale < 1e-3; };
+  // A hand, foot or head runs to its End Site when that has a length, else keeps its alignment.
+  const auto site = [&](int j) {
+    const auto& e = skeleton.joints.at(static_cast<std::size_t>(j)).end_site;
+    return e && glm::length(*e) * skeleton.units.scale >= 1e-3 ? kEndSite : -1;
+  };
+  const auto add = [&](int joint, std::string at, std::vector<std::string> rig, int to, bool stretch = true) {
+    m.joints.push_back({name(joint), std::move(at), std::move(rig), to == kEndSite ? "end_site" : to < 0 ? "" : name(to), stretch});
+  };
+  m.up_from = name(h.pelvis);
+  m.up_to = name(h.neck);
+  m.lateral_from = name(h.legs[1].thigh);
+  m.lateral_to = name(h.legs[0].thigh);
+
+  // The rig's five spine bones shared out in order over the spine joints below the neck; a first
+  // spine joint above the pelvis (not on it, as CMU's LowerBack is) leaves the lowest two to the pelvis.
+  std::vector<int> spine(h.spine.begin() + 1, std::find(h.spine.begin(), h.spine.end(), h.neck));
+  std::vector<std::string> bones{"spine05", "spine04", "spine03", "spine02", "spine01"};
+  std::vector<std::string> pelvis{"root", "pelvis.L", "pelvis.R"};
+  if (!spine.empty() && !at_parent(spine.front())) {
+    pelvis.insert(pelvis.end(), bones.begin(), bones.begin() + 2);
+    bones.erase(bones.begin(), bones.begin() + 2);
+  }
+  add(h.pelvis, "spine05", pelvis, -1);
+  std::vector<std::vector<std::string>> groups(spine.size());
+  for (std::size_t b = 0; b < bones.size() && !spine.empty(); ++b) groups[b * spine.size() / bones.size()].push_back(bones[b]);
+  for (std::size_t i = 0; i < spine.size(); ++i)
+    if (!groups[i].empty()) {
+      std::size_t next = i + 1;
+      while (next < spine.size() && groups[next].empty()) ++next;
+      add(spine[i], groups[i].front(), groups[i], next < spine.size() ? spine[next] : h.neck);
+    }
+  add(h.neck, "neck01", {"neck01", "neck02", "neck03"}, h.head);
+  add(h.head, "head", {"head"}, site(h.head), false);
+
+  for (int i = 0; i < 2; ++i) {
+    const std::string s = i == 0 ? ".L" : ".R";
+    const HumanoidArm& a = h.arms[static_cast<std::size_t>(i)];
+    if (a.clavicle >= 0) add(a.clavicle, at_parent(a.clavicle) ? "spine01" : "clavicle" + s, {"clavicle" + s, "shoulder01" + s}, a.upper);
+    add(a.upper, "upperarm01" + s, {"upperarm01" + s, "upperarm02" + s}, a.fore);
+    add(a.fore, "lowerarm01" + s, {"lowerarm01" + s, "lowerarm02" + s}, a.hand);
+    add(a.hand, "wrist" + s, {"wrist" + s}, a.hand_to >= 0 ? a.hand_to : site(a.hand), false);
+    const HumanoidLeg& l = h.legs[static_cast<std::size_t>(i)];
+    add(l.thigh, "upperleg01" + s, {"upperleg01" + s, "upperleg02" + s}, l.knee);
+    add(l.knee, "lowerleg01" + s, {"lowerleg01" + s, "lowerleg02" + s}, l.ankle);
+    add(l.ankle, "foot" + s, {"foot" + s}, l.toe >= 0 ? l.toe : site(l.ankle), false);
+    if (l.toe >= 0) {
+      std::vector<std::string> toes;
+      for (int t = 1; t <= 5; ++t) toes.push_back(fmt::format("toe{}-1{}", t, s));
+      add(l.toe, "toe3-1" + s, toes, -1);
+    }
   }
   return m;
 }

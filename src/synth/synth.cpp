@@ -18,6 +18,7 @@
 #include "hypotrack/io/bvh.hpp"
 #include "hypotrack/io/calibration.hpp"
 #include "hypotrack/io/frames.hpp"
+#include "hypotrack/model/auto_mapping.hpp"
 #include "hypotrack/model/body_model.hpp"
 #include "hypotrack/io/frames.hpp"
 #include "hypotrack/util/atomic_file.hpp"
@@ -247,7 +248,6 @@ SynthSummary run_synth(const SynthOptions& options, const std::function<void(int
   const BvhFile source = read_bvh(options.bvh);
   const std::vector<int> indices = frame_indices(parse_frame_range(options.frames), source.motion.frame_count, options.bvh.string());
   const std::string family = detect_skeleton_family(source.skeleton);
-  if (family.empty()) throw Error(fmt::format("{}: unknown skeleton family (synth knows cgspeed, 3dsmax, secondlife, ccbase)", options.bvh.string()));
   const int step = indices.size() > 1 ? indices[1] - indices[0] : 1;
   const BvhFile selected = select_frames(source, indices.front(), indices.back(), step, options.bvh);
 
@@ -298,7 +298,8 @@ SynthSummary run_synth(const SynthOptions& options, const std::function<void(int
   }
   for (const auto& [name, w] : shape) apply_morph_target(mesh, mesh_dir, name, w);
   const Clothing clothing = choose_clothing(rng);
-  const RetargetMapping mapping = read_retarget_mapping(retarget_file, family);
+  const RetargetMapping mapping = family == kAutoFamily ? automatic_retarget_mapping(source.skeleton, source.motion.values)
+                                                        : read_retarget_mapping(retarget_file, family);
   const int first = options.empty_frames;
   const SkinnedBody skinned(mesh, truth.skeleton, mapping, source.motion.frame(0));
   std::vector<glm::vec3> rest_f(skinned.fitted_rest().begin(), skinned.fitted_rest().end());

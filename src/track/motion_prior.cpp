@@ -164,10 +164,10 @@ struct YamlReader {
   }
 };
 
-// Root DOFs are the root joint's; the walking prior models the rest (the limbs).
-bool root_dof(const std::string& dof, const Skeleton& skeleton) {
+// Root DOFs are those of the pose space's root joint (root_joint); the walking prior models the rest (the limbs).
+bool root_dof(const std::string& dof, const Skeleton& skeleton, int root) {
   const int j = skeleton.find(std::string_view(dof).substr(0, dof.rfind('.')));
-  return j < 0 || skeleton.joints[static_cast<std::size_t>(j)].parent < 0;
+  return j < 0 || j == root;
 }
 
 }  // namespace
@@ -341,7 +341,7 @@ PcaPriorModel learn_pca_prior_from_bvh(const std::vector<std::filesystem::path>&
     std::vector<int> keep;
     std::vector<std::string> names;
     for (int d = 0; d < space.size(); ++d)
-      if (!root_dof(space.dofs[static_cast<std::size_t>(d)].name, bvh.skeleton)) {
+      if (!root_dof(space.dofs[static_cast<std::size_t>(d)].name, bvh.skeleton, root_joint(space, bvh.skeleton))) {
         keep.push_back(d);
         names.push_back(space.dofs[static_cast<std::size_t>(d)].name);
       }

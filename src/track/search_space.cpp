@@ -104,6 +104,7 @@ SearchSpace roberts_search_space(const PoseSpace& space, const Skeleton& skeleto
   s.dims = space.size();
   int translation_level = -1, rotation_level = -1;   // of the root; the other joints' levels by joint
   std::vector<int> joint_level(skeleton.joints.size(), -1);
+  const int root_joint_index = root_joint(space, skeleton);
   for (int d = 0; d < s.dims; ++d) {
     const Dof& dof = space.dofs[static_cast<std::size_t>(d)];
     const int joint = dof_joint(dof, skeleton);
@@ -116,7 +117,7 @@ SearchSpace roberts_search_space(const PoseSpace& space, const Skeleton& skeleto
     s.step.push_back(translation ? limb.half_width / skeleton.units.scale
                                  : std::atan(limb.half_width / limb.length) * 180.0 / std::numbers::pi);
     // The root's translations and rotations are two levels (64 samples each rather than 4096).
-    const bool root = skeleton.joints[static_cast<std::size_t>(joint)].parent < 0;
+    const bool root = joint == root_joint_index;
     int& level = root ? (translation ? translation_level : rotation_level) : joint_level[static_cast<std::size_t>(joint)];
     if (level < 0) {
       level = static_cast<int>(s.levels.size());

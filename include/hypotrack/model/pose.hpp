@@ -60,9 +60,16 @@ struct PoseSpace {
   double limit_penalty(std::span<const double> params) const;
 };
 
-// Turns `space`'s root rotations about the point at `fraction` of the part's axis (0: its
-// origin, 1: its far end), placed in the root's frame at `frame` (channel values). Throws Error
-// when the root has no position channels or the part index is bad.
+// The joint whose position channels `space`'s translation DOFs drive: the BVH root for the
+// built-in families, the joint below a static root that carries the motion for others (Bandai's
+// Hips below joint_Root); the BVH root when no DOF drives a position channel. Roberts' root
+// translation and torso orientation are this joint's channels; its parent must keep still for
+// the translation DOFs to be positions in the world (they are in the parent's frame).
+int root_joint(const PoseSpace& space, const Skeleton& skeleton);
+
+// Turns `space`'s root rotations (those of root_joint) about the point at `fraction` of the
+// part's axis (0: its origin, 1: its far end), placed in the root's frame at `frame` (channel
+// values). Throws Error when the root has no position channels or the part index is bad.
 struct BodyModel;
 void set_root_pivot(PoseSpace& space, const Skeleton& skeleton, const BodyModel& body, int part, double fraction,
                     std::span<const double> frame);

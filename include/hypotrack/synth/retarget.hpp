@@ -35,6 +35,10 @@ struct RetargetMapping {
 
 // The mapping of `family` from a retarget file; errors name the file and the key.
 RetargetMapping read_retarget_mapping(const std::filesystem::path& file, const std::string& family);
+// The mapping of a skeleton of the automatic body family ("auto", model/auto_mapping.hpp), from
+// the joints find_humanoid finds (`frames` as it takes them), as the built-in families' entries
+// map theirs; aligned at the first frame. Throws Error when the skeleton is not humanoid.
+RetargetMapping automatic_retarget_mapping(const Skeleton& skeleton, std::span<const double> frames);
 
 // The mesh fitted to one skeleton. Construction checks every name against the mesh and the
 // skeleton (Error naming the file's family and the name).
