@@ -209,8 +209,14 @@ std::vector<BadInput> body_rows() {
   const std::string walk = "body {data}/mocap/cmu_131_01_start_walk_stop.bvh";
   const std::string e = "hypotrack: error: {dir}/map.yaml";
   return {
-      {"body-unknown-family", "body {dir}/bad.bvh", {{"bad.bvh", kBvh}}, 1,
-       "hypotrack: error: no built-in body mapping fits this skeleton (root 'Hips'); give one with a mapping file (docs/body_model.md)"},
+      {"body-not-humanoid", "body {dir}/bad.bvh", {{"bad.bvh", kBvh}}, 1,
+       "hypotrack: error: automatic body mapping: no two leg chains: no two joints named foot or ankle on separate "
+       "branches, nor two leaf chains (give a mapping file, docs/body_model.md)"},
+      {"body-not-humanoid-print-mapping", "body {dir}/bad.bvh --print-mapping", {{"bad.bvh", kBvh}}, 1,
+       "hypotrack: error: automatic body mapping: no two leg chains: no two joints named foot or ankle on separate "
+       "branches, nor two leaf chains (give a mapping file, docs/body_model.md)"},
+      {"body-print-mapping-with-mapping", walk + " --print-mapping --mapping {dir}/none.yaml", {}, 2,
+       "hypotrack: error: --mapping excludes --print-mapping"},
       {"body-frame-out-of-range", walk + " --frame -1", {}, 1,
        "hypotrack: error: {data}/mocap/cmu_131_01_start_walk_stop.bvh: --frame -1 is outside frames 0..993"},
       {"body-mapping-missing", walk + " --mapping {dir}/none.yaml", {}, 1,

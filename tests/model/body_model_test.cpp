@@ -405,8 +405,8 @@ TEST(Family, UnknownSkeletonHasNoBuiltIn) {
   s.joints[0].name = "root";
   s.joints[1].name = "tip";
   s.joints[1].parent = 0;
-  EXPECT_EQ(detect_skeleton_family(s), "");
-  EXPECT_THROW(build_body_model(s), Error);
+  EXPECT_EQ(detect_skeleton_family(s), "auto");
+  EXPECT_THROW(build_body_model(s), Error);   // the automatic mapping finds no humanoid (auto_mapping_test)
   EXPECT_THROW(humaneva_markers(s, BodyModel{}, std::vector<double>{}), Error);
 }
 
