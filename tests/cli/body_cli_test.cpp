@@ -37,5 +37,27 @@ TEST_F(BodyCli, AMappingForAnotherSkeletonFailsNamingFileAndLine) {
   EXPECT_THAT(err, HasSubstr("no joint 'Hips'"));
 }
 
+// --print-mapping prints the text the default body is built from: a built-in family's file as
+// it is in data/body/, and for any other skeleton the automatic mapping, which --mapping takes back.
+TEST_F(BodyCli, PrintsTheMappingToSaveAndEdit) {
+  const auto cgspeed = run("body " + quoted(sample("cmu_01_01_forward_jumps.bvh")) + " --print-mapping");
+  ASSERT_EQ(cgspeed.rc, 0) << cgspeed.err;
+  EXPECT_EQ(cgspeed.out, cli_test::slurp(std::filesystem::path(HYPOTRACK_DATA_DIR) / "body" / "cgspeed.yaml"));
+
+  const std::filesystem::path bvh = std::filesystem::path(HYPOTRACK_SHARED_DATA) / "mocap" / "bandai" / "dataset-1_bye_normal_001.bvh";
+  if (!std::filesystem::exists(bvh)) GTEST_SKIP() << bvh << " is absent";
+  const auto text = run("body " + quoted(bvh) + " --print-mapping");
+  ASSERT_EQ(text.rc, 0) << text.err;
+  EXPECT_THAT(text.out, HasSubstr("family: auto\n"));
+  const auto automatic = run_json("body " + quoted(bvh) + " --json");
+  EXPECT_EQ(automatic["family"], "auto");
+  EXPECT_EQ(automatic["mapping"], "automatic");
+  EXPECT_EQ(automatic["roberts22_dofs"].get<int>(), 22);
+  const auto saved = write("auto.yaml", text.out);
+  const auto edited = run_json("body " + quoted(bvh) + " --mapping " + quoted(saved) + " --json");
+  EXPECT_EQ(edited["markers"], automatic["markers"]);
+  EXPECT_EQ(edited["parts"], automatic["parts"]);
+}
+
 }  // namespace
 }  // namespace hypotrack

@@ -46,5 +46,26 @@ TEST_F(SynthCli, BadInputIsAOneLineErrorWithoutOutput) {
   expect_failure("synth --bvh " + bvh + " --frames 0:2 --background /no/such.png --out " + quoted(out), out);
 }
 
+// A skeleton no built-in mapping knows (Bandai Namco, CC BY-NC: read from ../shared only) gets the
+// automatic body and retarget mappings: synth renders it, track follows it from its truth, eval
+// scores it.
+TEST_F(SynthCli, AnAutomaticFamilySynthesisesTracksAndEvaluates) {
+  const fs::path bvh = fs::path(HYPOTRACK_SHARED_DATA) / "mocap" / "bandai" / "dataset-1_kick_normal_001.bvh";
+  if (!fs::exists(bvh)) GTEST_SKIP() << bvh << " is absent";
+  const fs::path scene = dir_ / "scene", tracked = dir_ / "tracked";
+  const auto synth = run_json("synth --bvh " + quoted(bvh) + " --frames 0:3 --cameras 2 --size 160x120 --empty-frames 4 --seed 2 --out " +
+                              quoted(scene) + " --json");
+  EXPECT_EQ(synth["family"], "auto");
+  const auto track = run("track --video " + quoted(scene / "cam1.mp4") + " " + quoted(scene / "cam2.mp4") + " --calib " +
+                         quoted(scene / "calib.yaml") + " --init-bvh " + quoted(scene / "truth.bvh") +
+                         ":4 --frames 4:7 --empty-frames 4 --backend embree --keypoints none --work-size 80x60 --optimizer c2f "
+                         "--optimizer-options '{\"samples_per_dof\":2,\"beam\":1,\"gradient_iterations\":1}' --no-overlays --out " +
+                         quoted(tracked));
+  ASSERT_EQ(track.rc, 0) << track.err;
+  const auto eval = run_json("eval --truth " + quoted(scene) + " --estimate " + quoted(tracked) + " --json");
+  EXPECT_EQ(eval["frames"], 3);
+  EXPECT_LT(eval["mpjpe_mm"].get<double>(), 100.0);
+}
+
 }  // namespace
 }  // namespace hypotrack
