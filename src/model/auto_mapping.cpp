@@ -16,6 +16,7 @@ namespace hypotrack {
 namespace {
 
 constexpr int kMaxSampledFrames = 240;   // frames looked at for the motion joint, hinges and limits
+constexpr std::size_t kMaxCandidates = 64;   // feet, hands or leaves paired up
 // Thigh + shin + pelvis-to-head path of the figures the built-in sizes are for (cgspeed, 3dsMax):
 // a part size in the built-in files times (this figure's length / kReferenceLength).
 constexpr double kReferenceLength = 1.25;   // metres
@@ -115,8 +116,12 @@ public:
     up_ = glm::transpose(s.units.rotation) * glm::dvec3(0.0, 1.0, 0.0);
     depth_.assign(s.joints.size(), 0);
     reach_.assign(s.joints.size(), 0.0);
+    children_.resize(s.joints.size());
     for (std::size_t j = 0; j < s.joints.size(); ++j)
-      if (s.joints[j].parent >= 0) depth_[j] = depth_[static_cast<std::size_t>(s.joints[j].parent)] + 1;
+      if (s.joints[j].parent >= 0) {
+        depth_[j] = depth_[static_cast<std::size_t>(s.joints[j].parent)] + 1;
+        children_[static_cast<std::size_t>(s.joints[j].parent)].push_back(static_cast<int>(j));
+      }
     for (std::size_t j = s.joints.size(); j-- > 0;) {
       const Joint& jt = s.joints[j];
       if (jt.end_site) reach_[j] = std::max(reach_[j], glm::length(*jt.end_site));
@@ -211,26 +216,34 @@ private:
     return false;
   }
   int lca(int a, int b) const {
-    while (!is_ancestor(a, b)) a = parent(a);
+    while (depth_[static_cast<std::size_t>(a)] > depth_[static_cast<std::size_t>(b)]) a = parent(a);
+    while (depth_[static_cast<std::size_t>(b)] > depth_[static_cast<std::size_t>(a)]) b = parent(b);
+    while (a != b) a = parent(a), b = parent(b);
     return a;
   }
+  const std::vector<int>& kids(int j) const { return children_[static_cast<std::size_t>(j)]; }
   double height(int j) const { return glm::dot(pos(j), up_); }
 
   // Named joints no ancestor of which has such a name (LeftFoot, not LeftFootEnd below it).
   std::vector<int> named(const std::function<bool(std::string_view)>& match) const {
     std::vector<int> out;
+    std::vector<char> matched(s_.joints.size(), 0), below(s_.joints.size(), 0);   // parents come first
     for (std::size_t j = 0; j < s_.joints.size(); ++j) {
-      if (!match(s_.joints[j].name)) continue;
-      bool top = true;
-      for (int a = parent(static_cast<int>(j)); a >= 0 && top; a = parent(a)) top = !match(name(a));
-      if (top) out.push_back(static_cast<int>(j));
+      const int p = s_.joints[j].parent;
+      below[j] = p >= 0 && (matched[static_cast<std::size_t>(p)] || below[static_cast<std::size_t>(p)]);
+      matched[j] = match(s_.joints[j].name);
+      if (matched[j] && !below[j]) out.push_back(static_cast<int>(j));
     }
     return out;
   }
 
-  // The best pair of candidates on separate branches: opposite name sides first, then `score` (lower wins).
+  // The best pair of candidates on separate branches: opposite name sides first, then `score`
+  // (lower wins); among the kMaxCandidates best scores, so that a skeleton of thousands of
+  // look-alike joints costs no more.
   template <class Score>
-  std::optional<std::pair<int, int>> pair_of(const std::vector<int>& c, Score score) const {
+  std::optional<std::pair<int, int>> pair_of(std::vector<int> c, Score score) const {
+    std::stable_sort(c.begin(), c.end(), [&](int x, int y) { return score(x) < score(y); });
+    if (c.size() > kMaxCandidates) c.resize(kMaxCandidates);
     std::optional<std::pair<int, int>> best;
     double best_score = INFINITY;
     for (std::size_t i = 0; i < c.size(); ++i)
@@ -254,8 +267,9 @@ private:
       return {p->first, p->second, true};
     std::vector<int> leaves;
     for (std::size_t j = 0; j < s_.joints.size(); ++j)
-      if (s_.children(static_cast<int>(j)).empty()) leaves.push_back(static_cast<int>(j));
-    std::sort(leaves.begin(), leaves.end(), [&](int a, int b) { return height(a) < height(b); });
+      if (kids(static_cast<int>(j)).empty()) leaves.push_back(static_cast<int>(j));
+    std::stable_sort(leaves.begin(), leaves.end(), [&](int a, int b) { return height(a) < height(b); });
+    if (leaves.size() > kMaxCandidates) leaves.resize(kMaxCandidates);
     // Each of the two chains below the joint where they part needs a thigh, knee and ankle.
     const auto long_enough = [&](int leaf, int top) { return depth_[static_cast<std::size_t>(leaf)] - depth_[static_cast<std::size_t>(top)] >= 3; };
     for (std::size_t a = 0; a < leaves.size(); ++a)
@@ -279,7 +293,7 @@ private:
     if (!c.empty()) return *std::min_element(c.begin(), c.end(), [&](int x, int y) { return depth_[static_cast<std::size_t>(x)] < depth_[static_cast<std::size_t>(y)]; });
     int best = -1;
     for (std::size_t j = 0; j < s_.joints.size(); ++j)
-      if (s_.children(static_cast<int>(j)).empty() && off_legs(static_cast<int>(j), branch, a, b) &&
+      if (kids(static_cast<int>(j)).empty() && off_legs(static_cast<int>(j), branch, a, b) &&
           (best < 0 || height(static_cast<int>(j)) > height(best)))
         best = static_cast<int>(j);
     if (best < 0) fail(fmt::format("no head: no joint named head and no chain above the legs' joint '{}'", name(branch)));
@@ -305,7 +319,7 @@ private:
   int main_child(int j) const {
     int best = -1;
     double best_reach = -1.0;
-    for (int c : s_.children(j)) {
+    for (int c : kids(j)) {
       const double r = glm::length(s_.joints[static_cast<std::size_t>(c)].offset) + reach_[static_cast<std::size_t>(c)];
       if (r > best_reach) best = c, best_reach = r;
     }
@@ -375,7 +389,7 @@ private:
     } else {
       std::vector<int> roots;   // side chains of the spine above the pelvis, longest first
       for (std::size_t i = 1; i < h.spine.size(); ++i)
-        for (int ch : s_.children(h.spine[i]))
+        for (int ch : kids(h.spine[i]))
           if (std::find(h.spine.begin(), h.spine.end(), ch) == h.spine.end()) roots.push_back(ch);
       std::sort(roots.begin(), roots.end(), [&](int x, int y) { return reach_[static_cast<std::size_t>(x)] > reach_[static_cast<std::size_t>(y)]; });
       for (std::size_t i = 0; i < 2; ++i) {
@@ -404,7 +418,7 @@ private:
   int target(int j, bool hand) const {
     int c = -1;
     if (hand)
-      for (int ch : s_.children(j))
+      for (int ch : kids(j))
         if (has(name(ch), {"mid"})) c = ch;
     if (c < 0) c = main_child(j);
     while (c >= 0 && metres(chain(j, c)) <= kZeroLength) c = main_child(c);
@@ -456,6 +470,7 @@ private:
   glm::dvec3 up_{0.0, 1.0, 0.0};    // file axes
   glm::dvec3 left_{1.0, 0.0, 0.0};  // file axes, horizontal
   std::vector<int> depth_;
+  std::vector<std::vector<int>> children_;
   std::vector<double> reach_;       // longest chain below each joint, file units
 };
 
