@@ -15,7 +15,6 @@
 namespace hypotrack {
 namespace {
 
-constexpr int kMaxSampledFrames = 240;   // frames looked at for the motion joint, hinges and limits
 constexpr std::size_t kMaxCandidates = 64;   // feet, hands or leaves paired up
 // Thigh + shin + pelvis-to-head path of the figures the built-in sizes are for (cgspeed, 3dsMax):
 // a part size in the built-in files times (this figure's length / kReferenceLength).
@@ -108,8 +107,7 @@ public:
       rest_ = rest_frame(s);
       frames_.push_back(rest_);
     } else {
-      const std::size_t step = std::max<std::size_t>(1, (count + kMaxSampledFrames - 1) / kMaxSampledFrames);
-      for (std::size_t k = 0; k < count; k += step) frames_.push_back(frames.subspan(k * n, n));
+      for (std::size_t k = 0; k < count; ++k) frames_.push_back(frames.subspan(k * n, n));
     }
     world_.resize(s.joints.size());
     forward_kinematics(s, frames_.front(), world_);

@@ -144,9 +144,14 @@ TEST_P(Bandai, Roberts22DrivesTheHipsAndFlexesForward) {
   EXPECT_EQ(space.dofs[0].name, "Hips.Xposition");
   EXPECT_EQ(space.dofs[5].name, "Hips.Yrotation");
 
+  // Every frame of the file is inside the limits (an initial pose for track --init-bvh).
   std::vector<double> x(22), frame(frame0.size());
-  space.from_frame(frame0, x);
-  for (int d = 0; d < 22; ++d) EXPECT_TRUE(x[d] >= space.dofs[d].lower && x[d] <= space.dofs[d].upper) << space.dofs[d].name;
+  int outside = 0;
+  for (int f = b.motion.frame_count - 1; f >= 0; --f) {
+    space.from_frame(b.motion.frame(f), x);
+    for (int d = 0; d < 22; ++d) outside += x[d] < space.dofs[d].lower || x[d] > space.dofs[d].upper;
+  }
+  EXPECT_EQ(outside, 0);
   const auto markers_at = [&](const std::vector<double>& params) {
     space.to_frame(params, frame);
     return humaneva_markers(s, body, frame);

@@ -78,8 +78,8 @@ void set_root_pivot(PoseSpace& space, const Skeleton& skeleton, const BodyModel&
 PoseSpace full_pose_space(const Skeleton& skeleton, std::span<const double> base);
 // Roberts §3.1: 3 root translations and 19 rotations (3 torso, 4 per limb: 3 at the shoulder
 // or hip, 1 hinge at the elbow or knee); other channels fixed at base. Roberts' torso is the
-// root of the tree, so its rotations are the root joint's (the global orientation). Needs a
-// built-in family; the DOFs and limits come from its mapping (docs/body_model.md).
+// root of the tree, so its rotations are the root joint's (the global orientation). The DOFs and
+// limits come from the skeleton's default mapping, built-in or automatic (docs/body_model.md).
 PoseSpace roberts22_pose_space(const Skeleton& skeleton, std::span<const double> base);
 // The same from a body model's own mapping (BodyModel::roberts22); throws Error when it has none.
 struct BodyModel;
