@@ -1,5 +1,5 @@
-// hypotrack body: the body model a BVH skeleton gets (built-in family or a mapping file), and the
-// 15 HumanEva markers of one frame.
+// hypotrack body: the body model a BVH skeleton gets (built-in family, automatic mapping or a
+// mapping file), and the 15 HumanEva markers of one frame; or the default mapping's text.
 #include <fmt/format.h>
 
 #include <memory>
