@@ -182,7 +182,7 @@ public:
   // The rest-pose vector from joint `a` down to its descendant `d`, file units (OFFSETs summed).
   glm::dvec3 chain(int a, int d) const {
     glm::dvec3 v(0.0);
-    for (int j = d; j != a; j = parent(j)) v += s_.joints[static_cast<std::size_t>(j)].offset;
+    for (int j = d; j >= 0 && j != a; j = parent(j)) v += s_.joints[static_cast<std::size_t>(j)].offset;
     return v;
   }
   glm::dvec3 toe_point(const HumanoidLeg& leg) const {

@@ -17,12 +17,12 @@ inline constexpr std::string_view kAutoFamily = "auto";
 
 struct HumanoidLeg {
   int thigh = -1, knee = -1, ankle = -1;
-  int toe = -1;   // the joint the foot points at; -1: the ankle's End Site
+  int toe = -1;   // the joint the foot points at; -1: none (its End Site, else on along the shin)
 };
 struct HumanoidArm {
   int clavicle = -1;   // the joint between the spine and the upper arm, -1 when there is none
   int upper = -1, fore = -1, hand = -1;
-  int hand_to = -1;    // the joint the hand points at; -1: the hand's End Site
+  int hand_to = -1;    // the joint the hand points at; -1: none (its End Site, else on along the forearm)
 };
 
 // Joint indices of a humanoid skeleton; sides are the subject's own (left = legs[0], arms[0]).
