@@ -8,6 +8,8 @@
 #include <functional>
 #include <glm/gtc/quaternion.hpp>
 #include <optional>
+#include <tuple>
+#include <utility>
 
 #include "hypotrack/model/body_model.hpp"
 #include "hypotrack/util/error.hpp"
