@@ -2,8 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <map>
+#include <sstream>
 
 #include "hypotrack/io/bvh.hpp"
 #include "hypotrack/model/body_model.hpp"
@@ -20,6 +23,13 @@ const BvhFile& bvh(const fs::path& file) {
   auto it = cache.find(file);
   if (it == cache.end()) it = cache.emplace(file, read_bvh(file)).first;
   return it->second;
+}
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream out;
+  out << in.rdbuf();
+  return out.str();
 }
 
 int marker(std::string_view name) {
@@ -77,6 +87,36 @@ TEST_P(OnBuiltInFamily, FindsTheBuiltInJoints) {
 INSTANTIATE_TEST_SUITE_P(Cmu, OnBuiltInFamily,
                          ::testing::Values("cmu_01_01_forward_jumps.bvh", "cmu_131_01_start_walk_stop.bvh",
                                            "cmu_60_12_salsa_lead_scaled.bvh", "cmu_02_01_walk_iclone.bvh"));
+
+// Names no built-in knows and YAML must quote (Mixamo's "mixamorig:" prefix): the automatic
+// mapping serves them, from the whole motion when read from a file, else from the rest pose,
+// where the hinges fall back to the geometric axis (the CMU knee axes are that: normal to the
+// shin and the forward direction).
+TEST(AutoMapping, ServesPrefixedNamesFromTheMotionOrTheRestPose) {
+  const fs::path file = fs::path(HYPOTRACK_DATA_DIR) / "mocap" / "cmu_01_01_forward_jumps.bvh";
+  const BvhFile& original = bvh(file);
+  std::string text = read_text(file);
+  for (const char* key : {"ROOT ", "JOINT "})
+    for (std::size_t at = text.find(key); at != std::string::npos; at = text.find(key, at + 1)) text.insert(at + std::strlen(key), "mixamorig:");
+  BvhFile renamed = parse_bvh(text, "renamed.bvh");
+  const Skeleton& s = renamed.skeleton;
+  EXPECT_EQ(detect_skeleton_family(s), "auto");
+  ASSERT_FALSE(s.auto_mapping.empty());
+  const BodyModel from_motion = build_body_model(s), builtin = build_body_model(original.skeleton);
+  for (int f : {0, 700}) {
+    const auto a = humaneva_markers(s, from_motion, renamed.motion.frame(f));
+    const auto c = humaneva_markers(original.skeleton, builtin, original.motion.frame(f));
+    for (std::size_t m = 0; m + 1 < a.size(); ++m) EXPECT_LT(glm::length(a[m] - c[m]), 1e-9) << humaneva_marker_names()[m];
+  }
+  Skeleton in_code = s;
+  in_code.auto_mapping.clear();
+  const BodyModel from_rest = build_body_model(in_code);
+  ASSERT_EQ(from_rest.roberts22.size(), 22u);
+  for (std::size_t d : {17u, 21u}) {
+    ASSERT_TRUE(from_rest.roberts22[d].hinge && builtin.roberts22[d].hinge) << d;
+    EXPECT_GT(glm::dot(from_rest.roberts22[d].hinge->axis, builtin.roberts22[d].hinge->axis), 0.999) << from_rest.roberts22[d].name;
+  }
+}
 
 // The Bandai Namco dataset (CC BY-NC, read from ../shared only): a family no built-in mapping
 // knows, centimetres, bones along X at rest, a static joint_Root above the moving Hips.
