@@ -60,9 +60,16 @@ struct PoseSpace {
   double limit_penalty(std::span<const double> params) const;
 };
 
-// Turns `space`'s root rotations about the point at `fraction` of the part's axis (0: its
-// origin, 1: its far end), placed in the root's frame at `frame` (channel values). Throws Error
-// when the root has no position channels or the part index is bad.
+// The joint whose position channels `space`'s translation DOFs drive: the BVH root for the
+// built-in families, the joint below a static root that carries the motion for others (Bandai's
+// Hips below joint_Root); the BVH root when no DOF drives a position channel. Roberts' root
+// translation and torso orientation are this joint's channels; its parent must keep still for
+// the translation DOFs to be positions in the world (they are in the parent's frame).
+int root_joint(const PoseSpace& space, const Skeleton& skeleton);
+
+// Turns `space`'s root rotations (those of root_joint) about the point at `fraction` of the
+// part's axis (0: its origin, 1: its far end), placed in the root's frame at `frame` (channel
+// values). Throws Error when the root has no position channels or the part index is bad.
 struct BodyModel;
 void set_root_pivot(PoseSpace& space, const Skeleton& skeleton, const BodyModel& body, int part, double fraction,
                     std::span<const double> frame);
@@ -71,8 +78,8 @@ void set_root_pivot(PoseSpace& space, const Skeleton& skeleton, const BodyModel&
 PoseSpace full_pose_space(const Skeleton& skeleton, std::span<const double> base);
 // Roberts §3.1: 3 root translations and 19 rotations (3 torso, 4 per limb: 3 at the shoulder
 // or hip, 1 hinge at the elbow or knee); other channels fixed at base. Roberts' torso is the
-// root of the tree, so its rotations are the root joint's (the global orientation). Needs a
-// built-in family; the DOFs and limits come from its mapping (docs/body_model.md).
+// root of the tree, so its rotations are the root joint's (the global orientation). The DOFs and
+// limits come from the skeleton's default mapping, built-in or automatic (docs/body_model.md).
 PoseSpace roberts22_pose_space(const Skeleton& skeleton, std::span<const double> base);
 // The same from a body model's own mapping (BodyModel::roberts22); throws Error when it has none.
 struct BodyModel;
