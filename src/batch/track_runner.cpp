@@ -358,10 +358,12 @@ InitialPose initial_pose(const SequenceSpec& spec, const fs::path& body) {
   return initial_pose_from_json(spec.init_file, skeleton, body);
 }
 
-// skeleton.bvh as find_first_pose wrote it.
-InitialPose first_pose_file(const fs::path& out_dir) {
+// skeleton.bvh as find_first_pose wrote it; with a given skeleton, that file's automatic body
+// mapping (derived from its whole motion, which skeleton.bvh's one frame does not hold).
+InitialPose first_pose_file(const fs::path& out_dir, const fs::path& given) {
   InitialPose init;
   init.skeleton = read_bvh(out_dir / "skeleton.bvh");
+  if (!given.empty()) init.skeleton.skeleton.auto_mapping = read_bvh(given).skeleton.auto_mapping;
   init.frame.assign(init.skeleton.motion.values.begin(), init.skeleton.motion.values.end());
   return init;
 }
@@ -398,7 +400,7 @@ InitialPose find_first_pose(const TrackJob& job, const std::vector<Camera>& came
   }
   write_bvh(out_dir / "skeleton.bvh", result.pose.skeleton);
   // Tracked from the file as written (six decimals), as a resumed run reads it back.
-  result.pose = first_pose_file(out_dir);
+  result.pose = first_pose_file(out_dir, job.init_skeleton);
   result.pose.source = fmt::format("init (frame {})", index);
   report = std::move(result.report);
   report["frame"] = index;
@@ -445,7 +447,7 @@ TrackResult track_sequence(const TrackJob& job, const fs::path& out_dir, const s
   TrackerOptions tracker_options = job.options;
   if (found_init) {
     if (resume) {
-      init = first_pose_file(out_dir);
+      init = first_pose_file(out_dir, job.init_skeleton);
       init_report = nlohmann::json::parse(read_text_file(out_dir / "init.json", text_kind::kRecords));
       init.source = fmt::format("init (frame {})", init_report.at("frame").get<int>());
     } else {
@@ -683,15 +685,11 @@ nlohmann::json run_init(TrackJob job) {
   });
   // The mapping the track used, with the shapes it fitted at the first frame.
   const fs::path& mapping = job.init_skeleton.empty() ? fs::path() : job.options.body;
-  std::string mapping_text;
-  if (!mapping.empty()) {
-    mapping_text = read_text_file(mapping, text_kind::kBodyMapping);
-  } else {
-    const std::string family = detect_skeleton_family(found.skeleton);
-    for (const BuiltinMapping& m : builtin_mappings())
-      if (m.family == family) mapping_text = m.text;
-  }
-  const BodyModel body = build_body_model(found.skeleton, mapping);
+  BvhFile skeleton = found;
+  if (!job.init_skeleton.empty()) skeleton.skeleton.auto_mapping = read_bvh(job.init_skeleton).skeleton.auto_mapping;
+  const std::string mapping_text =
+      mapping.empty() ? body_mapping_text(skeleton.skeleton) : read_text_file(mapping, text_kind::kBodyMapping);
+  const BodyModel body = build_body_model(skeleton.skeleton, mapping);
   std::vector<PartShape> shape(body.parts.size());
   if (const auto& fit = tracked.summary.at("shape_fit"); fit.is_object())
     for (std::size_t p = 0; p < body.parts.size(); ++p) {
@@ -717,7 +715,7 @@ nlohmann::json run_init(TrackJob job) {
                        {"lost_views", line.at("lost_views")}};
   report["markers"] = line.at("markers");   // the found pose's 15 HumanEva markers, metres
   report["shape_fit"] = tracked.summary.at("shape_fit");
-  report["height_m"] = stature_m(found.skeleton, body, channels);
+  report["height_m"] = stature_m(skeleton.skeleton, body, channels);
   report["videos"] = nlohmann::json::array();
   for (const auto& v : job.videos) report["videos"].push_back(v.string());
   report["outputs"] = {"skeleton.bvh", "pose.json", "body.yaml", "init.json"};
