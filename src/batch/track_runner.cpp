@@ -208,6 +208,7 @@ struct Recorded {
   int frames = 0;
   long long hypotheses = 0;
   nlohmann::json lost_views = nlohmann::json::array();   // summary.json's: per view that sat frames out, those frames
+  std::vector<int> lost, reinit;                         // frames the lost-track test failed, frames re-initialised
 };
 
 Recorded read_recorded(const fs::path& jsonl, const std::vector<Camera>& cameras, const nlohmann::json& corrupt_frames) {
@@ -219,6 +220,8 @@ Recorded read_recorded(const fs::path& jsonl, const std::vector<Camera>& cameras
   for (auto line = lines.try_next(); line; line = lines.try_next(), ++r.frames) {
     r.hypotheses += line->at("hypotheses").get<long long>();
     const int frame = line->at("frame").get<int>();
+    if (line->value("lost", false)) r.lost.push_back(frame);
+    if (line->value("reinit", false)) r.reinit.push_back(frame);
     if (predicted.count(frame)) continue;
     for (const auto& view : line->at("lost_views")) lost.at(std::stoul(view.get<std::string>().substr(3)) - 1).push_back(frame);
   }
@@ -368,47 +371,68 @@ InitialPose first_pose_file(const fs::path& out_dir, const fs::path& given) {
   return init;
 }
 
-// The first pose found by init on the range's first frame (job.init has no skeleton):
-// skeleton.bvh (the skeleton at that pose) and init.json (how it was found) written to out_dir.
+// Init on one frame of every view from its keypoints: detected in the whole images, fitted,
+// detected again in every view in the crop about the fitted pose (as the tracker's frames are: a
+// view whose whole-image pass took someone else now looks at this person) and fitted again.
+// `skeleton`: keep its lengths (null: the template, scaled). Adds the detection time to
+// `detect_ms`. Throws Error when the keypoints do not place the person.
+InitResult init_on_frame(const TrackJob& job, const std::vector<Camera>& cameras, KeypointSource& keypoints,
+                         std::span<const cv::Mat> frames, int index, const BvhFile* skeleton, double& detect_ms) {
+  const auto t0 = Clock::now();
+  std::vector<KeypointSet> found = keypoints.initial(frames, index);
+  detect_ms += ms_since(t0);
+  InitOptions options;
+  options.height_m = job.height;
+  const fs::path body = skeleton != nullptr ? job.options.body : fs::path();
+  InitResult result = initialise_from_keypoints(cameras, found, options, skeleton, body);
+  if (keypoints.detector() != nullptr) {
+    const auto t1 = Clock::now();
+    found = keypoints.about(frames, result.keypoints, cameras);
+    detect_ms += ms_since(t1);
+    result = initialise_from_keypoints(cameras, found, options, skeleton, body);
+  }
+  return result;
+}
+
+// The first pose found by init (job.init has no skeleton) on the range's first frame that shows
+// the person (the frames before it are not tracked): skeleton.bvh (the skeleton at that pose) and
+// init.json (how it was found) written to out_dir.
 InitialPose find_first_pose(const TrackJob& job, const std::vector<Camera>& cameras, KeypointSource& keypoints,
                             const fs::path& out_dir, bool timings, nlohmann::json& report) {
   if (job.init_skeleton.empty() && !job.options.body.empty())
     throw Error("body: a body mapping is for a given skeleton: give the skeleton too (--skeleton), or no mapping for the "
                 "template skeleton init scales");
-  const auto t0 = Clock::now();
-  MultiViewReader reader(job.videos, FrameRange{job.frames.start, job.frames.start + 1, 1});
-  std::vector<cv::Mat> frames;
-  int index = 0;
-  if (!reader.read(frames, index)) throw Error(fmt::format("init: cannot read frame {} of the videos", job.frames.start));
-  std::vector<KeypointSet> found = keypoints.initial(frames, index);
-  double detect_ms = ms_since(t0);
-  InitOptions options;
-  options.height_m = job.height;
   std::optional<BvhFile> given;
   if (!job.init_skeleton.empty()) given = read_bvh(job.init_skeleton);
-  const auto fit = [&] {
-    return initialise_from_keypoints(cameras, found, options, given ? &*given : nullptr, given ? job.options.body : fs::path());
-  };
-  InitResult result = fit();
-  // Detected again in every view in the crop about the found pose, as the tracker's frames are:
-  // a view whose whole-image pass took someone else now looks at this person.
-  if (keypoints.detector() != nullptr) {
-    const auto t1 = Clock::now();
-    found = keypoints.about(frames, result.keypoints, cameras);
-    detect_ms += ms_since(t1);
-    result = fit();
+  MultiViewReader reader(job.videos, job.frames);
+  std::vector<cv::Mat> frames;
+  int index = 0, tried = 0;
+  double detect_ms = 0.0;
+  std::string why;
+  while (reader.read(frames, index)) {
+    TempFolder::throw_if_interrupted();
+    if (std::any_of(frames.begin(), frames.end(), [](const cv::Mat& f) { return f.empty(); })) continue;
+    ++tried;
+    try {
+      InitResult result = init_on_frame(job, cameras, keypoints, frames, index, given ? &*given : nullptr, detect_ms);
+      write_bvh(out_dir / "skeleton.bvh", result.pose.skeleton);
+      // Tracked from the file as written (six decimals), as a resumed run reads it back.
+      result.pose = first_pose_file(out_dir, job.init_skeleton);
+      result.pose.source = fmt::format("init (frame {})", index);
+      report = std::move(result.report);
+      report["frame"] = index;
+      report["frames_tried"] = tried;
+      report["keypoints"] = keypoints.source();
+      if (timings) report["detect_ms"] = detect_ms;
+      else report.erase("ms");
+      write_file_atomic(out_dir / "init.json", [&](std::ostream& s) { s << report.dump(2) << '\n'; });
+      return std::move(result.pose);
+    } catch (const PersonNotSeen& e) {   // another frame may show the person
+      why = e.what();
+    }
   }
-  write_bvh(out_dir / "skeleton.bvh", result.pose.skeleton);
-  // Tracked from the file as written (six decimals), as a resumed run reads it back.
-  result.pose = first_pose_file(out_dir, job.init_skeleton);
-  result.pose.source = fmt::format("init (frame {})", index);
-  report = std::move(result.report);
-  report["frame"] = index;
-  report["keypoints"] = keypoints.source();
-  if (timings) report["detect_ms"] = detect_ms;
-  else report.erase("ms");
-  write_file_atomic(out_dir / "init.json", [&](std::ostream& s) { s << report.dump(2) << '\n'; });
-  return std::move(result.pose);
+  throw Error(fmt::format("{} (and in every later frame of {})", why.empty() ? "init: no frame to start on" : why,
+                          job.frames.to_string()));
 }
 
 // Ground truth unless the manifest names it: synth's markers.jsonl beside the first video.
@@ -444,6 +468,7 @@ TrackResult track_sequence(const TrackJob& job, const fs::path& out_dir, const s
   const bool found_init = job.init.skeleton.skeleton.joints.empty();
   InitialPose init = job.init;
   nlohmann::json init_report = nullptr;
+  int first_frame = job.frames.start;
   TrackerOptions tracker_options = job.options;
   if (found_init) {
     if (resume) {
@@ -453,6 +478,7 @@ TrackResult track_sequence(const TrackJob& job, const fs::path& out_dir, const s
     } else {
       init = find_first_pose(job, cameras, keypoints, out_dir, timings, init_report);
     }
+    first_frame = init_report.at("frame").get<int>();   // the frames before it do not show the person
     tracker_options.search_first_frame = true;
   }
   Tracker tracker(init, cameras, tracker_options);
@@ -463,6 +489,7 @@ TrackResult track_sequence(const TrackJob& job, const fs::path& out_dir, const s
   }
 
   FrameRange rest = job.frames;
+  rest.start = first_frame;
   const double fps = (info.fps > 0 ? info.fps : 30.0) / job.frames.step;
   int done = 0, overlay_segments = 0;
   auto corrupt_frames = nlohmann::json::array();
@@ -511,6 +538,7 @@ TrackResult track_sequence(const TrackJob& job, const fs::path& out_dir, const s
   LostViewWarnings lost(job, cameras);
   double observe_ms = 0, render_ms = 0, search_ms = 0, appearance_ms = 0, output_ms = 0, frame_ms_max = 0, rss_after_first = 0;
   double keypoints_ms = 0;
+  bool was_lost = false;
   const auto loop_start = Clock::now();
   // A resume past the last frame (the last checkpoint came after it) tracks nothing more.
   if (rest.stop < 0 || rest.start < rest.stop) {
@@ -530,12 +558,48 @@ TrackResult track_sequence(const TrackJob& job, const fs::path& out_dir, const s
         corrupt_frames.push_back({{"frame", index}, {"video", video.string()}});
       }
       const std::span<const double> true_pose = job.truth_motion.empty() ? std::span<const double>{} : truth.motion.frame(index);
-      if (keypoints.active() && corrupt == frames.end()) {
+      // Re-initialisation: init on this frame, keeping the tracked skeleton, and the tracker
+      // restarted from what it found; false (the frame tracked on from the last estimate) where
+      // init does not find the person.
+      const bool observed = corrupt == frames.end();
+      std::string not_found;
+      const auto reinitialise = [&] {
         const auto k0 = Clock::now();
-        tracker.set_keypoints(keypoints.frame(frames, index, &tracker));
-        keypoints_ms += ms_since(k0);
+        try {
+          double detect_ms = 0.0;
+          tracker.restart(init_on_frame(job, cameras, keypoints, frames, index, &tracker.skeleton_file(), detect_ms).pose.frame);
+          keypoints_ms += ms_since(k0);
+          return true;
+        } catch (const PersonNotSeen& e) {
+          not_found = e.what();
+          keypoints_ms += ms_since(k0);
+          return false;
+        }
+      };
+      const auto track_frame = [&] {
+        if (keypoints.active() && observed) {
+          const auto k0 = Clock::now();
+          tracker.set_keypoints(keypoints.frame(frames, index, &tracker));
+          keypoints_ms += ms_since(k0);
+        }
+        return observed ? tracker.track(frames, index, true_pose) : tracker.predict(index);
+      };
+      // After a lost frame the last estimate is stale: init looks for the person first. A frame
+      // the lost-track test fails re-initialises and is tracked again; where init finds nobody it
+      // stays lost (the last estimate holds) and the next frame tries again.
+      bool reinit = was_lost && keypoints.active() && observed && reinitialise();
+      FrameRecord record = track_frame();
+      if (record.lost && !reinit && keypoints.active() && observed && reinitialise()) {
+        reinit = true;
+        record = track_frame();
       }
-      const FrameRecord record = corrupt != frames.end() ? tracker.predict(index) : tracker.track(frames, index, true_pose);
+      record.reinit = reinit;
+      if (reinit)
+        warn(job, fmt::format("frame {}: the track was lost; re-initialised from the keypoints{}", index, record.lost ? ", but lost again" : ""));
+      else if (record.lost && !was_lost)
+        warn(job, fmt::format("frame {}: the track is lost{}; holding the last pose until the person is found", index,
+                              not_found.empty() ? "" : " (" + not_found + ")"));
+      was_lost = record.lost;
       if (corrupt == frames.end()) lost.update(record);   // a predicted frame sees nothing
       if (done == 0) {
         if (tracker.median_start())
@@ -612,6 +676,9 @@ TrackResult track_sequence(const TrackJob& job, const fs::path& out_dir, const s
                   {"hypotheses", recorded.hypotheses},
                   {"shape_fit", shape_fit},
                   {"lost_views", recorded.lost_views},
+                  {"lost_frames", recorded.lost},
+                  {"reinit_frames", recorded.reinit},
+                  {"reinits", recorded.reinit.size()},
                   {"outputs", nlohmann::json::array({"motion.bvh", "frames.jsonl", "markers.trc", "summary.json"})}});
   if (job.overlays)
     for (int v = 0; v < tracker.views(); ++v) summary["outputs"].push_back(fmt::format("overlay_cam{}.mp4", v + 1));

@@ -263,12 +263,17 @@ InitResult initialise_from_keypoints(std::span<const Camera> cameras, std::span<
   const auto seen2 = [&](int k) {
     return std::any_of(keypoints.begin(), keypoints.end(), [&](const KeypointSet& s) { return s[static_cast<std::size_t>(k)].confidence >= min_conf; });
   };
-  // The torso fixes the body's placement and facing: both shoulders and both hips are needed.
-  for (const int k : kTorsoKeypoints)
-    if (one_view ? !seen2(k) : !valid3(k))
-      throw Error(fmt::format("init: the {} is not {} (confidence ≥ {}), so the torso cannot be placed",
-                              coco_keypoint_names()[static_cast<std::size_t>(k)],
-                              one_view ? "detected" : "seen consistently in two views", min_conf));
+  // The torso fixes the body's placement and facing: three of the shoulders and hips are needed
+  // (a side view hides the far shoulder or hip).
+  std::vector<int> torso;
+  std::string missing;
+  for (const int k : kTorsoKeypoints) {
+    if (one_view ? seen2(k) : valid3(k)) torso.push_back(k);
+    else missing += fmt::format("{}{}", missing.empty() ? "" : " and the ", coco_keypoint_names()[static_cast<std::size_t>(k)]);
+  }
+  if (torso.size() < 3)
+    throw PersonNotSeen(fmt::format("init: the {} are not {} (confidence ≥ {}), so the torso cannot be placed", missing,
+                                    one_view ? "detected" : "seen consistently in two views", min_conf));
 
   // The skeleton: the given one as it is, or the template scaled to the person.
   BvhFile bvh = skeleton != nullptr ? *skeleton : template_skeleton();
@@ -359,7 +364,12 @@ InitResult initialise_from_keypoints(std::span<const Camera> cameras, std::span<
     for (std::size_t v = 0; v < cameras.size(); ++v) {
       const Keypoint2D& d = keypoints[v][static_cast<std::size_t>(k)];
       if (d.confidence < min_conf) continue;
-      if (!one_view) {
+      // A triangulated keypoint by the views that agree on it; one that only this view sees (the
+      // others hide it) by this view alone.
+      const int seen_by = static_cast<int>(std::count_if(keypoints.begin(), keypoints.end(), [&](const KeypointSet& s) {
+        return s[static_cast<std::size_t>(k)].confidence >= min_conf;
+      }));
+      if (!one_view && !(seen_by == 1 && !valid3(k))) {
         const auto& views = points[static_cast<std::size_t>(k)].views;
         if (std::find(views.begin(), views.end(), static_cast<int>(v)) == views.end()) continue;
       }
@@ -399,21 +409,24 @@ InitResult initialise_from_keypoints(std::span<const Camera> cameras, std::span<
 
   std::vector<double> start(static_cast<std::size_t>(pose.size()));
   pose.from_frame(bvh.motion.values, start);
-  // One view: the pelvis placed on its ray at the depth where the body's height matches the image's.
+  // One view: the torso placed on the ray through its detected keypoints' midpoint at the depth
+  // where the body's height matches the image's.
   std::vector<Observation> torso_seen;
   for (const Observation& o : seen)
     if (std::find(kTorsoKeypoints.begin(), kTorsoKeypoints.end(), o.keypoint) != kTorsoKeypoints.end()) torso_seen.push_back(o);
   if (one_view) {
     const Camera& c = cameras[0];
     const KeypointSet& k = keypoints[0];
-    const glm::dvec2 hips = 0.5 * (pixel(k[11]) + pixel(k[12]));
+    glm::dvec2 middle(0.0);
+    for (const int t : torso) middle += pixel(k[static_cast<std::size_t>(t)]) / static_cast<double>(torso.size());
     const double depth = c.fy * stature_m(bvh.skeleton, body, bvh.motion.values) / person_px[0];
-    const Ray ray = c.ray(hips.x, hips.y);
-    const glm::dvec3 target = ray.origin + depth * ray.direction;
-    std::array<glm::dvec3, 1> goal{target};
+    const Ray ray = c.ray(middle.x, middle.y);
+    const glm::dvec3 goal = ray.origin + depth * ray.direction;
     const auto residuals = [&](std::span<const double> frame, std::span<double> r) {
       pose_keypoints(frame);
-      const glm::dvec3 e = 0.5 * (at[11] + at[12]) - goal[0];
+      glm::dvec3 model(0.0);
+      for (const int t : torso) model += at[static_cast<std::size_t>(t)] / static_cast<double>(torso.size());
+      const glm::dvec3 e = model - goal;
       for (int a = 0; a < 3; ++a) r[static_cast<std::size_t>(a)] = e[a];
     };
     start = fit_pose_least_squares(pose, 3, residuals, start, {}, kTranslationDofs).params;
@@ -434,8 +447,8 @@ InitResult initialise_from_keypoints(std::span<const Camera> cameras, std::span<
   };
   std::vector<Tried> tried;
   for (std::size_t s = 0; s < seeds.size(); ++s) {
-    PoseFit f = one_view ? fit_images(torso_seen, seeds[s], kTranslationDofs, 5) : fit_points(kTorsoKeypoints, seeds[s], kTranslationDofs, 5);
-    f = one_view ? fit_images(torso_seen, f.params, kRootDofs, 20) : fit_points(kTorsoKeypoints, f.params, kRootDofs, 20);
+    PoseFit f = one_view ? fit_images(torso_seen, seeds[s], kTranslationDofs, 5) : fit_points(torso, seeds[s], kTranslationDofs, 5);
+    f = one_view ? fit_images(torso_seen, f.params, kRootDofs, 20) : fit_points(torso, f.params, kRootDofs, 20);
     tried.push_back({std::move(f), static_cast<int>(s)});
   }
   std::sort(tried.begin(), tried.end(), [](const Tried& a, const Tried& b) { return a.fit.cost < b.fit.cost; });

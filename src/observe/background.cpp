@@ -246,6 +246,16 @@ std::size_t BackgroundModel::memory_bytes() const {
   return n;
 }
 
+cv::Mat BackgroundModel::unknown_mask() const {
+  cv::Mat out(var_.size(), CV_8U, cv::Scalar(0));
+  for (int y = 0; y < var_.rows; ++y) {
+    const cv::Vec3f* v = var_.ptr<cv::Vec3f>(y);
+    std::uint8_t* o = out.ptr<std::uint8_t>(y);
+    for (int x = 0; x < var_.cols; ++x) o[x] = v[x][0] == kUnknownVariance ? 255 : 0;
+  }
+  return out;
+}
+
 cv::Mat BackgroundModel::background_image() const {
   cv::Mat out(mean_.size(), CV_8UC3, cv::Scalar::all(0));
   for (int y = 0; y < mean_.rows; ++y)

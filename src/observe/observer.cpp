@@ -117,6 +117,12 @@ cv::Mat ViewObserver::background_image_of(const cv::Mat& bgr) {
   return background_at_input() ? undistorted : resize_to_work(undistorted);
 }
 
+cv::Mat ViewObserver::unknown_at_work() const {
+  cv::Mat mask = background_.unknown_mask();
+  if (mask.size() != work_size()) cv::resize(mask, mask, work_size(), 0, 0, cv::INTER_NEAREST);
+  return mask;
+}
+
 void ViewObserver::initialise_background(std::span<const cv::Mat> frames, BackgroundInit mode, std::span<const cv::Mat> person) {
   std::vector<cv::Mat> prepared, masks;
   prepared.reserve(frames.size());

@@ -225,8 +225,8 @@ nlohmann::json FrameRecord::to_json(const SearchSpace& space) const {
   nlohmann::json marker = nlohmann::json::object();
   const auto names = humaneva_marker_names();
   for (std::size_t m = 0; m < markers.size(); ++m) marker[std::string(names[m])] = {markers[m].x, markers[m].y, markers[m].z};
-  nlohmann::json lost = nlohmann::json::array();
-  for (int v : lost_views) lost.push_back(fmt::format("cam{}", v + 1));
+  nlohmann::json lost_names = nlohmann::json::array();
+  for (int v : lost_views) lost_names.push_back(fmt::format("cam{}", v + 1));
   nlohmann::json j = {{"frame", frame},
                       {"dofs", dof},
                       {"markers", marker},
@@ -238,7 +238,7 @@ nlohmann::json FrameRecord::to_json(const SearchSpace& space) const {
                       {"termination", search.optimizer.empty() ? "initial pose" : search.termination},
                       {"views", views_used},
                       {"view_foreground", view_foreground},
-                      {"lost_views", lost},
+                      {"lost_views", lost_names},
                       {"ms",
                        {{"observe", observe_ms},
                         {"render", render_ms},
@@ -246,6 +246,9 @@ nlohmann::json FrameRecord::to_json(const SearchSpace& space) const {
                         {"appearance", appearance_ms},
                         {"total", total_ms}}}};
   if (!search.details.empty()) j["search"] = search.details;   // the optimiser's own report (levels, layers, ...)
+  j["keypoint_residual"] = keypoint_residual >= 0 ? nlohmann::json(keypoint_residual) : nlohmann::json();
+  if (lost) j["lost"] = true;
+  if (reinit) j["reinit"] = true;
   // The truth's score and the search's best, against the appearance model the search used (as `score`).
   if (truth)
     j["truth"] = {{"score", truth->total},
@@ -372,8 +375,14 @@ void Tracker::select_views(FrameRecord& record) {
     TrackedView& view = views_[v];
     const ViewObservation& obs = view.observation;
     const cv::Mat fg(obs.height, obs.width, CV_8U, const_cast<std::uint8_t*>(obs.foreground.data()));
+    // Over the pixels whose background is known: where the person never left, p_f says nothing,
+    // and a model mostly there counts as seen (the keypoints' test still applies).
     const cv::Mat model = view.estimate_labels != 0;
-    const double seen = cv::countNonZero(model) == 0 ? 0.0 : cv::mean(fg, model)[0] / 255.0;
+    const cv::Mat known = model & (view.observer->unknown_at_work() == 0);
+    const int model_pixels = cv::countNonZero(model), known_pixels = cv::countNonZero(known);
+    const double seen = model_pixels == 0                 ? 0.0
+                        : 2 * known_pixels < model_pixels ? 1.0
+                                                          : cv::mean(fg, known)[0] / 255.0;
     record.view_foreground.push_back(seen);
     view.active = seen >= options_.lost_view_foreground;
     if (!view.active) record.lost_views.push_back(static_cast<int>(v));
@@ -458,6 +467,7 @@ void Tracker::refit_keypoints() {
 
 void Tracker::prepare_keypoints() {
   view_keypoints_.assign(views_.size(), ViewKeypoints{});
+  chosen_keypoints_.assign(views_.size(), ViewKeypoints{});
   if (given_keypoints_.empty()) return;
   const Skeleton& skeleton = init_.skeleton.skeleton;
   std::vector<double> channels(static_cast<std::size_t>(skeleton.channel_count));
@@ -485,6 +495,7 @@ void Tracker::prepare_keypoints() {
       best = sum / count;
       view_keypoints_[v] = {working, keypoint_height_m_ * camera.fy / (camera.orthographic ? 1.0 : depth)};
     }
+    chosen_keypoints_[v] = view_keypoints_[v];
     // A keypoint far from where the estimate puts it is another person's or a lost one: left
     // out, or the search would reach for it (the swap of a limb pair is allowed for).
     ViewKeypoints& chosen = view_keypoints_[v];
@@ -497,6 +508,56 @@ void Tracker::prepare_keypoints() {
       if (std::min(own, mirror) > gate) d.confidence = 0.0f;
     }
   }
+}
+
+double Tracker::keypoint_residual(std::span<const double> channels) const {
+  if (!keypoint_model_ok_) return -1.0;
+  const auto model = model_keypoints(init_.skeleton.skeleton, body_, keypoint_model_, channels);
+  std::vector<double> per_view;
+  const glm::dvec3 pelvis = 0.5 * (model[11] + model[12]);
+  for (std::size_t v = 0; v < views_.size() && v < chosen_keypoints_.size(); ++v) {
+    const Camera& camera = views_[v].camera;
+    if (!camera.orthographic && camera.to_camera(pelvis).z <= 0.0) continue;   // behind this camera: no evidence
+    const ViewKeypoints& seen = chosen_keypoints_[v];
+    std::vector<double> distances;
+    for (int k = 0; k < kCocoKeypointCount; ++k) {
+      const Keypoint2D& d = seen.points[static_cast<std::size_t>(k)];
+      if (d.confidence < likelihood_.keypoint_min_confidence) continue;
+      const glm::dvec2 at(d.x + 0.5, d.y + 0.5);
+      distances.push_back(std::min(glm::length(camera.project(model[static_cast<std::size_t>(k)]) - at),
+                                   glm::length(camera.project(model[static_cast<std::size_t>(coco_mirror(k))]) - at)) /
+                          seen.person_height);
+    }
+    // No person, or fewer than five confident keypoints: the detector does not see one there.
+    if (seen.person_height <= 0 || distances.size() < 5) {
+      per_view.push_back(std::numeric_limits<double>::infinity());
+      continue;
+    }
+    std::nth_element(distances.begin(), distances.begin() + distances.size() / 2, distances.end());
+    per_view.push_back(distances[distances.size() / 2]);
+  }
+  if (per_view.empty()) return -1.0;
+  // The lower median: lost only where most views disagree.
+  const auto mid = per_view.begin() + (per_view.size() - 1) / 2;
+  std::nth_element(per_view.begin(), mid, per_view.end());
+  return *mid;
+}
+
+void Tracker::restart(std::span<const double> channels) {
+  if (static_cast<int>(channels.size()) != init_.skeleton.skeleton.channel_count)
+    throw Error(fmt::format("track: a restart pose of {} channels, the skeleton has {}", channels.size(),
+                            init_.skeleton.skeleton.channel_count));
+  std::vector<double> x(static_cast<std::size_t>(space_.dims));
+  pose_.from_frame(channels, x);
+  space_.clamp(x);
+  state_.previous = x;
+  state_.estimate = std::move(x);
+  state_.particles.clear();   // a particle filter starts again about the new pose
+  state_.particles_previous.clear();
+  state_.weights.clear();
+  // The next frame's views are chosen by where this pose puts the person.
+  const BatchResult& rendered = render_labels(channels);
+  for (std::size_t v = 0; v < views_.size(); ++v) views_[v].estimate_labels = label_image(rendered, v, views_[v].camera);
 }
 
 void Tracker::render_estimate(std::span<const double> channels, FrameRecord& record) {
@@ -571,10 +632,24 @@ FrameRecord Tracker::track(std::span<const cv::Mat> frames, int index, std::span
   } else {
     // Views where the last estimate finds no person (occluded, out of view) sit this frame out.
     select_views(record);
-    if (active_count_ == 0)
-      throw Error(fmt::format("track: frame {}: the person is lost in every view (mean foreground under the model "
-                              "below {} in all {})",
-                              index, options_.lost_view_foreground, views_.size()));
+    if (active_count_ == 0) {
+      // Lost in every view: nothing to search against; the last estimate holds, unscored.
+      state_.previous = state_.estimate;
+      ++state_.frame;
+      record.lost = true;
+      record.scored = false;
+      record.search.optimizer = "lost";
+      record.search.termination = "lost: no view shows the person at the last estimate";
+      finish(state_.estimate, record);
+      const BatchResult& rendered = render_labels(record.channels);
+      record.labels.resize(views_.size());
+      for (std::size_t v = 0; v < views_.size(); ++v)
+        record.labels[v] = views_[v].estimate_labels = label_image(rendered, v, views_[v].camera);
+      given_keypoints_.clear();
+      record.renders = static_cast<int>(renderer_->calls() - calls);
+      record.total_ms = ms_since(start);
+      return record;
+    }
     prepare_keypoints();
     target_scorer();
   }
@@ -622,14 +697,24 @@ FrameRecord Tracker::track(std::span<const cv::Mat> frames, int index, std::span
     record.render_ms = render_ms;
     record.search_ms = record.search.host_ms;
     finish(state_.estimate, record);
+    // The lost-track test's keypoints: far from the estimate, the search has followed something
+    // else. The estimate before the search holds (no velocity) and the appearance stays.
+    if (!given_keypoints_.empty()) record.keypoint_residual = keypoint_residual(record.channels);
+    if (record.keypoint_residual > options_.lost_keypoint_residual && !options_.search_from_truth) {
+      record.lost = true;
+      state_.estimate = state_.previous;
+      finish(state_.estimate, record);
+    }
     // The truth before the estimate's render, whose labels the appearance update reads; both
     // against the model the search used.
     if (!truth.empty()) record.truth = score_pose(truth);
     render_estimate(record.channels, record);
     if (!truth.empty()) record.truth_estimate = record.terms;
-    const auto a = Clock::now();
-    appearance_.update(body_, labelled_views(scorer_->last_result(), active_observations()));
-    record.appearance_ms += ms_since(a);
+    if (!record.lost) {
+      const auto a = Clock::now();
+      appearance_.update(body_, labelled_views(scorer_->last_result(), active_observations()));
+      record.appearance_ms += ms_since(a);
+    }
   }
   given_keypoints_.clear();
   record.renders = static_cast<int>(renderer_->calls() - calls - search_calls);

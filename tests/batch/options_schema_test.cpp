@@ -31,7 +31,8 @@ nlohmann::json sample_options() {
           {"root-pivot", 0.3},           {"search-from-truth", true},            {"fit-shape", true},
           {"fit-shape-radii-only", true}, {"cameras", {"cam2", 1}},              {"overlays", false},
           {"png", true},                 {"on-bad-frame", "predict"},            {"max-error-mm", 300},
-          {"keypoints", "detect"},       {"keypoint-model", "lightning"}};
+          {"keypoints", "detect"},       {"keypoint-model", "lightning"}, {"height", 1.8},
+          {"lost-keypoint-residual", 0.3}};
 }
 
 TEST(OptionsSchema, EveryFieldIsAManifestKeyAndASummaryField) {

@@ -4,6 +4,9 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <map>
+
+#include <opencv2/videoio.hpp>
 
 #include "cli/cli_fixture.hpp"
 #include "hypotrack/io/bvh.hpp"
@@ -139,6 +142,65 @@ TEST_F(InitCliTest, BatchSequenceWithOnlyVideosAndCalibResumesToIdenticalOutputs
   EXPECT_EQ(resumed["sequences"][0]["outputs_digest"], ref["sequences"][0]["outputs_digest"]);
   for (const char* f : {"motion.bvh", "frames.jsonl", "skeleton.bvh", "init.json", "summary.json"})
     EXPECT_TRUE(slurp(dir_ / "resumed" / "jumps" / f) == slurp(dir_ / "ref" / "jumps" / f)) << f;
+}
+
+// The person leaves every view for three frames and comes back a metre further on: those frames
+// are lost (the last pose held), and the track re-initialises where the person is again.
+TEST_F(InitCliTest, APersonWhoLeavesAndComesBackIsTakenUpAgain) {
+  // The walk's frames 0-4, three empty frames (the same cameras' scene), then its frames 24-29,
+  // over a plain background (the photographs hold other people, whom init would take up).
+  const auto walk = [&](const fs::path& out, int empty) {
+    run_json(fmt::format("synth --bvh {} --frames 600:720:4 --cameras 4 --size 320x240 --empty-frames {} --background '#6a7f5e' "
+                         "--out {} --json",
+                         quoted(sample("cmu_131_01_start_walk_stop.bvh")), empty, quoted(out)));
+  };
+  walk(dir_ / "person", 0);
+  walk(dir_ / "empty", 3);
+  const std::vector<std::pair<std::string, int>> order = {{"person", 0}, {"person", 1}, {"person", 2},  {"person", 3},
+                                                          {"person", 4}, {"empty", 0},  {"empty", 1},   {"empty", 2},
+                                                          {"person", 24}, {"person", 25}, {"person", 26}, {"person", 27},
+                                                          {"person", 28}, {"person", 29}};
+  fs::create_directories(dir_ / "clip");
+  std::string videos;
+  for (int v = 1; v <= 4; ++v) {
+    videos += " " + quoted(dir_ / "clip" / fmt::format("cam{}.mp4", v));
+    std::map<std::string, std::vector<cv::Mat>> frames;
+    for (const char* source : {"person", "empty"}) {
+      cv::VideoCapture in((dir_ / source / fmt::format("cam{}.mp4", v)).string());
+      for (cv::Mat f; in.read(f);) frames[source].push_back(f.clone());
+    }
+    cv::VideoWriter out((dir_ / "clip" / fmt::format("cam{}.mp4", v)).string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), 30.0,
+                        cv::Size(320, 240));
+    for (const auto& [source, k] : order) out.write(frames.at(source).at(static_cast<std::size_t>(k)));
+  }
+  fs::copy_file(dir_ / "person" / "calib.yaml", dir_ / "clip" / "calib.yaml");
+  const auto out = dir_ / "track";
+  const auto summary = run_json("track --video" + videos + " --calib " + quoted(dir_ / "clip" / "calib.yaml") + " --no-overlays --out " + quoted(out) + " --json");
+  std::cout << "lost " << summary.at("lost_frames").dump() << ", re-initialised " << summary.at("reinit_frames").dump() << "\n";
+  EXPECT_EQ(summary.at("frames"), 14);
+  // The true markers of the clip's frames where the person is.
+  std::map<int, nlohmann::json> truth;
+  std::ifstream markers(dir_ / "person" / "markers.jsonl");
+  for (std::string line; std::getline(markers, line);) {
+    const auto j = nlohmann::json::parse(line);
+    for (std::size_t k = 0; k < order.size(); ++k)
+      if (order[k].first == "person" && order[k].second == j.at("frame")) truth[static_cast<int>(k)] = j.at("markers");
+  }
+  EXPECT_EQ(summary.at("lost_frames"), nlohmann::json({5, 6, 7}));
+  EXPECT_EQ(summary.at("reinit_frames"), nlohmann::json({8})) << "taken up again where the person came back";
+  // As well tracked after as before (the clip is small: 320×240, the person about 80 pixels tall).
+  double before = 0.0, after = 0.0;
+  std::ifstream in(out / "frames.jsonl");
+  for (std::string line; std::getline(in, line);) {
+    const auto j = nlohmann::json::parse(line);
+    const int frame = j.at("frame");
+    if (frame >= 5 && frame <= 7) continue;
+    const double error = mpjpe_mm(j.at("markers"), truth.at(frame));
+    std::cout << "frame " << frame << (j.value("reinit", false) ? " (re-initialised)" : "") << ": " << error << " mm\n";
+    (frame < 5 ? before : after) += error / (frame < 5 ? 5.0 : 6.0);
+  }
+  EXPECT_LT(after, 1.5 * before);
+  EXPECT_EQ(summary.at("reinits").get<std::size_t>(), summary.at("reinit_frames").size());
 }
 
 }  // namespace

@@ -111,12 +111,12 @@ TEST(Initialise, KeepsAGivenSkeletonsLengths) {
 
 TEST(Initialise, NamesTheTorsoKeypointItCannotPlace) {
   Scene s = scene("cmu_01_01_forward_jumps.bvh", 300, 2);
-  for (KeypointSet& k : s.keypoints) k[11].confidence = 0.1f;
+  for (KeypointSet& k : s.keypoints) k[11].confidence = k[5].confidence = 0.1f;   // one side of the torso hidden
   try {
     (void)initialise_from_keypoints(s.cameras, s.keypoints, InitOptions{});
     FAIL() << "no error";
   } catch (const Error& e) {
-    EXPECT_STREQ(e.what(), "init: the left_hip is not seen consistently in two views (confidence ≥ 0.3), so the torso cannot be placed");
+    EXPECT_STREQ(e.what(), "init: the left_shoulder and the left_hip are not seen consistently in two views (confidence ≥ 0.3), so the torso cannot be placed");
   }
   InitOptions bad;
   bad.height_m = 3.0;

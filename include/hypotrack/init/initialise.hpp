@@ -21,6 +21,7 @@
 #include "hypotrack/model/body_model.hpp"
 #include "hypotrack/model/camera.hpp"
 #include "hypotrack/track/tracker.hpp"
+#include "hypotrack/util/error.hpp"
 
 namespace hypotrack {
 
@@ -59,6 +60,12 @@ const BvhFile& template_skeleton();
 // neck, neck to the head top, so that it does not depend on the pose.
 double stature_m(const Skeleton& skeleton, const BodyModel& body, std::span<const double> frame);
 
+// What initialise_from_keypoints throws when the keypoints do not show enough of the person (a
+// frame without them, or with the torso hidden): another frame may.
+struct PersonNotSeen : Error {
+  using Error::Error;
+};
+
 struct InitResult {
   InitialPose pose;                // the skeleton (the template scaled, or the given one) at the found pose
   double height_m = 0.0;           // stature_m of the skeleton
@@ -68,8 +75,8 @@ struct InitResult {
 
 // The pose (and, without `skeleton`, the scaled template skeleton) that fits `keypoints` (one per
 // camera). `skeleton`: keep its lengths and find only the pose (its first frame is the start).
-// `body`: a mapping file for the skeleton (empty: its family's built-in). Throws Error when too
-// few keypoints are seen (naming what is missing).
+// `body`: a mapping file for the skeleton (empty: its family's built-in). Throws PersonNotSeen
+// when too few keypoints are seen (naming what is missing), Error for bad input.
 InitResult initialise_from_keypoints(std::span<const Camera> cameras, std::span<const KeypointSet> keypoints,
                                      const InitOptions& options, const BvhFile* skeleton = nullptr,
                                      const std::filesystem::path& body = {});

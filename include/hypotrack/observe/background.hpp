@@ -47,6 +47,7 @@ public:
   // Squared Mahalanobis distance per pixel (CV_32F) of a frame against the model, no update.
   void distance2(const cv::Mat& bgr, cv::Mat& out) const;
   cv::Mat background_image() const;   // the mean as BGR 8-bit
+  cv::Mat unknown_mask() const;       // CV_8U, 255 where the pixel is unknown (initialise's `person`)
   std::size_t memory_bytes() const;   // the model and its scratch images
 
   // State for checkpoints: the whole model under `name`.

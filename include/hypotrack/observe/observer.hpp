@@ -67,6 +67,8 @@ public:
 
   // Background from leading empty frames (BackgroundInit::Mean) or a temporal median over the
   // clip (BackgroundInit::Median), frames as read (calibrated size, BGR).
+  // Where the background is unknown (BackgroundModel::unknown_mask) at the working size.
+  cv::Mat unknown_at_work() const;
   // `person`: masks of where the person may be in each frame (BackgroundModel::initialise), at the input size.
   void initialise_background(std::span<const cv::Mat> frames, BackgroundInit mode = BackgroundInit::Median,
                              std::span<const cv::Mat> person = {});

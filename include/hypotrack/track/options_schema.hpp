@@ -98,6 +98,11 @@ void visit_tracker_options(O& o, Visit&& visit) {
                     "a view whose mean p_f under the model is below this has lost the person and sits the frame out", {},
                     OptionRange{0, 1, false, true}},
         o.lost_view_foreground);
+  visit(OptionField{"lost-keypoint-residual",
+                    "the lost-track test: an estimate whose keypoints lie farther than this (× the person's image height, the "
+                    "median over the views) from the detections has lost the person; the frame re-initialises", {},
+                    OptionRange{0, 10, true, false}},
+        o.lost_keypoint_residual);
   visit(OptionField{"root-pivot", "turn the root's rotations about this fraction of the torso's axis (0: the pelvis)", {},
                     OptionRange{0, 1}},
         o.root_pivot);

@@ -67,6 +67,9 @@ struct TrackerOptions {
   static constexpr double k_scene_foreground_threshold = 5.5;
   double lost_view_foreground = 0.1;       // a view whose mean p_f under the model (at the last estimate)
                                            // is below this has lost the person: left out of the frame's search
+  // The lost-track test's keypoint residual (FrameRecord::keypoint_residual) above which the
+  // estimate has lost the person the detector sees.
+  double lost_keypoint_residual = 0.25;
   double root_pivot = 0.0;                 // > 0: the root's rotations turn the body about the point this far
                                            // up the torso's axis (0..1), not the pelvis (model/pose.hpp RootPivot)
   // Diagnostics: every searched frame's search starts from that frame's true pose (its values of
@@ -128,6 +131,15 @@ struct FrameRecord {
   int views_used = 0;
   std::vector<double> view_foreground;     // per view: mean p_f under the model at the last estimate (the person seen)
   std::vector<int> lost_views;             // views left out of this frame (0-based)
+  // The lost-track test (docs/tracking.md): every view lost (no search), or the keypoints
+  // disagree with the estimate. A lost frame holds the last estimate and leaves the appearance
+  // model as it was; the run re-initialises from it (`reinit`: the frame was tracked again from
+  // a pose init found on it).
+  double keypoint_residual = -1;           // median over the views with detections of the median
+                                           // distance (× the person's image height) from each confident
+                                           // detection to the estimate's keypoint (or its mirror); -1: none
+  bool lost = false;
+  bool reinit = false;
   double observe_ms = 0, render_ms = 0, search_ms = 0, appearance_ms = 0, total_ms = 0;
   nlohmann::json to_json(const SearchSpace& space) const;   // one frames.jsonl line
 };
@@ -176,6 +188,10 @@ public:
   // none, so the pose is only rendered (FrameRecord::scored false). Throws Error before the
   // first frame, which must be observed.
   FrameRecord predict(int index);
+
+  // After a lost frame: the next track() call (on that frame again, or the next) searches from
+  // `channels` (a pose init found there), with no velocity.
+  void restart(std::span<const double> channels);
 
   // The terms of a pose (channel values) as the last tracked frame's search scored: against that
   // frame's views (those the search used) and observations, and the appearance model as it is
@@ -282,6 +298,9 @@ private:
   double keypoint_height_m_ = 0;
   std::vector<KeypointFrame> given_keypoints_;
   std::vector<ViewKeypoints> view_keypoints_, active_keypoints_, coarse_keypoints_;
+  std::vector<ViewKeypoints> chosen_keypoints_;   // view_keypoints_ before the gate: for the lost-track test
+  // The lost-track test's keypoint residual of `channels` against chosen_keypoints_.
+  double keypoint_residual(std::span<const double> channels) const;
 };
 
 // MoveNet in every view of `frames` (the next frame's), each in the crop about the tracker's
