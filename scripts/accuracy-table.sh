@@ -16,8 +16,10 @@
 #   BACKGROUND (a video or image), EMPTY (leading empty frames), FRAMES (per clip), STARTS=all.
 # MOTIONS (default "salsa jumps walk_iclone") picks some of the motions.
 # FROM_TRUTH=1 starts every frame's search from its true pose (track --search-from-truth --truth):
-# the rows are then how far the likelihood's peak lies from the truth (docs/tracking.md).
-# Usage: [USER_CONDITIONS=1] [SIZE=WxH] [VIEWS=...] [SEEDS=...] [MOTIONS=...] [FROM_TRUTH=1] scripts/accuracy-table.sh [OUT [TRACK_ARGS...]]
+# the rows are then how far the likelihood's peak lies from the truth (docs/tracking.md). INIT=1
+# gives no first pose: track starts itself (init finds the skeleton and the pose, docs/init.md)
+# instead of starting from the true pose and skeleton.
+# Usage: [USER_CONDITIONS=1] [SIZE=WxH] [VIEWS=...] [SEEDS=...] [MOTIONS=...] [FROM_TRUTH=1] [INIT=1] scripts/accuracy-table.sh [OUT [TRACK_ARGS...]]
 # (default OUT /tmp/hypotrack-accuracy); TRACK_ARGS go to every track command. HYPOTRACK names
 # another binary (default build/hypotrack).
 set -euo pipefail
@@ -47,12 +49,14 @@ run() {  # name bvh frames
   (( empty > 0 )) && empty_args=(--empty-frames "$empty")
   local cameras seed frames mpjpe pa worst fps from_truth=()
   [[ ${FROM_TRUTH:-0} == 1 ]] && from_truth=(--truth "$d/synth/truth.bvh" --search-from-truth)
+  local start=(--init-bvh "$d/synth/truth.bvh:$empty")
+  [[ ${INIT:-0} == 1 ]] && start=()
   for cameras in "${camera_sets[@]}"; do
     local videos=() k rows=()
     for k in ${cameras//,/ }; do videos+=("$d/synth/cam$k.mp4"); done
     for seed in "${seeds[@]}"; do
       local t="$d/track-cam${cameras//,/}-seed$seed"
-      "$hypotrack" track --video "${videos[@]}" --calib "$d/synth/calib.yaml" --cameras "$cameras" --init-bvh "$d/synth/truth.bvh:$empty" \
+      "$hypotrack" track --video "${videos[@]}" --calib "$d/synth/calib.yaml" --cameras "$cameras" "${start[@]}" \
         --frames "$empty:" "${empty_args[@]}" --no-overlays --seed "$seed" \
         "${from_truth[@]}" "${extra[@]}" --out "$t" --json > "$t.json" 2> /dev/null
       rows+=("$("$hypotrack" eval --truth "$d/synth" --estimate "$t" --json | python3 -c "import json,sys; d=json.load(sys.stdin); \

@@ -1,11 +1,14 @@
 #!/usr/bin/env bash
-# Tracks all 100 frames of the 4-camera Pose2Sim clip from the committed skeleton and first pose
-# (data/pose2sim/, docs/pose2sim.md) and leaves the `hypotrack track` outputs in OUT (motion.bvh,
-# frames.jsonl, markers.trc, overlay_cam<K>.mp4, keypoints/, summary.json), then scores the model's
+# Tracks all 100 frames of the 4-camera Pose2Sim clip with plain `track`: init finds the athlete's
+# skeleton and first pose on the first frame (docs/init.md). Leaves the `hypotrack track` outputs
+# in OUT (motion.bvh, frames.jsonl, markers.trc, overlay_cam<K>.mp4, keypoints/, skeleton.bvh,
+# init.json, summary.json), then scores the model's
 # silhouette against an independent foreground (OUT/silhouette_iou.json), with track's defaults at
 # a working size of half the input. Then leave-one-camera-out (LOO=0 skips it): for each camera K,
-# a track of the other three (OUT/without_cam<K>/) projected into K against K's MoveNet keypoints
-# (the 4-camera track's OUT/keypoints/), `hypotrack reproject` (OUT/reproject_cam<K>.json).
+# a track of the other three (OUT/without_cam<K>/, started by init on those three) projected into
+# K against K's MoveNet keypoints (the 4-camera track's OUT/keypoints/), `hypotrack reproject`
+# (OUT/reproject_cam<K>.json). START=given starts every track from the hand-made skeleton and first
+# pose of data/pose2sim/ (docs/pose2sim.md) instead.
 # Run after scripts/setup.sh and scripts/build.sh.
 # The clip: $POSE2SIM_DIR, default ../shared/data/video/pose2sim_single beside the checkout.
 set -euo pipefail
@@ -14,8 +17,9 @@ out=${1:?usage: scripts/pose2sim-track.sh OUT}
 clip=${POSE2SIM_DIR:-../shared/data/video/pose2sim_single}
 hypotrack=${HYPOTRACK:-./build/hypotrack}
 videos=("$clip"/cam0{1,2,3,4}.mp4)
-"$hypotrack" track --video "${videos[@]}" --calib data/calib/pose2sim.yaml \
-  --skeleton data/pose2sim/athlete.bvh --init data/pose2sim/first_pose.json \
+start=()
+[[ ${START:-init} == given ]] && start=(--skeleton data/pose2sim/athlete.bvh --init data/pose2sim/first_pose.json)
+"$hypotrack" track --video "${videos[@]}" --calib data/calib/pose2sim.yaml "${start[@]}" \
   --work-size 180x320 --out "$out"
 "$hypotrack" silhouette-iou --track "$out" --video "${videos[@]}" --calib data/calib/pose2sim.yaml \
   --method median --json > "$out/silhouette_iou.json"
@@ -26,8 +30,7 @@ for k in 1 2 3 4; do
   others=() kept=()
   for j in 1 2 3 4; do (( j == k )) || { others+=("$j"); kept+=("${videos[j - 1]}"); }; done
   "$hypotrack" track --video "${kept[@]}" --calib data/calib/pose2sim.yaml --cameras "$(IFS=,; echo "${others[*]}")" \
-    --skeleton data/pose2sim/athlete.bvh --init data/pose2sim/first_pose.json \
-    --work-size 180x320 --no-overlays --out "$out/without_cam$k"
+    "${start[@]}" --work-size 180x320 --no-overlays --out "$out/without_cam$k"
   "$hypotrack" reproject --track "$out/without_cam$k" --keypoints "$out/keypoints" --calib data/calib/pose2sim.yaml \
     --camera "$k" --json > "$out/reproject_cam$k.json"
   python3 -c "import json,sys; c=json.load(open(sys.argv[1]))['cameras'][0]; \

@@ -1,4 +1,5 @@
-// Background model: convergence on a static scene, a moved object, shadows, state round trip,
+// Background model: convergence on a static scene, a moved object, shadows, the median with
+// person masks, state round trip,
 // and the cross-check against OpenCV's MOG2 on real video.
 #include "hypotrack/observe/background.hpp"
 
@@ -117,6 +118,52 @@ TEST(BackgroundModel, MedianInitialisationIgnoresAPersonWhoMoves) {
   cv::Mat diff;
   cv::absdiff(model.background_image(), scene, diff);
   EXPECT_LT(cv::mean(diff)[0], 1.0);
+}
+
+// A person who stands still, with masks of where they are (as a detector's keypoint hulls give
+// them): the plain median keeps them in the background; with the masks, pixels they leave in
+// enough frames come out as the scene, and those they never leave are unknown: p_f ½ in every
+// frame, never learned.
+TEST(BackgroundModel, MasksOfAStandingPersonLeaveTheirPixelsUnknownAndTheRestTheScene) {
+  const cv::Mat scene = textured_scene(80, 60, 11);
+  const cv::Rect standing(30, 10, 10, 40);   // the body, still in every frame
+  std::vector<cv::Mat> frames, masks;
+  for (int i = 0; i < 9; ++i) {
+    cv::Mat f = scene.clone(), m = cv::Mat::zeros(scene.size(), CV_8U);
+    cv::rectangle(f, standing, cv::Scalar(200, 30, 30), cv::FILLED);
+    const cv::Rect arm(8 * i, 20, 18, 5);   // an arm that sweeps over the scene, on each pixel in 3 frames at most
+    cv::rectangle(f, arm, cv::Scalar(30, 30, 200), cv::FILLED);
+    cv::rectangle(m, standing, cv::Scalar(255), cv::FILLED);
+    cv::rectangle(m, arm, cv::Scalar(255), cv::FILLED);
+    frames.push_back(f);
+    masks.push_back(m);
+  }
+  BackgroundModel plain, masked;
+  plain.initialise(frames, BackgroundInit::Median);
+  masked.initialise(frames, BackgroundInit::Median, masks);
+
+  const cv::Mat unknown = masked.unknown_mask();
+  EXPECT_EQ(cv::countNonZero(unknown(standing)), standing.area());
+  EXPECT_EQ(cv::countNonZero(unknown), standing.area()) << "only where the person never left";
+
+  // The next frame with the person gone: the plain median calls the body's place foreground;
+  // with the masks it is p_f ½ there (unknown), and the arm's sweep is background in both.
+  cv::Mat p_plain, p_masked, mask;
+  const cv::Mat empty = scene.clone();
+  plain.apply(empty, p_plain, mask, 0.0);
+  masked.apply(empty, p_masked, mask, 0.5);
+  EXPECT_GT(cv::mean(p_plain(standing))[0], 200.0);
+  EXPECT_EQ(cv::mean(p_masked(standing))[0], 128.0);
+  const cv::Rect swept(0, 20, 28, 5);
+  EXPECT_LT(cv::mean(p_masked(swept))[0], 20.0);
+  cv::Mat again;
+  masked.apply(empty, again, mask, 0.5);   // a fast learning rate learns nothing where it is unknown
+  EXPECT_EQ(cv::mean(again(standing))[0], 128.0);
+  EXPECT_EQ(cv::countNonZero(masked.unknown_mask()), standing.area());
+
+  // Masks must match the frames.
+  EXPECT_THROW(masked.initialise(frames, BackgroundInit::Median, std::span(masks).first(3)), Error);
+  EXPECT_THROW(masked.initialise(frames, BackgroundInit::Mean, masks), Error);
 }
 
 TEST(BackgroundModel, StateRoundTripsAndBadInputIsRefused) {
