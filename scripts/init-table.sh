@@ -2,13 +2,12 @@
 # Accuracy rows of `hypotrack init` for docs/init.md: per motion and start frame, a clip is
 # synthesised (640x480, 4 cameras on a ring, the moving street video behind the person, no empty
 # frame, FRAMES frames at 30 frames/s from the start) and init runs on its first frame with all
-# four views and with camera 1 alone, once per SEED (the refining search's). Each row: the found
-# pose's MPJPE against the true markers (root-aligned too: one view cannot place the depth; and
-# the keypoint fit's before the likelihood refined it), the
+# four views and with camera 1 alone, once per SEED. Each row: the found
+# pose's MPJPE against the true markers (root-aligned too: one view cannot place the depth), the
 # height it found against the truth's (stature_m of the markers: ankle-knee-hip, hips to neck,
 # neck to head top), and init's time. The motions: data/mocap's four (the 3dsMax walk is the one
 # the tracker was tuned on, reported apart) and, with BANDAI=1, ../shared/data/mocap/bandai's.
-# Usage: [SEEDS="1 2 3"] [FRAMES=20] [STARTS="..."] [BANDAI=1] scripts/init-table.sh [OUT]
+# Usage: [SEEDS="1 2"] [FRAMES=20] [STARTS="..."] [BANDAI=1] scripts/init-table.sh [OUT]
 # (default OUT /tmp/hypotrack-init); HYPOTRACK names another binary (default build/hypotrack).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -16,7 +15,7 @@ hypotrack=${HYPOTRACK:-./build/hypotrack}
 out=${1:-/tmp/hypotrack-init}
 background=../shared/data/video/opencv/vtest.avi
 [[ -e $background ]] || { echo "init-table: no background $background" >&2; exit 1; }
-read -r -a seeds <<< "${SEEDS:-1 2 3}"
+read -r -a seeds <<< "${SEEDS:-1}"   # init draws no random numbers: seeds matter only to show it
 count=${FRAMES:-20}
 row() {  # name synth-dir init-dir views seed
   python3 - "$@" <<'PY'
@@ -32,15 +31,14 @@ def stature(m):
     return legs + math.dist(hips, m['neck']) + d('neck', 'head_top')
 names = list(truth)
 mpjpe = sum(math.dist(truth[k], est[k]) for k in names) / len(names) * 1000
-fit = sum(math.dist(truth[k], r['fit_markers'][k]) for k in names) / len(names) * 1000
 shift = [truth['pelvis'][a] - est['pelvis'][a] for a in range(3)]
 root = sum(math.dist(truth[k], [est[k][a] + shift[a] for a in range(3)]) for k in names) / len(names) * 1000
-print('| %s | %s | %s | %.1f | %.1f | %.1f | %.3f | %.3f | %+.1f | %.1f |' % (name, views, seed, mpjpe, root, fit, stature(truth), r['height_m'],
+print('| %s | %s | %s | %.1f | %.1f | %.3f | %.3f | %+.1f | %.1f |' % (name, views, seed, mpjpe, root, stature(truth), r['height_m'],
       (r['height_m'] - stature(truth)) * 100, r['ms']['total'] / 1000))
 PY
 }
-echo "| motion | views | seed | MPJPE mm | root-aligned mm | keypoint fit alone mm | true height m | found m | error cm | time s |"
-echo "|---|---|---|---|---|---|---|---|---|---|"
+echo "| motion | views | seed | MPJPE mm | root-aligned mm | true height m | found m | error cm | time s |"
+echo "|---|---|---|---|---|---|---|---|---|"
 clip() {  # name bvh step start...
   local name=$1 bvh=$2 step=$3 start seed; shift 3
   for start in ${STARTS:-$*}; do

@@ -469,7 +469,6 @@ TrackResult track_sequence(const TrackJob& job, const fs::path& out_dir, const s
   InitialPose init = job.init;
   nlohmann::json init_report = nullptr;
   int first_frame = job.frames.start;
-  TrackerOptions tracker_options = job.options;
   if (found_init) {
     if (resume) {
       init = first_pose_file(out_dir, job.init_skeleton);
@@ -479,9 +478,8 @@ TrackResult track_sequence(const TrackJob& job, const fs::path& out_dir, const s
       init = find_first_pose(job, cameras, keypoints, out_dir, timings, init_report);
     }
     first_frame = init_report.at("frame").get<int>();   // the frames before it do not show the person
-    tracker_options.search_first_frame = true;
   }
-  Tracker tracker(init, cameras, tracker_options);
+  Tracker tracker(init, cameras, job.options);
   BvhFile truth;
   if (!job.truth_motion.empty()) {
     truth = read_bvh(job.truth_motion);
@@ -772,14 +770,9 @@ nlohmann::json run_init(TrackJob job) {
   });
   for (std::size_t v = 0; v < job.videos.size(); ++v)
     fs::rename(work / fmt::format("overlay_cam{}", v + 1) / fmt::format("{:06}.png", frame), out / fmt::format("overlay_cam{}.png", v + 1));
-  // The refinement: the first frame's search from the keypoints' pose.
+  // The found pose under the likelihood, at the shape fitted there.
   const nlohmann::json line = RecordedFrames(work / "frames.jsonl").next();
-  report["refined"] = {{"score", line.at("score")},
-                       {"terms", line.at("terms")},
-                       {"hypotheses", line.at("hypotheses")},
-                       {"termination", line.at("termination")},
-                       {"views", line.at("views")},
-                       {"lost_views", line.at("lost_views")}};
+  report["likelihood"] = {{"score", line.at("score")}, {"terms", line.at("terms")}, {"view_foreground", line.at("view_foreground")}};
   report["markers"] = line.at("markers");   // the found pose's 15 HumanEva markers, metres
   report["shape_fit"] = tracked.summary.at("shape_fit");
   report["height_m"] = stature_m(skeleton.skeleton, body, channels);

@@ -477,12 +477,6 @@ InitResult initialise_from_keypoints(std::span<const Camera> cameras, std::span<
   // The fit's reprojection error per view (pixels, the mean over the keypoints it used).
   pose_keypoints(result.pose.frame);
   result.keypoints = at;
-  nlohmann::json markers = nlohmann::json::object();
-  const auto marker_names = humaneva_marker_names();
-  const auto found_markers = humaneva_markers(result.pose.skeleton.skeleton, body, result.pose.frame);
-  for (std::size_t m = 0; m < found_markers.size(); ++m)
-    markers[std::string(marker_names[m])] = {found_markers[m].x, found_markers[m].y, found_markers[m].z};
-  report["fit_markers"] = markers;   // before the likelihood's refinement
   nlohmann::json views = nlohmann::json::array();
   for (std::size_t v = 0; v < cameras.size(); ++v) {
     double sum = 0.0;

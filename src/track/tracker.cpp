@@ -274,8 +274,9 @@ Tracker::Tracker(InitialPose init, std::vector<Camera> cameras, const TrackerOpt
   std::vector<double> x(static_cast<std::size_t>(space_.dims));
   pose_.from_frame(init_.frame, x);
   for (int d = 0; d < space_.dims; ++d) {
-    // A value a rounding error outside (a hinge read back from its channels) is at the limit.
-    constexpr double k_rounding = 1e-9;
+    // A value a rounding error outside is at the limit: a hinge read back from channels written
+    // to six decimals (init's skeleton.bvh) lands up to about 1e-6 off.
+    constexpr double k_rounding = 1e-4;
     if (x[d] < space_.lower[d] && x[d] > space_.lower[d] - k_rounding) x[d] = space_.lower[d];
     if (x[d] > space_.upper[d] && x[d] < space_.upper[d] + k_rounding) x[d] = space_.upper[d];
     if (x[d] < space_.lower[d] || x[d] > space_.upper[d])
@@ -583,8 +584,7 @@ FrameRecord Tracker::track(std::span<const cv::Mat> frames, int index, std::span
   const auto C = static_cast<std::size_t>(skeleton.channel_count);
   const auto n = static_cast<std::size_t>(space_.dims);
 
-  // The first frame reports the given pose unless that is only an estimate to refine.
-  const bool search = started_ || options_.search_first_frame;
+  const bool search = started_;   // the first frame reports the given pose
   if (!started_) {
     // A view the given pose does not project into, or whose foreground does not hold the person
     // there, could never be tracked in (a view that loses the person later is left out instead).
@@ -625,10 +625,8 @@ FrameRecord Tracker::track(std::span<const cv::Mat> frames, int index, std::span
     prepare_keypoints();
     if (!given_keypoints_.empty()) refit_keypoints();
     target_scorer();
-    if (!options_.search_first_frame) {
-      finish(state_.estimate, record);
-      render_estimate(record.channels, record);
-    }
+    finish(state_.estimate, record);
+    render_estimate(record.channels, record);
   } else {
     // Views where the last estimate finds no person (occluded, out of view) sit this frame out.
     select_views(record);
@@ -713,7 +711,7 @@ FrameRecord Tracker::track(std::span<const cv::Mat> frames, int index, std::span
     if (!record.lost) {
       const auto a = Clock::now();
       appearance_.update(body_, labelled_views(scorer_->last_result(), active_observations()));
-      record.appearance_ms += ms_since(a);
+      record.appearance_ms = ms_since(a);
     }
   }
   given_keypoints_.clear();

@@ -75,8 +75,7 @@ TEST_F(InitCliTest, FindsTheSkeletonAndFirstPoseThatTrackThenStartsFrom) {
   EXPECT_EQ(report.at("skeleton"), "template");
   const auto truth = true_markers(4);
   const double error = mpjpe_mm(report.at("markers"), truth);
-  std::cout << "init: MPJPE " << error << " mm (the keypoint fit alone " << mpjpe_mm(report.at("fit_markers"), truth)
-            << "), height " << report.at("height_m") << " m against " << stature(truth) << "\n";
+  std::cout << "init: MPJPE " << error << " mm, height " << report.at("height_m") << " m against " << stature(truth) << "\n";
   EXPECT_LT(error, 80.0);
   EXPECT_NEAR(report.at("height_m").get<double>(), stature(truth), 0.06);
   // What it wrote is what track takes: the skeleton, the pose and the fitted body.
@@ -98,12 +97,12 @@ TEST_F(InitCliTest, TrackWithoutAFirstPoseStartsItselfAndKeepsAGivenSkeleton) {
   EXPECT_EQ(summary.at("frames"), 3);
   EXPECT_TRUE(fs::exists(out / "skeleton.bvh"));
   EXPECT_TRUE(fs::exists(out / "init.json"));
-  // The first frame is searched from the pose init found, not reported as it is.
+  // The first frame is the pose init found, the later ones searched.
   std::ifstream in(out / "frames.jsonl");
   double sum = 0.0;
   for (std::string line; std::getline(in, line);) {
     const auto j = nlohmann::json::parse(line);
-    if (j.at("frame") == 0) EXPECT_NE(j.at("termination"), "initial pose");
+    EXPECT_EQ(j.at("termination") == "initial pose", j.at("frame") == 0);
     sum += mpjpe_mm(j.at("markers"), true_markers(j.at("frame").get<int>()));
   }
   std::cout << "track started by init, 2 views: MPJPE " << sum / 3 << " mm\n";

@@ -9,8 +9,8 @@
 //  3. inverse kinematics: the torso's placement from yaw seeds, then Roberts' 22 DOFs fitted to
 //     the 3D points, then to the keypoints' reprojections in every view that agrees with them.
 // With one view there is nothing to triangulate: the height (default 1.70 m) gives the scale
-// and the fit is to the reprojections alone. The tracker's first frame then refines the pose
-// with the full likelihood (TrackerOptions::search_first_frame).
+// and the fit is to the reprojections alone. The tracker's first frame takes the pose as found:
+// searched again with the full likelihood it came out worse (docs/init.md).
 #include <array>
 #include <nlohmann/json.hpp>
 #include <span>

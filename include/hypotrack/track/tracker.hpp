@@ -76,9 +76,6 @@ struct TrackerOptions {
   // the search DOFs, no velocity) instead of the last estimate, so a frame's error is how far the
   // likelihood's peak lies from the truth within the search's reach. Needs the truth per frame.
   bool search_from_truth = false;
-  // The first frame searches from the given pose, like any other frame, instead of reporting it:
-  // for a first pose that is only an estimate (init/initialise.hpp). Set by the run, not a flag.
-  bool search_first_frame = false;
   bool fit_shape = true;                   // fit the primitives' shapes to the first frame's silhouettes
   ShapeFitOptions shape_fit;               // its `lengths`: the fit-shape-radii-only option, negated
   // The fields and their checks: track/options_schema.hpp.
