@@ -279,22 +279,40 @@ cv::Mat person_mask(const KeypointSet& keypoints, cv::Size size) {
   cv::Mat mask = cv::Mat::zeros(size, CV_8U);
   const auto seen = [&](int k) { return keypoints[static_cast<std::size_t>(k)].confidence > kCropMinConfidence; };
   const auto at = [&](int k) { return cv::Point2f(keypoints[static_cast<std::size_t>(k)].x, keypoints[static_cast<std::size_t>(k)].y); };
-  std::vector<cv::Point2f> points;
+  int count = 0;
+  float top = 1e30f, bottom = -1e30f;
   for (int k = 0; k < kCocoKeypointCount; ++k)
-    if (seen(k)) points.push_back(at(k));
-  if (points.size() < 5) return mask;
-  // The head top above the nose (as far again as the nose above the shoulders), the soles below
-  // the ankles (a quarter of the shank on): COCO has neither.
-  if (seen(0) && seen(5) && seen(6)) points.push_back(at(0) + 0.8f * (at(0) - 0.5f * (at(5) + at(6))));
+    if (seen(k)) {
+      ++count;
+      top = std::min(top, at(k).y);
+      bottom = std::max(bottom, at(k).y);
+    }
+  if (count < 5) return mask;
+  // The body drawn from its keypoints, about as wide as a person: each limb a thick line (a
+  // fifth of the height at the torso, a ninth along the limbs), the torso's polygon, the head a
+  // disc about the face reaching the head top, the feet on past the ankles.
+  const float height = std::max(1.0f, (bottom - top) / 0.9f);
+  const auto line = [&](const cv::Point2f& a, const cv::Point2f& b, float width) {
+    cv::line(mask, a, b, cv::Scalar(255), std::max(1, static_cast<int>(std::lround(width * height))), cv::LINE_8);
+  };
+  for (const auto [a, b] : kLimbs)
+    if (a >= 5 && seen(a) && seen(b)) line(at(a), at(b), (a == 5 && b == 6) || (a == 11 && b == 12) ? 0.2f : 0.11f);
+  std::vector<cv::Point> torso;
+  for (const int k : {5, 6, 12, 11})
+    if (seen(k)) torso.emplace_back(at(k));
+  if (torso.size() >= 3) cv::fillConvexPoly(mask, torso, cv::Scalar(255));
+  std::vector<cv::Point2f> face;
+  for (int k = 0; k <= 4; ++k)
+    if (seen(k)) face.push_back(at(k));
+  if (!face.empty()) {
+    cv::Point2f centre(0.0f, 0.0f);
+    for (const auto& p : face) centre += p * (1.0f / static_cast<float>(face.size()));
+    cv::circle(mask, centre, std::max(1, static_cast<int>(std::lround(0.09f * height))), cv::Scalar(255), cv::FILLED);
+    if (seen(5) && seen(6)) line(centre, 0.5f * (at(5) + at(6)), 0.1f);   // the neck
+  }
   for (const auto [knee, ankle] : {std::pair{13, 15}, std::pair{14, 16}})
-    if (seen(knee) && seen(ankle)) points.push_back(at(ankle) + 0.25f * (at(ankle) - at(knee)));
-  float top = points[0].y, bottom = points[0].y;
-  for (const auto& p : points) top = std::min(top, p.y), bottom = std::max(bottom, p.y);
-  std::vector<cv::Point> hull;
-  std::vector<cv::Point> integer(points.begin(), points.end());
-  cv::convexHull(integer, hull);
-  cv::fillConvexPoly(mask, hull, cv::Scalar(255));
-  const int margin = std::max(1, static_cast<int>(std::lround(0.1f * (bottom - top))));
+    if (seen(knee) && seen(ankle)) line(at(ankle), at(ankle) + 0.3f * (at(ankle) - at(knee)), 0.1f);
+  const int margin = std::max(1, static_cast<int>(std::lround(0.03f * height)));   // MoveNet's error
   cv::dilate(mask, mask, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * margin + 1, 2 * margin + 1)));
   return mask;
 }

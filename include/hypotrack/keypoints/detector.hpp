@@ -124,8 +124,9 @@ private:
 };
 
 // Where the person these keypoints are of may be in an image of `size` (CV_8U, 255 there): the
-// filled convex hull of the keypoints above kCropMinConfidence, with the head top and the soles
-// added, widened by a tenth of the person's height; all 0 with fewer than 5 such keypoints.
+// body drawn from the keypoints above kCropMinConfidence (thick limbs, the torso's polygon, a
+// head disc, the feet), widened by 3 % of the person's height for the detector's error; all 0
+// with fewer than 5 such keypoints.
 cv::Mat person_mask(const KeypointSet& keypoints, cv::Size size);
 
 // The COCO skeleton drawn: a line for each limb and a dot on each keypoint above `min_confidence`.
