@@ -59,7 +59,13 @@ run() {  # name bvh frames
       "$hypotrack" track --video "${videos[@]}" --calib "$d/synth/calib.yaml" --cameras "$cameras" "${start[@]}" \
         --frames "$empty:" "${empty_args[@]}" --no-overlays --seed "$seed" \
         "${from_truth[@]}" "${extra[@]}" --out "$t" --json > "$t.json" 2> /dev/null
-      rows+=("$("$hypotrack" eval --truth "$d/synth" --estimate "$t" --json | python3 -c "import json,sys; d=json.load(sys.stdin); \
+      local truth="$d/synth"
+      if [[ ${INIT:-0} == 1 ]]; then   # init may start later than the clip: the truth of the frames tracked
+        truth="$t/truth-tracked.jsonl"
+        python3 -c "import json,sys; f={json.loads(l)['frame'] for l in open(sys.argv[1])}; \
+sys.stdout.writelines(l for l in open(sys.argv[2]) if json.loads(l)['frame'] in f)" "$t/frames.jsonl" "$d/synth/markers.jsonl" > "$truth"
+      fi
+      rows+=("$("$hypotrack" eval --truth "$truth" --estimate "$t" --json | python3 -c "import json,sys; d=json.load(sys.stdin); \
 s=json.load(open('$t/summary.json')); \
 print('%d %.1f %.1f %.1f %.1f %.2f' % (d['frames'], d['mpjpe_mm'], d['root_aligned_mpjpe_mm'], d['pa_mpjpe_mm'], max(d['per_frame_mm']), s['frames_per_second']))")")
       read -r frames mpjpe root pa worst fps <<< "${rows[-1]}"

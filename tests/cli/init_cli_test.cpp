@@ -18,14 +18,14 @@ namespace fs = std::filesystem;
 
 class InitCliTest : public CliTest {
 protected:
-  // Forward jumps from frame 300 at 30 frames/s, 4 cameras, 320×240: made once per process.
+  // Forward jumps from frame 300 at 30 frames/s (20 frames), 4 cameras, 320×240: made once per process.
   static fs::path synth() {
     static const fs::path dir = fs::temp_directory_path() / fmt::format("hypotrack_init_synth_{}", ::getpid());
     return dir;
   }
   void SetUp() override {
     if (!fs::exists(synth() / "calib.yaml")) {
-      run_json(fmt::format("synth --bvh {} --frames 300:340:4 --cameras 4 --size 320x240 --empty-frames 0 --background {} "
+      run_json(fmt::format("synth --bvh {} --frames 300:380:4 --cameras 4 --size 320x240 --empty-frames 0 --background {} "
                                  "--out {} --json",
                                  quoted(sample("cmu_01_01_forward_jumps.bvh")),
                                  quoted(fs::path(HYPOTRACK_DATA_DIR) / "frames" / "pose2sim_cam01_f030.jpg"), quoted(synth())));
