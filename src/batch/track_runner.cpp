@@ -206,7 +206,7 @@ class KeypointSource {
 // What the finishing pass gathers from frames.jsonl.
 struct Recorded {
   int frames = 0;
-  long long hypotheses = 0;
+  long long hypotheses = 0, rendered = 0;
   nlohmann::json lost_views = nlohmann::json::array();   // summary.json's: per view that sat frames out, those frames
   std::vector<int> lost, reinit;                         // frames the lost-track test failed, frames re-initialised
 };
@@ -219,6 +219,7 @@ Recorded read_recorded(const fs::path& jsonl, const std::vector<Camera>& cameras
   RecordedFrames lines(jsonl);
   for (auto line = lines.try_next(); line; line = lines.try_next(), ++r.frames) {
     r.hypotheses += line->at("hypotheses").get<long long>();
+    r.rendered += line->value("rendered_hypotheses", 0LL);
     const int frame = line->at("frame").get<int>();
     if (line->value("lost", false)) r.lost.push_back(frame);
     if (line->value("reinit", false)) r.reinit.push_back(frame);
@@ -672,6 +673,9 @@ TrackResult track_sequence(const TrackJob& job, const fs::path& out_dir, const s
                   {"work_size", {tracker.observer(0).work_size().width, tracker.observer(0).work_size().height}},
                   {"coarse_work_size", coarse_size_json(tracker)},
                   {"hypotheses", recorded.hypotheses},
+                  {"rendered_hypotheses", recorded.rendered},
+                  {"hypotheses_per_frame", recorded.frames > 0 ? static_cast<double>(recorded.hypotheses) / recorded.frames : 0.0},
+                  {"rendered_per_frame", recorded.frames > 0 ? static_cast<double>(recorded.rendered) / recorded.frames : 0.0},
                   {"shape_fit", shape_fit},
                   {"lost_views", recorded.lost_views},
                   {"lost_frames", recorded.lost},

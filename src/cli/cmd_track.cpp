@@ -5,44 +5,30 @@
 #include <memory>
 
 #include "cli/command.hpp"
-#include "cli/schema_options.hpp"
-#include "hypotrack/batch/track_runner.hpp"
+#include "cli/sequence_args.hpp"
 #include "hypotrack/util/error.hpp"
 
 namespace hypotrack::cli {
 namespace {
 
-struct TrackCommandOptions {
-  std::vector<std::string> videos;
-  std::string calib, init_bvh, init, skeleton, out, frames, truth;
-  bool force = false;
-  std::shared_ptr<SchemaFlags> options;   // every option of the schema
-  bool json = false;
+struct TrackCommandOptions : SequenceArgs {
+  std::string init_bvh, init, skeleton, frames, truth;
 };
 
 const CommandRegistrar track_registrar(70, [](CLI::App& app) {
   auto o = std::make_shared<TrackCommandOptions>();
   auto* cmd = app.add_subcommand("track", "Track one sequence of calibrated views, from a given first pose or one init finds");
-  cmd->add_option("--video", o->videos, "videos (or image folders), one per camera of the calibration")->required();
-  cmd->add_option("--calib", o->calib, "calibration (OpenCV YAML, or Qualisys .qca.txt)")->required();
+  o->add_views_and_output(*cmd, "track output");
   cmd->add_option("--init-bvh", o->init_bvh, "first pose: FILE.bvh:FRAME");
   cmd->add_option("--init", o->init, "first pose: POSE.json (docs/tracking.md), needs --skeleton");
   cmd->add_option("--skeleton", o->skeleton, "skeleton BVH (default: the --init-bvh file's; without a first pose: init keeps its lengths)");
-  cmd->add_option("--out", o->out, "output folder (must be missing or empty)")->required();
-  cmd->add_flag("--force", o->force, "replace an earlier track output at --out");
   cmd->add_option("--frames", o->frames, "frames A:B[:STEP], half-open");
   cmd->add_option("--truth", o->truth,
                   "diagnostics: the true motion (synth's truth.bvh); each frame's truth is scored into frames.jsonl");
-  o->options = SchemaFlags::run(*cmd);
-  cmd->add_flag("--json", o->json, "print the summary as one JSON object");
+  o->add_run_options(*cmd, "the summary");
   cmd->callback([o] {
     if (!o->init_bvh.empty() && !o->init.empty()) throw Error("track: give at most one of --init-bvh FILE:FRAME and --init POSE.json");
-    batch::TrackJob job;
-    static_cast<batch::RunOptions&>(job) = batch::run_options(o->options->given());
-    job.videos.assign(o->videos.begin(), o->videos.end());
-    job.calib = o->calib;
-    job.out = o->out;
-    job.force = o->force;
+    batch::TrackJob job = o->job();
     // Neither: init finds the first pose (and, without --skeleton, the skeleton) on the first frame.
     if (!o->init_bvh.empty()) job.init = initial_pose_from_bvh(o->init_bvh, o->skeleton);
     else if (!o->init.empty()) job.init = initial_pose_from_json(o->init, o->skeleton, job.options.body);

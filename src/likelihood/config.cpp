@@ -61,6 +61,7 @@ void LikelihoodConfig::validate() const {
   need(keypoint_min_confidence >= 0.0 && keypoint_min_confidence <= 1.0, "keypoint_min_confidence",
        keypoint_min_confidence, "[0, 1]");
   need(keypoint_gate > 0.0 && std::isfinite(keypoint_gate), "keypoint_gate", keypoint_gate, "> 0");
+  need(prefilter_margin >= 0.0 && std::isfinite(prefilter_margin), "prefilter_margin", prefilter_margin, ">= 0");
   need(silhouette_sigma > 0.0, "silhouette_sigma", silhouette_sigma, "> 0");
   need(edge_sigma > 0.0, "edge_sigma", edge_sigma, "> 0");
   need(floor > 0.0 && floor < 1.0, "floor", floor, "(0, 1)");
@@ -111,6 +112,7 @@ LikelihoodConfig parse_likelihood_config(std::string_view text, const std::files
       {"keypoint_sigma", number(config.keypoint_sigma)},
       {"keypoint_min_confidence", number(config.keypoint_min_confidence)},
       {"keypoint_gate", number(config.keypoint_gate)},
+      {"prefilter_margin", number(config.prefilter_margin)},
       {"floor", number(config.floor)},
       {"limit_weight", number(config.limit_weight)},
       {"stabiliser_weight", number(config.stabiliser_weight)},

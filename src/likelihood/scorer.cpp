@@ -111,11 +111,43 @@ void Scorer::evaluate(std::span<const double> frames, std::span<double> log_like
   const bool dynamic = config_.dynamic_weight > 0.0;
   const bool counts = dynamic && config_.similarity != Similarity::Bhattacharyya;
 
+  // The render-free terms (keypoints, priors) of every hypothesis first: forward kinematics only.
+  std::vector<CueTerms> local;
+  std::vector<CueTerms>& all = terms != nullptr ? *terms : local;
+  all.assign(static_cast<std::size_t>(n), CueTerms{});
+  double best_free = -INFINITY;
+  for (int h = 0; h < n; ++h) {
+    CueTerms& t = all[static_cast<std::size_t>(h)];
+    render_free_terms(frames.subspan(static_cast<std::size_t>(h) * C, C), t);
+    best_free = std::max(best_free, t.keypoint + t.limits + t.stabiliser + t.collision);
+  }
+  // The pre-filter: a hypothesis whose render-free terms lie more than the margin below the
+  // batch's best cannot be among the best unless its image terms make up that margin; it is not
+  // rendered. The estimate's own render (labels) is never filtered.
+  rendered_index_.clear();
+  const double margin = config_.prefilter_margin;
+  for (int h = 0; h < n; ++h) {
+    const CueTerms& t = all[static_cast<std::size_t>(h)];
+    if (labels || margin <= 0.0 || t.keypoint + t.limits + t.stabiliser + t.collision >= best_free - margin)
+      rendered_index_.push_back(h);
+  }
+  if (rendered_index_.empty())   // no finite render-free term to measure the margin from
+    for (int h = 0; h < n; ++h) rendered_index_.push_back(h);
+  const int r = static_cast<int>(rendered_index_.size());
+  std::span<const double> rendered_frames = frames;
+  if (r < n) {
+    rendered_frames_.resize(static_cast<std::size_t>(r) * C);
+    for (int i = 0; i < r; ++i)
+      std::copy_n(frames.begin() + static_cast<std::ptrdiff_t>(rendered_index_[static_cast<std::size_t>(i)]) * C, C,
+                  rendered_frames_.begin() + static_cast<std::ptrdiff_t>(i) * C);
+    rendered_frames = rendered_frames_;
+  }
+
   BatchRequest request;
   request.skeleton = &skeleton_;
   request.body = &body_;
-  request.hypotheses = n;
-  request.poses = frames;
+  request.hypotheses = r;
+  request.poses = rendered_frames;
   request.views = views;
   request.observations = observations;
   request.groups = dynamic ? &appearance_->groups() : &part_groups_;
@@ -126,97 +158,113 @@ void Scorer::evaluate(std::span<const double> frames, std::span<double> log_like
   renderer_.render(request, result_);
   const auto render_end = Clock::now();
 
-  if (terms != nullptr) terms->assign(n, CueTerms{});
-  const int V = static_cast<int>(views_.size()), G = result_.groups;
-  const double fl = config_.floor, log_floor = std::log(fl);
-  const auto safe_log = [&](double p) { return p > fl ? std::log(p) : log_floor; };
-  const std::span<const float> reference = appearance_->reference();
-  for (int h = 0; h < n; ++h) {
-    CueTerms t;
-    for (int v = 0; v < V; ++v) {
-      const std::size_t item = result_.index(h, v);
-      const SilhouetteStats& s = result_.silhouettes[item];
-      const double pixels = s.model_pixels;
-      t.model_pixels += s.model_pixels;
-      if (dynamic) {
-        // Eq. (6): the visibility-weighted mean similarity of the groups' histograms.
-        double sum = 0.0;
-        for (int g = 0; g < G; ++g) {
-          const std::uint32_t np = result_.group_pixels[item * G + g];
-          if (np == 0) continue;
-          const double sim =
-              counts ? similarity_counts(config_.similarity,
-                                         {result_.histograms.data() + (item * G + g) * kColourBins,
-                                          static_cast<std::size_t>(kColourBins)},
-                                         reference.subspan(static_cast<std::size_t>(g) * kColourBins, kColourBins))
-                     : result_.bhattacharyya[item * G + g];
-          sum += np * sim;
-        }
-        const double p = pixels > 0 ? sum / pixels : 0.0;
-        t.p_dynamic += p / V;
-        t.dynamic += config_.dynamic_weight * safe_log(p);
-      }
-      // Σ_V fg / Σ_I fg, both in 1/255 units.
-      const double p_bg = image_fg_[v] > 0.0 ? static_cast<double>(s.fg_sum) / image_fg_[v] : 0.0;
-      t.p_background += p_bg / V;
-      if (config_.background_weight > 0.0) t.background += config_.background_weight * safe_log(p_bg);
-      const double overlap = pixels > 0 ? 1.0 - static_cast<double>(s.bg_sum) / (255.0 * pixels) : 0.0;
-      t.p_overlap += overlap / V;
-      if (config_.overlap_weight > 0.0) t.overlap += config_.overlap_weight * safe_log(overlap);
-      // Jaeggli (8): BC of the model's uniform silhouette pdf and the foreground pdf; Σ_V √fg is
-      // taken as Σ_V fg, exact for a binary map (the renderer sums fg, not √fg).
-      const double bc = pixels > 0 && image_fg_[v] > 0.0
-                            ? (static_cast<double>(s.fg_sum) / 255.0) / std::sqrt(pixels * image_fg_[v] / 255.0)
-                            : 0.0;
-      t.bc_silhouette += bc / V;
-      if (config_.silhouette_weight > 0.0) {
-        const double d = safe_log(bc);
-        t.silhouette -= config_.silhouette_weight * d * d / (2.0 * config_.silhouette_sigma * config_.silhouette_sigma);
-      }
-      if (config_.edge_weight > 0.0) {
-        // Menezes (2.1) with D the mean distance over the outline: the outline's length changes
-        // with the pose, and a sum would favour small silhouettes.
-        const double d = s.outline_pixels > 0 ? static_cast<double>(s.edge_sum) / s.outline_pixels : 255.0;
-        t.edge_mean += d / V;
-        t.edge -= config_.edge_weight * config_.edge_lambda * d * d / (2.0 * config_.edge_sigma * config_.edge_sigma);
-      }
-    }
-    const std::span<const double> frame = frames.subspan(static_cast<std::size_t>(h) * C, C);
-    if (pose_space_ != nullptr && (config_.limit_weight > 0.0 || config_.stabiliser_weight > 0.0)) {
-      pose_space_->from_frame(frame, params_);
-      t.limits = -config_.limit_weight * pose_space_->limit_penalty(params_);
-      double d2 = 0.0;
-      for (std::size_t i = 0; i < params_.size(); ++i) d2 += (params_[i] - rest_params_[i]) * (params_[i] - rest_params_[i]);
-      t.stabiliser = -config_.stabiliser_weight * d2;
-    }
-    if (config_.collision_weight > 0.0) t.collision = -config_.collision_weight * collision_.penalty(frame);
-    if (config_.keypoint_weight > 0.0 && !keypoints_.empty()) {
-      // Forward kinematics only: no pixel of the render is read.
-      part_scratch_.resize(body_.parts.size());
-      body_.part_transforms(skeleton_, frame, part_scratch_);
-      std::array<glm::dvec3, kCocoKeypointCount> points;
-      model_keypoints(*keypoint_model_, part_scratch_, points);
-      const KeypointCueParams params{config_.keypoint_sigma, config_.keypoint_min_confidence};
-      int seen = 0;
-      for (int v = 0; v < V; ++v) {
-        const ViewKeypoints& k = keypoints_[static_cast<std::size_t>(v)];
-        if (k.person_height <= 0) continue;
-        const double cost = keypoint_cost(k, views_[static_cast<std::size_t>(v)], points, params);
-        t.keypoint -= config_.keypoint_weight * cost;
-        t.keypoint_cost += cost;
-        ++seen;
-      }
-      if (seen > 0) t.keypoint_cost /= seen;
-    }
-    t.total = t.dynamic + t.background + t.overlap + t.silhouette + t.edge + t.keypoint + t.limits + t.stabiliser +
-              t.collision;
-    log_likelihood[h] = t.total;
-    if (terms != nullptr) (*terms)[h] = t;
+  double worst_image = INFINITY;   // of the rendered hypotheses
+  for (int i = 0; i < r; ++i) {
+    CueTerms& t = all[static_cast<std::size_t>(rendered_index_[static_cast<std::size_t>(i)])];
+    image_terms(i, counts, t);
+    worst_image = std::min(worst_image, t.dynamic + t.background + t.overlap + t.silhouette + t.edge);
   }
+  std::size_t next = 0;
+  for (int h = 0; h < n; ++h) {
+    CueTerms& t = all[static_cast<std::size_t>(h)];
+    const bool rendered = next < rendered_index_.size() && rendered_index_[next] == h;
+    next += rendered ? 1 : 0;
+    t.rendered = rendered;
+    // Not rendered: its own render-free terms and the worst image terms rendered in the batch,
+    // which ranks it below every rendered hypothesis (their render-free terms are all higher).
+    const double image = rendered ? t.dynamic + t.background + t.overlap + t.silhouette + t.edge : worst_image;
+    t.total = image + t.keypoint + t.limits + t.stabiliser + t.collision;
+    log_likelihood[h] = t.total;
+  }
+  rendered_ += static_cast<std::uint64_t>(r);
   scored_ += static_cast<std::uint64_t>(n);
   const auto end = Clock::now();
   times_.render_ms = ms_between(render_start, render_end);
   times_.host_ms = ms_between(begin, end) - times_.render_ms;
+}
+
+void Scorer::render_free_terms(std::span<const double> frame, CueTerms& t) {
+  if (pose_space_ != nullptr && (config_.limit_weight > 0.0 || config_.stabiliser_weight > 0.0)) {
+    pose_space_->from_frame(frame, params_);
+    t.limits = -config_.limit_weight * pose_space_->limit_penalty(params_);
+    double d2 = 0.0;
+    for (std::size_t i = 0; i < params_.size(); ++i) d2 += (params_[i] - rest_params_[i]) * (params_[i] - rest_params_[i]);
+    t.stabiliser = -config_.stabiliser_weight * d2;
+  }
+  if (config_.collision_weight > 0.0) t.collision = -config_.collision_weight * collision_.penalty(frame);
+  if (config_.keypoint_weight > 0.0 && !keypoints_.empty()) {
+    part_scratch_.resize(body_.parts.size());
+    body_.part_transforms(skeleton_, frame, part_scratch_);
+    std::array<glm::dvec3, kCocoKeypointCount> points;
+    model_keypoints(*keypoint_model_, part_scratch_, points);
+    const KeypointCueParams params{config_.keypoint_sigma, config_.keypoint_min_confidence};
+    int seen = 0;
+    for (std::size_t v = 0; v < views_.size(); ++v) {
+      const ViewKeypoints& k = keypoints_[v];
+      if (k.person_height <= 0) continue;
+      const double cost = keypoint_cost(k, views_[v], points, params);
+      t.keypoint -= config_.keypoint_weight * cost;
+      t.keypoint_cost += cost;
+      ++seen;
+    }
+    if (seen > 0) t.keypoint_cost /= seen;
+  }
+}
+
+void Scorer::image_terms(int rendered, bool counts, CueTerms& t) const {
+  const int V = static_cast<int>(views_.size()), G = result_.groups;
+  const bool dynamic = config_.dynamic_weight > 0.0;
+  const double fl = config_.floor, log_floor = std::log(fl);
+  const auto safe_log = [&](double p) { return p > fl ? std::log(p) : log_floor; };
+  const std::span<const float> reference = appearance_->reference();
+  for (int v = 0; v < V; ++v) {
+    const std::size_t item = result_.index(rendered, v);
+    const SilhouetteStats& s = result_.silhouettes[item];
+    const double pixels = s.model_pixels;
+    t.model_pixels += s.model_pixels;
+    if (dynamic) {
+      // Eq. (6): the visibility-weighted mean similarity of the groups' histograms.
+      double sum = 0.0;
+      for (int g = 0; g < G; ++g) {
+        const std::uint32_t np = result_.group_pixels[item * G + g];
+        if (np == 0) continue;
+        const double sim =
+            counts ? similarity_counts(config_.similarity,
+                                       {result_.histograms.data() + (item * G + g) * kColourBins,
+                                        static_cast<std::size_t>(kColourBins)},
+                                       reference.subspan(static_cast<std::size_t>(g) * kColourBins, kColourBins))
+                   : result_.bhattacharyya[item * G + g];
+        sum += np * sim;
+      }
+      const double p = pixels > 0 ? sum / pixels : 0.0;
+      t.p_dynamic += p / V;
+      t.dynamic += config_.dynamic_weight * safe_log(p);
+    }
+    // Σ_V fg / Σ_I fg, both in 1/255 units.
+    const double p_bg = image_fg_[v] > 0.0 ? static_cast<double>(s.fg_sum) / image_fg_[v] : 0.0;
+    t.p_background += p_bg / V;
+    if (config_.background_weight > 0.0) t.background += config_.background_weight * safe_log(p_bg);
+    const double overlap = pixels > 0 ? 1.0 - static_cast<double>(s.bg_sum) / (255.0 * pixels) : 0.0;
+    t.p_overlap += overlap / V;
+    if (config_.overlap_weight > 0.0) t.overlap += config_.overlap_weight * safe_log(overlap);
+    // Jaeggli (8): BC of the model's uniform silhouette pdf and the foreground pdf; Σ_V √fg is
+    // taken as Σ_V fg, exact for a binary map (the renderer sums fg, not √fg).
+    const double bc = pixels > 0 && image_fg_[v] > 0.0
+                          ? (static_cast<double>(s.fg_sum) / 255.0) / std::sqrt(pixels * image_fg_[v] / 255.0)
+                          : 0.0;
+    t.bc_silhouette += bc / V;
+    if (config_.silhouette_weight > 0.0) {
+      const double d = safe_log(bc);
+      t.silhouette -= config_.silhouette_weight * d * d / (2.0 * config_.silhouette_sigma * config_.silhouette_sigma);
+    }
+    if (config_.edge_weight > 0.0) {
+      // Menezes (2.1) with D the mean distance over the outline: the outline's length changes
+      // with the pose, and a sum would favour small silhouettes.
+      const double d = s.outline_pixels > 0 ? static_cast<double>(s.edge_sum) / s.outline_pixels : 255.0;
+      t.edge_mean += d / V;
+      t.edge -= config_.edge_weight * config_.edge_lambda * d * d / (2.0 * config_.edge_sigma * config_.edge_sigma);
+    }
+  }
 }
 
 }  // namespace hypotrack

@@ -233,6 +233,7 @@ nlohmann::json FrameRecord::to_json(const SearchSpace& space) const {
                       {"score", scored ? nlohmann::json(terms.total) : nlohmann::json()},
                       {"terms", scored ? terms_json(terms) : nlohmann::json()},
                       {"hypotheses", search.evaluations},
+                      {"rendered_hypotheses", rendered_hypotheses},
                       {"batches", search.batches},
                       {"renders", renders},
                       {"termination", search.optimizer.empty() ? "initial pose" : search.termination},
@@ -672,6 +673,10 @@ FrameRecord Tracker::track(std::span<const cv::Mat> frames, int index, std::span
     };
     const BatchObjective objective = objective_of(*scorer_);
     const long before = renderer_->calls();
+    const auto rendered_by = [&] {
+      return scorer_->hypotheses_rendered() + (coarse_scorer_ ? coarse_scorer_->hypotheses_rendered() : 0);
+    };
+    const std::uint64_t rendered_before = rendered_by();
     if (coarse_scorer_) {
       coarse_scorer_->set_frame(coarse_cameras_, coarse_observations_, appearance_);
       if (!active_keypoints_.empty()) {
@@ -692,6 +697,7 @@ FrameRecord Tracker::track(std::span<const cv::Mat> frames, int index, std::span
       record.search = optimizer_->step(space_, objective, state_);
     }
     search_calls += renderer_->calls() - before;
+    record.rendered_hypotheses = static_cast<long long>(rendered_by() - rendered_before);
     record.render_ms = render_ms;
     record.search_ms = record.search.host_ms;
     finish(state_.estimate, record);

@@ -38,6 +38,7 @@ TEST(LikelihoodConfig, DefaultFileIsTheDefaults) {
   EXPECT_EQ(file.keypoint_sigma, d.keypoint_sigma);
   EXPECT_EQ(file.keypoint_min_confidence, d.keypoint_min_confidence);
   EXPECT_EQ(file.keypoint_gate, d.keypoint_gate);
+  EXPECT_EQ(file.prefilter_margin, d.prefilter_margin);
   EXPECT_EQ(file.appearance.similarity, d.appearance.similarity);
   EXPECT_EQ(file.appearance.merge_k, d.appearance.merge_k);
   EXPECT_EQ(file.appearance.target_groups, d.appearance.target_groups);

@@ -39,6 +39,10 @@ struct LikelihoodConfig {
   double keypoint_min_confidence = 0.3;   // detections below it are missing
   double keypoint_gate = 0.25;     // the tracker drops a detection farther than this (× the person's height)
                                    // from where the last estimate projects: another person, or the detector lost
+  // The scorer's pre-filter, in log-likelihood units: a hypothesis whose render-free terms
+  // (keypoints, priors) lie more than this below the best of its batch is not rendered. 0: every
+  // hypothesis is rendered.
+  double prefilter_margin = 0.0;
   double floor = 1e-6;             // probabilities are clamped here before the log
   // Priors (need a pose space; in log units).
   double limit_weight = 0.01;      // − w Σ (degrees past the limit)²: Roberts' quadratic ramp

@@ -1,7 +1,9 @@
 #pragma once
 // THE batched scoring function: a whole batch of poses in, one log-likelihood per
 // hypothesis out, one renderer call for all of them. log L = Σ_views Σ_cues w_cue log p_cue
-// + log priors, with the cues and weights of a LikelihoodConfig.
+// + log priors, with the cues and weights of a LikelihoodConfig. The render-free terms
+// (keypoints, priors) are scored first, and only the hypotheses they leave in contention are
+// rendered (LikelihoodConfig::prefilter_margin).
 #include <cstdint>
 #include <memory>
 #include <span>
@@ -33,6 +35,9 @@ struct CueTerms {
   double p_dynamic = 0, p_background = 0, p_overlap = 0, bc_silhouette = 0, edge_mean = 0;
   double keypoint_cost = 0;   // mean over the views with detections
   std::uint32_t model_pixels = 0;   // summed over views
+  // False where the pre-filter (LikelihoodConfig::prefilter_margin) left it unrendered: its image
+  // terms are then 0 and `total` adds the worst image terms rendered in its batch.
+  bool rendered = true;
 };
 
 struct ScorerTimes {
@@ -71,12 +76,17 @@ public:
 
   const ScorerTimes& times() const { return times_; }          // of the last score()
   std::uint64_t hypotheses_scored() const { return scored_; }
+  std::uint64_t hypotheses_rendered() const { return rendered_; }   // of those scored: the pre-filter's survivors
   const BatchResult& last_result() const { return result_; }
 
 private:
   // Renders `frames` in `views` (the frame's views first) and scores them over the frame's views.
   void evaluate(std::span<const double> frames, std::span<double> log_likelihood, std::vector<CueTerms>* terms,
                 std::span<const Camera> views, std::span<const ViewObservation> observations, bool labels);
+  // The terms that need no render (keypoints, limits, stabiliser, collision) of one pose.
+  void render_free_terms(std::span<const double> frame, CueTerms& t);
+  // The image terms of the `rendered`-th hypothesis of result_, over the frame's views.
+  void image_terms(int rendered, bool counts, CueTerms& t) const;
 
   Renderer& renderer_;
   const Skeleton& skeleton_;
@@ -97,7 +107,9 @@ private:
   std::vector<double> image_fg_;   // Σ_I fg per view, 1/255 units
   BatchResult result_;
   ScorerTimes times_;
-  std::uint64_t scored_ = 0;
+  std::vector<int> rendered_index_;       // the batch's hypotheses the pre-filter kept, in order
+  std::vector<double> rendered_frames_;   // their channel values, when some were left out
+  std::uint64_t scored_ = 0, rendered_ = 0;
 };
 
 }  // namespace hypotrack

@@ -99,8 +99,9 @@ void visit_tracker_options(O& o, Visit&& visit) {
                     OptionRange{0, 1, false, true}},
         o.lost_view_foreground);
   visit(OptionField{"lost-keypoint-residual",
-                    "the lost-track test: an estimate whose keypoints lie farther than this (× the person's image height, the "
-                    "median over the views) from the detections has lost the person; the frame re-initialises", {},
+                    "the lost-track test: an estimate whose keypoints lie farther than this (× the person's image height; the "
+                    "lower median over the views, so most views must disagree) from the detections has lost the person; "
+                    "the frame re-initialises", {},
                     OptionRange{0, 10, true, false}},
         o.lost_keypoint_residual);
   visit(OptionField{"root-pivot", "turn the root's rotations about this fraction of the torso's axis (0: the pelvis)", {},

@@ -125,6 +125,9 @@ struct FrameRecord {
   // shape fit): one per searched or predicted frame (the estimate), one more for a given truth;
   // on the first frame the given pose's labels, the fitted body's (with fit_shape) and the estimate.
   int renders = 0;
+  // Of the search's search.evaluations hypotheses, those the scorers rendered (the rest the
+  // pre-filter scored by their keypoint and prior terms alone: LikelihoodConfig::prefilter_margin).
+  long long rendered_hypotheses = 0;
   int views_used = 0;
   std::vector<double> view_foreground;     // per view: mean p_f under the model at the last estimate (the person seen)
   std::vector<int> lost_views;             // views left out of this frame (0-based)
