@@ -7,14 +7,15 @@
 # (synth --cameras 4) and tracked from each camera set of VIEWS (default "1,2,3,4 1,2 1": all four
 # views, two at right angles, one; track --cameras), so every row sees the same images. SEEDS
 # (default "1") tracks each camera set once per tracker seed and, for more than one, adds a row of
-# the means, the worst frame of all and the mean frames/s. Every motion here is held out: the
+# the means, the worst frame of all and the mean frames/s. Every motion but "walk" is held out: the
 # settings were tuned on data/mocap/cmu_131_01_start_walk_stop.bvh alone.
 # Conditions, by default the held-out table's (a still real image behind the person, 5 empty
 # leading frames, 15 frames from each motion's first start); USER_CONDITIONS=1 gives a user's
 # instead: the moving street video behind the person (../shared/data/video/opencv/vtest.avi), no empty frame,
 # 50 frames from each of the motion's starts, seeds 1 2 3. Each is also an environment variable:
 #   BACKGROUND (a video or image), EMPTY (leading empty frames), FRAMES (per clip), STARTS=all.
-# MOTIONS (default "salsa jumps walk_iclone") picks some of the motions.
+# MOTIONS (default "salsa jumps walk_iclone", the held-out motions) picks some of them; "walk" is
+# the tuning walk (data/mocap/cmu_131_01_start_walk_stop.bvh, starts 600 700 500), never by default.
 # FROM_TRUTH=1 starts every frame's search from its true pose (track --search-from-truth --truth):
 # the rows are then how far the likelihood's peak lies from the truth (docs/tracking.md). INIT=1
 # gives no first pose: track starts itself (init finds the skeleton and the pose, docs/init.md)
@@ -38,7 +39,7 @@ count=${FRAMES:-15}
 [[ -e $background ]] || { echo "accuracy-table: no background $background" >&2; exit 1; }
 read -r -a seeds <<< "${SEEDS:-1}"
 for m in ${MOTIONS:-}; do
-  [[ " salsa jumps walk_iclone " == *" $m "* ]] || { echo "accuracy-table: MOTIONS: no motion '$m' (salsa, jumps, walk_iclone)" >&2; exit 2; }
+  [[ " salsa jumps walk_iclone walk " == *" $m "* ]] || { echo "accuracy-table: MOTIONS: no motion '$m' (salsa, jumps, walk_iclone, walk)" >&2; exit 2; }
 done
 extra=("${@:2}")
 run() {  # name bvh frames
@@ -67,22 +68,22 @@ sys.stdout.writelines(l for l in open(sys.argv[2]) if json.loads(l)['frame'] in 
       fi
       rows+=("$("$hypotrack" eval --truth "$truth" --estimate "$t" --json | python3 -c "import json,sys; d=json.load(sys.stdin); \
 s=json.load(open('$t/summary.json')); \
-print('%d %.1f %.1f %.1f %.1f %.2f' % (d['frames'], d['mpjpe_mm'], d['root_aligned_mpjpe_mm'], d['pa_mpjpe_mm'], max(d['per_frame_mm']), s['frames_per_second']))")")
-      read -r frames mpjpe root pa worst fps <<< "${rows[-1]}"
-      echo "| $1 | $cameras | $seed | $frames | $mpjpe | $root | $pa | $worst | $fps |"
+print('%d %.1f %.1f %.1f %.1f %.2f %.0f %.0f' % (d['frames'], d['mpjpe_mm'], d['root_aligned_mpjpe_mm'], d['pa_mpjpe_mm'], max(d['per_frame_mm']), s['frames_per_second'], s['hypotheses_per_frame'], s['rendered_per_frame']))")")
+      read -r frames mpjpe root pa worst fps hyps rendered <<< "${rows[-1]}"
+      echo "| $1 | $cameras | $seed | $frames | $mpjpe | $root | $pa | $worst | $fps | $hyps | $rendered |"
     done
     if (( ${#seeds[@]} > 1 )); then
       printf '%s\n' "${rows[@]}" | python3 -c "import sys; r=[list(map(float, l.split())) for l in sys.stdin]; n=len(r); \
-print('| $1 | $cameras | mean of %d | %d | %.1f | %.1f | %.1f | %.1f | %.2f |' % (n, r[0][0], sum(x[1] for x in r)/n, sum(x[2] for x in r)/n, sum(x[3] for x in r)/n, max(x[4] for x in r), sum(x[5] for x in r)/n))"
+print('| $1 | $cameras | mean of %d | %d | %.1f | %.1f | %.1f | %.1f | %.2f | %.0f | %.0f |' % (n, r[0][0], sum(x[1] for x in r)/n, sum(x[2] for x in r)/n, sum(x[3] for x in r)/n, max(x[4] for x in r), sum(x[5] for x in r)/n, sum(x[6] for x in r)/n, sum(x[7] for x in r)/n))"
     fi
   done
 }
-echo "| motion | cameras | seed | frames | MPJPE mm | root-aligned mm | PA-MPJPE mm | worst frame mm | frames/s |"
-echo "|---|---|---|---|---|---|---|---|---|"
+echo "| motion | cameras | seed | frames | MPJPE mm | root-aligned mm | PA-MPJPE mm | worst frame mm | frames/s | hypotheses/frame | rendered/frame |"
+echo "|---|---|---|---|---|---|---|---|---|---|---|"
 # Each motion from its first start (and with STARTS=all from every start), `count` frames.
 clip() {  # name bvh step start...
   local name=$1 bvh=$2 step=$3 start; shift 3
-  [[ " ${MOTIONS:-salsa jumps walk_iclone} " == *" $name "* ]] || return 0
+  [[ " ${MOTIONS:-salsa jumps walk_iclone} " == *" $name "* ]] || return 0   # the tuning walk only when named
   [[ ${STARTS:-first} == all ]] || set -- "$1"
   for start in "$@"; do
     run "$name@$start" "$bvh" "$start:$((start + count * step)):$step"
@@ -91,3 +92,4 @@ clip() {  # name bvh step start...
 clip salsa data/mocap/cmu_60_12_salsa_lead_scaled.bvh "$s60" 400 800 1200
 clip jumps data/mocap/cmu_01_01_forward_jumps.bvh "$s120" 300 1200 2000
 clip walk_iclone data/mocap/cmu_02_01_walk_iclone.bvh "$s60" 40 70
+clip walk data/mocap/cmu_131_01_start_walk_stop.bvh "$s120" 600 700 500

@@ -15,7 +15,7 @@ keypoint_weight: 1.0       # − w × the keypoint cost: confidence-weighted Gem
 keypoint_sigma: 0.1        # of the 2D detections (docs/keypoints.md), σ a fraction of the person's height
 keypoint_min_confidence: 0.3   # detections below it are missing
 keypoint_gate: 0.25        # detections farther than this × the person's height from the last estimate are dropped
-prefilter_margin: 0.0      # > 0: hypotheses whose keypoint and prior terms lie more than this below their batch's
+prefilter_margin: 0.5      # > 0: hypotheses whose keypoint and prior terms lie more than this below their batch's
                            # best are not rendered (they score those terms + the batch's worst image terms)
 floor: 1.0e-6              # probabilities are clamped here before the log
 

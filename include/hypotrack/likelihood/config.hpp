@@ -41,8 +41,8 @@ struct LikelihoodConfig {
                                    // from where the last estimate projects: another person, or the detector lost
   // The scorer's pre-filter, in log-likelihood units: a hypothesis whose render-free terms
   // (keypoints, priors) lie more than this below the best of its batch is not rendered. 0: every
-  // hypothesis is rendered.
-  double prefilter_margin = 0.0;
+  // hypothesis is rendered (docs/performance.md, "Renders per frame": what it saves).
+  double prefilter_margin = 0.5;
   double floor = 1e-6;             // probabilities are clamped here before the log
   // Priors (need a pose space; in log units).
   double limit_weight = 0.01;      // − w Σ (degrees past the limit)²: Roberts' quadratic ramp
