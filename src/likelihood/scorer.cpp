@@ -16,6 +16,8 @@ using Clock = std::chrono::steady_clock;
 double ms_between(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
 }
+double render_free_sum(const CueTerms& t) { return t.keypoint + t.limits + t.stabiliser + t.collision; }
+double image_sum(const CueTerms& t) { return t.dynamic + t.background + t.overlap + t.silhouette + t.edge; }
 
 }  // namespace
 
@@ -112,14 +114,13 @@ void Scorer::evaluate(std::span<const double> frames, std::span<double> log_like
   const bool counts = dynamic && config_.similarity != Similarity::Bhattacharyya;
 
   // The render-free terms (keypoints, priors) of every hypothesis first: forward kinematics only.
-  std::vector<CueTerms> local;
-  std::vector<CueTerms>& all = terms != nullptr ? *terms : local;
+  std::vector<CueTerms>& all = terms != nullptr ? *terms : terms_scratch_;
   all.assign(static_cast<std::size_t>(n), CueTerms{});
   double best_free = -INFINITY;
   for (int h = 0; h < n; ++h) {
     CueTerms& t = all[static_cast<std::size_t>(h)];
     render_free_terms(frames.subspan(static_cast<std::size_t>(h) * C, C), t);
-    best_free = std::max(best_free, t.keypoint + t.limits + t.stabiliser + t.collision);
+    best_free = std::max(best_free, render_free_sum(t));
   }
   // The pre-filter: a hypothesis whose render-free terms lie more than the margin below the
   // batch's best cannot be among the best unless its image terms make up that margin; it is not
@@ -127,8 +128,7 @@ void Scorer::evaluate(std::span<const double> frames, std::span<double> log_like
   rendered_index_.clear();
   const double margin = config_.prefilter_margin;
   for (int h = 0; h < n; ++h) {
-    const CueTerms& t = all[static_cast<std::size_t>(h)];
-    if (labels || margin <= 0.0 || t.keypoint + t.limits + t.stabiliser + t.collision >= best_free - margin)
+    if (labels || margin <= 0.0 || render_free_sum(all[static_cast<std::size_t>(h)]) >= best_free - margin)
       rendered_index_.push_back(h);
   }
   if (rendered_index_.empty())   // no finite render-free term to measure the margin from
@@ -162,7 +162,7 @@ void Scorer::evaluate(std::span<const double> frames, std::span<double> log_like
   for (int i = 0; i < r; ++i) {
     CueTerms& t = all[static_cast<std::size_t>(rendered_index_[static_cast<std::size_t>(i)])];
     image_terms(i, counts, t);
-    worst_image = std::min(worst_image, t.dynamic + t.background + t.overlap + t.silhouette + t.edge);
+    worst_image = std::min(worst_image, image_sum(t));
   }
   std::size_t next = 0;
   for (int h = 0; h < n; ++h) {
@@ -172,8 +172,7 @@ void Scorer::evaluate(std::span<const double> frames, std::span<double> log_like
     t.rendered = rendered;
     // Not rendered: its own render-free terms and the worst image terms rendered in the batch,
     // which ranks it below every rendered hypothesis (their render-free terms are all higher).
-    const double image = rendered ? t.dynamic + t.background + t.overlap + t.silhouette + t.edge : worst_image;
-    t.total = image + t.keypoint + t.limits + t.stabiliser + t.collision;
+    t.total = (rendered ? image_sum(t) : worst_image) + t.keypoint + t.limits + t.stabiliser + t.collision;
     log_likelihood[h] = t.total;
   }
   rendered_ += static_cast<std::uint64_t>(r);

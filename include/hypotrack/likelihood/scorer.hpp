@@ -107,6 +107,7 @@ private:
   std::vector<double> image_fg_;   // Σ_I fg per view, 1/255 units
   BatchResult result_;
   ScorerTimes times_;
+  std::vector<CueTerms> terms_scratch_;   // a batch's terms when the caller wants none
   std::vector<int> rendered_index_;       // the batch's hypotheses the pre-filter kept, in order
   std::vector<double> rendered_frames_;   // their channel values, when some were left out
   std::uint64_t scored_ = 0, rendered_ = 0;
