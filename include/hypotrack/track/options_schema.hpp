@@ -170,7 +170,9 @@ std::vector<std::string_view> option_keys(Visitor&& visit_all) {
 template <class Visitor>
 void read_options(const nlohmann::json& given, Visitor&& visit_all) {
   if (!given.is_object()) throw Error("options: expected a map of track options");
-  for (const auto& [key, value] : given.items()) {
+  for (const auto& item : given.items()) {   // not a structured binding: clang 14 cannot capture one
+    const std::string& key = item.key();
+    const nlohmann::json& value = item.value();
     bool found = false;
     visit_all([&](const OptionField& f, auto&& member) {
       if (f.key != key) return;
