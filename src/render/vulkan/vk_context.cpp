@@ -8,7 +8,16 @@
 #include <iostream>
 #include <tuple>
 
+// GCC defines __SANITIZE_ADDRESS__ under -fsanitize=address; clang 14 (the fuzz build) only
+// answers __has_feature.
 #if defined(__SANITIZE_ADDRESS__)
+#define HYPOTRACK_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define HYPOTRACK_ASAN 1
+#endif
+#endif
+#if defined(HYPOTRACK_ASAN)
 #include <sanitizer/lsan_interface.h>
 #endif
 
@@ -28,7 +37,7 @@ constexpr const char* kValidationLayer = "VK_LAYER_KHRONOS_validation";
 // not leak-checked.
 template <class Call>
 VkResult leak_unchecked(Call call) {
-#if defined(__SANITIZE_ADDRESS__)
+#if defined(HYPOTRACK_ASAN)
   __lsan_disable();
   const VkResult result = call();
   __lsan_enable();
