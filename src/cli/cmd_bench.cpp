@@ -154,18 +154,18 @@ void run_track_bench(const BenchArgs& args) {
     o.validate();
   }
   nlohmann::json results = nlohmann::json::array();
-  std::string table = fmt::format("{:>5} {:>9} {:>9} {:>9} {:>9} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}\n", "views", "size",
-                                  "work", "frames/s", "hyp/s", "hyp/fr", "rend/fr", "kp ms", "obs ms", "rend ms", "search", "appear", "other", "MPJPE");
+  std::string table = fmt::format("{:>5} {:>9} {:>9} {:>9} {:>9} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>5}\n", "views", "size",
+                                  "work", "frames/s", "hyp/s", "hyp/fr", "rend/fr", "kp ms", "obs ms", "rend ms", "search", "appear", "other", "MPJPE", "lost");
   for (int views : args.track_views) {
     o.views = views;
     std::cerr << fmt::format("bench: track {} view{} {} ...\n", views, views > 1 ? "s" : "", args.track_size);
     nlohmann::json r = bench_track(o);
     const auto& ms = r["ms_per_frame"];
-    table += fmt::format("{:>5} {:>9} {:>9} {:>9.2f} {:>9.0f} {:>8.0f} {:>8.0f} {:>8.1f} {:>8.1f} {:>8.1f} {:>8.1f} {:>8.1f} {:>8.1f} {:>6.1f}mm\n", views,
+    table += fmt::format("{:>5} {:>9} {:>9} {:>9.2f} {:>9.0f} {:>8.0f} {:>8.0f} {:>8.1f} {:>8.1f} {:>8.1f} {:>8.1f} {:>8.1f} {:>8.1f} {:>6.1f}mm {:>5}\n", views,
                          args.track_size, fmt::format("{}x{}", r["work_size"][0].get<int>(), r["work_size"][1].get<int>()),
                          r["frames_per_second"].get<double>(), r["hypotheses_per_second"].get<double>(),
                          r["hypotheses_per_frame"].get<double>(), r["rendered_per_frame"].get<double>(), ms["keypoints"].get<double>(), ms["observation"].get<double>(), ms["rendering"].get<double>(), ms["host_search"].get<double>(),
-                         ms["appearance"].get<double>(), ms["other"].get<double>(), r["mpjpe_mm"].get<double>());
+                         ms["appearance"].get<double>(), ms["other"].get<double>(), r["mpjpe_mm"].get<double>(), r["lost_frames"].get<int>());
     results.push_back(std::move(r));
   }
   table += fmt::format("peak RSS {:.0f} MiB", results.back()["peak_rss_mib"].get<double>());

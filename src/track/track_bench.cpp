@@ -82,6 +82,7 @@ nlohmann::json bench_track(const TrackBenchOptions& o) {
 
   double keypoints = 0, observe = 0, render = 0, search = 0, appearance = 0, total = 0, error = 0;
   long long hypotheses = 0, rendered = 0;
+  int lost = 0;
   for (int f = 0; f < o.frames; ++f) {
     const std::vector<cv::Mat>& frames = images[static_cast<std::size_t>(f)];
     double keypoint_ms = 0;
@@ -104,6 +105,7 @@ nlohmann::json bench_track(const TrackBenchOptions& o) {
     total += r.total_ms;
     hypotheses += r.search.evaluations;
     rendered += r.rendered_hypotheses;
+    if (r.lost) ++lost;
   }
   const double searched = o.frames - 1;
   const cv::Size work = tracker.observer(0).work_size();
@@ -121,6 +123,7 @@ nlohmann::json bench_track(const TrackBenchOptions& o) {
           {"hypotheses_per_second", total > 0 ? 1000.0 * static_cast<double>(hypotheses) / total : 0.0},
           {"hypotheses_per_frame", static_cast<double>(hypotheses) / searched},
           {"rendered_per_frame", static_cast<double>(rendered) / searched},
+          {"lost_frames", lost},
           {"keypoints", o.keypoints},
           {"keypoint_model", o.keypoint_model},
           {"ms_per_frame",

@@ -22,6 +22,10 @@ TEST_F(BenchTrackCli, ReportsSpeedAndStagesPerViewCount) {
     EXPECT_EQ(t["work_size"], nlohmann::json::array({80, 60}));
     EXPECT_GT(t["frames_per_second"].get<double>(), 0.0);
     EXPECT_GT(t["hypotheses_per_second"].get<double>(), 0.0);
+    EXPECT_GT(t["rendered_per_frame"].get<double>(), 0.0);
+    EXPECT_LE(t["rendered_per_frame"].get<double>(), t["hypotheses_per_frame"].get<double>());
+    EXPECT_GE(t["lost_frames"].get<int>(), 0);
+    EXPECT_LE(t["lost_frames"].get<int>(), 2);
     const auto& ms = t["ms_per_frame"];
     EXPECT_GT(ms["rendering"].get<double>(), 0.0);
     EXPECT_GT(ms["observation"].get<double>(), 0.0);
@@ -43,6 +47,7 @@ TEST_F(BenchTrackCli, ReportsSpeedAndStagesPerViewCount) {
   ASSERT_EQ(human.rc, 0) << human.err;
   EXPECT_NE(human.out.find("frames/s"), std::string::npos) << human.out;
   EXPECT_NE(human.out.find("kp ms"), std::string::npos) << human.out;
+  EXPECT_NE(human.out.find("lost"), std::string::npos) << human.out;
   const auto none = run("bench --track --track-views 1 --track-size 160x120 --track-work-size 80x60 --track-frames 2 "
                         "--track-backend embree --track-keypoints none --json");
   ASSERT_EQ(none.rc, 0) << none.err;
