@@ -9,8 +9,8 @@
 # last line is not such a line or holds raw bytes.
 #   scripts/hostile-run.sh OUT [SECTION...]    OUT/results.tsv: one row a case; the counts on stdout
 # SECTIONs (default all): paths numbers yaml json records checkpoints videos outputs interrupts
-# keypoints reproject keypoint-folders trc. The keypoint sections need the detector's Node
-# packages (HYPOTRACK_KEYPOINTS=DIR: another keypoints/ folder that has them).
+# keypoints reproject keypoint-folders trc init. The keypoint and init sections need the
+# detector's Node packages (HYPOTRACK_KEYPOINTS=DIR: another keypoints/ folder that has them).
 # Root mounts two small tmpfs (read-only, 64 KiB) for the output cases; elsewhere they are skipped.
 set -uo pipefail
 [[ $# -ge 1 ]] || { echo "usage: $0 OUT [SECTION...]" >&2; exit 2; }
@@ -59,8 +59,15 @@ base batch "$B/manifest.yaml" --out "$B/batch"
 base prior learn "$B/walk.bvh" --frames 0:400 --out "$B/prior.yaml"
 base bench --width 32 --height 32 --batch 4 --views 1 --backend embree --repeat 1 --naive-hypotheses 32 --bvh "$B/walk.bvh" --out "$B/bench.json"
 # A clip's keypoints (MoveNet in Node, a few seconds), for the keypoint sections only.
-if want keypoints || want reproject || want keypoint-folders; then
+if want keypoints || want reproject || want keypoint-folders || want init; then
   base keypoints --video "${VIDS[@]}" --frames 0:6 --out "$B/keypoints"
+fi
+# init needs a person MoveNet finds in two views and a clip whose median is the scene: 20 frames
+# of forward jumps at 320x240 before a photograph, two of four cameras, and their keypoints.
+if want init; then
+  base synth --bvh "$root/data/mocap/cmu_01_01_forward_jumps.bvh" --frames 300:380:4 --cameras 4 --size 320x240 \
+    --background "$root/data/frames/pose2sim_cam01_f030.jpg" --out "$B/jumps"
+  base keypoints --video "$B/jumps/cam1.mp4" "$B/jumps/cam2.mp4" --frames 0:4 --out "$B/jumps-keypoints"
 fi
 # Sentinels: a folder of someone else's files, a plain file, and copies for output-is-input cases.
 P=$W/prot
@@ -758,6 +765,50 @@ rp summary-list 'echo "[]" >"$d/summary.json"'
 rp summary-sparse 'truncate -s 300M "$d/summary.json"'
 rp summary-fifo 'rm "$d/summary.json"; mkfifo "$d/summary.json"'
 
+fi
+if want init; then
+# init, and track finding its own first pose. The cases that reach MoveNet run under NODE_VMEM;
+# the others are refused before Node starts or read the base's keypoints.
+J=$B/jumps
+IN=(init --video "$J/cam1.mp4" "$J/cam2.mp4" --calib "$J/calib.yaml" --cameras 1,2 --keypoints "$B/jumps-keypoints"
+    --backend embree --no-fit-shape --out @O)
+paths "" "" init --video @P "$J/cam2.mp4" --calib "$J/calib.yaml" --cameras 1,2 --keypoints "$B/jumps-keypoints" --out @O
+paths few "" "" init --video "$J/cam1.mp4" @P --calib "$J/calib.yaml" --cameras 1,2 --keypoints "$B/jumps-keypoints" --out @O
+for o in --calib --skeleton --keypoints --config --body --prior; do paths few $o @P "${IN[@]}"; done
+t -- "${IN[@]}"
+t -- "${IN[@]}" --json
+t -- "${IN[@]}" --skeleton "$B/walk.bvh"
+t -- "${IN[@]}" --skeleton "$root/data/mocap/cmu_02_01_walk_iclone.bvh"
+for v in 1 4 5 19 20 1000000000 2147483648 -1; do with --frame "$v" "${IN[@]}"; done
+for v in nan 1e308 -1 1e999 0.3 5 0; do with --height "$v" "${IN[@]}"; done
+for o in --hypotheses --scale --seed --lost-keypoint-residual --coarse-work-fraction; do nums text $o "${IN[@]}"; done
+for v in "${SIZES[@]}"; do with --work-size "$v" "${IN[@]}"; done
+for v in '%s' 99 0 cam1,cam1 '' 1,2,3; do with --cameras "$v" "${IN[@]}"; done
+t -- init --video "$J/cam1.mp4" "$J/cam2.mp4" "$J/cam3.mp4" --calib "$J/calib.yaml" --cameras 1,2 --out @O
+t -- init --video "$J/cam1.mp4" --calib "$J/calib.yaml" --cameras 1 --keypoints none --out @O
+t -- init --video "$J/cam1.mp4" "$J/cam2.mp4" --calib "$J/calib.yaml" --cameras 1,2 --keypoints "$B/keypoints" --out @O
+for target in "$P/foreign" "$P/file.txt" "$J" "$B/jumps-keypoints" "$B/track" "$P" "$W/o/%s%n-init" /dev/null \
+              "$J/cam1.mp4" "$W/o/new/deeper/init"; do
+  with --out "$target" "${IN[@]}"
+  [[ $target != "$B/"* && $target != "$J"* ]] && with --out "$target" "${IN[@]}" --force
+done
+if [[ $mounted -eq 1 ]]; then with --out "$W/ro/init" "${IN[@]}"; with --out "$W/small/init" "${IN[@]}"; fi
+VMEM=$NODE_VMEM
+with --keypoints detect "${IN[@]}"
+with --keypoints detect "${IN[@]}" --keypoint-model lightning --frame 3
+# track with no first pose: init runs on the first frame that shows the person.
+TI=(track --video "$J/cam1.mp4" "$J/cam2.mp4" --calib "$J/calib.yaml" --cameras 1,2 --frames 0:4
+    --optimizer pso --optimizer-options '{"particles": 4, "generations": 1}' --backend embree --no-overlays
+    --no-fit-shape --out @O)
+t -- "${TI[@]}"
+t -- "${TI[@]}" --keypoint-model lightning --skeleton "$B/walk.bvh"
+VMEM=6000000
+TI+=(--keypoints "$B/jumps-keypoints")
+t -- "${TI[@]}"
+with --keypoints none "${TI[@]}"
+for v in nan -1 1e999; do t -- "${TI[@]}" --height "$v"; done
+paths few --skeleton @P "${TI[@]}"
+for v in nan -1 1e999 0; do t -- "${TI[@]}" --lost-keypoint-residual "$v"; done
 fi
 if want trc; then
 # TRC marker files (io/trc.hpp) as eval's --estimate and --truth.

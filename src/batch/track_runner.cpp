@@ -31,9 +31,11 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
-// A warning on stderr: `track`'s, or naming the batch's sequence.
+// A warning on stderr: the command's (`track`, `init`), or naming the batch's sequence.
 void warn(const TrackJob& job, const std::string& text) {
-  std::cerr << (job.name.empty() ? "track: warning: " + text : fmt::format("hypotrack: warning: {}: {}", job.name, text)) << '\n';
+  std::cerr << (job.name.empty() ? fmt::format("{}: warning: {}", job.command, text)
+                                 : fmt::format("hypotrack: warning: {}: {}", job.name, text))
+            << '\n';
 }
 
 // How many frames of the range the videos hold (the shortest source's count).
@@ -741,6 +743,7 @@ nlohmann::json run_init(TrackJob job) {
   job.frames = FrameRange{frame, frame + 1, 1};
   job.overlays = job.overlay_png = true;
   job.init = InitialPose{};
+  job.command = "init";
   ProgressSink quiet(false);
   const TrackResult tracked = track_sequence(job, work, std::nullopt, quiet, true);
 

@@ -99,7 +99,8 @@ RunOptions run_options(const nlohmann::json& given);
 
 // One sequence to track.
 struct TrackJob : RunOptions {
-  std::string name;                            // warnings name it (a batch's sequence); empty: `track`'s
+  std::string name;                            // warnings name it (a batch's sequence); empty: `command`'s
+  std::string command = "track";               // the command a warning names outside a batch (`track`, `init`)
   std::vector<std::filesystem::path> videos;   // one per camera used, in that order
   std::filesystem::path calib;                 // OpenCV YAML, or Qualisys .qca(.txt)
   // The first pose; a skeleton without joints: found on the first frame (init/initialise.hpp),
