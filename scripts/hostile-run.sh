@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The hostile run (docs/hardening.md, "Hostile run"): some 1,400 bad invocations of every
+# The hostile run (docs/hardening.md, "Hostile run"): some 1,600 bad invocations of every
 # command and subcommand of build/hypotrack (it builds nothing), each under `timeout 60` and
 # `ulimit -v 6000000` (16000000 for the few that run MoveNet in Node), each classified: refused
 # (exit 1 or 2, one clean `hypotrack: error:` line last), accepted (exit 0, outputs free of
@@ -7,7 +7,8 @@
 # data loss (a file it did not name as its output changed, vanished or appeared) or misleading
 # (exit 0 with nan/inf/"Success", or a refusal ending in "Success"); unclean is a refusal whose
 # last line is not such a line or holds raw bytes.
-#   scripts/hostile-run.sh OUT [SECTION...]    OUT/results.tsv: one row a case; the counts on stdout
+#   scripts/hostile-run.sh OUT [SECTION...]    OUT/results.tsv: one row a case; the counts per
+#                                              section and class on stdout
 # SECTIONs (default all): paths numbers yaml json records checkpoints videos outputs interrupts
 # keypoints reproject keypoint-folders trc init. The keypoint and init sections need the
 # detector's Node packages (HYPOTRACK_KEYPOINTS=DIR: another keypoints/ folder that has them).
@@ -20,7 +21,8 @@ H=${HYPOTRACK:-$root/build/hypotrack}   # HYPOTRACK=FILE: another binary (a copy
 mkdir -p "$1" && OUT=$(cd "$1" && pwd)
 shift
 SECTIONS=" $* "
-want() { [[ $SECTIONS == "  " || $SECTIONS == *" $1 "* ]]; }
+want() { [[ $SECTIONS == "  " || $SECTIONS == *" $1 "* ]] && SECTION=$1; }   # the cases after it are SECTION's
+SECTION=base
 W=$OUT/work
 renice -n 10 $$ >/dev/null 2>&1 || true
 unmount() { for m in "$W/ro" "$W/small"; do mountpoint -q "$m" 2>/dev/null && umount "$m"; done; return 0; }
@@ -44,14 +46,16 @@ base() { "$H" "$@" >/dev/null 2>"$W/base.err" || { say "base step failed: $*"; c
 base synth --bvh "$B/walk.bvh" --frames 600:616:2 --cameras 2 --size 160x120 --empty-frames 2 --out "$B/synth"
 S=$B/synth
 VIDS=("$S/cam1.mp4" "$S/cam2.mp4")
-# Cheap track options: every track case adds them (or their hostile variant).
-TRACK=(track --video "${VIDS[@]}" --calib "$S/calib.yaml" --init-bvh "$S/truth.bvh:2" --frames 2:5 --empty-frames 2
-       --optimizer pso --optimizer-options '{"particles": 4, "generations": 1}' --work-size 40x30 --backend embree
-       --no-overlays --no-fit-shape)
+# Cheap track options: every track case adds them (or their hostile variant). No keypoint cue
+# (MoveNet's Node cannot start under the cases' address-space cap): the keypoint sections test it.
+TRACK0=(track --video "${VIDS[@]}" --calib "$S/calib.yaml" --init-bvh "$S/truth.bvh:2" --frames 2:5 --empty-frames 2
+        --optimizer pso --optimizer-options '{"particles": 4, "generations": 1}' --work-size 40x30 --backend embree
+        --no-overlays --no-fit-shape)
+TRACK=("${TRACK0[@]}" --keypoints none)
 base "${TRACK[@]}" --out "$B/track"
 cat >"$B/manifest.yaml" <<EOF
 defaults: {optimizer: pso, optimizer-options: {particles: 4, generations: 1}, backend: embree, work-size: 40x30,
-           empty-frames: 2, fit-shape: false, overlays: false, seed: 1}
+           empty-frames: 2, fit-shape: false, overlays: false, seed: 1, keypoints: none}
 sequences:
   - {name: walk, videos: [synth/cam1.mp4, synth/cam2.mp4], calib: synth/calib.yaml, init: "synth/truth.bvh:2", frames: "2:6"}
 EOF
@@ -108,7 +112,8 @@ fi
 
 # --- running and classifying one case ------------------------------------------------------------
 results=$OUT/results.tsv
-printf 'case\tcommand\texit\tclass\tlast stderr line\n' >"$results"
+printf 'case\tcommand\texit\tclass\tlast stderr line\tsection\n' >"$results"
+record_case() { printf '%s\t%s\t%s\t%s\t%s\t%s\n' "$@" "$SECTION" >>"$results"; }   # CASE COMMAND EXIT CLASS LAST
 n=0
 # The devices cases write to are part of it: a rename over /dev/full would make it a plain file.
 snapshot() { (stat -c '%n %F' /dev/null /dev/full /dev/zero; cd "$W" && find base prot \( -type f -o -type l -o -type d \) -printf '%y %p\n' | LC_ALL=C sort &&
@@ -175,7 +180,7 @@ t() {
   local class; class=$(classify "$rc" "$W/stderr" "$W/stdout" "$loss" "${outs[@]}")
   local last; last=$(tail -n 1 "$W/stderr" | one_line)
   [[ -n $loss ]] && last="changed: $(echo "$loss" | one_line)"
-  printf '%s\t%s\t%s\t%s\t%s\n' "$n" "$(shown "${envs[@]}" hypotrack "${args[@]}" | one_line)" "$rc" "$class" "$last" >>"$results"
+  record_case "$n" "$(shown "${envs[@]}" hypotrack "${args[@]}" | one_line)" "$rc" "$class" "$last"
   if [[ $class != accepted && $class != refused ]]; then
     say "case $n: $class: $(shown hypotrack "${args[@]}" | cut -c1-200)"
     say "    $last"
@@ -235,7 +240,7 @@ mkdir -p "$m" && cp -r "$S" "$m/synth"
 # man TEXT: batch over a manifest of TEXT, beside $m/synth.
 man() { printf '%s\n' "$1" >"$m/man.yaml"; t -- batch "$m/man.yaml" --out @O; }
 SEQ='{name: w, videos: [synth/cam1.mp4, synth/cam2.mp4], calib: synth/calib.yaml, init: "synth/truth.bvh:2", frames: "2:4"}'
-DEF='defaults: {optimizer: pso, optimizer-options: {particles: 4, generations: 1}, backend: embree, work-size: 40x30, empty-frames: 2, fit-shape: false, overlays: false}'
+DEF='defaults: {optimizer: pso, optimizer-options: {particles: 4, generations: 1}, backend: embree, work-size: 40x30, empty-frames: 2, fit-shape: false, overlays: false, keypoints: none}'
 if want paths; then
 # Input paths, for every command that reads a file.
 paths "" "" bvh info @P
@@ -312,7 +317,7 @@ BE=(bench --width 32 --height 32 --batch 4 --views 1 --backend embree --repeat 1
 for o in --repeat --naive-hypotheses --frame; do nums int $o "${BE[@]}"; done
 for o in --width --height --batch --views; do for v in -1 0 2147483648 1000000000; do with $o $v "${BE[@]}"; done; done
 BT=(bench --track --track-views 1 --track-size 64x48 --track-frames 2 --track-backend embree --track-optimizer pso
-    --track-optimizer-options '{"particles": 2, "generations": 1}' --track-no-fit-shape --bvh "$B/walk.bvh")
+    --track-optimizer-options '{"particles": 2, "generations": 1}' --track-no-fit-shape --track-keypoints none --bvh "$B/walk.bvh")
 for v in 0 -1 1000000000 2147483648; do with --track-frames "$v" "${BT[@]}"; with --track-views "$v" "${BT[@]}"; done
 for v in "${SIZES[@]}"; do with --track-size "$v" "${BT[@]}"; done
 for v in nan 1e308 -1; do t -- "${BT[@]}" --track-scale "$v"; t -- "${BT[@]}" --track-hypotheses "$v"; done
@@ -563,7 +568,8 @@ if want interrupts; then
 # on one output at once. Each pair is one case: its status the rerun's, a leftover temporary
 # folder or a refusing rerun counting against it.
 LONG=(track --video "${VIDS[@]}" --calib "$S/calib.yaml" --init-bvh "$S/truth.bvh:2" --frames 2: --empty-frames 2
-      --optimizer pso --optimizer-options '{"particles": 64, "generations": 8}' --work-size 80x60 --backend embree)
+      --optimizer pso --optimizer-options '{"particles": 64, "generations": 8}' --work-size 80x60 --backend embree
+      --keypoints none)
 interrupt() {   # interrupt SIGNAL DELAY ARGS...: ARGS ("@O" as in t) killed by SIGNAL after DELAY s, then rerun
   local sig=$1 delay=$2; shift 2
   local o=$W/o/int-$sig-$n a args=()
@@ -579,11 +585,11 @@ interrupt() {   # interrupt SIGNAL DELAY ARGS...: ARGS ("@O" as in t) killed by 
   local rc=$?
   # What must not stay after a caught signal: a temporary folder or file beside the output.
   if [[ $sig != KILL ]] && ls -a "$(dirname "$o")" | grep -q "^\.$(basename "$o").*tmp"; then
-    n=$((n + 1)); printf '%s\t%s\t%s\t%s\t%s\n' "$n" "$(shown kill -"$sig" hypotrack "${args[@]}" | one_line)" "$rc" "data-loss" \
-      "a temporary folder stayed after $sig" >>"$results"; say "case $n: a temporary stayed after $sig"
+    n=$((n + 1)); record_case "$n" "$(shown kill -"$sig" hypotrack "${args[@]}" | one_line)" "$rc" "data-loss" \
+      "a temporary folder stayed after $sig"; say "case $n: a temporary stayed after $sig"
   elif [[ $rc -eq 3 ]] || grep -q 'internal error' "$W/int.err"; then
-    n=$((n + 1)); printf '%s\t%s\t%s\t%s\t%s\n' "$n" "$(shown kill -"$sig" hypotrack "${args[@]}" | one_line)" "$rc" "crash" \
-      "$(tail -n 1 "$W/int.err" | one_line)" >>"$results"; say "case $n: crash on $sig"
+    n=$((n + 1)); record_case "$n" "$(shown kill -"$sig" hypotrack "${args[@]}" | one_line)" "$rc" "crash" \
+      "$(tail -n 1 "$W/int.err" | one_line)"; say "case $n: crash on $sig"
   fi
   # The rerun: --force only where the first run finished (an earlier output of the same command).
   local again=("$@"); [[ -e $o && ${args[0]} != batch ]] && again+=(--force)
@@ -608,18 +614,18 @@ concurrent() {   # two runs of ARGS on one output at once, then each checked
   n=$((n + 1))
   local class=refused; [[ $rc -eq 0 ]] && class=accepted
   [[ $rc -ge 128 || $rc -eq 3 ]] && class=crash
-  printf '%s\t%s\t%s\t%s\t%s\n' "$n" "$(shown "(concurrent)" hypotrack "${args[@]}" | one_line)" "$rc" "$class" \
-    "$(tail -n 1 "$W/conc.err" | one_line)" >>"$results"
+  record_case "$n" "$(shown "(concurrent)" hypotrack "${args[@]}" | one_line)" "$rc" "$class" \
+    "$(tail -n 1 "$W/conc.err" | one_line)"
   # Whoever won, the output must be whole: one frames.jsonl line per frame, no temporary folder.
   if [[ ${args[0]} == batch ]]; then
     t -- "${args[@]}"   # a rerun finds it done (or finishes it)
     lines=$(wc -l <"$o/walk/frames.jsonl" 2>/dev/null)
-    [[ $lines == 4 ]] || { n=$((n + 1)); printf '%s\t%s\t%s\t%s\t%s\n' "$n" "(check) $o/walk/frames.jsonl" "-" "data-loss" \
-      "frames.jsonl has ${lines:-no} lines, not 4" >>"$results"; say "concurrent batch: frames.jsonl ${lines:-missing}"; }
+    [[ $lines == 4 ]] || { n=$((n + 1)); record_case "$n" "(check) $o/walk/frames.jsonl" "-" "data-loss" \
+      "frames.jsonl has ${lines:-no} lines, not 4"; say "concurrent batch: frames.jsonl ${lines:-missing}"; }
   fi
   # The temporaries (named ".out.tmp...") of either run must be gone.
   if ls -a "$(dirname "$o")" | grep -q "^\.$(basename "$o")\..*tmp"; then
-    n=$((n + 1)); printf '%s\t%s\t%s\t%s\t%s\n' "$n" "(check) $(basename "$o")" "-" "data-loss" "a temporary stayed" >>"$results"
+    n=$((n + 1)); record_case "$n" "(check) $(basename "$o")" "-" "data-loss" "a temporary stayed"
   fi
 }
 concurrent batch "$B/manifest.yaml" --out @O
@@ -703,7 +709,7 @@ kp unreadable 'chmod 000 "$f"'
 fi
 if want keypoint-folders; then
 # track --keypoints with every hostile folder and path; --keypoint-model; the manifest's keypoints.
-TK=("${TRACK[@]}" --out @O)
+TK=("${TRACK0[@]}" --out @O)
 t -- "${TK[@]}" --keypoints "$B/keypoints"
 for d in "${KPDIRS[@]}"; do
   [[ $d == */kp-unreadable && -n $unreadable ]] && AS_NOBODY=1
@@ -866,9 +872,12 @@ fi
 
 # --- the counts --------------------------------------------------------------------------------
 echo "hostile run: $n cases ($results)"
-printf '%-12s %s\n' class cases
-for c in refused accepted crash hang blow-up data-loss misleading unclean; do
-  printf '%-12s %s\n' "$c" "$(awk -F'\t' -v c="$c" 'NR > 1 && $4 == c' "$results" | wc -l)"
-done
+# One row a section, in the order run, then all: the cases of each class.
+awk -F'\t' 'BEGIN { split("refused accepted crash hang blow-up data-loss misleading unclean", cls, " ")
+                    printf "%-17s %6s", "section", "cases"; for (c = 1; c <= 8; ++c) printf " %10s", cls[c]; print "" }
+  NR > 1 { if (!($6 in total)) order[++sections] = $6; ++total[$6]; ++count[$6, $4]; ++total["all"]; ++count["all", $4] }
+  END { order[++sections] = "all"
+        for (i = 1; i <= sections; ++i) { s = order[i]; printf "%-17s %6d", s, total[s]
+                                            for (c = 1; c <= 8; ++c) printf " %10d", count[s, cls[c]]; print "" } }' "$results"
 [[ -e /tmp/hostile-pwned ]] && { echo "hostile-run: /tmp/hostile-pwned exists: a value reached a shell"; rm -f /tmp/hostile-pwned; }
 exit 0
