@@ -172,6 +172,8 @@ void Scorer::evaluate(std::span<const double> frames, std::span<double> log_like
     t.rendered = rendered;
     // Not rendered: its own render-free terms and the worst image terms rendered in the batch,
     // which ranks it below every rendered hypothesis (their render-free terms are all higher).
+    // Added term by term, image terms first: with every hypothesis rendered the total is the
+    // plain left-to-right sum of all nine terms, bit for bit.
     t.total = (rendered ? image_sum(t) : worst_image) + t.keypoint + t.limits + t.stabiliser + t.collision;
     log_likelihood[h] = t.total;
   }
