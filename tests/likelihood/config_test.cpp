@@ -59,6 +59,8 @@ TEST(LikelihoodConfig, ReadsKeysAndRefusesBadOnes) {
   EXPECT_EQ(error_of("dynamic_wieght: 1\n"), "test.yaml:1: unknown key 'dynamic_wieght'");
   EXPECT_EQ(error_of("floor: 0.1\nappearance:\n  merge: 1\n"), "test.yaml:3: unknown key 'appearance.merge'");
   EXPECT_EQ(error_of("edge_weight: -1\n"), "test.yaml: likelihood config: edge_weight = -1 is out of range (>= 0)");
+  EXPECT_EQ(error_of("prefilter_margin: -1\n"), "test.yaml: likelihood config: prefilter_margin = -1 is out of range (>= 0)");
+  EXPECT_EQ(error_of("prefilter_margin: nan\n"), "test.yaml:1: 'prefilter_margin' must be a number");
   EXPECT_EQ(error_of("appearance:\n  update_rate: 2\n"),
             "test.yaml: likelihood config: appearance.update_rate = 2 is out of range ([0, 1])");
   EXPECT_EQ(error_of("similarity: cosine\n"), "test.yaml:1: 'similarity' must be bhattacharyya, intersection or chi2");
