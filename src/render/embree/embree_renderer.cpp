@@ -1,10 +1,9 @@
-// Embree backend. Each worker thread owns one Embree scene holding a single user geometry with
-// one primitive per body part, and casts coherent 4×4 ray packets over the item's region of
-// interest. With up to 64 parts (the body has 15) no BVH is built: per band of four rows the
-// parts' footprints give each tile its candidate parts, and the packet goes through their
-// intersection callbacks directly. Rebuilding the BVH for every (hypothesis, view) cost about
-// 7.5 µs an item, and the footprint spans already pick each tile's few candidates. Above 64
-// parts each item rebuilds the BVH and tiles go through rtcIntersect16.
+// Embree backend. With up to 64 parts (the body has 15) no BVH is built: the parts' footprints
+// give each row its spans of candidate pixels, which go through the SIMD intersection in groups
+// along the row (span_tracer.hpp). Rebuilding the BVH for every (hypothesis, view) cost about
+// 7.5 µs an item, and the footprint spans already pick each pixel's few candidates. Above 64
+// parts each worker thread's Embree scene, a single user geometry with one primitive per body
+// part, is rebuilt for every item, and coherent 4×4 ray packets go through rtcIntersect16.
 //
 // Why not Embree instances: an instance makes Embree transform the ray into part space with its
 // own inverse and operation order, so labels would differ in the last bit from the Vulkan
@@ -33,6 +32,7 @@
 #include "hypotrack/util/error.hpp"
 #include "render/cpu_reduction.hpp"
 #include "render/embree/intersect_simd.hpp"
+#include "render/embree/span_tracer.hpp"
 
 // The SIMD helpers are all inlined: no vector crosses a call (see intersect_simd.hpp).
 #pragma GCC diagnostic ignored "-Wpsabi"
@@ -43,7 +43,9 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 constexpr int kTile = 4;  // 4×4 pixels per rtcIntersect16 packet
-constexpr int kMaxBandParts = 64;   // one bit per band part in a tile's candidate mask
+using span_tracer::kMaxDirectParts;
+using simd::load;
+using simd::store;
 
 // What the user geometry's callbacks read: the current item's parts.
 struct SceneData {
@@ -92,18 +94,6 @@ void intersect_one(const RTCIntersectFunctionNArguments* args, const PrimitivePa
   if (!intersect_primitive(prim, po, pd, t_max, h)) return;
   tfar = h.t;
   record_hit(hit, N, i, part, prim.label_base + h.region, args);
-}
-
-template <typename T>
-__attribute__((always_inline)) inline T load(const void* p) {
-  T v;
-  std::memcpy(&v, p, sizeof v);
-  return v;
-}
-
-template <typename T>
-__attribute__((always_inline)) inline void store(void* p, const T& v) {
-  std::memcpy(p, &v, sizeof v);
 }
 
 // W lanes of the packet at a time through the primitive. With kFromCentre every ray starts at
@@ -221,12 +211,34 @@ RTCIntersectFunctionN pick_intersect_callback() {
   return __builtin_cpu_supports("avx2") ? intersect_callback_avx2 : intersect_callback;
 }
 
+// The span caster in 4 lanes (baseline SSE2) and in 8 (AVX2), as the callbacks.
+using TraceSpans = void (*)(const span_tracer::Job&, bool perspective);
+
+void trace_spans(const span_tracer::Job& job, bool perspective) {
+  if (perspective)
+    span_tracer::trace<4, true>(job);
+  else
+    span_tracer::trace<4, false>(job);
+}
+
+__attribute__((target("avx2"))) void trace_spans_avx2(const span_tracer::Job& job, bool perspective) {
+  if (perspective)
+    span_tracer::trace<8, true>(job);
+  else
+    span_tracer::trace<8, false>(job);
+}
+
+TraceSpans pick_trace_spans() {
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("avx2") ? trace_spans_avx2 : trace_spans;
+}
+
 // One worker's Embree scene and buffers; reused for every item the worker renders.
 struct WorkerScratch {
   RTCScene scene = nullptr;
   RTCGeometry geometry = nullptr;
   unsigned geometry_id = 0;
-  RTCIntersectFunctionN callback = nullptr;
+  TraceSpans span_caster = pick_trace_spans();
   unsigned primitive_count = 0;
   SceneData data;
   std::vector<std::uint32_t> labels;  // the item's ROI
@@ -242,8 +254,7 @@ struct WorkerScratch {
     geometry = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_USER);
     rtcSetGeometryUserData(geometry, &data);
     rtcSetGeometryBoundsFunction(geometry, bounds_callback, nullptr);
-    callback = pick_intersect_callback();
-    rtcSetGeometryIntersectFunction(geometry, callback);
+    rtcSetGeometryIntersectFunction(geometry, pick_intersect_callback());
     rtcSetGeometryBuildQuality(geometry, RTC_BUILD_QUALITY_LOW);
     geometry_id = rtcAttachGeometry(scene, geometry);
   }
@@ -254,6 +265,7 @@ struct WorkerScratch {
   WorkerScratch(const WorkerScratch&) = delete;
   WorkerScratch& operator=(const WorkerScratch&) = delete;
 
+  // Binds the item's parts to the scene and rebuilds its BVH (more than kMaxDirectParts parts).
   void bind(const PreparedBatch& prepared, const simd::PrimitiveConstants* constants, std::size_t item,
             bool perspective) {
     data.perspective = perspective;
@@ -266,7 +278,6 @@ struct WorkerScratch {
     data.primitives = prepared.primitives.data();
     data.instances = prepared.instances.data() + item * parts;
     data.boxes = prepared.boxes.data() + item * parts;
-    if (prepared.parts <= kMaxBandParts) return;   // trace_rows casts every tile directly
     rtcCommitGeometry(geometry);
     rtcCommitScene(scene);
   }
@@ -275,57 +286,10 @@ struct WorkerScratch {
 typedef float v4f __attribute__((vector_size(16)));
 typedef std::int32_t v4i __attribute__((vector_size(16)));
 
-// Pixels [x0, x1) that a part's footprint may cover in rows [v0, v1): the hull's x-extent over
-// the pixel centres of those rows, with footprint_span's margin and a little more, so a superset
-// of the union of footprint_span over the rows. x1 <= x0 when none.
-// `slopes` holds each edge's dx/dy (edge_slopes), so a band needs no division.
-void footprint_band_span(const Footprint& footprint, const float* slopes, int v0, int v1, int& x0, int& x1) {
-  const float ya = static_cast<float>(v0) + 0.5f, yb = static_cast<float>(v1 - 1) + 0.5f;
-  float lo = 3.0e38f, hi = -3.0e38f;
-  for (int k = 0; k < 8; ++k) {
-    const float ax = footprint.xy[2 * k], ay = footprint.xy[2 * k + 1];
-    const float bx = footprint.xy[(2 * k + 2) % 16], by = footprint.xy[(2 * k + 3) % 16];
-    const float e0 = std::min(ay, by), e1 = std::max(ay, by);
-    if (e1 < ya || yb < e0) continue;
-    if (ay == by) {
-      lo = std::min({lo, ax, bx});
-      hi = std::max({hi, ax, bx});
-      continue;
-    }
-    for (const float y : {std::max(ya, e0), std::min(yb, e1)}) {
-      const float x = ax + (y - ay) * slopes[k];
-      lo = std::min(lo, x);
-      hi = std::max(hi, x);
-    }
-  }
-  // Pixel u may be covered when lo <= u + 0.5 <= hi, widened like footprint_span by kSpanMargin
-  // and by kSlack more for the rounding of the interpolation (here and at the other rows than
-  // the band's ends).
-  constexpr float kFar = 16777216.0f, kSlack = 1.0f / 64.0f;
-  x0 = lo <= hi ? static_cast<int>(std::ceil(std::clamp(lo - 0.5f - kSpanMargin - kSlack, -kFar, kFar))) : 0;
-  x1 = lo <= hi ? static_cast<int>(std::floor(std::clamp(hi - 0.5f + kSpanMargin + kSlack, -kFar, kFar))) + 1 : 0;
-}
-
-void edge_slopes(const Footprint& footprint, float* slopes) {
-  for (int k = 0; k < 8; ++k) {
-    const float ay = footprint.xy[2 * k + 1], by = footprint.xy[(2 * k + 3) % 16];
-    slopes[k] = ay == by ? 0.0f : (footprint.xy[(2 * k + 2) % 16] - footprint.xy[2 * k]) / (by - ay);
-  }
-}
-
-// Whether all 16 lanes' tfar are below z.
-inline bool nearer_than(const float* tfar, float z) {
-  v4i below = load<v4f>(tfar) < z;
-  for (int i = 4; i < 16; i += 4) below &= load<v4f>(tfar + i) < z;
-  return _mm_movemask_ps(reinterpret_cast<__m128>(below)) == 0xF;
-}
-
-// Casts the rays of ROI rows [row0, row1) into the item's label/depth buffers. Pixel ray
-// coordinates come from per-column and per-row tables (pixel_ray's formula, evaluated once per
-// column and row). Per band of 4 rows each part's footprint gives the columns it may cover:
-// tiles that meet no part are background without tracing, the others go through the callbacks
-// of the parts they meet, in any order: the callback's hit rule (nearest, then lowest part) is
-// order-independent, so the result is what Embree's traversal would report.
+// Casts the rays of ROI rows [row0, row1) through the item's BVH into its label/depth buffers,
+// in 4×4 packets. Pixel ray coordinates come from per-column and per-row tables (pixel_ray's
+// formula, evaluated once per column and row). Tiles that meet no part's bounds are background
+// without tracing.
 void trace_rows(const WorkerScratch& w, const PreparedBatch& prepared, std::size_t item, const ViewParams& view,
                 const Roi& roi, int row0, int row1, const float* xs, const float* ys, std::uint32_t* labels,
                 float* depth) {
@@ -345,128 +309,49 @@ void trace_rows(const WorkerScratch& w, const PreparedBatch& prepared, std::size
     packet.ray.id[i] = static_cast<unsigned>(i);
     packet.ray.flags[i] = 0;
   }
-  RTCIntersectFunctionNArguments direct{};
-  direct.valid = valid;
-  direct.geometryUserPtr = const_cast<SceneData*>(&w.data);
-  direct.context = &context;
-  direct.rayhit = reinterpret_cast<RTCRayHitN*>(&packet);
-  direct.N = 16;
-  direct.geomID = w.geometry_id;
   float* ray_x = ortho ? packet.ray.org_x : packet.ray.dir_x;
   float* ray_y = ortho ? packet.ray.org_y : packet.ray.dir_y;
   const PartInstance* parts = prepared.instances.data() + item * prepared.parts;
-  const Footprint* footprints = prepared.footprints.data() + item * prepared.parts;
-  const CameraBox* boxes = prepared.boxes.data() + item * prepared.parts;
   const int aw = roi.width();
-  // The parts whose footprints meet the current band of rows, and their columns there (all
-  // parts by their bounds when there are too many).
-  std::array<std::uint16_t, kMaxBandParts> band;
-  std::array<std::int32_t, kMaxBandParts> band_x0, band_x1;
-  const bool use_band = prepared.parts <= kMaxBandParts;
-  std::array<std::array<float, 8>, kMaxBandParts> slopes;
-  if (use_band)
-    for (int p = 0; p < prepared.parts; ++p)
-      if (parts[p].x0 < parts[p].x1) edge_slopes(footprints[p], slopes[p].data());
-  // Per tile of the band, bit k set when band part k meets it: bits in ascending order are the
-  // tile's candidates nearest first.
-  std::vector<std::uint64_t> tile_masks(use_band ? static_cast<std::size_t>((aw + kTile - 1) / kTile) : 0);
   for (int ty = row0; ty < row1; ty += kTile) {
     const int ny = std::min(kTile, row1 - ty);
-    int band_size = 0;
-    if (use_band)
-      for (int p = 0; p < prepared.parts; ++p) {
-        if (!(parts[p].y0 < ty + ny && ty < parts[p].y1 && parts[p].x0 < parts[p].x1)) continue;
-        int x0, x1;
-        footprint_band_span(footprints[p], slopes[p].data(), ty, ty + ny, x0, x1);
-        x0 = std::max(x0, static_cast<int>(parts[p].x0));
-        x1 = std::min(x1, static_cast<int>(parts[p].x1));
-        if (x1 <= x0) continue;
-        // Kept in ascending order of the parts' nearest camera depth (insertion).
-        int k = band_size++;
-        for (; k > 0 && boxes[p].lo[2] < boxes[band[k - 1]].lo[2]; --k) {
-          band_x0[k] = band_x0[k - 1];
-          band_x1[k] = band_x1[k - 1];
-          band[k] = band[k - 1];
-        }
-        band_x0[k] = x0;
-        band_x1[k] = x1;
-        band[k] = static_cast<std::uint16_t>(p);
-      }
-    if (use_band) {
-      std::fill(tile_masks.begin(), tile_masks.end(), 0u);
-      for (int k = 0; k < band_size; ++k)
-        for (int t = (band_x0[k] - roi.x0) / kTile; t <= (band_x1[k] - 1 - roi.x0) / kTile; ++t)
-          tile_masks[t] |= std::uint64_t{1} << k;
-    }
     for (int tx = roi.x0; tx < roi.x1; tx += kTile) {
       const int nx = std::min(kTile, roi.x1 - tx);
-      const std::uint64_t candidates = use_band ? tile_masks[(tx - roi.x0) / kTile] : 0;
-      bool traced = candidates != 0;
-      if (!use_band)
-        for (int p = 0; p < prepared.parts && !traced; ++p)
-          traced = parts[p].x0 < tx + nx && tx < parts[p].x1 && parts[p].y0 < ty + ny && ty < parts[p].y1;
+      bool traced = false;
+      for (int p = 0; p < prepared.parts && !traced; ++p)
+        traced = parts[p].x0 < tx + nx && tx < parts[p].x1 && parts[p].y0 < ty + ny && ty < parts[p].y1;
       if (!traced) {
         for (int j = 0; j < ny; ++j) {
           const std::size_t at = static_cast<std::size_t>(ty + j - roi.y0) * aw + (tx - roi.x0);
-          if (nx == kTile) {
-            store(labels + at, v4i{});
-            store(depth + at, v4f{});
-          } else {
-            std::fill_n(labels + at, nx, kBackgroundLabel);
-            std::fill_n(depth + at, nx, 0.0f);
-          }
+          std::fill_n(labels + at, nx, kBackgroundLabel);
+          std::fill_n(depth + at, nx, 0.0f);
         }
         continue;
       }
       v4f tile_x;
       for (int c = 0; c < kTile; ++c)
         tile_x[c] = xs[std::min(c, nx - 1) + tx - roi.x0];   // lanes past the edge repeat it, invalid
-      const bool full = nx == kTile && ny == kTile;
       for (int cy = 0; cy < kTile; ++cy) {
         const int i = cy * kTile;
         store(ray_x + i, tile_x);
         store(ray_y + i, ys[std::min(cy, ny - 1) + ty - roi.y0] - v4f{});
         store(packet.hit.geomID + i, v4i{} - 1);
         store(packet.hit.u + i, v4f{});   // label bits 0: background
-        if (full) {
-          store(packet.ray.tfar + i, std::numeric_limits<float>::infinity() - v4f{});
-          store(valid + i, v4i{} - 1);
-        } else {
-          // Lanes off the tile: invalid, and tfar 0 so they never keep a part from being skipped.
-          for (int cx = 0; cx < kTile; ++cx) {
-            const bool in = cx < nx && cy < ny;
-            valid[i + cx] = in ? -1 : 0;
-            packet.ray.tfar[i + cx] = in ? std::numeric_limits<float>::infinity() : 0.0f;
-          }
+        for (int cx = 0; cx < kTile; ++cx) {
+          const bool in = cx < nx && cy < ny;
+          valid[i + cx] = in ? -1 : 0;
+          packet.ray.tfar[i + cx] = in ? std::numeric_limits<float>::infinity() : 0.0f;
         }
       }
-      if (use_band) {
-        // Nearest parts first; once every lane has a hit nearer than a part's nearest camera
-        // depth (its box, conservative for every hit: Embree's traversal culled by the same boxes
-        // and tfar), that part and the farther ones cannot change the tile: on equal t a part
-        // could still win, so only strictly nearer hits stop.
-        for (std::uint64_t bits = candidates; bits != 0; bits &= bits - 1) {
-          const std::uint16_t p = band[std::countr_zero(bits)];
-          if (bits != candidates && nearer_than(packet.ray.tfar, boxes[p].lo[2])) break;
-          direct.primID = p;
-          w.callback(&direct);
-        }
-      } else {
-        rtcIntersect16(valid, w.scene, &context, &packet);
-      }
+      rtcIntersect16(valid, w.scene, &context, &packet);
       for (int cy = 0; cy < ny; ++cy) {
         const std::size_t row = static_cast<std::size_t>(ty + cy - roi.y0) * aw + (tx - roi.x0);
         const int i = cy * kTile;
         const v4i hit = load<v4i>(packet.hit.geomID + i) != static_cast<std::int32_t>(RTC_INVALID_GEOMETRY_ID);
         const v4i label = hit & load<v4i>(packet.hit.u + i);
         const v4i t = hit & load<v4i>(packet.ray.tfar + i);   // depth 0 for background
-        if (nx == kTile) {
-          store(labels + row, label);
-          store(depth + row, t);
-        } else {
-          std::memcpy(labels + row, &label, sizeof(std::uint32_t) * nx);
-          std::memcpy(depth + row, &t, sizeof(float) * nx);
-        }
+        std::memcpy(labels + row, &label, sizeof(std::uint32_t) * nx);
+        std::memcpy(depth + row, &t, sizeof(float) * nx);
       }
     }
   }
@@ -533,20 +418,28 @@ private:
     }
     if (area > 0) {
       const ViewParams& view = prepared_.view(v);
-      w.bind(prepared_, constants_.data(), item, view.orthographic == 0);
+      const bool perspective = view.orthographic == 0;
+      const bool direct = prepared_.parts <= kMaxDirectParts;
+      if (!direct) w.bind(prepared_, constants_.data(), item, perspective);
       w.xs.resize(static_cast<std::size_t>(roi.width()));
       w.ys.resize(static_cast<std::size_t>(roi.height()));
       for (int x = roi.x0; x < roi.x1; ++x) w.xs[x - roi.x0] = (static_cast<float>(x) * view.scale_x) + view.offset_x;
       for (int y = roi.y0; y < roi.y1; ++y) w.ys[y - roi.y0] = (static_cast<float>(y) * view.scale_y) + view.offset_y;
       const auto trace = [&](int y0, int y1) {
-        trace_rows(w, prepared_, item, view, roi, y0, y1, w.xs.data(), w.ys.data(), w.labels.data(),
-                   w.depth.data());
+        if (direct)
+          w.span_caster({&prepared_, constants_.data(), item, roi, y0, y1, w.xs.data(), w.ys.data(), w.labels.data(),
+                         w.depth.data()},
+                        perspective);
+        else
+          trace_rows(w, prepared_, item, view, roi, y0, y1, w.xs.data(), w.ys.data(), w.labels.data(),
+                     w.depth.data());
       };
       if (parallel_rows) {
-        const int bands = (roi.height() + kTile - 1) / kTile;
+        const int rows = direct ? span_tracer::kBand : kTile;
+        const int bands = (roi.height() + rows - 1) / rows;
         tbb::parallel_for(0, bands, [&](int band) {
-          const int y0 = roi.y0 + band * kTile;
-          trace(y0, std::min(y0 + kTile, roi.y1));
+          const int y0 = roi.y0 + band * rows;
+          trace(y0, std::min(y0 + rows, roi.y1));
         });
       } else {
         trace(roi.y0, roi.y1);

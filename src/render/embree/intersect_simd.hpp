@@ -23,6 +23,19 @@ namespace hypotrack::simd {
 
 #define HT_INLINE __attribute__((always_inline)) inline
 
+// Unaligned vector loads and stores.
+template <typename T>
+HT_INLINE T load(const void* p) {
+  T v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+
+template <typename T>
+HT_INLINE void store(void* p, const T& v) {
+  std::memcpy(p, &v, sizeof v);
+}
+
 // Clang checks a builtin's target feature where it is written, not where it is inlined, so it
 // refuses the raw AVX builtins below; it takes the SSE path, which gives the same bits.
 #if defined(__clang__)
