@@ -16,7 +16,6 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
-#include <array>
 #include <atomic>
 #include <bit>
 #include <chrono>
