@@ -129,7 +129,6 @@ void BackgroundModel::initialise(std::span<const cv::Mat> frames, BackgroundInit
   mean_.create(size, CV_32FC3);
   var_.create(size, CV_32FC3);
   const int frames_n = static_cast<int>(feats.size());
-  const int enough = std::max(3, (frames_n + 2) / 3);
   std::vector<float> values(frames_n), deviations(frames_n);
   for (int y = 0; y < size.height; ++y)
     for (int x = 0; x < size.width; ++x)
@@ -140,7 +139,7 @@ void BackgroundModel::initialise(std::span<const cv::Mat> frames, BackgroundInit
         if (!person.empty())
           for (int i = 0; i < frames_n; ++i)
             if (person[static_cast<std::size_t>(i)].at<std::uint8_t>(y, x) == 0) values[n++] = feats[i].at<cv::Vec3f>(y, x)[c];
-        const bool unknown = !person.empty() && n < enough;
+        const bool unknown = !person.empty() && n < kMinFramesSeen;
         if (person.empty() || unknown) {
           n = frames_n;
           for (int i = 0; i < n; ++i) values[i] = feats[i].at<cv::Vec3f>(y, x)[c];

@@ -127,10 +127,18 @@ TEST(BackgroundModel, MedianInitialisationIgnoresAPersonWhoMoves) {
 TEST(BackgroundModel, MasksOfAStandingPersonLeaveTheirPixelsUnknownAndTheRestTheScene) {
   const cv::Mat scene = textured_scene(80, 60, 11);
   const cv::Rect standing(30, 10, 10, 40);   // the body, still in every frame
+  // A hand held out in the first 12 of 15 frames (3 show the scene behind it: enough), a knee in
+  // the first 13 (2 show it: too few).
+  const cv::Rect hand(60, 5, 6, 6), knee(60, 40, 6, 6);
   std::vector<cv::Mat> frames, masks;
-  for (int i = 0; i < 9; ++i) {
+  for (int i = 0; i < 15; ++i) {
     cv::Mat f = scene.clone(), m = cv::Mat::zeros(scene.size(), CV_8U);
     cv::rectangle(f, standing, cv::Scalar(200, 30, 30), cv::FILLED);
+    for (const auto& [part, frames_in] : {std::pair{hand, 12}, std::pair{knee, 13}})
+      if (i < frames_in) {
+        cv::rectangle(f, part, cv::Scalar(30, 200, 30), cv::FILLED);
+        cv::rectangle(m, part, cv::Scalar(255), cv::FILLED);
+      }
     const cv::Rect arm(8 * i, 20, 18, 5);   // an arm that sweeps over the scene, on each pixel in 3 frames at most
     cv::rectangle(f, arm, cv::Scalar(30, 30, 200), cv::FILLED);
     cv::rectangle(m, standing, cv::Scalar(255), cv::FILLED);
@@ -144,7 +152,11 @@ TEST(BackgroundModel, MasksOfAStandingPersonLeaveTheirPixelsUnknownAndTheRestThe
 
   const cv::Mat unknown = masked.unknown_mask();
   EXPECT_EQ(cv::countNonZero(unknown(standing)), standing.area());
-  EXPECT_EQ(cv::countNonZero(unknown), standing.area()) << "only where the person never left";
+  EXPECT_EQ(cv::countNonZero(unknown(knee)), knee.area()) << "seen uncovered in 2 frames only";
+  EXPECT_EQ(cv::countNonZero(unknown), standing.area() + knee.area()) << "only where the person (almost) never left";
+  cv::Mat hand_error;
+  cv::absdiff(masked.background_image()(hand), scene(hand), hand_error);
+  EXPECT_LT(cv::mean(hand_error)[0], 1.0) << "the scene behind the hand, from the 3 frames that show it";
 
   // The next frame with the person gone: the plain median calls the body's place foreground;
   // with the masks it is p_f ½ there (unknown), and the arm's sweep is background in both.
@@ -159,7 +171,7 @@ TEST(BackgroundModel, MasksOfAStandingPersonLeaveTheirPixelsUnknownAndTheRestThe
   cv::Mat again;
   masked.apply(empty, again, mask, 0.5);   // a fast learning rate learns nothing where it is unknown
   EXPECT_EQ(cv::mean(again(standing))[0], 128.0);
-  EXPECT_EQ(cv::countNonZero(masked.unknown_mask()), standing.area());
+  EXPECT_EQ(cv::countNonZero(masked.unknown_mask()), standing.area() + knee.area());
 
   // Masks must match the frames.
   EXPECT_THROW(masked.initialise(frames, BackgroundInit::Median, std::span(masks).first(3)), Error);

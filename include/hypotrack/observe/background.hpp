@@ -28,6 +28,10 @@ class BackgroundModel {
 public:
   explicit BackgroundModel(const BackgroundOptions& options = {});
   static constexpr float kUnknownVariance = -1.0f;
+  // With person masks, a pixel's scene is its median over the frames that show it uncovered, and
+  // 3 such frames are enough: requiring a third of the frames instead left the limbs' sweep of a
+  // dancer who moves little unknown, and tracks lost much of their accuracy (docs/init.md).
+  static constexpr int kMinFramesSeen = 3;
   const BackgroundOptions& options() const { return options_; }
   bool initialised() const { return !mean_.empty(); }
   cv::Size size() const { return mean_.size(); }
@@ -36,9 +40,9 @@ public:
   // Median takes the per-pixel temporal median (robust to a person who is always in view) and the
   // median absolute deviation for σ. `person` (Median only; empty, or one CV_8U mask per frame,
   // non-zero where the person may be) leaves those pixels out: each pixel's median is over the
-  // frames where it is not the person, where at least a third of them (and 3) are; a pixel the
-  // person covers in more is unknown: p_f ½ (the cues learn nothing from it) and never updated
-  // (stored as variance kUnknownVariance). Throws Error for no frames or mixed sizes.
+  // frames where it is not the person, where at least kMinFramesSeen are; a pixel the person
+  // covers in more is unknown: p_f ½ (the cues learn nothing from it) and never updated (stored
+  // as variance kUnknownVariance). Throws Error for no frames or mixed sizes.
   void initialise(std::span<const cv::Mat> frames, BackgroundInit mode, std::span<const cv::Mat> person = {});
   // p_f (CV_8U, foreground probability × 255) and mask (CV_8U, 0/255) of one frame; then updates
   // the model where mask is 0 with `learning_rate` (< 0: options().learning_rate; 0: no update).
