@@ -3,7 +3,7 @@
 # normal build. Usage: scripts/sanitize.sh [asan|tsan|all] [extra ctest args...]
 #   asan  the whole suite under AddressSanitizer + LeakSanitizer + UBSan (build-asan/;
 #         Vulkan on lavapipe with the validation layer on, as in the normal suite)
-#   tsan  the threaded parts (Embree tile workers, CPU reductions, batch workers (--jobs), the
+#   tsan  the threaded parts (Embree workers, CPU reductions, batch workers (--jobs), the
 #         CLI commands that drive them, synth's TBB loops) under ThreadSanitizer (build-tsan/),
 #         with Debian's oneTBB source built instrumented (build-tsan/onetbb/) loaded in place
 # Each prints ctest's summary and the wall time; any sanitizer report fails its test.
