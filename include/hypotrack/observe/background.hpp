@@ -40,9 +40,9 @@ public:
   // Median takes the per-pixel temporal median (robust to a person who is always in view) and the
   // median absolute deviation for σ. `person` (Median only; empty, or one CV_8U mask per frame,
   // non-zero where the person may be) leaves those pixels out: each pixel's median is over the
-  // frames where it is not the person, where at least kMinFramesSeen are; a pixel the person
-  // covers in more is unknown: p_f ½ (the cues learn nothing from it) and never updated (stored
-  // as variance kUnknownVariance). Throws Error for no frames or mixed sizes.
+  // frames where it is not the person, where at least kMinFramesSeen are; a pixel that fewer
+  // frames show uncovered is unknown: p_f ½ (the cues learn nothing from it) and never updated
+  // (stored as variance kUnknownVariance). Throws Error for no frames or mixed sizes.
   void initialise(std::span<const cv::Mat> frames, BackgroundInit mode, std::span<const cv::Mat> person = {});
   // p_f (CV_8U, foreground probability × 255) and mask (CV_8U, 0/255) of one frame; then updates
   // the model where mask is 0 with `learning_rate` (< 0: options().learning_rate; 0: no update).
