@@ -107,7 +107,6 @@ __attribute__((always_inline)) inline void intersect_lanes(const RTCIntersectFun
   const unsigned N = args->N, part = args->primID;
   RTCRayN* ray = RTCRayHitN_RayN(args->rayhit, N);
   RTCHitN* hit = RTCRayHitN_HitN(args->rayhit, N);
-  const vf inf = S::splat(std::numeric_limits<float>::infinity());
   float centre[3];
   for (int r = 0; r < 3; ++r) {
     const float* row = m + 4 * r;
@@ -123,16 +122,11 @@ __attribute__((always_inline)) inline void intersect_lanes(const RTCIntersectFun
     const vf tfar = load<vf>(&RTCRayN_tfar(ray, N, g));
     const vi geom = load<vi>(&RTCHitN_geomID(hit, N, g));
     const vi prim_ids = load<vi>(&RTCHitN_primID(hit, N, g));
-    // nextafter(tfar, +inf) where this part wins a tie (tfar is positive or inf).
     const vi tie_wins = (geom != S::splati(-1)) & (S::splati(static_cast<std::int32_t>(part)) < prim_ids);
-    const vf next = S::sel(tfar == inf, tfar, reinterpret_cast<vf>(reinterpret_cast<vi>(tfar) + 1));
-    const vf t_max = S::sel(tie_wins, next, tfar);
+    const vf t_max = S::hit_limit(tfar, tie_wins);
     vf po[3], pd[3];
-    for (int r = 0; r < 3; ++r) {   // ray_to_part, lane by lane the same operations
-      const float* row = m + 4 * r;
-      po[r] = (((row[0] * o[0]) + (row[1] * o[1])) + (row[2] * o[2])) + row[3];
-      pd[r] = ((row[0] * d[0]) + (row[1] * d[1])) + (row[2] * d[2]);
-    }
+    S::point_to_part(m, o, po);
+    S::direction_to_part(m, d, pd);
     vf t;
     vi region;
     vi found;

@@ -9,6 +9,7 @@
 
 #include <cstdint>
 #include <cstring>
+#include <limits>
 
 #include "hypotrack/render/primitive_intersect.hpp"
 
@@ -194,6 +195,28 @@ struct Lanes {
   // A scalar as a vector, bit for bit (x − 0 keeps −0, unlike x + 0).
   static HT_INLINE vf vec(float x) { return splat(x); }
   static HT_INLINE vf vec(vf x) { return x; }
+
+  // The t a part's hit must beat in each lane: tfar (positive or inf), or nextafter(tfar, +inf)
+  // where the part wins a tie (on equal t the lower part wins).
+  static HT_INLINE vf hit_limit(vf tfar, vi tie_wins) {
+    const vf inf = splat(std::numeric_limits<float>::infinity());
+    const vf next = sel(tfar == inf, tfar, reinterpret_cast<vf>(reinterpret_cast<vi>(tfar) + 1));
+    return sel(tie_wins, next, tfar);
+  }
+  // ray_to_part lane by lane, the same operations: a camera-space point and direction into part
+  // space by the part's camera_to_part rows `m`.
+  static HT_INLINE void point_to_part(const float* m, const vf o[3], vf po[3]) {
+    for (int r = 0; r < 3; ++r) {
+      const float* row = m + 4 * r;
+      po[r] = (((row[0] * o[0]) + (row[1] * o[1])) + (row[2] * o[2])) + row[3];
+    }
+  }
+  static HT_INLINE void direction_to_part(const float* m, const vf d[3], vf pd[3]) {
+    for (int r = 0; r < 3; ++r) {
+      const float* row = m + 4 * r;
+      pd[r] = ((row[0] * d[0]) + (row[1] * d[1])) + (row[2] * d[2]);
+    }
+  }
 
   // Lanes in `active` are intersected; returns the mask of lanes hit, with t and region set there.
   // The origin is per lane (O = vf) or shared by every lane (O = float, e.g. the camera centre of

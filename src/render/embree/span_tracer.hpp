@@ -97,13 +97,10 @@ HT_INLINE void shade(const PrimitiveParams& prim, const simd::PrimitiveConstants
   const vi hit = label != S::splati(0);   // background: label 0, depth 0
   // Every pixel nearer than anything of this part: it cannot change them.
   if (S::bits(~active | (hit & (t_now < S::splat(z_near)))) == (1u << W) - 1) return;
-  const vf inf = S::splat(std::numeric_limits<float>::infinity());
-  const vf tfar = S::sel(hit, t_now, inf);
-  // nextafter(tfar, +inf) where this part wins a tie: a hit of a higher part (label >> 16 is
-  // part + 1, below 2^15 here).
+  const vf tfar = S::sel(hit, t_now, S::splat(std::numeric_limits<float>::infinity()));
+  // This part wins a tie against a hit of a higher part (label >> 16 is part + 1, below 2^15 here).
   const vi tie_wins = hit & (S::splati(label_part) < (label >> 16));
-  const vf next = S::sel(tfar == inf, tfar, reinterpret_cast<vf>(reinterpret_cast<vi>(tfar) + 1));
-  const vf t_max = S::sel(tie_wins, next, tfar);
+  const vf t_max = S::hit_limit(tfar, tie_wins);
   const vf x = simd::load<vf>(xs);
   vf pd[3];
   vf t;
@@ -111,20 +108,14 @@ HT_INLINE void shade(const PrimitiveParams& prim, const simd::PrimitiveConstants
   vi found;
   if constexpr (kPerspective) {
     const vf d[3] = {x, S::splat(y), S::splat(1.0f)};
-    for (int r = 0; r < 3; ++r) {   // ray_to_part, lane by lane the same operations
-      const float* row = m + 4 * r;
-      pd[r] = ((row[0] * d[0]) + (row[1] * d[1])) + (row[2] * d[2]);
-    }
+    S::direction_to_part(m, d, pd);
     found = S::intersect(prim, pc, centre, pd, t_max, active, t, region);
   } else {
     const vf o[3] = {x, S::splat(y), S::splat(0.0f)};
     const vf d[3] = {S::splat(0.0f), S::splat(0.0f), S::splat(1.0f)};
     vf po[3];
-    for (int r = 0; r < 3; ++r) {
-      const float* row = m + 4 * r;
-      po[r] = (((row[0] * o[0]) + (row[1] * o[1])) + (row[2] * o[2])) + row[3];
-      pd[r] = ((row[0] * d[0]) + (row[1] * d[1])) + (row[2] * d[2]);
-    }
+    S::point_to_part(m, o, po);
+    S::direction_to_part(m, d, pd);
     found = S::intersect(prim, pc, po, pd, t_max, active, t, region);
   }
   if (!S::any(found)) return;
