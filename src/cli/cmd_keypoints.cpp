@@ -10,6 +10,7 @@
 #include <numeric>
 #include <opencv2/videoio.hpp>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "cli/command.hpp"
@@ -25,6 +26,10 @@ namespace hypotrack::cli {
 namespace {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
+
+// A run of frames shorter than this is not split off: its first frame's whole-image pass (and
+// refinement) would cost about what running beside the others saves.
+constexpr int kMinChainFrames = 4;
 
 struct KeypointsCommandOptions {
   std::vector<std::string> videos;
@@ -93,40 +98,78 @@ const CommandRegistrar keypoints_registrar(72, [](CLI::App& app) {
       const int count = probe_video(video).frame_count;
       length = length < 0 ? count : std::min(length, count);
     }
-    const int total = static_cast<int>(frame_indices(range, length, videos.front().string()).size());
+    const std::vector<int> indices = frame_indices(range, length, videos.front().string());
+    const int total = static_cast<int>(indices.size());
+    const int V = static_cast<int>(videos.size());
+    // With fewer views than cores, each view's frames go as `chains` consecutive runs detected
+    // side by side (one view's frames cannot: each crop comes from the frame before). Each run
+    // starts as the clip does, from the whole image. The overlays are written in frame order,
+    // so they keep one run.
+    const int cores = std::clamp(static_cast<int>(std::thread::hardware_concurrency()), 1, kMaxDetectorProcesses);
+    const int chains = o->overlay ? 1 : std::clamp(std::min(cores / V, total / kMinChainFrames), 1, cores);
     // The output is checked before Node starts: an existing folder is refused at once.
     OutputFolder folder(o->out, "keypoints", o->force);
     const auto start = Clock::now();
-    options.views = static_cast<int>(videos.size());
+    options.views = V * chains;
     KeypointDetector detector(options);
     const double startup_s = seconds_since(start);
-
-    const int V = static_cast<int>(videos.size());
     for (int v = 1; v <= V; ++v) create_output_folder(openpose_json_path(folder.path(), v, 0).parent_path());
-    KeypointFollower follower(detector, std::vector<std::optional<CropSquare>>(static_cast<std::size_t>(V)));
-    MultiViewReader reader(videos, range);
+    // Chain c: the frames [c·total/chains, (c+1)·total/chains) of the range, views c·V … c·V + V − 1 of the follower.
+    struct Chain {
+      std::unique_ptr<MultiViewReader> reader;
+      std::vector<cv::Mat> frames, next;
+      int index = 0, next_index = 0;
+      bool more = false, next_more = false;
+    };
+    std::vector<Chain> runs(static_cast<std::size_t>(chains));
+    for (int c = 0; c < chains; ++c) {
+      const int first = indices[static_cast<std::size_t>(c * total / chains)];
+      const int last = indices[static_cast<std::size_t>((c + 1) * total / chains - 1)];
+      Chain& run = runs[static_cast<std::size_t>(c)];
+      run.reader = std::make_unique<MultiViewReader>(videos, FrameRange{first, last + 1, range.step});
+      run.more = run.reader->read(run.frames, run.index);
+    }
+    KeypointFollower follower(detector, std::vector<std::optional<CropSquare>>(static_cast<std::size_t>(V * chains)));
     std::optional<Overlays> overlays;
-    if (o->overlay) overlays.emplace(folder.path(), reader);
+    if (o->overlay) overlays.emplace(folder.path(), *runs.front().reader);
     ProgressBar bar(!o->json, total, "keypoints");
     std::vector<double> confidence(kCocoKeypointCount, 0.0);
-    std::vector<cv::Mat> frames, next;
-    int index = 0, next_index = 0, done = 0;
+    std::vector<cv::Mat> batch(static_cast<std::size_t>(V * chains));
+    int done = 0;
     const auto loop_start = Clock::now();
-    for (bool more = reader.read(frames, index); more;) {
+    const auto any_more = [&] { return std::any_of(runs.begin(), runs.end(), [](const Chain& r) { return r.more; }); };
+    while (any_more()) {
       TempFolder::throw_if_interrupted();
-      // The next frame decodes on another core while Node runs on this one.
-      std::future<bool> ahead = std::async(std::launch::async, [&] { return reader.read(next, next_index); });
-      const std::vector<KeypointSet> found = follower.next(frames);
-      for (int v = 0; v < V; ++v) {
-        const KeypointSet& k = found[static_cast<std::size_t>(v)];
-        for (int i = 0; i < kCocoKeypointCount; ++i) confidence[static_cast<std::size_t>(i)] += k[static_cast<std::size_t>(i)].confidence;
-        write_openpose_json(openpose_json_path(folder.path(), v + 1, index), std::span<const KeypointSet>(&k, 1));
-        if (overlays) overlays->write(v, frames[static_cast<std::size_t>(v)], k);
+      // The next frames decode on another core while Node runs.
+      std::future<void> ahead = std::async(std::launch::async, [&] {
+        for (Chain& r : runs)
+          if (r.more) r.next_more = r.reader->read(r.next, r.next_index);
+      });
+      for (int c = 0; c < chains; ++c)
+        for (int v = 0; v < V; ++v) {
+          const Chain& r = runs[static_cast<std::size_t>(c)];
+          batch[static_cast<std::size_t>(c * V + v)] = r.more ? r.frames[static_cast<std::size_t>(v)] : cv::Mat();
+        }
+      const std::vector<KeypointSet> found = follower.next(batch);
+      for (int c = 0; c < chains; ++c) {
+        const Chain& r = runs[static_cast<std::size_t>(c)];
+        if (!r.more) continue;
+        for (int v = 0; v < V; ++v) {
+          const KeypointSet& k = found[static_cast<std::size_t>(c * V + v)];
+          for (int i = 0; i < kCocoKeypointCount; ++i) confidence[static_cast<std::size_t>(i)] += k[static_cast<std::size_t>(i)].confidence;
+          write_openpose_json(openpose_json_path(folder.path(), v + 1, r.index), std::span<const KeypointSet>(&k, 1));
+          if (overlays) overlays->write(v, r.frames[static_cast<std::size_t>(v)], k);
+        }
+        ++done;
       }
-      bar.update(++done, index, seconds_since(loop_start), -1);
-      more = ahead.get();
-      std::swap(frames, next);
-      index = next_index;
+      bar.update(done, runs.front().index, seconds_since(loop_start), -1);
+      ahead.get();
+      for (Chain& r : runs) {
+        if (!r.more) continue;
+        std::swap(r.frames, r.next);
+        r.index = r.next_index;
+        r.more = r.next_more;
+      }
     }
     const double loop_s = seconds_since(loop_start);
     bar.end();
@@ -150,6 +193,7 @@ const CommandRegistrar keypoints_registrar(72, [](CLI::App& app) {
         {"view_frames", view_frames},
         {"inferences", detector.inferences()},
         {"processes", detector.processes()},
+        {"chains", chains},
         {"startup_s", startup_s},
         {"ms_per_view_frame", 1000.0 * loop_s / view_frames},
         {"view_frames_per_second", view_frames / loop_s},

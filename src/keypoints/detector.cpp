@@ -269,9 +269,24 @@ KeypointSet KeypointDetector::detect(const cv::Mat& bgr, const std::optional<Cro
 }
 
 std::vector<KeypointSet> KeypointFollower::next(std::span<const cv::Mat> frames, std::span<const cv::Mat> foregrounds) {
-  CV_Assert(frames.size() == crops_.size());
-  std::vector<KeypointSet> found = detector_->detect(frames, crops_, foregrounds);
-  for (std::size_t v = 0; v < frames.size(); ++v) crops_[v] = crop_from_keypoints(found[v], frames[v].size());
+  CV_Assert(frames.size() == crops_.size() && (foregrounds.empty() || foregrounds.size() == frames.size()));
+  std::vector<std::size_t> views;
+  std::vector<cv::Mat> images, masks;
+  std::vector<std::optional<CropSquare>> crops;
+  for (std::size_t v = 0; v < frames.size(); ++v) {
+    if (frames[v].empty()) continue;
+    views.push_back(v);
+    images.push_back(frames[v]);
+    crops.push_back(crops_[v]);
+    if (!foregrounds.empty()) masks.push_back(foregrounds[v]);
+  }
+  const std::vector<KeypointSet> detected = detector_->detect(images, crops, masks);
+  std::vector<KeypointSet> found(frames.size(), KeypointSet{});
+  for (std::size_t k = 0; k < views.size(); ++k) {
+    const std::size_t v = views[k];
+    found[v] = detected[k];
+    crops_[v] = crop_from_keypoints(found[v], frames[v].size());
+  }
   return found;
 }
 
@@ -295,7 +310,7 @@ cv::Mat person_mask(const KeypointSet& keypoints, cv::Size size) {
   const auto line = [&](const cv::Point2f& a, const cv::Point2f& b, float width) {
     cv::line(mask, a, b, cv::Scalar(255), std::max(1, static_cast<int>(std::lround(width * height))), cv::LINE_8);
   };
-  for (const auto [a, b] : kLimbs)
+  for (const auto& [a, b] : kLimbs)
     if (a >= 5 && seen(a) && seen(b)) line(at(a), at(b), (a == 5 && b == 6) || (a == 11 && b == 12) ? 0.2f : 0.11f);
   std::vector<cv::Point> torso;
   for (const int k : {5, 6, 12, 11})
@@ -310,7 +325,7 @@ cv::Mat person_mask(const KeypointSet& keypoints, cv::Size size) {
     cv::circle(mask, centre, std::max(1, static_cast<int>(std::lround(0.09f * height))), cv::Scalar(255), cv::FILLED);
     if (seen(5) && seen(6)) line(centre, 0.5f * (at(5) + at(6)), 0.1f);   // the neck
   }
-  for (const auto [knee, ankle] : {std::pair{13, 15}, std::pair{14, 16}})
+  for (const auto& [knee, ankle] : {std::pair{13, 15}, std::pair{14, 16}})
     if (seen(knee) && seen(ankle)) line(at(ankle), at(ankle) + 0.3f * (at(ankle) - at(knee)), 0.1f);
   const int margin = std::max(1, static_cast<int>(std::lround(0.03f * height)));   // MoveNet's error
   cv::dilate(mask, mask, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * margin + 1, 2 * margin + 1)));

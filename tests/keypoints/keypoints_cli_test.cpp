@@ -7,6 +7,8 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/videoio.hpp>
 #include <string>
+#include <thread>
+#include <algorithm>
 
 #include "cli/cli_fixture.hpp"
 #include "hypotrack/keypoints/keypoints.hpp"
@@ -56,6 +58,29 @@ TEST_F(KeypointsCli, WritesEveryViewAndFrameOfTheRange) {
     cv::VideoCapture overlay((out / ("overlay_cam" + std::to_string(view) + ".mp4")).string());
     ASSERT_TRUE(overlay.isOpened());
     EXPECT_EQ(overlay.get(cv::CAP_PROP_FRAME_COUNT), 3);
+  }
+}
+
+// One view on two cores goes as two runs of frames side by side; the first run's keypoints are
+// the single pass's (--overlay keeps one run), and every frame of the second is written.
+TEST_F(KeypointsCli, OneViewGoesAsRunsOfFramesSideBySide) {
+  const fs::path one = dir_ / "one", runs = dir_ / "runs";
+  const nlohmann::json single = run_json("keypoints --video " + clip + " --out " + one.string() + " --frames 0:8 --model lightning --overlay --json");
+  const nlohmann::json split = run_json("keypoints --video " + clip + " --out " + runs.string() + " --frames 0:8 --model lightning --json");
+  EXPECT_EQ(single["chains"], 1);
+  const int expected = std::clamp(static_cast<int>(std::thread::hardware_concurrency()), 1, 2);
+  ASSERT_EQ(split["chains"], expected);
+  EXPECT_EQ(split["processes"], expected);
+  EXPECT_EQ(split["frames"], 8);
+  EXPECT_EQ(split["view_frames"], 8);
+  const int first_run = 8 / expected;
+  for (int frame = 0; frame < 8; ++frame) {
+    const nlohmann::json a = nlohmann::json::parse(cli_test::slurp(openpose_json_path(one, 1, frame)));
+    const nlohmann::json b = nlohmann::json::parse(cli_test::slurp(openpose_json_path(runs, 1, frame)));
+    ASSERT_EQ(b["people"].size(), 1u) << frame;
+    if (frame < first_run) {
+      EXPECT_EQ(a, b) << frame;
+    }
   }
 }
 

@@ -115,7 +115,9 @@ public:
   // detect() finds one.
   KeypointFollower(KeypointDetector& detector, std::vector<std::optional<CropSquare>> starts)
       : detector_(&detector), crops_(std::move(starts)) {}
-  // One frame of every view (and, optionally, each view's foreground mask).
+  // One frame of every view (and, optionally, each view's foreground mask), detected together.
+  // An empty frame is a view without one this time (a run of frames that has ended): nothing
+  // is detected there (an empty KeypointSet) and its crop stays.
   std::vector<KeypointSet> next(std::span<const cv::Mat> frames, std::span<const cv::Mat> foregrounds = {});
 
 private:
