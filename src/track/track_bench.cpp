@@ -5,9 +5,11 @@
 #include <optional>
 
 #include "hypotrack/io/bvh.hpp"
+#include "hypotrack/io/frames.hpp"
+#include "hypotrack/synth/synth.hpp"
+#include "hypotrack/util/paths.hpp"
+#include "hypotrack/util/temp_folder.hpp"
 #include "hypotrack/keypoints/detector.hpp"
-#include "hypotrack/likelihood/synthetic.hpp"
-#include "hypotrack/render/framing.hpp"
 #include "hypotrack/render/workload.hpp"
 #include "hypotrack/track/track_output.hpp"
 #include "hypotrack/util/error.hpp"
@@ -42,33 +44,43 @@ nlohmann::json bench_track(const TrackBenchOptions& o) {
   if (last >= walk.motion.frame_count)
     throw Error(fmt::format("bench --track: frames {} to {} are past the end of {} ({} frames)", o.first, last,
                             motion_path.string(), walk.motion.frame_count));
-  const BvhFile truth = select_frames(walk, o.first, last, o.step, motion_path);
-  const BodyModel body = build_body_model(walk.skeleton);
 
-  // The synthetic sequence, as tests/track/synthetic_sequence.hpp makes it: cameras around the walker.
-  std::vector<Camera> cameras;
-  for (int v = 0; v < o.views; ++v) {
-    Camera c = front_camera(walk.skeleton, body, truth.motion.frame(o.frames / 2), o.size.width, o.size.height, 0.7, 4.0,
-                            0.4 + v * 1.5708);
-    c.name = fmt::format("cam{}", v + 1);
-    cameras.push_back(c);
-  }
-  RendererOptions ro;
-  ro.backend = "embree";
-  const auto synth_renderer = make_renderer(ro);
+  // The sequence as `synth` makes it for a user: the MakeHuman body driven by the walk, views on
+  // a ring, a real photograph behind, sensor noise, written as MP4 and read back.
+  TempFolder scratch(std::filesystem::temp_directory_path() / "hypotrack-bench-track");
+  SynthOptions so;
+  so.bvh = motion_path;
+  so.out = scratch.path() / "synth";
+  so.frames = fmt::format("{}:{}:{}", o.first, last + 1, o.step);
+  so.cameras = o.views;
+  so.width = o.size.width;
+  so.height = o.size.height;
+  so.background = (data_dir() / "frames/pose2sim_cam01_f030.jpg").string();
+  so.noise = 2.0;
+  so.empty_frames = o.empty_frames;
+  run_synth(so);
+  const BvhFile truth = read_bvh(so.out / "truth.bvh");
+  const BodyModel body = build_body_model(truth.skeleton);
+  std::vector<std::filesystem::path> videos;
+  for (int v = 0; v < o.views; ++v) videos.push_back(so.out / fmt::format("cam{}.mp4", v + 1));
+  const std::vector<Camera> cameras = cameras_for_videos(so.out / "calib.yaml", videos);
   std::vector<std::vector<cv::Mat>> images(static_cast<std::size_t>(o.frames));
   std::vector<std::vector<cv::Mat>> empty(cameras.size());
-  for (int f = 0; f < o.frames; ++f) {
-    SyntheticFrames s = render_synthetic_frames(*synth_renderer, walk.skeleton, body, truth.motion.frame(f), cameras);
-    if (f == 0)
-      for (std::size_t v = 0; v < cameras.size(); ++v)
-        for (int k = 0; k < o.empty_frames; ++k) empty[v].push_back(s.empty_frames[v][static_cast<std::size_t>(k) % s.empty_frames[v].size()]);
-    images[static_cast<std::size_t>(f)] = std::move(s.images);
+  {
+    MultiViewReader reader(videos);
+    std::vector<cv::Mat> frames;
+    for (int index = 0; reader.read(frames, index);) {
+      if (index < o.empty_frames) {
+        for (std::size_t v = 0; v < frames.size(); ++v) empty[v].push_back(frames[v].clone());
+      } else if (index - o.empty_frames < o.frames) {
+        for (const cv::Mat& f : frames) images[static_cast<std::size_t>(index - o.empty_frames)].push_back(f.clone());
+      }
+    }
   }
 
   InitialPose init;
-  init.skeleton = select_frames(truth, 0, 0, 1, motion_path);
-  const auto first = truth.motion.frame(0);
+  init.skeleton = select_frames(truth, o.empty_frames, o.empty_frames, 1, so.out / "truth.bvh");
+  const auto first = truth.motion.frame(o.empty_frames);
   init.frame.assign(first.begin(), first.end());
   init.source = fmt::format("{}:{}", motion_path.filename().string(), o.first);
   Tracker tracker(init, cameras, o.tracker);
@@ -94,7 +106,7 @@ nlohmann::json bench_track(const TrackBenchOptions& o) {
       keypoint_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - k0).count();
     }
     const FrameRecord r = tracker.track(frames, f);
-    error += mpjpe_mm(r.markers, humaneva_markers(walk.skeleton, body, truth.motion.frame(f)));
+    error += mpjpe_mm(r.markers, humaneva_markers(truth.skeleton, body, truth.motion.frame(o.empty_frames + f)));
     if (f == 0) continue;   // the given pose: no search to time
     keypoints += keypoint_ms;
     total += keypoint_ms;

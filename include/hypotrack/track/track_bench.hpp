@@ -1,7 +1,8 @@
 #pragma once
-// Tracking speed on a committed default (`hypotrack bench --track`): a short synthetic sequence made
-// on the fly from the committed walk (the tracker's own body with clothing colours over a textured
-// background, likelihood/synthetic), tracked in memory, timed per stage from the tracker's records.
+// Tracking speed on a committed default (`hypotrack bench --track`): a short sequence synthesised
+// on the fly from the committed walk as `synth` makes one (the MakeHuman body over a committed
+// photograph, written as MP4 to a temporary folder and read back), tracked from its first frame's
+// true pose, timed per stage from the tracker's records.
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <string>
@@ -26,7 +27,7 @@ struct TrackBenchOptions {
 
 // One JSON object: views, sizes, settings, frames/s and hypotheses/s over the searched frames, ms
 // per searched frame by stage (keypoints, observation, rendering, host search, appearance, other), MPJPE
-// against the walk (a sanity check that the timed search tracks), peak RSS of the process (MiB).
+// against the synthesised truth (a sanity check that the timed search tracks), peak RSS of the process (MiB).
 nlohmann::json bench_track(const TrackBenchOptions& options);
 
 }  // namespace hypotrack
