@@ -1,5 +1,8 @@
 #include "hypotrack/likelihood/scorer.hpp"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -32,7 +35,6 @@ Scorer::Scorer(Renderer& renderer, const Skeleton& skeleton, const BodyModel& bo
                               skeleton.channel_count));
     rest_params_.resize(pose_space_->size());
     pose_space_->from_frame(pose_space_->base, rest_params_);
-    params_.resize(pose_space_->size());
   }
 }
 
@@ -116,12 +118,13 @@ void Scorer::evaluate(std::span<const double> frames, std::span<double> log_like
   // The render-free terms (keypoints, priors) of every hypothesis first: forward kinematics only.
   std::vector<CueTerms>& all = terms != nullptr ? *terms : terms_scratch_;
   all.assign(static_cast<std::size_t>(n), CueTerms{});
+  tbb::parallel_for(tbb::blocked_range<int>(0, n, 32), [&](const tbb::blocked_range<int>& range) {
+    FreeTermScratch& scratch = free_scratch_.local();
+    for (int h = range.begin(); h < range.end(); ++h)
+      render_free_terms(frames.subspan(static_cast<std::size_t>(h) * C, C), all[static_cast<std::size_t>(h)], scratch);
+  });
   double best_free = -INFINITY;
-  for (int h = 0; h < n; ++h) {
-    CueTerms& t = all[static_cast<std::size_t>(h)];
-    render_free_terms(frames.subspan(static_cast<std::size_t>(h) * C, C), t);
-    best_free = std::max(best_free, render_free_sum(t));
-  }
+  for (const CueTerms& t : all) best_free = std::max(best_free, render_free_sum(t));
   // The pre-filter: a hypothesis whose render-free terms lie more than the margin below the
   // batch's best cannot be among the best unless its image terms make up that margin; it is not
   // rendered. The estimate's own render (labels) is never filtered.
@@ -184,20 +187,22 @@ void Scorer::evaluate(std::span<const double> frames, std::span<double> log_like
   times_.host_ms = ms_between(begin, end) - times_.render_ms;
 }
 
-void Scorer::render_free_terms(std::span<const double> frame, CueTerms& t) {
+void Scorer::render_free_terms(std::span<const double> frame, CueTerms& t, FreeTermScratch& scratch) const {
   if (pose_space_ != nullptr && (config_.limit_weight > 0.0 || config_.stabiliser_weight > 0.0)) {
-    pose_space_->from_frame(frame, params_);
-    t.limits = -config_.limit_weight * pose_space_->limit_penalty(params_);
+    std::vector<double>& params = scratch.params;
+    params.resize(pose_space_->size());
+    pose_space_->from_frame(frame, params);
+    t.limits = -config_.limit_weight * pose_space_->limit_penalty(params);
     double d2 = 0.0;
-    for (std::size_t i = 0; i < params_.size(); ++i) d2 += (params_[i] - rest_params_[i]) * (params_[i] - rest_params_[i]);
+    for (std::size_t i = 0; i < params.size(); ++i) d2 += (params[i] - rest_params_[i]) * (params[i] - rest_params_[i]);
     t.stabiliser = -config_.stabiliser_weight * d2;
   }
   if (config_.collision_weight > 0.0) t.collision = -config_.collision_weight * collision_.penalty(frame);
   if (config_.keypoint_weight > 0.0 && !keypoints_.empty()) {
-    part_scratch_.resize(body_.parts.size());
-    body_.part_transforms(skeleton_, frame, part_scratch_);
+    scratch.parts.resize(body_.parts.size());
+    body_.part_transforms(skeleton_, frame, scratch.parts);
     std::array<glm::dvec3, kCocoKeypointCount> points;
-    model_keypoints(*keypoint_model_, part_scratch_, points);
+    model_keypoints(*keypoint_model_, scratch.parts, points);
     const KeypointCueParams params{config_.keypoint_sigma, config_.keypoint_min_confidence};
     int seen = 0;
     for (std::size_t v = 0; v < views_.size(); ++v) {

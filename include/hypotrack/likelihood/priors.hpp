@@ -35,8 +35,6 @@ private:
   const Skeleton* skeleton_;
   const BodyModel* body_;
   std::vector<std::pair<int, int>> pairs_;
-  mutable std::vector<glm::dmat4> transforms_;
-  mutable std::vector<Capsule> capsules_;
 };
 
 }  // namespace hypotrack

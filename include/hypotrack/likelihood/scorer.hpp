@@ -7,6 +7,8 @@
 #include <cstdint>
 #include <memory>
 #include <span>
+#include <tbb/enumerable_thread_specific.h>
+
 #include <vector>
 
 #include "hypotrack/likelihood/appearance.hpp"
@@ -83,8 +85,14 @@ private:
   // Renders `frames` in `views` (the frame's views first) and scores them over the frame's views.
   void evaluate(std::span<const double> frames, std::span<double> log_likelihood, std::vector<CueTerms>* terms,
                 std::span<const Camera> views, std::span<const ViewObservation> observations, bool labels);
-  // The terms that need no render (keypoints, limits, stabiliser, collision) of one pose.
-  void render_free_terms(std::span<const double> frame, CueTerms& t);
+  // One thread's working memory for render_free_terms.
+  struct FreeTermScratch {
+    std::vector<double> params;
+    std::vector<glm::dmat4> parts;
+  };
+  // The terms that need no render (keypoints, limits, stabiliser, collision) of one pose; const,
+  // so that a batch's hypotheses run on every core.
+  void render_free_terms(std::span<const double> frame, CueTerms& t, FreeTermScratch& scratch) const;
   // The image terms of the `rendered`-th hypothesis of result_, over the frame's views.
   void image_terms(int rendered, bool counts, CueTerms& t) const;
 
@@ -94,7 +102,7 @@ private:
   LikelihoodConfig config_;
   const PoseSpace* pose_space_;
   CollisionPrior collision_;
-  std::vector<double> rest_params_, params_;
+  std::vector<double> rest_params_;
   std::span<const Camera> views_;
   std::span<const ViewObservation> observations_;
   std::vector<Camera> labelled_views_;   // score_with_labels: the frame's views and the more
@@ -102,7 +110,7 @@ private:
   const AppearanceModel* appearance_ = nullptr;
   const KeypointModel* keypoint_model_ = nullptr;
   std::span<const ViewKeypoints> keypoints_;
-  std::vector<glm::dmat4> part_scratch_;
+  tbb::enumerable_thread_specific<FreeTermScratch> free_scratch_;
   RegionGroups part_groups_;
   std::vector<double> image_fg_;   // Σ_I fg per view, 1/255 units
   BatchResult result_;
