@@ -6,8 +6,12 @@
 # pose's MPJPE against the true markers (root-aligned too: one view cannot place the depth), the
 # height it found against the truth's (stature_m of the markers: ankle-knee-hip, hips to neck,
 # neck to head top), and init's time. The motions: data/mocap's four (the 3dsMax walk is the one
-# the tracker was tuned on, reported apart) and, with BANDAI=1, ../shared/data/mocap/bandai's.
-# Usage: [SEEDS="1 2"] [FRAMES=20] [STARTS="..."] [BANDAI=1] scripts/init-table.sh [OUT]
+# the tracker was tuned on, reported apart) and, with BANDAI=1, ../shared/data/mocap/bandai's;
+# MOTIONS (e.g. "salsa jumps") picks some of them. KEYPOINTS=none runs init without keypoints
+# (the visual hull and the pose library, docs/init.md) with the clip's own motion left out of the
+# library (--init-poses: data/mocap's other files); EMPTY=N makes each clip open with N empty
+# frames and gives them to init (--empty-frames N), which then starts on frame N.
+# Usage: [SEEDS="1 2"] [FRAMES=20] [STARTS="..."] [BANDAI=1] [MOTIONS=...] [KEYPOINTS=none] [EMPTY=N] scripts/init-table.sh [OUT]
 # (default OUT /tmp/hypotrack-init); HYPOTRACK names another binary (default build/hypotrack).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -39,16 +43,24 @@ PY
 }
 echo "| motion | views | seed | MPJPE mm | root-aligned mm | true height m | found m | error cm | time s |"
 echo "|---|---|---|---|---|---|---|---|---|"
+empty=${EMPTY:-0}
 clip() {  # name bvh step start...
   local name=$1 bvh=$2 step=$3 start seed; shift 3
+  [[ -z ${MOTIONS:-} || " $MOTIONS " == *" $name "* ]] || return 0
+  local args=(--frame "$empty")
+  (( empty > 0 )) && args+=(--empty-frames "$empty")
+  if [[ ${KEYPOINTS:-detect} == none ]]; then
+    args+=(--keypoints none --init-poses)
+    local m; for m in data/mocap/*.bvh; do [[ $m -ef $bvh ]] || args+=("$m"); done
+  fi
   for start in ${STARTS:-$*}; do
     local d="$out/$name@$start"; rm -rf "$d"; mkdir -p "$d"
     "$hypotrack" synth --bvh "$bvh" --frames "$start:$((start + count * step)):$step" --cameras 4 --size 640x480 \
-      --empty-frames 0 --noise 2 --background "$background" --out "$d/synth" > /dev/null 2>&1
+      --empty-frames "$empty" --noise 2 --background "$background" --out "$d/synth" > /dev/null 2>&1
     for seed in "${seeds[@]}"; do
-      "$hypotrack" init --video "$d"/synth/cam{1,2,3,4}.mp4 --calib "$d/synth/calib.yaml" --seed "$seed" --out "$d/init4-$seed" \
+      "$hypotrack" init --video "$d"/synth/cam{1,2,3,4}.mp4 --calib "$d/synth/calib.yaml" --seed "$seed" "${args[@]}" --out "$d/init4-$seed" \
         > /dev/null 2> "$d/init4-$seed.err" && row "$name@$start" "$d/synth" "$d/init4-$seed" 4 "$seed" || echo "| $name@$start | 4 | $seed | failed: $(tail -1 "$d/init4-$seed.err") |"
-      "$hypotrack" init --video "$d/synth/cam1.mp4" --calib "$d/synth/calib.yaml" --cameras cam1 --seed "$seed" --out "$d/init1-$seed" \
+      "$hypotrack" init --video "$d/synth/cam1.mp4" --calib "$d/synth/calib.yaml" --cameras cam1 --seed "$seed" "${args[@]}" --out "$d/init1-$seed" \
         > /dev/null 2> "$d/init1-$seed.err" && row "$name@$start" "$d/synth" "$d/init1-$seed" 1 "$seed" || echo "| $name@$start | 1 | $seed | failed: $(tail -1 "$d/init1-$seed.err") |"
     done
   done

@@ -17,7 +17,8 @@ target_compile_definitions(hypotrack_test_support INTERFACE
 #         to a minute each: whole tracked sequences, batch runs, the largest Vulkan images, MoveNet runs,
 #         scripts/gpu-check.sh. A unit or cli test takes about a second at most.
 set(HYPOTRACK_SLOW_TESTS tracker_test device_loss_test corrupt_frame_test pose2sim_first_pose_test
-    vulkan_large_roi_test gpu_check_test track_cli_test batch_cli_test detector_test keypoints_cli_test init_cli_test)
+    vulkan_large_roi_test gpu_check_test track_cli_test batch_cli_test detector_test keypoints_cli_test init_cli_test
+    silhouette_init_test)
 
 file(GLOB_RECURSE HYPOTRACK_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 foreach(src ${HYPOTRACK_TEST_SOURCES})

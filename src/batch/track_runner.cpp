@@ -14,10 +14,14 @@
 #include "hypotrack/batch/checkpoint.hpp"
 #include "hypotrack/eval/eval.hpp"
 #include "hypotrack/init/initialise.hpp"
+#include "hypotrack/init/silhouette_init.hpp"
 #include "hypotrack/io/bvh.hpp"
 #include "hypotrack/io/frames.hpp"
 #include "hypotrack/keypoints/detector.hpp"
 #include "hypotrack/keypoints/openpose_import.hpp"
+#include "hypotrack/likelihood/config.hpp"
+#include "hypotrack/observe/observer.hpp"
+#include "hypotrack/render/renderer.hpp"
 #include "hypotrack/track/track_output.hpp"
 #include "hypotrack/util/atomic_file.hpp"
 #include "hypotrack/util/error.hpp"
@@ -136,9 +140,7 @@ class KeypointSource {
   // confident person.
   std::vector<KeypointSet> initial(std::span<const cv::Mat> frames, int index) {
     if (detector_) return detector_->detect(frames, std::vector<std::optional<CropSquare>>(frames.size()));
-    if (!clip_)
-      throw Error("init: finding the first pose needs 2D keypoints (keypoints detect, or a folder of them); with keypoints "
-                  "none give the first pose (--init-bvh or --init)");
+    if (!clip_) throw Error("init: keypoints none: no keypoints to find the first pose from");
     const std::vector<KeypointFrame> given = frame(frames, index, nullptr);
     std::vector<KeypointSet> out(given.size());
     for (std::size_t v = 0; v < given.size(); ++v) {
@@ -374,18 +376,77 @@ InitialPose first_pose_file(const fs::path& out_dir, const fs::path& given) {
   return init;
 }
 
+// Init without keypoints (keypoints none): each view's foreground on the frame against the
+// background the tracker learns (the same options and frames: the empty frames, the empty scene,
+// or the clip's temporal median), and a renderer for the search. The tracker learns its own
+// afterwards: it is built from the skeleton init finds.
+class SilhouetteSource {
+ public:
+  SilhouetteSource(const TrackJob& job, const std::vector<Camera>& cameras, int frame_count) {
+    const auto t0 = Clock::now();
+    likelihood_ = job.options.config.empty() ? LikelihoodConfig{} : load_likelihood_config(job.options.config);
+    // As the tracker observes (Tracker::Tracker).
+    ObserverOptions oo;
+    oo.work_size = job.options.work_size;
+    oo.scale = job.options.scale;
+    oo.foreground_at_input = job.options.foreground_at == "input";
+    oo.background.threshold = job.options.foreground_threshold_used();
+    oo.edges = likelihood_.edge_weight > 0.0;
+    for (const Camera& camera : cameras) observers_.push_back(std::make_unique<ViewObserver>(camera, oo));
+    learn_background([&](int view, std::span<const cv::Mat> frames, BackgroundInit mode, std::span<const cv::Mat> person) {
+      observers_[static_cast<std::size_t>(view)]->initialise_background(frames, mode, person);
+    }, job.videos, job.options, frame_count);
+    RendererOptions ro;
+    ro.backend = job.options.backend;
+    ro.validation = job.options.validation;
+    ro.faults = job.options.faults;
+    renderer_ = make_renderer(ro);
+    background_ms_ = ms_since(t0);
+  }
+  double background_ms() const { return background_ms_; }
+
+  InitResult find(std::span<const cv::Mat> frames, int index, const InitOptions& options, const BvhFile* skeleton,
+                  const fs::path& body) {
+    std::vector<Camera> cameras;
+    std::vector<ViewObservation> views;
+    for (std::size_t v = 0; v < observers_.size(); ++v) {
+      observers_[v]->observe(frames[v]);
+      cameras.push_back(observers_[v]->camera());
+      views.push_back(observers_[v]->view());
+    }
+    try {
+      return initialise_from_silhouettes(*renderer_, cameras, views, likelihood_, options, skeleton, body);
+    } catch (const PersonNotSeen& e) {
+      throw PersonNotSeen(fmt::format("{} on frame {}", e.what(), index));
+    }
+  }
+
+ private:
+  LikelihoodConfig likelihood_;
+  std::vector<std::unique_ptr<ViewObserver>> observers_;
+  std::unique_ptr<Renderer> renderer_;
+  double background_ms_ = 0.0;
+};
+
 // Init on one frame of every view from its keypoints: detected in the whole images, fitted,
 // detected again in every view in the crop about the fitted pose (as the tracker's frames are: a
 // view whose whole-image pass took someone else now looks at this person) and fitted again.
 // `skeleton`: keep its lengths (null: the template, scaled). Adds the detection time to
 // `detect_ms`. Throws Error when the keypoints do not place the person.
+InitOptions init_options(const TrackJob& job) {
+  InitOptions options;
+  options.height_m = job.height;
+  options.pose_motions = job.init_poses;
+  options.seed = job.options.seed;
+  return options;
+}
+
 InitResult init_on_frame(const TrackJob& job, const std::vector<Camera>& cameras, KeypointSource& keypoints,
                          std::span<const cv::Mat> frames, int index, const BvhFile* skeleton, double& detect_ms) {
   const auto t0 = Clock::now();
   std::vector<KeypointSet> found = keypoints.initial(frames, index);
   detect_ms += ms_since(t0);
-  InitOptions options;
-  options.height_m = job.height;
+  const InitOptions options = init_options(job);
   const fs::path body = skeleton != nullptr ? job.options.body : fs::path();
   InitResult result = initialise_from_keypoints(cameras, found, options, skeleton, body);
   if (keypoints.detector() != nullptr) {
@@ -398,15 +459,18 @@ InitResult init_on_frame(const TrackJob& job, const std::vector<Camera>& cameras
 }
 
 // The first pose found by init (job.init has no skeleton) on the range's first frame that shows
-// the person (the frames before it are not tracked): skeleton.bvh (the skeleton at that pose) and
+// the person (the frames before it are not tracked): from the keypoints, or with keypoints none
+// from the foregrounds (init/silhouette_init.hpp); skeleton.bvh (the skeleton at that pose) and
 // init.json (how it was found) written to out_dir.
-InitialPose find_first_pose(const TrackJob& job, const std::vector<Camera>& cameras, KeypointSource& keypoints,
+InitialPose find_first_pose(const TrackJob& job, const std::vector<Camera>& cameras, KeypointSource& keypoints, int frame_count,
                             const fs::path& out_dir, bool timings, nlohmann::json& report) {
   if (job.init_skeleton.empty() && !job.options.body.empty())
     throw Error("body: a body mapping is for a given skeleton: give the skeleton too (--skeleton), or no mapping for the "
                 "template skeleton init scales");
   std::optional<BvhFile> given;
   if (!job.init_skeleton.empty()) given = read_bvh(job.init_skeleton);
+  std::optional<SilhouetteSource> silhouettes;
+  if (!keypoints.active()) silhouettes.emplace(job, cameras, frame_count);
   MultiViewReader reader(job.videos, job.frames);
   std::vector<cv::Mat> frames;
   int index = 0, tried = 0;
@@ -417,7 +481,8 @@ InitialPose find_first_pose(const TrackJob& job, const std::vector<Camera>& came
     if (std::any_of(frames.begin(), frames.end(), [](const cv::Mat& f) { return f.empty(); })) continue;
     ++tried;
     try {
-      InitResult result = init_on_frame(job, cameras, keypoints, frames, index, given ? &*given : nullptr, detect_ms);
+      InitResult result = silhouettes ? silhouettes->find(frames, index, init_options(job), given ? &*given : nullptr, job.options.body)
+                                      : init_on_frame(job, cameras, keypoints, frames, index, given ? &*given : nullptr, detect_ms);
       write_bvh(out_dir / "skeleton.bvh", result.pose.skeleton);
       // Tracked from the file as written (six decimals), as a resumed run reads it back.
       result.pose = first_pose_file(out_dir, job.init_skeleton);
@@ -426,8 +491,13 @@ InitialPose find_first_pose(const TrackJob& job, const std::vector<Camera>& came
       report["frame"] = index;
       report["frames_tried"] = tried;
       report["keypoints"] = keypoints.source();
-      if (timings) report["detect_ms"] = detect_ms;
-      else report.erase("ms");
+      if (timings) {
+        report["detect_ms"] = detect_ms;
+        if (silhouettes) report["stage_ms"]["background"] = silhouettes->background_ms();
+      } else {
+        report.erase("ms");
+        report.erase("stage_ms");
+      }
       write_file_atomic(out_dir / "init.json", [&](std::ostream& s) { s << report.dump(2) << '\n'; });
       return std::move(result.pose);
     } catch (const PersonNotSeen& e) {   // another frame may show the person
@@ -478,7 +548,7 @@ TrackResult track_sequence(const TrackJob& job, const fs::path& out_dir, const s
       init_report = nlohmann::json::parse(read_text_file(out_dir / "init.json", text_kind::kRecords));
       init.source = fmt::format("init (frame {})", init_report.at("frame").get<int>());
     } else {
-      init = find_first_pose(job, cameras, keypoints, out_dir, timings, init_report);
+      init = find_first_pose(job, cameras, keypoints, info.frame_count, out_dir, timings, init_report);
     }
     first_frame = init_report.at("frame").get<int>();   // the frames before it do not show the person
   }
@@ -668,6 +738,7 @@ TrackResult track_sequence(const TrackJob& job, const fs::path& out_dir, const s
                   {"frame_range", job.frames.to_string()},
                   {"init", init.source},
                   {"first_pose", found_init ? nlohmann::json{{"found_by", "init"},
+                                                             {"method", init_report.value("method", "keypoints")},
                                                              {"skeleton", init_report.value("skeleton", "")},
                                                              {"height_m", init_report.value("height_m", 0.0)},
                                                              {"report", "init.json"}}
@@ -817,6 +888,13 @@ void resolve_track_options(Manifest& manifest) {
         if (!is_folder(dir)) throw Error(fmt::format("keypoints: not a folder: {}", dir.string()));
         *k = dir.string();
       }
+      if (spec.options.contains("init-poses"))
+        for (auto& name : spec.options["init-poses"]) {   // BVH files, relative to the manifest
+          const fs::path file = (base / name.get<std::string>()).lexically_normal();
+          if (std::error_code ec; !fs::is_regular_file(file, ec)) throw Error(fmt::format("init-poses: file not found: {}", file.string()));
+          spec.more_inputs.push_back(file);
+          name = file.string();
+        }
       if (spec.options.contains("background"))
         for (auto& name : spec.options["background"]) {   // FILE or FILE:A:B, relative to the manifest
           const std::string entry = (base / name.get<std::string>()).lexically_normal().string();

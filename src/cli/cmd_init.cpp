@@ -29,8 +29,9 @@ const CommandRegistrar init_registrar(69, [](CLI::App& app) {
     job.progress = false;
     const nlohmann::json report = batch::run_init(job);
     emit(o->json, report,
-         fmt::format("init: frame {}, {} views: height {:.3f} m ({} skeleton), {:.1f} s; wrote {}", report["frame"].get<int>(),
-                     report["views"].size(), report["height_m"].get<double>(), report["skeleton"].get<std::string>(),
+         fmt::format("init: frame {}, {} views, from the {}: height {:.3f} m ({} skeleton), {:.1f} s; wrote {}",
+                     report["frame"].get<int>(), report["views"].size(), report["method"].get<std::string>(),
+                     report["height_m"].get<double>(), report["skeleton"].get<std::string>(),
                      report["ms"]["total"].get<double>() / 1000.0, o->out));
   });
 });

@@ -158,6 +158,8 @@ void InitOptions::validate() const {
     throw Error(fmt::format("init: min_confidence {} must be in [0, 1)", min_confidence));
   if (!(inlier_fraction > 0.0 && inlier_fraction < 1.0))
     throw Error(fmt::format("init: inlier_fraction {} must be in (0, 1)", inlier_fraction));
+  if (yaw_seeds < 1 || yaw_seeds > 360) throw Error(fmt::format("init: yaw_seeds {} must be in [1, 360]", yaw_seeds));
+  if (refined < 1 || refined > 100) throw Error(fmt::format("init: refined {} must be in [1, 100]", refined));
 }
 
 TriangulatedKeypoints triangulate_keypoints(std::span<const Camera> cameras, std::span<const KeypointSet> keypoints,
@@ -226,6 +228,15 @@ const BvhFile& template_skeleton() {
   return bvh;
 }
 
+BvhFile scaled_template(double scale) {
+  BvhFile bvh = template_skeleton();
+  const BodyModel body = build_body_model(bvh.skeleton);
+  std::map<std::string, double> factor;
+  for (const Segment& s : kSegments) factor[s.name] = scale;
+  scale_template(bvh, body, factor, scale);
+  return bvh;
+}
+
 double stature_m(const Skeleton& skeleton, const BodyModel& body, std::span<const double> frame) {
   const std::vector<glm::dvec3> m = humaneva_markers(skeleton, body, frame);
   const auto d = [&](int a, int b) { return glm::length(m[static_cast<std::size_t>(a)] - m[static_cast<std::size_t>(b)]); };
@@ -241,7 +252,7 @@ InitResult initialise_from_keypoints(std::span<const Camera> cameras, std::span<
     throw Error(fmt::format("init: keypoints of {} views for {} cameras", keypoints.size(), cameras.size()));
   const bool one_view = cameras.size() == 1;
   const float min_conf = options.min_confidence;
-  nlohmann::json report = nlohmann::json::object();
+  nlohmann::json report = {{"method", "keypoints"}};
 
   TriangulatedKeypoints points;
   std::vector<glm::dvec3> xyz(kCocoKeypointCount, glm::dvec3(0.0));

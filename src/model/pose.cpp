@@ -154,6 +154,40 @@ void set_root_pivot(PoseSpace& space, const Skeleton& skeleton, const BodyModel&
   space.pivot = std::move(pivot);
 }
 
+void move_figure(const Skeleton& skeleton, int root, const glm::dmat4& motion, std::span<double> frame) {
+  check_size(frame, static_cast<std::size_t>(skeleton.channel_count), "frame");
+  const Joint& joint = skeleton.joints.at(static_cast<std::size_t>(root));
+  std::vector<int> rotation_axes, rotation_channels;
+  std::array<int, 3> position{-1, -1, -1};
+  for (std::size_t c = 0; c < joint.channels.size(); ++c) {
+    const int channel = joint.first_channel + static_cast<int>(c), axis = static_cast<int>(joint.channels[c]) % 3;
+    if (is_rotation(joint.channels[c])) {
+      rotation_axes.push_back(axis);
+      rotation_channels.push_back(channel);
+    } else {
+      position[static_cast<std::size_t>(axis)] = channel;
+    }
+  }
+  if (rotation_axes.size() != 3 || rotation_axes[0] == rotation_axes[1] || rotation_axes[1] == rotation_axes[2] ||
+      rotation_axes[0] == rotation_axes[2] || std::count(position.begin(), position.end(), -1) > 0)
+    throw Error(fmt::format("move figure: joint '{}' needs three position channels and three rotations about distinct axes",
+                            joint.name));
+  // Metric world = C · file with C = scale · u, so the world's motion is C⁻¹ · motion · C in the file's.
+  const glm::dmat3 u = skeleton.units.rotation;
+  const glm::dmat3 r_file = glm::transpose(u) * glm::dmat3(motion) * u;
+  glm::dmat4 in_file(r_file);
+  in_file[3] = glm::dvec4(glm::transpose(u) * glm::dvec3(motion[3]) / skeleton.units.scale, 1.0);
+  std::vector<glm::dmat4> world(skeleton.joints.size());
+  forward_kinematics(skeleton, frame, world);
+  const glm::dmat4 parent = joint.parent < 0 ? glm::dmat4(1.0) : world[static_cast<std::size_t>(joint.parent)];
+  const glm::dmat4 local = glm::inverse(parent) * in_file * world[static_cast<std::size_t>(root)];
+  const glm::dvec3 angles = euler_angles(glm::dmat3(local), rotation_axes[0], rotation_axes[1], rotation_axes[2]);
+  for (int n = 0; n < 3; ++n) {
+    frame[static_cast<std::size_t>(rotation_channels[static_cast<std::size_t>(n)])] = glm::degrees(angles[n]);
+    frame[static_cast<std::size_t>(position[static_cast<std::size_t>(n)])] = local[3][n];
+  }
+}
+
 double PoseSpace::limit_penalty(std::span<const double> params) const {
   check_size(params, dofs.size(), "parameter vector");
   double sum = 0.0;

@@ -176,6 +176,13 @@ void check_background_memory(const VideoReader& reader, std::size_t frames, std:
 
 void learn_background(Tracker& tracker, const std::vector<std::filesystem::path>& videos, const TrackerOptions& options,
                       int frame_count, const PersonMasks& person) {
+  learn_background([&](int view, std::span<const cv::Mat> frames, BackgroundInit mode, std::span<const cv::Mat> masks) {
+    tracker.initialise_background(view, frames, mode, masks);
+  }, videos, options, frame_count, person);
+}
+
+void learn_background(const BackgroundSink& sink, const std::vector<std::filesystem::path>& videos, const TrackerOptions& options,
+                      int frame_count, const PersonMasks& person) {
   // One view at a time: the frames are held at the input size (25 of 1080 × 1920 are 155 MB).
   if (!options.background.empty()) {
     // The empty scene, per view: the mean of up to background_frames of its frames, evenly spread.
@@ -197,7 +204,7 @@ void learn_background(Tracker& tracker, const std::vector<std::filesystem::path>
         check_background_memory(reader, wanted.size(), "the empty scene's background-frames");
         const std::vector<cv::Mat> picked = read_frames(reader, wanted);
         if (picked.empty()) throw Error("no frames to learn the background from");
-        tracker.initialise_background(static_cast<int>(v), picked, BackgroundInit::Mean);
+        sink(static_cast<int>(v), picked, BackgroundInit::Mean, {});
       } catch (const Error& e) {
         throw Error(fmt::format("background: {}: {}", entry, e.what()));
       }
@@ -219,7 +226,7 @@ void learn_background(Tracker& tracker, const std::vector<std::filesystem::path>
     const std::vector<cv::Mat> picked = read_frames(reader, wanted);
     if (picked.empty()) throw Error(fmt::format("{}: no frames to learn the background from", videos[v].string()));
     const std::vector<cv::Mat> masks = masked ? person(static_cast<int>(v), picked) : std::vector<cv::Mat>{};
-    tracker.initialise_background(static_cast<int>(v), picked, empty > 0 ? BackgroundInit::Mean : BackgroundInit::Median, masks);
+    sink(static_cast<int>(v), picked, empty > 0 ? BackgroundInit::Mean : BackgroundInit::Median, masks);
   }
 }
 

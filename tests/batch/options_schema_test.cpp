@@ -32,7 +32,7 @@ nlohmann::json sample_options() {
           {"fit-shape-radii-only", true}, {"cameras", {"cam2", 1}},              {"overlays", false},
           {"png", true},                 {"on-bad-frame", "predict"},            {"max-error-mm", 300},
           {"keypoints", "detect"},       {"keypoint-model", "lightning"}, {"height", 1.8},
-          {"lost-keypoint-residual", 0.3}};
+          {"lost-keypoint-residual", 0.3}, {"init-poses", {"m.bvh"}}};
 }
 
 TEST(OptionsSchema, EveryFieldIsAManifestKeyAndASummaryField) {

@@ -389,21 +389,21 @@ std::vector<BadInput> track_rows() {
   return {
       {"track-two-inits", walk + " --skeleton {data}/batch/walk_0/truth.bvh --init {dir}/pose.json", {{"pose.json", "{}"}}, 1,
        e + "track: give at most one of --init-bvh FILE:FRAME and --init POSE.json", "{dir}/out"},
-      // No first pose: init finds it from keypoints, so it needs some.
-      {"track-init-without-keypoints", videos + " --keypoints none --out {dir}/out", {}, 1,
-       e + "init: finding the first pose needs 2D keypoints (keypoints detect, or a folder of them); with keypoints none give "
-           "the first pose (--init-bvh or --init)",
+      // No first pose and no keypoints: init finds it from the foregrounds, and an empty scene
+      // that is frame 0 itself leaves frame 0 none.
+      {"track-init-without-foreground",
+       videos + " --keypoints none --background {data}/batch/walk_0/cam1.mp4:0:1 {data}/batch/walk_0/cam2.mp4:0:1 --frames 0:1 --out {dir}/out",
+       {}, 1, e + "init: no foreground in camera 1 ('cam1'), camera 2 ('cam2') on frame 0 (and in every later frame of 0:1:1)",
        "{dir}/out"},
       {"track-init-body-without-skeleton", videos + " --keypoints none --body {data}/body/3dsmax.yaml --out {dir}/out", {}, 1,
        e + "body: a body mapping is for a given skeleton: give the skeleton too (--skeleton), or no mapping for the template "
            "skeleton init scales",
        "{dir}/out"},
       {"track-height-out-of-range", walk + " --height 3", {}, 1, e + "height: 3 must be in [0, 2.5]", "{dir}/out"},
-      {"init-without-keypoints",
-       "init --video {data}/batch/walk_0/cam1.mp4 {data}/batch/walk_0/cam2.mp4 --calib {data}/batch/walk_0/calib.yaml --keypoints none --out {dir}/out",
-       {}, 1,
-       e + "init: finding the first pose needs 2D keypoints (keypoints detect, or a folder of them); with keypoints none give "
-           "the first pose (--init-bvh or --init)",
+      {"init-without-foreground",
+       "init --video {data}/batch/walk_0/cam1.mp4 {data}/batch/walk_0/cam2.mp4 --calib {data}/batch/walk_0/calib.yaml --keypoints none "
+       "--background {data}/batch/walk_0/cam1.mp4:0:1 {data}/batch/walk_0/cam2.mp4:0:1 --out {dir}/out",
+       {}, 1, e + "init: no foreground in camera 1 ('cam1'), camera 2 ('cam2') on frame 0 (and in every later frame of 0:1:1)",
        "{dir}/out"},
       // A name that cannot even be looked at (too long, a symbolic-link loop) is no folder, not an internal error.
       {"track-keypoints-name-too-long", walk + " --keypoints {dir}/" + std::string(300, 'x'), {}, 1,

@@ -119,6 +119,50 @@ TEST_F(InitCliTest, TrackWithoutAFirstPoseStartsItselfAndKeepsAGivenSkeleton) {
     EXPECT_NEAR(glm::length(found.skeleton.joints[j].offset - given.skeleton.joints[j].offset), 0.0, 1e-5) << j;
 }
 
+// With keypoints none: the visual hull of the foregrounds and the pose library, as init.json
+// says; track starts itself the same way. The clip opens with 3 empty frames for the background
+// (the fixture's has none, and its temporal median holds the person, who stands before jumping).
+TEST_F(InitCliTest, WithoutKeypointsFindsTheFirstPoseFromTheVisualHull) {
+  const auto clip = dir_ / "clip";
+  run_json(fmt::format("synth --bvh {} --frames 300:340:4 --cameras 4 --size 320x240 --empty-frames 3 --background {} --out {} --json",
+                       quoted(sample("cmu_01_01_forward_jumps.bvh")),
+                       quoted(fs::path(HYPOTRACK_DATA_DIR) / "frames" / "pose2sim_cam01_f030.jpg"), quoted(clip)));
+  std::string all;
+  for (int v = 1; v <= 4; ++v) all += " " + quoted(clip / fmt::format("cam{}.mp4", v));
+  const std::string given = " --calib " + quoted(clip / "calib.yaml") + " --keypoints none --empty-frames 3 --backend embree";
+  const auto out = dir_ / "hull";
+  const auto report = run_json("init --video" + all + given + " --frame 3 --out " + quoted(out) + " --json");
+  for (const char* file : {"skeleton.bvh", "pose.json", "body.yaml", "init.json", "overlay_cam1.png", "overlay_cam4.png"})
+    EXPECT_TRUE(fs::exists(out / file)) << file;
+  const auto written = nlohmann::json::parse(slurp(out / "init.json"));
+  EXPECT_EQ(written.at("method"), "visual hull");
+  EXPECT_EQ(written.at("keypoints"), "none");
+  EXPECT_GT(written.at("hull").at("voxels").get<int>(), 0);
+  EXPECT_GT(written.at("pose_library").at("poses").get<int>(), 0);
+  EXPECT_EQ(written.at("yaw_seeds"), 16);
+  EXPECT_EQ(written.at("candidates").size(), 3u);
+  // Frame 3 of the clip is the motion's frame 300 (the fixture's frame 0).
+  std::ifstream in(clip / "markers.jsonl");
+  nlohmann::json truth;
+  for (std::string line; std::getline(in, line);)
+    if (const auto j = nlohmann::json::parse(line); j.at("frame") == 3) truth = j.at("markers");
+  const double error = mpjpe_mm(report.at("markers"), truth);
+  std::cout << "init without keypoints: MPJPE " << error << " mm, height " << report.at("height_m") << " m against "
+            << stature(truth) << ", " << report.at("ms").at("total") << " ms\n";
+  // Measured 82 mm and 12 cm short: the jumper crouches before the jump, which the hull cannot
+  // tell from a shorter person standing taller.
+  EXPECT_LT(error, 150.0);
+  EXPECT_NEAR(report.at("height_m").get<double>(), stature(truth), 0.2);
+
+  std::string two;
+  for (int v = 1; v <= 2; ++v) two += " " + quoted(clip / fmt::format("cam{}.mp4", v));
+  const auto summary = run_json("track --video" + two + given + " --cameras 1,2 --frames 3:5 --no-overlays --out " +
+                                quoted(dir_ / "track") + " --json");
+  EXPECT_EQ(summary.at("first_pose").at("found_by"), "init");
+  EXPECT_EQ(summary.at("first_pose").at("method"), "visual hull");
+  EXPECT_EQ(summary.at("frames"), 2);
+}
+
 // A manifest sequence with only videos and calib: init runs on its first frame, and a run killed
 // after a checkpoint resumes to the same outputs as one never stopped.
 TEST_F(InitCliTest, BatchSequenceWithOnlyVideosAndCalibResumesToIdenticalOutputs) {

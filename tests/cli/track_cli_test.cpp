@@ -354,12 +354,8 @@ TEST_F(TrackCli, BadInputIsRefusedWithNoOutput) {
             std::string::npos);
   // A root pivot off the torso's axis.
   EXPECT_NE(expect_failure(args("--root-pivot 1.5" + o), out).find("root-pivot: 1.5 must be in [0, 1]"), std::string::npos);
-  // Unknown optimiser, no init and no keypoints to find one, a frame range outside the videos,
-  // an output that exists.
+  // Unknown optimiser, a frame range outside the videos, an output that exists.
   expect_failure(args("--optimizer gradient" + o), out);
-  expect_failure(fmt::format("track --video {} {} --calib {} --keypoints none{}", quoted(seq_->videos[0]), quoted(seq_->videos[1]),
-                             quoted(seq_->calib), o),
-                 out);
   expect_failure(fmt::format("track --video {} {} --calib {} --init-bvh {}:0 --frames 500:600{}", quoted(seq_->videos[0]),
                              quoted(seq_->videos[1]), quoted(seq_->calib), quoted(seq_->truth), o),
                  out);

@@ -6,6 +6,7 @@
 #include <array>
 #include <cmath>
 #include <filesystem>
+#include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/quaternion.hpp>
 #include <iostream>
 #include <map>
@@ -333,6 +334,44 @@ TEST(PoseSpaceErrors, SizesAreChecked) {
   EXPECT_THROW(space.to_frame(params, frame), std::invalid_argument);
   EXPECT_THROW(space.from_frame(frame, params), std::invalid_argument);
   EXPECT_THROW(full_pose_space(bvh.skeleton, params), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace hypotrack
+
+namespace hypotrack {
+namespace {
+
+bool is_ancestor(const Skeleton& s, int ancestor, int joint) {
+  for (int j = joint; j >= 0; j = s.joints[static_cast<std::size_t>(j)].parent)
+    if (j == ancestor) return true;
+  return false;
+}
+
+// The whole figure moved by a turn about the vertical and a shift: every joint lands where the
+// motion takes it, for files in other units and axes (the CC_Base walk is Z up, in centimetres).
+TEST(MoveFigure, MovesEveryJointByTheWorldsRigidMotion) {
+  const glm::dmat4 motion = glm::translate(glm::dmat4(1.0), glm::dvec3(0.4, -0.1, 2.0)) *
+                            glm::rotate(glm::dmat4(1.0), glm::radians(70.0), glm::dvec3(0.0, 1.0, 0.0));
+  for (const char* file : kFiles) {
+    const BvhFile& bvh = sample(file);
+    const auto f = bvh.motion.frame(std::min(100, bvh.motion.frame_count - 1));
+    std::vector<double> frame(f.begin(), f.end());
+    const int root = root_joint(roberts22_pose_space(bvh.skeleton, frame), bvh.skeleton);
+    std::vector<glm::dmat4> before(bvh.skeleton.joints.size()), after(bvh.skeleton.joints.size());
+    forward_kinematics_metric(bvh.skeleton, frame, before);
+    move_figure(bvh.skeleton, root, motion, frame);
+    forward_kinematics_metric(bvh.skeleton, frame, after);
+    for (std::size_t j = 0; j < before.size(); ++j) {
+      if (!is_ancestor(bvh.skeleton, root, static_cast<int>(j))) continue;
+      const glm::dvec3 want(motion * before[j][3]);
+      EXPECT_LT(glm::length(glm::dvec3(after[j][3]) - want), 1e-9) << file << " " << bvh.skeleton.joints[j].name;
+    }
+  }
+  // A joint without position channels cannot carry the figure.
+  const BvhFile& jumps = sample(kFiles[0]);
+  std::vector<double> frame(jumps.motion.frame(0).begin(), jumps.motion.frame(0).end());
+  EXPECT_THROW(move_figure(jumps.skeleton, 1, motion, frame), Error);
 }
 
 }  // namespace

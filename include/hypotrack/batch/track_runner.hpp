@@ -59,6 +59,9 @@ struct RunOptions {
   std::string keypoint_model = "thunder";   // MoveNet's, for "detect"
   // Where the first pose is found (no pose given): the person's height for init (InitOptions::height_m).
   double height = 0;
+  // And with keypoints none, the motions (BVH files) init's pose library is drawn from
+  // (InitOptions::pose_motions); empty: data/mocap's.
+  std::vector<std::filesystem::path> init_poses;
   void validate() const;              // throws Error naming the option
 };
 
@@ -88,9 +91,14 @@ void visit_run_options(O& o, Visit&& visit) {
         o.keypoint_model);
   visit(OptionField{"height",
                     "with no first pose given: the person's height in metres for init (0: measured from the keypoints, or "
-                    "1.70 with one view)",
+                    "with keypoints none from the foregrounds; 1.70 with one view where they cannot measure it)",
                     {}, OptionRange{0, 2.5}},
         o.height);
+  visit(OptionField{"init-poses",
+                    "with no first pose given and keypoints none: the motions (BVH files) init draws its library of poses "
+                    "from (default: data/mocap's)",
+                    {}, {}, {}, false},
+        o.init_poses);
 }
 
 // The options a map of key → value sets (a manifest's, or `track`'s flags as JSON) on top of

@@ -12,6 +12,8 @@
 // and the fit is to the reprojections alone. The tracker's first frame takes the pose as found:
 // searched again with the full likelihood it came out worse (docs/init.md).
 #include <array>
+#include <cstdint>
+#include <filesystem>
 #include <nlohmann/json.hpp>
 #include <span>
 #include <vector>
@@ -35,6 +37,13 @@ struct InitOptions {
   // of the person's height in that image (at least kMinInlierPixels).
   double inlier_fraction = 0.05;
   static constexpr double kMinInlierPixels = 4.0;
+  // Without keypoints (init/silhouette_init.hpp): the motions the pose library is drawn from
+  // (empty: default_pose_motions(), data/mocap), the yaw seeds per library pose, how many of the
+  // best hypotheses the optimiser refines, and its generator's seed.
+  std::vector<std::filesystem::path> pose_motions;
+  int yaw_seeds = 16;
+  int refined = 3;
+  std::uint64_t seed = 1;
   void validate() const;           // throws Error naming the field
 };
 
@@ -54,6 +63,10 @@ TriangulatedKeypoints triangulate_keypoints(std::span<const Camera> cameras, std
 // The template skeleton (data/init/template.bvh, embedded): CMU subject 131's 3dsMax skeleton in
 // metres, its one frame a standing pose.
 const BvhFile& template_skeleton();
+
+// The template scaled uniformly by `scale` (its frame's root position too), as the keypoint path
+// scales it where no segment is measured.
+BvhFile scaled_template(double scale);
 
 // The person's height in metres as the body gives it: along the body from the ankles to the
 // head top (HumanEva markers): ankle–knee–hip (the mean of both legs), hips' midpoint to the

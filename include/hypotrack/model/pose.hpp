@@ -67,6 +67,12 @@ struct PoseSpace {
 // the translation DOFs to be positions in the world (they are in the parent's frame).
 int root_joint(const PoseSpace& space, const Skeleton& skeleton);
 
+// `frame` (channel values) with the whole figure moved by `motion`, a rigid transform of the
+// world (metres, Y up) applied to joint `root`'s world transform: its rotation and position
+// channels are rewritten (the parents above it keep still). Throws Error unless the joint has
+// three position channels and three rotation channels about distinct axes.
+void move_figure(const Skeleton& skeleton, int root, const glm::dmat4& motion, std::span<double> frame);
+
 // Turns `space`'s root rotations (those of root_joint) about the point at `fraction` of the
 // part's axis (0: its origin, 1: its far end), placed in the root's frame at `frame` (channel
 // values). Throws Error when the root has no position channels or the part index is bad.

@@ -47,6 +47,12 @@ inline constexpr int k_masked_background_frames = 12;
 // view's empty-scene source instead. Errors name the option.
 void learn_background(Tracker& tracker, const std::vector<std::filesystem::path>& videos, const TrackerOptions& options,
                       int frame_count, const PersonMasks& person = {});
+// The same into other observers (init's, before there is a tracker): each view's frames, mode
+// and person masks as Tracker::initialise_background takes them.
+using BackgroundSink =
+    std::function<void(int view, std::span<const cv::Mat> frames, BackgroundInit mode, std::span<const cv::Mat> person)>;
+void learn_background(const BackgroundSink& sink, const std::vector<std::filesystem::path>& videos, const TrackerOptions& options,
+                      int frame_count, const PersonMasks& person = {});
 
 // Without empty frames each view's background starts from the clip's temporal median, which
 // holds a person who stays. For the first frame's record: a warning
