@@ -61,7 +61,9 @@ Standing measure(std::span<const Camera> cameras, std::span<const ViewObservatio
     if (hull.voxels == 0) return s;
     s.found = s.measured = true;
     s.centre = {hull.centroid.x, hull.centroid.z};
-    s.bottom = hull.bottom_m;
+    // The person stands on the floor: a hull that ends above it has lost the legs (a background
+    // that holds them, trousers the colour of the ground) far more often than it shows a jump.
+    s.bottom = std::min(hull.bottom_m, 0.0);
     s.top = hull.top_m;
     s.facing = yaw_of({-hull.axis.y, hull.axis.x});
     s.report.update({{"location", {hull.location.x, hull.location.y, hull.location.z}},
