@@ -428,11 +428,7 @@ class SilhouetteSource {
   double background_ms_ = 0.0;
 };
 
-// Init on one frame of every view from its keypoints: detected in the whole images, fitted,
-// detected again in every view in the crop about the fitted pose (as the tracker's frames are: a
-// view whose whole-image pass took someone else now looks at this person) and fitted again.
-// `skeleton`: keep its lengths (null: the template, scaled). Adds the detection time to
-// `detect_ms`. Throws Error when the keypoints do not place the person.
+// The job's init settings, for either method.
 InitOptions init_options(const TrackJob& job) {
   InitOptions options;
   options.height_m = job.height;
@@ -441,6 +437,11 @@ InitOptions init_options(const TrackJob& job) {
   return options;
 }
 
+// Init on one frame of every view from its keypoints: detected in the whole images, fitted,
+// detected again in every view in the crop about the fitted pose (as the tracker's frames are: a
+// view whose whole-image pass took someone else now looks at this person) and fitted again.
+// `skeleton`: keep its lengths (null: the template, scaled). Adds the detection time to
+// `detect_ms`. Throws Error when the keypoints do not place the person.
 InitResult init_on_frame(const TrackJob& job, const std::vector<Camera>& cameras, KeypointSource& keypoints,
                          std::span<const cv::Mat> frames, int index, const BvhFile* skeleton, double& detect_ms) {
   const auto t0 = Clock::now();
