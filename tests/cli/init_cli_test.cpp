@@ -161,6 +161,15 @@ TEST_F(InitCliTest, WithoutKeypointsFindsTheFirstPoseFromTheVisualHull) {
   EXPECT_EQ(summary.at("first_pose").at("found_by"), "init");
   EXPECT_EQ(summary.at("first_pose").at("method"), "visual hull");
   EXPECT_EQ(summary.at("frames"), 2);
+
+  // With --skeleton the hull finds only the pose: the lengths stay the given skeleton's.
+  const auto kept = dir_ / "kept";
+  run_json("init --video" + all + given + " --frame 3 --skeleton " + quoted(clip / "truth.bvh") + " --out " + quoted(kept) + " --json");
+  EXPECT_EQ(nlohmann::json::parse(slurp(kept / "init.json")).at("method"), "visual hull");
+  const BvhFile skeleton = read_bvh(clip / "truth.bvh"), found = read_bvh(kept / "skeleton.bvh");
+  ASSERT_EQ(found.skeleton.joints.size(), skeleton.skeleton.joints.size());
+  for (std::size_t j = 0; j < skeleton.skeleton.joints.size(); ++j)
+    EXPECT_NEAR(glm::length(found.skeleton.joints[j].offset - skeleton.skeleton.joints[j].offset), 0.0, 1e-5) << j;
 }
 
 // A manifest sequence with only videos and calib: init runs on its first frame, and a run killed
