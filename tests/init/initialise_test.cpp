@@ -7,30 +7,21 @@
 
 #include <cmath>
 
-#include "hypotrack/io/bvh.hpp"
 #include "hypotrack/keypoints/model_keypoints.hpp"
 #include "hypotrack/util/error.hpp"
+#include "init/init_scene.hpp"
 
 namespace hypotrack {
 namespace {
 
-struct Scene {
-  BvhFile bvh;
-  BodyModel body;
-  std::vector<double> frame;
+struct Scene : init_test::PosedMotion {
   std::vector<Camera> cameras;
   std::vector<KeypointSet> keypoints;
-  std::vector<glm::dvec3> markers;
 };
 
 // Motion `file` at `frame`, seen by `views` cameras on a 4 m ring about the pelvis, 640×480.
 Scene scene(const std::string& file, int frame, int views) {
-  Scene s;
-  s.bvh = read_bvh(std::string(HYPOTRACK_DATA_DIR) + "/mocap/" + file);
-  s.body = build_body_model(s.bvh.skeleton);
-  const auto f = s.bvh.motion.frame(frame);
-  s.frame.assign(f.begin(), f.end());
-  s.markers = humaneva_markers(s.bvh.skeleton, s.body, s.frame);
+  Scene s{init_test::posed_motion(file, frame), {}, {}};
   const glm::dvec3 centre = s.markers[0];
   const auto points = model_keypoints(s.bvh.skeleton, s.body, default_keypoint_model(s.bvh.skeleton, s.body, s.frame), s.frame);
   for (int v = 0; v < views; ++v) {
@@ -48,17 +39,8 @@ Scene scene(const std::string& file, int frame, int views) {
   return s;
 }
 
-double mpjpe_mm(const std::vector<glm::dvec3>& a, const std::vector<glm::dvec3>& b, bool root_aligned = false) {
-  const glm::dvec3 shift = root_aligned ? a[0] - b[0] : glm::dvec3(0.0);
-  double sum = 0.0;
-  for (std::size_t k = 0; k < a.size(); ++k) sum += glm::length(a[k] - b[k] - shift);
-  return 1000.0 * sum / static_cast<double>(a.size());
-}
-
-std::vector<glm::dvec3> found_markers(const InitResult& r) {
-  const BodyModel body = build_body_model(r.pose.skeleton.skeleton);
-  return humaneva_markers(r.pose.skeleton.skeleton, body, r.pose.frame);
-}
+using init_test::found_markers;
+using init_test::mpjpe_mm;
 
 TEST(Triangulate, RecoversPointsAndLeavesOutAViewThatSawSomethingElse) {
   Scene s = scene("cmu_01_01_forward_jumps.bvh", 300, 4);

@@ -9,47 +9,18 @@
 #include <cmath>
 
 #include "hypotrack/init/pose_library.hpp"
-#include "hypotrack/io/bvh.hpp"
-#include "hypotrack/likelihood/synthetic.hpp"
 #include "hypotrack/util/error.hpp"
+#include "init/init_scene.hpp"
 
 namespace hypotrack {
 namespace {
 
 namespace fs = std::filesystem;
 
-// Motion `file` at `frame`, `views` cameras on a 4.5 m ring 1.6 m up looking at the pelvis, 160×120
-// (the person about 100 pixels tall, as the tracker works on 320×240 images of a person twice as
-// far), so that a test takes seconds.
-struct Scene {
-  BvhFile bvh;
-  BodyModel body;
-  std::vector<double> frame;
-  std::vector<glm::dvec3> markers;
-  std::vector<Camera> cameras;
-  std::unique_ptr<Renderer> renderer;
-  SyntheticFrames frames;
-};
-
-Scene scene(const std::string& file, int frame, int views) {
-  Scene s;
-  s.bvh = read_bvh(fs::path(HYPOTRACK_DATA_DIR) / "mocap" / file);
-  s.body = build_body_model(s.bvh.skeleton);
-  const auto f = s.bvh.motion.frame(frame);
-  s.frame.assign(f.begin(), f.end());
-  s.markers = humaneva_markers(s.bvh.skeleton, s.body, s.frame);
-  const glm::dvec3 pelvis = s.markers[0];
-  for (int v = 0; v < views; ++v) {
-    const double a = 0.35 + v * 2.0 * M_PI / views;
-    const glm::dvec3 eye(pelvis.x + 4.5 * std::sin(a), 1.6, pelvis.z + 4.5 * std::cos(a));
-    s.cameras.push_back(look_at_camera(160, 120, eye, {pelvis.x, 0.95, pelvis.z}, 2.5, 0.9));
-    s.cameras.back().name = "cam" + std::to_string(v + 1);
-  }
-  RendererOptions ro;
-  ro.backend = "embree";
-  s.renderer = make_renderer(ro);
-  s.frames = render_synthetic_frames(*s.renderer, s.bvh.skeleton, s.body, s.frame, s.cameras);
-  return s;
+// Motion `file` at `frame`, `views` cameras, 160×120 (the person about 100 pixels tall, as the
+// tracker works on 320×240 images of a person twice as far), so that a test takes seconds.
+init_test::RenderedScene scene(const std::string& file, int frame, int views) {
+  return init_test::rendered_scene(file, frame, views, 160, 120);
 }
 
 // data/mocap's motions but `held_out`.
@@ -60,16 +31,8 @@ std::vector<fs::path> other_motions(const std::string& held_out) {
   return out;
 }
 
-double mpjpe_mm(const std::vector<glm::dvec3>& a, const std::vector<glm::dvec3>& b, bool root_aligned = false) {
-  const glm::dvec3 shift = root_aligned ? a[0] - b[0] : glm::dvec3(0.0);
-  double sum = 0.0;
-  for (std::size_t k = 0; k < a.size(); ++k) sum += glm::length(a[k] - b[k] - shift);
-  return 1000.0 * sum / static_cast<double>(a.size());
-}
-
-std::vector<glm::dvec3> found_markers(const InitResult& r) {
-  return humaneva_markers(r.pose.skeleton.skeleton, build_body_model(r.pose.skeleton.skeleton), r.pose.frame);
-}
+using init_test::found_markers;
+using init_test::mpjpe_mm;
 
 TEST(PoseLibrary, IsSomeHundredsOfPosesFacingForward) {
   const BvhFile& t = template_skeleton();
@@ -98,7 +61,7 @@ TEST(PoseLibrary, IsSomeHundredsOfPosesFacingForward) {
 // place is 200 mm and more.
 TEST(InitialiseFromSilhouettes, FindsAHeldOutPoseFromFourViews) {
   for (const auto& [file, frame] : {std::pair{"cmu_01_01_forward_jumps.bvh", 300}, std::pair{"cmu_60_12_salsa_lead_scaled.bvh", 800}}) {
-    Scene s = scene(file, frame, 4);
+    init_test::RenderedScene s = scene(file, frame, 4);
     InitOptions options;
     options.pose_motions = other_motions(file);
     const InitResult r = initialise_from_silhouettes(*s.renderer, s.cameras, s.frames.observations, LikelihoodConfig{}, options);
@@ -113,7 +76,7 @@ TEST(InitialiseFromSilhouettes, FindsAHeldOutPoseFromFourViews) {
 }
 
 TEST(InitialiseFromSilhouettes, NamesTheViewsWithoutForeground) {
-  Scene s = scene("cmu_01_01_forward_jumps.bvh", 300, 2);
+  init_test::RenderedScene s = scene("cmu_01_01_forward_jumps.bvh", 300, 2);
   for (cv::Mat& fg : s.frames.foreground) fg.setTo(0);
   try {
     initialise_from_silhouettes(*s.renderer, s.cameras, s.frames.observations, LikelihoodConfig{}, InitOptions{});

@@ -7,43 +7,15 @@
 
 #include <cmath>
 
-#include "hypotrack/io/bvh.hpp"
-#include "hypotrack/likelihood/synthetic.hpp"
-#include "hypotrack/model/body_model.hpp"
 #include "hypotrack/util/error.hpp"
+#include "init/init_scene.hpp"
 
 namespace hypotrack {
 namespace {
 
-struct Scene {
-  BvhFile bvh;
-  BodyModel body;
-  std::vector<double> frame;
-  std::vector<glm::dvec3> markers;
-  std::vector<Camera> cameras;
-  SyntheticFrames frames;
-};
-
-// Motion `file` at `frame`, `views` cameras on a 4.5 m ring 1.6 m up looking at the pelvis, 320×240.
-Scene scene(const std::string& file, int frame, int views) {
-  Scene s;
-  s.bvh = read_bvh(std::string(HYPOTRACK_DATA_DIR) + "/mocap/" + file);
-  s.body = build_body_model(s.bvh.skeleton);
-  const auto f = s.bvh.motion.frame(frame);
-  s.frame.assign(f.begin(), f.end());
-  s.markers = humaneva_markers(s.bvh.skeleton, s.body, s.frame);
-  const glm::dvec3 pelvis = s.markers[0];
-  for (int v = 0; v < views; ++v) {
-    const double a = 0.35 + v * 2.0 * M_PI / views;
-    const glm::dvec3 eye(pelvis.x + 4.5 * std::sin(a), 1.6, pelvis.z + 4.5 * std::cos(a));
-    s.cameras.push_back(look_at_camera(320, 240, eye, {pelvis.x, 0.95, pelvis.z}, 2.5, 0.9));
-    s.cameras.back().name = "cam" + std::to_string(v + 1);
-  }
-  RendererOptions ro;
-  ro.backend = "embree";
-  const auto renderer = make_renderer(ro);
-  s.frames = render_synthetic_frames(*renderer, s.bvh.skeleton, s.body, s.frame, s.cameras);
-  return s;
+// Motion `file` at `frame`, `views` cameras, 320×240.
+init_test::RenderedScene scene(const std::string& file, int frame, int views) {
+  return init_test::rendered_scene(file, frame, views, 320, 240);
 }
 
 // The model's lowest point: its ankles, less the foot's depth below them, is not known exactly;
@@ -51,7 +23,7 @@ Scene scene(const std::string& file, int frame, int views) {
 TEST(VisualHull, FindsWhereAKnownPoseStandsAndHowTallItIs) {
   for (const auto& [file, frame] : {std::pair{"cmu_01_01_forward_jumps.bvh", 300}, std::pair{"cmu_60_12_salsa_lead_scaled.bvh", 800},
                                     std::pair{"cmu_02_01_walk_iclone.bvh", 70}}) {
-    const Scene s = scene(file, frame, 4);
+    const init_test::RenderedScene s = scene(file, frame, 4);
     const VisualHull hull = carve_visual_hull(s.cameras, s.frames.observations);
     ASSERT_GT(hull.voxels, 0) << file;
     const glm::dvec3 pelvis = s.markers[0], head_top = s.markers[14];
@@ -73,7 +45,7 @@ TEST(VisualHull, FindsWhereAKnownPoseStandsAndHowTallItIs) {
 // One view's foreground with the person's right arm missing, as a background that matches the
 // sleeve would leave it: three views still carve the arm.
 TEST(VisualHull, KeepsWhatOneViewMisses) {
-  Scene s = scene("cmu_01_01_forward_jumps.bvh", 300, 4);
+  init_test::RenderedScene s = scene("cmu_01_01_forward_jumps.bvh", 300, 4);
   const VisualHull whole = carve_visual_hull(s.cameras, s.frames.observations);
   cv::Mat& fg = s.frames.foreground[1];
   const cv::Mat labels = s.frames.labels[1];
@@ -97,7 +69,7 @@ TEST(VisualHull, KeepsWhatOneViewMisses) {
 }
 
 TEST(VisualHull, IsEmptyWithoutForeground) {
-  Scene s = scene("cmu_01_01_forward_jumps.bvh", 300, 2);
+  init_test::RenderedScene s = scene("cmu_01_01_forward_jumps.bvh", 300, 2);
   for (cv::Mat& fg : s.frames.foreground) fg.setTo(0);
   EXPECT_EQ(carve_visual_hull(s.cameras, s.frames.observations).voxels, 0);
   EXPECT_EQ(largest_foreground_blob(s.frames.observations[0]).pixels, 0);
@@ -107,7 +79,7 @@ TEST(VisualHull, IsEmptyWithoutForeground) {
 
 // One view: the blob's bottom on the floor gives the place, its top the height.
 TEST(VisualHull, PlacesOneViewsBlobOnTheFloor) {
-  const Scene s = scene("cmu_60_12_salsa_lead_scaled.bvh", 800, 1);
+  const init_test::RenderedScene s = scene("cmu_60_12_salsa_lead_scaled.bvh", 800, 1);
   const ForegroundBlob blob = largest_foreground_blob(s.frames.observations[0]);
   ASSERT_GT(blob.pixels, 0);
   const BlobOnFloor standing = blob_on_floor(s.cameras[0], blob);
