@@ -385,13 +385,7 @@ class SilhouetteSource {
   SilhouetteSource(const TrackJob& job, const std::vector<Camera>& cameras, int frame_count) {
     const auto t0 = Clock::now();
     likelihood_ = job.options.config.empty() ? LikelihoodConfig{} : load_likelihood_config(job.options.config);
-    // As the tracker observes (Tracker::Tracker).
-    ObserverOptions oo;
-    oo.work_size = job.options.work_size;
-    oo.scale = job.options.scale;
-    oo.foreground_at_input = job.options.foreground_at == "input";
-    oo.background.threshold = job.options.foreground_threshold_used();
-    oo.edges = likelihood_.edge_weight > 0.0;
+    const ObserverOptions oo = job.options.observer_options(likelihood_);
     for (const Camera& camera : cameras) observers_.push_back(std::make_unique<ViewObserver>(camera, oo));
     learn_background([&](int view, std::span<const cv::Mat> frames, BackgroundInit mode, std::span<const cv::Mat> person) {
       observers_[static_cast<std::size_t>(view)]->initialise_background(frames, mode, person);

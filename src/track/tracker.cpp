@@ -99,6 +99,16 @@ double TrackerOptions::foreground_threshold_used() const {
   return foreground_threshold.value_or(background.empty() ? BackgroundOptions{}.threshold : k_scene_foreground_threshold);
 }
 
+ObserverOptions TrackerOptions::observer_options(const LikelihoodConfig& likelihood) const {
+  ObserverOptions oo;
+  oo.work_size = work_size;
+  oo.scale = scale;
+  oo.foreground_at_input = foreground_at == "input";
+  oo.background.threshold = foreground_threshold_used();
+  oo.edges = likelihood.edge_weight > 0.0;
+  return oo;
+}
+
 // The skeleton (joint names, channels) of two files must agree for a motion of one to drive the other.
 void check_same_skeleton(const Skeleton& own, const Skeleton& other, const std::string& where, std::string_view what) {
   if (own.joints.size() != other.joints.size() || own.channel_count != other.channel_count)
@@ -293,12 +303,7 @@ Tracker::Tracker(InitialPose init, std::vector<Camera> cameras, const TrackerOpt
   ro.faults = options_.faults;
   renderer_ = std::make_unique<CountingRenderer>(make_renderer(ro));
 
-  ObserverOptions oo;
-  oo.work_size = options_.work_size;
-  oo.scale = options_.scale;
-  oo.foreground_at_input = options_.foreground_at == "input";
-  oo.background.threshold = options_.foreground_threshold_used();
-  oo.edges = likelihood_.edge_weight > 0.0;
+  const ObserverOptions oo = options_.observer_options(likelihood_);
   for (const Camera& camera : cameras) {
     TrackedView view;
     view.observer = std::make_unique<ViewObserver>(camera, oo);

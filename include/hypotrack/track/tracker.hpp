@@ -81,6 +81,9 @@ struct TrackerOptions {
   // The fields and their checks: track/options_schema.hpp.
   void validate() const;                   // throws Error naming the option ("seed: ...")
   double foreground_threshold_used() const;
+  // How each view is observed with these options and `likelihood` (the tracker's, and init's
+  // before there is a tracker).
+  ObserverOptions observer_options(const LikelihoodConfig& likelihood) const;
   bool fits_shape() const { return fit_shape || !shape_fit.lengths; }   // radii-only implies a fit
 };
 
