@@ -67,6 +67,7 @@ void prepare_result(const ReductionPlan& plan, std::string_view backend, std::st
   result.labels.resize(req.outputs.labels ? offset : 0);
   result.depth.resize(req.outputs.depth ? offset : 0);
   result.stages = StageTimes{};
+  result.layered_items = 0;
 }
 
 void reduce_item(const ReductionPlan& plan, int h, int v, const Roi& area, const std::uint32_t* labels,

@@ -84,6 +84,55 @@ TEST(RenderBackends, DeterministicForAnyThreadCount) {
   test::expect_same_results(reused, alone);
 }
 
+// A coarse-to-fine level or a central difference moves one limb or joint: consecutive items share
+// the other parts bit for bit, and the Embree backend traces those once per view (shared layers).
+// Runs that move the left elbow, pairs that move the right knee (as central differences come),
+// a moved root that ends a run, a run about that moved pose, and whole poses that share nothing:
+// every output must be the naive reference's, bit for bit, and the runs must have used layers.
+TEST(RenderBackends, EmbreeSharedLayersEqualNaive) {
+  test::RealBatch batch(16, 3, 120, 90, 11);
+  const Skeleton& skeleton = batch.bvh.skeleton;
+  const auto C = static_cast<std::size_t>(skeleton.channel_count);
+  const auto joint = [&](const std::string& name) {
+    for (const Joint& j : skeleton.joints)
+      if (j.name == name) return j;
+    ADD_FAILURE() << "no joint " << name;
+    return skeleton.joints.front();
+  };
+  const Joint elbow = joint("LeftElbow"), knee = joint("RightKnee"), shoulder = joint("LeftShoulder");
+  std::vector<double>& poses = batch.poses;
+  const auto set_from = [&](int h, int base, const Joint& moved, double degrees) {
+    std::copy_n(poses.begin() + static_cast<std::ptrdiff_t>(base * C), C, poses.begin() + static_cast<std::ptrdiff_t>(h * C));
+    for (std::size_t c = 0; c < moved.channels.size(); ++c)
+      poses[h * C + static_cast<std::size_t>(moved.first_channel) + c] += degrees * static_cast<double>(c + 1);
+  };
+  for (int h = 1; h <= 5; ++h) set_from(h, 0, elbow, 6.0 * h);
+  for (int h = 6; h <= 9; ++h) set_from(h, 0, knee, h % 2 == 0 ? 4.0 : -4.0);
+  poses[10 * C] += 0.05;   // hypothesis 10: the root moved, a whole pose of its own
+  for (int h = 11; h <= 13; ++h) set_from(h, 10, shoulder, 5.0 * (h - 10));
+  // 14 and 15 keep their own perturbed poses.
+  BatchRequest request = batch.request();
+  request.outputs = {true, true, true};
+  const BatchResult embree = render_with("embree", request, 2);
+  test::expect_same_results(embree, render_with("naive", request));
+  // 0–5, 6–9 and 10–13 (each needs its shared parts to be half the traced area) in each view.
+  EXPECT_EQ(embree.layered_items, 3 * (6 + 4 + 4));
+  // One thread, and the items alone (no layer), give the same.
+  test::expect_same_results(embree, render_with("embree", request, 1));
+  for (int h : {3, 8, 12}) {
+    BatchRequest single = request;
+    single.hypotheses = 1;
+    single.poses = std::span<const double>(poses).subspan(static_cast<std::size_t>(h) * C, C);
+    const BatchResult alone = render_with("embree", single, 1);
+    EXPECT_EQ(alone.layered_items, 0);
+    for (int v = 0; v < 3; ++v) {
+      EXPECT_EQ(alone.silhouettes[static_cast<std::size_t>(v)], embree.silhouettes[embree.index(h, v)]) << h << " " << v;
+      EXPECT_TRUE(std::equal(alone.bhattacharyya.begin() + v * alone.groups, alone.bhattacharyya.begin() + (v + 1) * alone.groups,
+                             embree.bhattacharyya.begin() + static_cast<std::ptrdiff_t>(embree.index(h, v) * embree.groups)));
+    }
+  }
+}
+
 // Real poses in 3 views, their naive labels and the batch preparation, for the culling tests.
 struct LabelledBatch {
   test::RealBatch batch{6, 3, 120, 90, 9};

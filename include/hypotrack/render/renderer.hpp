@@ -100,6 +100,7 @@ struct BatchResult {
   std::vector<std::uint32_t> labels;          // full-frame label images, if asked
   std::vector<float> depth;                   // full-frame camera-space z, 0 = background, if asked
   StageTimes stages;
+  int layered_items = 0;   // items traced over a shared layer of other items' parts (Embree)
 
   std::size_t index(int h, int v) const { return static_cast<std::size_t>(h) * views + v; }
 };

@@ -5,6 +5,13 @@
 // parts each worker thread's Embree scene, a single user geometry with one primitive per body
 // part, is rebuilt for every item, and coherent 4×4 ray packets go through rtcIntersect16.
 //
+// Shared layers: a batch of a coarse-to-fine level moves one limb, a central difference one
+// joint, so in one view consecutive items often pose most parts bit for bit alike. Such a run of
+// items is a layer: its shared parts are traced once into a cached label/depth image, and each
+// item copies its ROI of that image and traces only its own parts over it. Nearest hit with
+// ties to the lower part does not depend on the order parts are traced in, so every pixel ends
+// as a full trace leaves it and the reductions run on the same images.
+//
 // Why not Embree instances: an instance makes Embree transform the ray into part space with its
 // own inverse and operation order, so labels would differ in the last bit from the Vulkan
 // backend. The user geometry lives in camera space instead and transforms each ray with the
@@ -350,6 +357,50 @@ void trace_rows(const WorkerScratch& w, const PreparedBatch& prepared, std::size
   }
 }
 
+// A layer is formed only where its shared parts are at least this share of an item's traced
+// area (the parts' bounds), and the cached images of one batch stay within kMaxLayerPixels.
+constexpr double kMinSharedShare = 0.5;
+constexpr std::size_t kMaxLayerPixels = std::size_t{1} << 23;   // 64 MiB of labels and depth
+
+// A run of items of one view that pose the parts in `parts` bit for bit alike.
+struct SharedLayer {
+  std::size_t first_item = 0;   // any member: the shared parts are traced with its instances
+  std::uint64_t parts = 0;
+  Roi roi;                      // the union of the members' ROIs
+  std::size_t offset = 0;       // into the cached images
+};
+
+// The parts (bits) that items a and b pose alike: the same transform, bounds, footprint and box.
+std::uint64_t same_parts(const PreparedBatch& prepared, std::size_t a, std::size_t b) {
+  const auto P = static_cast<std::size_t>(prepared.parts);
+  std::uint64_t same = 0;
+  for (std::size_t p = 0; p < P; ++p) {
+    const std::size_t ia = a * P + p, ib = b * P + p;
+    if (std::memcmp(&prepared.instances[ia], &prepared.instances[ib], sizeof(PartInstance)) == 0 &&
+        std::memcmp(&prepared.footprints[ia], &prepared.footprints[ib], sizeof(Footprint)) == 0 &&
+        std::memcmp(&prepared.boxes[ia], &prepared.boxes[ib], sizeof(CameraBox)) == 0)
+      same |= std::uint64_t{1} << p;
+  }
+  return same;
+}
+
+// The screen area of the bounds of an item's parts in `parts`: what tracing them costs, roughly.
+double bounds_area(const PreparedBatch& prepared, std::size_t item, std::uint64_t parts) {
+  double area = 0;
+  for (int p = 0; p < prepared.parts; ++p) {
+    const PartInstance& part = prepared.instances[item * static_cast<std::size_t>(prepared.parts) + p];
+    if (((parts >> p) & 1u) != 0 && part.x0 < part.x1 && part.y0 < part.y1)
+      area += static_cast<double>(part.x1 - part.x0) * static_cast<double>(part.y1 - part.y0);
+  }
+  return area;
+}
+
+Roi union_of(const Roi& a, const Roi& b) {
+  if (a.empty()) return b;
+  if (b.empty()) return a;
+  return {std::min(a.x0, b.x0), std::min(a.y0, b.y0), std::max(a.x1, b.x1), std::max(a.y1, b.y1)};
+}
+
 int checked_threads(int threads) {
   if (threads < 0) throw Error(fmt::format("embree renderer: threads must be >= 0, got {}", threads));
   return threads > 0 ? threads : tbb::task_arena::automatic;
@@ -400,6 +451,91 @@ private:
     return *slot;
   }
 
+  // Fills w.xs and w.ys with the pixel ray coordinates of `roi`'s columns and rows in view v.
+  void ray_tables(WorkerScratch& w, int v, const Roi& roi) const {
+    const ViewParams& view = prepared_.view(v);
+    w.xs.resize(static_cast<std::size_t>(roi.width()));
+    w.ys.resize(static_cast<std::size_t>(roi.height()));
+    for (int x = roi.x0; x < roi.x1; ++x) w.xs[x - roi.x0] = (static_cast<float>(x) * view.scale_x) + view.offset_x;
+    for (int y = roi.y0; y < roi.y1; ++y) w.ys[y - roi.y0] = (static_cast<float>(y) * view.scale_y) + view.offset_y;
+  }
+
+  // Groups each view's consecutive items into shared layers (layers_, layer_of_).
+  void find_layers() {
+    const int V = prepared_.views, H = prepared_.hypotheses;
+    layers_.clear();
+    layer_of_.assign(static_cast<std::size_t>(H) * V, -1);
+    std::size_t pixels = 0;
+    const auto close = [&](SharedLayer& layer, int v, int h0, int h1) {   // members h0..h1-1
+      for (int h = h0; h < h1; ++h) layer.roi = union_of(layer.roi, prepared_.rois[static_cast<std::size_t>(h) * V + v]);
+      if (layer.roi.empty() || pixels + layer.roi.area() > kMaxLayerPixels) return;
+      layer.offset = pixels;
+      pixels += layer.roi.area();
+      for (int h = h0; h < h1; ++h) layer_of_[static_cast<std::size_t>(h) * V + v] = static_cast<int>(layers_.size());
+      layers_.push_back(layer);
+      result_->layered_items += h1 - h0;
+    };
+    for (int v = 0; v < V; ++v) {
+      int first = 0;   // the run so far: items first..h-1
+      SharedLayer layer;
+      for (int h = 1; h < H; ++h) {
+        const std::size_t ref = static_cast<std::size_t>(first) * V + v, item = static_cast<std::size_t>(h) * V + v;
+        const std::uint64_t same = same_parts(prepared_, ref, item);
+        if (h - first >= 2 && (same & layer.parts) == layer.parts) continue;   // joins the layer
+        if (h - first >= 2) close(layer, v, first, h);
+        const double all = bounds_area(prepared_, item, ~std::uint64_t{0});
+        if (h - first == 1 && all > 0 && bounds_area(prepared_, item, same) >= kMinSharedShare * all) {
+          layer = SharedLayer{ref, same, Roi{}, 0};   // a pair: the layer starts
+          continue;
+        }
+        first = h;
+      }
+      if (H - first >= 2) close(layer, v, first, H);
+    }
+    if (layer_labels_.size() < pixels) {
+      layer_labels_.resize(pixels);
+      layer_depth_.resize(pixels);
+    }
+  }
+
+  // Traces a layer's shared parts into its cached images.
+  void render_layer(WorkerScratch& w, const SharedLayer& layer) {
+    const auto t0 = Clock::now();
+    const int v = static_cast<int>(layer.first_item % static_cast<std::size_t>(prepared_.views));
+    ray_tables(w, v, layer.roi);
+    span_tracer::Job job{&prepared_, constants_.data(), layer.first_item, layer.roi, layer.roi.y0, layer.roi.y1,
+                         w.xs.data(), w.ys.data(), layer_labels_.data() + layer.offset,
+                         layer_depth_.data() + layer.offset};
+    job.parts = layer.parts;
+    w.span_caster(job, prepared_.view(v).orthographic == 0);
+    w.render_s += std::chrono::duration<double>(Clock::now() - t0).count();
+  }
+
+  // Item `item` of `layer`: its ROI of the cached images, then its own parts traced over them.
+  void trace_over_layer(WorkerScratch& w, const SharedLayer& layer, std::size_t item, const Roi& roi) {
+    const int lw = layer.roi.width(), aw = roi.width();
+    for (int y = roi.y0; y < roi.y1; ++y) {
+      const std::size_t from = layer.offset + static_cast<std::size_t>(y - layer.roi.y0) * lw + (roi.x0 - layer.roi.x0);
+      const std::size_t to = static_cast<std::size_t>(y - roi.y0) * aw;
+      std::copy_n(layer_labels_.data() + from, aw, w.labels.data() + to);
+      std::copy_n(layer_depth_.data() + from, aw, w.depth.data() + to);
+    }
+    const std::uint64_t own = ~layer.parts;
+    int y0 = roi.y1, y1 = roi.y0;   // the rows its own parts may cover
+    for (int p = 0; p < prepared_.parts; ++p) {
+      const PartInstance& part = prepared_.instances[item * static_cast<std::size_t>(prepared_.parts) + p];
+      if (((own >> p) & 1u) == 0 || !(part.x0 < part.x1 && part.y0 < part.y1)) continue;
+      y0 = std::min(y0, std::max(part.y0, roi.y0));
+      y1 = std::max(y1, std::min(part.y1, roi.y1));
+    }
+    if (y0 >= y1) return;
+    span_tracer::Job job{&prepared_, constants_.data(), item, roi, y0, y1, w.xs.data(), w.ys.data(),
+                         w.labels.data(), w.depth.data()};
+    job.parts = own;
+    job.over = true;
+    w.span_caster(job, prepared_.view(static_cast<int>(item % static_cast<std::size_t>(prepared_.views))).orthographic == 0);
+  }
+
   void render_item(WorkerScratch& w, int h, int v, bool parallel_rows) {
     const std::size_t item = static_cast<std::size_t>(h) * prepared_.views + v;
     const Roi& roi = prepared_.rois[item];
@@ -409,15 +545,16 @@ private:
       w.labels.resize(area);
       w.depth.resize(area);
     }
-    if (area > 0) {
+    const int layer = layer_of_.empty() ? -1 : layer_of_[item];
+    if (area > 0 && layer >= 0) {
+      ray_tables(w, v, roi);
+      trace_over_layer(w, layers_[static_cast<std::size_t>(layer)], item, roi);
+    } else if (area > 0) {
       const ViewParams& view = prepared_.view(v);
       const bool perspective = view.orthographic == 0;
       const bool direct = prepared_.parts <= kMaxDirectParts;
       if (!direct) w.bind(prepared_, constants_.data(), item, perspective);
-      w.xs.resize(static_cast<std::size_t>(roi.width()));
-      w.ys.resize(static_cast<std::size_t>(roi.height()));
-      for (int x = roi.x0; x < roi.x1; ++x) w.xs[x - roi.x0] = (static_cast<float>(x) * view.scale_x) + view.offset_x;
-      for (int y = roi.y0; y < roi.y1; ++y) w.ys[y - roi.y0] = (static_cast<float>(y) * view.scale_y) + view.offset_y;
+      ray_tables(w, v, roi);
       const auto trace = [&](int y0, int y1) {
         if (direct)
           w.span_caster({&prepared_, constants_.data(), item, roi, y0, y1, w.xs.data(), w.ys.data(), w.labels.data(),
@@ -458,7 +595,16 @@ private:
 
     const int V = prepared_.views;
     const int items = prepared_.hypotheses * V;
+    layer_of_.clear();
     if (items >= 2 * threads_) {
+      if (prepared_.parts <= kMaxDirectParts) {
+        find_layers();
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, layers_.size(), 1),
+                          [&](const tbb::blocked_range<std::size_t>& range) {
+                            WorkerScratch& w = worker();
+                            for (std::size_t i = range.begin(); i < range.end(); ++i) render_layer(w, layers_[i]);
+                          });
+      }
       // Items in parallel; isolation keeps a worker waiting inside Embree from picking up a
       // second item that would reuse its scratch.
       tbb::parallel_for(tbb::blocked_range<int>(0, items, 1), [&](const tbb::blocked_range<int>& range) {
@@ -494,6 +640,10 @@ private:
   tbb::enumerable_thread_specific<std::unique_ptr<WorkerScratch>> workers_;
   PreparedBatch prepared_;
   std::vector<simd::PrimitiveConstants> constants_;   // [part]
+  std::vector<SharedLayer> layers_;
+  std::vector<int> layer_of_;                         // [item]: its layer, or -1; empty: no layers
+  std::vector<std::uint32_t> layer_labels_;           // the layers' cached images
+  std::vector<float> layer_depth_;
   render_detail::ReductionPlan plan_;
   BatchResult* result_ = nullptr;
   std::mutex error_mutex_;

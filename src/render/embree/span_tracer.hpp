@@ -25,7 +25,10 @@ constexpr int kBand = 8;              // rows per band: one lane of the span vec
 constexpr int kMaxDirectParts = 64;   // above this the backend traces through Embree's BVH
 
 // What one call traces: ROI rows [row0, row1) of one item into its label/depth rows (stride
-// roi.width()), from per-column and per-row pixel_ray coordinates.
+// roi.width()), from per-column and per-row pixel_ray coordinates. Only the parts whose bit is
+// set in `parts` are traced; with `over` false the rows start as background, with it true they
+// already hold a render of other parts (a shared layer, embree_renderer.cpp) that these parts
+// are traced over, as if all had been traced together.
 struct Job {
   const PreparedBatch* prepared;
   const simd::PrimitiveConstants* constants;   // [part]
@@ -36,6 +39,8 @@ struct Job {
   const float* ys;
   std::uint32_t* labels;
   float* depth;
+  std::uint64_t parts = ~std::uint64_t{0};
+  bool over = false;
 };
 
 namespace detail {
@@ -138,8 +143,9 @@ HT_INLINE void trace(const Job& job) {
   const CameraBox* boxes = prepared.boxes.data() + job.item * P;
   float slopes[kMaxDirectParts][8];
   float centres[kMaxDirectParts][3];
+  const auto traced = [&](int p) { return ((job.parts >> p) & 1u) != 0 && parts[p].x0 < parts[p].x1; };
   for (int p = 0; p < P; ++p) {
-    if (!(parts[p].x0 < parts[p].x1)) continue;
+    if (!traced(p)) continue;
     const Footprint& f = footprints[p];
     for (int k = 0; k < 8; ++k) {
       const float ay = f.xy[2 * k + 1], by = f.xy[(2 * k + 3) % 16];
@@ -158,13 +164,15 @@ HT_INLINE void trace(const Job& job) {
   for (int ty = job.row0; ty < job.row1; ty += kBand) {
     const int ny = std::min(kBand, job.row1 - ty);
     const std::size_t band_at = static_cast<std::size_t>(ty - roi.y0) * aw;
-    std::fill_n(job.labels + band_at, static_cast<std::size_t>(ny) * aw, kBackgroundLabel);
-    std::fill_n(job.depth + band_at, static_cast<std::size_t>(ny) * aw, 0.0f);
+    if (!job.over) {
+      std::fill_n(job.labels + band_at, static_cast<std::size_t>(ny) * aw, kBackgroundLabel);
+      std::fill_n(job.depth + band_at, static_cast<std::size_t>(ny) * aw, 0.0f);
+    }
     // The parts with a span in the band, in ascending order of their nearest camera depth.
     int n = 0;
     for (int p = 0; p < P; ++p) {
       const PartInstance& part = parts[p];
-      if (!(part.y0 < ty + ny && ty < part.y1 && part.x0 < part.x1)) continue;
+      if (!(traced(p) && part.y0 < ty + ny && ty < part.y1)) continue;
       band_spans(footprints[p], slopes[p], ty, part.x0, part.x1, spans[p]);
       bool any = false;
       for (int r = 0; r < ny; ++r) any |= spans[p].x0[r] < spans[p].x1[r];
