@@ -436,8 +436,10 @@ InitOptions init_options(const TrackJob& job) {
 // view whose whole-image pass took someone else now looks at this person) and fitted again.
 // `skeleton`: keep its lengths (null: the template, scaled). Adds the detection time to
 // `detect_ms`. Throws Error when the keypoints do not place the person.
+// `used`: the keypoints of the final fit.
 InitResult init_on_frame(const TrackJob& job, const std::vector<Camera>& cameras, KeypointSource& keypoints,
-                         std::span<const cv::Mat> frames, int index, const BvhFile* skeleton, double& detect_ms) {
+                         std::span<const cv::Mat> frames, int index, const BvhFile* skeleton, double& detect_ms,
+                         std::vector<KeypointSet>* used = nullptr) {
   const auto t0 = Clock::now();
   std::vector<KeypointSet> found = keypoints.initial(frames, index);
   detect_ms += ms_since(t0);
@@ -450,7 +452,44 @@ InitResult init_on_frame(const TrackJob& job, const std::vector<Camera>& cameras
     detect_ms += ms_since(t1);
     result = initialise_from_keypoints(cameras, found, options, skeleton, body);
   }
+  if (used != nullptr) *used = std::move(found);
   return result;
+}
+
+// The template is also measured on later frames of the video (init/initialise.hpp): up to
+// kSizingFrames - 1 more, every kSizingStep-th frame read after the first pose's (a fifth of a
+// second apart at 30 frames/s), so that one frame where few keypoints triangulate does not fix
+// the skeleton for the whole track.
+constexpr int kSizingFrames = 5;
+constexpr int kSizingStep = 6;
+
+// The person's keypoints in the sizing frames that `reader` reads next (frames with an empty or
+// undecodable view are skipped). Detected as the tracker's frames are, in the crop about where
+// the person was: the found pose's keypoints, then each sizing frame's triangulated ones.
+std::vector<std::vector<KeypointSet>> sizing_keypoints(MultiViewReader& reader, KeypointSource& keypoints,
+                                                       const std::vector<Camera>& cameras, const InitOptions& options,
+                                                       const InitResult& found, std::vector<int>& indices, double& detect_ms) {
+  std::vector<std::vector<KeypointSet>> out;
+  std::array<glm::dvec3, kCocoKeypointCount> last = found.keypoints;
+  std::vector<cv::Mat> frames;
+  int index = 0;
+  for (int read = 1; static_cast<int>(out.size()) + 1 < kSizingFrames && reader.read(frames, index); ++read) {
+    TempFolder::throw_if_interrupted();
+    if (read % kSizingStep != 0 || std::any_of(frames.begin(), frames.end(), [](const cv::Mat& f) { return f.empty(); }))
+      continue;
+    const auto t0 = Clock::now();
+    try {
+      out.push_back(keypoints.detector() != nullptr ? keypoints.about(frames, last, cameras) : keypoints.initial(frames, index));
+    } catch (const Error&) {   // an imported folder that ends before the video: no more sizing frames
+      break;
+    }
+    detect_ms += ms_since(t0);
+    indices.push_back(index);
+    const TriangulatedKeypoints points = triangulate_keypoints(cameras, out.back(), options);
+    for (int k = 0; k < kCocoKeypointCount; ++k)
+      if (points[static_cast<std::size_t>(k)].valid) last[static_cast<std::size_t>(k)] = points[static_cast<std::size_t>(k)].position;
+  }
+  return out;
 }
 
 // The first pose found by init (job.init has no skeleton) on the range's first frame that shows
@@ -466,18 +505,25 @@ InitialPose find_first_pose(const TrackJob& job, const std::vector<Camera>& came
   if (!job.init_skeleton.empty()) given = read_bvh(job.init_skeleton);
   std::optional<SilhouetteSource> silhouettes;
   if (!keypoints.active()) silhouettes.emplace(job, cameras, frame_count);
-  MultiViewReader reader(job.videos, job.frames);
+  // Open-ended, so that the sizing frames may lie past the range (init's is its one frame).
+  MultiViewReader reader(job.videos, FrameRange{job.frames.start, -1, job.frames.step}, true);
   std::vector<cv::Mat> frames;
   int index = 0, tried = 0;
   double detect_ms = 0.0;
   std::string why;
-  while (reader.read(frames, index)) {
+  while (reader.read(frames, index) && job.frames.contains(index)) {
     TempFolder::throw_if_interrupted();
     if (std::any_of(frames.begin(), frames.end(), [](const cv::Mat& f) { return f.empty(); })) continue;
     ++tried;
     try {
+      std::vector<KeypointSet> used;
       InitResult result = silhouettes ? silhouettes->find(frames, index, init_options(job), given ? &*given : nullptr, job.options.body)
-                                      : init_on_frame(job, cameras, keypoints, frames, index, given ? &*given : nullptr, detect_ms);
+                                      : init_on_frame(job, cameras, keypoints, frames, index, given ? &*given : nullptr, detect_ms, &used);
+      std::vector<int> sizing_indices;
+      if (!silhouettes && !given && cameras.size() > 1) {
+        const auto sizing = sizing_keypoints(reader, keypoints, cameras, init_options(job), result, sizing_indices, detect_ms);
+        if (!sizing.empty()) result = initialise_from_keypoints(cameras, used, init_options(job), nullptr, {}, sizing);
+      }
       write_bvh(out_dir / "skeleton.bvh", result.pose.skeleton);
       // Tracked from the file as written (six decimals), as a resumed run reads it back.
       result.pose = first_pose_file(out_dir, job.init_skeleton);
@@ -485,6 +531,7 @@ InitialPose find_first_pose(const TrackJob& job, const std::vector<Camera>& came
       report = std::move(result.report);
       report["frame"] = index;
       report["frames_tried"] = tried;
+      if (!sizing_indices.empty()) report["sizing_frame_indices"] = sizing_indices;
       report["keypoints"] = keypoints.source();
       if (timings) {
         report["detect_ms"] = detect_ms;

@@ -78,16 +78,20 @@ constexpr std::array<Segment, 7> kSegments = {{{"upper_arm", 5, 7, 6, 8},
                                                 {"shoulders", 5, 6, -1, -1},
                                                 {"torso", -2, -2, -1, -1}}};
 
-// A segment's length on each side where both its points are (one value for the widths and the torso).
+// A segment's length on each side (left, right; one value for the widths and the torso), where
+// both its points are.
 template <class Valid>
-std::vector<double> segment_lengths(const Segment& s, std::span<const glm::dvec3> p, Valid valid) {
+std::array<std::optional<double>, 2> side_lengths(const Segment& s, std::span<const glm::dvec3> p, Valid valid) {
   if (s.a0 == -2) {
     if (!valid(5) || !valid(6) || !valid(11) || !valid(12)) return {};
-    return {glm::length(0.5 * (p[5] + p[6]) - 0.5 * (p[11] + p[12]))};
+    return {glm::length(0.5 * (p[5] + p[6]) - 0.5 * (p[11] + p[12])), std::nullopt};
   }
-  std::vector<double> out;
-  for (const auto [a, b] : {std::pair{s.a0, s.b0}, std::pair{s.a1, s.b1}})
-    if (a >= 0 && valid(a) && valid(b)) out.push_back(glm::length(p[static_cast<std::size_t>(a)] - p[static_cast<std::size_t>(b)]));
+  std::array<std::optional<double>, 2> out;
+  const std::array<std::pair<int, int>, 2> sides{{{s.a0, s.b0}, {s.a1, s.b1}}};
+  for (std::size_t i = 0; i < 2; ++i) {
+    const auto [a, b] = sides[i];
+    if (a >= 0 && valid(a) && valid(b)) out[i] = glm::length(p[static_cast<std::size_t>(a)] - p[static_cast<std::size_t>(b)]);
+  }
   return out;
 }
 
@@ -245,7 +249,8 @@ double stature_m(const Skeleton& skeleton, const BodyModel& body, std::span<cons
 }
 
 InitResult initialise_from_keypoints(std::span<const Camera> cameras, std::span<const KeypointSet> keypoints,
-                                     const InitOptions& options, const BvhFile* skeleton, const std::filesystem::path& body_file) {
+                                     const InitOptions& options, const BvhFile* skeleton, const std::filesystem::path& body_file,
+                                     std::span<const std::vector<KeypointSet>> sizing_frames) {
   options.validate();
   const auto t0 = Clock::now();
   if (cameras.empty() || cameras.size() != keypoints.size())
@@ -300,14 +305,32 @@ InitResult initialise_from_keypoints(std::span<const Camera> cameras, std::span<
     // segment or two, not the median); each segment then by its own ratio (the side nearer the
     // overall scale) within -30/+40 % of it (people's proportions differ that much: the salsa
     // dancer's thighs are 0.75 of the template's against a 0.93 overall).
+    // Each side's length is the median over this frame and the sizing frames that measure it:
+    // a frame where few keypoints triangulate, or a pose that bends a keypoint off its joint,
+    // then spoils one measurement of several.
+    std::vector<TriangulatedKeypoints> frames_points;
+    if (!one_view) {
+      frames_points.push_back(points);
+      for (const std::vector<KeypointSet>& more : sizing_frames) frames_points.push_back(triangulate_keypoints(cameras, more, options));
+    }
     std::map<std::string, std::vector<double>> ratios;
     std::vector<double> along;
     std::vector<std::pair<double, double>> along_lengths;   // measured, template
     nlohmann::json segments = nlohmann::json::object();
     for (const Segment& s : kSegments) {
-      const double t = segment_lengths(s, rest, [](int) { return true; }).front();
-      const auto m = one_view ? std::vector<double>{} : segment_lengths(s, xyz, valid3);
-      segments[s.name] = {{"template_m", t}, {"measured_m", m}};
+      const double t = *side_lengths(s, rest, [](int) { return true; })[0];
+      std::array<std::vector<double>, 2> per_frame;
+      for (const TriangulatedKeypoints& f : frames_points) {
+        std::array<glm::dvec3, kCocoKeypointCount> p;
+        for (int k = 0; k < kCocoKeypointCount; ++k) p[static_cast<std::size_t>(k)] = f[static_cast<std::size_t>(k)].position;
+        const auto sides = side_lengths(s, p, [&](int k) { return f[static_cast<std::size_t>(k)].valid; });
+        for (std::size_t i = 0; i < 2; ++i)
+          if (sides[i]) per_frame[i].push_back(*sides[i]);
+      }
+      std::vector<double> m;
+      for (const auto& lengths : per_frame)
+        if (!lengths.empty()) m.push_back(median(lengths));
+      segments[s.name] = {{"template_m", t}, {"measured_m", m}, {"frames", {per_frame[0].size(), per_frame[1].size()}}};
       for (const double length : m) {
         ratios[s.name].push_back(length / t);
         if (std::string_view(s.name) != "hips" && std::string_view(s.name) != "shoulders") {
@@ -344,6 +367,7 @@ InitResult initialise_from_keypoints(std::span<const Camera> cameras, std::span<
     scale_template(bvh, body, factor, overall);
     body = build_body_model(bvh.skeleton, body_file);
     report["segments"] = segments;
+    report["sizing_frames"] = frames_points.size();
     report["scale"] = overall;
     nlohmann::json f = nlohmann::json::object();
     for (const auto& [name, value] : factor) f[name] = value;
@@ -435,9 +459,9 @@ InitResult initialise_from_keypoints(std::span<const Camera> cameras, std::span<
     const glm::dvec3 goal = ray.origin + depth * ray.direction;
     const auto residuals = [&](std::span<const double> frame, std::span<double> r) {
       pose_keypoints(frame);
-      glm::dvec3 model(0.0);
-      for (const int t : torso) model += at[static_cast<std::size_t>(t)] / static_cast<double>(torso.size());
-      const glm::dvec3 e = model - goal;
+      glm::dvec3 centre(0.0);
+      for (const int t : torso) centre += at[static_cast<std::size_t>(t)] / static_cast<double>(torso.size());
+      const glm::dvec3 e = centre - goal;
       for (int a = 0; a < 3; ++a) r[static_cast<std::size_t>(a)] = e[a];
     };
     start = fit_pose_least_squares(pose, 3, residuals, start, {}, kTranslationDofs).params;

@@ -19,23 +19,35 @@ struct Scene : init_test::PosedMotion {
   std::vector<KeypointSet> keypoints;
 };
 
+// World keypoints `points` as every camera's detections (confidence 0.9).
+std::vector<KeypointSet> projected(std::span<const Camera> cameras, std::span<const glm::dvec3> points) {
+  std::vector<KeypointSet> out;
+  for (const Camera& c : cameras) {
+    KeypointSet k;
+    for (int p = 0; p < kCocoKeypointCount; ++p) {
+      const glm::dvec2 uv = c.project_distorted(points[static_cast<std::size_t>(p)]);
+      k[static_cast<std::size_t>(p)] = {static_cast<float>(uv.x - 0.5), static_cast<float>(uv.y - 0.5), 0.9f};
+    }
+    out.push_back(k);
+  }
+  return out;
+}
+
+std::array<glm::dvec3, kCocoKeypointCount> true_keypoints(const init_test::PosedMotion& m) {
+  return model_keypoints(m.bvh.skeleton, m.body, default_keypoint_model(m.bvh.skeleton, m.body, m.frame), m.frame);
+}
+
 // Motion `file` at `frame`, seen by `views` cameras on a 4 m ring about the pelvis, 640×480.
 Scene scene(const std::string& file, int frame, int views) {
   Scene s{init_test::posed_motion(file, frame), {}, {}};
   const glm::dvec3 centre = s.markers[0];
-  const auto points = model_keypoints(s.bvh.skeleton, s.body, default_keypoint_model(s.bvh.skeleton, s.body, s.frame), s.frame);
   for (int v = 0; v < views; ++v) {
     const double a = 0.6 + v * 2.0 * M_PI / views;
     const glm::dvec3 eye = centre + glm::dvec3(4.0 * std::cos(a), 0.6, 4.0 * std::sin(a));
     s.cameras.push_back(look_at_camera(640, 480, eye, centre, 2.0, 0.8));
     s.cameras.back().name = "cam" + std::to_string(v + 1);
-    KeypointSet k;
-    for (int p = 0; p < kCocoKeypointCount; ++p) {
-      const glm::dvec2 uv = s.cameras.back().project_distorted(points[static_cast<std::size_t>(p)]);
-      k[static_cast<std::size_t>(p)] = {static_cast<float>(uv.x - 0.5), static_cast<float>(uv.y - 0.5), 0.9f};
-    }
-    s.keypoints.push_back(k);
   }
+  s.keypoints = projected(s.cameras, true_keypoints(s));
   return s;
 }
 
@@ -66,6 +78,38 @@ TEST(Initialise, FindsThePoseAndHeightOfOtherSkeletonsFromFourViews) {
     EXPECT_LT(error, 25.0) << file;
     EXPECT_NEAR(r.height_m, truth_height, 0.03) << file;
   }
+}
+
+// A first frame whose knees MoveNet put 12 cm down the shanks (in every view alike, so the
+// triangulation keeps them): alone it measures the thighs long and the shanks short; with four
+// later frames of exact keypoints each side's median is right again.
+TEST(Initialise, MeasuresTheSkeletonOnLaterFramesToo) {
+  Scene s = scene("cmu_01_01_forward_jumps.bvh", 300, 4);
+  auto spoiled = true_keypoints(s);
+  for (const auto [knee, ankle] : {std::pair{13, 15}, std::pair{14, 16}})
+    spoiled[knee] += 0.12 * glm::normalize(spoiled[ankle] - spoiled[knee]);
+  s.keypoints = projected(s.cameras, spoiled);
+  std::vector<std::vector<KeypointSet>> later;
+  for (const int frame : {306, 312, 318, 324}) later.push_back(projected(s.cameras, true_keypoints(init_test::posed_motion("cmu_01_01_forward_jumps.bvh", frame))));
+  const auto truth = true_keypoints(s);
+  const double thigh = glm::length(truth[11] - truth[13]), shank = glm::length(truth[13] - truth[15]);
+  const auto measured = [](const InitResult& r, const char* segment) { return r.report["segments"][segment]["measured_m"][0].get<double>(); };
+
+  const InitResult alone = initialise_from_keypoints(s.cameras, s.keypoints, InitOptions{});
+  EXPECT_GT(measured(alone, "thigh"), thigh + 0.06);   // the knee bends: less than the 12 cm
+  EXPECT_NEAR(measured(alone, "shank"), shank - 0.12, 0.005);
+  EXPECT_EQ(alone.report["sizing_frames"], 1);
+
+  const InitResult sized = initialise_from_keypoints(s.cameras, s.keypoints, InitOptions{}, nullptr, {}, later);
+  EXPECT_EQ(sized.report["sizing_frames"], 5);
+  EXPECT_EQ(sized.report["segments"]["thigh"]["frames"], nlohmann::json({5, 5}));
+  // The thigh's length changes a little with the pose (the model keypoints are fixed to bones).
+  EXPECT_NEAR(measured(sized, "thigh"), thigh, 0.01);
+  EXPECT_NEAR(measured(sized, "shank"), shank, 0.01);
+  const double truth_height = stature_m(s.bvh.skeleton, s.body, s.frame);
+  std::cout << "height alone " << alone.height_m << " m, with later frames " << sized.height_m << " m (truth " << truth_height << ")\n";
+  EXPECT_GT(std::abs(alone.height_m - truth_height), 0.04);
+  EXPECT_NEAR(sized.height_m, truth_height, 0.02);
 }
 
 TEST(Initialise, FindsThePoseFromOneViewGivenTheHeight) {

@@ -5,7 +5,7 @@
 //     confidence-weighted DLT on undistorted points, as Pose2Sim does);
 //  2. the template skeleton (data/init/template.bvh) scaled to the person: an overall factor
 //     from the measured segments (or a given height) and each limb, the hips and the shoulders
-//     by their own length within -30/+40 % of it;
+//     by their own length within -30/+40 % of it, each measured on this and later frames;
 //  3. inverse kinematics: the torso's placement from yaw seeds, then Roberts' 22 DOFs fitted to
 //     the 3D points, then to the keypoints' reprojections in every view that agrees with them.
 // With one view there is nothing to triangulate: the height (default 1.70 m) gives the scale
@@ -88,10 +88,14 @@ struct InitResult {
 
 // The pose (and, without `skeleton`, the scaled template skeleton) that fits `keypoints` (one per
 // camera). `skeleton`: keep its lengths and find only the pose (its first frame is the start).
-// `body`: a mapping file for the skeleton (empty: its family's built-in). Throws PersonNotSeen
-// when too few keypoints are seen (naming what is missing), Error for bad input.
+// `body`: a mapping file for the skeleton (empty: its family's built-in). `sizing_frames`: the
+// person's keypoints in later frames (one set per camera each), whose triangulated segments also
+// measure the template (each side's length the median over the frames); the pose is this
+// frame's. Throws PersonNotSeen when too few keypoints are seen (naming what is missing), Error
+// for bad input.
 InitResult initialise_from_keypoints(std::span<const Camera> cameras, std::span<const KeypointSet> keypoints,
                                      const InitOptions& options, const BvhFile* skeleton = nullptr,
-                                     const std::filesystem::path& body = {});
+                                     const std::filesystem::path& body = {},
+                                     std::span<const std::vector<KeypointSet>> sizing_frames = {});
 
 }  // namespace hypotrack
