@@ -19,7 +19,8 @@ tests=(tests/io/bvh_test.cpp tests/io/calibration_test.cpp tests/model/skeleton_
        tests/keypoints/openpose_import_test.cpp tests/keypoints/trc_test.cpp tests/eval/eval_test.cpp
        tests/keypoints/model_keypoints_test.cpp tests/observe/edges_test.cpp tests/observe/colour_bins_test.cpp
        tests/likelihood/scorer_test.cpp tests/likelihood/config_test.cpp tests/likelihood/keypoint_cue_test.cpp
-       tests/init/visual_hull_test.cpp tests/init/silhouette_init_test.cpp)
+       tests/init/visual_hull_test.cpp tests/init/silhouette_init_test.cpp tests/init/initialise_test.cpp
+       tests/render/render_backends_test.cpp)
 build() {   # build TEST.cpp
   local src=$1 name
   name=$(basename "$src" .cpp)
