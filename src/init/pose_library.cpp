@@ -45,12 +45,6 @@ Markers mirror(const Markers& m) {
   return out;
 }
 
-double mean_distance(const Markers& a, const Markers& b) {
-  double sum = 0.0;
-  for (std::size_t k = 0; k < a.size(); ++k) sum += glm::length(a[k] - b[k]);
-  return sum / static_cast<double>(a.size());
-}
-
 struct Candidate {
   std::string motion;
   int frame;
@@ -65,6 +59,12 @@ void PoseLibraryOptions::validate() const {
   if (!(min_distance_m >= 0.0 && min_distance_m < 1.0))
     throw Error(fmt::format("pose library: min_distance_m {} must be in [0, 1)", min_distance_m));
   if (fit_iterations < 1) throw Error(fmt::format("pose library: fit_iterations {} must be at least 1", fit_iterations));
+}
+
+double mean_marker_distance(std::span<const glm::dvec3> a, std::span<const glm::dvec3> b) {
+  double sum = 0.0;
+  for (std::size_t k = 0; k < a.size(); ++k) sum += glm::length(a[k] - b[k]);
+  return sum / static_cast<double>(a.size());
 }
 
 std::vector<fs::path> default_pose_motions() {
@@ -102,7 +102,7 @@ std::vector<LibraryPose> build_pose_library(const Skeleton& skeleton, const Body
         for (const bool mirrored : {false, true}) {
           if (mirrored && !options.mirrored) continue;
           const Markers pose = mirrored ? mirror(m) : m;
-          if (std::any_of(kept.begin(), kept.end(), [&](const Candidate& c) { return mean_distance(c.markers, pose) < options.min_distance_m; }))
+          if (std::any_of(kept.begin(), kept.end(), [&](const Candidate& c) { return mean_marker_distance(c.markers, pose) < options.min_distance_m; }))
             continue;
           kept.push_back({file.filename().string(), f, mirrored, pose});
         }

@@ -120,12 +120,6 @@ Silhouettes silhouettes(Renderer& renderer, const Skeleton& skeleton, const Body
   return s;
 }
 
-double mean_distance(std::span<const glm::dvec3> a, std::span<const glm::dvec3> b) {
-  double sum = 0.0;
-  for (std::size_t k = 0; k < a.size(); ++k) sum += glm::length(a[k] - b[k]);
-  return sum / static_cast<double>(a.size());
-}
-
 // The skeleton searched, at one scale: its body, pose and search spaces, and a scorer of the
 // frame's image cues (no p_dynamic: there is no appearance model before the first pose). Scorer
 // holds references into it, so it stays where it is built.
@@ -300,7 +294,7 @@ InitResult initialise_from_silhouettes(Renderer& renderer, std::span<const Camer
   for (const std::size_t h : order) {
     if (static_cast<int>(picked.size()) == options.refined) break;
     const std::vector<glm::dvec3> m = model->markers(hypothesis(h));
-    if (std::any_of(picked_markers.begin(), picked_markers.end(), [&](const auto& q) { return mean_distance(m, q) < kDistinctCandidates; }))
+    if (std::any_of(picked_markers.begin(), picked_markers.end(), [&](const auto& q) { return mean_marker_distance(m, q) < kDistinctCandidates; }))
       continue;
     picked.push_back(h);
     picked_markers.push_back(m);
@@ -323,6 +317,8 @@ InitResult initialise_from_silhouettes(Renderer& renderer, std::span<const Camer
       best = refined;
     }
   }
+  // Every candidate's search scored nothing finite (no view's cues say anything of it).
+  if (best.empty()) throw PersonNotSeen("init: no pose of the library scores under the image cues");
   report["hypotheses"] = count;
   report["candidates"] = candidates;
   stage_ms["refine"] = ms_since(t4);

@@ -210,7 +210,11 @@ VisualHull carve_visual_hull(std::span<const Camera> cameras, std::span<const Vi
   // voxel each way, a pixel at least) mostly foreground.
   const glm::dvec3 fine_lo = glm::max(coarse.lo + coarse_side * (glm::dvec3(cl) - 1.0), volume_lo);
   const glm::dvec3 fine_hi = glm::min(coarse.lo + coarse_side * (glm::dvec3(ch) + 2.0), volume_hi);
-  const Grid fine = grid_over(fine_lo, fine_hi, options.voxel_m);
+  const glm::dvec3 fine_extent = fine_hi - fine_lo;
+  const Grid fine = grid_over(fine_lo, fine_hi,
+                              std::max(options.voxel_m, std::cbrt(fine_extent.x * fine_extent.y * fine_extent.z /
+                                                                  VisualHullOptions::kMaxFineVoxels)));
+  hull.voxel_m = fine.side;
   const auto near_person = [&](const glm::dvec3& p) {
     const glm::ivec3 c(glm::floor((p - coarse.lo) / coarse_side));
     for (int dz = -1; dz <= 1; ++dz)

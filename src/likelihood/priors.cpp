@@ -62,9 +62,7 @@ CollisionPrior::CollisionPrior(const Skeleton& skeleton, const BodyModel& body) 
     }
 }
 
-void CollisionPrior::capsules(std::span<const double> frame, std::vector<Capsule>& out) const {
-  std::vector<glm::dmat4> transforms(body_->parts.size());   // local: the scorer calls this from several threads
-  body_->part_transforms(*skeleton_, frame, transforms);
+void CollisionPrior::capsules(std::span<const glm::dmat4> parts, std::vector<Capsule>& out) const {
   out.resize(body_->parts.size());
   for (std::size_t p = 0; p < body_->parts.size(); ++p) {
     const Primitive& prim = body_->parts[p].primitive;
@@ -73,24 +71,30 @@ void CollisionPrior::capsules(std::span<const double> frame, std::vector<Capsule
     // Inset the axis by the radius so the capsule's round ends stay inside the caps.
     radius = std::min(radius, 0.5 * prim.length);
     const double z0 = radius, z1 = prim.length - radius;
-    const glm::dmat4& m = transforms[p];
+    const glm::dmat4& m = parts[p];
     out[p].a = glm::dvec3(m * glm::dvec4(0.0, 0.0, z0, 1.0));
     out[p].b = glm::dvec3(m * glm::dvec4(0.0, 0.0, z1, 1.0));
     out[p].radius = radius;
   }
 }
 
-double CollisionPrior::penalty(std::span<const double> frame) const {
-  std::vector<Capsule> parts;
-  capsules(frame, parts);
+double CollisionPrior::penalty(std::span<const glm::dmat4> parts, std::vector<Capsule>& scratch) const {
+  capsules(parts, scratch);
   double sum = 0.0;
   for (const auto& [a, b] : pairs_) {
-    const Capsule& ca = parts[a];
-    const Capsule& cb = parts[b];
+    const Capsule& ca = scratch[a];
+    const Capsule& cb = scratch[b];
     const double depth = ca.radius + cb.radius - segment_distance(ca.a, ca.b, cb.a, cb.b);
     if (depth > 0.0) sum += depth * depth;
   }
   return sum;
+}
+
+double CollisionPrior::penalty(std::span<const double> frame) const {
+  std::vector<glm::dmat4> parts(body_->parts.size());
+  body_->part_transforms(*skeleton_, frame, parts);
+  std::vector<Capsule> scratch;
+  return penalty(parts, scratch);
 }
 
 }  // namespace hypotrack

@@ -197,10 +197,14 @@ void Scorer::render_free_terms(std::span<const double> frame, CueTerms& t, FreeT
     for (std::size_t i = 0; i < params.size(); ++i) d2 += (params[i] - rest_params_[i]) * (params[i] - rest_params_[i]);
     t.stabiliser = -config_.stabiliser_weight * d2;
   }
-  if (config_.collision_weight > 0.0) t.collision = -config_.collision_weight * collision_.penalty(frame);
-  if (config_.keypoint_weight > 0.0 && !keypoints_.empty()) {
-    scratch.parts.resize(body_.parts.size());
-    body_.part_transforms(skeleton_, frame, scratch.parts);
+  const bool collision = config_.collision_weight > 0.0;
+  const bool keypoints = config_.keypoint_weight > 0.0 && !keypoints_.empty();
+  if (!collision && !keypoints) return;
+  // The parts' forward kinematics once, for both terms.
+  scratch.parts.resize(body_.parts.size());
+  body_.part_transforms(skeleton_, frame, scratch.parts);
+  if (collision) t.collision = -config_.collision_weight * collision_.penalty(scratch.parts, scratch.capsules);
+  if (keypoints) {
     std::array<glm::dvec3, kCocoKeypointCount> points;
     model_keypoints(*keypoint_model_, scratch.parts, points);
     const KeypointCueParams params{config_.keypoint_sigma, config_.keypoint_min_confidence};

@@ -42,6 +42,9 @@ std::vector<LibraryPose> build_pose_library(const Skeleton& skeleton, const Body
                                             std::span<const std::filesystem::path> motions,
                                             const PoseLibraryOptions& options = {});
 
+// The mean distance between corresponding markers of two poses (metres): how unlike they are.
+double mean_marker_distance(std::span<const glm::dvec3> a, std::span<const glm::dvec3> b);
+
 // The figure at `frame` turned about the vertical through its pelvis marker so that the hips'
 // line runs along +X (facing +Z), that marker then moved over the origin (its height kept).
 void face_forward(const Skeleton& skeleton, const BodyModel& body, int root, std::span<double> frame);

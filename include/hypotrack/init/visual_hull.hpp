@@ -19,6 +19,8 @@ struct VisualHullOptions {
   // foreground; the fine grid then covers the largest connected part of what it kept.
   double coarse_voxel_m = 0.08;
   static constexpr double kMaxCoarseVoxels = 4e6;
+  // The fine grid's side grows where its box would hold more than this (foreground everywhere).
+  static constexpr double kMaxFineVoxels = 16e6;
   double max_height_m = 2.5;       // the volume: from just below the floor to this height
   double max_depth_m = 15.0;       // and to this far in front of each camera
   int foreground = 128;            // p_f × 255 from which a pixel is the person's
@@ -26,8 +28,10 @@ struct VisualHullOptions {
 };
 
 struct VisualHull {
-  int voxels = 0;                  // of the person: the largest 6-connected part of the fine grid
-  double voxel_m = 0.0;
+  // Of the person: the fine voxels kept within a coarse voxel of the coarse grid's largest
+  // connected part (through faces, edges or corners).
+  int voxels = 0;
+  double voxel_m = 0.0;            // the fine grid's side (VisualHullOptions::voxel_m, or larger)
   glm::dvec3 centroid{0.0};        // of those voxels' centres
   glm::dvec3 location{0.0};        // the floor point below the centroid
   double bottom_m = 0.0, top_m = 0.0;   // the lowest and highest voxel faces, above the floor

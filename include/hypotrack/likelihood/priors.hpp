@@ -25,10 +25,14 @@ public:
   // nearest ancestor bone) are checked.
   CollisionPrior(const Skeleton& skeleton, const BodyModel& body);
   const std::vector<std::pair<int, int>>& pairs() const { return pairs_; }
-  // Capsules inside each part's primitive: the axis segment inset by the radius, the radius the
-  // smallest semi-axis (so a penalty means the primitives do intersect).
-  void capsules(std::span<const double> frame, std::vector<Capsule>& out) const;
-  // Σ over checked pairs of penetration² (metres²); 0 without collision.
+  // Capsules inside each part's primitive, from the parts' world transforms
+  // (BodyModel::part_transforms): the axis segment inset by the radius, the radius the smallest
+  // semi-axis (so a penalty means the primitives do intersect).
+  void capsules(std::span<const glm::dmat4> parts, std::vector<Capsule>& out) const;
+  // Σ over checked pairs of penetration² (metres²); 0 without collision. `scratch`: the
+  // caller's (the scorer's per thread), so that a batch allocates nothing per hypothesis.
+  double penalty(std::span<const glm::dmat4> parts, std::vector<Capsule>& scratch) const;
+  // The same of a frame (channel values).
   double penalty(std::span<const double> frame) const;
 
 private:

@@ -7,9 +7,9 @@
 #include <cstdint>
 #include <memory>
 #include <span>
-#include <tbb/enumerable_thread_specific.h>
-
 #include <vector>
+
+#include <tbb/enumerable_thread_specific.h>
 
 #include "hypotrack/likelihood/appearance.hpp"
 #include "hypotrack/keypoints/model_keypoints.hpp"
@@ -89,6 +89,7 @@ private:
   struct FreeTermScratch {
     std::vector<double> params;
     std::vector<glm::dmat4> parts;
+    std::vector<Capsule> capsules;
   };
   // The terms that need no render (keypoints, limits, stabiliser, collision) of one pose; const,
   // so that a batch's hypotheses run on every core.
