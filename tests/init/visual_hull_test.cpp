@@ -77,6 +77,17 @@ TEST(VisualHull, IsEmptyWithoutForeground) {
   EXPECT_THROW(carve_visual_hull(std::span(s.cameras).first(1), std::span(s.frames.observations).first(1)), Error);
 }
 
+// Foreground over the whole of every image (a background learned wrong): the hull fills the
+// volume the cameras share, and its fine grid grows coarser rather than holding billions of voxels.
+TEST(VisualHull, ForegroundEverywhereStaysWithinTheGridBounds) {
+  init_test::RenderedScene s = scene("cmu_01_01_forward_jumps.bvh", 300, 4);
+  for (cv::Mat& fg : s.frames.foreground) fg.setTo(255);
+  const VisualHull hull = carve_visual_hull(s.cameras, s.frames.observations);
+  EXPECT_GT(hull.voxels, 0);
+  EXPECT_GT(hull.voxel_m, VisualHullOptions{}.voxel_m);
+  EXPECT_LE(hull.voxels, VisualHullOptions::kMaxFineVoxels);
+}
+
 // One view: the blob's bottom on the floor gives the place, its top the height.
 TEST(VisualHull, PlacesOneViewsBlobOnTheFloor) {
   const init_test::RenderedScene s = scene("cmu_60_12_salsa_lead_scaled.bvh", 800, 1);
