@@ -135,25 +135,14 @@ class KeypointSource {
   std::string source() const { return detector_ ? "detect" : clip_ ? dir_.string() : "none"; }
   const KeypointDetector* detector() const { return detector_ ? &*detector_ : nullptr; }
 
-  // The person in every view of video frame `index` before there is an estimate, for init:
-  // detected in the whole image (then in the crop about what that found), or a given file's most
-  // confident person.
-  std::vector<KeypointSet> initial(std::span<const cv::Mat> frames, int index) {
-    if (detector_) return detector_->detect(frames, std::vector<std::optional<CropSquare>>(frames.size()));
+  // Who may be the person in every view of video frame `index` before there is an estimate, for
+  // init to choose among (choose_people): MoveNet's finds in the search crops, or every person
+  // of a given file.
+  std::vector<std::vector<KeypointSet>> initial(std::span<const cv::Mat> frames, int index) {
+    if (detector_) return detector_->candidates(frames);
     if (!clip_) throw Error("init: keypoints none: no keypoints to find the first pose from");
-    const std::vector<KeypointFrame> given = frame(frames, index, nullptr);
-    std::vector<KeypointSet> out(given.size());
-    for (std::size_t v = 0; v < given.size(); ++v) {
-      double best = -1.0;
-      for (const KeypointSet& person : given[v].people) {
-        double sum = 0.0;
-        for (const Keypoint2D& k : person) sum += k.confidence;
-        if (sum > best) {
-          best = sum;
-          out[v] = person;
-        }
-      }
-    }
+    std::vector<std::vector<KeypointSet>> out;
+    for (KeypointFrame& view : frame(frames, index, nullptr)) out.push_back(std::move(view.people));
     return out;
   }
 
@@ -431,25 +420,28 @@ InitOptions init_options(const TrackJob& job) {
   return options;
 }
 
-// Init on one frame of every view from its keypoints: detected in the whole images, fitted,
-// detected again in every view in the crop about the fitted pose (as the tracker's frames are: a
-// view whose whole-image pass took someone else now looks at this person) and fitted again.
+// Init on one frame of every view from its keypoints: the person the views agree on among each
+// view's candidates (choose_people), fitted, detected again in every view in the crop about the
+// fitted pose (as the tracker's frames are) and fitted again.
 // `skeleton`: keep its lengths (null: the template, scaled). Adds the detection time to
 // `detect_ms`. Throws Error when the keypoints do not place the person.
 // `used`: the keypoints of the final fit.
 InitResult init_on_frame(const TrackJob& job, const std::vector<Camera>& cameras, KeypointSource& keypoints,
                          std::span<const cv::Mat> frames, int index, const BvhFile* skeleton, double& detect_ms,
                          std::vector<KeypointSet>* used = nullptr) {
-  const auto t0 = Clock::now();
-  std::vector<KeypointSet> found = keypoints.initial(frames, index);
-  detect_ms += ms_since(t0);
   const InitOptions options = init_options(job);
+  const auto t0 = Clock::now();
+  std::vector<KeypointSet> found = choose_people(cameras, keypoints.initial(frames, index), options);
+  detect_ms += ms_since(t0);
   const fs::path body = skeleton != nullptr ? job.options.body : fs::path();
   InitResult result = initialise_from_keypoints(cameras, found, options, skeleton, body);
   if (keypoints.detector() != nullptr) {
     const auto t1 = Clock::now();
-    found = keypoints.about(frames, result.keypoints, cameras);
+    const std::vector<KeypointSet> again = keypoints.about(frames, result.keypoints, cameras);
     detect_ms += ms_since(t1);
+    std::vector<std::vector<KeypointSet>> looks;   // per view the second look first, then the first
+    for (std::size_t v = 0; v < again.size(); ++v) looks.push_back({again[v], found[v]});
+    found = choose_people(cameras, looks, options);
     result = initialise_from_keypoints(cameras, found, options, skeleton, body);
   }
   if (used != nullptr) *used = std::move(found);
@@ -479,7 +471,8 @@ std::vector<std::vector<KeypointSet>> sizing_keypoints(MultiViewReader& reader, 
       continue;
     const auto t0 = Clock::now();
     try {
-      out.push_back(keypoints.detector() != nullptr ? keypoints.about(frames, last, cameras) : keypoints.initial(frames, index));
+      out.push_back(keypoints.detector() != nullptr ? keypoints.about(frames, last, cameras)
+                                                    : choose_people(cameras, keypoints.initial(frames, index), options));
     } catch (const Error&) {   // an imported folder that ends before the video: no more sizing frames
       break;
     }

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <fmt/format.h>
+#include <limits>
 #include <map>
 #include <numeric>
 #include <optional>
@@ -225,6 +226,113 @@ TriangulatedKeypoints triangulate_keypoints(std::span<const Camera> cameras, std
     out[static_cast<std::size_t>(k)] = best;
   }
   return out;
+}
+
+namespace {
+
+double agreement(std::span<const Camera> cameras, std::span<const KeypointSet> people, const InitOptions& options) {
+  const TriangulatedKeypoints points = triangulate_keypoints(cameras, people, options);
+  double score = 0.0;
+  for (int k = 0; k < kCocoKeypointCount; ++k)
+    for (const int v : points[static_cast<std::size_t>(k)].views)
+      score += people[static_cast<std::size_t>(v)][static_cast<std::size_t>(k)].confidence;
+  return score;
+}
+
+double confidence_sum(const KeypointSet& person) {
+  double sum = 0.0;
+  for (const Keypoint2D& k : person) sum += k.confidence;
+  return sum;
+}
+
+}  // namespace
+
+std::vector<KeypointSet> choose_people(std::span<const Camera> cameras, std::span<const std::vector<KeypointSet>> candidates,
+                                       const InitOptions& options) {
+  if (cameras.size() != candidates.size())
+    throw Error(fmt::format("init: people of {} views for {} cameras", candidates.size(), cameras.size()));
+  const std::size_t views = cameras.size();
+  constexpr std::size_t kNone = std::numeric_limits<std::size_t>::max();   // the view left empty
+  const auto people = [&](const std::vector<std::size_t>& at) {
+    std::vector<KeypointSet> out(views);
+    for (std::size_t v = 0; v < views; ++v)
+      if (at[v] != kNone) out[v] = candidates[v][at[v]];
+    return out;
+  };
+  const auto score = [&](const std::vector<std::size_t>& at) { return agreement(cameras, people(at), options); };
+  std::vector<std::size_t> pick(views, kNone);
+  if (views == 1) {   // the tallest in the image of those whose torso is seen, else the most confident
+    const auto rank = [&](const KeypointSet& k) {
+      const auto seen = [&](int i) { return k[static_cast<std::size_t>(i)].confidence >= options.min_confidence; };
+      const bool torso = (seen(5) || seen(6)) && (seen(11) || seen(12));
+      return std::pair{torso ? person_pixels(k, options.min_confidence) : 0.0, confidence_sum(k)};
+    };
+    for (std::size_t i = 0; i < candidates[0].size(); ++i)
+      if (pick[0] == kNone || rank(candidates[0][i]) > rank(candidates[0][pick[0]])) pick[0] = i;
+    return people(pick);
+  }
+  double combinations = 1.0;
+  for (const auto& c : candidates) combinations *= static_cast<double>(std::max<std::size_t>(1, c.size()));
+  for (std::size_t v = 0; v < views; ++v)
+    if (!candidates[v].empty()) pick[v] = 0;
+  if (combinations <= static_cast<double>(kMaxCombinations)) {
+    std::vector<std::size_t> at = pick;
+    double best = score(pick);
+    for (;;) {   // every combination, counting through the views like digits
+      std::size_t v = 0;
+      for (; v < views; ++v) {
+        if (at[v] == kNone) continue;
+        if (++at[v] < candidates[v].size()) break;
+        at[v] = 0;
+      }
+      if (v == views) break;
+      if (const double s = score(at); s > best) best = s, pick = at;
+    }
+    return people(pick);
+  }
+  // Too many to score them all: from each of the kSeedPairs pairs of views and candidates that
+  // agree best (a bystander seen in two views may agree better than the person in two), each
+  // other view's candidate that agrees best with those chosen, then each view in turn changed
+  // while that agrees better; the best of those ends.
+  std::vector<std::pair<double, std::vector<std::size_t>>> seeds;
+  for (std::size_t a = 0; a < views; ++a)
+    for (std::size_t b = a + 1; b < views; ++b)
+      for (std::size_t i = 0; i < candidates[a].size(); ++i)
+        for (std::size_t j = 0; j < candidates[b].size(); ++j) {
+          std::vector<std::size_t> at(views, kNone);
+          at[a] = i, at[b] = j;
+          seeds.emplace_back(score(at), std::move(at));
+        }
+  constexpr std::size_t kSeedPairs = 8;
+  const auto by_score = [](const auto& x, const auto& y) { return x.first > y.first; };
+  std::partial_sort(seeds.begin(), seeds.begin() + static_cast<std::ptrdiff_t>(std::min(kSeedPairs, seeds.size())), seeds.end(), by_score);
+  seeds.resize(std::min(kSeedPairs, seeds.size()));
+  double best = -1.0;
+  for (auto& [pair_score, at] : seeds) {
+    for (std::size_t v = 0; v < views; ++v) {
+      if (at[v] != kNone || candidates[v].empty()) continue;
+      double view_best = -1.0;
+      std::size_t chosen = 0;
+      for (std::size_t i = 0; i < candidates[v].size(); ++i) {
+        at[v] = i;
+        if (const double s = score(at); s > view_best) view_best = s, chosen = i;
+      }
+      at[v] = chosen;
+    }
+    double now = score(at);
+    for (bool changed = true; changed;) {
+      changed = false;
+      for (std::size_t v = 0; v < views; ++v)
+        for (std::size_t i = 0; i < candidates[v].size(); ++i) {
+          if (i == at[v]) continue;
+          std::vector<std::size_t> trial = at;
+          trial[v] = i;
+          if (const double s = score(trial); s > now) now = s, at = std::move(trial), changed = true;
+        }
+    }
+    if (now > best) best = now, pick = at;
+  }
+  return people(pick);
 }
 
 const BvhFile& template_skeleton() {

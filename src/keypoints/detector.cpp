@@ -145,6 +145,45 @@ std::optional<CropSquare> crop_from_keypoints(const KeypointSet& k, cv::Size ima
   return square_about(cx, cy, 2.0f * half);
 }
 
+std::vector<CropSquare> search_crops(cv::Size image) {
+  std::vector<CropSquare> crops{whole_image_crop(image)};
+  const int side = std::min(image.width, image.height), along = std::max(image.width, image.height);
+  if (side <= 0 || along - side < side / 8) return crops;   // nearly square: the whole image is the square
+  for (const int at : {0, (along - side) / 2, along - side})
+    crops.push_back(image.width >= image.height ? CropSquare{at, 0, side} : CropSquare{0, at, side});
+  return crops;
+}
+
+namespace {
+
+float confidence_sum(const KeypointSet& k) {
+  float sum = 0;
+  for (const Keypoint2D& p : k) sum += p.confidence;
+  return sum;
+}
+
+// The longer side of the box about a person's confident keypoints.
+float extent(const KeypointSet& k) {
+  float x0 = 1e30f, x1 = -1e30f, y0 = 1e30f, y1 = -1e30f;
+  for (const Keypoint2D& p : k)
+    if (p.confidence > kCropMinConfidence) x0 = std::min(x0, p.x), x1 = std::max(x1, p.x), y0 = std::min(y0, p.y), y1 = std::max(y1, p.y);
+  return x1 >= x0 ? std::max(x1 - x0, y1 - y0) : 0.0f;
+}
+
+}  // namespace
+
+bool same_person(const KeypointSet& a, const KeypointSet& b) {
+  std::vector<float> d;
+  for (int i = 0; i < kCocoKeypointCount; ++i) {
+    const Keypoint2D& p = a[static_cast<std::size_t>(i)];
+    const Keypoint2D& q = b[static_cast<std::size_t>(i)];
+    if (p.confidence > kCropMinConfidence && q.confidence > kCropMinConfidence) d.push_back(std::hypot(p.x - q.x, p.y - q.y));
+  }
+  if (d.size() < 5) return false;
+  std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
+  return d[d.size() / 2] <= 0.1f * std::max(extent(a), extent(b));
+}
+
 fs::path keypoints_package_dir() {
   if (const char* env = std::getenv("HYPOTRACK_KEYPOINTS"); env && *env) return env;
   const fs::path source = fs::path(HYPOTRACK_SOURCE_DATA_DIR).parent_path() / "keypoints";
@@ -247,20 +286,47 @@ std::vector<KeypointSet> KeypointDetector::detect(std::span<const cv::Mat> bgr, 
     first[i] = crops[i] ? *crops[i] : crop_from_mask(foregrounds.empty() ? cv::Mat() : foregrounds[i]).value_or(whole_image_crop(bgr[i].size()));
   std::vector<KeypointSet> found = infer(bgr, first);
   // A second pass where a first one without a given crop found the person somewhere else.
+  std::vector<bool> refine(bgr.size());
+  for (std::size_t i = 0; i < bgr.size(); ++i) refine[i] = !crops[i];
+  refine_once(bgr, first, refine, found);
+  return found;
+}
+
+void KeypointDetector::refine_once(std::span<const cv::Mat> bgr, std::span<const CropSquare> crops, const std::vector<bool>& refine,
+                                   std::vector<KeypointSet>& found) {
   std::vector<std::size_t> again;
   std::vector<cv::Mat> again_images;
   std::vector<CropSquare> again_crops;
   for (std::size_t i = 0; i < bgr.size(); ++i) {
-    if (crops[i]) continue;
+    if (!refine[i]) continue;
     const std::optional<CropSquare> refined = crop_from_keypoints(found[i], bgr[i].size());
-    if (!refined || *refined == first[i]) continue;
+    if (!refined || *refined == crops[i]) continue;
     again.push_back(i);
     again_images.push_back(bgr[i]);
     again_crops.push_back(*refined);
   }
   const std::vector<KeypointSet> refound = infer(again_images, again_crops);
   for (std::size_t k = 0; k < again.size(); ++k) found[again[k]] = refound[k];
-  return found;
+}
+
+std::vector<std::vector<KeypointSet>> KeypointDetector::candidates(std::span<const cv::Mat> bgr) {
+  std::vector<cv::Mat> images;
+  std::vector<CropSquare> crops;
+  std::vector<std::size_t> of;   // the image of each inference
+  for (std::size_t i = 0; i < bgr.size(); ++i)
+    for (const CropSquare& crop : search_crops(bgr[i].size())) images.push_back(bgr[i]), crops.push_back(crop), of.push_back(i);
+  std::vector<KeypointSet> found = infer(images, crops);
+  refine_once(images, crops, std::vector<bool>(images.size(), true), found);
+  std::vector<std::vector<KeypointSet>> out(bgr.size());
+  for (std::size_t k = 0; k < found.size(); ++k) {
+    std::vector<KeypointSet>& people = out[of[k]];
+    const auto same = std::find_if(people.begin(), people.end(), [&](const KeypointSet& p) { return same_person(p, found[k]); });
+    if (same == people.end())
+      people.push_back(found[k]);
+    else if (confidence_sum(found[k]) > confidence_sum(*same))
+      *same = found[k];
+  }
+  return out;
 }
 
 KeypointSet KeypointDetector::detect(const cv::Mat& bgr, const std::optional<CropSquare>& crop, const cv::Mat& foreground) {

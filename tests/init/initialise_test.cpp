@@ -67,6 +67,51 @@ TEST(Triangulate, RecoversPointsAndLeavesOutAViewThatSawSomethingElse) {
 }
 
 // The template (CMU subject 131, 3dsMax) scaled to subjects of other families and sizes.
+// Each view's candidates as a detector without a hint finds them: a more confident bystander
+// first (another pose, somewhere else in each view, as a single-person model's whole-image
+// pass takes whoever stands out), then the person.
+std::vector<std::vector<KeypointSet>> with_bystanders(const Scene& s, int bystanders) {
+  const init_test::PosedMotion other = init_test::posed_motion("cmu_60_12_salsa_lead_scaled.bvh", 800);
+  std::vector<std::vector<KeypointSet>> out;
+  for (std::size_t v = 0; v < s.cameras.size(); ++v) {
+    out.emplace_back();
+    for (int b = 0; b < bystanders; ++b) {
+      auto points = true_keypoints(other);
+      const glm::dvec3 shift(1.5 * std::cos(v + 2.0 * b), 0.0, 1.5 * std::sin(v + 2.0 * b));
+      for (glm::dvec3& p : points) p += shift + s.markers[0] - other.markers[0];
+      KeypointSet k = projected(std::span(&s.cameras[v], 1), points).front();
+      for (Keypoint2D& p : k) p.confidence = 0.95f;
+      out.back().push_back(k);
+    }
+    out.back().push_back(s.keypoints[v]);
+  }
+  return out;
+}
+
+TEST(ChoosePeople, TakesThePersonTheViewsAgreeOn) {
+  for (const int views : {4, 8}) {   // 2^4 combinations scored, 3^8 more than kMaxCombinations
+    const Scene s = scene("cmu_01_01_forward_jumps.bvh", 300, views);
+    const int bystanders = views == 4 ? 1 : 2;
+    const std::vector<KeypointSet> chosen = choose_people(s.cameras, with_bystanders(s, bystanders), InitOptions{});
+    ASSERT_EQ(chosen.size(), s.cameras.size());
+    for (std::size_t v = 0; v < s.cameras.size(); ++v)
+      for (int k = 0; k < kCocoKeypointCount; ++k)
+        EXPECT_EQ(chosen[v][static_cast<std::size_t>(k)].x, s.keypoints[v][static_cast<std::size_t>(k)].x) << views << " " << v << " " << k;
+  }
+  // One view has nothing to agree with: the tallest in the image whose torso is seen, not the
+  // more confident bystander farther off; a view without any candidate: nothing.
+  const Scene one = scene("cmu_01_01_forward_jumps.bvh", 300, 1);
+  auto candidates = with_bystanders(one, 1);
+  for (Keypoint2D& k : candidates[0][0]) k.y = 0.5f * (k.y - 240.0f) + 240.0f;   // half as tall
+  EXPECT_EQ(choose_people(one.cameras, candidates, InitOptions{})[0][0].x, one.keypoints[0][0].x);
+  for (const int torso : {5, 6, 11, 12}) candidates[0][1][static_cast<std::size_t>(torso)].confidence = 0.1f;
+  EXPECT_EQ(choose_people(one.cameras, candidates, InitOptions{})[0][0].x, candidates[0][0][0].x);
+  Scene two = scene("cmu_01_01_forward_jumps.bvh", 300, 2);
+  const std::vector<std::vector<KeypointSet>> none(2);
+  for (const KeypointSet& k : choose_people(two.cameras, none, InitOptions{}))
+    for (const Keypoint2D& p : k) EXPECT_EQ(p.confidence, 0.0f);
+}
+
 TEST(Initialise, FindsThePoseAndHeightOfOtherSkeletonsFromFourViews) {
   for (const auto& [file, frame] : {std::pair{"cmu_01_01_forward_jumps.bvh", 300}, std::pair{"cmu_60_12_salsa_lead_scaled.bvh", 800},
                                     std::pair{"cmu_02_01_walk_iclone.bvh", 70}}) {

@@ -65,6 +65,28 @@ TEST(Crops, FromKeypointsAsMoveNetDoes) {
   EXPECT_FALSE(crop_from_keypoints(lost, {640, 480}));
 }
 
+TEST(Crops, SearchTheWholeImageAndSquaresAlongItsLongerSide) {
+  EXPECT_EQ(search_crops({640, 480}), (std::vector<CropSquare>{{0, -80, 640}, {0, 0, 480}, {80, 0, 480}, {160, 0, 480}}));
+  EXPECT_EQ(search_crops({1080, 1920}),
+            (std::vector<CropSquare>{{-420, 0, 1920}, {0, 0, 1080}, {0, 420, 1080}, {0, 840, 1080}}));
+  // Nearly square: the whole image is all there is to search.
+  EXPECT_EQ(search_crops({500, 480}), (std::vector<CropSquare>{{0, -10, 500}}));
+}
+
+TEST(Crops, SamePersonByMedianKeypointDistance) {
+  const KeypointSet a = standing(300, 200, 1.0f);   // 150 px tall
+  KeypointSet b = a;
+  for (Keypoint2D& k : b) k.x += 10.0f;   // within a tenth of 150
+  EXPECT_TRUE(same_person(a, b));
+  for (Keypoint2D& k : b) k.x += 10.0f;
+  EXPECT_FALSE(same_person(a, b));
+  EXPECT_FALSE(same_person(a, standing(500, 200, 1.0f)));
+  // Too few keypoints confident in both to tell.
+  KeypointSet few = a;
+  for (int i : {0, 5, 6}) few[static_cast<std::size_t>(i)].confidence = 0.1f;
+  EXPECT_FALSE(same_person(a, few));
+}
+
 TEST(Model, Names) {
   EXPECT_EQ(parse_movenet_model("thunder"), MovenetModel::Thunder);
   EXPECT_EQ(movenet_input_size(parse_movenet_model("lightning")), 192);

@@ -92,12 +92,18 @@ TEST(Detector, ImagesDetectedTogetherAreDetectedAsAlone) {
   EXPECT_EQ(KeypointDetector(one_view).processes(), 1);
 }
 
-TEST(Detector, TheCropFollowsOnePersonOfTwo) {
-  // The athlete twice, side by side, each followed over frames by where it started.
+// The athlete twice, side by side, a gap as wide as him between.
+cv::Mat two_athletes() {
   const cv::Mat one = athlete();
   cv::Mat two(one.rows, 3 * one.cols, CV_8UC3, cv::Scalar::all(0));
   one.copyTo(two(cv::Rect(0, 0, one.cols, one.rows)));
   one.copyTo(two(cv::Rect(2 * one.cols, 0, one.cols, one.rows)));
+  return two;
+}
+
+TEST(Detector, TheCropFollowsOnePersonOfTwo) {
+  // Each followed over frames by where it started.
+  const cv::Mat one = athlete(), two = two_athletes();
   KeypointDetector detector({MovenetModel::Thunder});
   const float dx = 2.0f * one.cols;
   KeypointFollower right(detector, {CropSquare{static_cast<int>(dx) - 10, 0, one.rows}});
@@ -109,6 +115,18 @@ TEST(Detector, TheCropFollowsOnePersonOfTwo) {
   const int before = detector.inferences();
   for (int frame = 0; frame < 3; ++frame) expect_near_hand_checked(left.next(std::span(&two, 1), std::span(&mask, 1)).front());
   EXPECT_EQ(detector.inferences() - before, 4);   // two in the first frame, one in each after
+}
+
+// With no hint (init), the search crops find both people, each once.
+TEST(Detector, CandidatesAreEveryPersonOnceWithoutAHint) {
+  const cv::Mat one = athlete(), two = two_athletes();
+  KeypointDetector detector({MovenetModel::Thunder});
+  const std::vector<std::vector<KeypointSet>> found = detector.candidates(std::span(&two, 1));
+  ASSERT_EQ(found.size(), 1u);
+  ASSERT_EQ(found[0].size(), 2u);
+  const bool left_first = found[0][0][0].x < found[0][1][0].x;
+  expect_near_hand_checked(found[0][left_first ? 0 : 1]);
+  expect_near_hand_checked(found[0][left_first ? 1 : 0], 2.0f * one.cols);
 }
 
 }  // namespace

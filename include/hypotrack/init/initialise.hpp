@@ -60,6 +60,19 @@ using TriangulatedKeypoints = std::array<TriangulatedKeypoint, kCocoKeypointCoun
 TriangulatedKeypoints triangulate_keypoints(std::span<const Camera> cameras, std::span<const KeypointSet> keypoints,
                                             const InitOptions& options);
 
+// Of each view's candidate people (a detector's finds in several crops, or every person of an
+// imported file), the one per view that the views agree on: the combination whose triangulated
+// keypoints have the most confidence in agreeing views (the sum over keypoints of the agreeing
+// views' confidences, triangulate_keypoints). Every combination is scored while there are at
+// most kMaxCombinations; beyond, from each of the pairs of views and candidates that score best,
+// each other view's best candidate with those, then each view in turn changed while that scores
+// better, and the best of those. One view: the tallest candidate in the image of those whose
+// torso (a shoulder and a hip) is seen, else the most confident: a clip is mostly of the person
+// nearest the camera, and a bystander far off may be detected more confidently. A view without candidates gets an empty set (nothing seen).
+inline constexpr std::size_t kMaxCombinations = 4096;
+std::vector<KeypointSet> choose_people(std::span<const Camera> cameras, std::span<const std::vector<KeypointSet>> candidates,
+                                       const InitOptions& options);
+
 // The template skeleton (data/init/template.bvh, embedded): CMU subject 131's 3dsMax skeleton in
 // metres, its one frame a standing pose.
 const BvhFile& template_skeleton();

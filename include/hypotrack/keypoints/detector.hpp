@@ -42,6 +42,14 @@ std::optional<CropSquare> crop_from_mask(const cv::Mat& mask);
 // shoulder) is not confident.
 constexpr float kCropMinConfidence = 0.2f;
 std::optional<CropSquare> crop_from_keypoints(const KeypointSet& keypoints, cv::Size image);
+// Where to look for a person with no hint (init): the whole image padded to a square, and the
+// squares of the image's shorter side at the start, middle and end of its longer one. A
+// single-person model shown the whole image takes whoever stands out most (a bystander, a sign);
+// one of the squares holds the person larger than everything else there.
+std::vector<CropSquare> search_crops(cv::Size image);
+// The same person found twice: at least 5 keypoints confident in both (above kCropMinConfidence),
+// whose median distance is within a tenth of the larger one's extent (its longer side).
+bool same_person(const KeypointSet& a, const KeypointSet& b);
 
 struct DetectorOptions {
   MovenetModel model = MovenetModel::Thunder;
@@ -87,6 +95,13 @@ public:
   std::vector<KeypointSet> detect(std::span<const cv::Mat> bgr, std::span<const std::optional<CropSquare>> crops,
                                   std::span<const cv::Mat> foregrounds = {});
 
+  // Every person MoveNet finds in each image with no hint: one inference in each of the
+  // search_crops, one more in the crop about each find's keypoints (crop_from_keypoints), and
+  // the finds of one person (same_person) kept once, the more confident; in the order of the
+  // crops, so the whole image's find comes first. The images are detected together (in
+  // parallel). init chooses among them the person the views agree on (choose_people).
+  std::vector<std::vector<KeypointSet>> candidates(std::span<const cv::Mat> bgr);
+
   int inferences() const { return inferences_; }
   double inference_ms() const { return inference_ms_; }   // wall time of all inferences so far
 
@@ -96,6 +111,10 @@ private:
     cv::Mat input;   // the model's input, reused frame to frame
   };
   void send(Worker& worker, const cv::Mat& bgr, const CropSquare& crop);
+  // MoveNet's own crop loop, once: for each image marked in `refine`, one more inference in the
+  // crop about its find's keypoints where that is not the crop it was found in.
+  void refine_once(std::span<const cv::Mat> bgr, std::span<const CropSquare> crops, const std::vector<bool>& refine,
+                   std::vector<KeypointSet>& found);
   KeypointSet receive(Worker& worker, const CropSquare& crop);
 
   DetectorOptions options_;
