@@ -252,6 +252,16 @@ std::vector<KeypointSet> choose_people(std::span<const Camera> cameras, std::spa
   if (cameras.size() != candidates.size())
     throw Error(fmt::format("init: people of {} views for {} cameras", candidates.size(), cameras.size()));
   const std::size_t views = cameras.size();
+  // Each view's most confident kMaxCandidates (a file may list thousands of people).
+  std::vector<std::vector<KeypointSet>> kept;
+  for (const auto& c : candidates) {
+    kept.push_back(c);
+    if (c.size() <= kMaxCandidates) continue;
+    std::stable_sort(kept.back().begin(), kept.back().end(),
+                     [](const KeypointSet& a, const KeypointSet& b) { return confidence_sum(a) > confidence_sum(b); });
+    kept.back().resize(kMaxCandidates);
+  }
+  candidates = kept;
   constexpr std::size_t kNone = std::numeric_limits<std::size_t>::max();   // the view left empty
   const auto people = [&](const std::vector<std::size_t>& at) {
     std::vector<KeypointSet> out(views);

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 
 #include "hypotrack/keypoints/model_keypoints.hpp"
@@ -106,6 +107,16 @@ TEST(ChoosePeople, TakesThePersonTheViewsAgreeOn) {
   EXPECT_EQ(choose_people(one.cameras, candidates, InitOptions{})[0][0].x, one.keypoints[0][0].x);
   for (const int torso : {5, 6, 11, 12}) candidates[0][1][static_cast<std::size_t>(torso)].confidence = 0.1f;
   EXPECT_EQ(choose_people(one.cameras, candidates, InitOptions{})[0][0].x, candidates[0][0][0].x);
+  // A file listing thousands of people: the most confident kMaxCandidates of each view, at once.
+  const Scene four = scene("cmu_01_01_forward_jumps.bvh", 300, 4);
+  auto crowd = with_bystanders(four, 2000);
+  for (std::size_t v = 0; v < crowd.size(); ++v)
+    for (std::size_t b = 0; b + 1 < crowd[v].size(); ++b)
+      for (Keypoint2D& k : crowd[v][b]) k.confidence = b < 10 ? 0.95f : 0.5f;
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::vector<KeypointSet> picked = choose_people(four.cameras, crowd, InitOptions{});
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 10.0);
+  for (std::size_t v = 0; v < four.cameras.size(); ++v) EXPECT_EQ(picked[v][0].x, four.keypoints[v][0].x) << v;
   Scene two = scene("cmu_01_01_forward_jumps.bvh", 300, 2);
   const std::vector<std::vector<KeypointSet>> none(2);
   for (const KeypointSet& k : choose_people(two.cameras, none, InitOptions{}))

@@ -68,8 +68,11 @@ TriangulatedKeypoints triangulate_keypoints(std::span<const Camera> cameras, std
 // each other view's best candidate with those, then each view in turn changed while that scores
 // better, and the best of those. One view: the tallest candidate in the image of those whose
 // torso (a shoulder and a hip) is seen, else the most confident: a clip is mostly of the person
-// nearest the camera, and a bystander far off may be detected more confidently. A view without candidates gets an empty set (nothing seen).
+// nearest the camera, and a bystander far off may be detected more confidently. A view without
+// candidates gets an empty set (nothing seen); of a view with more than kMaxCandidates, only its
+// most confident kMaxCandidates are considered.
 inline constexpr std::size_t kMaxCombinations = 4096;
+inline constexpr std::size_t kMaxCandidates = 16;
 std::vector<KeypointSet> choose_people(std::span<const Camera> cameras, std::span<const std::vector<KeypointSet>> candidates,
                                        const InitOptions& options);
 
