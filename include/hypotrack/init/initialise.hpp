@@ -1,6 +1,8 @@
 #pragma once
 // The first pose and the person's skeleton found from 2D keypoints, for `hypotrack init` and for
 // `track` without a given first pose (docs/init.md):
+//  0. of each view's candidate people (MoveNet's finds in several crops, or a file's people), the
+//     one per view that the views agree on (choose_people);
 //  1. each COCO keypoint triangulated across the views that see it (RANSAC over view pairs,
 //     confidence-weighted DLT on undistorted points, as Pose2Sim does);
 //  2. the template skeleton (data/init/template.bvh) scaled to the person: an overall factor
