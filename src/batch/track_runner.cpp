@@ -431,8 +431,9 @@ InitResult init_on_frame(const TrackJob& job, const std::vector<Camera>& cameras
                          std::vector<KeypointSet>* used = nullptr) {
   const InitOptions options = init_options(job);
   const auto t0 = Clock::now();
-  std::vector<KeypointSet> found = choose_people(cameras, keypoints.initial(frames, index), options);
+  const std::vector<std::vector<KeypointSet>> candidates = keypoints.initial(frames, index);
   detect_ms += ms_since(t0);
+  std::vector<KeypointSet> found = choose_people(cameras, candidates, options);
   const fs::path body = skeleton != nullptr ? job.options.body : fs::path();
   InitResult result = initialise_from_keypoints(cameras, found, options, skeleton, body);
   if (keypoints.detector() != nullptr) {

@@ -239,12 +239,6 @@ double agreement(std::span<const Camera> cameras, std::span<const KeypointSet> p
   return score;
 }
 
-double confidence_sum(const KeypointSet& person) {
-  double sum = 0.0;
-  for (const Keypoint2D& k : person) sum += k.confidence;
-  return sum;
-}
-
 }  // namespace
 
 std::vector<KeypointSet> choose_people(std::span<const Camera> cameras, std::span<const std::vector<KeypointSet>> candidates,
@@ -254,14 +248,16 @@ std::vector<KeypointSet> choose_people(std::span<const Camera> cameras, std::spa
   const std::size_t views = cameras.size();
   // Each view's most confident kMaxCandidates (a file may list thousands of people).
   std::vector<std::vector<KeypointSet>> kept;
-  for (const auto& c : candidates) {
-    kept.push_back(c);
-    if (c.size() <= kMaxCandidates) continue;
-    std::stable_sort(kept.back().begin(), kept.back().end(),
-                     [](const KeypointSet& a, const KeypointSet& b) { return confidence_sum(a) > confidence_sum(b); });
-    kept.back().resize(kMaxCandidates);
+  if (std::any_of(candidates.begin(), candidates.end(), [](const auto& c) { return c.size() > kMaxCandidates; })) {
+    for (const auto& c : candidates) {
+      kept.push_back(c);
+      if (c.size() <= kMaxCandidates) continue;
+      std::stable_sort(kept.back().begin(), kept.back().end(),
+                       [](const KeypointSet& a, const KeypointSet& b) { return confidence_sum(a) > confidence_sum(b); });
+      kept.back().resize(kMaxCandidates);
+    }
+    candidates = kept;
   }
-  candidates = kept;
   constexpr std::size_t kNone = std::numeric_limits<std::size_t>::max();   // the view left empty
   const auto people = [&](const std::vector<std::size_t>& at) {
     std::vector<KeypointSet> out(views);

@@ -156,12 +156,6 @@ std::vector<CropSquare> search_crops(cv::Size image) {
 
 namespace {
 
-float confidence_sum(const KeypointSet& k) {
-  float sum = 0;
-  for (const Keypoint2D& p : k) sum += p.confidence;
-  return sum;
-}
-
 // The longer side of the box about a person's confident keypoints.
 float extent(const KeypointSet& k) {
   float x0 = 1e30f, x1 = -1e30f, y0 = 1e30f, y1 = -1e30f;

@@ -23,6 +23,12 @@ int coco_keypoint_index(std::string_view name) {
   return it == kNames.end() ? -1 : static_cast<int>(it - kNames.begin());
 }
 
+double confidence_sum(const KeypointSet& person) {
+  double sum = 0.0;
+  for (const Keypoint2D& k : person) sum += k.confidence;
+  return sum;
+}
+
 int coco_mirror(int keypoint) {
   if (keypoint <= 0) return keypoint;
   return keypoint % 2 == 1 ? keypoint + 1 : keypoint - 1;   // left names are odd, right ones even

@@ -25,6 +25,8 @@ struct Keypoint2D {
   float confidence = 0;    // 0 to 1; 0: not detected
 };
 using KeypointSet = std::array<Keypoint2D, kCocoKeypointCount>;   // one person, COCO-17 order
+// The sum of a person's keypoint confidences: how surely, and how much of them, was seen.
+double confidence_sum(const KeypointSet& person);
 
 // Every person one file or one detection found in one image (a detector of one person gives one).
 struct KeypointFrame {
